@@ -15,6 +15,7 @@ pub mod error;
 pub mod fivebar;
 pub mod measurement;
 pub mod plucker;
+pub mod stage;
 
 pub use camera::{CameraModel, Intrinsics};
 pub use cylinder::{axis_from_edges, edges_of_cylinder};

@@ -1,0 +1,225 @@
+use super::*;
+use kinematics::stage::LegEstimate;
+use kinematics::Intrinsics;
+use laws::intersection_point;
+use nalgebra::SVector;
+
+fn cam() -> CameraModel {
+    CameraModel::from_axes(
+        Intrinsics::centred(1280, 1024, 1000.0, 1000.0),
+        &Vector3::new(0.0, 0.15, 1.0),
+        &Vector3::x(),
+        &Vector3::new(0.0, 0.0, -1.0),
+    )
+    .unwrap()
+}
+
+fn lines_at(c: &Vector2<f64>) -> [Line; 2] {
+    let m = FiveBar::thesis();
+    let q = m.ik(c).unwrap();
+    m.distal_lines_b(&q, c)
+        .unwrap()
+        .map(|l| l.transformed(&cam().c_from_b))
+}
+
+fn leg_lines(lines: [Line; 2]) -> LegLines {
+    let est = |line_c| LegEstimate {
+        line_c,
+        valid: true,
+        residual_px: 0.0,
+        points: 0,
+    };
+    LegLines {
+        state_stamp_ns: 5,
+        legs: [est(lines[0]), est(lines[1])],
+        end_effector_b: None,
+    }
+}
+
+fn controller(law: Law, target: Vector2<f64>) -> Controller {
+    let model = FiveBar::thesis();
+    let config = ControllerConfig {
+        law,
+        lambda_per_s: 5.0,
+        max_joint_speed_rad_s: 2.0,
+        model,
+        camera: cam(),
+    };
+    Controller::new(
+        config,
+        Desired::from_model(&model, &cam(), &target).unwrap(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn p_matches_finite_differences_of_the_intersection() {
+    let l = line_features(&lines_at(&Vector2::new(0.036, 0.082)));
+    let (_, p) = line_jacobian_p(&l).unwrap();
+    let eps = 1e-7;
+    for k in 0..12 {
+        let mut d = SVector::<f64, 12>::zeros();
+        d[k] = eps;
+        let fd = -(intersection_point(&(l + d)).unwrap() - intersection_point(&(l - d)).unwrap())
+            / (2.0 * eps);
+        assert!((fd - p.column(k)).norm() < 1e-6, "column {k}");
+    }
+}
+
+#[test]
+fn p_satisfies_eq_4_32_along_true_motions() {
+    // I τ + P l̇ = 0 when the lines move because the end effector moves.
+    let c = Vector2::new(-0.05, 0.08);
+    let tau_b = Vector2::new(0.3, -0.2);
+    let dt = 1e-6;
+    let l_plus = line_features(&lines_at(&(c + tau_b * dt)));
+    let l_minus = line_features(&lines_at(&(c - tau_b * dt)));
+    let l_dot = (l_plus - l_minus) / (2.0 * dt);
+    let (_, p) = line_jacobian_p(&line_features(&lines_at(&c))).unwrap();
+    let tau_c = cam().c_from_b.rotation * Vector3::new(tau_b.x, tau_b.y, 0.0);
+    assert!((tau_c + p * l_dot).norm() < 1e-6, "{}", tau_c + p * l_dot);
+}
+
+#[test]
+fn direction_interaction_predicts_the_feature_error_rate() {
+    // ė = Nᵀ τ (camera frame) along a true motion.
+    let target = Vector2::new(0.036, 0.082);
+    let c = Vector2::new(0.0, 0.15);
+    let model = FiveBar::thesis();
+    let q = model.ik(&c).unwrap();
+    let desired = lines_at(&target);
+    let law = |c: &Vector2<f64>| {
+        let q = model.ik(c).unwrap();
+        DirectionLaw::new(
+            &lines_at(c),
+            &desired,
+            &model.direction_interaction_b(&q, c).unwrap(),
+            &cam().c_from_b.rotation,
+        )
+    };
+    let tau_b = Vector2::new(-0.1, 0.25);
+    let dt = 1e-6;
+    let e_dot = (law(&(c + tau_b * dt)).error - law(&(c - tau_b * dt)).error) / (2.0 * dt);
+    let tau_c = cam().c_from_b.rotation * Vector3::new(tau_b.x, tau_b.y, 0.0);
+    let here = DirectionLaw::new(
+        &lines_at(&c),
+        &desired,
+        &model.direction_interaction_b(&q, &c).unwrap(),
+        &cam().c_from_b.rotation,
+    );
+    assert!((e_dot - here.n_t * tau_c).norm() < 1e-6);
+}
+
+#[test]
+fn line_law_is_to_first_order_a_pose_servo_on_the_intersection() {
+    // M_lᵀ⁺ = −P for full-row-rank P, so τ = M_lᵀ⁺(−λe) ≈ −λ (g(l) − g(l_d)).
+    let lambda = 5.0;
+    let desired = lines_at(&Vector2::new(0.092, 0.070));
+    let g_d = intersection_point(&line_features(&desired)).unwrap();
+    let mut last_ratio = f64::INFINITY;
+    for step in [1e-2, 1e-3, 1e-4] {
+        let c = Vector2::new(0.092 + step, 0.070 - 0.5 * step);
+        let measured = lines_at(&c);
+        let law = LineLaw::new(&measured, &desired).unwrap();
+        let tau = law.twist(lambda).unwrap();
+        let servo = -lambda * (intersection_point(&line_features(&measured)).unwrap() - g_d);
+        let ratio = (tau - servo).norm() / servo.norm();
+        // the mismatch is second order: relative error shrinks with the step
+        assert!(
+            ratio < 10.0 * step,
+            "relative mismatch {ratio} at step {step}"
+        );
+        assert!(ratio < last_ratio);
+        last_ratio = ratio;
+        let m_pinv = laws_pinv_for_test(&law);
+        assert!((m_pinv + law.p).norm() < 1e-9 * law.p.norm());
+    }
+}
+
+fn laws_pinv_for_test(law: &LineLaw) -> nalgebra::SMatrix<f64, 3, 12> {
+    law.m_t.svd(true, true).pseudo_inverse(1e-14).unwrap()
+}
+
+#[test]
+fn saturation_keeps_the_direction_of_qdot() {
+    let (q, sat) = saturate(Vector2::new(4.0, -1.0), 2.0);
+    assert!(sat);
+    assert_eq!(q, Vector2::new(2.0, -0.5));
+    let (q, sat) = saturate(Vector2::new(1.0, -1.5), 2.0);
+    assert!(!sat && q == Vector2::new(1.0, -1.5));
+}
+
+#[test]
+fn both_laws_command_towards_the_target() {
+    let start = Vector2::new(0.0, 0.196);
+    let target = Vector2::new(0.036, 0.082);
+    let model = FiveBar::thesis();
+    let q = model.ik(&start).unwrap();
+    let state = PlantState {
+        stamp_ns: 5,
+        q,
+        qdot: Vector2::zeros(),
+    };
+    for law in [Law::Direction, Law::Line] {
+        let out = controller(law, target)
+            .step(&state, &leg_lines(lines_at(&start)))
+            .unwrap();
+        assert_eq!(out.command.state_stamp_ns, 5);
+        assert!(out.command.qdot.amax() <= 2.0 + 1e-12);
+        // the resulting end-effector velocity points roughly at the target
+        let j = model.inverse_jacobian(&q, &start).unwrap();
+        let v = j.try_inverse().unwrap() * out.command.qdot;
+        let cos = v.normalize().dot(&(target - start).normalize());
+        assert!(cos > 0.7, "{law:?}: cos = {cos}");
+        assert!(out.feature_error > 0.0);
+    }
+}
+
+#[test]
+fn at_the_target_both_laws_command_nothing() {
+    let target = Vector2::new(-0.172, 0.030);
+    let q = FiveBar::thesis().ik(&target).unwrap();
+    let state = PlantState {
+        stamp_ns: 0,
+        q,
+        qdot: Vector2::zeros(),
+    };
+    for law in [Law::Direction, Law::Line] {
+        let out = controller(law, target)
+            .step(&state, &leg_lines(lines_at(&target)))
+            .unwrap();
+        assert!(
+            out.command.qdot.norm() < 1e-9 && out.feature_error < 1e-12,
+            "{law:?}"
+        );
+    }
+}
+
+#[test]
+fn invalid_legs_and_bad_config_are_errors() {
+    let target = Vector2::new(0.0, 0.1);
+    let mut lines = leg_lines(lines_at(&target));
+    lines.legs[1].valid = false;
+    let state = PlantState {
+        stamp_ns: 0,
+        q: FiveBar::thesis().ik(&target).unwrap(),
+        qdot: Vector2::zeros(),
+    };
+    assert!(matches!(
+        controller(Law::Line, target).step(&state, &lines),
+        Err(ControlError::LegInvalid { leg: 2 })
+    ));
+    let mut cfg = *controller(Law::Line, target).config();
+    cfg.lambda_per_s = -1.0;
+    assert!(matches!(
+        Controller::new(
+            cfg,
+            Desired {
+                lines_c: lines_at(&target)
+            }
+        ),
+        Err(ControlError::Config { .. })
+    ));
+    assert_eq!(Law::from_name("line"), Some(Law::Line));
+    assert_eq!(Law::from_name("direction"), Some(Law::Direction));
+}

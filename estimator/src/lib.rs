@@ -1,0 +1,196 @@
+//! The estimator stage: from each observed leg's two image edges to the leg's
+//! line in space (Plücker coordinates, camera frame), and for monitoring the
+//! end-effector position the lines imply.
+//!
+//! Edges become interpretation-plane normals (`h̲ ∝ Kᵀ ℓ_p`, eq. 3.5), the
+//! normals become the cylinder axis (eqs. 3.8, 3.12, 3.13 corrected), and the
+//! axis direction is oriented to agree with the prediction (the last estimate,
+//! or the scenario's initial configuration at start-up).
+//!
+//! The estimator knows the *calibrated* camera and the legs' radius, nothing
+//! of the robot's other geometry, of the control law or of transport.
+
+use kinematics::plucker::closest_point;
+use kinematics::stage::{EdgeObservation, LegEstimate, LegLines, FIVEBAR_LEGS};
+use kinematics::{axis_from_edges, CameraModel, Line};
+use nalgebra::Point3;
+
+/// Static parameters of the estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorConfig {
+    /// The calibrated camera (intrinsics and pose).
+    pub camera: CameraModel,
+    /// Radius of the observed legs (m): the only robot parameter it needs.
+    pub leg_radius_m: f64,
+}
+
+/// Estimates leg lines from edges, keeping each leg's direction consistent.
+#[derive(Debug, Clone)]
+pub struct Estimator {
+    config: EstimatorConfig,
+    prediction_c: [Line; FIVEBAR_LEGS],
+}
+
+impl Estimator {
+    /// `initial_c`: the legs' lines at the scenario's initial configuration,
+    /// in the camera frame (used to orient the first estimates).
+    pub fn new(config: EstimatorConfig, initial_c: [Line; FIVEBAR_LEGS]) -> Self {
+        Self {
+            config,
+            prediction_c: initial_c,
+        }
+    }
+
+    /// The current prediction of each leg (its last valid estimate).
+    pub fn prediction(&self) -> &[Line; FIVEBAR_LEGS] {
+        &self.prediction_c
+    }
+
+    /// One leg's line from its two pixel edges, oriented like `prediction`.
+    fn leg_line(&self, edges_px: &[nalgebra::Vector3<f64>; 2], prediction: &Line) -> Option<Line> {
+        let k = &self.config.camera.intrinsics;
+        let n1 = k.normal_from_image_line(&edges_px[0]).ok()?;
+        let n2 = k.normal_from_image_line(&edges_px[1]).ok()?;
+        let line = axis_from_edges(&n1, &n2, self.config.leg_radius_m).ok()?;
+        let line = if line.u.dot(&prediction.u) < 0.0 {
+            line.reversed()
+        } else {
+            line
+        };
+        let finite = line.u.iter().chain(line.h.iter()).all(|v| v.is_finite());
+        finite.then_some(line)
+    }
+
+    /// Estimate both legs from one observation. A leg without edges, or whose
+    /// edges give no axis, is reported invalid with its prediction as line.
+    pub fn update(&mut self, obs: &EdgeObservation) -> LegLines {
+        let mut legs = [LegEstimate {
+            line_c: self.prediction_c[0],
+            valid: false,
+            residual_px: f64::NAN,
+            points: 0,
+        }; FIVEBAR_LEGS];
+        for (i, leg) in legs.iter_mut().enumerate() {
+            leg.line_c = self.prediction_c[i];
+            let Some(edges) = &obs.legs[i] else { continue };
+            if let Some(line) = self.leg_line(&edges.edges_px, &self.prediction_c[i]) {
+                *leg = LegEstimate {
+                    line_c: line,
+                    valid: true,
+                    residual_px: edges.residual_px,
+                    points: edges.points,
+                };
+                self.prediction_c[i] = line;
+            }
+        }
+        let end_effector_b = if legs.iter().all(|l| l.valid) {
+            let lines = [legs[0].line_c, legs[1].line_c];
+            closest_point(&lines).ok().map(|p_c| {
+                self.config
+                    .camera
+                    .b_from_c()
+                    .transform_point(&Point3::from(p_c))
+                    .coords
+            })
+        } else {
+            None
+        };
+        LegLines {
+            state_stamp_ns: obs.state_stamp_ns,
+            legs,
+            end_effector_b,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use camera::EdgeCamera;
+    use kinematics::stage::{LegEdges, PlantState};
+    use kinematics::{FiveBar, Intrinsics, NoiseModel};
+    use nalgebra::{Vector2, Vector3};
+
+    fn cam() -> CameraModel {
+        CameraModel::from_axes(
+            Intrinsics::centred(1280, 1024, 1000.0, 1000.0),
+            &Vector3::new(0.0, 0.15, 1.0),
+            &Vector3::x(),
+            &Vector3::new(0.0, 0.0, -1.0),
+        )
+        .unwrap()
+    }
+
+    fn setup(c: Vector2<f64>, noise: NoiseModel) -> (Estimator, EdgeObservation, [Line; 2]) {
+        let robot = FiveBar::thesis();
+        let q = robot.ik(&c).unwrap();
+        let truth_b = robot.distal_lines_b(&q, &c).unwrap();
+        let truth_c = truth_b.map(|l| l.transformed(&cam().c_from_b));
+        let obs = EdgeCamera::new(robot, cam(), noise)
+            .unwrap()
+            .observe(&PlantState {
+                stamp_ns: 42,
+                q,
+                qdot: Vector2::zeros(),
+            })
+            .unwrap();
+        let est = Estimator::new(
+            EstimatorConfig {
+                camera: cam(),
+                leg_radius_m: 0.01,
+            },
+            truth_c,
+        );
+        (est, obs, truth_c)
+    }
+
+    #[test]
+    fn ideal_edges_give_the_true_lines_and_end_effector() {
+        let c = Vector2::new(0.036, 0.082);
+        let (mut est, obs, truth) = setup(c, NoiseModel::Ideal);
+        let out = est.update(&obs);
+        assert_eq!(out.state_stamp_ns, 42);
+        for (leg, t) in out.legs.iter().zip(truth.iter()) {
+            assert!(leg.valid);
+            assert!((leg.line_c.u - t.u).norm() < 1e-9 && (leg.line_c.h - t.h).norm() < 1e-9);
+        }
+        let p = out.end_effector_b.unwrap();
+        assert!((p - Vector3::new(c.x, c.y, 0.0)).norm() < 1e-9);
+    }
+
+    #[test]
+    fn rounding_noise_moves_the_end_effector_by_millimetres_not_more() {
+        let c = Vector2::new(0.036, 0.082);
+        let (mut est, obs, _) = setup(c, NoiseModel::ThesisRounding);
+        let p = est.update(&obs).end_effector_b.unwrap();
+        let err = (p.xy() - c).norm();
+        assert!(err > 1e-6 && err < 5e-3, "rounding error {err} m");
+    }
+
+    #[test]
+    fn swapped_edges_are_oriented_by_the_prediction() {
+        let c = Vector2::new(0.0, 0.196);
+        let (mut est, mut obs, truth) = setup(c, NoiseModel::Ideal);
+        let e = obs.legs[1].as_mut().unwrap();
+        e.edges_px.swap(0, 1);
+        let out = est.update(&obs);
+        assert!((out.legs[1].line_c.u - truth[1].u).norm() < 1e-9);
+    }
+
+    #[test]
+    fn a_missing_leg_is_invalid_and_never_guessed() {
+        let c = Vector2::new(0.0, 0.196);
+        let (mut est, mut obs, _) = setup(c, NoiseModel::Ideal);
+        obs.legs[0] = None;
+        let out = est.update(&obs);
+        assert!(!out.legs[0].valid && out.legs[1].valid);
+        assert!(out.end_effector_b.is_none() && !out.all_valid());
+        // garbage edges (NaN) from an untrusted source are rejected too
+        obs.legs[0] = Some(LegEdges {
+            edges_px: [Vector3::new(f64::NAN, 0.0, 1.0); 2],
+            residual_px: 0.0,
+            points: 0,
+        });
+        assert!(!est.update(&obs).legs[0].valid);
+    }
+}
