@@ -1,1 +1,268 @@
-fn main() {}
+//! `supervisor`: runs scenarios and the thesis experiments.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use legservo::experiment::thesis_fivebar;
+use legservo::{lockstep, write_run, RunError, DEFAULT_FIVEBAR_SCENARIO};
+use scenario::{LawName, Noise, Scenario, ScenarioError};
+
+#[derive(Parser)]
+#[command(
+    name = "supervisor",
+    version,
+    about = "legservo: vision-based control of parallel robots by observing their legs",
+    long_about = "legservo simulates a camera watching a parallel robot's cylindrical legs, estimates each \
+                  leg's line (Plücker coordinates) from its two image edges, and closes the control loop on \
+                  those lines.\n\nWith no command, runs the thesis five-bar experiment (E1 + E2, lockstep, \
+                  thesis-rounding noise) and prints the table."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one scenario and write summary.json, trajectory.csv and error.png.
+    Run {
+        /// Scenario file (TOML), e.g. scenarios/fivebar.toml.
+        scenario: PathBuf,
+        /// Run the stages in one process on simulated time (deterministic).
+        /// Without it the run uses the real-time process set.
+        #[arg(long)]
+        lockstep: bool,
+        /// Control law: `line` (Plücker lines, thesis eq. 4.36) or `direction`
+        /// (leg directions, eq. 4.23). Overrides the scenario's controller.law.
+        #[arg(long, value_enum)]
+        controller: Option<LawArg>,
+        /// Measurement noise: `ideal` (exact edges), `thesis-rounding` (edge cuts
+        /// with the image border rounded to pixels) or `rendered` (edges detected
+        /// in rendered images). Overrides measurement.noise.
+        #[arg(long, value_enum)]
+        noise: Option<NoiseArg>,
+        /// Target end-effector position "X,Y" in metres, base frame. Overrides run.target_m.
+        #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+        target: Option<[f64; 2]>,
+        /// Output directory (created if needed). Default: out/run-<scenario name>.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run a thesis reproduction and write results.json, table.md and figures.
+    Experiment {
+        /// `thesis-fivebar`: E1 (5 targets × 2 controllers, Table 4.3.1), E2
+        /// (crossing the hidden singularity, Fig. 4.12), E3 (singularity loci, Fig. 4.6).
+        #[arg(value_enum)]
+        name: ExperimentArg,
+        /// Measurement noise for every run (default: thesis-rounding).
+        #[arg(long, value_enum, default_value = "thesis-rounding")]
+        noise: NoiseArg,
+        /// Base scenario (default: the built-in copy of scenarios/fivebar.toml);
+        /// each case replaces its target and control law.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Output directory (created if needed). Default: out/<experiment>.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LawArg {
+    Direction,
+    Line,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum NoiseArg {
+    Ideal,
+    ThesisRounding,
+    Rendered,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ExperimentArg {
+    ThesisFivebar,
+}
+
+impl From<NoiseArg> for Noise {
+    fn from(n: NoiseArg) -> Self {
+        match n {
+            NoiseArg::Ideal => Noise::Ideal,
+            NoiseArg::ThesisRounding => Noise::ThesisRounding,
+            NoiseArg::Rendered => Noise::Rendered,
+        }
+    }
+}
+
+fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [x, y] = parts.as_slice() else {
+        return Err(format!(
+            "expected two numbers \"X,Y\" (metres), got \"{s}\""
+        ));
+    };
+    let num = |v: &str| {
+        v.parse::<f64>()
+            .map_err(|_| format!("\"{v}\" is not a number (in \"{s}\")"))
+    };
+    let (x, y) = (num(x)?, num(y)?);
+    if !x.is_finite() || !y.is_finite() {
+        return Err(format!("\"{s}\" must be finite"));
+    }
+    Ok([x, y])
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => experiment_cmd(
+            ExperimentArg::ThesisFivebar,
+            NoiseArg::ThesisRounding,
+            None,
+            None,
+        ),
+        Some(Command::Run {
+            scenario,
+            lockstep,
+            controller,
+            noise,
+            target,
+            out,
+        }) => run_cmd(&scenario, lockstep, controller, noise, target, out),
+        Some(Command::Experiment {
+            name,
+            noise,
+            scenario,
+            out,
+        }) => experiment_cmd(name, noise, scenario, out),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn rendered_not_built(origin: &Path) -> RunError {
+    RunError::Scenario(ScenarioError::Invalid {
+        path: origin.to_path_buf(),
+        key: "measurement.noise".into(),
+        value: "\"rendered\"".into(),
+        reason: "the rendering camera is not built yet; use \"thesis-rounding\" or \"ideal\""
+            .into(),
+    })
+}
+
+fn run_cmd(
+    path: &Path,
+    lockstep_mode: bool,
+    controller: Option<LawArg>,
+    noise: Option<NoiseArg>,
+    target: Option<[f64; 2]>,
+    out: Option<PathBuf>,
+) -> Result<(), RunError> {
+    let mut s = Scenario::load(path)?;
+    if let Some(c) = controller {
+        s.controller.law = match c {
+            LawArg::Direction => LawName::Direction,
+            LawArg::Line => LawName::Line,
+        };
+    }
+    if let Some(n) = noise {
+        s.measurement.noise = n.into();
+    }
+    if let Some(t) = target {
+        s.run.target_m = t;
+    }
+    s.validate()?;
+    if s.measurement.noise == Noise::Rendered {
+        return Err(rendered_not_built(path));
+    }
+    if !lockstep_mode {
+        return Err(RunError::Scenario(ScenarioError::Invalid {
+            path: path.to_path_buf(),
+            key: "--lockstep".into(),
+            value: "absent".into(),
+            reason: "real-time mode (the iceoryx2 process set) is not built yet; add --lockstep to run on simulated time".into(),
+        }));
+    }
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
+    let started = Instant::now();
+    let run = lockstep::run(&s)?;
+    let wall = started.elapsed();
+    write_run(&out, &run)?;
+    let m = &run.summary;
+    println!(
+        "{} · {} law · {} noise · {}",
+        m.scenario, m.controller, m.noise, m.mode
+    );
+    println!("  start        ({:.4}, {:.4}) m", m.start[0], m.start[1]);
+    println!("  target       ({:.4}, {:.4}) m", m.target[0], m.target[1]);
+    println!(
+        "  final        ({:.6}, {:.6}) m after {:.3} s ({} ticks)",
+        m.final_position[0], m.final_position[1], m.duration_s, m.ticks
+    );
+    println!(
+        "  final error  {:.3e} m   feature error {:.3e}",
+        m.final_error_m, m.feature_error_final
+    );
+    println!(
+        "  converged    {} (tolerance {} m)",
+        if m.converged { "yes" } else { "no" },
+        m.tolerance_m
+    );
+    if let Some(r) = &m.stop_reason {
+        println!("  stopped      {r}");
+    }
+    println!(
+        "  wrote        {}/summary.json, trajectory.csv, error.png   ({:.0} ms)",
+        out.display(),
+        wall.as_secs_f64() * 1e3
+    );
+    Ok(())
+}
+
+fn experiment_cmd(
+    name: ExperimentArg,
+    noise: NoiseArg,
+    scenario: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> Result<(), RunError> {
+    let ExperimentArg::ThesisFivebar = name;
+    let base = match &scenario {
+        Some(p) => Scenario::load(p)?,
+        None => Scenario::parse(
+            DEFAULT_FIVEBAR_SCENARIO,
+            Path::new("scenarios/fivebar.toml (built in)"),
+        )?,
+    };
+    let noise: Noise = noise.into();
+    if noise == Noise::Rendered {
+        return Err(rendered_not_built(
+            scenario.as_deref().unwrap_or(Path::new("--noise")),
+        ));
+    }
+    let out = out.unwrap_or_else(|| PathBuf::from("out/thesis-fivebar"));
+    eprintln!(
+        "thesis-fivebar: E1 (Table 4.3.1) + E2 (Fig. 4.12) in lockstep, noise {}",
+        kinematics::NoiseModel::from(noise).name()
+    );
+    let started = Instant::now();
+    let exp = thesis_fivebar(&base, noise, &out, |i, n, case, law, done| match done {
+        None => eprint!("  [{i:>2}/{n}] {case:<7} {law:<9} ..."),
+        Some(s) => eprintln!(" final error {:.3e} m", s.final_error_m),
+    })?;
+    let wall = started.elapsed();
+    println!("\n{}", exp.table);
+    println!(
+        "wrote {}/results.json, table.md, e1-cd1..5.png, e2.png, e2-features.png, errors.png, singularities.png ({:.2} s)",
+        out.display(),
+        wall.as_secs_f64()
+    );
+    Ok(())
+}

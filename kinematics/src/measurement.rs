@@ -38,27 +38,29 @@ impl NoiseModel {
     }
 }
 
-/// The segment of an image line inside the rectangle of pixel centres
-/// `[0, W−1] × [0, H−1]`, as its two end points, or `None` when the line misses
-/// the image (or only touches a corner).
+/// The segment of an image line inside the image area
+/// `[-0.5, W − 0.5] × [-0.5, H − 0.5]` (its border, in the pixel-centre
+/// convention), as its two end points, or `None` when the line misses the
+/// image (or only touches a corner).
 pub fn clip_to_image(line_px: &Vector3<f64>, k: &Intrinsics) -> Option<[Vector2<f64>; 2]> {
-    let (w, h) = (f64::from(k.width_px) - 1.0, f64::from(k.height_px) - 1.0);
+    let (w, h) = (f64::from(k.width_px) - 0.5, f64::from(k.height_px) - 0.5);
     let (a, b, c) = (line_px.x, line_px.y, line_px.z);
+    let (x0, y0) = (-0.5, -0.5);
     let tol = 1e-9;
     let mut pts: [Vector2<f64>; 4] = [Vector2::zeros(); 4];
     let mut n = 0;
     let mut push = |p: Vector2<f64>| {
-        if p.x >= -tol && p.x <= w + tol && p.y >= -tol && p.y <= h + tol && n < 4 {
+        if p.x >= x0 - tol && p.x <= w + tol && p.y >= y0 - tol && p.y <= h + tol && n < 4 {
             pts[n] = p;
             n += 1;
         }
     };
     if b.abs() > 1e-15 {
-        push(Vector2::new(0.0, -c / b));
+        push(Vector2::new(x0, -(c + a * x0) / b));
         push(Vector2::new(w, -(c + a * w) / b));
     }
     if a.abs() > 1e-15 {
-        push(Vector2::new(-c / a, 0.0));
+        push(Vector2::new(-(c + b * y0) / a, y0));
         push(Vector2::new(-(c + b * h) / a, h));
     }
     // the two points furthest apart (a line through a corner is found twice)
@@ -77,6 +79,11 @@ pub fn clip_to_image(line_px: &Vector3<f64>, k: &Intrinsics) -> Option<[Vector2<
 /// The measured image line (pixels, normalised, same orientation as the exact
 /// one) of an exact edge whose interpretation-plane normal is `n_c`, or `None`
 /// when the edge does not cross the image.
+///
+/// `thesis-rounding`: each cut of the edge with the image border is rounded
+/// to the pixel it falls in (`floor(x + 0.5)`, the centre of that pixel,
+/// clamped into the image), and the edge is refit through the two pixel
+/// centres.
 pub fn measure_edge(
     n_c: &Vector3<f64>,
     k: &Intrinsics,
@@ -89,8 +96,10 @@ pub fn measure_edge(
     match noise {
         NoiseModel::Ideal => Ok(Some(exact)),
         NoiseModel::ThesisRounding => {
-            let pr = Vector3::new(p.x.round(), p.y.round(), 1.0);
-            let qr = Vector3::new(q.x.round(), q.y.round(), 1.0);
+            let (wm, hm) = (f64::from(k.width_px) - 1.0, f64::from(k.height_px) - 1.0);
+            let px = |v: f64, m: f64| (v + 0.5).floor().clamp(0.0, m);
+            let pr = Vector3::new(px(p.x, wm), px(p.y, hm), 1.0);
+            let qr = Vector3::new(px(q.x, wm), px(q.y, hm), 1.0);
             if pr == qr {
                 return Ok(None);
             }
@@ -129,7 +138,7 @@ mod tests {
         let l = Vector3::new(0.0, 1.0, -100.3);
         let [p, q] = clip_to_image(&l, &k).unwrap();
         let xs = [p.x.min(q.x), p.x.max(q.x)];
-        assert_eq!(xs, [0.0, 1279.0]);
+        assert_eq!(xs, [-0.5, 1279.5]);
         assert!((p.y - 100.3).abs() < 1e-12);
         assert!(clip_to_image(&Vector3::new(0.0, 1.0, 5.0), &k).is_none());
         // a diagonal through the corner (0,0) is cut twice there: still two distinct points
@@ -162,10 +171,12 @@ mod tests {
         let exact = measure_edge(&n, &k, NoiseModel::Ideal).unwrap().unwrap();
         let [p, q] = clip_to_image(&exact, &k).unwrap();
         for c in [p, q] {
-            let r = Vector3::new(c.x.round(), c.y.round(), 1.0);
+            let px = |v: f64, m: f64| (v + 0.5).floor().clamp(0.0, m);
+            let r = Vector3::new(px(c.x, 1279.0), px(c.y, 1023.0), 1.0);
+            assert!((r.x - c.x).abs() <= 1.0 && (r.y - c.y).abs() <= 1.0);
             assert!(a.dot(&r).abs() < 1e-9);
-            // error at the cut points is at most half a pixel per coordinate
-            assert!(a.dot(&Vector3::new(c.x, c.y, 1.0)).abs() <= 0.5f64.hypot(0.5) + 1e-12);
+            // the refit line stays within a pixel of the exact cut points
+            assert!(a.dot(&Vector3::new(c.x, c.y, 1.0)).abs() <= 2f64.sqrt() + 1e-12);
         }
         // orientation kept
         assert!(a.x * exact.x + a.y * exact.y > 0.0);

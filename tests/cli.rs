@@ -1,0 +1,281 @@
+//! End-to-end tests of the `supervisor` binary in lockstep mode: what a user
+//! types, what comes out, and how bad input is refused.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn supervisor(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_supervisor"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("supervisor runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("legservo-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn lockstep_run_writes_summary_trajectory_and_figure() {
+    let out = temp_dir("run");
+    let o = supervisor(&[
+        "run",
+        "scenarios/fivebar.toml",
+        "--lockstep",
+        "--noise",
+        "ideal",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let s = json(&out.join("summary.json"));
+    for key in [
+        "robot",
+        "controller",
+        "noise",
+        "mode",
+        "target",
+        "final_position",
+        "final_error_m",
+        "feature_error_final",
+        "duration_s",
+        "ticks",
+        "converged",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(s["mode"], "lockstep");
+    assert_eq!(s["controller"], "line");
+    assert_eq!(s["noise"], "ideal");
+    assert_eq!(s["ticks"], 3000);
+    assert_eq!(s["converged"], true);
+    assert!(s["final_error_m"].as_f64().unwrap() < 1e-6);
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3001);
+    assert!(csv.starts_with("t_s,q1_rad,q2_rad"));
+    let png = std::fs::read(out.join("error.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    assert!(text(&o).contains("final error"));
+}
+
+#[test]
+fn overrides_apply_on_top_of_the_scenario() {
+    let out = temp_dir("override");
+    let o = supervisor(&[
+        "run",
+        "scenarios/fivebar.toml",
+        "--lockstep",
+        "--controller",
+        "direction",
+        "--noise",
+        "ideal",
+        "--target",
+        "-0.05,0.08",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["controller"], "direction");
+    assert_eq!(s["target"][0], -0.05);
+    assert!(s["final_error_m"].as_f64().unwrap() < 1e-4);
+}
+
+#[test]
+fn unreachable_target_is_refused_before_anything_moves() {
+    let out = temp_dir("unreachable");
+    let o = supervisor(&[
+        "run",
+        "scenarios/fivebar.toml",
+        "--lockstep",
+        "--target",
+        "0,0.9",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let t = text(&o);
+    assert!(
+        t.contains("run.target_m")
+            && t.contains("not reachable")
+            && t.contains("scenarios/fivebar.toml"),
+        "{t}"
+    );
+    assert!(!out.join("summary.json").exists());
+    assert!(!t.contains("panicked"));
+}
+
+#[test]
+fn bad_scenario_names_file_key_and_value() {
+    let dir = temp_dir("bad");
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fivebar.toml"),
+    )
+    .unwrap();
+    let cases = [
+        (
+            "unknown.toml",
+            base.replace("seed = 0", "seed = 0\nsede = 1"),
+            "sede",
+        ),
+        (
+            "missing.toml",
+            base.replace("lambda_per_s = 5.0\n", ""),
+            "lambda_per_s",
+        ),
+        (
+            "range.toml",
+            base.replace("duration_s = 3.0", "duration_s = -3.0"),
+            "run.duration_s",
+        ),
+    ];
+    for (file, content, key) in cases {
+        let path = dir.join(file);
+        std::fs::write(&path, content).unwrap();
+        let o = supervisor(&[
+            "run",
+            path.to_str().unwrap(),
+            "--lockstep",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{file}: {t}");
+        assert!(t.contains(file) && t.contains(key), "{file}: {t}");
+        assert!(!t.contains("panicked"), "{t}");
+    }
+    let o = supervisor(&["run", "/nonexistent/scenario.toml", "--lockstep"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("/nonexistent/scenario.toml"));
+}
+
+#[test]
+fn real_time_mode_says_plainly_it_is_not_built_yet() {
+    let o = supervisor(&["run", "scenarios/fivebar.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("real-time mode"), "{}", text(&o));
+    let o = supervisor(&[
+        "run",
+        "scenarios/fivebar.toml",
+        "--lockstep",
+        "--target",
+        "1,x",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn thesis_fivebar_reproduces_table_4_3_1_and_is_byte_identical() {
+    let a = temp_dir("exp-a");
+    let b = temp_dir("exp-b");
+    for dir in [&a, &b] {
+        let o = supervisor(&[
+            "experiment",
+            "thesis-fivebar",
+            "--noise",
+            "thesis-rounding",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(text(&o).contains("| E1-Cd1 |"));
+    }
+    let ra = std::fs::read(a.join("results.json")).unwrap();
+    assert_eq!(
+        ra,
+        std::fs::read(b.join("results.json")).unwrap(),
+        "results.json differs between two runs"
+    );
+    for f in [
+        "table.md",
+        "e1-cd1.png",
+        "e1-cd5.png",
+        "e2.png",
+        "errors.png",
+        "singularities.png",
+    ] {
+        assert!(a.join(f).exists(), "{f} missing");
+    }
+    let r = json(&a.join("results.json"));
+    assert_eq!(r["experiment"], "thesis-fivebar");
+    let runs = r["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 12);
+    let err = |case: &str, law: &str| {
+        runs.iter()
+            .find(|x| x["case"] == case && x["controller"] == law)
+            .unwrap()["final_error_m"]
+            .as_f64()
+            .unwrap()
+    };
+    let mut ratio_ok = 0;
+    for k in 1..=5 {
+        let case = format!("E1-Cd{k}");
+        let (e1, e2) = (err(&case, "direction"), err(&case, "line"));
+        assert!(e2 <= 1.5e-3, "{case}: line-based error {e2}");
+        ratio_ok += usize::from(e1 >= 5.0 * e2);
+    }
+    assert!(
+        ratio_ok >= 4,
+        "leg-direction ≥ 5× line-based on only {ratio_ok} targets"
+    );
+    assert!(err("E2", "line") <= 5e-3);
+    assert!(err("E2", "direction") > 0.05);
+}
+
+#[test]
+fn thesis_fivebar_without_noise_converges_where_the_hidden_robot_allows() {
+    let out = temp_dir("exp-ideal");
+    let o = supervisor(&[
+        "experiment",
+        "thesis-fivebar",
+        "--noise",
+        "ideal",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = json(&out.join("results.json"));
+    let runs = r["runs"].as_array().unwrap();
+    let get = |case: &str, law: &str| {
+        runs.iter()
+            .find(|x| x["case"] == case && x["controller"] == law)
+            .unwrap()
+            .clone()
+    };
+    for k in 1..=5 {
+        let case = format!("E1-Cd{k}");
+        assert!(
+            get(&case, "line")["final_error_m"].as_f64().unwrap() <= 1e-6,
+            "{case} line"
+        );
+        if k <= 4 {
+            assert!(
+                get(&case, "direction")["final_error_m"].as_f64().unwrap() <= 1e-4,
+                "{case} direction"
+            );
+        }
+    }
+    assert!(get("E2", "line")["final_error_m"].as_f64().unwrap() <= 1e-6);
+    let e2d = get("E2", "direction");
+    assert!(e2d["final_error_m"].as_f64().unwrap() > 0.05);
+    // it reached its desired leg directions, in another assembly mode of its
+    // hidden robot: q1 − q2 has the opposite sign of the target's (−11.1°)
+    assert!(e2d["feature_error_final"].as_f64().unwrap() < 1e-3);
+    assert!(e2d["final_q1_minus_q2_deg"].as_f64().unwrap() > 0.0);
+}
