@@ -79,6 +79,8 @@ impl Stages {
         let est_cfg = EstimatorConfig {
             camera: camera_model,
             leg_radius_m: model.geometry.leg_radius_m,
+            leg_length_m: model.geometry.distal_m,
+            detector: estimator::DetectorConfig::default(),
         };
         let estimator = Estimator::new(est_cfg, model_lines_c(&s.start())?);
 

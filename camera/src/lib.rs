@@ -1,16 +1,33 @@
 //! The camera stage: what the fixed camera sees of the robot's legs.
 //!
-//! For the `ideal` and `thesis-rounding` noise models the camera projects the
-//! true leg cylinders exactly and applies the model to the edges
-//! ([`EdgeCamera`]). The camera holds the *true* geometry of the robot and the
-//! *true* camera pose (which may differ from what the estimator and the
-//! controller believe: calibration error).
+//! - [`EdgeCamera`]: for the `ideal` and `thesis-rounding` noise models, the
+//!   exact projection of the true leg cylinders through a noise model on the
+//!   edges (no image).
+//! - [`RenderingCamera`]: for `rendered`, an 8-bit grey image of the whole
+//!   robot (all links and the base joints), rendered with analytic
+//!   ray–cylinder shading: on the GPU through headless wgpu ([`gpu`]), or by
+//!   the CPU reference renderer ([`cpu`]) that is the GPU's test oracle.
 //!
-//! This crate deliberately knows nothing of the estimator's or the
-//! controller's models, nor of processes and transport.
+//! The camera holds the *true* geometry of the robot and the *true* camera
+//! pose (which may differ from what the estimator and the controller
+//! believe). It deliberately knows nothing of the estimator's or the
+//! controller's models, nor of processes and transport. It is the only crate
+//! that knows wgpu.
 
-use kinematics::stage::{EdgeObservation, LegEdges, PlantState};
-use kinematics::{edges_of_cylinder, CameraModel, FiveBar, GeometryError, NoiseModel};
+pub mod cpu;
+mod edge;
+pub mod gpu;
+mod noise;
+mod rendering;
+pub mod scene;
+
+pub use edge::EdgeCamera;
+pub use gpu::{AdapterDescription, GpuRenderer};
+pub use noise::add_gaussian_noise;
+pub use rendering::{Backend, RenderConfig, Renderer, RenderingCamera};
+pub use scene::{Cylinder, FivebarLook, Scene, Shading};
+
+use kinematics::GeometryError;
 
 /// Why a frame could not be produced.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -19,120 +36,29 @@ pub enum CameraError {
     Robot(#[source] GeometryError),
     #[error("leg {leg}: {source}")]
     Leg { leg: usize, source: GeometryError },
-    #[error("noise model `{0}` needs the rendering camera, which this build does not have yet")]
+    #[error("noise model `{0}` needs an image: use the rendering camera")]
     NeedsRenderer(&'static str),
+    #[error(transparent)]
+    Render(#[from] RenderError),
 }
 
-/// A camera that measures the exact edges of the observed legs through a
-/// [`NoiseModel`] (`ideal` or `thesis-rounding`).
-#[derive(Debug, Clone)]
-pub struct EdgeCamera {
-    robot: FiveBar,
-    camera: CameraModel,
-    noise: NoiseModel,
-}
-
-impl EdgeCamera {
-    /// `robot` and `camera` are the true ones (the world), not the models.
-    pub fn new(
-        robot: FiveBar,
-        camera: CameraModel,
-        noise: NoiseModel,
-    ) -> Result<Self, CameraError> {
-        if noise == NoiseModel::Rendered {
-            return Err(CameraError::NeedsRenderer(noise.name()));
-        }
-        Ok(Self {
-            robot,
-            camera,
-            noise,
-        })
-    }
-
-    /// The edges of both distal legs at the given plant state.
-    pub fn observe(&self, state: &PlantState) -> Result<EdgeObservation, CameraError> {
-        let c = self.robot.fk(&state.q).map_err(CameraError::Robot)?;
-        let lines_b = self
-            .robot
-            .distal_lines_b(&state.q, &c)
-            .map_err(CameraError::Robot)?;
-        let mut legs = [None; 2];
-        for (i, line_b) in lines_b.iter().enumerate() {
-            let line_c = line_b.transformed(&self.camera.c_from_b);
-            let [n1, n2] = edges_of_cylinder(&line_c, self.robot.geometry.leg_radius_m)
-                .map_err(|source| CameraError::Leg { leg: i + 1, source })?;
-            let k = &self.camera.intrinsics;
-            let measure = |n| kinematics::measurement::measure_edge(n, k, self.noise);
-            let e1 = measure(&n1).map_err(|source| CameraError::Leg { leg: i + 1, source })?;
-            let e2 = measure(&n2).map_err(|source| CameraError::Leg { leg: i + 1, source })?;
-            legs[i] = match (e1, e2) {
-                (Some(a), Some(b)) => Some(LegEdges {
-                    edges_px: [a, b],
-                    residual_px: 0.0,
-                    points: 0,
-                }),
-                _ => None,
-            };
-        }
-        Ok(EdgeObservation {
-            state_stamp_ns: state.stamp_ns,
-            legs,
-        })
-    }
-
-    pub fn noise(&self) -> NoiseModel {
-        self.noise
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use kinematics::Intrinsics;
-    use nalgebra::{Vector2, Vector3};
-
-    fn default_camera() -> CameraModel {
-        CameraModel::from_axes(
-            Intrinsics::centred(1280, 1024, 1000.0, 1000.0),
-            &Vector3::new(0.0, 0.15, 1.0),
-            &Vector3::x(),
-            &Vector3::new(0.0, 0.0, -1.0),
-        )
-        .unwrap()
-    }
-
-    #[test]
-    fn both_legs_are_seen_at_c0_and_edges_bracket_the_leg() {
-        let robot = FiveBar::thesis();
-        let cam = EdgeCamera::new(robot, default_camera(), NoiseModel::Ideal).unwrap();
-        let c = Vector2::new(0.0, 0.196);
-        let q = robot.ik(&c).unwrap();
-        let obs = cam
-            .observe(&PlantState {
-                stamp_ns: 7,
-                q,
-                qdot: Vector2::zeros(),
-            })
-            .unwrap();
-        assert_eq!(obs.state_stamp_ns, 7);
-        let [b1, _] = robot.elbows(&q);
-        let mid = (b1 + c) / 2.0;
-        let px = default_camera()
-            .project_b(&Vector3::new(mid.x, mid.y, 0.0))
-            .unwrap();
-        let edges = obs.legs[0].unwrap().edges_px;
-        for e in edges {
-            // the leg's axis is on the negative side of each edge, about R·f/Z = 10 px inside
-            let d = e.dot(&Vector3::new(px.x, px.y, 1.0));
-            assert!(d < -9.0 && d > -11.0, "signed distance {d}");
-        }
-    }
-
-    #[test]
-    fn rendered_noise_is_refused_until_the_renderer_exists() {
-        assert!(matches!(
-            EdgeCamera::new(FiveBar::thesis(), default_camera(), NoiseModel::Rendered),
-            Err(CameraError::NeedsRenderer("rendered"))
-        ));
-    }
+/// Why rendering failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RenderError {
+    #[error(
+        "no graphics adapter found (backends tried: {backends}; {message}). The renderer needs Mesa: \
+         GL through EGL (libegl1, libgl1-mesa-dri) or Vulkan (apt-get install mesa-vulkan-drivers libvulkan1); \
+         select one with WGPU_BACKEND=gl or WGPU_BACKEND=vulkan, or use the CPU renderer"
+    )]
+    NoAdapter { backends: String, message: String },
+    #[error("cannot create the graphics device: {0}")]
+    Device(String),
+    #[error("image {width}×{height} exceeds the adapter's limit of {max} px")]
+    ImageTooLarge { width: u32, height: u32, max: u32 },
+    #[error("frame buffer has {actual} bytes, the image needs {expected}")]
+    BufferSize { expected: usize, actual: usize },
+    #[error("supersamples per axis must be in [1, 16], got {0}")]
+    Samples(u32),
+    #[error("reading the frame back failed: {0}")]
+    Readback(String),
 }

@@ -10,18 +10,36 @@
 //! The estimator knows the *calibrated* camera and the legs' radius, nothing
 //! of the robot's other geometry, of the control law or of transport.
 
+pub mod detector;
+
+pub use detector::{DetectorConfig, EdgeDetector, EdgeFit, GreyImage, Polarity};
+
 use kinematics::plucker::closest_point;
-use kinematics::stage::{EdgeObservation, LegEstimate, LegLines, FIVEBAR_LEGS};
-use kinematics::{axis_from_edges, CameraModel, Line};
-use nalgebra::Point3;
+use kinematics::stage::{EdgeObservation, LegEdges, LegEstimate, LegLines, FIVEBAR_LEGS};
+use kinematics::{axis_from_edges, edges_of_cylinder, CameraModel, Line};
+use nalgebra::{Point3, Vector2};
 
 /// Static parameters of the estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EstimatorConfig {
     /// The calibrated camera (intrinsics and pose).
     pub camera: CameraModel,
-    /// Radius of the observed legs (m): the only robot parameter it needs.
+    /// Radius of the observed legs (m).
     pub leg_radius_m: f64,
+    /// Length of each observed leg's axis, back from the legs' common end
+    /// point (the end effector): where along the predicted edges to look.
+    pub leg_length_m: [f64; FIVEBAR_LEGS],
+    /// The image-space edge detector (rendered images only).
+    pub detector: DetectorConfig,
+}
+
+/// The edge points the detector found in the last image, for overlays.
+#[derive(Debug, Clone, Default)]
+pub struct DetectionTrace {
+    /// Per leg and edge: (point, kept by the robust fit).
+    pub points: [[Vec<(Vector2<f64>, bool)>; 2]; FIVEBAR_LEGS],
+    /// Per leg and edge: the fitted pixel line.
+    pub lines: [[Option<nalgebra::Vector3<f64>>; 2]; FIVEBAR_LEGS],
 }
 
 /// Estimates leg lines from edges, keeping each leg's direction consistent.
@@ -29,16 +47,14 @@ pub struct EstimatorConfig {
 pub struct Estimator {
     config: EstimatorConfig,
     prediction_c: [Line; FIVEBAR_LEGS],
+    detector: EdgeDetector,
 }
 
 impl Estimator {
     /// `initial_c`: the legs' lines at the scenario's initial configuration,
     /// in the camera frame (used to orient the first estimates).
     pub fn new(config: EstimatorConfig, initial_c: [Line; FIVEBAR_LEGS]) -> Self {
-        Self {
-            config,
-            prediction_c: initial_c,
-        }
+        Self { config, prediction_c: initial_c, detector: EdgeDetector::new(config.detector) }
     }
 
     /// The current prediction of each leg (its last valid estimate).
@@ -59,6 +75,53 @@ impl Estimator {
         };
         let finite = line.u.iter().chain(line.h.iter()).all(|v| v.is_finite());
         finite.then_some(line)
+    }
+
+    /// Find both legs' edges in an image around their predictions and
+    /// estimate the lines (the `rendered` path). `trace`, when given, receives
+    /// the edge points for an overlay (it allocates; keep it off the loop).
+    pub fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64, mut trace: Option<&mut DetectionTrace>) -> LegLines {
+        let obs = self.detect(image, state_stamp_ns, &mut trace);
+        self.update(&obs)
+    }
+
+    /// The edge observation of an image (no line estimation).
+    pub fn detect(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64, trace: &mut Option<&mut DetectionTrace>) -> EdgeObservation {
+        let cam = self.config.camera;
+        let k = cam.intrinsics;
+        let mut legs = [None; FIVEBAR_LEGS];
+        let end_c = closest_point(&self.prediction_c).ok();
+        for (i, leg) in legs.iter_mut().enumerate() {
+            let pred = self.prediction_c[i];
+            let Some(end_c) = end_c else { continue };
+            // the leg's two ends: the common end point and L back along −u
+            let foot = pred.closest_point_to_origin();
+            let end_on_axis = foot + pred.u * pred.u.dot(&(end_c - foot));
+            let start_on_axis = end_on_axis - pred.u * self.config.leg_length_m[i];
+            let (Ok(p_end), Ok(p_start)) = (k.project(&end_on_axis), k.project(&start_on_axis)) else { continue };
+            let Ok(normals) = edges_of_cylinder(&pred, self.config.leg_radius_m) else { continue };
+            let mut fits = [None; 2];
+            for (j, n) in normals.iter().enumerate() {
+                let Ok(predicted) = k.image_line_from_normal(n) else { continue };
+                let mut fit = self.detector.detect(image, &predicted, &p_start, &p_end, false);
+                if fit.is_none() {
+                    fit = self.detector.detect(image, &predicted, &p_start, &p_end, true);
+                }
+                if let Some(t) = trace.as_deref_mut() {
+                    t.points[i][j] = self.detector.last_points().collect();
+                    t.lines[i][j] = fit.map(|f| f.line_px);
+                }
+                fits[j] = fit;
+            }
+            if let [Some(a), Some(b)] = fits {
+                let points = a.inliers + b.inliers;
+                let residual = ((a.residual_px.powi(2) * f64::from(a.inliers) + b.residual_px.powi(2) * f64::from(b.inliers))
+                    / f64::from(points.max(1)))
+                .sqrt();
+                *leg = Some(LegEdges { edges_px: [a.line_px, b.line_px], residual_px: residual, points });
+            }
+        }
+        EdgeObservation { state_stamp_ns, legs }
     }
 
     /// Estimate both legs from one observation. A leg without edges, or whose
@@ -138,6 +201,8 @@ mod tests {
             EstimatorConfig {
                 camera: cam(),
                 leg_radius_m: 0.01,
+                leg_length_m: [0.35, 0.35],
+                detector: DetectorConfig::default(),
             },
             truth_c,
         );

@@ -37,4 +37,21 @@ pub enum GeometryError {
     NotFinite { what: &'static str },
     #[error("invalid {what}: {value}")]
     Invalid { what: &'static str, value: f64 },
+    #[error("arm {arm} cannot reach its point: {reach_m:.6} m from the sun centre, outside [{min_m:.6}, {max_m:.6}] m")]
+    ArmOutOfReach {
+        arm: usize,
+        reach_m: f64,
+        min_m: f64,
+        max_m: f64,
+    },
+    #[error("slide of leg {leg} is off its rod: {slide_m:.6} m outside [0, {length_m:.6}] m")]
+    SlideOffRod {
+        leg: usize,
+        slide_m: f64,
+        length_m: f64,
+    },
+    #[error("the platform cannot be assembled on arm points (x_i, z_i) = {arm_points_m:?} m: the constraints |B_i − B_j| = d3 have no real solution")]
+    NoAssemblyMode { arm_points_m: [[f64; 2]; 3] },
+    #[error("forward-kinematics Newton did not converge in {iterations} iterations (constraint residual {residual_m2:.3e} m²)")]
+    NewtonDiverged { iterations: usize, residual_m2: f64 },
 }

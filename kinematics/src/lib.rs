@@ -14,6 +14,7 @@ pub mod cylinder;
 pub mod error;
 pub mod fivebar;
 pub mod measurement;
+pub mod mepam;
 pub mod plucker;
 pub mod stage;
 

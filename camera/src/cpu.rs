@@ -1,0 +1,148 @@
+//! The CPU reference renderer: the same analytic model and shading as the GPU
+//! shader, in f64, used as the test oracle for the GPU output (and as a
+//! fallback where no adapter exists).
+//!
+//! Each pixel integrates over its area with `N²` supersamples on the rank-1
+//! lattice of [`sample_lattice`], then is quantised to 8 bits (`round(255 v)`). Pixels outside every cylinder's proxy quad are
+//! background, exactly as on the GPU.
+
+use kinematics::Intrinsics;
+use nalgebra::{Vector2, Vector3};
+
+use crate::scene::{cull_reach, sample_lattice, sample_offset, may_hit, proxy_quad, shade_candidates, Prepared, Scene, MAX_CYLINDERS};
+use crate::RenderError;
+
+/// Quantise an intensity in `[0, 1]` to 8 bits.
+pub fn quantise(v: f64) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// Render `scene` into `out` (`W × H` bytes, row-major, row `j` at `j·W`).
+pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u8]) -> Result<(), RenderError> {
+    let (w, h) = (k.width_px as usize, k.height_px as usize);
+    if out.len() != w * h {
+        return Err(RenderError::BufferSize { expected: w * h, actual: out.len() });
+    }
+    if samples_per_axis == 0 || samples_per_axis > 16 {
+        return Err(RenderError::Samples(samples_per_axis));
+    }
+    out.fill(quantise(scene.shading.background));
+    let k_inv = k.k_inv();
+    let (m, g) = sample_lattice(samples_per_axis);
+    let inv_m = 1.0 / f64::from(m);
+    let mut reach = [0.0; MAX_CYLINDERS];
+    let mut prepared = [None; MAX_CYLINDERS];
+    for ((r, p), c) in reach.iter_mut().zip(prepared.iter_mut()).zip(scene.cylinders()) {
+        *r = cull_reach(c, k);
+        *p = Prepared::new(c);
+    }
+    let count = scene.cylinders().len();
+    // mark the pixels covered by some proxy: row spans per quad
+    for cyl in scene.cylinders() {
+        let Some(quad) = proxy_quad(cyl, k) else { continue };
+        let (y_lo, y_hi) = span(quad.iter().map(|p| p.y), h);
+        for j in y_lo..=y_hi {
+            let Some((x_lo, x_hi)) = row_span(&quad, j as f64, w) else { continue };
+            for i in x_lo..=x_hi {
+                let centre: Vector3<f64> = k_inv * Vector3::new(i as f64, j as f64, 1.0);
+                let mut mask = 0u32;
+                for (ci, c) in prepared.iter().take(count).enumerate() {
+                    if c.is_some_and(|c| may_hit(&centre, &c, reach[ci])) {
+                        mask |= 1 << ci;
+                    }
+                }
+                if mask == 0 {
+                    continue;
+                }
+                let mut acc = 0.0;
+                for s in 0..m {
+                    let (du, dv) = sample_offset(s, m, g);
+                    let d: Vector3<f64> = k_inv * Vector3::new(i as f64 + du, j as f64 + dv, 1.0);
+                    acc += shade_candidates(&d, &prepared, count, &scene.shading, mask);
+                }
+                out[j * w + i] = quantise(acc * inv_m);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Pixel index range `[lo, hi]` covered by the values, clamped to `[0, n)`.
+fn span(values: impl Iterator<Item = f64>, n: usize) -> (usize, usize) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let lo = (lo.floor().max(0.0) as usize).min(n - 1);
+    let hi = (hi.ceil().max(0.0) as usize).min(n - 1);
+    (lo, hi)
+}
+
+/// The pixel columns of row `y` whose pixel squares touch the convex quad.
+fn row_span(quad: &[Vector2<f64>; 4], y: f64, w: usize) -> Option<(usize, usize)> {
+    let (y0, y1) = (y - 0.5, y + 0.5);
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for e in 0..4 {
+        let (p, q) = (quad[e], quad[(e + 1) % 4]);
+        // clip the edge to the row band and take its x extent
+        let (a, b) = if p.y <= q.y { (p, q) } else { (q, p) };
+        if b.y < y0 || a.y > y1 {
+            continue;
+        }
+        let x_at = |yy: f64| if (b.y - a.y).abs() < 1e-12 { a.x } else { a.x + (b.x - a.x) * (yy - a.y) / (b.y - a.y) };
+        for yy in [y0.max(a.y), y1.min(b.y)] {
+            let x = x_at(yy);
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+    }
+    // corners inside the band
+    for p in quad {
+        if p.y >= y0 && p.y <= y1 {
+            lo = lo.min(p.x);
+            hi = hi.max(p.x);
+        }
+    }
+    if !(lo <= hi) {
+        return None;
+    }
+    let lo = (lo - 0.5).floor().max(0.0);
+    let hi = (hi + 0.5).ceil().min(w as f64 - 1.0);
+    (lo <= hi).then_some((lo as usize, hi as usize))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{shade, Cylinder, Shading};
+    use crate::scene::{sample_lattice, sample_offset};
+
+    #[test]
+    fn proxies_cover_every_pixel_a_full_raycast_would_draw() {
+        let k = Intrinsics::centred(160, 120, 150.0, 150.0);
+        let mut scene = Scene::new(Shading::default());
+        scene.push(Cylinder { p0: Vector3::new(-0.3, -0.1, 1.0), p1: Vector3::new(0.25, 0.2, 1.1), radius_m: 0.02, albedo: 0.9 });
+        scene.push(Cylinder { p0: Vector3::new(0.1, -0.3, 0.9), p1: Vector3::new(0.0, 0.3, 1.0), radius_m: 0.015, albedo: 0.7 });
+        let mut img = vec![0u8; 160 * 120];
+        render(&scene, &k, 2, &mut img).unwrap();
+        // brute force: every pixel, all samples, no culling
+        let k_inv = k.k_inv();
+        let (m, g) = sample_lattice(2);
+        for j in 0..120 {
+            for i in 0..160 {
+                let mut acc = 0.0;
+                for s in 0..m {
+                    let (du, dv) = sample_offset(s, m, g);
+                    acc += shade(&(k_inv * Vector3::new(f64::from(i) + du, f64::from(j) + dv, 1.0)), &scene);
+                }
+                assert_eq!(img[(j * 160 + i) as usize], quantise(acc / f64::from(m)), "pixel ({i}, {j})");
+            }
+        }
+    }
+
+    #[test]
+    fn wrong_buffer_size_is_an_error() {
+        let k = Intrinsics::centred(16, 16, 20.0, 20.0);
+        let scene = Scene::new(Shading::default());
+        assert!(matches!(render(&scene, &k, 4, &mut [0u8; 10]), Err(RenderError::BufferSize { expected: 256, actual: 10 })));
+        assert!(matches!(render(&scene, &k, 0, &mut [0u8; 256]), Err(RenderError::Samples(0))));
+    }
+}

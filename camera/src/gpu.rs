@@ -1,0 +1,339 @@
+//! The headless wgpu renderer (GL through EGL, or Vulkan; `WGPU_BACKEND`
+//! selects). Device, pipeline and buffers are created once; each frame writes
+//! two small uniform buffers and the proxy quads, renders into an R8 target,
+//! copies it to a mapped buffer and unpads the rows into the caller's buffer.
+
+use kinematics::Intrinsics;
+use nalgebra::Vector2;
+use wgpu::util::DeviceExt;
+
+use crate::scene::{cull_reach, proxy_quad, Prepared, Scene, MAX_CYLINDERS};
+use crate::RenderError;
+
+const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
+const FAR_M: f32 = 100.0;
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    k_inv: [[f32; 4]; 3],
+    shade: [f32; 4],
+    light: [f32; 4],
+    counts: [u32; 4],
+    lattice: [u32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GpuCylinder {
+    p0_radius: [f32; 4],
+    axis_len: [f32; 4],
+    g_albedo: [f32; 4],
+    consts: [f32; 4],
+}
+
+/// Which adapter the renderer runs on.
+#[derive(Debug, Clone)]
+pub struct AdapterDescription {
+    pub name: String,
+    pub backend: String,
+    pub driver: String,
+}
+
+/// A headless renderer for one image size.
+pub struct GpuRenderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    params: wgpu::Buffer,
+    cylinders: wgpu::Buffer,
+    vertices: wgpu::Buffer,
+    target: wgpu::TextureView,
+    target_texture: wgpu::Texture,
+    depth: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    intrinsics: Intrinsics,
+    padded_row: u32,
+    lattice: (u32, u32),
+    adapter: AdapterDescription,
+    quad_vertices: Vec<[f32; 2]>,
+}
+
+impl GpuRenderer {
+    /// Create the device and everything a frame needs. Backends come from
+    /// `WGPU_BACKEND` (e.g. `gl`, `vulkan`), default all.
+    pub fn new(intrinsics: Intrinsics, samples_per_axis: u32) -> Result<Self, RenderError> {
+        if samples_per_axis == 0 || samples_per_axis > 16 {
+            return Err(RenderError::Samples(samples_per_axis));
+        }
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::all();
+        let desc = desc.with_env();
+        let backends = desc.backends;
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| RenderError::NoAdapter { backends: format!("{backends:?}"), message: e.to_string() })?;
+        let info = adapter.get_info();
+        let description =
+            AdapterDescription { name: info.name.clone(), backend: format!("{:?}", info.backend), driver: info.driver.clone() };
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("legservo camera"),
+            required_features: wgpu::Features::empty(),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| RenderError::Device(e.to_string()))?;
+
+        let (w, h) = (intrinsics.width_px, intrinsics.height_px);
+        let max_dim = device.limits().max_texture_dimension_2d;
+        if w > max_dim || h > max_dim {
+            return Err(RenderError::ImageTooLarge { width: w, height: h, max: max_dim });
+        }
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("cylinders.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let params = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("params"),
+            size: std::mem::size_of::<Params>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let cylinders = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("cylinders"),
+            size: (std::mem::size_of::<GpuCylinder>() * MAX_CYLINDERS) as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("proxy quads"),
+            contents: bytemuck::cast_slice(&[[0f32; 2]; 6 * MAX_CYLINDERS]),
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        });
+        let uniform_entry = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene"),
+            entries: &[uniform_entry(0), uniform_entry(1)],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("scene"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: cylinders.as_entire_binding() },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("cylinders"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("cylinders"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 8,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &[wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x2, offset: 0, shader_location: 0 }],
+                })],
+            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: wgpu::TextureFormat::R8Unorm,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 };
+        let texture = |format, usage, label| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let target_texture = texture(
+            wgpu::TextureFormat::R8Unorm,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            "frame",
+        );
+        let depth_texture = texture(wgpu::TextureFormat::Depth32Float, wgpu::TextureUsages::RENDER_ATTACHMENT, "depth");
+        let padded_row = w.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row) * u64::from(h),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Self {
+            target: target_texture.create_view(&Default::default()),
+            depth: depth_texture.create_view(&Default::default()),
+            target_texture,
+            device,
+            queue,
+            pipeline,
+            bind_group,
+            params,
+            cylinders,
+            vertices,
+            readback,
+            intrinsics,
+            padded_row,
+            lattice: crate::scene::sample_lattice(samples_per_axis),
+            adapter: description,
+            quad_vertices: Vec::with_capacity(6 * MAX_CYLINDERS),
+        })
+    }
+
+    pub fn adapter(&self) -> &AdapterDescription {
+        &self.adapter
+    }
+
+    pub fn intrinsics(&self) -> &Intrinsics {
+        &self.intrinsics
+    }
+
+    /// Render `scene` and read it back into `out` (`W × H` bytes, row-major).
+    pub fn render_into(&mut self, scene: &Scene, out: &mut [u8]) -> Result<(), RenderError> {
+        let k = self.intrinsics;
+        let (w, h) = (k.width_px, k.height_px);
+        let expected = (w as usize) * (h as usize);
+        if out.len() != expected {
+            return Err(RenderError::BufferSize { expected, actual: out.len() });
+        }
+        let k_inv = k.k_inv();
+        let row = |r: usize| [k_inv[(r, 0)] as f32, k_inv[(r, 1)] as f32, k_inv[(r, 2)] as f32, 0.0];
+        let s = &scene.shading;
+        let params = Params {
+            k_inv: [row(0), row(1), row(2)],
+            shade: [s.background as f32, s.ambient as f32, s.diffuse as f32, 1.0 / FAR_M],
+            light: [s.light_dir_c.x as f32, s.light_dir_c.y as f32, s.light_dir_c.z as f32, 0.0],
+            counts: [0, 0, w, h],
+            lattice: [self.lattice.1, 0, 0, 0],
+        };
+        let mut gpu_cyl = [GpuCylinder { p0_radius: [0.0; 4], axis_len: [0.0; 4], g_albedo: [0.0; 4], consts: [0.0; 4] }; MAX_CYLINDERS];
+        self.quad_vertices.clear();
+        let mut count = 0;
+        for c in scene.cylinders() {
+            let Some(p) = Prepared::new(c) else { continue };
+            let v3 = |v: &nalgebra::Vector3<f64>, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
+            gpu_cyl[count] = GpuCylinder {
+                p0_radius: v3(&p.p0, p.radius_m),
+                axis_len: v3(&p.a, p.len),
+                g_albedo: v3(&p.g, p.albedo),
+                consts: [p.pa as f32, p.p0sq as f32, p.qc as f32, cull_reach(c, &k) as f32],
+            };
+            count += 1;
+            if let Some(q) = proxy_quad(c, &k) {
+                let v = |p: Vector2<f64>| [p.x as f32, p.y as f32];
+                self.quad_vertices.extend_from_slice(&[v(q[0]), v(q[1]), v(q[2]), v(q[0]), v(q[2]), v(q[3])]);
+            }
+        }
+        let params = Params { counts: [self.lattice.0, count as u32, w, h], ..params };
+        self.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+        self.queue.write_buffer(&self.cylinders, 0, bytemuck::cast_slice(&gpu_cyl));
+        if !self.quad_vertices.is_empty() {
+            self.queue.write_buffer(&self.vertices, 0, bytemuck::cast_slice(&self.quad_vertices));
+        }
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        {
+            let bg = f64::from(crate::cpu::quantise(s.background)) / 255.0;
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("cylinders"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r: bg, g: 0.0, b: 0.0, a: 1.0 }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if !self.quad_vertices.is_empty() {
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                pass.set_vertex_buffer(0, self.vertices.slice(..));
+                pass.draw(0..self.quad_vertices.len() as u32, 0..1);
+            }
+        }
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.target_texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.padded_row), rows_per_image: Some(h) },
+            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+        let submission = self.queue.submit(Some(encoder.finish()));
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait { submission_index: Some(submission), timeout: None })
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        {
+            let mapped = self.readback.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
+            let (pw, wu) = (self.padded_row as usize, w as usize);
+            for (dst, src) in out.chunks_exact_mut(wu).zip(mapped.chunks_exact(pw)) {
+                dst.copy_from_slice(&src[..wu]);
+            }
+        }
+        self.readback.unmap();
+        Ok(())
+    }
+}

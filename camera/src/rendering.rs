@@ -1,0 +1,126 @@
+//! The rendering camera stage: robot state → scene → 8-bit image.
+
+use kinematics::stage::PlantState;
+use kinematics::{CameraModel, FiveBar};
+
+use crate::noise::{add_gaussian_noise, SplitMix64};
+use crate::scene::{fivebar_scene, FivebarLook, Scene, Shading};
+use crate::{CameraError, GpuRenderer, RenderError};
+
+/// Which renderer draws the frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Backend {
+    /// Headless wgpu (GL or Vulkan, `WGPU_BACKEND` selects).
+    Gpu,
+    /// The CPU reference renderer (slow; the GPU's test oracle).
+    Cpu,
+}
+
+/// How frames are made.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderConfig {
+    pub backend: Backend,
+    /// Supersamples per pixel axis (N×N per pixel; 1 = point sampling).
+    pub samples_per_axis: u32,
+    /// Standard deviation of additive Gaussian pixel noise (grey levels); 0 = none.
+    pub noise_sigma_grey: f64,
+    pub seed: u64,
+    pub look: FivebarLook,
+    pub shading: Shading,
+}
+
+impl Default for RenderConfig {
+    fn default() -> Self {
+        Self {
+            backend: Backend::Gpu,
+            samples_per_axis: 4,
+            noise_sigma_grey: 0.0,
+            seed: 0,
+            look: FivebarLook::default(),
+            shading: Shading::default(),
+        }
+    }
+}
+
+/// A renderer, chosen at start-up.
+pub enum Renderer {
+    Gpu(Box<GpuRenderer>),
+    Cpu { intrinsics: kinematics::Intrinsics, samples_per_axis: u32 },
+}
+
+impl Renderer {
+    pub fn new(intrinsics: kinematics::Intrinsics, backend: Backend, samples_per_axis: u32) -> Result<Self, RenderError> {
+        Ok(match backend {
+            Backend::Gpu => Self::Gpu(Box::new(GpuRenderer::new(intrinsics, samples_per_axis)?)),
+            Backend::Cpu => {
+                if samples_per_axis == 0 || samples_per_axis > 16 {
+                    return Err(RenderError::Samples(samples_per_axis));
+                }
+                Self::Cpu { intrinsics, samples_per_axis }
+            }
+        })
+    }
+
+    pub fn render_into(&mut self, scene: &Scene, out: &mut [u8]) -> Result<(), RenderError> {
+        match self {
+            Self::Gpu(g) => g.render_into(scene, out),
+            Self::Cpu { intrinsics, samples_per_axis } => crate::cpu::render(scene, intrinsics, *samples_per_axis, out),
+        }
+    }
+
+    /// A line naming the renderer (adapter and backend for the GPU).
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Gpu(g) => {
+                let a = g.adapter();
+                format!("wgpu {} on {} ({})", a.backend, a.name, a.driver)
+            }
+            Self::Cpu { samples_per_axis, .. } => format!("CPU reference renderer, {samples_per_axis}×{samples_per_axis} supersamples"),
+        }
+    }
+}
+
+/// The camera stage for `rendered` noise: draws the true robot at the
+/// published state into a caller-provided buffer.
+pub struct RenderingCamera {
+    robot: FiveBar,
+    camera: CameraModel,
+    config: RenderConfig,
+    renderer: Renderer,
+    rng: SplitMix64,
+}
+
+impl RenderingCamera {
+    /// Creates the renderer (device set-up happens here, once).
+    pub fn new(robot: FiveBar, camera: CameraModel, config: RenderConfig) -> Result<Self, CameraError> {
+        let renderer = Renderer::new(camera.intrinsics, config.backend, config.samples_per_axis)?;
+        Ok(Self { robot, camera, config, renderer, rng: SplitMix64::new(config.seed) })
+    }
+
+    /// The scene at a plant state.
+    pub fn scene(&self, state: &PlantState) -> Result<Scene, CameraError> {
+        let c = self.robot.fk(&state.q).map_err(CameraError::Robot)?;
+        Ok(fivebar_scene(&self.robot, &state.q, &c, &self.camera, &self.config.look, self.config.shading))
+    }
+
+    /// Render the frame of `state` into `out` (`W × H` bytes).
+    pub fn capture(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
+        let scene = self.scene(state)?;
+        self.renderer.render_into(&scene, out)?;
+        add_gaussian_noise(out, self.config.noise_sigma_grey, &mut self.rng);
+        Ok(())
+    }
+
+    pub fn camera(&self) -> &CameraModel {
+        &self.camera
+    }
+
+    pub fn renderer(&self) -> &Renderer {
+        &self.renderer
+    }
+
+    /// Bytes of one frame.
+    pub fn frame_len(&self) -> usize {
+        self.camera.intrinsics.width_px as usize * self.camera.intrinsics.height_px as usize
+    }
+}

@@ -1,0 +1,437 @@
+//! The analytic scene both renderers draw: finite capped cylinders in the
+//! camera frame, Lambertian shading under one directional light plus ambient,
+//! a plain background.
+
+use kinematics::{CameraModel, FiveBar, Intrinsics};
+use nalgebra::{Point3, Vector2, Vector3};
+
+/// Most cylinders in one scene (five-bar: 4 links + 2 base joints; MEPaM fits too).
+pub const MAX_CYLINDERS: usize = 16;
+
+/// A capped cylinder from `p0` to `p1` (camera frame, m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cylinder {
+    pub p0: Vector3<f64>,
+    pub p1: Vector3<f64>,
+    pub radius_m: f64,
+    /// Diffuse reflectance in `[0, 1]`.
+    pub albedo: f64,
+}
+
+/// Shading: `I = albedo (ambient + diffuse · max(0, n·L))` on a cylinder,
+/// `background` elsewhere; intensities in `[0, 1]` before 8-bit quantisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shading {
+    pub background: f64,
+    pub ambient: f64,
+    pub diffuse: f64,
+    /// Unit direction towards the light, camera frame.
+    pub light_dir_c: Vector3<f64>,
+}
+
+impl Default for Shading {
+    /// A dark plain background and a light from the side of the image plane
+    /// (perpendicular to the optical axis): near both limbs of a leg whose
+    /// axis is roughly parallel to the image, the shading varies smoothly,
+    /// one limb lit, the other at the ambient level, and both contrast with
+    /// the background by well over 60 grey levels.
+    fn default() -> Self {
+        Self { background: 0.08, ambient: 0.70, diffuse: 0.20, light_dir_c: Vector3::new(0.6, -0.8, 0.0) }
+    }
+}
+
+/// What to draw: up to [`MAX_CYLINDERS`] cylinders, no allocation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scene {
+    cylinders: [Cylinder; MAX_CYLINDERS],
+    count: usize,
+    pub shading: Shading,
+}
+
+impl Scene {
+    pub fn new(shading: Shading) -> Self {
+        let empty = Cylinder { p0: Vector3::zeros(), p1: Vector3::zeros(), radius_m: 0.0, albedo: 0.0 };
+        Self { cylinders: [empty; MAX_CYLINDERS], count: 0, shading }
+    }
+
+    /// Add a cylinder; `false` (and nothing added) when the scene is full.
+    pub fn push(&mut self, c: Cylinder) -> bool {
+        if self.count == MAX_CYLINDERS {
+            return false;
+        }
+        self.cylinders[self.count] = c;
+        self.count += 1;
+        true
+    }
+
+    pub fn cylinders(&self) -> &[Cylinder] {
+        &self.cylinders[..self.count]
+    }
+
+    pub fn clear(&mut self) {
+        self.count = 0;
+    }
+}
+
+/// What of the five-bar is drawn and how.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FivebarLook {
+    /// Radius of the proximal links (the distal legs use the robot's leg radius).
+    pub proximal_radius_m: f64,
+    /// Base joint housings: cylinders along the base z axis at `A_i`.
+    pub base_joint_radius_m: f64,
+    pub base_joint_height_m: f64,
+    pub link_albedo: f64,
+    pub joint_albedo: f64,
+}
+
+impl Default for FivebarLook {
+    fn default() -> Self {
+        Self { proximal_radius_m: 0.01, base_joint_radius_m: 0.025, base_joint_height_m: 0.02, link_albedo: 0.9, joint_albedo: 0.6 }
+    }
+}
+
+/// The five-bar at joint positions `q` (true robot), seen by `camera`: four
+/// links (distal legs first, then proximal links) and the two base joints.
+pub fn fivebar_scene(
+    robot: &FiveBar,
+    q: &Vector2<f64>,
+    c: &Vector2<f64>,
+    camera: &CameraModel,
+    look: &FivebarLook,
+    shading: Shading,
+) -> Scene {
+    let to_c = |p: &Vector3<f64>| camera.c_from_b.transform_point(&Point3::from(*p)).coords;
+    let [a1b1, a2b2, b1c, b2c] = robot.link_segments_b(q, c);
+    let mut scene = Scene::new(shading);
+    let leg_r = robot.geometry.leg_radius_m;
+    for (seg, r) in [(b1c, leg_r), (b2c, leg_r), (a1b1, look.proximal_radius_m), (a2b2, look.proximal_radius_m)] {
+        scene.push(Cylinder { p0: to_c(&seg.0), p1: to_c(&seg.1), radius_m: r, albedo: look.link_albedo });
+    }
+    for a in robot.geometry.base_m {
+        let base = Vector3::new(a.x, a.y, 0.0);
+        let top = Vector3::new(a.x, a.y, look.base_joint_height_m);
+        scene.push(Cylinder { p0: to_c(&base), p1: to_c(&top), radius_m: look.base_joint_radius_m, albedo: look.joint_albedo });
+    }
+    scene
+}
+
+/// The supersample pattern of a pixel: `m = N²` points on a rank-1 lattice
+/// `((k + ½)/m, ((k·g mod m) + ½)/m)`, `g` coprime to `m` chosen to spread
+/// the points (largest smallest toroidal distance). Unlike the regular N×N
+/// grid, it resolves `m` coverage levels for edges of any orientation (a grid
+/// gives only N for a horizontal or vertical edge). Returns `(m, g)`.
+pub fn sample_lattice(samples_per_axis: u32) -> (u32, u32) {
+    let m = samples_per_axis * samples_per_axis;
+    if m <= 2 {
+        return (m, 1);
+    }
+    let gcd = |mut a: u32, mut b: u32| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let mut best = (1, 0.0);
+    for g in 1..m {
+        if gcd(g, m) != 1 {
+            continue;
+        }
+        let mut dmin = f64::INFINITY;
+        for i in 0..m {
+            for j in i + 1..m {
+                let (a, b) = (sample_offset(i, m, g), sample_offset(j, m, g));
+                let dx = (a.0 - b.0).abs().min(1.0 - (a.0 - b.0).abs());
+                let dy = (a.1 - b.1).abs().min(1.0 - (a.1 - b.1).abs());
+                dmin = dmin.min(dx.hypot(dy));
+            }
+        }
+        if dmin > best.1 + 1e-12 {
+            best = (g, dmin);
+        }
+    }
+    (m, best.0)
+}
+
+/// Offset of supersample `k` of the lattice `(m, g)` from the pixel centre,
+/// in pixels, within `(-½, ½)²`.
+#[inline]
+pub fn sample_offset(k: u32, m: u32, g: u32) -> (f64, f64) {
+    let x = (f64::from(k) + 0.5) / f64::from(m);
+    let y = (f64::from((k * g) % m) + 0.5) / f64::from(m);
+    (x - 0.5, y - 0.5)
+}
+
+/// Per-cylinder constants shared by both renderers (the GPU gets them in its
+/// uniform buffer): unit axis `a`, length, `g = a × p0`, `p0·a`, `|p0|²`,
+/// `|p0|² − (p0·a)² − r²`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prepared {
+    pub p0: Vector3<f64>,
+    pub radius_m: f64,
+    pub a: Vector3<f64>,
+    pub len: f64,
+    pub g: Vector3<f64>,
+    pub albedo: f64,
+    pub pa: f64,
+    pub p0sq: f64,
+    pub qc: f64,
+}
+
+impl Prepared {
+    /// `None` for a degenerate (zero-length) cylinder.
+    pub fn new(cyl: &Cylinder) -> Option<Self> {
+        let axis = cyl.p1 - cyl.p0;
+        let len = axis.norm();
+        if !(len > 0.0) || !(cyl.radius_m > 0.0) {
+            return None;
+        }
+        let a = axis / len;
+        let pa = cyl.p0.dot(&a);
+        let p0sq = cyl.p0.norm_squared();
+        Some(Self {
+            p0: cyl.p0,
+            radius_m: cyl.radius_m,
+            a,
+            len,
+            g: a.cross(&cyl.p0),
+            albedo: cyl.albedo,
+            pa,
+            p0sq,
+            qc: p0sq - pa * pa - cyl.radius_m * cyl.radius_m,
+        })
+    }
+}
+
+/// The nearest intersection of the ray `t d` (from the camera centre) with a
+/// capped cylinder: `(t, unit normal)`. The silhouette test uses the distance
+/// between the ray and the axis, `|d · (a × p0)| / |d × a|`, which stays
+/// accurate for thin cylinders far away (the quadratic's discriminant does
+/// not). The same arithmetic as `intersect` in `shaders/cylinders.wgsl`.
+pub fn intersect(d: &Vector3<f64>, cyl: &Cylinder) -> Option<(f64, Vector3<f64>)> {
+    intersect_prepared(d, &Prepared::new(cyl)?)
+}
+
+pub fn intersect_prepared(d: &Vector3<f64>, c: &Prepared) -> Option<(f64, Vector3<f64>)> {
+    let r = c.radius_m;
+    let da = d.dot(&c.a);
+    let dd = d.norm_squared();
+    let dp = d.dot(&c.p0);
+    let n2 = dd - da * da;
+    let mut best: Option<(f64, Vector3<f64>)> = None;
+    if n2 > 1e-20 {
+        let num = d.dot(&c.g);
+        if num * num <= r * r * n2 {
+            let qb = 2.0 * (c.pa * da - dp);
+            let disc = (qb * qb - 4.0 * n2 * c.qc).max(0.0);
+            let t = (-qb - disc.sqrt()) / (2.0 * n2);
+            let s = t * da - c.pa;
+            if t > 0.0 && s >= 0.0 && s <= c.len {
+                best = Some((t, (d * t - c.p0 - c.a * s) / r));
+            }
+        }
+    }
+    if da.abs() > 1e-12 {
+        let t0 = c.pa / da;
+        let q0 = t0 * t0 * dd - 2.0 * t0 * dp + c.p0sq;
+        if t0 > 0.0 && best.is_none_or(|(bt, _)| t0 < bt) && q0 <= r * r {
+            best = Some((t0, -c.a));
+        }
+        let t1 = (c.pa + c.len) / da;
+        let dp1 = dp + c.len * da;
+        let p1sq = c.p0sq + 2.0 * c.len * c.pa + c.len * c.len;
+        let q1 = t1 * t1 * dd - 2.0 * t1 * dp1 + p1sq;
+        if t1 > 0.0 && best.is_none_or(|(bt, _)| t1 < bt) && q1 <= r * r {
+            best = Some((t1, c.a));
+        }
+    }
+    best
+}
+
+/// Shaded intensity of the ray `d` (camera frame): nearest cylinder or background.
+pub fn shade(d: &Vector3<f64>, scene: &Scene) -> f64 {
+    let mut prepared = [None; MAX_CYLINDERS];
+    for (p, c) in prepared.iter_mut().zip(scene.cylinders()) {
+        *p = Prepared::new(c);
+    }
+    shade_candidates(d, &prepared, scene.cylinders().len(), &scene.shading, u32::MAX)
+}
+
+/// Shaded intensity among the prepared cylinders whose bit is set in `mask`.
+pub fn shade_candidates(d: &Vector3<f64>, prepared: &[Option<Prepared>], count: usize, s: &Shading, mask: u32) -> f64 {
+    let mut nearest: Option<(f64, Vector3<f64>, f64)> = None;
+    for (i, c) in prepared.iter().take(count).enumerate() {
+        let Some(c) = c else { continue };
+        if mask & (1 << i) == 0 {
+            continue;
+        }
+        if let Some((t, n)) = intersect_prepared(d, c) {
+            if nearest.is_none_or(|(bt, _, _)| t < bt) {
+                nearest = Some((t, n, c.albedo));
+            }
+        }
+    }
+    match nearest {
+        None => s.background,
+        Some((_, n, albedo)) => albedo * (s.ambient + s.diffuse * n.dot(&s.light_dir_c).max(0.0)),
+    }
+}
+
+/// How far from a cylinder's axis (m per unit length of the unnormalised
+/// ray `K⁻¹ (u, v, 1)`) a pixel's centre ray may pass while one of the
+/// pixel's supersamples still hits the cylinder: the samples lie within
+/// `1/√2` px of the centre, i.e. within `0.71/f` of it in normalised
+/// coordinates, at ray lengths up to the cylinder's far end. Doubled for a
+/// margin against rounding; both renderers cull with it, so it never
+/// changes a pixel.
+pub fn cull_reach(cyl: &Cylinder, k: &Intrinsics) -> f64 {
+    let f_min = k.fx.min(k.fy);
+    let far = cyl.p0.norm().max(cyl.p1.norm()) + cyl.radius_m;
+    2.0 * 0.71 * far / f_min * (1.0 + k.skew.abs() / f_min)
+}
+
+/// Whether a pixel whose centre ray is `d` can see the cylinder at all
+/// (the conservative culling test both renderers use).
+pub fn may_hit(d_centre: &Vector3<f64>, c: &Prepared, reach: f64) -> bool {
+    let da = d_centre.dot(&c.a);
+    let n2 = d_centre.norm_squared() - da * da;
+    let rho = if n2 > 1e-20 { d_centre.dot(&c.g).abs() / n2.max(1e-30).sqrt() } else { 0.0 };
+    rho <= c.radius_m + reach * d_centre.norm()
+}
+
+/// A screen-space proxy quad (pixel coordinates, 4 corners in order) that
+/// contains the cylinder's whole image with a margin, or `None` when the
+/// cylinder is behind the camera or entirely outside the image. A cylinder
+/// crossing the plane `z = near` gets the whole image.
+pub fn proxy_quad(cyl: &Cylinder, k: &Intrinsics) -> Option<[Vector2<f64>; 4]> {
+    let near = cyl.radius_m.max(1e-4);
+    let (w, h) = (f64::from(k.width_px), f64::from(k.height_px));
+    let full = [Vector2::new(-0.5, -0.5), Vector2::new(w - 0.5, -0.5), Vector2::new(w - 0.5, h - 0.5), Vector2::new(-0.5, h - 0.5)];
+    let (z0, z1) = (cyl.p0.z, cyl.p1.z);
+    if z0.max(z1) <= 0.0 {
+        return None;
+    }
+    if z0.min(z1) - cyl.radius_m <= near {
+        return Some(full);
+    }
+    let p0 = k.project(&cyl.p0).ok()?;
+    let p1 = k.project(&cyl.p1).ok()?;
+    // a disc of radius r at depth ≥ z − r projects inside a circle of this radius
+    let f = k.fx.max(k.fy) + k.skew.abs();
+    let half = f * cyl.radius_m / (z0.min(z1) - cyl.radius_m) + 2.0;
+    let along = p1 - p0;
+    let dir = if along.norm() > 1e-9 { along.normalize() } else { Vector2::x() };
+    let perp = Vector2::new(-dir.y, dir.x);
+    let (a, b) = (p0 - dir * half, p1 + dir * half);
+    let quad = [a - perp * half, b - perp * half, b + perp * half, a + perp * half];
+    let (min_x, max_x) = quad.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.x), hi.max(p.x)));
+    let (min_y, max_y) = quad.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.y), hi.max(p.y)));
+    if max_x < -0.5 || max_y < -0.5 || min_x > w - 0.5 || min_y > h - 0.5 {
+        return None;
+    }
+    Some(quad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cyl() -> Cylinder {
+        Cylinder { p0: Vector3::new(-0.2, 0.05, 1.0), p1: Vector3::new(0.2, 0.05, 1.0), radius_m: 0.01, albedo: 1.0 }
+    }
+
+    #[test]
+    fn ray_hits_the_side_at_the_expected_depth_and_normal() {
+        let (t, n) = intersect(&Vector3::new(0.0, 0.05, 1.0), &cyl()).unwrap();
+        // the front of the cylinder is r closer than its axis
+        assert!((t - 0.99).abs() < 1e-12);
+        assert!((n - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
+        assert!(intersect(&Vector3::new(0.0, 0.0612, 1.0), &cyl()).is_none());
+        assert!(intersect(&Vector3::new(0.3, 0.05, 1.0), &cyl()).is_none());
+    }
+
+    #[test]
+    fn silhouette_is_where_the_ray_passes_at_distance_r_from_the_axis() {
+        // ray in the plane x = 0 tangent to the cylinder
+        let c = cyl();
+        let axis_pt = Vector3::new(0.0, 0.05, 1.0);
+        let dist = axis_pt.norm();
+        let tangent_angle = (c.radius_m / dist).asin();
+        let base_angle = axis_pt.y.atan2(axis_pt.z);
+        let inside = base_angle + tangent_angle * (1.0 - 1e-9);
+        let outside = base_angle + tangent_angle * (1.0 + 1e-9);
+        assert!(intersect(&Vector3::new(0.0, inside.sin(), inside.cos()), &c).is_some());
+        assert!(intersect(&Vector3::new(0.0, outside.sin(), outside.cos()), &c).is_none());
+    }
+
+    #[test]
+    fn caps_are_hit_when_seen_end_on() {
+        let c = Cylinder { p0: Vector3::new(0.0, 0.0, 1.0), p1: Vector3::new(0.0, 0.0, 1.2), radius_m: 0.02, albedo: 1.0 };
+        let (t, n) = intersect(&Vector3::new(0.01, 0.0, 1.0), &c).unwrap();
+        assert!((t - 1.0).abs() < 1e-12 && (n - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn both_limbs_contrast_with_the_background() {
+        let mut scene = Scene::new(Shading::default());
+        scene.push(cyl());
+        let s = scene.shading;
+        // just inside each limb
+        let axis_pt = Vector3::new(0.0, 0.05, 1.0);
+        let dist = axis_pt.norm();
+        let ta = (0.01 / dist).asin() * 0.98;
+        let base = axis_pt.y.atan2(axis_pt.z);
+        for sign in [-1.0, 1.0] {
+            let a = base + sign * ta;
+            let v = shade(&Vector3::new(0.0, a.sin(), a.cos()), &scene);
+            assert!(v - s.background > 60.0 / 255.0, "limb {sign}: {v}");
+        }
+        assert_eq!(shade(&Vector3::new(0.0, 0.5, 1.0), &scene), s.background);
+    }
+
+    #[test]
+    fn proxy_contains_the_projected_cylinder() {
+        let k = Intrinsics::centred(1280, 1024, 1000.0, 1000.0);
+        let c = cyl();
+        let quad = proxy_quad(&c, &k).unwrap();
+        // every hit pixel lies inside the quad
+        let inside = |p: Vector2<f64>| {
+            (0..4).all(|i| {
+                let (a, b) = (quad[i], quad[(i + 1) % 4]);
+                let e = b - a;
+                let w = p - a;
+                e.x * w.y - e.y * w.x >= 0.0
+            })
+        };
+        let mut hits = 0;
+        for v in (400..600).step_by(2) {
+            for u in (300..1000).step_by(3) {
+                let p = Vector2::new(f64::from(u), f64::from(v));
+                if intersect(&k.ray(&p), &c).is_some() {
+                    hits += 1;
+                    assert!(inside(p), "hit pixel {p} outside the proxy");
+                }
+            }
+        }
+        assert!(hits > 100);
+        let behind = Cylinder { p0: Vector3::new(0.0, 0.0, -1.0), p1: Vector3::new(0.1, 0.0, -1.0), radius_m: 0.01, albedo: 1.0 };
+        assert!(proxy_quad(&behind, &k).is_none());
+    }
+
+    #[test]
+    fn the_default_fivebar_scene_has_four_links_and_two_joints() {
+        let robot = FiveBar::thesis();
+        let c = Vector2::new(0.0, 0.196);
+        let q = robot.ik(&c).unwrap();
+        let cam = CameraModel::from_axes(
+            Intrinsics::centred(1280, 1024, 1000.0, 1000.0),
+            &Vector3::new(0.0, 0.15, 1.0),
+            &Vector3::x(),
+            &Vector3::new(0.0, 0.0, -1.0),
+        )
+        .unwrap();
+        let s = fivebar_scene(&robot, &q, &c, &cam, &FivebarLook::default(), Shading::default());
+        assert_eq!(s.cylinders().len(), 6);
+        assert!(s.cylinders().iter().all(|c| (c.p0.z - 1.0).abs() < 0.03));
+    }
+}
