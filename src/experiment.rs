@@ -23,36 +23,12 @@ pub struct Case {
 
 /// E1 targets (thesis Table 4.3.1) and E2 (thesis Fig. 4.12).
 pub const FIVEBAR_CASES: [Case; 6] = [
-    Case {
-        name: "E1-Cd1",
-        target: [-0.172, 0.030],
-        thesis_errors_m: Some((0.0184, 0.0013)),
-    },
-    Case {
-        name: "E1-Cd2",
-        target: [-0.050, 0.080],
-        thesis_errors_m: Some((0.0232, 0.0004)),
-    },
-    Case {
-        name: "E1-Cd3",
-        target: [0.036, 0.082],
-        thesis_errors_m: Some((0.0255, 0.0007)),
-    },
-    Case {
-        name: "E1-Cd4",
-        target: [0.092, 0.070],
-        thesis_errors_m: Some((0.0158, 0.0003)),
-    },
-    Case {
-        name: "E1-Cd5",
-        target: [0.193, 0.013],
-        thesis_errors_m: Some((0.0471, 0.0001)),
-    },
-    Case {
-        name: "E2",
-        target: [0.104, 0.036],
-        thesis_errors_m: None,
-    },
+    Case { name: "E1-Cd1", target: [-0.172, 0.030], thesis_errors_m: Some((0.0184, 0.0013)) },
+    Case { name: "E1-Cd2", target: [-0.050, 0.080], thesis_errors_m: Some((0.0232, 0.0004)) },
+    Case { name: "E1-Cd3", target: [0.036, 0.082], thesis_errors_m: Some((0.0255, 0.0007)) },
+    Case { name: "E1-Cd4", target: [0.092, 0.070], thesis_errors_m: Some((0.0158, 0.0003)) },
+    Case { name: "E1-Cd5", target: [0.193, 0.013], thesis_errors_m: Some((0.0471, 0.0001)) },
+    Case { name: "E2", target: [0.104, 0.036], thesis_errors_m: None },
 ];
 
 const LAWS: [LawName; 2] = [LawName::Direction, LawName::Line];
@@ -93,10 +69,7 @@ pub fn thesis_fivebar(
     out: &Path,
     mut progress: impl FnMut(usize, usize, &str, &str, Option<&Summary>),
 ) -> Result<FivebarExperiment, RunError> {
-    std::fs::create_dir_all(out).map_err(|source| OutputError::Io {
-        path: out.to_path_buf(),
-        source,
-    })?;
+    std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
     let total = FIVEBAR_CASES.len() * LAWS.len();
     let mut runs = Vec::with_capacity(total);
     let mut outputs: Vec<(usize, LawName, RunOutput)> = Vec::with_capacity(total);
@@ -109,24 +82,12 @@ pub fn thesis_fivebar(
             s.validate()?;
             progress(runs.len() + 1, total, case.name, law_word(law), None);
             let output = lockstep::run(&s)?;
-            progress(
-                runs.len() + 1,
-                total,
-                case.name,
-                law_word(law),
-                Some(&output.summary),
-            );
-            runs.push(CaseRun {
-                case: case.name.to_string(),
-                summary: output.summary.clone(),
-            });
+            progress(runs.len() + 1, total, case.name, law_word(law), Some(&output.summary));
+            runs.push(CaseRun { case: case.name.to_string(), summary: output.summary.clone() });
             outputs.push((ci, law, output));
         }
     }
-    let results = Results {
-        experiment: "thesis-fivebar".to_string(),
-        runs,
-    };
+    let results = Results { experiment: "thesis-fivebar".to_string(), runs };
     write_json(&out.join("results.json"), &results)?;
 
     // Figures: error against time per case (thesis Figs. 4.7–4.12).
@@ -136,51 +97,29 @@ pub fn thesis_fivebar(
             .iter()
             .filter(|(c, _, _)| *c == ci)
             .map(|(_, law, o)| {
-                (
-                    if *law == LawName::Line {
-                        "line-based"
-                    } else {
-                        "leg-direction"
-                    },
-                    o.trajectory.as_slice(),
-                )
+                (if *law == LawName::Line { "line-based" } else { "leg-direction" }, o.trajectory.as_slice())
             })
             .collect();
-        let title = format!(
-            "{}: C_d = ({}, {})",
-            case.name, case.target[0], case.target[1]
-        );
+        let title = format!("{}: C_d = ({}, {})", case.name, case.target[0], case.target[1]);
         let fig = error_figure(&title, &runs);
         let path = out.join(format!("{}.png", case.name.to_lowercase()));
-        fig.save_png(&path).map_err(|e| OutputError::Plot {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
+        fig.save_png(&path).map_err(|e| OutputError::Plot { path: path.clone(), message: e.to_string() })?;
         if case.name == "E2" {
             let feat = feature_figure("E2: feature error (each law's own)", &runs);
             let path = out.join("e2-features.png");
-            plot::save_grid_png(&[fig.clone(), feat], 1, &path).map_err(|e| OutputError::Plot {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
+            plot::save_grid_png(&[fig.clone(), feat], 1, &path)
+                .map_err(|e| OutputError::Plot { path: path.clone(), message: e.to_string() })?;
         }
         figs.push(fig);
     }
     let grid = out.join("errors.png");
-    plot::save_grid_png(&figs, 2, &grid).map_err(|e| OutputError::Plot {
-        path: grid.clone(),
-        message: e.to_string(),
-    })?;
+    plot::save_grid_png(&figs, 2, &grid)
+        .map_err(|e| OutputError::Plot { path: grid.clone(), message: e.to_string() })?;
 
     // E3: singularity loci with the targets (thesis Fig. 4.6).
     let targets: Vec<(String, (f64, f64))> = FIVEBAR_CASES
         .iter()
-        .map(|c| {
-            (
-                c.name.trim_start_matches("E1-").to_string(),
-                (c.target[0], c.target[1]),
-            )
-        })
+        .map(|c| (c.name.trim_start_matches("E1-").to_string(), (c.target[0], c.target[1])))
         .collect();
     write_singularity_figure(
         &out.join("singularities.png"),
@@ -190,19 +129,13 @@ pub fn thesis_fivebar(
     )?;
 
     let table = fivebar_table(&results, NoiseModel::from(noise));
-    std::fs::write(out.join("table.md"), &table).map_err(|source| OutputError::Io {
-        path: out.join("table.md"),
-        source,
-    })?;
+    std::fs::write(out.join("table.md"), &table)
+        .map_err(|source| OutputError::Io { path: out.join("table.md"), source })?;
     Ok(FivebarExperiment { results, table })
 }
 
 fn find<'a>(results: &'a Results, case: &str, law: &str) -> Option<&'a Summary> {
-    results
-        .runs
-        .iter()
-        .find(|r| r.case == case && r.summary.controller == law)
-        .map(|r| &r.summary)
+    results.runs.iter().find(|r| r.case == case && r.summary.controller == law).map(|r| &r.summary)
 }
 
 /// The thesis Table 4.3.1 with our numbers beside the thesis's.
@@ -210,20 +143,17 @@ pub fn fivebar_table(results: &Results, noise: NoiseModel) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "# thesis-fivebar, noise `{}`, lockstep\n", noise.name());
     let _ = writeln!(t, "Final position error |C(t_f) - C_d| at t_f = 3 s (m). e1: leg-direction (eq. 4.23), e2: line-based (eq. 4.36).\n");
-    let _ = writeln!(t, "| case | C_d (m) | C_f1 leg-direction | C_f2 line-based | e1 | e2 | e1/e2 | thesis e1 | thesis e2 |");
+    let _ = writeln!(
+        t,
+        "| case | C_d (m) | C_f1 leg-direction | C_f2 line-based | e1 | e2 | e1/e2 | thesis e1 | thesis e2 |"
+    );
     let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|");
     for case in &FIVEBAR_CASES {
-        let (Some(d), Some(l)) = (
-            find(results, case.name, "direction"),
-            find(results, case.name, "line"),
-        ) else {
+        let (Some(d), Some(l)) = (find(results, case.name, "direction"), find(results, case.name, "line")) else {
             continue;
         };
-        let (te1, te2) = case
-            .thesis_errors_m
-            .map_or(("-".into(), "-".into()), |(a, b)| {
-                (format!("{a:.4}"), format!("{b:.4}"))
-            });
+        let (te1, te2) =
+            case.thesis_errors_m.map_or(("-".into(), "-".into()), |(a, b)| (format!("{a:.4}"), format!("{b:.4}")));
         let _ = writeln!(
             t,
             "| {} | ({:.3}, {:.3}) | ({:.4}, {:.4}) | ({:.4}, {:.4}) | {:.2e} | {:.2e} | {:.1} | {} | {} |",

@@ -10,10 +10,7 @@ use crate::summary::Sample;
 use crate::OutputError;
 
 fn plot_err(path: &Path) -> impl Fn(plot::PlotError) -> OutputError + '_ {
-    move |e| OutputError::Plot {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
+    move |e| OutputError::Plot { path: path.to_path_buf(), message: e.to_string() }
 }
 
 /// Position error (log scale) against time, one series per run.
@@ -39,14 +36,8 @@ pub fn feature_figure(title: &str, runs: &[(&str, &[Sample])]) -> Figure {
 /// `error.png` of one run: position error and feature error against time.
 pub fn write_run_figure(path: &Path, title: &str, traj: &[Sample]) -> Result<(), OutputError> {
     let figs = [
-        error_figure(
-            &format!("{title}: position error"),
-            &[("position error", traj)],
-        ),
-        feature_figure(
-            &format!("{title}: feature error"),
-            &[("feature error", traj)],
-        ),
+        error_figure(&format!("{title}: position error"), &[("position error", traj)]),
+        feature_figure(&format!("{title}: feature error"), &[("feature error", traj)]),
     ];
     plot::save_grid_png(&figs, 1, path).map_err(plot_err(path))
 }
@@ -61,26 +52,14 @@ pub struct SingularityLoci {
 }
 
 /// Grid scan of `[x0, x1] × [y0, y1]` with `n × n` points.
-pub fn singularity_loci(
-    robot: &FiveBar,
-    x: (f64, f64),
-    y: (f64, f64),
-    n: usize,
-) -> SingularityLoci {
+pub fn singularity_loci(robot: &FiveBar, x: (f64, f64), y: (f64, f64), n: usize) -> SingularityLoci {
     let at = |i: usize, j: usize| {
-        let c = Vector2::new(
-            x.0 + (x.1 - x.0) * i as f64 / (n - 1) as f64,
-            y.0 + (y.1 - y.0) * j as f64 / (n - 1) as f64,
-        );
+        let c =
+            Vector2::new(x.0 + (x.1 - x.0) * i as f64 / (n - 1) as f64, y.0 + (y.1 - y.0) * j as f64 / (n - 1) as f64);
         robot.ik(&c).ok().map(|q| (c, robot.singularities(&q, &c)))
     };
     let grid: Vec<Vec<_>> = (0..n).map(|i| (0..n).map(|j| at(i, j)).collect()).collect();
-    let mut out = SingularityLoci {
-        type1: vec![],
-        type2: vec![],
-        hidden_type2: vec![],
-        workspace: vec![],
-    };
+    let mut out = SingularityLoci { type1: vec![], type2: vec![], hidden_type2: vec![], workspace: vec![] };
     for i in 0..n {
         for j in 0..n {
             let Some((c, s)) = grid[i][j] else { continue };
@@ -88,18 +67,13 @@ pub fn singularity_loci(
             if (i + j) % 6 == 0 {
                 out.workspace.push(p);
             }
-            let neighbours = [
-                (i + 1 < n).then(|| grid[i + 1][j]),
-                (j + 1 < n).then(|| grid[i][j + 1]),
-            ];
+            let neighbours = [(i + 1 < n).then(|| grid[i + 1][j]), (j + 1 < n).then(|| grid[i][j + 1])];
             for nb in neighbours.into_iter().flatten() {
                 match nb {
                     // the edge of the workspace is where a leg stretches or folds (Type 1)
                     None => out.type1.push(p),
                     Some((_, t)) => {
-                        if s.type1[0].signum() != t.type1[0].signum()
-                            || s.type1[1].signum() != t.type1[1].signum()
-                        {
+                        if s.type1[0].signum() != t.type1[0].signum() || s.type1[1].signum() != t.type1[1].signum() {
                             out.type1.push(p);
                         }
                         if s.type2.signum() != t.type2.signum() {
@@ -129,32 +103,20 @@ pub fn write_singularity_figure(
         .with_size(1000, 1000)
         .with_equal_aspect(true)
         .with_series(
-            Series::points(
-                "workspace (working mode + -)",
-                loci.workspace.clone(),
-                [225, 225, 225],
-            )
-            .with_style(plot::Style::Points { radius_px: 1 }),
+            Series::points("workspace (working mode + -)", loci.workspace.clone(), [225, 225, 225])
+                .with_style(plot::Style::Points { radius_px: 1 }),
         )
         .with_series(
-            Series::points(
-                "Type 1 (leg stretched/folded)",
-                loci.type1.clone(),
-                PALETTE[0],
-            )
-            .with_style(plot::Style::Points { radius_px: 1 }),
+            Series::points("Type 1 (leg stretched/folded)", loci.type1.clone(), PALETTE[0])
+                .with_style(plot::Style::Points { radius_px: 1 }),
         )
         .with_series(
             Series::points("Type 2 (B1, B2, C aligned)", loci.type2.clone(), PALETTE[1])
                 .with_style(plot::Style::Points { radius_px: 1 }),
         )
         .with_series(
-            Series::points(
-                "hidden robot Type 2 (q1 = q2 mod pi)",
-                loci.hidden_type2.clone(),
-                PALETTE[3],
-            )
-            .with_style(plot::Style::Points { radius_px: 1 }),
+            Series::points("hidden robot Type 2 (q1 = q2 mod pi)", loci.hidden_type2.clone(), PALETTE[3])
+                .with_style(plot::Style::Points { radius_px: 1 }),
         )
         .with_series(Series::markers("start C0", vec![start], [0, 0, 0]));
     let pts: Vec<(f64, f64)> = targets.iter().map(|(_, p)| *p).collect();
@@ -173,22 +135,9 @@ mod tests {
     #[test]
     fn hidden_singular_curve_passes_near_the_thesis_targets() {
         let loci = singularity_loci(&FiveBar::thesis(), (-0.3, 0.3), (-0.05, 0.25), 301);
-        for (x, y) in [
-            (-0.172, 0.030),
-            (-0.050, 0.080),
-            (0.036, 0.082),
-            (0.092, 0.070),
-            (0.193, 0.013),
-        ] {
-            let d = loci
-                .hidden_type2
-                .iter()
-                .map(|p| (p.0 - x).hypot(p.1 - y))
-                .fold(f64::INFINITY, f64::min);
-            assert!(
-                d < 0.01,
-                "nearest hidden-singular point {d} m from ({x}, {y})"
-            );
+        for (x, y) in [(-0.172, 0.030), (-0.050, 0.080), (0.036, 0.082), (0.092, 0.070), (0.193, 0.013)] {
+            let d = loci.hidden_type2.iter().map(|p| (p.0 - x).hypot(p.1 - y)).fold(f64::INFINITY, f64::min);
+            assert!(d < 0.01, "nearest hidden-singular point {d} m from ({x}, {y})");
         }
         assert!(!loci.type1.is_empty() && !loci.type2.is_empty());
     }

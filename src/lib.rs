@@ -15,10 +15,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}: cannot encode JSON: {message}")]
     Json { path: PathBuf, message: String },
     #[error("{path}: cannot draw the figure: {message}")]
@@ -48,16 +45,10 @@ impl RunError {
 
 /// Write `summary.json`, `trajectory.csv` and `error.png` of one run into `out`.
 pub fn write_run(out: &Path, run: &lockstep::RunOutput) -> Result<(), OutputError> {
-    std::fs::create_dir_all(out).map_err(|source| OutputError::Io {
-        path: out.to_path_buf(),
-        source,
-    })?;
+    std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
     summary::write_json(&out.join("summary.json"), &run.summary)?;
     summary::write_trajectory(&out.join("trajectory.csv"), &run.trajectory)?;
-    let title = format!(
-        "{} {} {}",
-        run.summary.scenario, run.summary.controller, run.summary.noise
-    );
+    let title = format!("{} {} {}", run.summary.scenario, run.summary.controller, run.summary.noise);
     figures::write_run_figure(&out.join("error.png"), &title, &run.trajectory)
 }
 

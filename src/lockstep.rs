@@ -3,14 +3,14 @@
 //! plant step, one frame per control tick, zero latency. The stage types are
 //! the very ones the process binaries wrap.
 
-use camera::EdgeCamera;
+use camera::{Backend, EdgeCamera, RenderConfig, RenderingCamera};
 use controller::{ControlOutput, Controller, ControllerConfig, Desired, Law};
 use estimator::{Estimator, EstimatorConfig};
 use kinematics::stage::{JointCommand, LegLines};
 use kinematics::{Line, NoiseModel};
 use nalgebra::Vector2;
 use plant::{Plant, PlantConfig};
-use scenario::{DesiredSource, LawName, Scenario};
+use scenario::{DesiredSource, LawName, RendererName, Scenario};
 
 use crate::summary::{Sample, Summary};
 
@@ -24,10 +24,7 @@ pub enum SetupError {
 }
 
 fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> SetupError {
-    move |e| SetupError::Stage {
-        what,
-        message: e.to_string(),
-    }
+    move |e| SetupError::Stage { what, message: e.to_string() }
 }
 
 /// The scenario's control law as the controller's type.
@@ -38,10 +35,59 @@ pub fn law_of(s: &Scenario) -> Law {
     }
 }
 
+/// The camera stage of a run: exact edges through a noise model, or a
+/// rendered image that the estimator's detector reads.
+pub enum CameraStage {
+    Edges(EdgeCamera),
+    Rendered { camera: Box<RenderingCamera>, frame: Vec<u8> },
+}
+
+impl CameraStage {
+    /// One frame at `state`, turned into leg lines by `estimator`.
+    pub fn measure(
+        &mut self,
+        state: &kinematics::stage::PlantState,
+        estimator: &mut Estimator,
+    ) -> Result<LegLines, camera::CameraError> {
+        match self {
+            Self::Edges(cam) => Ok(estimator.update(&cam.observe(state)?)),
+            Self::Rendered { camera, frame } => {
+                camera.capture(state, frame)?;
+                let k = camera.camera().intrinsics;
+                let image = estimator::GreyImage::new(frame, k.width_px, k.height_px)
+                    .ok_or(camera::RenderError::BufferSize { expected: camera.frame_len(), actual: frame.len() })?;
+                Ok(estimator.update_from_image(&image, state.stamp_ns, None))
+            }
+        }
+    }
+
+    /// A line naming what makes the measurements.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Edges(cam) => format!("exact edges, {} noise", cam.noise().name()),
+            Self::Rendered { camera, .. } => camera.renderer().describe(),
+        }
+    }
+}
+
+/// The render settings of a scenario.
+pub fn render_config(s: &Scenario) -> RenderConfig {
+    RenderConfig {
+        backend: match s.camera.render.renderer {
+            RendererName::Gpu => Backend::Gpu,
+            RendererName::Cpu => Backend::Cpu,
+        },
+        samples_per_axis: s.camera.render.samples_per_axis,
+        noise_sigma_grey: s.camera.render.noise_sigma_grey,
+        seed: s.run.seed,
+        ..RenderConfig::default()
+    }
+}
+
 /// The four stages of one run, built from a validated scenario.
 pub struct Stages {
     pub plant: Plant,
-    pub camera: EdgeCamera,
+    pub camera: CameraStage,
     pub estimator: Estimator,
     pub controller: Controller,
 }
@@ -51,14 +97,10 @@ impl Stages {
         let noise: NoiseModel = s.noise();
         let true_robot = s.true_robot();
         let model = s.model_robot();
-        let true_camera = s
-            .true_camera()
-            .map_err(|e| stage_err("camera.true_pose")(&e))?;
+        let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
         let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
 
-        let q0 = true_robot
-            .ik(&s.start())
-            .map_err(|e| stage_err("plant start")(&e))?;
+        let q0 = true_robot.ik(&s.start()).map_err(|e| stage_err("plant start")(&e))?;
         let plant_cfg = PlantConfig {
             robot: true_robot,
             max_joint_speed_rad_s: s.plant.max_joint_speed_rad_s,
@@ -66,14 +108,21 @@ impl Stages {
             substeps: s.plant.substeps,
         };
         let plant = Plant::new(plant_cfg, q0).map_err(|e| stage_err("plant")(&e))?;
-        let camera =
-            EdgeCamera::new(true_robot, true_camera, noise).map_err(|e| stage_err("camera")(&e))?;
+        let mut camera = match noise {
+            NoiseModel::Rendered => {
+                let cam = RenderingCamera::new(true_robot, true_camera, render_config(s))
+                    .map_err(|e| stage_err("camera")(&e))?;
+                let frame = vec![0u8; cam.frame_len()];
+                CameraStage::Rendered { camera: Box::new(cam), frame }
+            }
+            _ => CameraStage::Edges(
+                EdgeCamera::new(true_robot, true_camera, noise).map_err(|e| stage_err("camera")(&e))?,
+            ),
+        };
 
         let model_lines_c = |c: &Vector2<f64>| -> Result<[Line; 2], SetupError> {
             let q = model.ik(c).map_err(|e| stage_err("model")(&e))?;
-            let lines = model
-                .distal_lines_b(&q, c)
-                .map_err(|e| stage_err("model")(&e))?;
+            let lines = model.distal_lines_b(&q, c).map_err(|e| stage_err("model")(&e))?;
             Ok(lines.map(|l| l.transformed(&camera_model.c_from_b)))
         };
         let est_cfg = EstimatorConfig {
@@ -86,24 +135,17 @@ impl Stages {
 
         let target = s.target();
         let desired = match s.controller.desired {
-            DesiredSource::Model => Desired::from_model(&model, &camera_model, &target)
-                .map_err(|e| stage_err("desired features")(&e))?,
+            DesiredSource::Model => {
+                Desired::from_model(&model, &camera_model, &target).map_err(|e| stage_err("desired features")(&e))?
+            }
             DesiredSource::Image => {
-                let q_t = true_robot
-                    .ik(&target)
-                    .map_err(|e| SetupError::TeachByShowing(e.to_string()))?;
-                let state = kinematics::stage::PlantState {
-                    stamp_ns: 0,
-                    q: q_t,
-                    qdot: Vector2::zeros(),
-                };
-                let obs = camera
-                    .observe(&state)
-                    .map_err(|e| SetupError::TeachByShowing(e.to_string()))?;
-                let lines = Estimator::new(est_cfg, model_lines_c(&target)?).update(&obs);
-                Desired::from_lines(&lines).ok_or_else(|| {
-                    SetupError::TeachByShowing("a leg is not visible at the target".into())
-                })?
+                let q_t = true_robot.ik(&target).map_err(|e| SetupError::TeachByShowing(e.to_string()))?;
+                let state = kinematics::stage::PlantState { stamp_ns: 0, q: q_t, qdot: Vector2::zeros() };
+                let mut teacher = Estimator::new(est_cfg, model_lines_c(&target)?);
+                let lines =
+                    camera.measure(&state, &mut teacher).map_err(|e| SetupError::TeachByShowing(e.to_string()))?;
+                Desired::from_lines(&lines)
+                    .ok_or_else(|| SetupError::TeachByShowing("a leg is not visible at the target".into()))?
             }
         };
         let ctl_cfg = ControllerConfig {
@@ -113,14 +155,8 @@ impl Stages {
             model,
             camera: camera_model,
         };
-        let controller =
-            Controller::new(ctl_cfg, desired).map_err(|e| stage_err("controller")(&e))?;
-        Ok(Self {
-            plant,
-            camera,
-            estimator,
-            controller,
-        })
+        let controller = Controller::new(ctl_cfg, desired).map_err(|e| stage_err("controller")(&e))?;
+        Ok(Self { plant, camera, estimator, controller })
     }
 }
 
@@ -147,9 +183,8 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SetupError> {
 
     for k in 0..ticks {
         let state = st.plant.state();
-        let (lines, output) = match st.camera.observe(&state) {
-            Ok(obs) => {
-                let lines = st.estimator.update(&obs);
+        let (lines, output) = match st.camera.measure(&state, &mut st.estimator) {
+            Ok(lines) => {
                 let out = st.controller.step(&state, &lines);
                 (Some(lines), out)
             }
@@ -159,11 +194,7 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SetupError> {
             }
         };
         let (command, feature_error, saturated) = match output {
-            Ok(ControlOutput {
-                command,
-                feature_error,
-                saturated,
-            }) => (command, feature_error, saturated),
+            Ok(ControlOutput { command, feature_error, saturated }) => (command, feature_error, saturated),
             Err(_) => {
                 counters.invalid += 1;
                 (JointCommand::zero(state.stamp_ns), f64::NAN, false)
@@ -189,29 +220,19 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SetupError> {
         last_lines = lines;
         executed = k + 1;
         if let Err(e) = st.plant.step(&command, period_s, (k + 1) * period_ns) {
-            stop_reason = Some(format!(
-                "plant at t = {:.3} s: {e}",
-                (k + 1) as f64 * period_s
-            ));
+            stop_reason = Some(format!("plant at t = {:.3} s: {e}", (k + 1) as f64 * period_s));
             break;
         }
     }
     // the final state, after the last command
     let state = st.plant.state();
     let c = st.plant.end_effector();
-    let final_lines = st
-        .camera
-        .observe(&state)
-        .ok()
-        .map(|obs| st.estimator.update(&obs));
+    let final_lines = st.camera.measure(&state, &mut st.estimator).ok();
     let final_feature = final_lines
         .as_ref()
         .and_then(|l| st.controller.step(&state, l).ok())
         .map_or(last_feature_error, |o| o.feature_error);
-    let estimate = final_lines
-        .or(last_lines)
-        .and_then(|l| l.end_effector_b)
-        .map(|p| p.xy());
+    let estimate = final_lines.or(last_lines).and_then(|l| l.end_effector_b).map(|p| p.xy());
     trajectory.push(Sample {
         t_s: executed as f64 * period_s,
         q: state.q,
@@ -223,20 +244,9 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SetupError> {
         saturated: false,
         valid: estimate.is_some(),
     });
-    let summary = Summary::new(
-        s,
-        "lockstep",
-        &st,
-        &trajectory,
-        executed,
-        counters.saturated,
-        counters.invalid,
-        stop_reason,
-    );
-    Ok(RunOutput {
-        summary,
-        trajectory,
-    })
+    let summary =
+        Summary::new(s, "lockstep", &st, &trajectory, executed, counters.saturated, counters.invalid, stop_reason);
+    Ok(RunOutput { summary, trajectory })
 }
 
 #[derive(Default)]

@@ -100,14 +100,9 @@ impl From<NoiseArg> for Noise {
 fn parse_pair(s: &str) -> Result<[f64; 2], String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let [x, y] = parts.as_slice() else {
-        return Err(format!(
-            "expected two numbers \"X,Y\" (metres), got \"{s}\""
-        ));
+        return Err(format!("expected two numbers \"X,Y\" (metres), got \"{s}\""));
     };
-    let num = |v: &str| {
-        v.parse::<f64>()
-            .map_err(|_| format!("\"{v}\" is not a number (in \"{s}\")"))
-    };
+    let num = |v: &str| v.parse::<f64>().map_err(|_| format!("\"{v}\" is not a number (in \"{s}\")"));
     let (x, y) = (num(x)?, num(y)?);
     if !x.is_finite() || !y.is_finite() {
         return Err(format!("\"{s}\" must be finite"));
@@ -118,26 +113,11 @@ fn parse_pair(s: &str) -> Result<[f64; 2], String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => experiment_cmd(
-            ExperimentArg::ThesisFivebar,
-            NoiseArg::ThesisRounding,
-            None,
-            None,
-        ),
-        Some(Command::Run {
-            scenario,
-            lockstep,
-            controller,
-            noise,
-            target,
-            out,
-        }) => run_cmd(&scenario, lockstep, controller, noise, target, out),
-        Some(Command::Experiment {
-            name,
-            noise,
-            scenario,
-            out,
-        }) => experiment_cmd(name, noise, scenario, out),
+        None => experiment_cmd(ExperimentArg::ThesisFivebar, NoiseArg::ThesisRounding, None, None),
+        Some(Command::Run { scenario, lockstep, controller, noise, target, out }) => {
+            run_cmd(&scenario, lockstep, controller, noise, target, out)
+        }
+        Some(Command::Experiment { name, noise, scenario, out }) => experiment_cmd(name, noise, scenario, out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -146,16 +126,6 @@ fn main() -> ExitCode {
             ExitCode::from(e.exit_code())
         }
     }
-}
-
-fn rendered_not_built(origin: &Path) -> RunError {
-    RunError::Scenario(ScenarioError::Invalid {
-        path: origin.to_path_buf(),
-        key: "measurement.noise".into(),
-        value: "\"rendered\"".into(),
-        reason: "the rendering camera is not built yet; use \"thesis-rounding\" or \"ideal\""
-            .into(),
-    })
 }
 
 fn run_cmd(
@@ -180,15 +150,14 @@ fn run_cmd(
         s.run.target_m = t;
     }
     s.validate()?;
-    if s.measurement.noise == Noise::Rendered {
-        return Err(rendered_not_built(path));
-    }
     if !lockstep_mode {
         return Err(RunError::Scenario(ScenarioError::Invalid {
             path: path.to_path_buf(),
             key: "--lockstep".into(),
             value: "absent".into(),
-            reason: "real-time mode (the iceoryx2 process set) is not built yet; add --lockstep to run on simulated time".into(),
+            reason:
+                "real-time mode (the iceoryx2 process set) is not built yet; add --lockstep to run on simulated time"
+                    .into(),
         }));
     }
     let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
@@ -197,25 +166,15 @@ fn run_cmd(
     let wall = started.elapsed();
     write_run(&out, &run)?;
     let m = &run.summary;
-    println!(
-        "{} · {} law · {} noise · {}",
-        m.scenario, m.controller, m.noise, m.mode
-    );
+    println!("{} · {} law · {} noise · {}", m.scenario, m.controller, m.noise, m.mode);
     println!("  start        ({:.4}, {:.4}) m", m.start[0], m.start[1]);
     println!("  target       ({:.4}, {:.4}) m", m.target[0], m.target[1]);
     println!(
         "  final        ({:.6}, {:.6}) m after {:.3} s ({} ticks)",
         m.final_position[0], m.final_position[1], m.duration_s, m.ticks
     );
-    println!(
-        "  final error  {:.3e} m   feature error {:.3e}",
-        m.final_error_m, m.feature_error_final
-    );
-    println!(
-        "  converged    {} (tolerance {} m)",
-        if m.converged { "yes" } else { "no" },
-        m.tolerance_m
-    );
+    println!("  final error  {:.3e} m   feature error {:.3e}", m.final_error_m, m.feature_error_final);
+    println!("  converged    {} (tolerance {} m)", if m.converged { "yes" } else { "no" }, m.tolerance_m);
     if let Some(r) = &m.stop_reason {
         println!("  stopped      {r}");
     }
@@ -236,17 +195,9 @@ fn experiment_cmd(
     let ExperimentArg::ThesisFivebar = name;
     let base = match &scenario {
         Some(p) => Scenario::load(p)?,
-        None => Scenario::parse(
-            DEFAULT_FIVEBAR_SCENARIO,
-            Path::new("scenarios/fivebar.toml (built in)"),
-        )?,
+        None => Scenario::parse(DEFAULT_FIVEBAR_SCENARIO, Path::new("scenarios/fivebar.toml (built in)"))?,
     };
     let noise: Noise = noise.into();
-    if noise == Noise::Rendered {
-        return Err(rendered_not_built(
-            scenario.as_deref().unwrap_or(Path::new("--noise")),
-        ));
-    }
     let out = out.unwrap_or_else(|| PathBuf::from("out/thesis-fivebar"));
     eprintln!(
         "thesis-fivebar: E1 (Table 4.3.1) + E2 (Fig. 4.12) in lockstep, noise {}",

@@ -105,10 +105,7 @@ impl Summary {
 
 /// Write `trajectory.csv`: one row per tick.
 pub fn write_trajectory(path: &Path, trajectory: &[Sample]) -> Result<(), OutputError> {
-    let io = |source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
+    let io = |source| OutputError::Io { path: path.to_path_buf(), source };
     let file = std::fs::File::create(path).map_err(io)?;
     let mut w = std::io::BufWriter::new(file);
     writeln!(w, "t_s,q1_rad,q2_rad,qdot1_cmd_rad_s,qdot2_cmd_rad_s,x_m,y_m,x_est_m,y_est_m,error_m,feature_error,saturated,valid").map_err(io)?;
@@ -138,13 +135,8 @@ pub fn write_trajectory(path: &Path, trajectory: &[Sample]) -> Result<(), Output
 
 /// Write any serialisable value as pretty JSON with a final newline.
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), OutputError> {
-    let mut text = serde_json::to_string_pretty(value).map_err(|e| OutputError::Json {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let mut text = serde_json::to_string_pretty(value)
+        .map_err(|e| OutputError::Json { path: path.to_path_buf(), message: e.to_string() })?;
     text.push('\n');
-    std::fs::write(path, text).map_err(|source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    std::fs::write(path, text).map_err(|source| OutputError::Io { path: path.to_path_buf(), source })
 }

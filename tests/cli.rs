@@ -20,11 +20,7 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
 fn json(path: &Path) -> serde_json::Value {
@@ -111,12 +107,7 @@ fn unreachable_target_is_refused_before_anything_moves() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let t = text(&o);
-    assert!(
-        t.contains("run.target_m")
-            && t.contains("not reachable")
-            && t.contains("scenarios/fivebar.toml"),
-        "{t}"
-    );
+    assert!(t.contains("run.target_m") && t.contains("not reachable") && t.contains("scenarios/fivebar.toml"), "{t}");
     assert!(!out.join("summary.json").exists());
     assert!(!t.contains("panicked"));
 }
@@ -124,37 +115,16 @@ fn unreachable_target_is_refused_before_anything_moves() {
 #[test]
 fn bad_scenario_names_file_key_and_value() {
     let dir = temp_dir("bad");
-    let base = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fivebar.toml"),
-    )
-    .unwrap();
+    let base = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fivebar.toml")).unwrap();
     let cases = [
-        (
-            "unknown.toml",
-            base.replace("seed = 0", "seed = 0\nsede = 1"),
-            "sede",
-        ),
-        (
-            "missing.toml",
-            base.replace("lambda_per_s = 5.0\n", ""),
-            "lambda_per_s",
-        ),
-        (
-            "range.toml",
-            base.replace("duration_s = 3.0", "duration_s = -3.0"),
-            "run.duration_s",
-        ),
+        ("unknown.toml", base.replace("seed = 0", "seed = 0\nsede = 1"), "sede"),
+        ("missing.toml", base.replace("lambda_per_s = 5.0\n", ""), "lambda_per_s"),
+        ("range.toml", base.replace("duration_s = 3.0", "duration_s = -3.0"), "run.duration_s"),
     ];
     for (file, content, key) in cases {
         let path = dir.join(file);
         std::fs::write(&path, content).unwrap();
-        let o = supervisor(&[
-            "run",
-            path.to_str().unwrap(),
-            "--lockstep",
-            "--out",
-            dir.to_str().unwrap(),
-        ]);
+        let o = supervisor(&["run", path.to_str().unwrap(), "--lockstep", "--out", dir.to_str().unwrap()]);
         let t = text(&o);
         assert_eq!(o.status.code(), Some(2), "{file}: {t}");
         assert!(t.contains(file) && t.contains(key), "{file}: {t}");
@@ -170,13 +140,7 @@ fn real_time_mode_says_plainly_it_is_not_built_yet() {
     let o = supervisor(&["run", "scenarios/fivebar.toml"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("real-time mode"), "{}", text(&o));
-    let o = supervisor(&[
-        "run",
-        "scenarios/fivebar.toml",
-        "--lockstep",
-        "--target",
-        "1,x",
-    ]);
+    let o = supervisor(&["run", "scenarios/fivebar.toml", "--lockstep", "--target", "1,x"]);
     assert_eq!(o.status.code(), Some(2));
 }
 
@@ -185,31 +149,14 @@ fn thesis_fivebar_reproduces_table_4_3_1_and_is_byte_identical() {
     let a = temp_dir("exp-a");
     let b = temp_dir("exp-b");
     for dir in [&a, &b] {
-        let o = supervisor(&[
-            "experiment",
-            "thesis-fivebar",
-            "--noise",
-            "thesis-rounding",
-            "--out",
-            dir.to_str().unwrap(),
-        ]);
+        let o =
+            supervisor(&["experiment", "thesis-fivebar", "--noise", "thesis-rounding", "--out", dir.to_str().unwrap()]);
         assert!(o.status.success(), "{}", text(&o));
         assert!(text(&o).contains("| E1-Cd1 |"));
     }
     let ra = std::fs::read(a.join("results.json")).unwrap();
-    assert_eq!(
-        ra,
-        std::fs::read(b.join("results.json")).unwrap(),
-        "results.json differs between two runs"
-    );
-    for f in [
-        "table.md",
-        "e1-cd1.png",
-        "e1-cd5.png",
-        "e2.png",
-        "errors.png",
-        "singularities.png",
-    ] {
+    assert_eq!(ra, std::fs::read(b.join("results.json")).unwrap(), "results.json differs between two runs");
+    for f in ["table.md", "e1-cd1.png", "e1-cd5.png", "e2.png", "errors.png", "singularities.png"] {
         assert!(a.join(f).exists(), "{f} missing");
     }
     let r = json(&a.join("results.json"));
@@ -217,11 +164,7 @@ fn thesis_fivebar_reproduces_table_4_3_1_and_is_byte_identical() {
     let runs = r["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 12);
     let err = |case: &str, law: &str| {
-        runs.iter()
-            .find(|x| x["case"] == case && x["controller"] == law)
-            .unwrap()["final_error_m"]
-            .as_f64()
-            .unwrap()
+        runs.iter().find(|x| x["case"] == case && x["controller"] == law).unwrap()["final_error_m"].as_f64().unwrap()
     };
     let mut ratio_ok = 0;
     for k in 1..=5 {
@@ -230,10 +173,7 @@ fn thesis_fivebar_reproduces_table_4_3_1_and_is_byte_identical() {
         assert!(e2 <= 1.5e-3, "{case}: line-based error {e2}");
         ratio_ok += usize::from(e1 >= 5.0 * e2);
     }
-    assert!(
-        ratio_ok >= 4,
-        "leg-direction ≥ 5× line-based on only {ratio_ok} targets"
-    );
+    assert!(ratio_ok >= 4, "leg-direction ≥ 5× line-based on only {ratio_ok} targets");
     assert!(err("E2", "line") <= 5e-3);
     assert!(err("E2", "direction") > 0.05);
 }
@@ -241,34 +181,17 @@ fn thesis_fivebar_reproduces_table_4_3_1_and_is_byte_identical() {
 #[test]
 fn thesis_fivebar_without_noise_converges_where_the_hidden_robot_allows() {
     let out = temp_dir("exp-ideal");
-    let o = supervisor(&[
-        "experiment",
-        "thesis-fivebar",
-        "--noise",
-        "ideal",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = supervisor(&["experiment", "thesis-fivebar", "--noise", "ideal", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     let r = json(&out.join("results.json"));
     let runs = r["runs"].as_array().unwrap();
-    let get = |case: &str, law: &str| {
-        runs.iter()
-            .find(|x| x["case"] == case && x["controller"] == law)
-            .unwrap()
-            .clone()
-    };
+    let get =
+        |case: &str, law: &str| runs.iter().find(|x| x["case"] == case && x["controller"] == law).unwrap().clone();
     for k in 1..=5 {
         let case = format!("E1-Cd{k}");
-        assert!(
-            get(&case, "line")["final_error_m"].as_f64().unwrap() <= 1e-6,
-            "{case} line"
-        );
+        assert!(get(&case, "line")["final_error_m"].as_f64().unwrap() <= 1e-6, "{case} line");
         if k <= 4 {
-            assert!(
-                get(&case, "direction")["final_error_m"].as_f64().unwrap() <= 1e-4,
-                "{case} direction"
-            );
+            assert!(get(&case, "direction")["final_error_m"].as_f64().unwrap() <= 1e-4, "{case} direction");
         }
     }
     assert!(get("E2", "line")["final_error_m"].as_f64().unwrap() <= 1e-6);

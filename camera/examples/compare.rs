@@ -7,7 +7,13 @@ use std::time::Instant;
 
 fn main() {
     let (w, h) = (1280, 1024);
-    let cam = CameraModel::from_axes(Intrinsics::centred(w, h, 1000.0, 1000.0), &Vector3::new(0.0, 0.15, 1.0), &Vector3::x(), &Vector3::new(0.0, 0.0, -1.0)).unwrap();
+    let cam = CameraModel::from_axes(
+        Intrinsics::centred(w, h, 1000.0, 1000.0),
+        &Vector3::new(0.0, 0.15, 1.0),
+        &Vector3::x(),
+        &Vector3::new(0.0, 0.0, -1.0),
+    )
+    .unwrap();
     let robot = FiveBar::thesis();
     let c = Vector2::new(0.0, 0.196);
     let q = robot.ik(&c).unwrap();
@@ -22,7 +28,10 @@ fn main() {
     let scene = if empty { camera::Scene::new(Shading::default()) } else { scene };
     let mut gpu = match GpuRenderer::new(cam.intrinsics, n) {
         Ok(g) => g,
-        Err(e) => { eprintln!("error: {e}"); std::process::exit(1); }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
     };
     println!("setup {:?} on {:?}", t.elapsed(), gpu.adapter());
     let mut a = vec![0u8; (w * h) as usize];
@@ -43,7 +52,9 @@ fn main() {
     let n1 = diff.iter().filter(|d| d.abs() >= 1).count();
     println!("max |diff| {maxd}, pixels differing {n1}");
     for (i, d) in diff.iter().enumerate() {
-        if d.abs() > 2 { println!("  ({}, {}) gpu {} cpu {}", i % w as usize, i / w as usize, a[i], b[i]); }
+        if d.abs() > 2 {
+            println!("  ({}, {}) gpu {} cpu {}", i % w as usize, i / w as usize, a[i], b[i]);
+        }
     }
     std::fs::write("/tmp/gpu.pgm", [format!("P5 {w} {h} 255\n").as_bytes(), &a].concat()).unwrap();
 }

@@ -9,7 +9,9 @@
 use kinematics::Intrinsics;
 use nalgebra::{Vector2, Vector3};
 
-use crate::scene::{cull_reach, sample_lattice, sample_offset, may_hit, proxy_quad, shade_candidates, Prepared, Scene, MAX_CYLINDERS};
+use crate::scene::{
+    cull_reach, may_hit, proxy_quad, sample_lattice, sample_offset, shade_candidates, Prepared, Scene, MAX_CYLINDERS,
+};
 use crate::RenderError;
 
 /// Quantise an intensity in `[0, 1]` to 8 bits.
@@ -112,15 +114,25 @@ fn row_span(quad: &[Vector2<f64>; 4], y: f64, w: usize) -> Option<(usize, usize)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{shade, Cylinder, Shading};
     use crate::scene::{sample_lattice, sample_offset};
+    use crate::scene::{shade, Cylinder, Shading};
 
     #[test]
     fn proxies_cover_every_pixel_a_full_raycast_would_draw() {
         let k = Intrinsics::centred(160, 120, 150.0, 150.0);
         let mut scene = Scene::new(Shading::default());
-        scene.push(Cylinder { p0: Vector3::new(-0.3, -0.1, 1.0), p1: Vector3::new(0.25, 0.2, 1.1), radius_m: 0.02, albedo: 0.9 });
-        scene.push(Cylinder { p0: Vector3::new(0.1, -0.3, 0.9), p1: Vector3::new(0.0, 0.3, 1.0), radius_m: 0.015, albedo: 0.7 });
+        scene.push(Cylinder {
+            p0: Vector3::new(-0.3, -0.1, 1.0),
+            p1: Vector3::new(0.25, 0.2, 1.1),
+            radius_m: 0.02,
+            albedo: 0.9,
+        });
+        scene.push(Cylinder {
+            p0: Vector3::new(0.1, -0.3, 0.9),
+            p1: Vector3::new(0.0, 0.3, 1.0),
+            radius_m: 0.015,
+            albedo: 0.7,
+        });
         let mut img = vec![0u8; 160 * 120];
         render(&scene, &k, 2, &mut img).unwrap();
         // brute force: every pixel, all samples, no culling
@@ -142,7 +154,10 @@ mod tests {
     fn wrong_buffer_size_is_an_error() {
         let k = Intrinsics::centred(16, 16, 20.0, 20.0);
         let scene = Scene::new(Shading::default());
-        assert!(matches!(render(&scene, &k, 4, &mut [0u8; 10]), Err(RenderError::BufferSize { expected: 256, actual: 10 })));
+        assert!(matches!(
+            render(&scene, &k, 4, &mut [0u8; 10]),
+            Err(RenderError::BufferSize { expected: 256, actual: 10 })
+        ));
         assert!(matches!(render(&scene, &k, 0, &mut [0u8; 256]), Err(RenderError::Samples(0))));
     }
 }

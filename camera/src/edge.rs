@@ -16,28 +16,17 @@ pub struct EdgeCamera {
 
 impl EdgeCamera {
     /// `robot` and `camera` are the true ones (the world), not the models.
-    pub fn new(
-        robot: FiveBar,
-        camera: CameraModel,
-        noise: NoiseModel,
-    ) -> Result<Self, CameraError> {
+    pub fn new(robot: FiveBar, camera: CameraModel, noise: NoiseModel) -> Result<Self, CameraError> {
         if noise == NoiseModel::Rendered {
             return Err(CameraError::NeedsRenderer(noise.name()));
         }
-        Ok(Self {
-            robot,
-            camera,
-            noise,
-        })
+        Ok(Self { robot, camera, noise })
     }
 
     /// The edges of both distal legs at the given plant state.
     pub fn observe(&self, state: &PlantState) -> Result<EdgeObservation, CameraError> {
         let c = self.robot.fk(&state.q).map_err(CameraError::Robot)?;
-        let lines_b = self
-            .robot
-            .distal_lines_b(&state.q, &c)
-            .map_err(CameraError::Robot)?;
+        let lines_b = self.robot.distal_lines_b(&state.q, &c).map_err(CameraError::Robot)?;
         let mut legs = [None; 2];
         for (i, line_b) in lines_b.iter().enumerate() {
             let line_c = line_b.transformed(&self.camera.c_from_b);
@@ -48,18 +37,11 @@ impl EdgeCamera {
             let e1 = measure(&n1).map_err(|source| CameraError::Leg { leg: i + 1, source })?;
             let e2 = measure(&n2).map_err(|source| CameraError::Leg { leg: i + 1, source })?;
             legs[i] = match (e1, e2) {
-                (Some(a), Some(b)) => Some(LegEdges {
-                    edges_px: [a, b],
-                    residual_px: 0.0,
-                    points: 0,
-                }),
+                (Some(a), Some(b)) => Some(LegEdges { edges_px: [a, b], residual_px: 0.0, points: 0 }),
                 _ => None,
             };
         }
-        Ok(EdgeObservation {
-            state_stamp_ns: state.stamp_ns,
-            legs,
-        })
+        Ok(EdgeObservation { state_stamp_ns: state.stamp_ns, legs })
     }
 
     pub fn noise(&self) -> NoiseModel {
@@ -89,19 +71,11 @@ mod tests {
         let cam = EdgeCamera::new(robot, default_camera(), NoiseModel::Ideal).unwrap();
         let c = Vector2::new(0.0, 0.196);
         let q = robot.ik(&c).unwrap();
-        let obs = cam
-            .observe(&PlantState {
-                stamp_ns: 7,
-                q,
-                qdot: Vector2::zeros(),
-            })
-            .unwrap();
+        let obs = cam.observe(&PlantState { stamp_ns: 7, q, qdot: Vector2::zeros() }).unwrap();
         assert_eq!(obs.state_stamp_ns, 7);
         let [b1, _] = robot.elbows(&q);
         let mid = (b1 + c) / 2.0;
-        let px = default_camera()
-            .project_b(&Vector3::new(mid.x, mid.y, 0.0))
-            .unwrap();
+        let px = default_camera().project_b(&Vector3::new(mid.x, mid.y, 0.0)).unwrap();
         let edges = obs.legs[0].unwrap().edges_px;
         for e in edges {
             // the leg's axis is on the negative side of each edge, about R·f/Z = 10 px inside

@@ -80,8 +80,11 @@ impl GpuRenderer {
         }))
         .map_err(|e| RenderError::NoAdapter { backends: format!("{backends:?}"), message: e.to_string() })?;
         let info = adapter.get_info();
-        let description =
-            AdapterDescription { name: info.name.clone(), backend: format!("{:?}", info.backend), driver: info.driver.clone() };
+        let description = AdapterDescription {
+            name: info.name.clone(),
+            backend: format!("{:?}", info.backend),
+            driver: info.driver.clone(),
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("legservo camera"),
             required_features: wgpu::Features::empty(),
@@ -121,7 +124,11 @@ impl GpuRenderer {
         let uniform_entry = |binding| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
             count: None,
         };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -151,7 +158,11 @@ impl GpuRenderer {
                 buffers: &[Some(wgpu::VertexBufferLayout {
                     array_stride: 8,
                     step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &[wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x2, offset: 0, shader_location: 0 }],
+                    attributes: &[wgpu::VertexAttribute {
+                        format: wgpu::VertexFormat::Float32x2,
+                        offset: 0,
+                        shader_location: 0,
+                    }],
                 })],
             },
             primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
@@ -248,7 +259,9 @@ impl GpuRenderer {
             counts: [0, 0, w, h],
             lattice: [self.lattice.1, 0, 0, 0],
         };
-        let mut gpu_cyl = [GpuCylinder { p0_radius: [0.0; 4], axis_len: [0.0; 4], g_albedo: [0.0; 4], consts: [0.0; 4] }; MAX_CYLINDERS];
+        let mut gpu_cyl =
+            [GpuCylinder { p0_radius: [0.0; 4], axis_len: [0.0; 4], g_albedo: [0.0; 4], consts: [0.0; 4] };
+                MAX_CYLINDERS];
         self.quad_vertices.clear();
         let mut count = 0;
         for c in scene.cylinders() {
@@ -311,7 +324,11 @@ impl GpuRenderer {
             },
             wgpu::TexelCopyBufferInfo {
                 buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.padded_row), rows_per_image: Some(h) },
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(h),
+                },
             },
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );

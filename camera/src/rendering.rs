@@ -49,7 +49,11 @@ pub enum Renderer {
 }
 
 impl Renderer {
-    pub fn new(intrinsics: kinematics::Intrinsics, backend: Backend, samples_per_axis: u32) -> Result<Self, RenderError> {
+    pub fn new(
+        intrinsics: kinematics::Intrinsics,
+        backend: Backend,
+        samples_per_axis: u32,
+    ) -> Result<Self, RenderError> {
         Ok(match backend {
             Backend::Gpu => Self::Gpu(Box::new(GpuRenderer::new(intrinsics, samples_per_axis)?)),
             Backend::Cpu => {
@@ -75,7 +79,9 @@ impl Renderer {
                 let a = g.adapter();
                 format!("wgpu {} on {} ({})", a.backend, a.name, a.driver)
             }
-            Self::Cpu { samples_per_axis, .. } => format!("CPU reference renderer, {samples_per_axis}×{samples_per_axis} supersamples"),
+            Self::Cpu { samples_per_axis, .. } => {
+                format!("CPU reference renderer, {samples_per_axis}×{samples_per_axis} supersamples")
+            }
         }
     }
 }

@@ -87,7 +87,13 @@ pub struct FivebarLook {
 
 impl Default for FivebarLook {
     fn default() -> Self {
-        Self { proximal_radius_m: 0.01, base_joint_radius_m: 0.025, base_joint_height_m: 0.02, link_albedo: 0.9, joint_albedo: 0.6 }
+        Self {
+            proximal_radius_m: 0.01,
+            base_joint_radius_m: 0.025,
+            base_joint_height_m: 0.02,
+            link_albedo: 0.9,
+            joint_albedo: 0.6,
+        }
     }
 }
 
@@ -111,7 +117,12 @@ pub fn fivebar_scene(
     for a in robot.geometry.base_m {
         let base = Vector3::new(a.x, a.y, 0.0);
         let top = Vector3::new(a.x, a.y, look.base_joint_height_m);
-        scene.push(Cylinder { p0: to_c(&base), p1: to_c(&top), radius_m: look.base_joint_radius_m, albedo: look.joint_albedo });
+        scene.push(Cylinder {
+            p0: to_c(&base),
+            p1: to_c(&top),
+            radius_m: look.base_joint_radius_m,
+            albedo: look.joint_albedo,
+        });
     }
     scene
 }
@@ -306,7 +317,12 @@ pub fn may_hit(d_centre: &Vector3<f64>, c: &Prepared, reach: f64) -> bool {
 pub fn proxy_quad(cyl: &Cylinder, k: &Intrinsics) -> Option<[Vector2<f64>; 4]> {
     let near = cyl.radius_m.max(1e-4);
     let (w, h) = (f64::from(k.width_px), f64::from(k.height_px));
-    let full = [Vector2::new(-0.5, -0.5), Vector2::new(w - 0.5, -0.5), Vector2::new(w - 0.5, h - 0.5), Vector2::new(-0.5, h - 0.5)];
+    let full = [
+        Vector2::new(-0.5, -0.5),
+        Vector2::new(w - 0.5, -0.5),
+        Vector2::new(w - 0.5, h - 0.5),
+        Vector2::new(-0.5, h - 0.5),
+    ];
     let (z0, z1) = (cyl.p0.z, cyl.p1.z);
     if z0.max(z1) <= 0.0 {
         return None;
@@ -342,10 +358,11 @@ mod tests {
 
     #[test]
     fn ray_hits_the_side_at_the_expected_depth_and_normal() {
-        let (t, n) = intersect(&Vector3::new(0.0, 0.05, 1.0), &cyl()).unwrap();
-        // the front of the cylinder is r closer than its axis
-        assert!((t - 0.99).abs() < 1e-12);
-        assert!((n - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
+        let d: Vector3<f64> = Vector3::new(0.0, 0.05, 1.0);
+        let (t, n) = intersect(&d, &cyl()).unwrap();
+        // the ray meets the axis at t = 1; the surface is r closer along the ray
+        assert!((t - (1.0 - 0.01 / d.norm())).abs() < 1e-12);
+        assert!((n + d.normalize()).norm() < 1e-12);
         assert!(intersect(&Vector3::new(0.0, 0.0612, 1.0), &cyl()).is_none());
         assert!(intersect(&Vector3::new(0.3, 0.05, 1.0), &cyl()).is_none());
     }
@@ -354,7 +371,7 @@ mod tests {
     fn silhouette_is_where_the_ray_passes_at_distance_r_from_the_axis() {
         // ray in the plane x = 0 tangent to the cylinder
         let c = cyl();
-        let axis_pt = Vector3::new(0.0, 0.05, 1.0);
+        let axis_pt: Vector3<f64> = Vector3::new(0.0, 0.05, 1.0);
         let dist = axis_pt.norm();
         let tangent_angle = (c.radius_m / dist).asin();
         let base_angle = axis_pt.y.atan2(axis_pt.z);
@@ -366,7 +383,8 @@ mod tests {
 
     #[test]
     fn caps_are_hit_when_seen_end_on() {
-        let c = Cylinder { p0: Vector3::new(0.0, 0.0, 1.0), p1: Vector3::new(0.0, 0.0, 1.2), radius_m: 0.02, albedo: 1.0 };
+        let c =
+            Cylinder { p0: Vector3::new(0.0, 0.0, 1.0), p1: Vector3::new(0.0, 0.0, 1.2), radius_m: 0.02, albedo: 1.0 };
         let (t, n) = intersect(&Vector3::new(0.01, 0.0, 1.0), &c).unwrap();
         assert!((t - 1.0).abs() < 1e-12 && (n - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
     }
@@ -377,7 +395,7 @@ mod tests {
         scene.push(cyl());
         let s = scene.shading;
         // just inside each limb
-        let axis_pt = Vector3::new(0.0, 0.05, 1.0);
+        let axis_pt: Vector3<f64> = Vector3::new(0.0, 0.05, 1.0);
         let dist = axis_pt.norm();
         let ta = (0.01 / dist).asin() * 0.98;
         let base = axis_pt.y.atan2(axis_pt.z);
@@ -414,7 +432,12 @@ mod tests {
             }
         }
         assert!(hits > 100);
-        let behind = Cylinder { p0: Vector3::new(0.0, 0.0, -1.0), p1: Vector3::new(0.1, 0.0, -1.0), radius_m: 0.01, albedo: 1.0 };
+        let behind = Cylinder {
+            p0: Vector3::new(0.0, 0.0, -1.0),
+            p1: Vector3::new(0.1, 0.0, -1.0),
+            radius_m: 0.01,
+            albedo: 1.0,
+        };
         assert!(proxy_quad(&behind, &k).is_none());
     }
 

@@ -24,8 +24,7 @@ macro_rules! pinv_fn {
             if !(max > 0.0) {
                 return Err(ControlError::PseudoInverse("zero matrix"));
             }
-            svd.pseudo_inverse(max * PINV_RELATIVE_EPS)
-                .map_err(ControlError::PseudoInverse)
+            svd.pseudo_inverse(max * PINV_RELATIVE_EPS).map_err(ControlError::PseudoInverse)
         }
     };
 }
@@ -41,13 +40,7 @@ pub fn direction_features(lines: &[Line; 2]) -> SVector<f64, 6> {
 /// Line features `l = (u1, u2, h1, h2)` (12), the thesis's ordering.
 pub fn line_features(lines: &[Line; 2]) -> SVector<f64, 12> {
     let [a, b] = lines;
-    SVector::<f64, 12>::from_iterator(
-        a.u.iter()
-            .chain(b.u.iter())
-            .chain(a.h.iter())
-            .chain(b.h.iter())
-            .copied(),
-    )
+    SVector::<f64, 12>::from_iterator(a.u.iter().chain(b.u.iter()).chain(a.h.iter()).chain(b.h.iter()).copied())
 }
 
 fn lines_from_features(l: &SVector<f64, 12>) -> [Line; 2] {
@@ -62,9 +55,7 @@ pub fn intersection_point(l: &SVector<f64, 12>) -> Result<Vector3<f64>, Geometry
 }
 
 /// `P = ∂f/∂l` (eq. 4.32) with `f(x, l) = x − g(l)`, i.e. `P = −∂g/∂l` (3×12).
-pub fn line_jacobian_p(
-    l: &SVector<f64, 12>,
-) -> Result<(Vector3<f64>, SMatrix<f64, 3, 12>), GeometryError> {
+pub fn line_jacobian_p(l: &SVector<f64, 12>) -> Result<(Vector3<f64>, SMatrix<f64, 3, 12>), GeometryError> {
     let lines = lines_from_features(l);
     let (x, [(du1, dh1), (du2, dh2)]) = closest_point_with_jacobian(&lines)?;
     let mut p = SMatrix::<f64, 3, 12>::zeros();
@@ -89,11 +80,7 @@ impl LineLaw {
         let l = line_features(measured);
         let (_, p) = line_jacobian_p(&l)?;
         let m_t = -pinv_3x12(&p)?;
-        Ok(Self {
-            error: l - line_features(desired),
-            p,
-            m_t,
-        })
+        Ok(Self { error: l - line_features(desired), p, m_t })
     }
 
     /// Camera-frame twist `τ = M_lᵀ⁺ (−λ e)`.
@@ -126,8 +113,7 @@ impl DirectionLaw {
             let (u, ud) = (measured[i].u, desired[i].u);
             error.fixed_rows_mut::<3>(3 * i).copy_from(&u.cross(&ud));
             let m_c = r * m_u_b[i] * r.transpose();
-            n_t.fixed_view_mut::<3, 3>(3 * i, 0)
-                .copy_from(&(-skew(&ud) * m_c));
+            n_t.fixed_view_mut::<3, 3>(3 * i, 0).copy_from(&(-skew(&ud) * m_c));
         }
         Self { error, n_t }
     }

@@ -13,9 +13,7 @@
 
 mod laws;
 
-pub use laws::{
-    direction_features, intersection_point, line_features, line_jacobian_p, DirectionLaw, LineLaw,
-};
+pub use laws::{direction_features, intersection_point, line_features, line_jacobian_p, DirectionLaw, LineLaw};
 
 use kinematics::stage::{JointCommand, LegLines, PlantState};
 use kinematics::{CameraModel, FiveBar, GeometryError, Line};
@@ -38,9 +36,7 @@ impl Law {
     }
 
     pub fn from_name(s: &str) -> Option<Self> {
-        [Self::Direction, Self::Line]
-            .into_iter()
-            .find(|l| l.name() == s)
+        [Self::Direction, Self::Line].into_iter().find(|l| l.name() == s)
     }
 }
 
@@ -75,16 +71,10 @@ pub struct ControllerConfig {
 impl ControllerConfig {
     pub fn validate(&self) -> Result<(), ControlError> {
         if !(self.lambda_per_s > 0.0) || !self.lambda_per_s.is_finite() {
-            return Err(ControlError::Config {
-                what: "lambda_per_s",
-                value: self.lambda_per_s,
-            });
+            return Err(ControlError::Config { what: "lambda_per_s", value: self.lambda_per_s });
         }
         if !(self.max_joint_speed_rad_s > 0.0) || !self.max_joint_speed_rad_s.is_finite() {
-            return Err(ControlError::Config {
-                what: "max_joint_speed_rad_s",
-                value: self.max_joint_speed_rad_s,
-            });
+            return Err(ControlError::Config { what: "max_joint_speed_rad_s", value: self.max_joint_speed_rad_s });
         }
         Ok(())
     }
@@ -98,24 +88,16 @@ pub struct Desired {
 
 impl Desired {
     /// From the model at the target end-effector position (the default).
-    pub fn from_model(
-        model: &FiveBar,
-        camera: &CameraModel,
-        target: &Vector2<f64>,
-    ) -> Result<Self, GeometryError> {
+    pub fn from_model(model: &FiveBar, camera: &CameraModel, target: &Vector2<f64>) -> Result<Self, GeometryError> {
         let q = model.ik(target)?;
         let lines_b = model.distal_lines_b(&q, target)?;
-        Ok(Self {
-            lines_c: lines_b.map(|l| l.transformed(&camera.c_from_b)),
-        })
+        Ok(Self { lines_c: lines_b.map(|l| l.transformed(&camera.c_from_b)) })
     }
 
     /// From the lines estimated in an image taken at the target ("teach by
     /// showing").
     pub fn from_lines(lines: &LegLines) -> Option<Self> {
-        lines.all_valid().then(|| Self {
-            lines_c: [lines.legs[0].line_c, lines.legs[1].line_c],
-        })
+        lines.all_valid().then(|| Self { lines_c: [lines.legs[0].line_c, lines.legs[1].line_c] })
     }
 }
 
@@ -152,11 +134,7 @@ impl Controller {
 
     /// The law's joint velocities for the newest lines and joint positions.
     /// On error the caller must command zero velocity.
-    pub fn step(
-        &self,
-        state: &PlantState,
-        lines: &LegLines,
-    ) -> Result<ControlOutput, ControlError> {
+    pub fn step(&self, state: &PlantState, lines: &LegLines) -> Result<ControlOutput, ControlError> {
         for (i, leg) in lines.legs.iter().enumerate() {
             if !leg.valid {
                 return Err(ControlError::LegInvalid { leg: i + 1 });
@@ -186,10 +164,7 @@ impl Controller {
             return Err(ControlError::PseudoInverse("non-finite joint velocity"));
         }
         Ok(ControlOutput {
-            command: JointCommand {
-                state_stamp_ns: lines.state_stamp_ns,
-                qdot,
-            },
+            command: JointCommand { state_stamp_ns: lines.state_stamp_ns, qdot },
             feature_error,
             saturated,
         })

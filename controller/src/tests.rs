@@ -17,39 +17,18 @@ fn cam() -> CameraModel {
 fn lines_at(c: &Vector2<f64>) -> [Line; 2] {
     let m = FiveBar::thesis();
     let q = m.ik(c).unwrap();
-    m.distal_lines_b(&q, c)
-        .unwrap()
-        .map(|l| l.transformed(&cam().c_from_b))
+    m.distal_lines_b(&q, c).unwrap().map(|l| l.transformed(&cam().c_from_b))
 }
 
 fn leg_lines(lines: [Line; 2]) -> LegLines {
-    let est = |line_c| LegEstimate {
-        line_c,
-        valid: true,
-        residual_px: 0.0,
-        points: 0,
-    };
-    LegLines {
-        state_stamp_ns: 5,
-        legs: [est(lines[0]), est(lines[1])],
-        end_effector_b: None,
-    }
+    let est = |line_c| LegEstimate { line_c, valid: true, residual_px: 0.0, points: 0 };
+    LegLines { state_stamp_ns: 5, legs: [est(lines[0]), est(lines[1])], end_effector_b: None }
 }
 
 fn controller(law: Law, target: Vector2<f64>) -> Controller {
     let model = FiveBar::thesis();
-    let config = ControllerConfig {
-        law,
-        lambda_per_s: 5.0,
-        max_joint_speed_rad_s: 2.0,
-        model,
-        camera: cam(),
-    };
-    Controller::new(
-        config,
-        Desired::from_model(&model, &cam(), &target).unwrap(),
-    )
-    .unwrap()
+    let config = ControllerConfig { law, lambda_per_s: 5.0, max_joint_speed_rad_s: 2.0, model, camera: cam() };
+    Controller::new(config, Desired::from_model(&model, &cam(), &target).unwrap()).unwrap()
 }
 
 #[test]
@@ -60,8 +39,7 @@ fn p_matches_finite_differences_of_the_intersection() {
     for k in 0..12 {
         let mut d = SVector::<f64, 12>::zeros();
         d[k] = eps;
-        let fd = -(intersection_point(&(l + d)).unwrap() - intersection_point(&(l - d)).unwrap())
-            / (2.0 * eps);
+        let fd = -(intersection_point(&(l + d)).unwrap() - intersection_point(&(l - d)).unwrap()) / (2.0 * eps);
         assert!((fd - p.column(k)).norm() < 1e-6, "column {k}");
     }
 }
@@ -125,10 +103,7 @@ fn line_law_is_to_first_order_a_pose_servo_on_the_intersection() {
         let servo = -lambda * (intersection_point(&line_features(&measured)).unwrap() - g_d);
         let ratio = (tau - servo).norm() / servo.norm();
         // the mismatch is second order: relative error shrinks with the step
-        assert!(
-            ratio < 10.0 * step,
-            "relative mismatch {ratio} at step {step}"
-        );
+        assert!(ratio < 10.0 * step, "relative mismatch {ratio} at step {step}");
         assert!(ratio < last_ratio);
         last_ratio = ratio;
         let m_pinv = laws_pinv_for_test(&law);
@@ -155,15 +130,9 @@ fn both_laws_command_towards_the_target() {
     let target = Vector2::new(0.036, 0.082);
     let model = FiveBar::thesis();
     let q = model.ik(&start).unwrap();
-    let state = PlantState {
-        stamp_ns: 5,
-        q,
-        qdot: Vector2::zeros(),
-    };
+    let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
     for law in [Law::Direction, Law::Line] {
-        let out = controller(law, target)
-            .step(&state, &leg_lines(lines_at(&start)))
-            .unwrap();
+        let out = controller(law, target).step(&state, &leg_lines(lines_at(&start))).unwrap();
         assert_eq!(out.command.state_stamp_ns, 5);
         assert!(out.command.qdot.amax() <= 2.0 + 1e-12);
         // the resulting end-effector velocity points roughly at the target
@@ -179,19 +148,10 @@ fn both_laws_command_towards_the_target() {
 fn at_the_target_both_laws_command_nothing() {
     let target = Vector2::new(-0.172, 0.030);
     let q = FiveBar::thesis().ik(&target).unwrap();
-    let state = PlantState {
-        stamp_ns: 0,
-        q,
-        qdot: Vector2::zeros(),
-    };
+    let state = PlantState { stamp_ns: 0, q, qdot: Vector2::zeros() };
     for law in [Law::Direction, Law::Line] {
-        let out = controller(law, target)
-            .step(&state, &leg_lines(lines_at(&target)))
-            .unwrap();
-        assert!(
-            out.command.qdot.norm() < 1e-9 && out.feature_error < 1e-12,
-            "{law:?}"
-        );
+        let out = controller(law, target).step(&state, &leg_lines(lines_at(&target))).unwrap();
+        assert!(out.command.qdot.norm() < 1e-9 && out.feature_error < 1e-12, "{law:?}");
     }
 }
 
@@ -200,26 +160,11 @@ fn invalid_legs_and_bad_config_are_errors() {
     let target = Vector2::new(0.0, 0.1);
     let mut lines = leg_lines(lines_at(&target));
     lines.legs[1].valid = false;
-    let state = PlantState {
-        stamp_ns: 0,
-        q: FiveBar::thesis().ik(&target).unwrap(),
-        qdot: Vector2::zeros(),
-    };
-    assert!(matches!(
-        controller(Law::Line, target).step(&state, &lines),
-        Err(ControlError::LegInvalid { leg: 2 })
-    ));
+    let state = PlantState { stamp_ns: 0, q: FiveBar::thesis().ik(&target).unwrap(), qdot: Vector2::zeros() };
+    assert!(matches!(controller(Law::Line, target).step(&state, &lines), Err(ControlError::LegInvalid { leg: 2 })));
     let mut cfg = *controller(Law::Line, target).config();
     cfg.lambda_per_s = -1.0;
-    assert!(matches!(
-        Controller::new(
-            cfg,
-            Desired {
-                lines_c: lines_at(&target)
-            }
-        ),
-        Err(ControlError::Config { .. })
-    ));
+    assert!(matches!(Controller::new(cfg, Desired { lines_c: lines_at(&target) }), Err(ControlError::Config { .. })));
     assert_eq!(Law::from_name("line"), Some(Law::Line));
     assert_eq!(Law::from_name("direction"), Some(Law::Direction));
 }

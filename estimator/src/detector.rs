@@ -22,7 +22,11 @@ pub struct GreyImage<'a> {
 impl<'a> GreyImage<'a> {
     /// `None` when the buffer does not hold `width × height` bytes.
     pub fn new(data: &'a [u8], width: u32, height: u32) -> Option<Self> {
-        (data.len() == width as usize * height as usize && width > 1 && height > 1).then_some(Self { data, width, height })
+        (data.len() == width as usize * height as usize && width > 1 && height > 1).then_some(Self {
+            data,
+            width,
+            height,
+        })
     }
 
     /// Bilinear intensity at pixel coordinates (pixel-centre convention), or
@@ -132,7 +136,14 @@ impl EdgeDetector {
     /// leg on the negative side), `from`/`to` the predicted image positions of
     /// the leg's two ends (projected onto the line here). With
     /// `recovery`, the search along the normal is wider.
-    pub fn detect(&mut self, image: &GreyImage<'_>, predicted: &Vector3<f64>, from: &Vector2<f64>, to: &Vector2<f64>, recovery: bool) -> Option<EdgeFit> {
+    pub fn detect(
+        &mut self,
+        image: &GreyImage<'_>,
+        predicted: &Vector3<f64>,
+        from: &Vector2<f64>,
+        to: &Vector2<f64>,
+        recovery: bool,
+    ) -> Option<EdgeFit> {
         self.points.clear();
         self.weights.clear();
         let n = Vector2::new(predicted.x, predicted.y);
@@ -141,7 +152,9 @@ impl EdgeDetector {
         }
         let n = n.normalize();
         let dir = Vector2::new(-n.y, n.x);
-        let on_line = |p: &Vector2<f64>| p - n * (predicted.x * p.x + predicted.y * p.y + predicted.z) / (predicted.x.hypot(predicted.y));
+        let on_line = |p: &Vector2<f64>| {
+            p - n * (predicted.x * p.x + predicted.y * p.y + predicted.z) / (predicted.x.hypot(predicted.y))
+        };
         let (a, b) = (on_line(from), on_line(to));
         let length = (b - a).dot(&dir);
         let (s0, s1) = if length >= 0.0 { (0.0, length) } else { (length, 0.0) };

@@ -33,11 +33,14 @@ pub struct EstimatorConfig {
     pub detector: DetectorConfig,
 }
 
+/// Edge points of one edge: (point, kept by the robust fit).
+pub type EdgePoints = Vec<(Vector2<f64>, bool)>;
+
 /// The edge points the detector found in the last image, for overlays.
 #[derive(Debug, Clone, Default)]
 pub struct DetectionTrace {
     /// Per leg and edge: (point, kept by the robust fit).
-    pub points: [[Vec<(Vector2<f64>, bool)>; 2]; FIVEBAR_LEGS],
+    pub points: [[EdgePoints; 2]; FIVEBAR_LEGS],
     /// Per leg and edge: the fitted pixel line.
     pub lines: [[Option<nalgebra::Vector3<f64>>; 2]; FIVEBAR_LEGS],
 }
@@ -68,11 +71,7 @@ impl Estimator {
         let n1 = k.normal_from_image_line(&edges_px[0]).ok()?;
         let n2 = k.normal_from_image_line(&edges_px[1]).ok()?;
         let line = axis_from_edges(&n1, &n2, self.config.leg_radius_m).ok()?;
-        let line = if line.u.dot(&prediction.u) < 0.0 {
-            line.reversed()
-        } else {
-            line
-        };
+        let line = if line.u.dot(&prediction.u) < 0.0 { line.reversed() } else { line };
         let finite = line.u.iter().chain(line.h.iter()).all(|v| v.is_finite());
         finite.then_some(line)
     }
@@ -80,13 +79,23 @@ impl Estimator {
     /// Find both legs' edges in an image around their predictions and
     /// estimate the lines (the `rendered` path). `trace`, when given, receives
     /// the edge points for an overlay (it allocates; keep it off the loop).
-    pub fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64, mut trace: Option<&mut DetectionTrace>) -> LegLines {
+    pub fn update_from_image(
+        &mut self,
+        image: &GreyImage<'_>,
+        state_stamp_ns: u64,
+        mut trace: Option<&mut DetectionTrace>,
+    ) -> LegLines {
         let obs = self.detect(image, state_stamp_ns, &mut trace);
         self.update(&obs)
     }
 
     /// The edge observation of an image (no line estimation).
-    pub fn detect(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64, trace: &mut Option<&mut DetectionTrace>) -> EdgeObservation {
+    pub fn detect(
+        &mut self,
+        image: &GreyImage<'_>,
+        state_stamp_ns: u64,
+        trace: &mut Option<&mut DetectionTrace>,
+    ) -> EdgeObservation {
         let cam = self.config.camera;
         let k = cam.intrinsics;
         let mut legs = [None; FIVEBAR_LEGS];
@@ -115,7 +124,8 @@ impl Estimator {
             }
             if let [Some(a), Some(b)] = fits {
                 let points = a.inliers + b.inliers;
-                let residual = ((a.residual_px.powi(2) * f64::from(a.inliers) + b.residual_px.powi(2) * f64::from(b.inliers))
+                let residual = ((a.residual_px.powi(2) * f64::from(a.inliers)
+                    + b.residual_px.powi(2) * f64::from(b.inliers))
                     / f64::from(points.max(1)))
                 .sqrt();
                 *leg = Some(LegEdges { edges_px: [a.line_px, b.line_px], residual_px: residual, points });
@@ -127,42 +137,25 @@ impl Estimator {
     /// Estimate both legs from one observation. A leg without edges, or whose
     /// edges give no axis, is reported invalid with its prediction as line.
     pub fn update(&mut self, obs: &EdgeObservation) -> LegLines {
-        let mut legs = [LegEstimate {
-            line_c: self.prediction_c[0],
-            valid: false,
-            residual_px: f64::NAN,
-            points: 0,
-        }; FIVEBAR_LEGS];
+        let mut legs = [LegEstimate { line_c: self.prediction_c[0], valid: false, residual_px: f64::NAN, points: 0 };
+            FIVEBAR_LEGS];
         for (i, leg) in legs.iter_mut().enumerate() {
             leg.line_c = self.prediction_c[i];
             let Some(edges) = &obs.legs[i] else { continue };
             if let Some(line) = self.leg_line(&edges.edges_px, &self.prediction_c[i]) {
-                *leg = LegEstimate {
-                    line_c: line,
-                    valid: true,
-                    residual_px: edges.residual_px,
-                    points: edges.points,
-                };
+                *leg = LegEstimate { line_c: line, valid: true, residual_px: edges.residual_px, points: edges.points };
                 self.prediction_c[i] = line;
             }
         }
         let end_effector_b = if legs.iter().all(|l| l.valid) {
             let lines = [legs[0].line_c, legs[1].line_c];
-            closest_point(&lines).ok().map(|p_c| {
-                self.config
-                    .camera
-                    .b_from_c()
-                    .transform_point(&Point3::from(p_c))
-                    .coords
-            })
+            closest_point(&lines)
+                .ok()
+                .map(|p_c| self.config.camera.b_from_c().transform_point(&Point3::from(p_c)).coords)
         } else {
             None
         };
-        LegLines {
-            state_stamp_ns: obs.state_stamp_ns,
-            legs,
-            end_effector_b,
-        }
+        LegLines { state_stamp_ns: obs.state_stamp_ns, legs, end_effector_b }
     }
 }
 
@@ -191,11 +184,7 @@ mod tests {
         let truth_c = truth_b.map(|l| l.transformed(&cam().c_from_b));
         let obs = EdgeCamera::new(robot, cam(), noise)
             .unwrap()
-            .observe(&PlantState {
-                stamp_ns: 42,
-                q,
-                qdot: Vector2::zeros(),
-            })
+            .observe(&PlantState { stamp_ns: 42, q, qdot: Vector2::zeros() })
             .unwrap();
         let est = Estimator::new(
             EstimatorConfig {
@@ -251,11 +240,7 @@ mod tests {
         assert!(!out.legs[0].valid && out.legs[1].valid);
         assert!(out.end_effector_b.is_none() && !out.all_valid());
         // garbage edges (NaN) from an untrusted source are rejected too
-        obs.legs[0] = Some(LegEdges {
-            edges_px: [Vector3::new(f64::NAN, 0.0, 1.0); 2],
-            residual_px: 0.0,
-            points: 0,
-        });
+        obs.legs[0] = Some(LegEdges { edges_px: [Vector3::new(f64::NAN, 0.0, 1.0); 2], residual_px: 0.0, points: 0 });
         assert!(!est.update(&obs).legs[0].valid);
     }
 }

@@ -2,9 +2,7 @@
 //! `geometry.md`: pixel column `i`, row `j` has its centre at `(u, v) = (i, j)`;
 //! the image spans `[-0.5, W − 0.5] × [-0.5, H − 0.5]`.
 
-use nalgebra::{
-    Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3,
-};
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::GeometryError;
 
@@ -36,25 +34,13 @@ impl Intrinsics {
 
     /// `K = [[fx, s, u0], [0, fy, v0], [0, 0, 1]]`.
     pub fn k(&self) -> Matrix3<f64> {
-        Matrix3::new(
-            self.fx, self.skew, self.u0, 0.0, self.fy, self.v0, 0.0, 0.0, 1.0,
-        )
+        Matrix3::new(self.fx, self.skew, self.u0, 0.0, self.fy, self.v0, 0.0, 0.0, 1.0)
     }
 
     /// `K⁻¹`, written out (K is upper triangular).
     pub fn k_inv(&self) -> Matrix3<f64> {
         let (fx, fy, s, u0, v0) = (self.fx, self.fy, self.skew, self.u0, self.v0);
-        Matrix3::new(
-            1.0 / fx,
-            -s / (fx * fy),
-            (s * v0 - fy * u0) / (fx * fy),
-            0.0,
-            1.0 / fy,
-            -v0 / fy,
-            0.0,
-            0.0,
-            1.0,
-        )
+        Matrix3::new(1.0 / fx, -s / (fx * fy), (s * v0 - fy * u0) / (fx * fy), 0.0, 1.0 / fy, -v0 / fy, 0.0, 0.0, 1.0)
     }
 
     /// Pixel coordinates of a point in the camera frame.
@@ -64,10 +50,7 @@ impl Intrinsics {
         }
         let x = p_c.x / p_c.z;
         let y = p_c.y / p_c.z;
-        Ok(Vector2::new(
-            self.fx * x + self.skew * y + self.u0,
-            self.fy * y + self.v0,
-        ))
+        Ok(Vector2::new(self.fx * x + self.skew * y + self.u0, self.fy * y + self.v0))
     }
 
     /// Unit ray direction (camera frame) through pixel coordinates `(u, v)`.
@@ -79,18 +62,12 @@ impl Intrinsics {
     /// (eq. 3.5). Normalised so that `(ℓ_p0, ℓ_p1)` is a unit vector: then
     /// `ℓ_pᵀ (u, v, 1)` is the signed distance in pixels. The sign is kept:
     /// the side where `h̲ᵀ X < 0` is the side where `ℓ_pᵀ (u, v, 1) < 0`.
-    pub fn image_line_from_normal(
-        &self,
-        n_c: &Vector3<f64>,
-    ) -> Result<Vector3<f64>, GeometryError> {
+    pub fn image_line_from_normal(&self, n_c: &Vector3<f64>) -> Result<Vector3<f64>, GeometryError> {
         normalise_image_line(&(self.k_inv().transpose() * n_c))
     }
 
     /// Interpretation-plane unit normal `h̲ ∝ Kᵀ ℓ_p` from an image line.
-    pub fn normal_from_image_line(
-        &self,
-        line_px: &Vector3<f64>,
-    ) -> Result<Vector3<f64>, GeometryError> {
+    pub fn normal_from_image_line(&self, line_px: &Vector3<f64>) -> Result<Vector3<f64>, GeometryError> {
         let n = self.k().transpose() * line_px;
         let norm = n.norm();
         if !(norm > 1e-300) || !norm.is_finite() {
@@ -134,24 +111,15 @@ impl CameraModel {
         x_axis_b: &Vector3<f64>,
         z_axis_b: &Vector3<f64>,
     ) -> Result<Self, GeometryError> {
-        let z = z_axis_b
-            .try_normalize(1e-12)
-            .ok_or(GeometryError::ZeroDirection)?;
+        let z = z_axis_b.try_normalize(1e-12).ok_or(GeometryError::ZeroDirection)?;
         let x_raw = x_axis_b - z * z.dot(x_axis_b);
-        let x = x_raw
-            .try_normalize(1e-9)
-            .ok_or(GeometryError::ZeroDirection)?;
+        let x = x_raw.try_normalize(1e-9).ok_or(GeometryError::ZeroDirection)?;
         let y = z.cross(&x);
         // b_from_c has the camera axes as columns; c_from_b is its inverse.
         let b_rot_c = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
-        let b_from_c = Isometry3::from_parts(
-            Translation3::from(*position_b),
-            UnitQuaternion::from_rotation_matrix(&b_rot_c),
-        );
-        Ok(Self {
-            intrinsics,
-            c_from_b: b_from_c.inverse(),
-        })
+        let b_from_c =
+            Isometry3::from_parts(Translation3::from(*position_b), UnitQuaternion::from_rotation_matrix(&b_rot_c));
+        Ok(Self { intrinsics, c_from_b: b_from_c.inverse() })
     }
 
     /// Pixel coordinates of a base-frame point.
@@ -176,15 +144,7 @@ mod tests {
     use super::*;
 
     fn intr() -> Intrinsics {
-        Intrinsics {
-            fx: 1000.0,
-            fy: 980.0,
-            skew: 1.5,
-            u0: 639.5,
-            v0: 511.5,
-            width_px: 1280,
-            height_px: 1024,
-        }
+        Intrinsics { fx: 1000.0, fy: 980.0, skew: 1.5, u0: 639.5, v0: 511.5, width_px: 1280, height_px: 1024 }
     }
 
     #[test]
@@ -246,9 +206,6 @@ mod tests {
         let q = cam.c_from_b.transform_point(&Point3::new(0.1, 0.25, 0.0));
         assert!((q.coords - Vector3::new(0.1, -0.1, 1.0)).norm() < 1e-15);
         assert!((cam.centre_b() - Vector3::new(0.0, 0.15, 1.0)).norm() < 1e-15);
-        assert!(matches!(
-            cam.project_b(&Vector3::new(0.0, 0.0, 2.0)),
-            Err(GeometryError::BehindCamera { .. })
-        ));
+        assert!(matches!(cam.project_b(&Vector3::new(0.0, 0.0, 2.0)), Err(GeometryError::BehindCamera { .. })));
     }
 }

@@ -14,17 +14,11 @@ use crate::{GeometryError, Line};
 /// (eq. 3.9), and `n¹ × n²` is along `u`.
 pub fn edges_of_cylinder(axis_c: &Line, radius_m: f64) -> Result<[Vector3<f64>; 2], GeometryError> {
     if !(radius_m > 0.0) || !radius_m.is_finite() {
-        return Err(GeometryError::Invalid {
-            what: "cylinder radius (m)",
-            value: radius_m,
-        });
+        return Err(GeometryError::Invalid { what: "cylinder radius (m)", value: radius_m });
     }
     let dist = axis_c.h.norm();
     if !(dist > radius_m) {
-        return Err(GeometryError::CameraInsideCylinder {
-            distance_m: dist,
-            radius_m,
-        });
+        return Err(GeometryError::CameraInsideCylinder { distance_m: dist, radius_m });
     }
     let h_unit = axis_c.h / dist;
     let sin_t = radius_m / dist;
@@ -39,16 +33,9 @@ pub fn edges_of_cylinder(axis_c: &Line, radius_m: f64) -> Result<[Vector3<f64>; 
 /// The half-angle is `θ = atan2(|n¹ + n²|, |n¹ − n²|)` (same as
 /// `n¹ · n² = −cos 2θ` for exact unit normals, and better conditioned for the
 /// thin legs seen here). Swapping the edges flips `u` (and `h`).
-pub fn axis_from_edges(
-    n1: &Vector3<f64>,
-    n2: &Vector3<f64>,
-    radius_m: f64,
-) -> Result<Line, GeometryError> {
+pub fn axis_from_edges(n1: &Vector3<f64>, n2: &Vector3<f64>, radius_m: f64) -> Result<Line, GeometryError> {
     if !(radius_m > 0.0) || !radius_m.is_finite() {
-        return Err(GeometryError::Invalid {
-            what: "cylinder radius (m)",
-            value: radius_m,
-        });
+        return Err(GeometryError::Invalid { what: "cylinder radius (m)", value: radius_m });
     }
     let (n1, n2) = match (n1.try_normalize(1e-300), n2.try_normalize(1e-300)) {
         (Some(a), Some(b)) => (a, b),
@@ -65,9 +52,7 @@ pub fn axis_from_edges(
     let theta = sum_n.atan2(diff_n);
     let d = -(radius_m / theta.sin()) * (sum / sum_n);
     if !d.iter().all(|x| x.is_finite()) {
-        return Err(GeometryError::NotFinite {
-            what: "cylinder axis point",
-        });
+        return Err(GeometryError::NotFinite { what: "cylinder axis point" });
     }
     Ok(Line { u, h: d.cross(&u) })
 }
@@ -107,18 +92,8 @@ mod tests {
         for (axis, r) in random_axes() {
             let [n1, n2] = edges_of_cylinder(&axis, r).unwrap();
             let back = axis_from_edges(&n1, &n2, r).unwrap();
-            assert!(
-                (back.u - axis.u).norm() < 1e-12,
-                "u {} vs {}",
-                back.u,
-                axis.u
-            );
-            assert!(
-                (back.h - axis.h).norm() < 1e-12,
-                "h {} vs {}",
-                back.h,
-                axis.h
-            );
+            assert!((back.u - axis.u).norm() < 1e-12, "u {} vs {}", back.u, axis.u);
+            assert!((back.h - axis.h).norm() < 1e-12, "h {} vs {}", back.h, axis.h);
         }
     }
 
@@ -147,83 +122,40 @@ mod tests {
         let cases = [
             (
                 [0.0750572799628002, 0.23832828058174532, 1.2205485521961548],
-                [
-                    -0.6323984977372046,
-                    -0.32285622772920797,
-                    -0.7041562300201517,
-                ],
+                [-0.6323984977372046, -0.32285622772920797, -0.7041562300201517],
                 [0.2262413577607701, -0.7190210195299959, 0.12648573633578197],
                 0.01,
-                [
-                    -0.28661463297884576,
-                    0.9420183384075415,
-                    -0.17450931856579083,
-                ],
+                [-0.28661463297884576, 0.9420183384075415, -0.17450931856579083],
                 [0.30534668482617006, -0.939302718286923, 0.15644106073683206],
             ),
             (
                 [-0.29684081726065514, 0.19273705102965977, 1.237655543001637],
                 [-0.7153653745955425, 0.5647545804432578, 0.4114664563462483],
-                [
-                    -0.6196668055273618,
-                    -0.7632358819624496,
-                    -0.02976479850220229,
-                ],
+                [-0.6196668055273618, -0.7632358819624496, -0.02976479850220229],
                 0.006,
                 [0.628165384856348, 0.7776875507428078, 0.02470470983292333],
-                [
-                    -0.6318524087002988,
-                    -0.7742606629994933,
-                    -0.03581842195317505,
-                ],
+                [-0.6318524087002988, -0.7742606629994933, -0.03581842195317505],
             ),
             (
-                [
-                    -0.14707824740752523,
-                    -0.03295421647041208,
-                    1.0036386071663626,
-                ],
+                [-0.14707824740752523, -0.03295421647041208, 1.0036386071663626],
                 [0.4397684526343243, -0.8501947872232488, -0.289434849052471],
                 [0.8628264107385996, 0.39879902694032066, 0.13953738404477894],
                 0.02,
-                [
-                    -0.8978408466451695,
-                    -0.40827373226413766,
-                    -0.16490716672903083,
-                ],
+                [-0.8978408466451695, -0.40827373226413766, -0.16490716672903083],
                 [0.8979798580096598, 0.4217559708861952, 0.12551524063154196],
             ),
             (
                 [0.07330753766469761, 0.29337608860913095, 0.7722469585884791],
-                [
-                    -0.17846471749248888,
-                    -0.9621565782328235,
-                    0.20592489789637095,
-                ],
-                [
-                    0.8034359323182679,
-                    -0.1529146825075639,
-                    -0.01817604882545934,
-                ],
+                [-0.17846471749248888, -0.9621565782328235, 0.20592489789637095],
+                [0.8034359323182679, -0.1529146825075639, -0.01817604882545934],
                 0.01,
-                [
-                    -0.9827816531640067,
-                    0.1844857685928755,
-                    0.010257845335054857,
-                ],
-                [
-                    0.9813179504200077,
-                    -0.18933329427710213,
-                    -0.03417577887415786,
-                ],
+                [-0.9827816531640067, 0.1844857685928755, 0.010257845335054857],
+                [0.9813179504200077, -0.18933329427710213, -0.03417577887415786],
             ),
         ];
         for (p, u, h, r, n1_ref, n2_ref) in cases {
             let axis = Line::from_point_direction(&Vector3::from(p), &Vector3::from(u)).unwrap();
-            assert!(
-                (axis.h - Vector3::from(h)).norm() < 1e-12,
-                "moment of the reference axis"
-            );
+            assert!((axis.h - Vector3::from(h)).norm() < 1e-12, "moment of the reference axis");
             let [n1, n2] = edges_of_cylinder(&axis, r).unwrap();
             assert!((n1 - Vector3::from(n1_ref)).norm() < 1e-12, "n1 {n1}");
             assert!((n2 - Vector3::from(n2_ref)).norm() < 1e-12, "n2 {n2}");
@@ -234,15 +166,8 @@ mod tests {
 
     #[test]
     fn camera_inside_cylinder_is_an_error() {
-        let axis =
-            Line::from_point_direction(&Vector3::new(0.005, 0.0, 0.0), &Vector3::z()).unwrap();
-        assert!(matches!(
-            edges_of_cylinder(&axis, 0.01),
-            Err(GeometryError::CameraInsideCylinder { .. })
-        ));
-        assert!(matches!(
-            axis_from_edges(&Vector3::x(), &Vector3::x(), 0.01),
-            Err(GeometryError::DegenerateEdges)
-        ));
+        let axis = Line::from_point_direction(&Vector3::new(0.005, 0.0, 0.0), &Vector3::z()).unwrap();
+        assert!(matches!(edges_of_cylinder(&axis, 0.01), Err(GeometryError::CameraInsideCylinder { .. })));
+        assert!(matches!(axis_from_edges(&Vector3::x(), &Vector3::x(), 0.01), Err(GeometryError::DegenerateEdges)));
     }
 }

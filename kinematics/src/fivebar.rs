@@ -123,12 +123,7 @@ impl FiveBar {
     /// off the x axis: `a = 2 l1 (δx − x)`, `b = −2 (y − δy) l1`,
     /// `c = (x − δx)² + (y − δy)² + l1² − l2²`,
     /// `q = 2 atan((−b ± sqrt(b² − c² + a²)) / (c − a))` (atan2 form).
-    pub fn ik_leg(
-        &self,
-        leg: usize,
-        c: &Vector2<f64>,
-        sign: RootSign,
-    ) -> Result<f64, GeometryError> {
+    pub fn ik_leg(&self, leg: usize, c: &Vector2<f64>, sign: RootSign) -> Result<f64, GeometryError> {
         let g = &self.geometry;
         let (l1, l2) = (g.proximal_m[leg], g.distal_m[leg]);
         let (dx, dy) = (c.x - g.base_m[leg].x, c.y - g.base_m[leg].y);
@@ -137,12 +132,7 @@ impl FiveBar {
         let cc = dx * dx + dy * dy + l1 * l1 - l2 * l2;
         let disc = b * b - cc * cc + a * a;
         if !(disc >= 0.0) {
-            return Err(GeometryError::Unreachable {
-                x: c.x,
-                y: c.y,
-                leg: leg + 1,
-                discriminant: disc,
-            });
+            return Err(GeometryError::Unreachable { x: c.x, y: c.y, leg: leg + 1, discriminant: disc });
         }
         let q = 2.0 * (-b + sign.value() * disc.sqrt()).atan2(cc - a);
         Ok(wrap_angle(q))
@@ -151,18 +141,13 @@ impl FiveBar {
     /// Inverse kinematics in the model's working mode.
     pub fn ik(&self, c: &Vector2<f64>) -> Result<Vector2<f64>, GeometryError> {
         let wm = self.working_mode.0;
-        Ok(Vector2::new(
-            self.ik_leg(0, c, wm[0])?,
-            self.ik_leg(1, c, wm[1])?,
-        ))
+        Ok(Vector2::new(self.ik_leg(0, c, wm[0])?, self.ik_leg(1, c, wm[1])?))
     }
 
     /// Elbow points `B_i = A_i + l1_i (cos q_i, sin q_i)`.
     pub fn elbows(&self, q: &Vector2<f64>) -> [Vector2<f64>; 2] {
         let g = &self.geometry;
-        std::array::from_fn(|i| {
-            g.base_m[i] + g.proximal_m[i] * Vector2::new(q[i].cos(), q[i].sin())
-        })
+        std::array::from_fn(|i| g.base_m[i] + g.proximal_m[i] * Vector2::new(q[i].cos(), q[i].sin()))
     }
 
     /// Both forward-kinematics solutions, `[Below, Above]`: the intersections
@@ -172,11 +157,7 @@ impl FiveBar {
         let (r1, r2) = (self.geometry.distal_m[0], self.geometry.distal_m[1]);
         let d_vec = b2 - b1;
         let d = d_vec.norm();
-        let not_assemblable = || GeometryError::NotAssemblable {
-            q1: q[0],
-            q2: q[1],
-            distance_m: d,
-        };
+        let not_assemblable = || GeometryError::NotAssemblable { q1: q[0], q2: q[1], distance_m: d };
         if !(d > 1e-12) || d > r1 + r2 || d < (r1 - r2).abs() {
             return Err(not_assemblable());
         }
@@ -198,11 +179,7 @@ impl FiveBar {
     }
 
     /// Forward kinematics in a given assembly mode.
-    pub fn fk_mode(
-        &self,
-        q: &Vector2<f64>,
-        mode: AssemblyMode,
-    ) -> Result<Vector2<f64>, GeometryError> {
+    pub fn fk_mode(&self, q: &Vector2<f64>, mode: AssemblyMode) -> Result<Vector2<f64>, GeometryError> {
         let [below, above] = self.fk_both(q)?;
         Ok(match mode {
             AssemblyMode::Below => below,
@@ -240,30 +217,17 @@ impl FiveBar {
     }
 
     /// `J⁺ = −B⁻¹ A` (eq. 4.10): `q̇ = J⁺ τ` with `τ = (ẋ, ẏ)` in the base frame.
-    pub fn inverse_jacobian(
-        &self,
-        q: &Vector2<f64>,
-        c: &Vector2<f64>,
-    ) -> Result<Matrix2<f64>, GeometryError> {
+    pub fn inverse_jacobian(&self, q: &Vector2<f64>, c: &Vector2<f64>) -> Result<Matrix2<f64>, GeometryError> {
         let a = self.a_matrix(q, c);
         let b = self.b_diagonal(q, c);
         let scale = 2.0 * self.geometry.proximal_m[0] * self.geometry.distal_m[0];
         for (i, bi) in b.iter().enumerate() {
             if !(bi.abs() > 1e-9 * scale) {
-                let what = if i == 0 {
-                    "b_11 (leg 1 stretched or folded)"
-                } else {
-                    "b_22 (leg 2 stretched or folded)"
-                };
+                let what = if i == 0 { "b_11 (leg 1 stretched or folded)" } else { "b_22 (leg 2 stretched or folded)" };
                 return Err(GeometryError::Singular { what, value: *bi });
             }
         }
-        Ok(Matrix2::new(
-            -a[(0, 0)] / b[0],
-            -a[(0, 1)] / b[0],
-            -a[(1, 0)] / b[1],
-            -a[(1, 1)] / b[1],
-        ))
+        Ok(Matrix2::new(-a[(0, 0)] / b[0], -a[(0, 1)] / b[0], -a[(1, 0)] / b[1], -a[(1, 1)] / b[1]))
     }
 
     /// The singularity measures at a configuration (thesis 4.2).
@@ -277,34 +241,18 @@ impl FiveBar {
     }
 
     /// The distal leg lines `B_i → C` in the base frame (3-D, `z = 0`).
-    pub fn distal_lines_b(
-        &self,
-        q: &Vector2<f64>,
-        c: &Vector2<f64>,
-    ) -> Result<[Line; 2], GeometryError> {
+    pub fn distal_lines_b(&self, q: &Vector2<f64>, c: &Vector2<f64>) -> Result<[Line; 2], GeometryError> {
         let [b1, b2] = self.elbows(q);
         let c3 = to_3d(c);
-        Ok([
-            Line::through_points(&to_3d(&b1), &c3)?,
-            Line::through_points(&to_3d(&b2), &c3)?,
-        ])
+        Ok([Line::through_points(&to_3d(&b1), &c3)?, Line::through_points(&to_3d(&b2), &c3)?])
     }
 
     /// The four links as segments `(start, end)` in the base frame:
     /// `[A1B1, A2B2, B1C, B2C]` (what a renderer draws).
-    pub fn link_segments_b(
-        &self,
-        q: &Vector2<f64>,
-        c: &Vector2<f64>,
-    ) -> [(Vector3<f64>, Vector3<f64>); 4] {
+    pub fn link_segments_b(&self, q: &Vector2<f64>, c: &Vector2<f64>) -> [(Vector3<f64>, Vector3<f64>); 4] {
         let [b1, b2] = self.elbows(q);
         let a = self.geometry.base_m;
-        [
-            (to_3d(&a[0]), to_3d(&b1)),
-            (to_3d(&a[1]), to_3d(&b2)),
-            (to_3d(&b1), to_3d(c)),
-            (to_3d(&b2), to_3d(c)),
-        ]
+        [(to_3d(&a[0]), to_3d(&b1)), (to_3d(&a[1]), to_3d(&b2)), (to_3d(&b1), to_3d(c)), (to_3d(&b2), to_3d(c))]
     }
 
     /// Interaction matrices of the leg directions in the base frame
@@ -322,15 +270,11 @@ impl FiveBar {
         let mut out = [Matrix3::zeros(); 2];
         for (i, m) in out.iter_mut().enumerate() {
             if !(b[i].abs() > 1e-12) {
-                return Err(GeometryError::Singular {
-                    what: "b_ii in eq. 4.14",
-                    value: b[i],
-                });
+                return Err(GeometryError::Singular { what: "b_ii in eq. 4.14", value: b[i] });
             }
             let v_perp = Vector3::new(-q[i].sin(), q[i].cos(), 0.0);
             let a_row = Vector3::new(a[(i, 0)], a[(i, 1)], 0.0);
-            *m = (Matrix3::identity() + (g.proximal_m[i] / b[i]) * v_perp * a_row.transpose())
-                / g.distal_m[i];
+            *m = (Matrix3::identity() + (g.proximal_m[i] / b[i]) * v_perp * a_row.transpose()) / g.distal_m[i];
         }
         Ok(out)
     }

@@ -3,8 +3,7 @@ use super::*;
 /// shared/testdata/reference-vectors.json (copied to testdata/): values
 /// computed independently of this project (numpy, float64).
 fn reference() -> serde_json::Value {
-    serde_json::from_str(include_str!("../../testdata/reference-vectors.json"))
-        .expect("reference vectors parse")
+    serde_json::from_str(include_str!("../../testdata/reference-vectors.json")).expect("reference vectors parse")
 }
 
 fn v2(v: &serde_json::Value) -> Vector2<f64> {
@@ -25,10 +24,7 @@ fn matches_reference_vectors() {
         let lines = fb.distal_lines_b(&q, &c).unwrap();
         for (i, key) in ["u1", "u2"].iter().enumerate() {
             let u = v2(&case[*key]);
-            assert!(
-                (lines[i].u - Vector3::new(u.x, u.y, 0.0)).norm() < 1e-12,
-                "{key}"
-            );
+            assert!((lines[i].u - Vector3::new(u.x, u.y, 0.0)).norm() < 1e-12, "{key}");
         }
         let j = fb.inverse_jacobian(&q, &c).unwrap();
         for row in 0..2 {
@@ -46,10 +42,7 @@ fn matches_reference_vectors() {
             for row in 0..3 {
                 for col in 0..3 {
                     let expected = case["M_u_T_base"][3 * leg + row][col].as_f64().unwrap();
-                    assert!(
-                        (m[leg][(row, col)] - expected).abs() < 1e-10,
-                        "M_u leg {leg} [{row}][{col}]"
-                    );
+                    assert!((m[leg][(row, col)] - expected).abs() < 1e-10, "M_u leg {leg} [{row}][{col}]");
                 }
             }
         }
@@ -113,10 +106,7 @@ fn inverse_jacobian_matches_finite_differences_of_ik() {
             dc[k] = eps;
             let fd = (fb.ik(&(c + dc)).unwrap() - fb.ik(&(c - dc)).unwrap()) / (2.0 * eps);
             let col = j.column(k);
-            assert!(
-                (fd - col).norm() < 1e-6 * (1.0 + col.norm()),
-                "at {c}, col {k}: fd {fd} vs {col}"
-            );
+            assert!((fd - col).norm() < 1e-6 * (1.0 + col.norm()), "at {c}, col {k}: fd {fd} vs {col}");
         }
     }
 }
@@ -139,10 +129,7 @@ fn direction_interaction_matches_finite_differences() {
             for leg in 0..2 {
                 let fd = (lp[leg].u - lm[leg].u) / (2.0 * eps);
                 let col = m[leg].column(k);
-                assert!(
-                    (fd - col).norm() < 1e-6 * (1.0 + col.norm()),
-                    "leg {leg} at {c}"
-                );
+                assert!((fd - col).norm() < 1e-6 * (1.0 + col.norm()), "leg {leg} at {c}");
             }
         }
         // rank 1 in the plane: the in-plane block annihilates v_i⊥
@@ -170,22 +157,14 @@ fn singularity_conditions_vanish_where_the_thesis_says() {
     let c = fb.geometry.base_m[0] + 0.65 * Vector2::new(q1.cos(), q1.sin());
     let s = fb.singularities(&Vector2::new(q1, 0.0), &c);
     assert!(s.type1[0].abs() < 1e-15);
-    assert!(matches!(
-        fb.inverse_jacobian(&Vector2::new(q1, 0.0), &c),
-        Err(GeometryError::Singular { .. })
-    ));
+    assert!(matches!(fb.inverse_jacobian(&Vector2::new(q1, 0.0), &c), Err(GeometryError::Singular { .. })));
 }
 
 #[test]
 fn targets_of_the_thesis_lie_near_the_hidden_singularity() {
     // experiments.md: q1 − q2 within 0.4° at C_d1..C_d4 (near side), −0.12° at C_d5.
     let fb = FiveBar::thesis();
-    let targets = [
-        (-0.172, 0.030),
-        (-0.050, 0.080),
-        (0.036, 0.082),
-        (0.092, 0.070),
-    ];
+    let targets = [(-0.172, 0.030), (-0.050, 0.080), (0.036, 0.082), (0.092, 0.070)];
     for (x, y) in targets {
         let q = fb.ik(&Vector2::new(x, y)).unwrap();
         let d = (q[0] - q[1]).to_degrees();
@@ -198,14 +177,8 @@ fn targets_of_the_thesis_lie_near_the_hidden_singularity() {
 #[test]
 fn unreachable_points_are_errors_not_nan() {
     let fb = FiveBar::thesis();
-    assert!(matches!(
-        fb.ik(&Vector2::new(0.0, 2.0)),
-        Err(GeometryError::Unreachable { leg: 1, .. })
-    ));
-    assert!(matches!(
-        fb.fk(&Vector2::new(std::f64::consts::PI, 0.0)),
-        Err(GeometryError::NotAssemblable { .. })
-    ));
+    assert!(matches!(fb.ik(&Vector2::new(0.0, 2.0)), Err(GeometryError::Unreachable { leg: 1, .. })));
+    assert!(matches!(fb.fk(&Vector2::new(std::f64::consts::PI, 0.0)), Err(GeometryError::NotAssemblable { .. })));
 }
 
 #[test]

@@ -32,9 +32,7 @@ impl NoiseModel {
 
     /// Inverse of [`NoiseModel::name`].
     pub fn from_name(s: &str) -> Option<Self> {
-        [Self::Ideal, Self::ThesisRounding, Self::Rendered]
-            .into_iter()
-            .find(|m| m.name() == s)
+        [Self::Ideal, Self::ThesisRounding, Self::Rendered].into_iter().find(|m| m.name() == s)
     }
 }
 
@@ -161,12 +159,8 @@ mod tests {
     fn rounding_noise_is_deterministic_and_passes_through_integer_pixels() {
         let k = k();
         let n = normal_through(&k, (10.2, 20.7), (900.1, 1000.4));
-        let a = measure_edge(&n, &k, NoiseModel::ThesisRounding)
-            .unwrap()
-            .unwrap();
-        let b = measure_edge(&n, &k, NoiseModel::ThesisRounding)
-            .unwrap()
-            .unwrap();
+        let a = measure_edge(&n, &k, NoiseModel::ThesisRounding).unwrap().unwrap();
+        let b = measure_edge(&n, &k, NoiseModel::ThesisRounding).unwrap().unwrap();
         assert_eq!(a, b);
         let exact = measure_edge(&n, &k, NoiseModel::Ideal).unwrap().unwrap();
         let [p, q] = clip_to_image(&exact, &k).unwrap();
@@ -188,19 +182,12 @@ mod tests {
         let k = k();
         let n = normal_through(&k, (-100.0, -50.0), (-50.0, -100.0));
         assert_eq!(measure_edge(&n, &k, NoiseModel::Ideal).unwrap(), None);
-        assert_eq!(
-            measure_edge(&n, &k, NoiseModel::ThesisRounding).unwrap(),
-            None
-        );
+        assert_eq!(measure_edge(&n, &k, NoiseModel::ThesisRounding).unwrap(), None);
     }
 
     #[test]
     fn noise_names_round_trip() {
-        for m in [
-            NoiseModel::Ideal,
-            NoiseModel::ThesisRounding,
-            NoiseModel::Rendered,
-        ] {
+        for m in [NoiseModel::Ideal, NoiseModel::ThesisRounding, NoiseModel::Rendered] {
             assert_eq!(NoiseModel::from_name(m.name()), Some(m));
         }
         assert_eq!(NoiseModel::from_name("gaussian"), None);

@@ -14,19 +14,13 @@ pub struct Line {
 
 impl Line {
     /// The line through `point` along `direction` (normalised here).
-    pub fn from_point_direction(
-        point: &Vector3<f64>,
-        direction: &Vector3<f64>,
-    ) -> Result<Self, GeometryError> {
+    pub fn from_point_direction(point: &Vector3<f64>, direction: &Vector3<f64>) -> Result<Self, GeometryError> {
         let n = direction.norm();
         if !(n > 1e-300) || !n.is_finite() {
             return Err(GeometryError::ZeroDirection);
         }
         let u = direction / n;
-        Ok(Self {
-            u,
-            h: point.cross(&u),
-        })
+        Ok(Self { u, h: point.cross(&u) })
     }
 
     /// The line from `a` towards `b` (direction `b − a`).
@@ -53,10 +47,7 @@ impl Line {
 
     /// The same line with the opposite direction `(−u, −h)`.
     pub fn reversed(&self) -> Self {
-        Self {
-            u: -self.u,
-            h: -self.h,
-        }
+        Self { u: -self.u, h: -self.h }
     }
 
     /// Change of frame: with `to_from_from = (R, t)`,
@@ -65,10 +56,7 @@ impl Line {
         let r = to_from_from.rotation;
         let t = to_from_from.translation.vector;
         let u = r * self.u;
-        Self {
-            u,
-            h: r * self.h + t.cross(&u),
-        }
+        Self { u, h: r * self.h + t.cross(&u) }
     }
 
     /// Distance of a point to the line.
@@ -118,9 +106,7 @@ fn closest_point_system(lines: &[Line]) -> Result<(Vector3<f64>, Matrix3<f64>), 
     if !(condition > 1e-10) {
         return Err(GeometryError::ParallelLines { condition });
     }
-    let s_inv = s
-        .try_inverse()
-        .ok_or(GeometryError::ParallelLines { condition })?;
+    let s_inv = s.try_inverse().ok_or(GeometryError::ParallelLines { condition })?;
     Ok((s_inv * b, s_inv))
 }
 
@@ -150,11 +136,7 @@ pub fn closest_point_with_jacobian<const N: usize>(
 /// `C = (−(h1·N) u2 + (h2·N) u1 + (h1·u2) N) / ((u1 × u2)·N)`.
 /// Equal to [`closest_point`] for lines that really intersect; kept as an
 /// option, not the default.
-pub fn intersection_projective(
-    l1: &Line,
-    l2: &Line,
-    axis: &Vector3<f64>,
-) -> Result<Vector3<f64>, GeometryError> {
+pub fn intersection_projective(l1: &Line, l2: &Line, axis: &Vector3<f64>) -> Result<Vector3<f64>, GeometryError> {
     let w = l1.u.cross(&l2.u).dot(axis);
     if w.abs() < 1e-12 {
         return Err(GeometryError::ParallelLines { condition: w.abs() });
@@ -168,10 +150,7 @@ mod tests {
     use nalgebra::{Translation3, UnitQuaternion};
 
     fn some_pose() -> Isometry3<f64> {
-        Isometry3::from_parts(
-            Translation3::new(0.1, -0.2, 0.9),
-            UnitQuaternion::from_euler_angles(0.3, -0.7, 1.9),
-        )
+        Isometry3::from_parts(Translation3::new(0.1, -0.2, 0.9), UnitQuaternion::from_euler_angles(0.3, -0.7, 1.9))
     }
 
     #[test]
@@ -190,11 +169,9 @@ mod tests {
         let b = Vector3::new(-0.4, 0.3, 0.8);
         let pose = some_pose();
         let line_c = Line::through_points(&a, &b).unwrap().transformed(&pose);
-        let direct = Line::through_points(
-            &pose.transform_point(&a.into()).coords,
-            &pose.transform_point(&b.into()).coords,
-        )
-        .unwrap();
+        let direct =
+            Line::through_points(&pose.transform_point(&a.into()).coords, &pose.transform_point(&b.into()).coords)
+                .unwrap();
         assert!((line_c.u - direct.u).norm() < 1e-12);
         assert!((line_c.h - direct.h).norm() < 1e-12);
         let back = line_c.transformed(&pose.inverse());
@@ -204,9 +181,7 @@ mod tests {
 
     #[test]
     fn closest_point_to_origin_lies_on_line_at_distance_h() {
-        let l =
-            Line::from_point_direction(&Vector3::new(0.3, 0.4, 1.0), &Vector3::new(1.0, 2.0, -0.5))
-                .unwrap();
+        let l = Line::from_point_direction(&Vector3::new(0.3, 0.4, 1.0), &Vector3::new(1.0, 2.0, -0.5)).unwrap();
         let p = l.closest_point_to_origin();
         assert!(l.distance_to_point(&p) < 1e-14);
         assert!((p.norm() - l.distance_to_origin()).abs() < 1e-14);
@@ -240,26 +215,14 @@ mod tests {
     fn parallel_lines_have_no_closest_point() {
         let l1 = Line::from_point_direction(&Vector3::zeros(), &Vector3::x()).unwrap();
         let l2 = Line::from_point_direction(&Vector3::y(), &Vector3::x()).unwrap();
-        assert!(matches!(
-            closest_point(&[l1, l2]),
-            Err(GeometryError::ParallelLines { .. })
-        ));
-        assert!(matches!(
-            closest_point(&[l1]),
-            Err(GeometryError::TooFewLines { count: 1 })
-        ));
+        assert!(matches!(closest_point(&[l1, l2]), Err(GeometryError::ParallelLines { .. })));
+        assert!(matches!(closest_point(&[l1]), Err(GeometryError::TooFewLines { count: 1 })));
     }
 
     #[test]
     fn closest_point_jacobian_matches_finite_differences() {
-        let l1 =
-            Line::from_point_direction(&Vector3::new(0.1, 0.2, 1.0), &Vector3::new(0.8, -0.6, 0.1))
-                .unwrap();
-        let l2 = Line::from_point_direction(
-            &Vector3::new(-0.1, 0.3, 1.1),
-            &Vector3::new(-0.7, -0.7, 0.05),
-        )
-        .unwrap();
+        let l1 = Line::from_point_direction(&Vector3::new(0.1, 0.2, 1.0), &Vector3::new(0.8, -0.6, 0.1)).unwrap();
+        let l2 = Line::from_point_direction(&Vector3::new(-0.1, 0.3, 1.1), &Vector3::new(-0.7, -0.7, 0.05)).unwrap();
         let (_, jac) = closest_point_with_jacobian(&[l1, l2]).unwrap();
         let eps = 1e-6;
         for (i, (du, dh)) in jac.iter().enumerate() {
@@ -267,15 +230,11 @@ mod tests {
                 for (is_u, analytic) in [(true, du), (false, dh)] {
                     let mut plus = [l1, l2];
                     let mut minus = [l1, l2];
-                    let (p, m) = if is_u {
-                        (&mut plus[i].u, &mut minus[i].u)
-                    } else {
-                        (&mut plus[i].h, &mut minus[i].h)
-                    };
+                    let (p, m) =
+                        if is_u { (&mut plus[i].u, &mut minus[i].u) } else { (&mut plus[i].h, &mut minus[i].h) };
                     p[k] += eps;
                     m[k] -= eps;
-                    let fd = (closest_point(&plus).unwrap() - closest_point(&minus).unwrap())
-                        / (2.0 * eps);
+                    let fd = (closest_point(&plus).unwrap() - closest_point(&minus).unwrap()) / (2.0 * eps);
                     let col = analytic.column(k);
                     assert!(
                         (fd - col).norm() < 1e-7,
@@ -289,17 +248,12 @@ mod tests {
 
     #[test]
     fn line_meets_plane_at_the_expected_point() {
-        let l =
-            Line::from_point_direction(&Vector3::new(0.1, 0.2, 0.3), &Vector3::new(0.0, 1.0, 0.5))
-                .unwrap();
+        let l = Line::from_point_direction(&Vector3::new(0.1, 0.2, 0.3), &Vector3::new(0.0, 1.0, 0.5)).unwrap();
         let n = Vector3::new(0.0, 1.0, 0.0);
         let x = l.intersect_plane(&n, 0.7).unwrap();
         assert!((x.y - 0.7).abs() < 1e-14);
         assert!(l.distance_to_point(&x) < 1e-14);
         let flat = Line::from_point_direction(&Vector3::zeros(), &Vector3::x()).unwrap();
-        assert!(matches!(
-            flat.intersect_plane(&n, 0.1),
-            Err(GeometryError::LineParallelToPlane { .. })
-        ));
+        assert!(matches!(flat.intersect_plane(&n, 0.1), Err(GeometryError::LineParallelToPlane { .. })));
     }
 }

@@ -76,9 +76,6 @@ pub struct JointCommand {
 
 impl JointCommand {
     pub fn zero(state_stamp_ns: u64) -> Self {
-        Self {
-            state_stamp_ns,
-            qdot: Vector2::zeros(),
-        }
+        Self { state_stamp_ns, qdot: Vector2::zeros() }
     }
 }

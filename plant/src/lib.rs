@@ -18,12 +18,10 @@ use nalgebra::Vector2;
 pub enum PlantError {
     #[error("command contains a non-finite joint velocity ({qdot1}, {qdot2}) rad/s")]
     NonFiniteCommand { qdot1: f64, qdot2: f64 },
-    #[error("the step would take the robot where it cannot be assembled; stopped at q = ({q1:.6}, {q2:.6}) rad: {source}")]
-    NotAssemblable {
-        q1: f64,
-        q2: f64,
-        source: GeometryError,
-    },
+    #[error(
+        "the step would take the robot where it cannot be assembled; stopped at q = ({q1:.6}, {q2:.6}) rad: {source}"
+    )]
+    NotAssemblable { q1: f64, q2: f64, source: GeometryError },
     #[error("invalid plant configuration: {what} = {value}")]
     Config { what: &'static str, value: f64 },
 }
@@ -44,22 +42,13 @@ pub struct PlantConfig {
 impl PlantConfig {
     pub fn validate(&self) -> Result<(), PlantError> {
         if !(self.max_joint_speed_rad_s > 0.0) || !self.max_joint_speed_rad_s.is_finite() {
-            return Err(PlantError::Config {
-                what: "max_joint_speed_rad_s",
-                value: self.max_joint_speed_rad_s,
-            });
+            return Err(PlantError::Config { what: "max_joint_speed_rad_s", value: self.max_joint_speed_rad_s });
         }
         if !(self.actuator_lag_s >= 0.0) || !self.actuator_lag_s.is_finite() {
-            return Err(PlantError::Config {
-                what: "actuator_lag_s",
-                value: self.actuator_lag_s,
-            });
+            return Err(PlantError::Config { what: "actuator_lag_s", value: self.actuator_lag_s });
         }
         if self.substeps == 0 {
-            return Err(PlantError::Config {
-                what: "substeps",
-                value: 0.0,
-            });
+            return Err(PlantError::Config { what: "substeps", value: 0.0 });
         }
         Ok(())
     }
@@ -78,38 +67,19 @@ impl Plant {
     /// A plant at joint positions `q0`, which must be assemblable.
     pub fn new(config: PlantConfig, q0: Vector2<f64>) -> Result<Self, PlantError> {
         config.validate()?;
-        config
-            .robot
-            .fk(&q0)
-            .map_err(|source| PlantError::NotAssemblable {
-                q1: q0[0],
-                q2: q0[1],
-                source,
-            })?;
-        Ok(Self {
-            config,
-            q: q0,
-            qdot: Vector2::zeros(),
-            stamp_ns: 0,
-        })
+        config.robot.fk(&q0).map_err(|source| PlantError::NotAssemblable { q1: q0[0], q2: q0[1], source })?;
+        Ok(Self { config, q: q0, qdot: Vector2::zeros(), stamp_ns: 0 })
     }
 
     /// The state to publish.
     pub fn state(&self) -> PlantState {
-        PlantState {
-            stamp_ns: self.stamp_ns,
-            q: self.q,
-            qdot: self.qdot,
-        }
+        PlantState { stamp_ns: self.stamp_ns, q: self.q, qdot: self.qdot }
     }
 
     /// Ground truth: the end-effector position in the plant's assembly mode.
     pub fn end_effector(&self) -> Vector2<f64> {
         // `new` and `step` only ever keep assemblable joint positions.
-        self.config
-            .robot
-            .fk(&self.q)
-            .unwrap_or(Vector2::new(f64::NAN, f64::NAN))
+        self.config.robot.fk(&self.q).unwrap_or(Vector2::new(f64::NAN, f64::NAN))
     }
 
     pub fn robot(&self) -> &FiveBar {
@@ -119,20 +89,12 @@ impl Plant {
     /// Advance by `dt_s` holding `command` (zero-order hold). A step that would
     /// leave the assemblable set is refused: the joints stay where they were
     /// and their velocity is zero.
-    pub fn step(
-        &mut self,
-        command: &JointCommand,
-        dt_s: f64,
-        stamp_ns: u64,
-    ) -> Result<(), PlantError> {
+    pub fn step(&mut self, command: &JointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
         let cmd = command.qdot;
         if !cmd.iter().all(|v| v.is_finite()) {
             self.qdot = Vector2::zeros();
             self.stamp_ns = stamp_ns;
-            return Err(PlantError::NonFiniteCommand {
-                qdot1: cmd[0],
-                qdot2: cmd[1],
-            });
+            return Err(PlantError::NonFiniteCommand { qdot1: cmd[0], qdot2: cmd[1] });
         }
         let limit = self.config.max_joint_speed_rad_s;
         let target = cmd.map(|v| v.clamp(-limit, limit));
@@ -155,11 +117,7 @@ impl Plant {
         self.stamp_ns = stamp_ns;
         if let Err(source) = self.config.robot.fk(&q) {
             self.qdot = Vector2::zeros();
-            return Err(PlantError::NotAssemblable {
-                q1: self.q[0],
-                q2: self.q[1],
-                source,
-            });
+            return Err(PlantError::NotAssemblable { q1: self.q[0], q2: self.q[1], source });
         }
         self.q = q;
         self.qdot = qdot;
@@ -172,12 +130,7 @@ mod tests {
     use super::*;
 
     fn config() -> PlantConfig {
-        PlantConfig {
-            robot: FiveBar::thesis(),
-            max_joint_speed_rad_s: 2.0,
-            actuator_lag_s: 0.0,
-            substeps: 1,
-        }
+        PlantConfig { robot: FiveBar::thesis(), max_joint_speed_rad_s: 2.0, actuator_lag_s: 0.0, substeps: 1 }
     }
 
     fn c0_q() -> Vector2<f64> {
@@ -187,10 +140,7 @@ mod tests {
     #[test]
     fn integrates_a_constant_velocity_exactly() {
         let mut p = Plant::new(config(), c0_q()).unwrap();
-        let cmd = JointCommand {
-            state_stamp_ns: 0,
-            qdot: Vector2::new(0.1, -0.2),
-        };
+        let cmd = JointCommand { state_stamp_ns: 0, qdot: Vector2::new(0.1, -0.2) };
         for k in 1..=100 {
             p.step(&cmd, 0.001, k * 1_000_000).unwrap();
         }
@@ -201,15 +151,7 @@ mod tests {
     #[test]
     fn speed_limit_clamps_each_joint() {
         let mut p = Plant::new(config(), c0_q()).unwrap();
-        p.step(
-            &JointCommand {
-                state_stamp_ns: 0,
-                qdot: Vector2::new(5.0, -0.5),
-            },
-            0.01,
-            1,
-        )
-        .unwrap();
+        p.step(&JointCommand { state_stamp_ns: 0, qdot: Vector2::new(5.0, -0.5) }, 0.01, 1).unwrap();
         assert_eq!(p.state().qdot, Vector2::new(2.0, -0.5));
     }
 
@@ -220,10 +162,7 @@ mod tests {
         let mut a = Plant::new(cfg, c0_q()).unwrap();
         cfg.substeps = 10;
         let mut b = Plant::new(cfg, c0_q()).unwrap();
-        let cmd = JointCommand {
-            state_stamp_ns: 0,
-            qdot: Vector2::new(1.0, 0.0),
-        };
+        let cmd = JointCommand { state_stamp_ns: 0, qdot: Vector2::new(1.0, 0.0) };
         for k in 0..20 {
             a.step(&cmd, 0.001, k).unwrap();
             b.step(&cmd, 0.001, k).unwrap();
@@ -236,15 +175,9 @@ mod tests {
     #[test]
     fn keeps_its_assembly_mode_and_refuses_to_disassemble() {
         let mut p = Plant::new(config(), c0_q()).unwrap();
-        assert_eq!(
-            p.robot().assembly_mode_of(&p.state().q, &p.end_effector()),
-            kinematics::AssemblyMode::Below
-        );
+        assert_eq!(p.robot().assembly_mode_of(&p.state().q, &p.end_effector()), kinematics::AssemblyMode::Below);
         // open the elbows until the distal links cannot close
-        let cmd = JointCommand {
-            state_stamp_ns: 0,
-            qdot: Vector2::new(2.0, -2.0),
-        };
+        let cmd = JointCommand { state_stamp_ns: 0, qdot: Vector2::new(2.0, -2.0) };
         let mut refused = false;
         for k in 0..2000 {
             if p.step(&cmd, 0.001, k).is_err() {
@@ -260,14 +193,7 @@ mod tests {
     #[test]
     fn non_finite_command_is_refused_and_zeroes_velocity() {
         let mut p = Plant::new(config(), c0_q()).unwrap();
-        let err = p.step(
-            &JointCommand {
-                state_stamp_ns: 0,
-                qdot: Vector2::new(f64::NAN, 0.0),
-            },
-            0.001,
-            1,
-        );
+        let err = p.step(&JointCommand { state_stamp_ns: 0, qdot: Vector2::new(f64::NAN, 0.0) }, 0.001, 1);
         assert!(matches!(err, Err(PlantError::NonFiniteCommand { .. })));
         assert_eq!(p.state().q, c0_q());
     }

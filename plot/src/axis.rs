@@ -152,11 +152,7 @@ pub fn linear_ticks(lo: f64, hi: f64, max_count: usize) -> Ticks {
         })
         .collect();
     let labels = format_linear(&major, step);
-    Ticks {
-        major,
-        labels,
-        minor: Vec::new(),
-    }
+    Ticks { major, labels, minor: Vec::new() }
 }
 
 /// Ticks for a log10 axis whose working range is `[lo_exp, hi_exp]`
@@ -213,9 +209,7 @@ pub fn log_ticks(lo_exp: f64, hi_exp: f64, max_count: usize) -> Ticks {
     }
     // Narrow range: linear ticks in data space.
     let lin = linear_ticks(10f64.powf(lo_exp), 10f64.powf(hi_exp), max_count);
-    let keep: Vec<usize> = (0..lin.major.len())
-        .filter(|&i| lin.major[i] > 0.0)
-        .collect();
+    let keep: Vec<usize> = (0..lin.major.len()).filter(|&i| lin.major[i] > 0.0).collect();
     Ticks {
         major: keep.iter().map(|&i| lin.major[i]).collect(),
         labels: keep.iter().map(|&i| lin.labels[i].clone()).collect(),

@@ -31,12 +31,7 @@ pub struct Series {
 
 impl Series {
     pub fn new(name: &str, points: Vec<(f64, f64)>, color: [u8; 3], style: Style) -> Self {
-        Series {
-            name: name.to_string(),
-            points,
-            color,
-            style,
-        }
+        Series { name: name.to_string(), points, color, style }
     }
 
     /// Solid line, 2 px wide.
@@ -88,12 +83,7 @@ pub struct Annotation {
 
 impl Annotation {
     pub fn new(x: f64, y: f64, text: &str, color: [u8; 3]) -> Self {
-        Annotation {
-            x,
-            y,
-            text: text.to_string(),
-            color,
-        }
+        Annotation { x, y, text: text.to_string(), color }
     }
 }
 

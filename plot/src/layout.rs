@@ -72,11 +72,7 @@ impl Layout {
         let (w, h) = (fig.width_px, fig.height_px);
         let side = MIN_SIDE_PX..=MAX_SIDE_PX;
         if !side.contains(&w) || !side.contains(&h) {
-            return Err(PlotError::InvalidSize {
-                title: fig.title.clone(),
-                width: w,
-                height: h,
-            });
+            return Err(PlotError::InvalidSize { title: fig.title.clone(), width: w, height: h });
         }
         let fixed_x = checked_range(fig, fig.x_range, fig.x_scale, "x")?;
         let fixed_y = checked_range(fig, fig.y_range, fig.y_scale, "y")?;
@@ -90,20 +86,12 @@ impl Layout {
         let tick_h = text_height(tick_scale) as i32;
         let label_h = text_height(label_scale) as i32;
 
-        let top = if fig.title.is_empty() {
-            OUTER + tick_h / 2
-        } else {
-            OUTER + text_height(title_scale) as i32 + 12
-        };
+        let top = if fig.title.is_empty() { OUTER + tick_h / 2 } else { OUTER + text_height(title_scale) as i32 + 12 };
         let mut bottom = TICK_LABEL_GAP + tick_h + OUTER;
         if !fig.x_label.is_empty() {
             bottom += label_h + 8;
         }
-        let left_base = if fig.y_label.is_empty() {
-            OUTER
-        } else {
-            OUTER + label_h + 10
-        };
+        let left_base = if fig.y_label.is_empty() { OUTER } else { OUTER + label_h + 10 };
         let right_margin = OUTER + 8;
         let plot_h = (h as i32 - top - bottom).max(10);
         let y_max = (plot_h / (3 * tick_h)).clamp(2, 8) as usize;
@@ -111,15 +99,10 @@ impl Layout {
         // The left margin depends on the y tick labels, which (with equal
         // aspect) depend on the plot width: iterate until the labels fit.
         let y_ticks0 = make_ticks(fig.y_scale, base_y, y_max);
-        let margin_for =
-            |t: &Ticks| left_base + max_label_width(t, tick_scale) + TICK_LABEL_GAP + 2;
+        let margin_for = |t: &Ticks| left_base + max_label_width(t, tick_scale) + TICK_LABEL_GAP + 2;
         let solve = |left: i32| {
             let plot_w = (w as i32 - left - right_margin).max(10);
-            let (xr, yr) = if fig.equal_aspect {
-                equalize(base_x, base_y, plot_w, plot_h)
-            } else {
-                (base_x, base_y)
-            };
+            let (xr, yr) = if fig.equal_aspect { equalize(base_x, base_y, plot_w, plot_h) } else { (base_x, base_y) };
             let y_ticks = make_ticks(fig.y_scale, yr, y_max);
             let need = margin_for(&y_ticks);
             (xr, yr, y_ticks, need)
@@ -134,29 +117,14 @@ impl Layout {
             sol = solve(left);
         }
         let (xr, yr, y_ticks, _) = sol;
-        let plot = PlotRect {
-            left,
-            top,
-            right: (w as i32 - right_margin).max(left + 10),
-            bottom: top + plot_h,
-        };
+        let plot = PlotRect { left, top, right: (w as i32 - right_margin).max(left + 10), bottom: top + plot_h };
         let x_ticks = fitting_x_ticks(fig.x_scale, xr, plot.width(), tick_scale);
         Ok(Layout {
             width: w,
             height: h,
             plot,
-            x: Axis {
-                scale: fig.x_scale,
-                lo: xr.0,
-                hi: xr.1,
-                ticks: x_ticks,
-            },
-            y: Axis {
-                scale: fig.y_scale,
-                lo: yr.0,
-                hi: yr.1,
-                ticks: y_ticks,
-            },
+            x: Axis { scale: fig.x_scale, lo: xr.0, hi: xr.1, ticks: x_ticks },
+            y: Axis { scale: fig.y_scale, lo: yr.0, hi: yr.1, ticks: y_ticks },
             title_scale,
             label_scale,
             tick_scale,
@@ -174,13 +142,7 @@ fn checked_range(
     let Some((lo, hi)) = range else {
         return Ok(None);
     };
-    let err = |reason| PlotError::InvalidRange {
-        title: fig.title.clone(),
-        axis,
-        lo,
-        hi,
-        reason,
-    };
+    let err = |reason| PlotError::InvalidRange { title: fig.title.clone(), axis, lo, hi, reason };
     if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
         return Err(err("lower end must be below upper end (and not NaN)"));
     }
@@ -218,9 +180,7 @@ fn extents(fig: &Figure, fx: Option<Span>, fy: Option<Span>) -> Result<(Span, Sp
         }
     }
     if all_x.0 > all_x.1 {
-        return Err(PlotError::NoData {
-            title: fig.title.clone(),
-        });
+        return Err(PlotError::NoData { title: fig.title.clone() });
     }
     let pick = |e: Span, all: Span| if e.0 <= e.1 { e } else { all };
     Ok((pick(ex, all_x), pick(ey, all_y)))
@@ -234,11 +194,7 @@ fn make_ticks(scale: Scale, r: Span, max_count: usize) -> Ticks {
 }
 
 fn max_label_width(t: &Ticks, scale: u32) -> i32 {
-    t.labels
-        .iter()
-        .map(|l| text_width(l, scale) as i32)
-        .max()
-        .unwrap_or(0)
+    t.labels.iter().map(|l| text_width(l, scale) as i32).max().unwrap_or(0)
 }
 
 /// Widens one of the ranges so both have the same units per pixel.

@@ -79,23 +79,13 @@ pub enum PlotError {
     NoData { title: String },
     /// An explicitly given axis range is unusable.
     #[error("figure \"{title}\": invalid {axis} range ({lo}, {hi}): {reason}")]
-    InvalidRange {
-        title: String,
-        axis: &'static str,
-        lo: f64,
-        hi: f64,
-        reason: &'static str,
-    },
+    InvalidRange { title: String, axis: &'static str, lo: f64, hi: f64, reason: &'static str },
     /// The requested image size is too small or too large.
     #[error(
         "figure \"{title}\": size {width}x{height} px is outside \
          {MIN_SIDE_PX}..={MAX_SIDE_PX} px per side"
     )]
-    InvalidSize {
-        title: String,
-        width: u32,
-        height: u32,
-    },
+    InvalidSize { title: String, width: u32, height: u32 },
     /// `save_grid_png` was given no figure.
     #[error("grid plot {path}: no figure given")]
     EmptyGrid { path: PathBuf },
@@ -106,27 +96,16 @@ pub fn write_png(image: &image::RgbImage, path: &Path) -> Result<(), PlotError> 
     use image::ImageEncoder;
     use std::io::Write;
 
-    let io_err = |source| PlotError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
+    let io_err = |source| PlotError::Io { path: path.to_path_buf(), source };
     let file = std::fs::File::create(path).map_err(io_err)?;
     let mut writer = std::io::BufWriter::new(file);
     let encoder = image::codecs::png::PngEncoder::new(&mut writer);
-    encoder
-        .write_image(
-            image.as_raw(),
-            image.width(),
-            image.height(),
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| match e {
+    encoder.write_image(image.as_raw(), image.width(), image.height(), image::ExtendedColorType::Rgb8).map_err(
+        |e| match e {
             image::ImageError::IoError(source) => io_err(source),
-            other => PlotError::Encode {
-                path: path.to_path_buf(),
-                message: other.to_string(),
-            },
-        })?;
+            other => PlotError::Encode { path: path.to_path_buf(), message: other.to_string() },
+        },
+    )?;
     writer.flush().map_err(io_err)?;
     Ok(())
 }
@@ -139,9 +118,7 @@ pub fn write_png(image: &image::RgbImage, path: &Path) -> Result<(), PlotError> 
 /// Fails on the first figure that cannot be rendered (e.g. `NoData`).
 pub fn save_grid_png(figures: &[Figure], columns: usize, path: &Path) -> Result<(), PlotError> {
     let image = render_grid(figures, columns).map_err(|e| match e {
-        PlotError::EmptyGrid { .. } => PlotError::EmptyGrid {
-            path: path.to_path_buf(),
-        },
+        PlotError::EmptyGrid { .. } => PlotError::EmptyGrid { path: path.to_path_buf() },
         other => other,
     })?;
     write_png(&image, path)
@@ -150,16 +127,11 @@ pub fn save_grid_png(figures: &[Figure], columns: usize, path: &Path) -> Result<
 /// Renders the grid of [`save_grid_png`] without saving it.
 pub fn render_grid(figures: &[Figure], columns: usize) -> Result<image::RgbImage, PlotError> {
     if figures.is_empty() {
-        return Err(PlotError::EmptyGrid {
-            path: PathBuf::new(),
-        });
+        return Err(PlotError::EmptyGrid { path: PathBuf::new() });
     }
     let columns = columns.clamp(1, figures.len());
     let rows = figures.len().div_ceil(columns);
-    let images = figures
-        .iter()
-        .map(Figure::render)
-        .collect::<Result<Vec<_>, _>>()?;
+    let images = figures.iter().map(Figure::render).collect::<Result<Vec<_>, _>>()?;
     let cell_w = images.iter().map(|i| i.width()).max().unwrap_or(1);
     let cell_h = images.iter().map(|i| i.height()).max().unwrap_or(1);
     let total_w = cell_w.saturating_mul(columns as u32);

@@ -26,11 +26,7 @@ pub(crate) struct Dash {
 impl Dash {
     pub fn for_width(width: u32) -> Self {
         let w = f64::from(width.max(1));
-        Dash {
-            on: 6.0 + 3.0 * w,
-            off: 3.0 + 2.0 * w,
-            phase: 0.0,
-        }
+        Dash { on: 6.0 + 3.0 * w, off: 3.0 + 2.0 * w, phase: 0.0 }
     }
 
     /// Whether the pattern is "on" at distance `phase` into a period.
@@ -58,39 +54,19 @@ pub(crate) struct Canvas {
 impl Canvas {
     pub fn new(width: u32, height: u32) -> Self {
         let img = RgbImage::from_pixel(width, height, image::Rgb([255, 255, 255]));
-        let mut c = Canvas {
-            img,
-            clip: Clip {
-                x0: 0,
-                y0: 0,
-                x1: 0,
-                y1: 0,
-            },
-            pen: vec![(0, 0)],
-            pen_width: 1,
-        };
+        let mut c = Canvas { img, clip: Clip { x0: 0, y0: 0, x1: 0, y1: 0 }, pen: vec![(0, 0)], pen_width: 1 };
         c.reset_clip();
         c
     }
 
     fn full(&self) -> Clip {
-        Clip {
-            x0: 0,
-            y0: 0,
-            x1: self.img.width() as i32 - 1,
-            y1: self.img.height() as i32 - 1,
-        }
+        Clip { x0: 0, y0: 0, x1: self.img.width() as i32 - 1, y1: self.img.height() as i32 - 1 }
     }
 
     /// Restricts drawing to `clip` intersected with the image.
     pub fn set_clip(&mut self, clip: Clip) {
         let f = self.full();
-        self.clip = Clip {
-            x0: clip.x0.max(f.x0),
-            y0: clip.y0.max(f.y0),
-            x1: clip.x1.min(f.x1),
-            y1: clip.y1.min(f.y1),
-        };
+        self.clip = Clip { x0: clip.x0.max(f.x0), y0: clip.y0.max(f.y0), x1: clip.x1.min(f.x1), y1: clip.y1.min(f.y1) };
     }
 
     pub fn reset_clip(&mut self) {
@@ -193,23 +169,11 @@ impl Canvas {
     /// with the given pen width, clipped first in floating point so that far
     /// off-screen coordinates cost nothing. With `dash`, the pattern state
     /// carries over so consecutive segments of a polyline stay in phase.
-    pub fn line(
-        &mut self,
-        p0: (f64, f64),
-        p1: (f64, f64),
-        width: u32,
-        c: [u8; 3],
-        dash: Option<&mut Dash>,
-    ) {
+    pub fn line(&mut self, p0: (f64, f64), p1: (f64, f64), width: u32, c: [u8; 3], dash: Option<&mut Dash>) {
         self.set_pen(width);
         let pad = f64::from(self.pen_width) + 1.0;
         let k = self.clip;
-        let bounds = (
-            f64::from(k.x0) - pad,
-            f64::from(k.y0) - pad,
-            f64::from(k.x1) + pad,
-            f64::from(k.y1) + pad,
-        );
+        let bounds = (f64::from(k.x0) - pad, f64::from(k.y0) - pad, f64::from(k.x1) + pad, f64::from(k.y1) + pad);
         let total = (p1.0 - p0.0).hypot(p1.1 - p0.1);
         let Some((t0, t1)) = clip_segment(p0, p1, bounds) else {
             if let Some(d) = dash {
@@ -224,11 +188,8 @@ impl Canvas {
         // Dash phase at `a`, and unit direction to measure distance along
         // the segment, so that even sub-pixel segments keep the pattern.
         let phase0 = dash.as_deref().map(|d| d.phase + total * t0);
-        let (ux, uy) = if total > 0.0 && total.is_finite() {
-            ((p1.0 - p0.0) / total, (p1.1 - p0.1) / total)
-        } else {
-            (0.0, 0.0)
-        };
+        let (ux, uy) =
+            if total > 0.0 && total.is_finite() { ((p1.0 - p0.0) / total, (p1.1 - p0.1) / total) } else { (0.0, 0.0) };
         let dx = (xe - x).abs();
         let dy = -(ye - y).abs();
         let sx = if x < xe { 1 } else { -1 };
@@ -268,20 +229,12 @@ impl Canvas {
 /// `(xmin, ymin, xmax, ymax)`, or `None` when it misses (or is not finite).
 fn clip_segment(p0: (f64, f64), p1: (f64, f64), b: (f64, f64, f64, f64)) -> Option<(f64, f64)> {
     let (dx, dy) = (p1.0 - p0.0, p1.1 - p0.1);
-    if ![p0.0, p0.1, p1.0, p1.1, dx, dy]
-        .iter()
-        .all(|v| v.is_finite())
-    {
+    if ![p0.0, p0.1, p1.0, p1.1, dx, dy].iter().all(|v| v.is_finite()) {
         return None;
     }
     let mut t0 = 0.0f64;
     let mut t1 = 1.0f64;
-    let checks = [
-        (-dx, p0.0 - b.0),
-        (dx, b.2 - p0.0),
-        (-dy, p0.1 - b.1),
-        (dy, b.3 - p0.1),
-    ];
+    let checks = [(-dx, p0.0 - b.0), (dx, b.2 - p0.0), (-dy, p0.1 - b.1), (dy, b.3 - p0.1)];
     for (p, q) in checks {
         if p == 0.0 {
             if q < 0.0 {

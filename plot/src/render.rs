@@ -15,12 +15,7 @@ const LEGEND_EDGE: [u8; 3] = [90, 90, 90];
 pub(crate) fn draw_figure(fig: &Figure, layout: &Layout) -> image::RgbImage {
     let mut c = Canvas::new(layout.width, layout.height);
     let p = layout.plot;
-    let inner = Clip {
-        x0: p.left + 1,
-        y0: p.top + 1,
-        x1: p.right - 1,
-        y1: p.bottom - 1,
-    };
+    let inner = Clip { x0: p.left + 1, y0: p.top + 1, x1: p.right - 1, y1: p.bottom - 1 };
     c.set_clip(inner);
     draw_grid(&mut c, layout);
     for s in &fig.series {
@@ -37,9 +32,7 @@ pub(crate) fn draw_figure(fig: &Figure, layout: &Layout) -> image::RgbImage {
 
 fn tick_px(axis: &Axis, v: f64, lo_px: i32, len_px: i32) -> Option<i32> {
     let f = axis.fraction(v)?;
-    (-1e-9..=1.0 + 1e-9)
-        .contains(&f)
-        .then(|| (f64::from(lo_px) + f * f64::from(len_px)).round() as i32)
+    (-1e-9..=1.0 + 1e-9).contains(&f).then(|| (f64::from(lo_px) + f * f64::from(len_px)).round() as i32)
 }
 
 fn x_tick_px(l: &Layout, v: f64) -> Option<i32> {
@@ -166,10 +159,7 @@ fn legend_sample(c: &mut Canvas, s: &Series, x: i32, y_mid: i32, w: i32) {
         Style::Line { width_px } | Style::Dashed { width_px } => {
             let mut dash = Dash::for_width(width_px);
             let dashed = matches!(s.style, Style::Dashed { .. }).then_some(&mut dash);
-            let (a, b) = (
-                (f64::from(x), f64::from(y_mid)),
-                (f64::from(x + w), f64::from(y_mid)),
-            );
+            let (a, b) = ((f64::from(x), f64::from(y_mid)), (f64::from(x + w), f64::from(y_mid)));
             c.line(a, b, width_px.min(6), s.color, dashed);
         }
         Style::Points { radius_px } => {
@@ -178,9 +168,7 @@ fn legend_sample(c: &mut Canvas, s: &Series, x: i32, y_mid: i32, w: i32) {
                 c.disc(x + w * (2 * i + 1) / 6, y_mid, r, s.color);
             }
         }
-        Style::Markers { radius_px } => {
-            draw_marker(c, x + w / 2, y_mid, radius_px.clamp(3, 8), s.color)
-        }
+        Style::Markers { radius_px } => draw_marker(c, x + w / 2, y_mid, radius_px.clamp(3, 8), s.color),
     }
 }
 
@@ -196,18 +184,10 @@ fn draw_legend(c: &mut Canvas, fig: &Figure, l: &Layout) {
     let p = l.plot;
     let max_text = (p.width() - 2 * inset - 3 * pad - sample_w).max(8);
     let max_chars = (max_text / text_width("W", sc) as i32).max(1) as usize;
-    let names: Vec<String> = entries
-        .iter()
-        .map(|s| truncate(&s.name, max_chars))
-        .collect();
-    let text_w = names
-        .iter()
-        .map(|n| text_width(n, sc) as i32)
-        .max()
-        .unwrap_or(0);
+    let names: Vec<String> = entries.iter().map(|s| truncate(&s.name, max_chars)).collect();
+    let text_w = names.iter().map(|n| text_width(n, sc) as i32).max().unwrap_or(0);
     let box_w = pad + sample_w + pad + text_w + pad;
-    let box_h =
-        (pad + row_h * names.len() as i32 + pad - 4 * sc as i32).min(p.height() - 2 * inset);
+    let box_h = (pad + row_h * names.len() as i32 + pad - 4 * sc as i32).min(p.height() - 2 * inset);
     let (x0, y0) = legend_corner(fig, l, box_w, box_h, inset);
     c.fill_rect(x0, y0, x0 + box_w, y0 + box_h, WHITE);
     c.rect_outline(x0, y0, x0 + box_w, y0 + box_h, LEGEND_EDGE);

@@ -8,14 +8,11 @@ fn is_white(img: &image::RgbImage, p: (f64, f64)) -> bool {
 }
 
 fn diagonal() -> Figure {
-    Figure::new("Diagonal", "x [m]", "y [m]")
-        .with_x_range(0.0, 10.0)
-        .with_y_range(0.0, 10.0)
-        .with_series(Series::line(
-            "diag",
-            vec![(0.0, 0.0), (10.0, 10.0)],
-            PALETTE[0],
-        ))
+    Figure::new("Diagonal", "x [m]", "y [m]").with_x_range(0.0, 10.0).with_y_range(0.0, 10.0).with_series(Series::line(
+        "diag",
+        vec![(0.0, 0.0), (10.0, 10.0)],
+        PALETTE[0],
+    ))
 }
 
 fn temp_path(name: &str) -> PathBuf {
@@ -30,10 +27,7 @@ fn line_pixels_are_coloured_and_elsewhere_white() {
     let l = fig.layout().expect("layout");
     let on = l.data_to_pixel(5.0, 5.0).expect("mappable");
     assert!(l.plot.contains(on.0 as i32, on.1 as i32));
-    assert_eq!(
-        img.get_pixel(on.0.round() as u32, on.1.round() as u32).0,
-        PALETTE[0]
-    );
+    assert_eq!(img.get_pixel(on.0.round() as u32, on.1.round() as u32).0, PALETTE[0]);
     let off = l.data_to_pixel(7.3, 2.7).expect("mappable");
     assert!(is_white(&img, off));
     // Corners of the range sit on the axes box.
@@ -49,10 +43,7 @@ fn log_axis_gives_equal_spacing_per_decade() {
         .with_y_range(1e-3, 1e0)
         .with_series(Series::line("e", vec![(0.0, 1e-3), (1.0, 1.0)], PALETTE[1]));
     let l = fig.layout().expect("layout");
-    let ys: Vec<f64> = [1e-3, 1e-2, 1e-1, 1e0]
-        .iter()
-        .map(|&v| l.y_to_px(v).expect("positive"))
-        .collect();
+    let ys: Vec<f64> = [1e-3, 1e-2, 1e-1, 1e0].iter().map(|&v| l.y_to_px(v).expect("positive")).collect();
     let d: Vec<f64> = ys.windows(2).map(|w| w[0] - w[1]).collect();
     assert!(d[0] > 0.0);
     assert!(d.iter().all(|x| (x - d[0]).abs() < 1e-6), "{d:?}");
@@ -77,13 +68,7 @@ fn nice_ticks_for_typical_ranges() {
     assert_eq!(t.labels[1], "5e5");
     let t = linear_ticks(1.0, 1.001, 8);
     assert!(t.labels.contains(&"1.0002".to_string()), "{:?}", t.labels);
-    for (lo, hi) in [
-        (0.0, 1.0),
-        (-3.7, 12.9),
-        (1e-9, 3e-9),
-        (17.0, 17.5),
-        (-1e12, 1e12),
-    ] {
+    for (lo, hi) in [(0.0, 1.0), (-3.7, 12.9), (1e-9, 3e-9), (17.0, 17.5), (-1e12, 1e12)] {
         let n = linear_ticks(lo, hi, 8).major.len();
         assert!((4..=8).contains(&n), "{lo}..{hi}: {n} ticks");
     }
@@ -97,13 +82,7 @@ fn nice_ticks_for_typical_ranges() {
 
 #[test]
 fn nan_points_are_skipped_and_break_the_line() {
-    let pts = vec![
-        (0.0, 0.0),
-        (4.0, 4.0),
-        (f64::NAN, 5.0),
-        (6.0, 6.0),
-        (10.0, 10.0),
-    ];
+    let pts = vec![(0.0, 0.0), (4.0, 4.0), (f64::NAN, 5.0), (6.0, 6.0), (10.0, 10.0)];
     let fig = Figure::new("gap", "x", "y")
         .with_x_range(0.0, 10.0)
         .with_y_range(0.0, 10.0)
@@ -118,11 +97,7 @@ fn nan_points_are_skipped_and_break_the_line() {
 #[test]
 fn rendering_is_deterministic() {
     let fig = diagonal()
-        .with_series(Series::points(
-            "pts",
-            vec![(1.0, 2.0), (3.0, 4.0)],
-            PALETTE[3],
-        ))
+        .with_series(Series::points("pts", vec![(1.0, 2.0), (3.0, 4.0)], PALETTE[3]))
         .with_annotation(Annotation::new(3.0, 4.0, "here", PALETTE[3]));
     let a = fig.render().expect("render");
     let b = fig.render().expect("render");
@@ -130,10 +105,7 @@ fn rendering_is_deterministic() {
     let (pa, pb) = (temp_path("det_a"), temp_path("det_b"));
     fig.save_png(&pa).expect("save");
     fig.save_png(&pb).expect("save");
-    let (ba, bb) = (
-        std::fs::read(&pa).expect("read"),
-        std::fs::read(&pb).expect("read"),
-    );
+    let (ba, bb) = (std::fs::read(&pa).expect("read"), std::fs::read(&pb).expect("read"));
     let _ = (std::fs::remove_file(&pa), std::fs::remove_file(&pb));
     assert_eq!(ba, bb);
 }
@@ -169,73 +141,42 @@ fn figures_without_drawable_data_give_no_data() {
     }
     let odd = Figure::new("odd", "x", "y")
         .with_y_scale(Scale::Log10)
-        .with_series(Series::line(
-            "neg",
-            vec![(0.0, -1.0), (1.0, 0.0)],
-            PALETTE[0],
-        ))
-        .with_series(Series::points(
-            "nan",
-            vec![(f64::NAN, 1.0), (f64::INFINITY, 2.0)],
-            PALETTE[1],
-        ))
+        .with_series(Series::line("neg", vec![(0.0, -1.0), (1.0, 0.0)], PALETTE[0]))
+        .with_series(Series::points("nan", vec![(f64::NAN, 1.0), (f64::INFINITY, 2.0)], PALETTE[1]))
         .with_series(Series::line("none", vec![], PALETTE[2]));
     assert!(matches!(odd.render(), Err(PlotError::NoData { .. })));
     // One drawable series is enough; the undrawable ones are just skipped.
-    let ok = odd.with_series(Series::line(
-        "pos",
-        vec![(0.0, 1.0), (1.0, 10.0)],
-        PALETTE[3],
-    ));
+    let ok = odd.with_series(Series::line("pos", vec![(0.0, 1.0), (1.0, 10.0)], PALETTE[3]));
     assert!(ok.render().is_ok());
 }
 
 #[test]
 fn odd_data_and_ranges_do_not_panic() {
     let huge = Figure::new("huge", "x", "y")
-        .with_series(Series::line(
-            "h",
-            vec![(0.0, 1e299), (1.0, -1e299), (2.0, 1e308)],
-            PALETTE[0],
-        ))
+        .with_series(Series::line("h", vec![(0.0, 1e299), (1.0, -1e299), (2.0, 1e308)], PALETTE[0]))
         .with_series(Series::points("same", vec![(5.0, 5.0); 3], PALETTE[1]))
         .with_annotation(Annotation::new(f64::NAN, 0.0, "nan", PALETTE[0]));
     assert!(huge.render().is_ok());
-    let flat = Figure::new("flat", "x", "y").with_series(Series::line(
-        "c",
-        vec![(0.0, 0.0); 2],
-        PALETTE[0],
-    ));
+    let flat = Figure::new("flat", "x", "y").with_series(Series::line("c", vec![(0.0, 0.0); 2], PALETTE[0]));
     assert!(flat.render().is_ok());
     let zoom = diagonal().with_x_range(4.999999, 5.000001);
     assert!(zoom.render().is_ok());
     let bad = diagonal().with_x_range(1.0, 1.0);
-    assert!(matches!(
-        bad.render(),
-        Err(PlotError::InvalidRange { axis: "x", .. })
-    ));
+    assert!(matches!(bad.render(), Err(PlotError::InvalidRange { axis: "x", .. })));
     let bad_log = diagonal().with_y_scale(Scale::Log10).with_y_range(0.0, 1.0);
-    assert!(matches!(
-        bad_log.render(),
-        Err(PlotError::InvalidRange { axis: "y", .. })
-    ));
-    assert!(matches!(
-        diagonal().with_size(10, 10).render(),
-        Err(PlotError::InvalidSize { .. })
-    ));
+    assert!(matches!(bad_log.render(), Err(PlotError::InvalidRange { axis: "y", .. })));
+    assert!(matches!(diagonal().with_size(10, 10).render(), Err(PlotError::InvalidSize { .. })));
     let small = diagonal().with_size(200, 150);
     assert!(small.render().is_ok());
 }
 
 #[test]
 fn equal_aspect_gives_same_pixels_per_unit() {
-    let fig = Figure::new("map", "x [m]", "y [m]")
-        .with_equal_aspect(true)
-        .with_series(Series::line(
-            "path",
-            vec![(0.0, 0.0), (2.0, 0.5)],
-            PALETTE[0],
-        ));
+    let fig = Figure::new("map", "x [m]", "y [m]").with_equal_aspect(true).with_series(Series::line(
+        "path",
+        vec![(0.0, 0.0), (2.0, 0.5)],
+        PALETTE[0],
+    ));
     let l = fig.layout().expect("layout");
     let sx = f64::from(l.plot.width()) / (l.x.hi - l.x.lo);
     let sy = f64::from(l.plot.height()) / (l.y.hi - l.y.lo);
@@ -245,9 +186,7 @@ fn equal_aspect_gives_same_pixels_per_unit() {
 
 #[test]
 fn many_points_render_without_error() {
-    let line: Vec<(f64, f64)> = (0..3000)
-        .map(|i| (f64::from(i), (f64::from(i) * 0.01).sin()))
-        .collect();
+    let line: Vec<(f64, f64)> = (0..3000).map(|i| (f64::from(i), (f64::from(i) * 0.01).sin())).collect();
     let cloud: Vec<(f64, f64)> = (0..50_000)
         .map(|i| {
             let t = f64::from(i);
@@ -256,11 +195,7 @@ fn many_points_render_without_error() {
         .collect();
     let fig = Figure::new("speed", "i", "v")
         .with_series(Series::line("line", line, PALETTE[0]))
-        .with_series(Series::dashed(
-            "dash",
-            vec![(0.0, 0.5), (3000.0, -0.5)],
-            PALETTE[2],
-        ))
+        .with_series(Series::dashed("dash", vec![(0.0, 0.5), (3000.0, -0.5)], PALETTE[2]))
         .with_series(Series::points("cloud", cloud, PALETTE[1]));
     // Speed is not asserted here (no wall-clock limits in tests).
     let img = fig.render().expect("render");
@@ -277,10 +212,7 @@ fn grid_tiles_figures() {
     let back = image::open(&path).expect("decode");
     let _ = std::fs::remove_file(&path);
     assert_eq!(back.width(), 1800);
-    assert!(matches!(
-        save_grid_png(&[], 2, &path),
-        Err(PlotError::EmptyGrid { .. })
-    ));
+    assert!(matches!(save_grid_png(&[], 2, &path), Err(PlotError::EmptyGrid { .. })));
 }
 
 #[test]
@@ -293,13 +225,8 @@ fn dense_dashed_line_keeps_its_gaps() {
     let img = fig.render().expect("render");
     let l = fig.layout().expect("layout");
     let y = l.y_to_px(5.0).expect("map").round() as u32;
-    let row: Vec<bool> = ((l.plot.left + 2)..(l.plot.right - 2))
-        .map(|x| img.get_pixel(x as u32, y).0 == PALETTE[0])
-        .collect();
+    let row: Vec<bool> =
+        ((l.plot.left + 2)..(l.plot.right - 2)).map(|x| img.get_pixel(x as u32, y).0 == PALETTE[0]).collect();
     let on = row.iter().filter(|&&b| b).count();
-    assert!(
-        on > row.len() / 3 && on < row.len() * 9 / 10,
-        "{on} of {}",
-        row.len()
-    );
+    assert!(on > row.len() / 3 && on < row.len() * 9 / 10, "{on} of {}", row.len());
 }

@@ -25,9 +25,7 @@ fn glyph(c: char) -> [u8; 8] {
 
 /// Width in pixels of `s` drawn at `scale` (one glyph cell per char).
 pub fn text_width(s: &str, scale: u32) -> u32 {
-    (s.chars().count() as u32)
-        .saturating_mul(GLYPH_PX)
-        .saturating_mul(scale.max(1))
+    (s.chars().count() as u32).saturating_mul(GLYPH_PX).saturating_mul(scale.max(1))
 }
 
 /// Height in pixels of one line of text at `scale`.
@@ -55,21 +53,12 @@ pub(crate) fn draw_text(canvas: &mut Canvas, x: i32, y: i32, s: &str, scale: u32
 
 /// Draws `s` rotated 90° counter-clockwise (reading bottom to top) with the
 /// bottom-left corner of the rotated text block at `(x, y_bottom)`.
-pub(crate) fn draw_text_up(
-    canvas: &mut Canvas,
-    x: i32,
-    y_bottom: i32,
-    s: &str,
-    scale: u32,
-    color: [u8; 3],
-) {
+pub(crate) fn draw_text_up(canvas: &mut Canvas, x: i32, y_bottom: i32, s: &str, scale: u32, color: [u8; 3]) {
     let sc = scale.clamp(1, 16) as i32;
     let cell = GLYPH_PX as i32 * sc;
     for (i, ch) in s.chars().enumerate() {
         // Top edge of this character's (rotated) cell.
-        let top = y_bottom
-            .saturating_sub((i as i32 + 1).saturating_mul(cell))
-            .saturating_add(1);
+        let top = y_bottom.saturating_sub((i as i32 + 1).saturating_mul(cell)).saturating_add(1);
         for (gy, row) in glyph(ch).iter().enumerate() {
             for gx in 0..8 {
                 if row & (1 << gx) != 0 {

@@ -3,8 +3,7 @@
 use std::path::PathBuf;
 
 use kinematics::{
-    AssemblyMode, CameraModel, FiveBar, FiveBarGeometry, GeometryError, Intrinsics, NoiseModel,
-    RootSign, WorkingMode,
+    AssemblyMode, CameraModel, FiveBar, FiveBarGeometry, GeometryError, Intrinsics, NoiseModel, RootSign, WorkingMode,
 };
 use nalgebra::{Vector2, Vector3};
 use serde::Deserialize;
@@ -108,6 +107,28 @@ pub struct CameraSection {
     pub pose: PoseSection,
     /// The true pose, if it differs from the calibrated one.
     pub true_pose: Option<PoseSection>,
+    /// How frames are rendered (`rendered` noise).
+    pub render: RenderSection,
+}
+
+/// Rendering of the camera's frames.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RenderSection {
+    /// `"gpu"` (headless wgpu; `WGPU_BACKEND` picks GL or Vulkan) or `"cpu"`
+    /// (the reference renderer, slow).
+    pub renderer: RendererName,
+    /// Supersamples per pixel axis (N² per pixel; 1 = point sampling).
+    pub samples_per_axis: u32,
+    /// Additive Gaussian pixel noise (grey levels, seeded by `run.seed`); 0 = none.
+    pub noise_sigma_grey: f64,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum RendererName {
+    Gpu,
+    Cpu,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
@@ -260,11 +281,7 @@ impl Scenario {
 
     /// The true camera: the calibrated one unless `camera.true_pose` is set.
     pub fn true_camera(&self) -> Result<CameraModel, GeometryError> {
-        self.camera
-            .true_pose
-            .as_ref()
-            .unwrap_or(&self.camera.pose)
-            .camera(self.camera.intrinsics())
+        self.camera.true_pose.as_ref().unwrap_or(&self.camera.pose).camera(self.camera.intrinsics())
     }
 
     pub fn start(&self) -> Vector2<f64> {

@@ -20,9 +20,7 @@ fn the_default_scenario_is_valid_and_matches_the_spec() {
     let cam = s.camera_model().unwrap();
     let k = kinematics::Intrinsics::centred(1280, 1024, 1000.0, 1000.0);
     assert_eq!(cam.intrinsics, k);
-    let p = cam
-        .project_b(&nalgebra::Vector3::new(0.0, 0.15, 0.0))
-        .unwrap();
+    let p = cam.project_b(&nalgebra::Vector3::new(0.0, 0.15, 0.0)).unwrap();
     assert!((p - nalgebra::Vector2::new(639.5, 511.5)).norm() < 1e-9);
 }
 
@@ -30,10 +28,7 @@ fn the_default_scenario_is_valid_and_matches_the_spec() {
 fn unknown_key_is_named_with_the_file() {
     let text = DEFAULT.replace("lambda_per_s = 5.0", "lambda_per_s = 5.0\nlamda = 3.0");
     let m = message(&text);
-    assert!(
-        m.contains("scenarios/test.toml") && m.contains("lamda"),
-        "{m}"
-    );
+    assert!(m.contains("scenarios/test.toml") && m.contains("lamda"), "{m}");
 }
 
 #[test]
@@ -47,10 +42,7 @@ fn missing_key_is_named() {
 fn out_of_range_value_names_key_and_value() {
     let text = DEFAULT.replace("lambda_per_s = 5.0", "lambda_per_s = -2.5");
     let m = message(&text);
-    assert!(
-        m.contains("controller.lambda_per_s") && m.contains("-2.5"),
-        "{m}"
-    );
+    assert!(m.contains("controller.lambda_per_s") && m.contains("-2.5"), "{m}");
     let text = DEFAULT.replace("width_px = 1280", "width_px = 3");
     assert!(message(&text).contains("camera.width_px"));
     let text = DEFAULT.replace("noise = \"thesis-rounding\"", "noise = \"gaussian\"");
@@ -61,10 +53,7 @@ fn out_of_range_value_names_key_and_value() {
 fn unreachable_target_is_refused() {
     let text = DEFAULT.replace("target_m = [0.036, 0.082]", "target_m = [0.0, 0.9]");
     let m = message(&text);
-    assert!(
-        m.contains("run.target_m") && m.contains("not reachable"),
-        "{m}"
-    );
+    assert!(m.contains("run.target_m") && m.contains("not reachable"), "{m}");
 }
 
 #[test]

@@ -112,13 +112,9 @@ impl SlideSystem {
         let g = &model.geometry;
         let scale_m = g.arms.iter().map(|a| a.plane_radius_m).sum::<f64>() / 3.0;
         if !(scale_m > 0.0) {
-            return Err(GeometryError::Invalid {
-                what: "plane radius",
-                value: scale_m,
-            });
+            return Err(GeometryError::Invalid { what: "plane radius", value: scale_m });
         }
-        let pts: [Vector3<f64>; ARMS] =
-            std::array::from_fn(|i| g.arms[i].point_b(&arm_points[i], 0.0) / scale_m);
+        let pts: [Vector3<f64>; ARMS] = std::array::from_fn(|i| g.arms[i].point_b(&arm_points[i], 0.0) / scale_m);
         let dirs: [Vector3<f64>; ARMS] = std::array::from_fn(|i| g.arms[i].normal_b());
         let sides = g.sides_m();
         let coef = std::array::from_fn(|k| {
@@ -139,9 +135,7 @@ impl SlideSystem {
         Vector3::from_fn(|k, _| {
             let (i, j) = PAIRS[k];
             let f = &self.coef[k];
-            l[i] * l[i] + l[j] * l[j] - 2.0 * f.c * l[i] * l[j] + 2.0 * f.p * l[i]
-                - 2.0 * f.q * l[j]
-                + f.s
+            l[i] * l[i] + l[j] * l[j] - 2.0 * f.c * l[i] * l[j] + 2.0 * f.p * l[i] - 2.0 * f.q * l[j] + f.s
         })
     }
 
@@ -187,17 +181,12 @@ impl SlideSystem {
         let r = resultant_monic_quadratics(&b1, &c1, &b2, &c2);
         let (beta, gamma) = Self::f12_in_l2(&f12);
         let (r0, r1) = r.rem_monic_quadratic(&beta, &gamma);
-        r0.times(&r0)
-            .minus(&beta.times(&r0).times(&r1))
-            .plus(&gamma.times(&r1).times(&r1))
+        r0.times(&r0).minus(&beta.times(&r0).times(&r1)).plus(&gamma.times(&r1).times(&r1))
     }
 
     /// `f_12 = l_2² + β(l_1) l_2 + γ(l_1)`.
     fn f12_in_l2(f: &PairCoef) -> (Poly, Poly) {
-        (
-            Poly::new(&[-2.0 * f.q, -2.0 * f.c]),
-            Poly::new(&[f.s, 2.0 * f.p, 1.0]),
-        )
+        (Poly::new(&[-2.0 * f.q, -2.0 * f.c]), Poly::new(&[f.s, 2.0 * f.p, 1.0]))
     }
 
     /// Every real solution (scaled slides), sorted by `l_1`.
@@ -208,17 +197,11 @@ impl SlideSystem {
         let mut out: Vec<Vector3<f64>> = Vec::new();
         for &l1 in roots.iter().filter(|r| r.abs() < 1e6) {
             let l2s = monic_quadratic_roots(beta.eval(l1), gamma.eval(l1));
-            let l3s = monic_quadratic_roots(
-                2.0 * f31.p - 2.0 * f31.c * l1,
-                l1 * l1 - 2.0 * f31.q * l1 + f31.s,
-            );
+            let l3s = monic_quadratic_roots(2.0 * f31.p - 2.0 * f31.c * l1, l1 * l1 - 2.0 * f31.q * l1 + f31.s);
             for &l2 in &l2s {
                 for &l3 in &l3s {
                     let (l, r) = self.newton(Vector3::new(l1, l2, l3));
-                    if r <= RESIDUAL_TOL
-                        && !out
-                            .iter()
-                            .any(|o| (o - l).amax() <= SAME_SOLUTION_TOL * (1.0 + l.amax()))
+                    if r <= RESIDUAL_TOL && !out.iter().any(|o| (o - l).amax() <= SAME_SOLUTION_TOL * (1.0 + l.amax()))
                     {
                         out.push(l);
                     }
@@ -251,10 +234,7 @@ fn triangle_frame(p: &[Vector3<f64>; ARMS]) -> Result<Matrix3<f64>, GeometryErro
     let w = (p[2] - p[0]) - i * i.dot(&(p[2] - p[0]));
     let nw = w.norm();
     if !(n1 > 1e-12 && nw > 1e-9 * n1) {
-        return Err(GeometryError::Singular {
-            what: "platform vertices (collinear)",
-            value: nw,
-        });
+        return Err(GeometryError::Singular { what: "platform vertices (collinear)", value: nw });
     }
     let j = w / nw;
     Ok(Matrix3::from_columns(&[i, j, i.cross(&j)]))
@@ -275,10 +255,7 @@ impl Mepam {
         let e = &self.geometry.vertices_e_m;
         let r = triangle_frame(vertices_b)? * triangle_frame(e)?.transpose();
         let rot = Rotation3::from_matrix_unchecked(r);
-        let p = (0..ARMS)
-            .map(|i| vertices_b[i] - r * e[i])
-            .sum::<Vector3<f64>>()
-            / 3.0;
+        let p = (0..ARMS).map(|i| vertices_b[i] - r * e[i]).sum::<Vector3<f64>>() / 3.0;
         Ok(match reference {
             Some(reference) => Pose::from_rotation_near(p, &rot, reference),
             None => Pose::from_rotation(p, &rot),
@@ -295,11 +272,7 @@ impl Mepam {
         let slides_m = l_scaled * sys.scale_m;
         let arms = &self.geometry.arms;
         let vertices_b = std::array::from_fn(|i| arms[i].point_b(&arm_points[i], slides_m[i]));
-        Ok(FkSolution {
-            pose: self.pose_from_vertices(&vertices_b, reference)?,
-            slides_m,
-            vertices_b,
-        })
+        Ok(FkSolution { pose: self.pose_from_vertices(&vertices_b, reference)?, slides_m, vertices_b })
     }
 
     /// All real assembly modes for the arm points (module docs: elimination to
@@ -308,10 +281,7 @@ impl Mepam {
     /// and reference path (allocates; ~25 µs in release on the build host).
     pub fn fk_all(&self, arm_points: &ArmPoints) -> Result<Vec<FkSolution>, GeometryError> {
         let sys = SlideSystem::new(self, arm_points)?;
-        sys.all_solutions()?
-            .iter()
-            .map(|l| self.solution_of(&sys, arm_points, l, None))
-            .collect()
+        sys.all_solutions()?.iter().map(|l| self.solution_of(&sys, arm_points, l, None)).collect()
     }
 
     /// Fast path: Newton on the three constraints from the slides of `guess`
@@ -319,11 +289,7 @@ impl Mepam {
     /// `guess`. Converges to the assembly mode of `guess` when the motion
     /// since is small compared with the distance to the partner mode; no
     /// allocation (~1 µs).
-    pub fn fk_newton(
-        &self,
-        arm_points: &ArmPoints,
-        guess: &Pose,
-    ) -> Result<FkSolution, GeometryError> {
+    pub fn fk_newton(&self, arm_points: &ArmPoints, guess: &Pose) -> Result<FkSolution, GeometryError> {
         if !guess.is_finite() {
             return Err(GeometryError::NotFinite { what: "guess pose" });
         }
@@ -342,29 +308,18 @@ impl Mepam {
     /// The assembly mode closest to `previous` (smallest `Σ |B_i − B_i,prev|²`
     /// over all of [`Mepam::fk_all`]), angles on the branch nearest
     /// `previous`.
-    pub fn fk_closest(
-        &self,
-        arm_points: &ArmPoints,
-        previous: &Pose,
-    ) -> Result<FkSolution, GeometryError> {
+    pub fn fk_closest(&self, arm_points: &ArmPoints, previous: &Pose) -> Result<FkSolution, GeometryError> {
         if !previous.is_finite() {
-            return Err(GeometryError::NotFinite {
-                what: "previous pose",
-            });
+            return Err(GeometryError::NotFinite { what: "previous pose" });
         }
         let prev_v = self.vertices_b(previous);
-        let distance = |s: &FkSolution| -> f64 {
-            (0..ARMS)
-                .map(|i| (s.vertices_b[i] - prev_v[i]).norm_squared())
-                .sum()
-        };
+        let distance =
+            |s: &FkSolution| -> f64 { (0..ARMS).map(|i| (s.vertices_b[i] - prev_v[i]).norm_squared()).sum() };
         let all = self.fk_all(arm_points)?;
         let best = all
             .iter()
             .min_by(|a, b| distance(a).total_cmp(&distance(b)))
-            .ok_or(GeometryError::NoAssemblyMode {
-                arm_points_m: arm_points.map(|a| [a.x, a.y]),
-            })?;
+            .ok_or(GeometryError::NoAssemblyMode { arm_points_m: arm_points.map(|a| [a.x, a.y]) })?;
         let pose = self.pose_from_vertices(&best.vertices_b, Some(previous))?;
         Ok(FkSolution { pose, ..*best })
     }
@@ -382,23 +337,14 @@ impl Mepam {
     /// Coefficients of the elimination polynomial `P(l_1)` (ascending, `l_1`
     /// in units of the mean plane radius), for tests of the elimination.
     #[cfg(test)]
-    pub(crate) fn elimination_coefficients(
-        &self,
-        arm_points: &ArmPoints,
-    ) -> Result<Vec<f64>, GeometryError> {
-        Ok(SlideSystem::new(self, arm_points)?
-            .elimination_polynomial()
-            .0)
+    pub(crate) fn elimination_coefficients(&self, arm_points: &ArmPoints) -> Result<Vec<f64>, GeometryError> {
+        Ok(SlideSystem::new(self, arm_points)?.elimination_polynomial().0)
     }
 
     /// The elimination polynomial's value at `l_1 = slide_m` relative to its
     /// largest coefficient, for tests of the elimination.
     #[cfg(test)]
-    pub(crate) fn elimination_residual(
-        &self,
-        arm_points: &ArmPoints,
-        slide_m: f64,
-    ) -> Result<f64, GeometryError> {
+    pub(crate) fn elimination_residual(&self, arm_points: &ArmPoints, slide_m: f64) -> Result<f64, GeometryError> {
         let sys = SlideSystem::new(self, arm_points)?;
         let p = sys.elimination_polynomial();
         let max = p.0.iter().fold(0.0_f64, |m, v| m.max(v.abs()));

@@ -49,13 +49,7 @@ pub struct ArmGeometry {
 impl ArmGeometry {
     /// Thesis 5.6: `r = 0.165`, `(w_x, w_z) = (0, 0.110)`, `d1 = d2 = 0.1375` m.
     pub fn thesis(azimuth_rad: f64) -> Self {
-        Self {
-            azimuth_rad,
-            plane_radius_m: 0.165,
-            sun_m: Vector2::new(0.0, 0.110),
-            link_a_m: 0.1375,
-            link_b_m: 0.1375,
-        }
+        Self { azimuth_rad, plane_radius_m: 0.165, sun_m: Vector2::new(0.0, 0.110), link_a_m: 0.1375, link_b_m: 0.1375 }
     }
 
     /// Origin `O_i = r (cos α_i, sin α_i, 0)` of frame `i` (base frame).
@@ -91,10 +85,7 @@ impl ArmGeometry {
     /// is the thesis's `ⁱ₀T` (for frame 1: `[[0,1,0,0],[−1,0,0,r],[0,0,1,0]]`).
     pub fn b_from_plane(&self) -> Isometry3<f64> {
         let rot = Rotation3::from_matrix_unchecked(self.rotation_b_from_plane());
-        Isometry3::from_parts(
-            Translation3::from(self.origin_b()),
-            UnitQuaternion::from_rotation_matrix(&rot),
-        )
+        Isometry3::from_parts(Translation3::from(self.origin_b()), UnitQuaternion::from_rotation_matrix(&rot))
     }
 
     /// Frame-`i` coordinates `(x_i, y_i, z_i)` of a base-frame point:
@@ -116,10 +107,7 @@ impl ArmGeometry {
     /// Shortest and longest reach of the arm from its sun centre:
     /// `|d1 − d2|` and `d1 + d2`.
     pub fn reach_bounds_m(&self) -> (f64, f64) {
-        (
-            (self.link_a_m - self.link_b_m).abs(),
-            self.link_a_m + self.link_b_m,
-        )
+        ((self.link_a_m - self.link_b_m).abs(), self.link_a_m + self.link_b_m)
     }
 }
 
@@ -152,11 +140,7 @@ impl MepamGeometry {
         let rho = 0.0433013_f64;
         let half_side = rho * 3f64.sqrt() / 2.0;
         Self {
-            arms: [
-                ArmGeometry::thesis(az(0.0)),
-                ArmGeometry::thesis(az(120.0)),
-                ArmGeometry::thesis(az(240.0)),
-            ],
+            arms: [ArmGeometry::thesis(az(0.0)), ArmGeometry::thesis(az(120.0)), ArmGeometry::thesis(az(240.0))],
             vertices_e_m: [
                 Vector3::new(rho, 0.0, 0.0),
                 Vector3::new(-rho / 2.0, half_side, 0.0),
@@ -171,11 +155,7 @@ impl MepamGeometry {
     /// eq. 5.9 for each pair.
     pub fn sides_m(&self) -> [f64; ARMS] {
         let v = &self.vertices_e_m;
-        [
-            (v[0] - v[1]).norm(),
-            (v[1] - v[2]).norm(),
-            (v[2] - v[0]).norm(),
-        ]
+        [(v[0] - v[1]).norm(), (v[1] - v[2]).norm(), (v[2] - v[0]).norm()]
     }
 
     /// RMS distance of the platform vertices to their centroid (m): the

@@ -53,12 +53,7 @@ pub fn arm_ik(
     let cos_delta = (reach * reach - d1 * d1 - d2 * d2) / (2.0 * d1 * d2);
     if !(cos_delta.abs() <= 1.0) {
         let (min_m, max_m) = arm.reach_bounds_m();
-        return Err(GeometryError::ArmOutOfReach {
-            arm: arm_number,
-            reach_m: reach,
-            min_m,
-            max_m,
-        });
+        return Err(GeometryError::ArmOutOfReach { arm: arm_number, reach_m: reach, min_m, max_m });
     }
     let delta = branch.sign() * cos_delta.acos();
     let theta_a = wrap_angle(p.y.atan2(p.x) - (d2 * delta.sin()).atan2(d1 + d2 * delta.cos()));
@@ -67,12 +62,7 @@ pub fn arm_ik(
 
 impl Mepam {
     /// Arm point of arm `arm` (0-based) at `(θ_ia, θ_ib)` (eqs. 5.4–5.5).
-    pub fn arm_point(
-        &self,
-        arm: usize,
-        theta_a: f64,
-        theta_b: f64,
-    ) -> Result<Vector2<f64>, GeometryError> {
+    pub fn arm_point(&self, arm: usize, theta_a: f64, theta_b: f64) -> Result<Vector2<f64>, GeometryError> {
         Ok(arm_point(self.arm(arm)?, theta_a, theta_b))
     }
 
@@ -80,9 +70,7 @@ impl Mepam {
     pub fn arm_points(&self, q: &Vector6<f64>) -> Result<ArmPoints, GeometryError> {
         ensure_finite(q.iter(), "joint angles q")?;
         let arms = &self.geometry.arms;
-        Ok(std::array::from_fn(|i| {
-            arm_point(&arms[i], q[2 * i], q[2 * i + 1])
-        }))
+        Ok(std::array::from_fn(|i| arm_point(&arms[i], q[2 * i], q[2 * i + 1])))
     }
 
     /// Arm inverse kinematics of arm `arm` (0-based) in its elbow branch.
@@ -115,12 +103,7 @@ impl Mepam {
             q[2 * i] = ta;
             q[2 * i + 1] = tb;
         }
-        Ok(IkSolution {
-            q,
-            slides_m,
-            arm_points_m,
-            vertices_b,
-        })
+        Ok(IkSolution { q, slides_m, arm_points_m, vertices_b })
     }
 
     /// Inverse kinematics: the joints `q` of a pose.
@@ -146,11 +129,7 @@ impl Mepam {
         let length_m = self.geometry.rod_length_m;
         for (i, &s) in slides_m.iter().enumerate() {
             if !(s >= 0.0 && s <= length_m) {
-                return Err(GeometryError::SlideOffRod {
-                    leg: i + 1,
-                    slide_m: s,
-                    length_m,
-                });
+                return Err(GeometryError::SlideOffRod { leg: i + 1, slide_m: s, length_m });
             }
         }
         Ok(())
@@ -162,10 +141,7 @@ impl Mepam {
         std::array::from_fn(|i| {
             let arm = &self.geometry.arms[i];
             let u = arm.normal_b();
-            Line {
-                u,
-                h: arm.point_b(&arm_points[i], 0.0).cross(&u),
-            }
+            Line { u, h: arm.point_b(&arm_points[i], 0.0).cross(&u) }
         })
     }
 
@@ -177,11 +153,7 @@ impl Mepam {
     /// Arm point of an observed leg line (base frame): its intersection with
     /// plane `i`, `y_iᵀ X = −r_i` (eq. 5.18), in `(x_i, z_i)` coordinates
     /// (eq. 5.17). The line's direction sign does not matter.
-    pub fn arm_point_from_line(
-        &self,
-        arm: usize,
-        line_b: &Line,
-    ) -> Result<Vector2<f64>, GeometryError> {
+    pub fn arm_point_from_line(&self, arm: usize, line_b: &Line) -> Result<Vector2<f64>, GeometryError> {
         let a = self.arm(arm)?;
         ensure_finite(line_b.u.iter().chain(line_b.h.iter()), "leg line")?;
         let (n, d) = a.plane_b();
@@ -189,10 +161,7 @@ impl Mepam {
         if !(norm_u > 1e-300) {
             return Err(GeometryError::ZeroDirection);
         }
-        let unit = Line {
-            u: line_b.u / norm_u,
-            h: line_b.h / norm_u,
-        };
+        let unit = Line { u: line_b.u / norm_u, h: line_b.h / norm_u };
         let n_dot_u = n.dot(&unit.u);
         if !(n_dot_u.abs() >= MIN_LINE_PLANE_COSINE) {
             return Err(GeometryError::LineParallelToPlane { n_dot_u });
@@ -202,10 +171,7 @@ impl Mepam {
     }
 
     /// Arm points of the three observed leg lines (base frame).
-    pub fn arm_points_from_lines(
-        &self,
-        lines_b: &[Line; ARMS],
-    ) -> Result<ArmPoints, GeometryError> {
+    pub fn arm_points_from_lines(&self, lines_b: &[Line; ARMS]) -> Result<ArmPoints, GeometryError> {
         Ok([
             self.arm_point_from_line(0, &lines_b[0])?,
             self.arm_point_from_line(1, &lines_b[1])?,
@@ -218,30 +184,20 @@ impl Mepam {
         let g = &self.geometry;
         std::array::from_fn(|i| {
             let a = &g.arms[i];
-            (
-                a.point_b(&arm_points[i], 0.0),
-                a.point_b(&arm_points[i], g.rod_length_m),
-            )
+            (a.point_b(&arm_points[i], 0.0), a.point_b(&arm_points[i], g.rod_length_m))
         })
     }
 
     /// The arm links of each arm as segments, `[sun → elbow, elbow → A_i]`,
     /// elbow `= w + d1 (cos θa, sin θa)` in plane `i`.
-    pub fn arm_link_segments_b(
-        &self,
-        q: &Vector6<f64>,
-    ) -> Result<[[Segment; 2]; ARMS], GeometryError> {
+    pub fn arm_link_segments_b(&self, q: &Vector6<f64>) -> Result<[[Segment; 2]; ARMS], GeometryError> {
         ensure_finite(q.iter(), "joint angles q")?;
         Ok(std::array::from_fn(|i| {
             let a = &self.geometry.arms[i];
             let ta = q[2 * i];
             let elbow = a.sun_m + a.link_a_m * Vector2::new(ta.cos(), ta.sin());
             let end = arm_point(a, ta, q[2 * i + 1]);
-            let (s, e, t) = (
-                a.point_b(&a.sun_m, 0.0),
-                a.point_b(&elbow, 0.0),
-                a.point_b(&end, 0.0),
-            );
+            let (s, e, t) = (a.point_b(&a.sun_m, 0.0), a.point_b(&elbow, 0.0), a.point_b(&end, 0.0));
             [(s, e), (e, t)]
         }))
     }

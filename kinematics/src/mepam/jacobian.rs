@@ -39,8 +39,7 @@ impl Mepam {
         std::array::from_fn(|i| {
             let ri = r * self.geometry.vertices_e_m[i];
             let mut m = Matrix3x6::zeros();
-            m.fixed_view_mut::<3, 3>(0, 0)
-                .copy_from(&nalgebra::Matrix3::identity());
+            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&nalgebra::Matrix3::identity());
             for (k, w) in axes.iter().enumerate() {
                 m.set_column(3 + k, &w.cross(&ri));
             }
@@ -81,11 +80,7 @@ impl Mepam {
     /// `J⁺ = −B⁻¹ A` at a given `(pose, q)` (e.g. `q` from the encoders).
     /// `B` is block diagonal, so `B⁻¹` is inverted per arm; error at a serial
     /// singularity (eq. 5.36).
-    pub fn inverse_jacobian_at(
-        &self,
-        pose: &Pose,
-        q: &Vector6<f64>,
-    ) -> Result<Matrix6<f64>, GeometryError> {
+    pub fn inverse_jacobian_at(&self, pose: &Pose, q: &Vector6<f64>) -> Result<Matrix6<f64>, GeometryError> {
         if !pose.is_finite() {
             return Err(GeometryError::NotFinite { what: "pose" });
         }
@@ -101,16 +96,10 @@ impl Mepam {
                     "sin(θ_2a − θ_2b) (arm 2 stretched or folded)",
                     "sin(θ_3a − θ_3b) (arm 3 stretched or folded)",
                 ];
-                return Err(GeometryError::Singular {
-                    what: WHAT[i],
-                    value: s,
-                });
+                return Err(GeometryError::Singular { what: WHAT[i], value: s });
             }
             let ji = arm_jacobian(arm.link_a_m, arm.link_b_m, ta, tb);
-            let inv = ji.try_inverse().ok_or(GeometryError::Singular {
-                what: "arm Jacobian",
-                value: s,
-            })?;
+            let inv = ji.try_inverse().ok_or(GeometryError::Singular { what: "arm Jacobian", value: s })?;
             // −B⁻¹ A = J_i⁻¹ A_i on arm i's rows
             let rows = inv * a.fixed_rows::<2>(2 * i);
             j.fixed_rows_mut::<2>(2 * i).copy_from(&rows);
@@ -140,10 +129,7 @@ impl Mepam {
             let ri = r * self.geometry.vertices_e_m[i];
             for (row, axis) in [(2 * i, arm.x_axis_b()), (2 * i + 1, Vector3::z())] {
                 let w = ri.cross(&axis);
-                a.set_row(
-                    row,
-                    &Vector6::new(axis.x, axis.y, axis.z, w.x, w.y, w.z).transpose(),
-                );
+                a.set_row(row, &Vector6::new(axis.x, axis.y, axis.z, w.x, w.y, w.z).transpose());
             }
         }
         a.determinant() / self.geometry.platform_radius_m().powi(3)
@@ -151,10 +137,7 @@ impl Mepam {
 
     /// Both singularity measures at `(pose, q)`.
     pub fn singularities(&self, pose: &Pose, q: &Vector6<f64>) -> Singularities {
-        Singularities {
-            serial: Self::serial_singularity(q),
-            parallel: self.parallel_singularity(pose),
-        }
+        Singularities { serial: Self::serial_singularity(q), parallel: self.parallel_singularity(pose) }
     }
 
     /// `∂h_i/∂X` of the leg lines (base frame; `u_i = y_i` is constant): leg

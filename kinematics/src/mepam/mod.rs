@@ -71,18 +71,12 @@ impl Mepam {
 
     /// A robot of the given geometry, elbows `θ_ib − θ_ia > 0`.
     pub fn new(geometry: MepamGeometry) -> Self {
-        Self {
-            geometry,
-            elbows: [ElbowBranch::Positive; ARMS],
-        }
+        Self { geometry, elbows: [ElbowBranch::Positive; ARMS] }
     }
 
     /// Arm `arm` (0-based) or an error naming the bad index.
     pub fn arm(&self, arm: usize) -> Result<&ArmGeometry, GeometryError> {
-        self.geometry.arms.get(arm).ok_or(GeometryError::Invalid {
-            what: "arm index (0, 1 or 2)",
-            value: arm as f64,
-        })
+        self.geometry.arms.get(arm).ok_or(GeometryError::Invalid { what: "arm index (0, 1 or 2)", value: arm as f64 })
     }
 }
 

@@ -102,16 +102,10 @@ impl BiPoly {
 /// Resultant in `t` of two monic quadratics `t² + b1 t + c1`, `t² + b2 t + c2`
 /// (coefficients may be polynomials):
 /// `(c1 − c2)² + (b1 − b2)(b1 c2 − b2 c1)`.
-pub(crate) fn resultant_monic_quadratics(
-    b1: &BiPoly,
-    c1: &BiPoly,
-    b2: &BiPoly,
-    c2: &BiPoly,
-) -> BiPoly {
+pub(crate) fn resultant_monic_quadratics(b1: &BiPoly, c1: &BiPoly, b2: &BiPoly, c2: &BiPoly) -> BiPoly {
     let dc = c1.minus(c2);
     let db = b1.minus(b2);
-    dc.times(&dc)
-        .plus(&db.times(&b1.times(c2).minus(&b2.times(c1))))
+    dc.times(&dc).plus(&db.times(&b1.times(c2).minus(&b2.times(c1))))
 }
 
 /// Relative size under which leading coefficients count as zero (their roots
@@ -125,9 +119,7 @@ const LEADING_REL_TOL: f64 = 1e-11;
 pub(crate) fn real_root_candidates(c: &[f64], imag_tol: f64) -> Result<Vec<f64>, GeometryError> {
     let max = c.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     if !c.iter().all(|v| v.is_finite()) {
-        return Err(GeometryError::NotFinite {
-            what: "elimination polynomial",
-        });
+        return Err(GeometryError::NotFinite { what: "elimination polynomial" });
     }
     if !(max > 0.0) {
         return Err(GeometryError::Singular {
@@ -154,12 +146,7 @@ pub(crate) fn real_root_candidates(c: &[f64], imag_tol: f64) -> Result<Vec<f64>,
         what: "companion-matrix Schur decomposition (did not converge)",
         value: max,
     })?;
-    Ok(schur
-        .complex_eigenvalues()
-        .iter()
-        .filter(|z| z.im.abs() <= imag_tol * (1.0 + z.norm()))
-        .map(|z| z.re)
-        .collect())
+    Ok(schur.complex_eigenvalues().iter().filter(|z| z.im.abs() <= imag_tol * (1.0 + z.norm())).map(|z| z.re).collect())
 }
 
 /// Parlett–Reinsch balancing (radix 2): a diagonal similarity that makes row
@@ -228,10 +215,7 @@ mod tests {
         c.push(1e-17);
         let r = real_root_candidates(&c, 1e-8).unwrap();
         assert_eq!(r.len(), 2);
-        assert!(matches!(
-            real_root_candidates(&[0.0, 0.0], 1e-8),
-            Err(GeometryError::Singular { .. })
-        ));
+        assert!(matches!(real_root_candidates(&[0.0, 0.0], 1e-8), Err(GeometryError::Singular { .. })));
         assert!(real_root_candidates(&[f64::NAN, 1.0], 1e-8).is_err());
     }
 
@@ -248,12 +232,7 @@ mod tests {
     #[test]
     fn remainder_modulo_a_quadratic_agrees_at_its_roots() {
         // y³ + 2y + x, modulo y² − x (β = 0, γ = −x): at y = ±√x both agree.
-        let p = BiPoly::in_y(&[
-            Poly::new(&[0.0, 1.0]),
-            Poly::new(&[2.0]),
-            Poly::new(&[]),
-            Poly::new(&[1.0]),
-        ]);
+        let p = BiPoly::in_y(&[Poly::new(&[0.0, 1.0]), Poly::new(&[2.0]), Poly::new(&[]), Poly::new(&[1.0])]);
         let (r0, r1) = p.rem_monic_quadratic(&Poly::new(&[0.0]), &Poly::new(&[0.0, -1.0]));
         let x = 0.7_f64;
         for y in [x.sqrt(), -x.sqrt()] {

@@ -17,10 +17,7 @@ pub struct Pose {
 
 impl Pose {
     pub fn new(x: f64, y: f64, z: f64, phi1: f64, phi2: f64, phi3: f64) -> Self {
-        Self {
-            position_m: Vector3::new(x, y, z),
-            rpy_rad: Vector3::new(phi1, phi2, phi3),
-        }
+        Self { position_m: Vector3::new(x, y, z), rpy_rad: Vector3::new(phi1, phi2, phi3) }
     }
 
     /// From the pose vector `(x, y, z, φ1, φ2, φ3)`.
@@ -35,10 +32,7 @@ impl Pose {
     }
 
     pub fn is_finite(&self) -> bool {
-        self.position_m
-            .iter()
-            .chain(self.rpy_rad.iter())
-            .all(|v| v.is_finite())
+        self.position_m.iter().chain(self.rpy_rad.iter()).all(|v| v.is_finite())
     }
 
     /// `R = Rz(φ1) Ry(φ2) Rx(φ3)` (eq. 5.22).
@@ -59,10 +53,7 @@ impl Pose {
     /// `φ2 ∈ [−π/2, π/2]`, `φ1, φ3 ∈ (−π, π]`.
     pub fn from_rotation(position_m: Vector3<f64>, rotation: &Rotation3<f64>) -> Self {
         let (roll, pitch, yaw) = rotation.euler_angles();
-        Self {
-            position_m,
-            rpy_rad: Vector3::new(yaw, pitch, roll),
-        }
+        Self { position_m, rpy_rad: Vector3::new(yaw, pitch, roll) }
     }
 
     /// From an isometry (canonical branch, see [`Pose::from_rotation`]).
@@ -74,11 +65,7 @@ impl Pose {
     /// two Euler branches `(φ1, φ2, φ3)` and `(φ1 + π, π − φ2, φ3 + π)`, each
     /// angle shifted by the multiple of 2π nearest the reference, the one
     /// nearest the reference. Keeps angle trajectories continuous.
-    pub fn from_rotation_near(
-        position_m: Vector3<f64>,
-        rotation: &Rotation3<f64>,
-        reference: &Pose,
-    ) -> Self {
+    pub fn from_rotation_near(position_m: Vector3<f64>, rotation: &Rotation3<f64>, reference: &Pose) -> Self {
         let canonical = Self::from_rotation(position_m, rotation).rpy_rad;
         let other = Vector3::new(canonical.x + PI, PI - canonical.y, canonical.z + PI);
         let near = |a: Vector3<f64>| {
@@ -93,15 +80,8 @@ impl Pose {
             })
         };
         let (a, b) = (near(canonical), near(other));
-        let rpy_rad = if (a - reference.rpy_rad).norm() <= (b - reference.rpy_rad).norm() {
-            a
-        } else {
-            b
-        };
-        Self {
-            position_m,
-            rpy_rad,
-        }
+        let rpy_rad = if (a - reference.rpy_rad).norm() <= (b - reference.rpy_rad).norm() { a } else { b };
+        Self { position_m, rpy_rad }
     }
 
     /// The rotation matrix of eq. 5.22 written out, as the thesis prints it
@@ -128,11 +108,7 @@ impl Pose {
     pub fn rate_axes_b(&self) -> [Vector3<f64>; 3] {
         let (s1, c1) = self.rpy_rad.x.sin_cos();
         let (s2, c2) = self.rpy_rad.y.sin_cos();
-        [
-            Vector3::z(),
-            Vector3::new(-s1, c1, 0.0),
-            Vector3::new(c1 * c2, s1 * c2, -s2),
-        ]
+        [Vector3::z(), Vector3::new(-s1, c1, 0.0), Vector3::new(c1 * c2, s1 * c2, -s2)]
     }
 }
 
@@ -160,11 +136,7 @@ mod tests {
         let other = Pose::new(0.0, 0.0, 0.0, -0.7 + PI, PI - 0.3, 1.1 + PI - TAU);
         assert!((other.rotation().into_inner() - p.rotation().into_inner()).norm() < 1e-15);
         let near = Pose::from_rotation_near(p.position_m, &other.rotation(), &p);
-        assert!(
-            (near.rpy_rad - p.rpy_rad).norm() < 1e-14,
-            "{}",
-            near.rpy_rad
-        );
+        assert!((near.rpy_rad - p.rpy_rad).norm() < 1e-14, "{}", near.rpy_rad);
         // across ±π: φ1 = 3.1 seen from a reference at −3.0 is 3.1 − 2π
         let q = Pose::new(0.0, 0.0, 0.0, 3.1, 0.1, -3.1);
         let reference = Pose::new(0.0, 0.0, 0.0, -3.0, 0.1, -3.1);

@@ -10,18 +10,13 @@ use crate::Line;
 
 /// testdata/reference-vectors.json: values computed independently (numpy).
 pub(super) fn reference_poses() -> Vec<serde_json::Value> {
-    let r: serde_json::Value =
-        serde_json::from_str(include_str!("../../../testdata/reference-vectors.json"))
-            .expect("reference vectors parse");
+    let r: serde_json::Value = serde_json::from_str(include_str!("../../../testdata/reference-vectors.json"))
+        .expect("reference vectors parse");
     r["mepam"]["poses"].as_array().expect("mepam poses").clone()
 }
 
 pub(super) fn floats(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
+    v.as_array().expect("array").iter().map(|x| x.as_f64().expect("number")).collect()
 }
 
 /// Thesis 5.6: start pose and the five targets.
@@ -43,10 +38,7 @@ pub(super) struct Lcg(pub u64);
 
 impl Lcg {
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
     }
 }
@@ -68,13 +60,8 @@ pub(super) fn random_poses(seed: u64, count: usize) -> Vec<Pose> {
             rng.uniform(-1.2, 1.2),
         );
         let Ok(ik) = m.ik_full(&p) else { continue };
-        let serial_ok = Mepam::serial_singularity(&ik.q)
-            .iter()
-            .all(|s| s.abs() > 0.05);
-        if serial_ok
-            && m.check_slides(&ik.slides_m).is_ok()
-            && m.parallel_singularity(&p).abs() > 0.05
-        {
+        let serial_ok = Mepam::serial_singularity(&ik.q).iter().all(|s| s.abs() > 0.05);
+        if serial_ok && m.check_slides(&ik.slides_m).is_ok() && m.parallel_singularity(&p).abs() > 0.05 {
             out.push(p);
         }
     }
@@ -86,9 +73,8 @@ fn frames_follow_the_layout() {
     let g = MepamGeometry::thesis();
     // frame 1 is the thesis's ¹₀T = [[0,1,0,0],[−1,0,0,r],[0,0,1,0]] (eq. 5.23)
     let t = g.arms[0].b_from_plane().inverse().to_homogeneous();
-    let expected = nalgebra::Matrix4::new(
-        0.0, 1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.165, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
-    );
+    let expected =
+        nalgebra::Matrix4::new(0.0, 1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.165, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
     assert!((t - expected).norm() < 1e-15, "{t}");
     for arm in &g.arms {
         let r = arm.rotation_b_from_plane();
@@ -146,11 +132,7 @@ fn home_pose_has_equal_slides_and_reach() {
     let m = Mepam::thesis();
     let ik = m.ik_full(&pose(&X0)).unwrap();
     for i in 0..ARMS {
-        assert!(
-            (ik.slides_m[i] - 0.13438).abs() < 5e-6,
-            "slide {}",
-            ik.slides_m[i]
-        );
+        assert!((ik.slides_m[i] - 0.13438).abs() < 5e-6, "slide {}", ik.slides_m[i]);
         assert!((ik.slides_m[i] - ik.slides_m[0]).abs() < 1e-10);
         let reach = (ik.arm_points_m[i] - m.geometry.arms[i].sun_m).norm();
         assert!((reach - 0.0764).abs() < 5e-5, "reach {reach}");
@@ -165,18 +147,11 @@ fn thesis_targets_are_reachable_away_from_singularities() {
         let ik = m.ik_full(&p).unwrap();
         let s = m.singularities(&p, &ik.q);
         for (i, v) in s.serial.iter().enumerate() {
-            assert!(
-                v.abs() > 0.2,
-                "arm {i} near serial singularity at {x:?}: {v}"
-            );
+            assert!(v.abs() > 0.2, "arm {i} near serial singularity at {x:?}: {v}");
             let reach = (ik.arm_points_m[i] - m.geometry.arms[i].sun_m).norm();
             assert!(reach < 0.231, "reach {reach} at {x:?}");
         }
-        assert!(
-            s.parallel.abs() > 0.1,
-            "parallel measure {} at {x:?}",
-            s.parallel
-        );
+        assert!(s.parallel.abs() > 0.1, "parallel measure {} at {x:?}", s.parallel);
         m.check_slides(&ik.slides_m).unwrap();
         assert!(m.inverse_jacobian(&p).is_ok());
     }
@@ -203,46 +178,26 @@ fn arm_ik_inverts_arm_fk_in_both_branches() {
 #[test]
 fn unreachable_and_bad_inputs_are_errors_not_nan() {
     let m = Mepam::thesis();
-    assert!(matches!(
-        m.arm_ik(2, &Vector2::new(0.0, 0.5)),
-        Err(GeometryError::ArmOutOfReach { arm: 3, .. })
-    ));
-    assert!(matches!(
-        m.arm_ik(3, &Vector2::new(0.0, 0.2)),
-        Err(GeometryError::Invalid { .. })
-    ));
-    assert!(matches!(
-        m.ik(&Pose::new(0.0, 0.0, 0.6, 0.0, 0.0, 0.0)),
-        Err(GeometryError::ArmOutOfReach { .. })
-    ));
+    assert!(matches!(m.arm_ik(2, &Vector2::new(0.0, 0.5)), Err(GeometryError::ArmOutOfReach { arm: 3, .. })));
+    assert!(matches!(m.arm_ik(3, &Vector2::new(0.0, 0.2)), Err(GeometryError::Invalid { .. })));
+    assert!(matches!(m.ik(&Pose::new(0.0, 0.0, 0.6, 0.0, 0.0, 0.0)), Err(GeometryError::ArmOutOfReach { .. })));
     let nan = Pose::new(f64::NAN, 0.0, 0.2, 0.0, 0.0, 0.0);
     assert!(matches!(m.ik(&nan), Err(GeometryError::NotFinite { .. })));
-    assert!(matches!(
-        m.inverse_jacobian(&nan),
-        Err(GeometryError::NotFinite { .. })
-    ));
+    assert!(matches!(m.inverse_jacobian(&nan), Err(GeometryError::NotFinite { .. })));
     let mut q = m.ik(&pose(&X0)).unwrap();
     q[3] = f64::INFINITY;
     assert!(m.arm_points(&q).is_err() && m.arm_link_segments_b(&q).is_err());
-    let bad_line = Line {
-        u: Vector3::new(f64::NAN, 0.0, 0.0),
-        h: Vector3::zeros(),
-    };
+    let bad_line = Line { u: Vector3::new(f64::NAN, 0.0, 0.0), h: Vector3::zeros() };
     assert!(m.arm_point_from_line(0, &bad_line).is_err());
-    assert!(matches!(
-        m.check_slides(&Vector3::new(0.1, -0.01, 0.1)),
-        Err(GeometryError::SlideOffRod { leg: 2, .. })
-    ));
+    assert!(matches!(m.check_slides(&Vector3::new(0.1, -0.01, 0.1)), Err(GeometryError::SlideOffRod { leg: 2, .. })));
     assert!(m.check_slides(&Vector3::new(0.1, f64::NAN, 0.1)).is_err());
 }
 
 #[test]
 fn leg_line_meets_its_plane_at_the_arm_point() {
     let m = Mepam::thesis();
-    let c_from_b = Isometry3::from_parts(
-        Translation3::new(0.05, -0.1, 0.9),
-        UnitQuaternion::from_euler_angles(2.8, 0.2, -0.4),
-    );
+    let c_from_b =
+        Isometry3::from_parts(Translation3::new(0.05, -0.1, 0.9), UnitQuaternion::from_euler_angles(2.8, 0.2, -0.4));
     for p in random_poses(11, 30) {
         let q = m.ik(&p).unwrap();
         let arm_points = m.arm_points(&q).unwrap();
@@ -257,9 +212,7 @@ fn leg_line_meets_its_plane_at_the_arm_point() {
         }
         // through the camera frame and back, either direction sign
         let seen: [Line; ARMS] = std::array::from_fn(|i| {
-            let l = lines[i]
-                .transformed(&c_from_b)
-                .transformed(&c_from_b.inverse());
+            let l = lines[i].transformed(&c_from_b).transformed(&c_from_b.inverse());
             if i == 1 {
                 l.reversed()
             } else {
@@ -278,10 +231,7 @@ fn line_parallel_to_its_plane_is_rejected() {
     let m = Mepam::thesis();
     let arm = &m.geometry.arms[1];
     let l = Line::from_point_direction(&arm.origin_b(), &arm.x_axis_b()).unwrap();
-    assert!(matches!(
-        m.arm_point_from_line(1, &l),
-        Err(GeometryError::LineParallelToPlane { .. })
-    ));
+    assert!(matches!(m.arm_point_from_line(1, &l), Err(GeometryError::LineParallelToPlane { .. })));
     let tilted = arm.x_axis_b() + 1e-4 * arm.normal_b();
     let l = Line::from_point_direction(&arm.origin_b(), &tilted).unwrap();
     assert!(m.arm_point_from_line(1, &l).is_err());
@@ -291,10 +241,7 @@ fn line_parallel_to_its_plane_is_rejected() {
 fn inverse_jacobian_matches_finite_differences_of_ik() {
     let m = Mepam::thesis();
     let eps = 1e-6;
-    for p in random_poses(3, 40)
-        .into_iter()
-        .chain(TARGETS.iter().map(pose))
-    {
+    for p in random_poses(3, 40).into_iter().chain(TARGETS.iter().map(pose)) {
         let j = m.inverse_jacobian(&p).unwrap();
         let x = p.to_vector();
         for k in 0..6 {
@@ -303,11 +250,7 @@ fn inverse_jacobian_matches_finite_differences_of_ik() {
             let minus = m.ik(&Pose::from_vector(&(x - dx))).unwrap();
             let fd = (plus - minus) / (2.0 * eps);
             let col = j.column(k);
-            assert!(
-                (fd - col).norm() < 1e-6 * (1.0 + col.norm()),
-                "col {k} at {:?}: fd {fd} vs {col}",
-                x
-            );
+            assert!((fd - col).norm() < 1e-6 * (1.0 + col.norm()), "col {k} at {:?}: fd {fd} vs {col}", x);
         }
         // eq. 5.33: A ẋ + B q̇ = 0 with q̇ = J⁺ ẋ
         let q = m.ik(&p).unwrap();
@@ -342,10 +285,7 @@ fn serial_singularity_stops_the_inverse_jacobian() {
     let mut q = m.ik(&p).unwrap();
     q[3] = q[2]; // arm 2 stretched
     assert_eq!(Mepam::serial_singularity(&q)[1], 0.0);
-    assert!(matches!(
-        m.inverse_jacobian_at(&p, &q),
-        Err(GeometryError::Singular { .. })
-    ));
+    assert!(matches!(m.inverse_jacobian_at(&p, &q), Err(GeometryError::Singular { .. })));
 }
 
 #[test]
@@ -356,11 +296,7 @@ fn parallel_singularity_depends_on_orientation_only_and_vanishes_for_a_vertical_
     let moved = m.parallel_singularity(&Pose::new(0.03, -0.02, 0.25, -FRAC_PI_4, 0.0, 0.0));
     assert!((moved - home).abs() < 1e-12);
     // thesis 5.4: the platform plane containing z is singular
-    for rpy in [
-        (0.3, 0.0, FRAC_PI_2),
-        (-1.0, FRAC_PI_2, 0.0),
-        (0.7, 0.2, FRAC_PI_2),
-    ] {
+    for rpy in [(0.3, 0.0, FRAC_PI_2), (-1.0, FRAC_PI_2, 0.0), (0.7, 0.2, FRAC_PI_2)] {
         let v = m.parallel_singularity(&Pose::new(0.0, 0.0, 0.2, rpy.0, rpy.1, rpy.2));
         assert!(v.abs() < 1e-12, "{rpy:?}: {v}");
     }

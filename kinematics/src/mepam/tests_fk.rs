@@ -17,10 +17,7 @@ fn assert_exact(m: &Mepam, arm_points: &ArmPoints, s: &FkSolution) {
     let from_pose = m.vertices_b(&s.pose);
     for i in 0..ARMS {
         assert!(lines[i].distance_to_point(&s.vertices_b[i]) < 1e-12);
-        assert!(
-            (from_pose[i] - s.vertices_b[i]).norm() < 1e-12,
-            "pose ↔ vertices"
-        );
+        assert!((from_pose[i] - s.vertices_b[i]).norm() < 1e-12, "pose ↔ vertices");
     }
     for e in m.side_errors_m(&s.vertices_b) {
         assert!(e.abs() < 1e-12, "side error {e}");
@@ -33,11 +30,8 @@ fn assert_exact(m: &Mepam, arm_points: &ArmPoints, s: &FkSolution) {
 fn fk_all_contains_the_true_pose_and_only_exact_solutions() {
     let m = Mepam::thesis();
     let mut counts = [0usize; 9];
-    let poses: Vec<Pose> = random_poses(1, 200)
-        .into_iter()
-        .chain(TARGETS.iter().map(pose))
-        .chain(std::iter::once(pose(&X0)))
-        .collect();
+    let poses: Vec<Pose> =
+        random_poses(1, 200).into_iter().chain(TARGETS.iter().map(pose)).chain(std::iter::once(pose(&X0))).collect();
     for p in &poses {
         let q = m.ik(p).unwrap();
         // through the leg lines, as the estimator will do
@@ -49,17 +43,8 @@ fn fk_all_contains_the_true_pose_and_only_exact_solutions() {
         for s in &all {
             assert_exact(&m, &arm_points, s);
         }
-        let found = all
-            .iter()
-            .filter(|s| pose_error(&s.pose, p) < 1e-10)
-            .count();
-        assert_eq!(
-            found,
-            1,
-            "true pose {:?} among {} solutions",
-            p.to_vector(),
-            all.len()
-        );
+        let found = all.iter().filter(|s| pose_error(&s.pose, p) < 1e-10).count();
+        assert_eq!(found, 1, "true pose {:?} among {} solutions", p.to_vector(), all.len());
         // distinct slide triples
         for (a, s) in all.iter().enumerate() {
             for t in &all[a + 1..] {
@@ -76,12 +61,7 @@ fn elimination_polynomial_vanishes_at_every_solution() {
     let m = Mepam::thesis();
     for p in random_poses(17, 20) {
         let (arm_points, slides) = m.arm_points_of_pose(&p);
-        assert!(
-            m.elimination_residual(&arm_points, slides[0])
-                .unwrap()
-                .abs()
-                < 1e-12
-        );
+        assert!(m.elimination_residual(&arm_points, slides[0]).unwrap().abs() < 1e-12);
         for s in m.fk_all(&arm_points).unwrap() {
             let r = m.elimination_residual(&arm_points, s.slides_m[0]).unwrap();
             assert!(r.abs() < 1e-11, "{r}");
@@ -99,17 +79,12 @@ fn no_newton_start_finds_a_solution_that_fk_all_missed() {
         let (arm_points, _) = m.arm_points_of_pose(&p);
         let all = m.fk_all(&arm_points).unwrap();
         for _ in 0..150 {
-            let s = Vector3::new(
-                rng.uniform(-0.6, 0.8),
-                rng.uniform(-0.6, 0.8),
-                rng.uniform(-0.6, 0.8),
-            );
+            let s = Vector3::new(rng.uniform(-0.6, 0.8), rng.uniform(-0.6, 0.8), rng.uniform(-0.6, 0.8));
             let Ok(sol) = newton_from_slides(&m, &arm_points, &s) else {
                 continue;
             };
             assert!(
-                all.iter()
-                    .any(|t| (t.slides_m - sol.slides_m).amax() < 1e-8),
+                all.iter().any(|t| (t.slides_m - sol.slides_m).amax() < 1e-8),
                 "Newton found {:?}, fk_all has {:?}",
                 sol.slides_m,
                 all.iter().map(|t| t.slides_m).collect::<Vec<_>>()
@@ -121,13 +96,8 @@ fn no_newton_start_finds_a_solution_that_fk_all_missed() {
 /// fk_newton from (about) a slide triple: the points at those slides are not
 /// congruent to the platform in general, so start from the pose of eqs.
 /// 5.14–5.16 of those points (Newton only uses its slides).
-fn newton_from_slides(
-    m: &Mepam,
-    arm_points: &ArmPoints,
-    slides: &Vector3<f64>,
-) -> Result<FkSolution, GeometryError> {
-    let v: [Vector3<f64>; ARMS] =
-        std::array::from_fn(|i| m.geometry.arms[i].point_b(&arm_points[i], slides[i]));
+fn newton_from_slides(m: &Mepam, arm_points: &ArmPoints, slides: &Vector3<f64>) -> Result<FkSolution, GeometryError> {
+    let v: [Vector3<f64>; ARMS] = std::array::from_fn(|i| m.geometry.arms[i].point_b(&arm_points[i], slides[i]));
     let start = m.pose_from_vertices(&v, None)?;
     m.fk_newton(arm_points, &start)
 }
@@ -156,9 +126,7 @@ fn fk_closest_keeps_the_assembly_mode_from_a_perturbed_guess() {
     let mut rng = Lcg(8);
     let displacement = |a: &Pose, b: &Pose| {
         let (va, vb) = (m.vertices_b(a), m.vertices_b(b));
-        (0..ARMS)
-            .map(|i| (va[i] - vb[i]).norm())
-            .fold(0.0, f64::max)
+        (0..ARMS).map(|i| (va[i] - vb[i]).norm()).fold(0.0, f64::max)
     };
     for p in random_poses(4, 200) {
         let arm_points = m.arm_points(&m.ik(&p).unwrap()).unwrap();
@@ -180,12 +148,7 @@ fn fk_closest_keeps_the_assembly_mode_from_a_perturbed_guess() {
         let s = m.fk_closest(&arm_points, &guess).unwrap();
         let mut expected = p;
         expected.rpy_rad.x += std::f64::consts::TAU;
-        assert!(
-            pose_error(&s.pose, &expected) < 1e-10,
-            "{:?} got {:?}",
-            p.to_vector(),
-            s.pose.to_vector()
-        );
+        assert!(pose_error(&s.pose, &expected) < 1e-10, "{:?} got {:?}", p.to_vector(), s.pose.to_vector());
         assert!(s.normal_up());
     }
 }
@@ -224,12 +187,7 @@ fn fk_all_works_with_a_miscalibrated_arm() {
         for s in &all {
             assert_exact(&m, &arm_points, s);
         }
-        assert_eq!(
-            all.iter()
-                .filter(|s| pose_error(&s.pose, &p) < 1e-10)
-                .count(),
-            1
-        );
+        assert_eq!(all.iter().filter(|s| pose_error(&s.pose, &p) < 1e-10).count(), 1);
     }
 }
 
@@ -237,26 +195,13 @@ fn fk_all_works_with_a_miscalibrated_arm() {
 fn unassemblable_and_bad_arm_points_are_errors() {
     let m = Mepam::thesis();
     // arm points far apart vertically: no triangle of side 0.075 fits
-    let far = [
-        Vector2::new(0.0, 0.0),
-        Vector2::new(0.0, 0.5),
-        Vector2::new(0.0, 1.0),
-    ];
+    let far = [Vector2::new(0.0, 0.0), Vector2::new(0.0, 0.5), Vector2::new(0.0, 1.0)];
     assert!(m.fk_all(&far).unwrap().is_empty());
-    assert!(matches!(
-        m.fk_closest(&far, &pose(&X0)),
-        Err(GeometryError::NoAssemblyMode { .. })
-    ));
-    assert!(matches!(
-        m.fk_newton(&far, &pose(&X0)),
-        Err(GeometryError::NewtonDiverged { .. })
-    ));
+    assert!(matches!(m.fk_closest(&far, &pose(&X0)), Err(GeometryError::NoAssemblyMode { .. })));
+    assert!(matches!(m.fk_newton(&far, &pose(&X0)), Err(GeometryError::NewtonDiverged { .. })));
     let mut nan = m.arm_points_of_pose(&pose(&X0)).0;
     nan[1].x = f64::NAN;
-    assert!(matches!(
-        m.fk_all(&nan),
-        Err(GeometryError::NotFinite { .. })
-    ));
+    assert!(matches!(m.fk_all(&nan), Err(GeometryError::NotFinite { .. })));
     assert!(m.fk_newton(&nan, &pose(&X0)).is_err());
     let ok = m.arm_points_of_pose(&pose(&X0)).0;
     let bad_guess = Pose::new(0.0, f64::NAN, 0.2, 0.0, 0.0, 0.0);
@@ -275,11 +220,8 @@ fn closed_form_slides(m: &Mepam, arm_points: &ArmPoints) -> Vec<Vector3<f64>> {
     let g = &m.geometry;
     let h: [f64; ARMS] = std::array::from_fn(|i| arm_points[i].y);
     let d = g.sides_m();
-    let s2 = [
-        d[0] * d[0] - (h[0] - h[1]).powi(2),
-        d[1] * d[1] - (h[1] - h[2]).powi(2),
-        d[2] * d[2] - (h[2] - h[0]).powi(2),
-    ];
+    let s2 =
+        [d[0] * d[0] - (h[0] - h[1]).powi(2), d[1] * d[1] - (h[1] - h[2]).powi(2), d[2] * d[2] - (h[2] - h[0]).powi(2)];
     if s2.iter().any(|v| *v < 0.0) {
         return Vec::new();
     }
@@ -290,18 +232,12 @@ fn closed_form_slides(m: &Mepam, arm_points: &ArmPoints) -> Vec<Vector3<f64>> {
         return Vec::new();
     }
     let xs: [Vector2<f64>; ARMS] = std::array::from_fn(|i| g.arms[i].x_axis_b().xy());
-    let n =
-        nalgebra::Matrix3x2::from_rows(&[xs[0].transpose(), xs[1].transpose(), xs[2].transpose()]);
+    let n = nalgebra::Matrix3x2::from_rows(&[xs[0].transpose(), xs[1].transpose(), xs[2].transpose()]);
     let w = n.column(0).cross(&n.column(1));
-    let c_rhs: [f64; ARMS] =
-        std::array::from_fn(|i| arm_points[i].x + g.arms[i].x_axis_b().dot(&g.arms[i].origin_b()));
+    let c_rhs: [f64; ARMS] = std::array::from_fn(|i| arm_points[i].x + g.arms[i].x_axis_b().dot(&g.arms[i].origin_b()));
     let mut out = Vec::new();
     for mirror in [1.0, -1.0] {
-        let p = [
-            Vector2::zeros(),
-            Vector2::new(s01, 0.0),
-            Vector2::new(px, mirror * py2.sqrt()),
-        ];
+        let p = [Vector2::zeros(), Vector2::new(s01, 0.0), Vector2::new(px, mirror * py2.sqrt())];
         let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
         for i in 0..ARMS {
             a += w[i] * xs[i].dot(&p[i]);
@@ -316,10 +252,7 @@ fn closed_form_slides(m: &Mepam, arm_points: &ArmPoints) -> Vec<Vector3<f64>> {
             let psi = b.atan2(a) + sign * (c / rho).acos();
             let rot = nalgebra::Rotation2::new(psi);
             let rhs = Vector3::from_fn(|i, _| c_rhs[i] - xs[i].dot(&(rot * p[i])));
-            let Some(t) = (n.transpose() * n)
-                .try_inverse()
-                .map(|inv| inv * n.transpose() * rhs)
-            else {
+            let Some(t) = (n.transpose() * n).try_inverse().map(|inv| inv * n.transpose() * rhs) else {
                 continue;
             };
             out.push(Vector3::from_fn(|i, _| {
@@ -376,9 +309,7 @@ fn elimination_polynomial_has_degree_four_because_the_legs_are_horizontal() {
     calibrated.geometry.vertices_e_m[0].x += 0.001;
     for m in [Mepam::thesis(), calibrated] {
         for p in random_poses(41, 50) {
-            let c = m
-                .elimination_coefficients(&m.arm_points_of_pose(&p).0)
-                .unwrap();
+            let c = m.elimination_coefficients(&m.arm_points_of_pose(&p).0).unwrap();
             let max = c.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
             assert!(c[4].abs() > 1e-6 * max, "{c:?}");
             assert!(c[5..].iter().all(|v| v.abs() < 1e-12 * max), "{c:?}");
