@@ -6,6 +6,7 @@
 
 pub mod experiment;
 pub mod figures;
+pub mod frame;
 pub mod lockstep;
 pub mod summary;
 

@@ -50,6 +50,22 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Render one frame of the scenario's robot (at its start, or at --target)
+    /// and write it as PNG; with --overlay, a colour PNG with the edge points
+    /// the detector found (green: kept, red: rejected) and the fitted edges (yellow).
+    Render {
+        /// Scenario file (TOML); its [camera] and [camera.render] settings are used.
+        scenario: PathBuf,
+        /// End-effector position "X,Y" (m) to render the robot at. Default: the scenario's start.
+        #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+        target: Option<[f64; 2]>,
+        /// Output PNG file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Draw what the estimator saw over the frame (colour PNG).
+        #[arg(long)]
+        overlay: bool,
+    },
     /// Run a thesis reproduction and write results.json, table.md and figures.
     Experiment {
         /// `thesis-fivebar`: E1 (5 targets × 2 controllers, Table 4.3.1), E2
@@ -118,6 +134,7 @@ fn main() -> ExitCode {
             run_cmd(&scenario, lockstep, controller, noise, target, out)
         }
         Some(Command::Experiment { name, noise, scenario, out }) => experiment_cmd(name, noise, scenario, out),
+        Some(Command::Render { scenario, target, out, overlay }) => render_cmd(&scenario, target, &out, overlay),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -126,6 +143,40 @@ fn main() -> ExitCode {
             ExitCode::from(e.exit_code())
         }
     }
+}
+
+fn render_cmd(path: &Path, target: Option<[f64; 2]>, out: &Path, overlay: bool) -> Result<(), RunError> {
+    let mut s = Scenario::load(path)?;
+    if let Some(t) = target {
+        s.run.target_m = t;
+        s.validate()?;
+    }
+    let frame = legservo::frame::render_frame(&s, target)?;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| legservo::OutputError::Io { path: dir.to_path_buf(), source })?;
+    }
+    if overlay {
+        legservo::frame::write_overlay_png(out, &frame)?;
+    } else {
+        legservo::frame::write_grey_png(out, &frame)?;
+    }
+    println!("{} · {}×{} · {}", s.name, frame.width, frame.height, frame.renderer);
+    println!("  robot at     ({:.4}, {:.4}) m", frame.truth.x, frame.truth.y);
+    for (i, leg) in frame.lines.legs.iter().enumerate() {
+        if leg.valid {
+            println!("  leg {}        {} edge points, residual {:.3} px", i + 1, leg.points, leg.residual_px);
+        } else {
+            println!("  leg {}        not found", i + 1);
+        }
+    }
+    match frame.lines.end_effector_b {
+        Some(p) => {
+            println!("  estimate     ({:.6}, {:.6}) m, error {:.3} mm", p.x, p.y, (p.xy() - frame.truth).norm() * 1e3)
+        }
+        None => println!("  estimate     none (a leg is missing)"),
+    }
+    println!("  wrote        {}", out.display());
+    Ok(())
 }
 
 fn run_cmd(

@@ -36,13 +36,14 @@ fn main() {
     println!("setup {:?} on {:?}", t.elapsed(), gpu.adapter());
     let mut a = vec![0u8; (w * h) as usize];
     let mut times = vec![];
-    for _ in 0..50 {
+    let frames: usize = std::env::var("FRAMES").ok().and_then(|v| v.parse().ok()).unwrap_or(50);
+    for _ in 0..frames {
         let t = Instant::now();
         gpu.render_into(&scene, &mut a).unwrap();
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     times.sort_by(|x, y| x.partial_cmp(y).unwrap());
-    println!("gpu frame median {:.2} ms p90 {:.2} ms", times[25], times[45]);
+    println!("gpu frame median {:.2} ms p90 {:.2} ms", times[times.len() / 2], times[times.len() * 9 / 10]);
     let mut b = vec![0u8; (w * h) as usize];
     let t = Instant::now();
     cpu::render(&scene, &cam.intrinsics, 4, &mut b).unwrap();

@@ -1,0 +1,212 @@
+//! Golden-image and geometric tests of the rendering camera and the edge
+//! detector. Run with `WGPU_BACKEND=gl` and `WGPU_BACKEND=vulkan` in CI (the
+//! GPU path picks its backend from the environment).
+//!
+//! References: `tests/golden/*.png`, rendered by this renderer on Mesa
+//! llvmpipe (LLVM 15.0.6, 256 bits) through GL/EGL, 4×4 supersamples.
+//! GL and Vulkan (lavapipe) agree with them and with the f64 CPU reference to
+//! within the tolerance below: a supersample that lies within ~1e-6 px of a
+//! silhouette can land on either side in f32, changing its pixel by
+//! contrast/16 (≤ 16 grey levels); that happens to a few dozen pixels, at
+//! joints and along edges. A missing or mismatched reference fails unless
+//! `UPDATE_GOLDEN=1`; actual and difference images go to `target/golden/`.
+#![allow(clippy::needless_range_loop)] // legs and edges are indexed in pairs
+
+use std::path::{Path, PathBuf};
+
+use camera::{cpu, scene::fivebar_scene, FivebarLook, GpuRenderer, Scene, Shading};
+use estimator::{DetectionTrace, DetectorConfig, Estimator, EstimatorConfig, GreyImage};
+use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Intrinsics, Line};
+use nalgebra::{Vector2, Vector3};
+
+/// Largest difference allowed at any pixel (one supersample flipping).
+const MAX_PIXEL_DIFF: i32 = 16;
+/// Largest share of pixels allowed to differ by more than one grey level.
+const MAX_DIFFERING_SHARE: f64 = 5e-4;
+
+fn camera_model() -> CameraModel {
+    CameraModel::from_axes(
+        Intrinsics::centred(1280, 1024, 1000.0, 1000.0),
+        &Vector3::new(0.0, 0.15, 1.0),
+        &Vector3::x(),
+        &Vector3::new(0.0, 0.0, -1.0),
+    )
+    .unwrap()
+}
+
+fn scene_at(c: Vector2<f64>) -> (Scene, [Line; 2]) {
+    let robot = FiveBar::thesis();
+    let q = robot.ik(&c).unwrap();
+    let cam = camera_model();
+    let lines = robot.distal_lines_b(&q, &c).unwrap().map(|l| l.transformed(&cam.c_from_b));
+    (fivebar_scene(&robot, &q, &c, &cam, &FivebarLook::default(), Shading::default()), lines)
+}
+
+fn gpu() -> GpuRenderer {
+    match GpuRenderer::new(camera_model().intrinsics, 4) {
+        Ok(g) => g,
+        Err(e) => panic!("the GPU renderer is required for these tests: {e}"),
+    }
+}
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+fn out_dir() -> PathBuf {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/golden");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn save(path: &Path, pixels: &[u8]) {
+    image::GrayImage::from_raw(1280, 1024, pixels.to_vec()).unwrap().save(path).unwrap();
+}
+
+/// `(max |diff|, share of pixels differing by more than 1)`, and the diff image.
+fn compare(a: &[u8], b: &[u8]) -> (i32, f64, Vec<u8>) {
+    let diff: Vec<i32> = a.iter().zip(b).map(|(x, y)| i32::from(*x) - i32::from(*y)).collect();
+    let max = diff.iter().map(|d| d.abs()).max().unwrap_or(0);
+    let share = diff.iter().filter(|d| d.abs() > 1).count() as f64 / diff.len() as f64;
+    let img = diff.iter().map(|d| (128 + 8 * d).clamp(0, 255) as u8).collect();
+    (max, share, img)
+}
+
+fn check_golden(name: &str, actual: &[u8]) {
+    let reference = golden_dir().join(format!("{name}.png"));
+    save(&out_dir().join(format!("{name}-actual.png")), actual);
+    let update = std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1");
+    match image::open(&reference) {
+        Ok(img) => {
+            let expected = img.to_luma8().into_raw();
+            assert_eq!(expected.len(), actual.len(), "{name}: reference has another size");
+            let (max, share, diff) = compare(actual, &expected);
+            save(&out_dir().join(format!("{name}-diff.png")), &diff);
+            if update && (max > 0) {
+                save(&reference, actual);
+                return;
+            }
+            assert!(
+                max <= MAX_PIXEL_DIFF && share <= MAX_DIFFERING_SHARE,
+                "{name}: max |diff| {max}, {:.4}% of pixels differ by > 1 (see target/golden/{name}-diff.png)",
+                share * 100.0
+            );
+        }
+        Err(e) => {
+            if update {
+                save(&reference, actual);
+            } else {
+                panic!(
+                    "{name}: reference {} missing or unreadable ({e}); run with UPDATE_GOLDEN=1 to create it",
+                    reference.display()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn rendered_frames_match_the_golden_references() {
+    let mut g = gpu();
+    let mut frame = vec![0u8; 1280 * 1024];
+    for (name, c) in [("fivebar-c0", Vector2::new(0.0, 0.196)), ("fivebar-cd3", Vector2::new(0.036, 0.082))] {
+        let (scene, _) = scene_at(c);
+        g.render_into(&scene, &mut frame).unwrap();
+        check_golden(name, &frame);
+    }
+}
+
+#[test]
+fn gpu_frames_match_the_cpu_reference() {
+    let mut g = gpu();
+    let (mut a, mut b) = (vec![0u8; 1280 * 1024], vec![0u8; 1280 * 1024]);
+    for c in [Vector2::new(0.0, 0.196), Vector2::new(-0.172, 0.030), Vector2::new(0.104, 0.036)] {
+        let (scene, _) = scene_at(c);
+        g.render_into(&scene, &mut a).unwrap();
+        cpu::render(&scene, &camera_model().intrinsics, 4, &mut b).unwrap();
+        let (max, share, _) = compare(&a, &b);
+        assert!(max <= MAX_PIXEL_DIFF && share <= MAX_DIFFERING_SHARE, "at {c}: max {max}, share {share}");
+    }
+}
+
+/// Offset (at the middle of the fitted span) and angle error (as the
+/// displacement it causes at the span's ends) of each fitted edge against the
+/// analytic projection of the cylinder's limbs, in px.
+fn edge_errors(frame: &[u8], truth: &[Line; 2]) -> Vec<(f64, f64)> {
+    let cam = camera_model();
+    let cfg = EstimatorConfig {
+        camera: cam,
+        leg_radius_m: 0.01,
+        leg_length_m: [0.35, 0.35],
+        detector: DetectorConfig::default(),
+    };
+    let mut est = Estimator::new(cfg, *truth);
+    let mut trace = DetectionTrace::default();
+    let lines = est.update_from_image(&GreyImage::new(frame, 1280, 1024).unwrap(), 0, Some(&mut trace));
+    assert!(lines.all_valid());
+    let mut out = vec![];
+    for leg in 0..2 {
+        let exact =
+            edges_of_cylinder(&truth[leg], 0.01).unwrap().map(|n| cam.intrinsics.image_line_from_normal(&n).unwrap());
+        for e in 0..2 {
+            let fit = trace.lines[leg][e].unwrap();
+            let kept: Vec<Vector2<f64>> = trace.points[leg][e].iter().filter(|p| p.1).map(|p| p.0).collect();
+            let (a, b) = (kept[0], kept[kept.len() - 1]);
+            let on_fit = |p: Vector2<f64>| p - Vector2::new(fit.x, fit.y) * fit.dot(&Vector3::new(p.x, p.y, 1.0));
+            let dist = |p: Vector2<f64>| exact[e].dot(&Vector3::new(p.x, p.y, 1.0));
+            let (da, db) = (dist(on_fit(a)), dist(on_fit(b)));
+            out.push((((da + db) / 2.0).abs(), ((da - db) / 2.0).abs()));
+        }
+    }
+    out
+}
+
+#[test]
+fn rendered_edges_lie_where_geometry_says() {
+    let mut g = gpu();
+    let mut frame = vec![0u8; 1280 * 1024];
+    let configs = [
+        (0.0, 0.196),
+        (-0.172, 0.030),
+        (-0.05, 0.08),
+        (0.036, 0.082),
+        (0.092, 0.07),
+        (0.193, 0.013),
+        (0.104, 0.036),
+        (0.1, 0.25),
+    ];
+    let mut worst = (0.0f64, 0.0f64);
+    for (x, y) in configs {
+        let (scene, truth) = scene_at(Vector2::new(x, y));
+        g.render_into(&scene, &mut frame).unwrap();
+        for (offset, angle) in edge_errors(&frame, &truth) {
+            assert!(offset <= 0.05, "offset error {offset:.4} px at ({x}, {y})");
+            assert!(angle <= 0.05, "angle error {angle:.4} px at ({x}, {y})");
+            worst = (worst.0.max(offset), worst.1.max(angle));
+        }
+    }
+    eprintln!("worst offset error {:.4} px, worst angle error {:.4} px", worst.0, worst.1);
+}
+
+#[test]
+fn point_sampling_is_much_less_accurate_than_area_sampling() {
+    // the quantisation floor of point sampling shows in the edge fit
+    let mut point = GpuRenderer::new(camera_model().intrinsics, 1).unwrap();
+    let mut area = gpu();
+    let (scene, truth) = scene_at(Vector2::new(0.036, 0.082));
+    let (mut a, mut b) = (vec![0u8; 1280 * 1024], vec![0u8; 1280 * 1024]);
+    point.render_into(&scene, &mut a).unwrap();
+    area.render_into(&scene, &mut b).unwrap();
+    let residual = |frame: &[u8]| {
+        let cfg = EstimatorConfig {
+            camera: camera_model(),
+            leg_radius_m: 0.01,
+            leg_length_m: [0.35, 0.35],
+            detector: DetectorConfig::default(),
+        };
+        let lines = Estimator::new(cfg, truth).update_from_image(&GreyImage::new(frame, 1280, 1024).unwrap(), 0, None);
+        lines.legs.iter().map(|l| l.residual_px).fold(0.0, f64::max)
+    };
+    let (rp, ra) = (residual(&a), residual(&b));
+    assert!(rp > 2.0 * ra, "point sampling residual {rp:.3} px vs area sampling {ra:.3} px");
+}
