@@ -6,7 +6,8 @@
 // `sample_lattice`); each sample ray is intersected with *all* cylinders
 // of the scene and the nearest hit is shaded (Lambertian + ambient), so a
 // pixel's value does not depend on which proxy drew it, and overlaps are
-// exact. The fragment also writes the exact depth of the nearest hit.
+// exact: visibility is resolved analytically (nearest hit per sample), so no
+// depth buffer is needed.
 //
 // Pixel convention (shared/spec/geometry.md): the centre of pixel (i, j) is at
 // (u, v) = (i, j); a fragment's @builtin(position).xy is that centre + 0.5.
@@ -106,9 +107,13 @@ fn intersect(d: vec3<f32>, c: Cylinder) -> vec4<f32> {
     return best;
 }
 
+fn ray(p: vec2<f32>) -> vec3<f32> {
+    let h = vec3<f32>(p, 1.0);
+    return vec3<f32>(dot(params.k_inv0.xyz, h), dot(params.k_inv1.xyz, h), dot(params.k_inv2.xyz, h));
+}
+
 struct FragOut {
     @location(0) grey: vec4<f32>,
-    @builtin(frag_depth) depth: f32,
 };
 
 @fragment
@@ -139,11 +144,9 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> FragOut {
     var out: FragOut;
     if (mask == 0u) {
         out.grey = vec4<f32>(params.shade.x, 0.0, 0.0, 1.0);
-        out.depth = 1.0;
         return out;
     }
     var acc = 0.0;
-    var nearest_z = 1e30;
     for (var s = 0u; s < m; s = s + 1u) {
         {
             let lattice = vec2<f32>(f32(s), f32((s * g) % m)) + vec2<f32>(0.5, 0.5);
@@ -164,13 +167,11 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> FragOut {
             }
             if (best_t > 0.0) {
                 acc = acc + best_albedo * (params.shade.y + params.shade.z * max(dot(best_n, params.light.xyz), 0.0));
-                nearest_z = min(nearest_z, best_t * d.z);
             } else {
                 acc = acc + params.shade.x;
             }
         }
     }
     out.grey = vec4<f32>(acc * inv_m, 0.0, 0.0, 1.0);
-    out.depth = clamp(nearest_z * params.shade.w, 0.0, 1.0);
     return out;
 }

@@ -4,6 +4,7 @@
 //! It wires the stage crates (`plant`, `camera`, `estimator`, `controller`)
 //! together from a `scenario`; it adds no mathematics of its own.
 
+pub mod bench;
 pub mod experiment;
 pub mod figures;
 pub mod frame;

@@ -66,6 +66,11 @@ enum Command {
         #[arg(long)]
         overlay: bool,
     },
+    /// Benchmarks: medians and tail percentiles, the machine named.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
     /// Run a thesis reproduction and write results.json, table.md and figures.
     Experiment {
         /// `thesis-fivebar`: E1 (5 targets × 2 controllers, Table 4.3.1), E2
@@ -80,6 +85,21 @@ enum Command {
         #[arg(long)]
         scenario: Option<PathBuf>,
         /// Output directory (created if needed). Default: out/<experiment>.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Render + readback per frame (GL and Vulkan, 640×480 and 1280×1024, 4×4
+    /// supersamples), detection per frame, and the estimator's accuracy over a
+    /// sweep of configurations. Writes DIR/camera-bench.json.
+    Camera {
+        /// Timed frames per backend and size.
+        #[arg(long, default_value_t = 200)]
+        frames: usize,
+        /// Output directory. Default: out/bench.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -135,6 +155,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Experiment { name, noise, scenario, out }) => experiment_cmd(name, noise, scenario, out),
         Some(Command::Render { scenario, target, out, overlay }) => render_cmd(&scenario, target, &out, overlay),
+        Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -143,6 +164,16 @@ fn main() -> ExitCode {
             ExitCode::from(e.exit_code())
         }
     }
+}
+
+fn bench_camera_cmd(frames: usize, out: Option<PathBuf>) -> Result<(), RunError> {
+    let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
+    std::fs::create_dir_all(&out).map_err(|source| legservo::OutputError::Io { path: out.clone(), source })?;
+    let b = legservo::bench::camera_bench(frames, |what| eprintln!("  {what} ..."));
+    legservo::summary::write_json(&out.join("camera-bench.json"), &b)?;
+    println!("{}", legservo::bench::camera_table(&b));
+    println!("wrote {}/camera-bench.json", out.display());
+    Ok(())
 }
 
 fn render_cmd(path: &Path, target: Option<[f64; 2]>, out: &Path, overlay: bool) -> Result<(), RunError> {

@@ -3,7 +3,8 @@
 //! fallback where no adapter exists).
 //!
 //! Each pixel integrates over its area with `N²` supersamples on the rank-1
-//! lattice of [`sample_lattice`], then is quantised to 8 bits (`round(255 v)`). Pixels outside every cylinder's proxy quad are
+//! lattice of [`sample_lattice`], then is quantised to 8 bits (`round(255 v)`).
+//! `N = 1` is plain point sampling. Pixels outside every cylinder's proxy quad are
 //! background, exactly as on the GPU.
 
 use kinematics::Intrinsics;

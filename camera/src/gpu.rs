@@ -7,6 +7,8 @@ use kinematics::Intrinsics;
 use nalgebra::Vector2;
 use wgpu::util::DeviceExt;
 
+use bytemuck::Zeroable;
+
 use crate::scene::{cull_reach, proxy_quad, Prepared, Scene, MAX_CYLINDERS};
 use crate::RenderError;
 
@@ -32,6 +34,25 @@ struct GpuCylinder {
     consts: [f32; 4],
 }
 
+/// Mesa prints "XDG_RUNTIME_DIR is invalid or not set" at every device
+/// creation when the variable is unset; point it at a private 0700 directory
+/// (once per process, before any other thread reads the environment).
+fn silence_mesa_runtime_dir_warning() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+            return;
+        }
+        // one shared directory, not one per process: nothing piles up in /tmp
+        let dir = std::env::temp_dir().join("legservo-xdg-runtime");
+        if std::fs::create_dir_all(&dir).is_ok() {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    });
+}
+
 /// Which adapter the renderer runs on.
 #[derive(Debug, Clone)]
 pub struct AdapterDescription {
@@ -51,7 +72,6 @@ pub struct GpuRenderer {
     vertices: wgpu::Buffer,
     target: wgpu::TextureView,
     target_texture: wgpu::Texture,
-    depth: wgpu::TextureView,
     readback: wgpu::Buffer,
     intrinsics: Intrinsics,
     padded_row: u32,
@@ -64,12 +84,29 @@ impl GpuRenderer {
     /// Create the device and everything a frame needs. Backends come from
     /// `WGPU_BACKEND` (e.g. `gl`, `vulkan`), default all.
     pub fn new(intrinsics: Intrinsics, samples_per_axis: u32) -> Result<Self, RenderError> {
+        Self::with_backends(intrinsics, samples_per_axis, None)
+    }
+
+    /// As [`GpuRenderer::new`], on the named backend (`"gl"`, `"vulkan"`)
+    /// instead of the environment's choice.
+    pub fn with_backends(
+        intrinsics: Intrinsics,
+        samples_per_axis: u32,
+        backend: Option<&str>,
+    ) -> Result<Self, RenderError> {
         if samples_per_axis == 0 || samples_per_axis > 16 {
             return Err(RenderError::Samples(samples_per_axis));
         }
+        silence_mesa_runtime_dir_warning();
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = wgpu::Backends::all();
-        let desc = desc.with_env();
+        let desc = match backend {
+            None => desc.with_env(),
+            Some(name) => {
+                desc.backends = wgpu::Backends::from_comma_list(name);
+                desc
+            }
+        };
         let backends = desc.backends;
         let instance = wgpu::Instance::new(desc);
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
@@ -166,13 +203,7 @@ impl GpuRenderer {
                 })],
             },
             primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: wgpu::TextureFormat::Depth32Float,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            depth_stencil: None,
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
@@ -205,7 +236,6 @@ impl GpuRenderer {
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
             "frame",
         );
-        let depth_texture = texture(wgpu::TextureFormat::Depth32Float, wgpu::TextureUsages::RENDER_ATTACHMENT, "depth");
         let padded_row = w.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
@@ -215,7 +245,6 @@ impl GpuRenderer {
         });
         Ok(Self {
             target: target_texture.create_view(&Default::default()),
-            depth: depth_texture.create_view(&Default::default()),
             target_texture,
             device,
             queue,
@@ -259,9 +288,7 @@ impl GpuRenderer {
             counts: [0, 0, w, h],
             lattice: [self.lattice.1, 0, 0, 0],
         };
-        let mut gpu_cyl =
-            [GpuCylinder { p0_radius: [0.0; 4], axis_len: [0.0; 4], g_albedo: [0.0; 4], consts: [0.0; 4] };
-                MAX_CYLINDERS];
+        let mut gpu_cyl = [GpuCylinder::zeroed(); MAX_CYLINDERS];
         self.quad_vertices.clear();
         let mut count = 0;
         for c in scene.cylinders() {
@@ -299,11 +326,7 @@ impl GpuRenderer {
                         store: wgpu::StoreOp::Store,
                     },
                 })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: None,
                 timestamp_writes: None,
                 occlusion_query_set: None,
                 multiview_mask: None,
