@@ -17,6 +17,7 @@
 pub mod cpu;
 mod edge;
 pub mod gpu;
+pub mod mepam_scene;
 mod noise;
 mod rendering;
 pub mod scene;

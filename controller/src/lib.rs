@@ -12,6 +12,7 @@
 //! transport.
 
 mod laws;
+pub mod mepam;
 
 pub use laws::{direction_features, intersection_point, line_features, line_jacobian_p, DirectionLaw, LineLaw};
 

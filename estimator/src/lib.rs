@@ -11,6 +11,7 @@
 //! of the robot's other geometry, of the control law or of transport.
 
 pub mod detector;
+pub mod mepam;
 
 pub use detector::{DetectorConfig, EdgeDetector, EdgeFit, GreyImage, Polarity};
 
