@@ -38,6 +38,12 @@ struct Cylinder {
     g_albedo: vec4<f32>,
     // p0·a, |p0|², |p0|² − (p0·a)² − r², cull reach (see scene.rs `cull_reach`)
     consts: vec4<f32>,
+    // scene.rs `Interior`: limb lines (a, b, c; l1.w = 1 when it exists),
+    // axis origin and direction (px), slab (s_min, s_max)
+    interior_l1: vec4<f32>,
+    interior_l2: vec4<f32>,
+    interior_axis: vec4<f32>,
+    interior_slab: vec4<f32>,
 };
 
 struct Cylinders {
@@ -146,11 +152,22 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> FragOut {
         out.grey = vec4<f32>(params.shade.x, 0.0, 0.0, 1.0);
         return out;
     }
+    // a pixel wholly inside one cylinder's smooth side: shade its centre once
+    var m_lane = m;
+    if (ncand == 1u && m > 1u) {
+        let c = cylinders.items[cand[0]];
+        let sa = dot(centre - c.interior_axis.xy, c.interior_axis.zw);
+        let h = vec3<f32>(centre, 1.0);
+        if (c.interior_l1.w > 0.5 && sa >= c.interior_slab.x && sa <= c.interior_slab.y
+            && dot(c.interior_l1.xyz, h) <= -0.75 && dot(c.interior_l2.xyz, h) <= -0.75) {
+            m_lane = 1u;
+        }
+    }
     var acc = 0.0;
-    for (var s = 0u; s < m; s = s + 1u) {
+    for (var s = 0u; s < m_lane; s = s + 1u) {
         {
             let lattice = vec2<f32>(f32(s), f32((s * g) % m)) + vec2<f32>(0.5, 0.5);
-            let uv = centre + lattice * inv_m - vec2<f32>(0.5, 0.5);
+            let uv = select(centre + lattice * inv_m - vec2<f32>(0.5, 0.5), centre, m_lane == 1u);
             let p = vec3<f32>(uv, 1.0);
             let d = vec3<f32>(dot(params.k_inv0.xyz, p), dot(params.k_inv1.xyz, p), dot(params.k_inv2.xyz, p));
             var best_t = -1.0;
@@ -172,6 +189,6 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> FragOut {
             }
         }
     }
-    out.grey = vec4<f32>(acc * inv_m, 0.0, 0.0, 1.0);
+    out.grey = vec4<f32>(acc / f32(m_lane), 0.0, 0.0, 1.0);
     return out;
 }

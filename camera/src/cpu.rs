@@ -3,7 +3,9 @@
 //! fallback where no adapter exists).
 //!
 //! Each pixel integrates over its area with `N²` supersamples on the rank-1
-//! lattice of [`sample_lattice`], then is quantised to 8 bits (`round(255 v)`).
+//! lattice of [`sample_lattice`], then is quantised to 8 bits (`round(255 v)`);
+//! pixels wholly inside one cylinder's smooth side ([`Interior`]) are shaded
+//! once at their centre.
 //! `N = 1` is plain point sampling. Pixels outside every cylinder's proxy quad are
 //! background, exactly as on the GPU.
 
@@ -11,7 +13,8 @@ use kinematics::Intrinsics;
 use nalgebra::{Vector2, Vector3};
 
 use crate::scene::{
-    cull_reach, may_hit, proxy_quad, sample_lattice, sample_offset, shade_candidates, Prepared, Scene, MAX_CYLINDERS,
+    cull_reach, may_hit, proxy_quad, sample_lattice, sample_offset, shade_candidates, Interior, Prepared, Scene,
+    MAX_CYLINDERS,
 };
 use crate::RenderError;
 
@@ -40,6 +43,12 @@ pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u
         *p = Prepared::new(c);
     }
     let count = scene.cylinders().len();
+    let mut interiors: [Option<Interior>; MAX_CYLINDERS] = [None; MAX_CYLINDERS];
+    if m > 1 {
+        for (int, c) in interiors.iter_mut().zip(scene.cylinders()) {
+            *int = Interior::of(c, k);
+        }
+    }
     // mark the pixels covered by some proxy: row spans per quad
     for cyl in scene.cylinders() {
         let Some(quad) = proxy_quad(cyl, k) else { continue };
@@ -56,6 +65,13 @@ pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u
                 }
                 if mask == 0 {
                     continue;
+                }
+                if mask.count_ones() == 1 {
+                    let interior = &interiors[mask.trailing_zeros() as usize];
+                    if interior.is_some_and(|int| int.contains_pixel(&Vector2::new(i as f64, j as f64))) {
+                        out[j * w + i] = quantise(shade_candidates(&centre, &prepared, count, &scene.shading, mask));
+                        continue;
+                    }
                 }
                 let mut acc = 0.0;
                 for s in 0..m {

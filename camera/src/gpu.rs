@@ -9,7 +9,7 @@ use wgpu::util::DeviceExt;
 
 use bytemuck::Zeroable;
 
-use crate::scene::{cull_reach, proxy_quad, Prepared, Scene, MAX_CYLINDERS};
+use crate::scene::{cull_reach, proxy_quad, Interior, Prepared, Scene, MAX_CYLINDERS};
 use crate::RenderError;
 
 const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
@@ -32,6 +32,11 @@ struct GpuCylinder {
     axis_len: [f32; 4],
     g_albedo: [f32; 4],
     consts: [f32; 4],
+    // scene.rs `Interior`: limb lines (w = 1 when it exists), axis origin and direction, slab
+    interior_l1: [f32; 4],
+    interior_l2: [f32; 4],
+    interior_axis: [f32; 4],
+    interior_slab: [f32; 4],
 }
 
 /// Mesa prints "XDG_RUNTIME_DIR is invalid or not set" at every device
@@ -299,7 +304,16 @@ impl GpuRenderer {
                 axis_len: v3(&p.a, p.len),
                 g_albedo: v3(&p.g, p.albedo),
                 consts: [p.pa as f32, p.p0sq as f32, p.qc as f32, cull_reach(c, &k) as f32],
+                ..GpuCylinder::zeroed()
             };
+            if let Some(int) = Interior::of(c, &k).filter(|_| self.lattice.0 > 1) {
+                let g = &mut gpu_cyl[count];
+                let [l1, l2] = int.lines;
+                g.interior_l1 = [l1.x as f32, l1.y as f32, l1.z as f32, 1.0];
+                g.interior_l2 = [l2.x as f32, l2.y as f32, l2.z as f32, 0.0];
+                g.interior_axis = [int.origin.x as f32, int.origin.y as f32, int.dir.x as f32, int.dir.y as f32];
+                g.interior_slab = [int.s_min as f32, int.s_max as f32, 0.0, 0.0];
+            }
             count += 1;
             if let Some(q) = proxy_quad(c, &k) {
                 let v = |p: Vector2<f64>| [p.x as f32, p.y as f32];

@@ -310,6 +310,56 @@ pub fn may_hit(d_centre: &Vector3<f64>, c: &Prepared, reach: f64) -> bool {
     rho <= c.radius_m + reach * d_centre.norm()
 }
 
+/// The interior of a cylinder's image: pixels that lie, whole, between the
+/// two limb lines and away from both end discs see nothing but the side of
+/// this cylinder (when no other cylinder is a candidate), and its shading is
+/// smooth there, so both renderers shade them once at the centre instead of
+/// N² times. Edge pixels are never in it: they keep their supersamples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interior {
+    /// The limb lines (pixel lines, unit normals, the cylinder on the negative side).
+    pub lines: [Vector3<f64>; 2],
+    /// Projected start of the axis (px) and the unit image direction of the axis.
+    pub origin: Vector2<f64>,
+    pub dir: Vector2<f64>,
+    /// The slab `(p − origin)·dir ∈ [s_min, s_max]` away from the end discs.
+    pub s_min: f64,
+    pub s_max: f64,
+}
+
+/// Half-diagonal of a pixel plus a margin (px).
+const PIXEL_REACH: f64 = 0.75;
+
+impl Interior {
+    /// `None` for a cylinder seen end-on, short in the image, or close to the camera.
+    pub fn of(cyl: &Cylinder, k: &Intrinsics) -> Option<Self> {
+        let r = cyl.radius_m;
+        if cyl.p0.z < 10.0 * r || cyl.p1.z < 10.0 * r {
+            return None;
+        }
+        let axis = kinematics::Line::through_points(&cyl.p0, &cyl.p1).ok()?;
+        let normals = kinematics::edges_of_cylinder(&axis, r).ok()?;
+        let lines = [k.image_line_from_normal(&normals[0]).ok()?, k.image_line_from_normal(&normals[1]).ok()?];
+        let (a, b) = (k.project(&cyl.p0).ok()?, k.project(&cyl.p1).ok()?);
+        let dir = (b - a).try_normalize(1e-9)?;
+        // an end disc of radius r at depth z projects within f r / (z − r) of its centre
+        let f = k.fx.max(k.fy) + k.skew.abs();
+        let reach = |z: f64| f * r / (z - r) + PIXEL_REACH + 0.5;
+        let (s_min, s_max) = (reach(cyl.p0.z), (b - a).norm() - reach(cyl.p1.z));
+        (s_max > s_min).then_some(Self { lines, origin: a, dir, s_min, s_max })
+    }
+
+    /// Whether the whole pixel centred at `p` is inside.
+    pub fn contains_pixel(&self, p: &Vector2<f64>) -> bool {
+        let s = (p - self.origin).dot(&self.dir);
+        let [l1, l2] = self.lines;
+        s >= self.s_min
+            && s <= self.s_max
+            && l1.x * p.x + l1.y * p.y + l1.z <= -PIXEL_REACH
+            && l2.x * p.x + l2.y * p.y + l2.z <= -PIXEL_REACH
+    }
+}
+
 /// A screen-space proxy quad (pixel coordinates, 4 corners in order) that
 /// contains the cylinder's whole image with a margin, or `None` when the
 /// cylinder is behind the camera or entirely outside the image. A cylinder
