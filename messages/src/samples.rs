@@ -1,0 +1,356 @@
+//! Wire types of the state, command, frame and heartbeat services, and their
+//! checked conversions.
+//!
+//! Layout rules for every sample: `#[repr(C)]`, fields ordered so no implicit
+//! padding exists (explicit `reserved` fields instead: padding bytes would be
+//! uninitialised shared memory), no `bool` or enum fields (a received byte
+//! that is neither 0 nor 1 would be undefined behaviour as `bool`: flags are
+//! `u32` and decoded), fixed capacities with a count. The `#[type_name]`
+//! carries a layout version: change it whenever the layout changes.
+//!
+//! Encoding is infallible and takes what the stage type lacks (sequence,
+//! stamps) as arguments; decoding (`TryFrom<&Sample>`) checks everything.
+
+use iceoryx2::prelude::*;
+use kinematics::nalgebra::Vector2;
+use kinematics::stage::{JointCommand, PlantState, FIVEBAR_LEGS};
+
+use crate::{check_count, check_slots, DecodeError, MAX_IMAGE_SIDE, MAX_JOINTS};
+
+/// The plant's state at one tick (service [`Topic::State`](crate::Topic::State)).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("legservo.StateSample.v1")]
+pub struct StateSample {
+    /// Stamp of this state (ns of the run's clock): the origin stamp every
+    /// downstream sample carries.
+    pub stamp_ns: u64,
+    /// Publisher's counter, +1 per sample: gaps are drops.
+    pub sequence: u64,
+    /// Used entries of `q` and `qdot`.
+    pub joints: u32,
+    pub reserved: u32,
+    /// Actuated joint positions (rad).
+    pub q: [f64; MAX_JOINTS],
+    /// Joint velocities applied during the last step (rad/s).
+    pub qdot: [f64; MAX_JOINTS],
+}
+
+impl StateSample {
+    pub fn from_state(state: &PlantState, sequence: u64) -> Self {
+        Self {
+            stamp_ns: state.stamp_ns,
+            sequence,
+            joints: FIVEBAR_LEGS as u32,
+            reserved: 0,
+            q: pad(state.q.as_slice()),
+            qdot: pad(state.qdot.as_slice()),
+        }
+    }
+}
+
+impl TryFrom<&StateSample> for PlantState {
+    type Error = DecodeError;
+
+    fn try_from(s: &StateSample) -> Result<Self, DecodeError> {
+        let n = check_count("state.joints", s.joints, FIVEBAR_LEGS)?;
+        check_slots("state.q", &s.q, n)?;
+        check_slots("state.qdot", &s.qdot, n)?;
+        Ok(Self { stamp_ns: s.stamp_ns, q: Vector2::new(s.q[0], s.q[1]), qdot: Vector2::new(s.qdot[0], s.qdot[1]) })
+    }
+}
+
+/// The controller's joint velocities (service [`Topic::Command`](crate::Topic::Command)).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("legservo.CommandSample.v1")]
+pub struct CommandSample {
+    /// Stamp of the plant state this command was computed from.
+    pub state_stamp_ns: u64,
+    pub sequence: u64,
+    /// When the controller issued it (ns of the run's clock).
+    pub issued_ns: u64,
+    pub joints: u32,
+    pub reserved: u32,
+    /// Joint velocities to hold until the next command (rad/s).
+    pub qdot: [f64; MAX_JOINTS],
+}
+
+impl CommandSample {
+    pub fn from_command(command: &JointCommand, sequence: u64, issued_ns: u64) -> Self {
+        Self {
+            state_stamp_ns: command.state_stamp_ns,
+            sequence,
+            issued_ns,
+            joints: FIVEBAR_LEGS as u32,
+            reserved: 0,
+            qdot: pad(command.qdot.as_slice()),
+        }
+    }
+}
+
+impl TryFrom<&CommandSample> for JointCommand {
+    type Error = DecodeError;
+
+    fn try_from(s: &CommandSample) -> Result<Self, DecodeError> {
+        let n = check_count("command.joints", s.joints, FIVEBAR_LEGS)?;
+        check_slots("command.qdot", &s.qdot, n)?;
+        Ok(Self { state_stamp_ns: s.state_stamp_ns, qdot: Vector2::new(s.qdot[0], s.qdot[1]) })
+    }
+}
+
+/// User header of a frame (service [`Topic::Frame`](crate::Topic::Frame));
+/// the payload is the 8-bit grey image, row-major, `width` bytes a row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("legservo.FrameHeader.v1")]
+pub struct FrameHeader {
+    pub sequence: u64,
+    /// Stamp of the plant state the frame was rendered from.
+    pub state_stamp_ns: u64,
+    pub render_start_ns: u64,
+    pub render_end_ns: u64,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// A frame header that has been checked against its payload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameInfo {
+    pub sequence: u64,
+    pub state_stamp_ns: u64,
+    pub render_start_ns: u64,
+    pub render_end_ns: u64,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl From<&FrameInfo> for FrameHeader {
+    fn from(f: &FrameInfo) -> Self {
+        Self {
+            sequence: f.sequence,
+            state_stamp_ns: f.state_stamp_ns,
+            render_start_ns: f.render_start_ns,
+            render_end_ns: f.render_end_ns,
+            width: f.width,
+            height: f.height,
+        }
+    }
+}
+
+impl FrameHeader {
+    /// Checks the header against the received payload length: sides in
+    /// `2..=MAX_IMAGE_SIDE`, exactly `width × height` bytes, render end not
+    /// before render start.
+    pub fn check(&self, payload_len: usize) -> Result<FrameInfo, DecodeError> {
+        let side_ok = |s: u32| (2..=MAX_IMAGE_SIDE).contains(&s);
+        if !side_ok(self.width) || !side_ok(self.height) || payload_len != self.width as usize * self.height as usize {
+            return Err(DecodeError::ImageSize {
+                width: self.width,
+                height: self.height,
+                payload_len,
+                max_side: MAX_IMAGE_SIDE,
+            });
+        }
+        if self.render_end_ns < self.render_start_ns {
+            return Err(DecodeError::TimeOrder {
+                start_field: "frame.render_start_ns",
+                start_ns: self.render_start_ns,
+                end_field: "frame.render_end_ns",
+                end_ns: self.render_end_ns,
+            });
+        }
+        Ok(FrameInfo {
+            sequence: self.sequence,
+            state_stamp_ns: self.state_stamp_ns,
+            render_start_ns: self.render_start_ns,
+            render_end_ns: self.render_end_ns,
+            width: self.width,
+            height: self.height,
+        })
+    }
+}
+
+/// Which process a heartbeat comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StageId {
+    Plant = 1,
+    Camera = 2,
+    Estimator = 3,
+    Controller = 4,
+    Supervisor = 5,
+}
+
+impl TryFrom<u32> for StageId {
+    type Error = DecodeError;
+
+    fn try_from(value: u32) -> Result<Self, DecodeError> {
+        Ok(match value {
+            1 => Self::Plant,
+            2 => Self::Camera,
+            3 => Self::Estimator,
+            4 => Self::Controller,
+            5 => Self::Supervisor,
+            _ => return Err(DecodeError::UnknownStage { value }),
+        })
+    }
+}
+
+/// What a stage reports about itself, decoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Heartbeat {
+    pub stage: StageId,
+    pub pid: u32,
+    pub sequence: u64,
+    /// When it was sent (ns of the run's clock).
+    pub stamp_ns: u64,
+    /// Work cycles (samples processed) since the stage started.
+    pub cycles: u64,
+    /// Work time of the last cycle and the largest since the previous heartbeat (ns).
+    pub last_work_ns: u64,
+    pub max_work_ns: u64,
+    /// Deadlines missed and received samples rejected by decoding, since start.
+    pub missed_deadlines: u64,
+    pub rejected_samples: u64,
+}
+
+/// Heartbeat and timing statistics of one stage (service [`Topic::Heartbeat`](crate::Topic::Heartbeat)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("legservo.HeartbeatSample.v1")]
+pub struct HeartbeatSample {
+    /// A [`StageId`] as number.
+    pub stage: u32,
+    pub pid: u32,
+    pub sequence: u64,
+    pub stamp_ns: u64,
+    pub cycles: u64,
+    pub last_work_ns: u64,
+    pub max_work_ns: u64,
+    pub missed_deadlines: u64,
+    pub rejected_samples: u64,
+}
+
+impl From<&Heartbeat> for HeartbeatSample {
+    fn from(h: &Heartbeat) -> Self {
+        Self {
+            stage: h.stage as u32,
+            pid: h.pid,
+            sequence: h.sequence,
+            stamp_ns: h.stamp_ns,
+            cycles: h.cycles,
+            last_work_ns: h.last_work_ns,
+            max_work_ns: h.max_work_ns,
+            missed_deadlines: h.missed_deadlines,
+            rejected_samples: h.rejected_samples,
+        }
+    }
+}
+
+impl TryFrom<&HeartbeatSample> for Heartbeat {
+    type Error = DecodeError;
+
+    fn try_from(s: &HeartbeatSample) -> Result<Self, DecodeError> {
+        if s.max_work_ns < s.last_work_ns {
+            return Err(DecodeError::TimeOrder {
+                start_field: "heartbeat.last_work_ns",
+                start_ns: s.last_work_ns,
+                end_field: "heartbeat.max_work_ns",
+                end_ns: s.max_work_ns,
+            });
+        }
+        Ok(Self {
+            stage: StageId::try_from(s.stage)?,
+            pid: s.pid,
+            sequence: s.sequence,
+            stamp_ns: s.stamp_ns,
+            cycles: s.cycles,
+            last_work_ns: s.last_work_ns,
+            max_work_ns: s.max_work_ns,
+            missed_deadlines: s.missed_deadlines,
+            rejected_samples: s.rejected_samples,
+        })
+    }
+}
+
+// The layouts have no implicit padding: each size is the sum of its fields.
+const _: () = assert!(core::mem::size_of::<StateSample>() == 3 * 8 + 2 * MAX_JOINTS * 8);
+const _: () = assert!(core::mem::size_of::<CommandSample>() == 4 * 8 + MAX_JOINTS * 8);
+const _: () = assert!(core::mem::size_of::<FrameHeader>() == 4 * 8 + 2 * 4);
+const _: () = assert!(core::mem::size_of::<HeartbeatSample>() == 2 * 4 + 7 * 8);
+
+/// `values` followed by zeros up to [`MAX_JOINTS`] (callers pass at most that many).
+fn pad(values: &[f64]) -> [f64; MAX_JOINTS] {
+    let mut out = [0.0; MAX_JOINTS];
+    for (o, v) in out.iter_mut().zip(values) {
+        *o = *v;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> PlantState {
+        PlantState { stamp_ns: 7, q: Vector2::new(0.1, -0.2), qdot: Vector2::new(1.0, 2.0) }
+    }
+
+    #[test]
+    fn state_survives_encoding() {
+        let s = StateSample::from_state(&state(), 3);
+        assert_eq!(PlantState::try_from(&s), Ok(state()));
+    }
+
+    #[test]
+    fn nan_joint_is_rejected() {
+        let mut s = StateSample::from_state(&state(), 3);
+        s.q[1] = f64::NAN;
+        assert!(matches!(PlantState::try_from(&s), Err(DecodeError::NonFinite { field: "state.q", index: 1, .. })));
+    }
+
+    #[test]
+    fn joint_count_must_match_the_stage_type() {
+        let mut s = StateSample::from_state(&state(), 3);
+        s.joints = 6;
+        assert!(matches!(PlantState::try_from(&s), Err(DecodeError::WrongCount { expected: 2, found: 6, .. })));
+    }
+
+    #[test]
+    fn garbage_past_the_count_is_rejected() {
+        let mut c = CommandSample::from_command(&JointCommand::zero(1), 0, 2);
+        c.qdot[4] = 1e300;
+        assert!(matches!(JointCommand::try_from(&c), Err(DecodeError::UnusedSlotNotZero { index: 4, .. })));
+    }
+
+    #[test]
+    fn frame_header_must_match_its_payload() {
+        let h =
+            FrameHeader { sequence: 1, state_stamp_ns: 2, render_start_ns: 3, render_end_ns: 4, width: 4, height: 3 };
+        assert_eq!(h.check(12).map(|f| (f.width, f.height)), Ok((4, 3)));
+        assert!(matches!(h.check(11), Err(DecodeError::ImageSize { .. })));
+        let huge = FrameHeader { width: u32::MAX, height: u32::MAX, ..h };
+        assert!(matches!(huge.check(0), Err(DecodeError::ImageSize { .. })));
+        let backwards = FrameHeader { render_end_ns: 2, ..h };
+        assert!(matches!(backwards.check(12), Err(DecodeError::TimeOrder { .. })));
+    }
+
+    #[test]
+    fn unknown_stage_is_rejected() {
+        let h = Heartbeat {
+            stage: StageId::Camera,
+            pid: 1,
+            sequence: 2,
+            stamp_ns: 3,
+            cycles: 4,
+            last_work_ns: 5,
+            max_work_ns: 6,
+            missed_deadlines: 0,
+            rejected_samples: 0,
+        };
+        let mut s = HeartbeatSample::from(&h);
+        assert_eq!(Heartbeat::try_from(&s), Ok(h));
+        s.stage = 99;
+        assert_eq!(Heartbeat::try_from(&s), Err(DecodeError::UnknownStage { value: 99 }));
+    }
+}
