@@ -202,3 +202,20 @@ fn thesis_fivebar_without_noise_converges_where_the_hidden_robot_allows() {
     assert!(e2d["feature_error_final"].as_f64().unwrap() < 1e-3);
     assert!(e2d["final_q1_minus_q2_deg"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn camera_benchmark_writes_its_report() {
+    let out = temp_dir("bench-camera");
+    let o = supervisor(&["bench", "camera", "--frames", "3", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let b = json(&out.join("camera-bench.json"));
+    assert!(b["machine"].as_str().is_some_and(|m| !m.is_empty()));
+    let render = b["render"].as_array().unwrap();
+    assert!(!render.is_empty(), "no backend rendered: {}", b["notes"]);
+    assert!(render.iter().all(|r| r["frame_ms"]["p50"].as_f64().unwrap() > 0.0));
+    let acc = &b["accuracy"];
+    assert!(acc["configurations"].as_u64().unwrap() >= 10);
+    // the sweep's edges are sub-pixel accurate
+    assert!(acc["edge_offset_px"]["max"].as_f64().unwrap() < 0.2);
+    assert!(text(&o).contains("detection of both legs"));
+}
