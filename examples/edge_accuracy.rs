@@ -25,7 +25,8 @@ fn main() {
     let mut camera = RenderingCamera::new(robot, cam, cfg).unwrap();
     println!("{}", camera.renderer().describe());
     let mut img = vec![0u8; camera.frame_len()];
-    let targets = [
+    let verbose = std::env::var("VERBOSE").is_ok();
+    let mut targets = vec![
         (0.0, 0.196),
         (-0.172, 0.030),
         (-0.05, 0.08),
@@ -36,6 +37,15 @@ fn main() {
         (0.1, 0.25),
         (-0.15, 0.2),
     ];
+    if let Ok(p) = std::env::var("POINTS") {
+        targets = p
+            .split(';')
+            .map(|xy| {
+                let v: Vec<f64> = xy.split(',').map(|t| t.parse().unwrap()).collect();
+                (v[0], v[1])
+            })
+            .collect();
+    }
     let (mut off, mut ang, mut width, mut pos) = (vec![], vec![], vec![], vec![]);
     for (x, y) in targets {
         let c = Vector2::new(x, y);
@@ -47,7 +57,11 @@ fn main() {
                 camera: cam,
                 leg_radius_m: 0.01,
                 leg_length_m: [0.35, 0.35],
-                detector: DetectorConfig::default(),
+                detector: if std::env::var("LOCATOR").is_ok_and(|v| v == "area") {
+                    DetectorConfig { locator: estimator::detector::EdgeLocator::Area, ..DetectorConfig::default() }
+                } else {
+                    DetectorConfig::default()
+                },
             },
             truth_c,
         );
@@ -76,6 +90,21 @@ fn main() {
                 let mid = (p0 + p1) / 2.0;
                 let on = mid - Vector2::new(fit.x, fit.y) * (fit.x * mid.x + fit.y * mid.y + fit.z);
                 dist[e] = exact[e].x * on.x + exact[e].y * on.y + exact[e].z; // >0: fitted edge outside the exact one
+                if verbose {
+                    let da = {
+                        let on = p0 - Vector2::new(fit.x, fit.y) * (fit.x * p0.x + fit.y * p0.y + fit.z);
+                        exact[e].x * on.x + exact[e].y * on.y + exact[e].z
+                    };
+                    let db = {
+                        let on = p1 - Vector2::new(fit.x, fit.y) * (fit.x * p1.x + fit.y * p1.y + fit.z);
+                        exact[e].x * on.x + exact[e].y * on.y + exact[e].z
+                    };
+                    println!(
+                        "  ({x},{y}) leg {leg} edge {e}: {} pts, offset at start {da:+.4} end {db:+.4} mid {:+.4}",
+                        pts.len(),
+                        dist[e]
+                    );
+                }
             }
             width.push(dist[0] + dist[1]);
         }

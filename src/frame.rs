@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use camera::RenderingCamera;
-use estimator::{DetectionTrace, Estimator, EstimatorConfig, GreyImage};
+use estimator::{DetectionTrace, EdgePoints, Estimator, EstimatorConfig, GreyImage};
 use image::{GrayImage, Rgb, RgbImage};
 use kinematics::stage::{LegLines, PlantState};
 use nalgebra::{Vector2, Vector3};
@@ -68,9 +68,25 @@ pub fn write_grey_png(path: &Path, frame: &Frame) -> Result<(), OutputError> {
 /// Write a colour PNG with the detected edge points (green: kept, red:
 /// rejected by the robust fit) and the fitted edge lines (yellow) over the frame.
 pub fn write_overlay_png(path: &Path, frame: &Frame) -> Result<(), OutputError> {
-    let (w, h) = (frame.width, frame.height);
+    write_edges_overlay_png(path, frame.width, frame.height, &frame.pixels, &frame.trace.points, &frame.trace.lines)
+}
+
+/// Write a grey `width × height` frame as a colour PNG with, per leg and
+/// edge, the edge points (green: kept, red: rejected by the robust fit) and
+/// the fitted line (yellow) over it (any robot's legs).
+pub fn write_edges_overlay_png(
+    path: &Path,
+    w: u32,
+    h: u32,
+    pixels: &[u8],
+    points: &[[EdgePoints; 2]],
+    lines: &[[Option<Vector3<f64>>; 2]],
+) -> Result<(), OutputError> {
+    if pixels.len() != w as usize * h as usize {
+        return Err(OutputError::Plot { path: path.to_path_buf(), message: "frame size".into() });
+    }
     let mut img = RgbImage::from_fn(w, h, |x, y| {
-        let v = frame.pixels[(y * w + x) as usize];
+        let v = pixels[(y * w + x) as usize];
         Rgb([v, v, v])
     });
     let mut put = |x: f64, y: f64, c: [u8; 3]| {
@@ -79,10 +95,9 @@ pub fn write_overlay_png(path: &Path, frame: &Frame) -> Result<(), OutputError> 
             img.put_pixel(xi as u32, yi as u32, Rgb(c));
         }
     };
-    for leg in 0..2 {
-        for edge in 0..2 {
-            let pts = &frame.trace.points[leg][edge];
-            if let (Some(line), Some(first), Some(last)) = (frame.trace.lines[leg][edge], pts.first(), pts.last()) {
+    for (leg_points, leg_lines) in points.iter().zip(lines) {
+        for (pts, line) in leg_points.iter().zip(leg_lines) {
+            if let (Some(line), Some(first), Some(last)) = (line, pts.first(), pts.last()) {
                 // the fitted line over the span of its points, extended a little
                 let n = Vector2::new(line.x, line.y);
                 let dir = Vector2::new(-n.y, n.x);

@@ -1,5 +1,7 @@
 //! legservo's supervisor library: the lockstep runner, the thesis
-//! experiments and what they write (summaries, trajectories, figures).
+//! experiments and what they write (summaries, trajectories, figures), for
+//! the five-bar (`lockstep`, `experiment`, `summary`) and for MEPaM
+//! (`mepam_lockstep`, `mepam_experiment`, `mepam_summary`, `mepam_frame`).
 //!
 //! It wires the stage crates (`plant`, `camera`, `estimator`, `controller`)
 //! together from a `scenario`; it adds no mathematics of its own.
@@ -9,6 +11,11 @@ pub mod experiment;
 pub mod figures;
 pub mod frame;
 pub mod lockstep;
+pub mod mepam_experiment;
+pub mod mepam_frame;
+pub mod mepam_lockstep;
+pub mod mepam_summary;
+pub mod realtime;
 pub mod summary;
 
 use std::path::{Path, PathBuf};
@@ -57,3 +64,6 @@ pub fn write_run(out: &Path, run: &lockstep::RunOutput) -> Result<(), OutputErro
 /// The default five-bar scene, built into the binary so experiments run from
 /// any directory (the same text as `scenarios/fivebar.toml`).
 pub const DEFAULT_FIVEBAR_SCENARIO: &str = include_str!("../scenarios/fivebar.toml");
+
+/// The default MEPaM scene, built into the binary (`scenarios/mepam.toml`).
+pub const DEFAULT_MEPAM_SCENARIO: &str = include_str!("../scenarios/mepam.toml");

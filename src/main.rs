@@ -5,9 +5,12 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use cli_mepam::{mepam_experiment_cmd, mepam_render_cmd, mepam_run_cmd};
 use legservo::experiment::thesis_fivebar;
 use legservo::{lockstep, write_run, RunError, DEFAULT_FIVEBAR_SCENARIO};
-use scenario::{LawName, Noise, Scenario, ScenarioError};
+use scenario::{AnyScenario, LawName, Noise, Scenario, ScenarioError};
+
+mod cli_mepam;
 
 #[derive(Parser)]
 #[command(
@@ -16,8 +19,9 @@ use scenario::{LawName, Noise, Scenario, ScenarioError};
     about = "legservo: vision-based control of parallel robots by observing their legs",
     long_about = "legservo simulates a camera watching a parallel robot's cylindrical legs, estimates each \
                   leg's line (Plücker coordinates) from its two image edges, and closes the control loop on \
-                  those lines.\n\nWith no command, runs the thesis five-bar experiment (E1 + E2, lockstep, \
-                  thesis-rounding noise) and prints the table."
+                  those lines. Two robots: the planar five-bar (thesis chapter 4) and the 6-dof MEPaM \
+                  (chapter 5); a scenario's `robot` key says which.\n\nWith no command, runs the thesis \
+                  five-bar experiment (E1 + E2, lockstep, thesis-rounding noise) and prints the table."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -28,7 +32,8 @@ struct Cli {
 enum Command {
     /// Run one scenario and write summary.json, trajectory.csv and error.png.
     Run {
-        /// Scenario file (TOML), e.g. scenarios/fivebar.toml.
+        /// Scenario file (TOML), e.g. scenarios/fivebar.toml or scenarios/mepam.toml;
+        /// its `robot` key ("fivebar" or "mepam") picks the robot.
         scenario: PathBuf,
         /// Run the stages in one process on simulated time (deterministic).
         /// Without it the run uses the real-time process set.
@@ -36,6 +41,7 @@ enum Command {
         lockstep: bool,
         /// Control law: `line` (Plücker lines, thesis eq. 4.36) or `direction`
         /// (leg directions, eq. 4.23). Overrides the scenario's controller.law.
+        /// MEPaM has only `line` (its rods never turn).
         #[arg(long, value_enum)]
         controller: Option<LawArg>,
         /// Measurement noise: `ideal` (exact edges), `thesis-rounding` (edge cuts
@@ -43,9 +49,12 @@ enum Command {
         /// in rendered images). Overrides measurement.noise.
         #[arg(long, value_enum)]
         noise: Option<NoiseArg>,
-        /// Target end-effector position "X,Y" in metres, base frame. Overrides run.target_m.
-        #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
-        target: Option<[f64; 2]>,
+        /// Target, base frame. Five-bar: the end-effector position "X,Y" (m),
+        /// overrides run.target_m. MEPaM: the platform pose "x,y,z,phi1,phi2,phi3"
+        /// (m, rad; R = Rz(phi1) Ry(phi2) Rx(phi3)), overrides run.target_position_m
+        /// and run.target_rpy_rad.
+        #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+        target: Option<Numbers>,
         /// Output directory (created if needed). Default: out/run-<scenario name>.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -54,11 +63,13 @@ enum Command {
     /// and write it as PNG; with --overlay, a colour PNG with the edge points
     /// the detector found (green: kept, red: rejected) and the fitted edges (yellow).
     Render {
-        /// Scenario file (TOML); its [camera] and [camera.render] settings are used.
+        /// Scenario file (TOML), five-bar or MEPaM; its [camera] and
+        /// [camera.render] settings are used.
         scenario: PathBuf,
-        /// End-effector position "X,Y" (m) to render the robot at. Default: the scenario's start.
-        #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
-        target: Option<[f64; 2]>,
+        /// Where to render the robot (default: the scenario's start). Five-bar: the
+        /// end-effector position "X,Y" (m). MEPaM: the pose "x,y,z,phi1,phi2,phi3" (m, rad).
+        #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+        target: Option<Numbers>,
         /// Output PNG file.
         #[arg(long)]
         out: PathBuf,
@@ -75,13 +86,18 @@ enum Command {
     Experiment {
         /// `thesis-fivebar`: E1 (5 targets × 2 controllers, Table 4.3.1), E2
         /// (crossing the hidden singularity, Fig. 4.12), E3 (singularity loci, Fig. 4.6).
+        /// `thesis-mepam`: E4 (thesis 5.6), the line-based law from X0 to X_d1 … X_d5
+        /// with λ = 1 and λ = 10; feature and pose error against time (Figs. 5.8–5.12).
         #[arg(value_enum)]
         name: ExperimentArg,
-        /// Measurement noise for every run (default: thesis-rounding).
+        /// Measurement noise for every run (default: thesis-rounding). `rendered`
+        /// draws and reads a frame per 1 ms tick: thesis-mepam then takes about
+        /// an hour on a software renderer (llvmpipe), seconds otherwise.
         #[arg(long, value_enum, default_value = "thesis-rounding")]
         noise: NoiseArg,
-        /// Base scenario (default: the built-in copy of scenarios/fivebar.toml);
-        /// each case replaces its target and control law.
+        /// Base scenario (default: the built-in copy of scenarios/fivebar.toml,
+        /// or of scenarios/mepam.toml for thesis-mepam); each case replaces its
+        /// target and control law (thesis-mepam: its target and λ).
         #[arg(long)]
         scenario: Option<PathBuf>,
         /// Output directory (created if needed). Default: out/<experiment>.
@@ -121,6 +137,7 @@ enum NoiseArg {
 #[derive(Clone, Copy, ValueEnum)]
 enum ExperimentArg {
     ThesisFivebar,
+    ThesisMepam,
 }
 
 impl From<NoiseArg> for Noise {
@@ -133,17 +150,32 @@ impl From<NoiseArg> for Noise {
     }
 }
 
-fn parse_pair(s: &str) -> Result<[f64; 2], String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    let [x, y] = parts.as_slice() else {
-        return Err(format!("expected two numbers \"X,Y\" (metres), got \"{s}\""));
-    };
+/// Comma-separated finite numbers ("X,Y" or "x,y,z,phi1,phi2,phi3"), one
+/// command-line value; the count is checked against the scenario's robot
+/// once it is loaded.
+#[derive(Clone, Debug)]
+struct Numbers(Vec<f64>);
+
+fn parse_numbers(s: &str) -> Result<Numbers, String> {
     let num = |v: &str| v.parse::<f64>().map_err(|_| format!("\"{v}\" is not a number (in \"{s}\")"));
-    let (x, y) = (num(x)?, num(y)?);
-    if !x.is_finite() || !y.is_finite() {
+    let values = s.split(',').map(|v| num(v.trim())).collect::<Result<Vec<f64>, String>>()?;
+    if !values.iter().all(|v| v.is_finite()) {
         return Err(format!("\"{s}\" must be finite"));
     }
-    Ok([x, y])
+    Ok(Numbers(values))
+}
+
+/// `--target` for a robot: 2 numbers for the five-bar, 6 for MEPaM, or an
+/// error (exit code 2) naming the robot and the count.
+fn target_of<const N: usize>(path: &Path, robot: &str, what: &str, values: &[f64]) -> Result<[f64; N], RunError> {
+    <[f64; N]>::try_from(values).map_err(|_| {
+        RunError::Scenario(ScenarioError::Invalid {
+            path: path.to_path_buf(),
+            key: "--target".into(),
+            value: format!("{values:?}"),
+            reason: format!("the {robot} scenario's target is {N} numbers {what}, got {}", values.len()),
+        })
+    })
 }
 
 fn main() -> ExitCode {
@@ -176,8 +208,12 @@ fn bench_camera_cmd(frames: usize, out: Option<PathBuf>) -> Result<(), RunError>
     Ok(())
 }
 
-fn render_cmd(path: &Path, target: Option<[f64; 2]>, out: &Path, overlay: bool) -> Result<(), RunError> {
-    let mut s = Scenario::load(path)?;
+fn render_cmd(path: &Path, target: Option<Numbers>, out: &Path, overlay: bool) -> Result<(), RunError> {
+    let mut s = match AnyScenario::load(path)? {
+        AnyScenario::Fivebar(s) => s,
+        AnyScenario::Mepam(s) => return mepam_render_cmd(path, s, target, out, overlay),
+    };
+    let target = target.map(|t| target_of::<2>(path, "five-bar", "\"X,Y\" (m)", &t.0)).transpose()?;
     if let Some(t) = target {
         s.run.target_m = t;
         s.validate()?;
@@ -215,10 +251,14 @@ fn run_cmd(
     lockstep_mode: bool,
     controller: Option<LawArg>,
     noise: Option<NoiseArg>,
-    target: Option<[f64; 2]>,
+    target: Option<Numbers>,
     out: Option<PathBuf>,
 ) -> Result<(), RunError> {
-    let mut s = Scenario::load(path)?;
+    let mut s = match AnyScenario::load(path)? {
+        AnyScenario::Fivebar(s) => s,
+        AnyScenario::Mepam(s) => return mepam_run_cmd(path, s, lockstep_mode, controller, noise, target, out),
+    };
+    let target = target.map(|t| target_of::<2>(path, "five-bar", "\"X,Y\" (m)", &t.0)).transpose()?;
     if let Some(c) = controller {
         s.controller.law = match c {
             LawArg::Direction => LawName::Direction,
@@ -233,14 +273,7 @@ fn run_cmd(
     }
     s.validate()?;
     if !lockstep_mode {
-        return Err(RunError::Scenario(ScenarioError::Invalid {
-            path: path.to_path_buf(),
-            key: "--lockstep".into(),
-            value: "absent".into(),
-            reason:
-                "real-time mode (the iceoryx2 process set) is not built yet; add --lockstep to run on simulated time"
-                    .into(),
-        }));
+        return Err(realtime_not_built(path));
     }
     let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
     let started = Instant::now();
@@ -274,9 +307,21 @@ fn experiment_cmd(
     scenario: Option<PathBuf>,
     out: Option<PathBuf>,
 ) -> Result<(), RunError> {
-    let ExperimentArg::ThesisFivebar = name;
+    if let ExperimentArg::ThesisMepam = name {
+        return mepam_experiment_cmd(noise, scenario, out);
+    }
     let base = match &scenario {
-        Some(p) => Scenario::load(p)?,
+        Some(p) => match AnyScenario::load(p)? {
+            AnyScenario::Fivebar(s) => s,
+            AnyScenario::Mepam(_) => {
+                return Err(RunError::Scenario(ScenarioError::Invalid {
+                    path: p.clone(),
+                    key: "robot".into(),
+                    value: "\"mepam\"".into(),
+                    reason: "thesis-fivebar needs a five-bar scenario (robot = \"fivebar\")".into(),
+                }))
+            }
+        },
         None => Scenario::parse(DEFAULT_FIVEBAR_SCENARIO, Path::new("scenarios/fivebar.toml (built in)"))?,
     };
     let noise: Noise = noise.into();
@@ -298,4 +343,15 @@ fn experiment_cmd(
         wall.as_secs_f64()
     );
     Ok(())
+}
+
+/// The refusal (exit code 2) of a real-time run, which is not built yet.
+fn realtime_not_built(path: &Path) -> RunError {
+    RunError::Scenario(ScenarioError::Invalid {
+        path: path.to_path_buf(),
+        key: "--lockstep".into(),
+        value: "absent".into(),
+        reason: "real-time mode (the iceoryx2 process set) is not built yet; add --lockstep to run on simulated time"
+            .into(),
+    })
 }

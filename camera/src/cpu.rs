@@ -131,7 +131,7 @@ fn row_span(quad: &[Vector2<f64>; 4], y: f64, w: usize) -> Option<(usize, usize)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{sample_lattice, sample_offset};
+    use crate::scene::{sample_lattice, sample_offset, Interior};
     use crate::scene::{shade, Cylinder, Shading};
 
     #[test]
@@ -152,9 +152,13 @@ mod tests {
         });
         let mut img = vec![0u8; 160 * 120];
         render(&scene, &k, 2, &mut img).unwrap();
-        // brute force: every pixel, all samples, no culling
+        // brute force: every pixel, all samples, no culling; pixels wholly
+        // inside one cylinder's side are shaded once at the centre by the
+        // renderer, which differs from the sample mean by at most a grey level
         let k_inv = k.k_inv();
         let (m, g) = sample_lattice(2);
+        let interiors: Vec<Option<Interior>> = scene.cylinders().iter().map(|c| Interior::of(c, &k)).collect();
+        let mut interior_pixels = 0;
         for j in 0..120 {
             for i in 0..160 {
                 let mut acc = 0.0;
@@ -162,9 +166,17 @@ mod tests {
                     let (du, dv) = sample_offset(s, m, g);
                     acc += shade(&(k_inv * Vector3::new(f64::from(i) + du, f64::from(j) + dv, 1.0)), &scene);
                 }
-                assert_eq!(img[(j * 160 + i) as usize], quantise(acc / f64::from(m)), "pixel ({i}, {j})");
+                let (got, want) = (img[(j * 160 + i) as usize], quantise(acc / f64::from(m)));
+                let p = Vector2::new(f64::from(i), f64::from(j));
+                if interiors.iter().flatten().any(|int| int.contains_pixel(&p)) {
+                    interior_pixels += 1;
+                    assert!(got.abs_diff(want) <= 1, "interior pixel ({i}, {j}): {got} vs {want}");
+                } else {
+                    assert_eq!(got, want, "pixel ({i}, {j})");
+                }
             }
         }
+        assert!(interior_pixels > 50);
     }
 
     #[test]

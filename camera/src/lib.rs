@@ -7,6 +7,9 @@
 //!   robot (all links and the base joints), rendered with analytic
 //!   ray–cylinder shading: on the GPU through headless wgpu ([`gpu`]), or by
 //!   the CPU reference renderer ([`cpu`]) that is the GPU's test oracle.
+//! - MEPaM ([`mepam_scene`], [`mepam_rendering`]): the rods' exact edges
+//!   through a noise model, and [`MepamRenderingCamera`], the same renderers
+//!   drawing its rods, arm links and platform under a dome light.
 //!
 //! The camera holds the *true* geometry of the robot and the *true* camera
 //! pose (which may differ from what the estimator and the controller
@@ -17,6 +20,7 @@
 pub mod cpu;
 mod edge;
 pub mod gpu;
+pub mod mepam_rendering;
 pub mod mepam_scene;
 mod noise;
 mod rendering;
@@ -24,6 +28,7 @@ pub mod scene;
 
 pub use edge::EdgeCamera;
 pub use gpu::{AdapterDescription, GpuRenderer};
+pub use mepam_rendering::{mepam_dome_shading, MepamRenderConfig, MepamRenderingCamera};
 pub use noise::add_gaussian_noise;
 pub use rendering::{Backend, RenderConfig, Renderer, RenderingCamera};
 pub use scene::{Cylinder, FivebarLook, Scene, Shading};

@@ -36,17 +36,32 @@ pub const MEPAM_FIRST_PLATFORM_EDGE: usize = 3 * ARMS;
 /// Height of the default camera's centre above the base origin (m).
 pub const MEPAM_CAMERA_HEIGHT_M: f64 = 0.8;
 
+/// Turn of the default camera about its (vertical) optical axis (deg): its
+/// image x axis is base x turned by this much about base z.
+pub const MEPAM_CAMERA_YAW_DEG: f64 = 22.5;
+
 /// The default MEPaM camera: 1280 × 1024 px, `fx = fy = 1000` px, principal
 /// point at the image centre `(639.5, 511.5)`, centre at `(0, 0, 0.8)` m
 /// (0.8 m above the centre of the device), optical axis straight down
-/// (`z_c = −z_b`), image x along base x (`x_c = x_b`, so image y is base
-/// `−y`: `b_from_c` is a half-turn about x, then the height).
+/// (`z_c = −z_b`), image x along base x turned by
+/// [`MEPAM_CAMERA_YAW_DEG`] = 22.5° about z (`b_from_c` is a half-turn about
+/// x, then that turn about z, then the height).
+///
+/// Why the turn: seen from above a rod keeps its image direction wherever it
+/// is (it stays horizontal, so parallel to the image plane), and the three
+/// lie at 0°, 60° and 120°. Without the turn rod 1 lies along the pixel rows:
+/// every edge sample then has the same sub-pixel phase, and what an edge
+/// locator gets wrong at that phase (up to 0.1 px for a mid-level crossing;
+/// the renderer's supersampling pattern at a few hundredths) no longer
+/// averages out along the edge; at 0.001 px of rod width per 0.025 mm of
+/// depth that is millimetres. With 22.5° every rod is 7.5° or more from the
+/// rows, the columns and both diagonals (`estimator::mepam_image`).
 ///
 /// Why: the rods are horizontal (along the plane normals `y_i`), so seen from
 /// above each is at 70–90° to every viewing ray, never end-on, and the three
 /// are seen alike. Along the thesis paths X0 → X_di the rods lie at heights
 /// 0.16–0.34 m, so 0.46–0.64 m from the camera, and within 0.19 m of the
-/// vertical axis: they project 438–602 px long and stay at least 154 px
+/// vertical axis: they project 438–602 px long and stay at least 146 px
 /// inside the image (tested). The camera is as close as that margin allows
 /// because depth comes from a rod's apparent width (20–26 px here) and its
 /// error grows with the square of the distance (`estimator::mepam`). From
@@ -59,7 +74,8 @@ pub const MEPAM_CAMERA_HEIGHT_M: f64 = 0.8;
 pub fn mepam_default_camera() -> CameraModel {
     let b_from_c = Isometry3::from_parts(
         Translation3::new(0.0, 0.0, MEPAM_CAMERA_HEIGHT_M),
-        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), MEPAM_CAMERA_YAW_DEG.to_radians())
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI),
     );
     CameraModel { intrinsics: Intrinsics::centred(1280, 1024, 1000.0, 1000.0), c_from_b: b_from_c.inverse() }
 }

@@ -2,10 +2,10 @@
 //! edges (in the manner of ViSP's `vpMeLine`).
 //!
 //! Along each predicted edge, at regular steps, the detector samples the
-//! image along the edge normal (bilinear interpolation), finds the intensity
-//! gradient peak of the expected polarity with sub-pixel accuracy (parabola
-//! through the three samples around the peak), and fits a line through the
-//! points robustly (total least squares, reweighted with Tukey's biweight on
+//! image along the edge normal (bilinear interpolation), takes the intensity
+//! gradient peak of the expected polarity nearest to the prediction, locates
+//! the edge there with sub-pixel accuracy (mid-level crossing, see
+//! `locate`), and fits a line through the points robustly (total least squares, reweighted with Tukey's biweight on
 //! a MAD scale). The predicted normal gives the orientation: the fitted line
 //! keeps the leg on its negative side. All buffers are allocated once.
 
@@ -74,6 +74,24 @@ pub struct DetectorConfig {
     /// Largest accepted RMS distance of the inliers to the fitted line (px).
     pub max_residual_px: f64,
     pub polarity: Polarity,
+    /// How the edge is located in a profile, to sub-pixel accuracy.
+    pub locator: EdgeLocator,
+}
+
+/// Sub-pixel location of an edge in an intensity profile across it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EdgeLocator {
+    /// Where the profile crosses the mid-level of its two sides (each side
+    /// extrapolated linearly): unbiased on average over the edge's phase
+    /// relative to the pixel grid, but off by up to ~0.1 px at a given phase,
+    /// so biased for an edge along a row, a column or a diagonal (every
+    /// sample at the same phase).
+    #[default]
+    LevelCrossing,
+    /// Where the two sides' linear models must meet for their integral to
+    /// equal the profile's (the partial-area effect): pixel values are area
+    /// integrals, so this holds at every phase, along any direction.
+    Area,
 }
 
 impl Default for DetectorConfig {
@@ -87,6 +105,7 @@ impl Default for DetectorConfig {
             min_points: 12,
             max_residual_px: 1.0,
             polarity: Polarity::LegBrighter,
+            locator: EdgeLocator::LevelCrossing,
         }
     }
 }
@@ -144,6 +163,23 @@ impl EdgeDetector {
         to: &Vector2<f64>,
         recovery: bool,
     ) -> Option<EdgeFit> {
+        self.detect_where(image, predicted, from, to, recovery, |_, _| true)
+    }
+
+    /// [`EdgeDetector::detect`], sampling only where `keep(centre, reach)`
+    /// holds: `centre` is the sample point on the predicted edge and `reach`
+    /// the half-length (px) of the profile read along the normal there, so a
+    /// caller can leave out the stretches where something else is predicted
+    /// to cross or touch the edge (another link, a joint).
+    pub fn detect_where(
+        &mut self,
+        image: &GreyImage<'_>,
+        predicted: &Vector3<f64>,
+        from: &Vector2<f64>,
+        to: &Vector2<f64>,
+        recovery: bool,
+        keep: impl Fn(&Vector2<f64>, f64) -> bool,
+    ) -> Option<EdgeFit> {
         self.points.clear();
         self.weights.clear();
         let n = Vector2::new(predicted.x, predicted.y);
@@ -175,6 +211,9 @@ impl EdgeDetector {
         for k in 0..count {
             let s = start + k as f64 * cfg.step_px;
             let centre = a + dir * s;
+            if !keep(&centre, f64::from(half + 1)) {
+                continue;
+            }
             // intensity profile at offsets −half−1 ..= half+1 along the outward normal
             self.profile.clear();
             let mut inside = true;
@@ -194,25 +233,40 @@ impl EdgeDetector {
             // gradient (central difference) at offsets −half ..= half, signed so
             // the expected edge is a positive peak
             let g = |i: usize| sign * 0.5 * (self.profile[i + 1] - self.profile[i - 1]);
-            let mut best = (0usize, f64::NEG_INFINITY);
-            for i in 1..self.profile.len() - 1 {
+            // the gradient peak of the right polarity nearest to the prediction
+            // (not the strongest: another link's edge may be stronger but
+            // farther, as where a proximal link runs close to the leg)
+            let centre_index = (half + 1) as usize;
+            let mut best: Option<(usize, f64)> = None;
+            for i in 2..self.profile.len() - 2 {
                 let v = g(i);
-                if v > best.1 {
-                    best = (i, v);
+                if v < cfg.min_gradient || v < g(i - 1) || v <= g(i + 1) {
+                    continue;
+                }
+                let closer = best.is_none_or(|(b, bv)| {
+                    let (d, bd) = (i.abs_diff(centre_index), b.abs_diff(centre_index));
+                    d < bd || (d == bd && v > bv)
+                });
+                if closer {
+                    best = Some((i, v));
                 }
             }
-            let (i, peak) = best;
-            if peak < cfg.min_gradient || i < 2 || i > self.profile.len() - 3 {
+            let Some((i, _)) = best else { continue };
+            if i < 3 || i > self.profile.len() - 4 {
                 continue;
             }
-            let Some(sub) = self.locate(i, sign) else { continue };
+            let located = match cfg.locator {
+                EdgeLocator::LevelCrossing => self.locate(i, sign),
+                EdgeLocator::Area => self.locate_area(i, sign),
+            };
+            let Some(sub) = located else { continue };
             let offset = (i as f64 - f64::from(half + 1)) + sub;
             self.points.push(centre + n * offset);
         }
         if self.points.len() < cfg.min_points {
             return None;
         }
-        let fit = self.robust_fit(&n)?;
+        let fit = self.robust_fit(predicted)?;
         (fit.inliers as usize >= cfg.min_points && fit.residual_px <= cfg.max_residual_px).then_some(fit)
     }
 
@@ -241,19 +295,68 @@ impl EdgeDetector {
         None
     }
 
-    /// Weighted total-least-squares line with Tukey reweighting.
-    fn robust_fit(&mut self, predicted_normal: &Vector2<f64>) -> Option<EdgeFit> {
+    /// Sub-pixel edge position relative to profile sample `i` (the gradient
+    /// peak) by the partial-area effect: the inside and the outside are each
+    /// modelled as linear from the samples 2 and 3 px away, `I(τ)` and `O(τ)`,
+    /// and the edge `x` is where `∫₋₂.₅ˣ I + ∫ₓ²·⁵ O` equals the profile's
+    /// integral over `[−2.5, 2.5]`, the sum of its five middle samples (exact
+    /// for bilinear samples of area-integrated pixels, whatever the phase).
+    /// Newton on that quadratic from the peak; `None` beyond ±1.5 px.
+    fn locate_area(&self, i: usize, sign: f64) -> Option<f64> {
+        let p = &self.profile;
+        if i < 3 || i + 3 >= p.len() {
+            return None;
+        }
+        // signed so the profile decreases across the edge
+        let v = |k: usize| -sign * p[k];
+        let (vi, si) = (v(i - 2), v(i - 2) - v(i - 3));
+        let (vo, so) = (v(i + 2), v(i + 3) - v(i + 2));
+        // the sum of the samples falls short of the integral by
+        // f(1 − f)(s_I − s_O)/2 at pixel phase f, 1/12 (s_I − s_O) on average
+        let area: f64 = (i - 2..=i + 2).map(v).sum::<f64>() + (si - so) / 12.0;
+        let model = |x: f64| {
+            vi * (x + 2.5)
+                + si * ((x + 2.0).powi(2) - 0.25) / 2.0
+                + vo * (2.5 - x)
+                + so * (0.25 - (x - 2.0).powi(2)) / 2.0
+        };
+        let mut x = 0.0;
+        for _ in 0..8 {
+            let slope = (vi + (x + 2.0) * si) - (vo + (x - 2.0) * so);
+            if !(slope > 0.0) {
+                return None;
+            }
+            let step = (model(x) - area) / slope;
+            x -= step;
+            if step.abs() < 1e-9 {
+                break;
+            }
+        }
+        (x.abs() <= 1.5).then_some(x)
+    }
+
+    /// Weighted total-least-squares line with Tukey reweighting (on a MAD
+    /// scale), started from the predicted line.
+    fn robust_fit(&mut self, predicted: &Vector3<f64>) -> Option<EdgeFit> {
         let m = self.points.len();
         self.weights.clear();
         self.weights.resize(m, 1.0);
-        let mut line = tls(&self.points, &self.weights)?;
-        for _ in 0..6 {
+        // Start from the prediction, not from a plain fit that a cluster of
+        // outliers (another link's edge) could drag; residuals are taken about
+        // their median, so an offset prediction does not inflate the scale.
+        let norm = predicted.x.hypot(predicted.y);
+        let mut line = predicted / norm;
+        for _ in 0..8 {
             self.residuals.clear();
-            self.residuals.extend(self.points.iter().map(|p| (line.x * p.x + line.y * p.y + line.z).abs()));
-            let scale = 1.4826 * median(&mut self.residuals).max(0.02);
+            self.residuals.extend(self.points.iter().map(|p| line.x * p.x + line.y * p.y + line.z));
+            let med = median(&mut self.residuals);
+            for r in self.residuals.iter_mut() {
+                *r = (*r - med).abs();
+            }
+            let scale = (1.4826 * median(&mut self.residuals)).max(0.02);
             let c = 4.685 * scale;
             for (w, p) in self.weights.iter_mut().zip(&self.points) {
-                let r = (line.x * p.x + line.y * p.y + line.z) / c;
+                let r = (line.x * p.x + line.y * p.y + line.z - med) / c;
                 *w = if r.abs() < 1.0 { (1.0 - r * r).powi(2) } else { 0.0 };
             }
             line = tls(&self.points, &self.weights)?;
@@ -269,7 +372,7 @@ impl EdgeDetector {
         if inliers == 0 {
             return None;
         }
-        if line.x * predicted_normal.x + line.y * predicted_normal.y < 0.0 {
+        if line.x * predicted.x + line.y * predicted.y < 0.0 {
             line = -line;
         }
         Some(EdgeFit { line_px: line, inliers, residual_px: (sum / f64::from(inliers)).sqrt() })

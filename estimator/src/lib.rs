@@ -9,11 +9,15 @@
 //!
 //! The estimator knows the *calibrated* camera and the legs' radius, nothing
 //! of the robot's other geometry, of the control law or of transport.
+//!
+//! MEPaM: [`mepam`] (rod edges → rod lines → platform pose in its assembly
+//! mode) and [`mepam_image`] (the rods' edges found in a rendered frame).
 
 pub mod detector;
 pub mod mepam;
+pub mod mepam_image;
 
-pub use detector::{DetectorConfig, EdgeDetector, EdgeFit, GreyImage, Polarity};
+pub use detector::{DetectorConfig, EdgeDetector, EdgeFit, EdgeLocator, GreyImage, Polarity};
 
 use kinematics::plucker::closest_point;
 use kinematics::stage::{EdgeObservation, LegEdges, LegEstimate, LegLines, FIVEBAR_LEGS};

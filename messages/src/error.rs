@@ -25,6 +25,8 @@ pub enum DecodeError {
     NotUnitDirection { leg: usize, norm: f64 },
     #[error("leg {leg}: u · h = {dot}, a Plücker line has a moment orthogonal to its direction")]
     NotPlucker { leg: usize, dot: f64 },
+    #[error("leg {leg}: edge {edge} has |(ℓ₀, ℓ₁)| = {norm}, a pixel line must be normalised")]
+    NotNormalisedEdge { leg: usize, edge: usize, norm: f64 },
     #[error("leg {leg}: residual {residual_px} px of a valid fit must be finite and not negative")]
     BadResidual { leg: usize, residual_px: f64 },
     #[error("{end_field} ({end_ns} ns) lies before {start_field} ({start_ns} ns)")]

@@ -5,7 +5,7 @@
 //! opener uses the same settings), the per-run iceoryx2 configuration with its
 //! teardown, and a raw ping-pong latency probe with a percentile histogram.
 //!
-//! - [`samples`], [`lines`]: the wire types. Each has a stable
+//! - [`samples`], [`lines`], [`edges`]: the wire types. Each has a stable
 //!   `#[type_name]`, fixed capacity ([`MAX_JOINTS`], [`MAX_LEGS`]) with a
 //!   count, and explicit padding fields. A received sample is *untrusted*:
 //!   decoding (`TryFrom`) rejects NaN and infinities, wrong counts, flags
@@ -25,6 +25,7 @@
 //! crate and the process binaries know iceoryx2; the stage crates must not
 //! depend on it.
 
+pub mod edges;
 pub mod error;
 pub mod histogram;
 pub mod lines;
@@ -33,6 +34,7 @@ pub mod run;
 pub mod samples;
 pub mod services;
 
+pub use edges::{EdgesSample, LegEdgesWire};
 pub use error::{DecodeError, PortError, RunError, ServiceError};
 pub use histogram::{Histogram, Percentiles};
 pub use lines::{LegLineWire, LinesSample};

@@ -28,7 +28,8 @@ use iceoryx2::service::builder::publish_subscribe::Builder as PubSubBuilder;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::{
-    CommandSample, FrameHeader, FrameInfo, HeartbeatSample, Ipc, LinesSample, PortError, Run, ServiceError, StateSample,
+    CommandSample, EdgesSample, FrameHeader, FrameInfo, HeartbeatSample, Ipc, LinesSample, PortError, Run,
+    ServiceError, StateSample,
 };
 
 /// Subscribers the image topic admits (the estimator and one recorder).
@@ -41,6 +42,8 @@ pub const MAX_NODES_PER_SERVICE: usize = 8;
 pub enum Topic {
     State,
     Frame,
+    /// Exact edges per leg (`ideal`, `thesis-rounding`): the frame topic's stand-in without an image.
+    Edges,
     Lines,
     Command,
     Heartbeat,
@@ -63,6 +66,7 @@ impl Topic {
         let (label, max_publishers, max_subscribers) = match self {
             Self::State => ("state", 1, 4),
             Self::Frame => ("frame", 1, FRAME_MAX_SUBSCRIBERS),
+            Self::Edges => ("edges", 1, 2),
             Self::Lines => ("lines", 1, 3),
             Self::Command => ("command", 1, 3),
             Self::Heartbeat => ("heartbeat", 6, 2),
@@ -78,6 +82,9 @@ pub trait TopicSample: Debug + Copy + ZeroCopySend + 'static {
 
 impl TopicSample for StateSample {
     const TOPIC: Topic = Topic::State;
+}
+impl TopicSample for EdgesSample {
+    const TOPIC: Topic = Topic::Edges;
 }
 impl TopicSample for LinesSample {
     const TOPIC: Topic = Topic::Lines;
@@ -296,6 +303,23 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> Receiver<T> {
             newest = Some(s);
         }
         Ok(newest)
+    }
+
+    /// Drains the notifications, then hands every pending sample to `each`,
+    /// in the order received (with buffer 1, the newest of each publisher:
+    /// the way to read a topic with several publishers, such as the
+    /// heartbeats, without losing one publisher's sample behind another's).
+    /// Returns how many there were.
+    pub fn take_each(&self, mut each: impl FnMut(&T)) -> Result<usize, PortError> {
+        self.drain_events()?;
+        let mut count = 0;
+        while let Some(s) =
+            self.subscriber.receive().map_err(|source| PortError::Receive { topic: self.label, source })?
+        {
+            each(s.payload());
+            count += 1;
+        }
+        Ok(count)
     }
 }
 

@@ -175,6 +175,61 @@ fn subscriber_with_buffer_one_receives_the_newest_of_five() {
 }
 
 #[test]
+fn take_each_gets_the_newest_sample_of_every_publisher() {
+    with_timeout(LIMIT, || {
+        let run = TestRun::new("each");
+        let node = run.node("each").unwrap();
+        let ch = open::<HeartbeatSample>(&node, &run).unwrap();
+        let rx = ch.receiver().unwrap();
+        let senders: Vec<_> = (0..3).map(|_| ch.sender().unwrap()).collect();
+        let beat = |stage, sequence| Heartbeat {
+            stage,
+            pid: 1,
+            sequence,
+            stamp_ns: sequence,
+            cycles: 0,
+            last_work_ns: 0,
+            max_work_ns: 0,
+            missed_deadlines: 0,
+            rejected_samples: 0,
+        };
+        let stages = [StageId::Plant, StageId::Camera, StageId::Supervisor];
+        for (tx, stage) in senders.iter().zip(stages) {
+            for sequence in 1..=3 {
+                tx.send(HeartbeatSample::from(&beat(stage, sequence))).unwrap();
+            }
+        }
+        // take_newest would give one publisher's sample; take_each gives each one's newest.
+        let mut got = Vec::new();
+        let count = rx.take_each(|s| got.push(Heartbeat::try_from(s).unwrap())).unwrap();
+        got.sort_by_key(|h| h.stage as u32);
+        assert_eq!(count, 3);
+        assert_eq!(got, stages.map(|s| beat(s, 3)).to_vec());
+        assert_eq!(rx.take_each(|_| ()).unwrap(), 0);
+    });
+}
+
+#[test]
+fn edges_round_trip_through_iceoryx2() {
+    with_timeout(LIMIT, || {
+        use kinematics::stage::{EdgeObservation, LegEdges};
+        let run = TestRun::new("edges");
+        let node = run.node("edges").unwrap();
+        let ch = open::<messages::EdgesSample>(&node, &run).unwrap();
+        let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
+        let e = |a: f64, c: f64| Vector3::new(a.cos(), a.sin(), c);
+        let obs = EdgeObservation {
+            state_stamp_ns: 9,
+            legs: [None, Some(LegEdges { edges_px: [e(1.0, 3.0), e(1.1, 4.0)], residual_px: 0.1, points: 12 })],
+        };
+        tx.send(messages::EdgesSample::from_observation(&obs, 4, 10, 12)).unwrap();
+        let got = rx.take_newest().unwrap().expect("the edge set");
+        assert_eq!(got.payload().sequence, 4);
+        assert_eq!(EdgeObservation::try_from(got.payload()), Ok(obs));
+    });
+}
+
+#[test]
 fn a_sent_sample_wakes_the_waitset_of_its_receiver() {
     with_timeout(LIMIT, || {
         let run = TestRun::new("wake");

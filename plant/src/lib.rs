@@ -8,6 +8,9 @@
 //!
 //! This crate deliberately knows nothing of cameras, estimators, control laws
 //! or transport: it consumes [`JointCommand`]s and publishes [`PlantState`]s.
+//! [`mepam`] is the same for MEPaM's six joints, tracking its platform pose.
+
+pub mod mepam;
 
 use kinematics::stage::{JointCommand, PlantState};
 use kinematics::{FiveBar, GeometryError};

@@ -6,10 +6,18 @@
 //! out-of-range value is a [`ScenarioError`] that names the file, the key and
 //! the value. This crate knows nothing of the stages' behaviour: it only turns
 //! text into validated parameters.
+//!
+//! Two schemas: the five-bar's ([`Scenario`]) and MEPaM's ([`MepamScenario`]);
+//! [`AnyScenario::load`] reads the `robot` key first and picks one.
 
+mod any;
+mod mepam;
+mod mepam_validate;
 mod model;
 mod validate;
 
+pub use any::*;
+pub use mepam::*;
 pub use model::*;
 
 use std::path::{Path, PathBuf};
@@ -45,5 +53,7 @@ impl Scenario {
     }
 }
 
+#[cfg(test)]
+mod mepam_tests;
 #[cfg(test)]
 mod tests;

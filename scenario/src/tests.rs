@@ -45,7 +45,7 @@ fn out_of_range_value_names_key_and_value() {
     assert!(m.contains("controller.lambda_per_s") && m.contains("-2.5"), "{m}");
     let text = DEFAULT.replace("width_px = 1280", "width_px = 3");
     assert!(message(&text).contains("camera.width_px"));
-    let text = DEFAULT.replace("noise = \"thesis-rounding\"", "noise = \"gaussian\"");
+    let text = DEFAULT.replace("noise = \"rendered\"", "noise = \"gaussian\"");
     assert!(message(&text).contains("gaussian"));
 }
 

@@ -1,17 +1,19 @@
 //! Range checks that the types cannot express. Each error names the key.
 
 use std::fmt::Display;
+use std::path::Path;
 
-use crate::{GeometrySection, PoseSection, RobotSection, Scenario, ScenarioError};
+use crate::{CameraSection, GeometrySection, PoseSection, RobotSection, Scenario, ScenarioError};
 
-struct Checker<'a> {
-    scenario: &'a Scenario,
+/// Builds the errors of one file (shared by the five-bar and MEPaM schemas).
+pub(crate) struct Checker<'a> {
+    pub(crate) origin: &'a Path,
 }
 
 impl Checker<'_> {
-    fn fail(&self, key: &str, value: impl Display, reason: impl Into<String>) -> ScenarioError {
+    pub(crate) fn fail(&self, key: &str, value: impl Display, reason: impl Into<String>) -> ScenarioError {
         ScenarioError::Invalid {
-            path: self.scenario.origin.clone(),
+            path: self.origin.to_path_buf(),
             key: key.to_string(),
             value: value.to_string(),
             reason: reason.into(),
@@ -19,7 +21,7 @@ impl Checker<'_> {
     }
 
     /// `lo < v ≤ hi` (or `lo ≤ v` with `inclusive_lo`), finite.
-    fn range(&self, key: &str, v: f64, lo: f64, hi: f64, inclusive_lo: bool) -> Result<(), ScenarioError> {
+    pub(crate) fn range(&self, key: &str, v: f64, lo: f64, hi: f64, inclusive_lo: bool) -> Result<(), ScenarioError> {
         let ok = v.is_finite() && v <= hi && if inclusive_lo { v >= lo } else { v > lo };
         if ok {
             Ok(())
@@ -29,7 +31,7 @@ impl Checker<'_> {
         }
     }
 
-    fn finite(&self, key: &str, values: &[f64]) -> Result<(), ScenarioError> {
+    pub(crate) fn finite(&self, key: &str, values: &[f64]) -> Result<(), ScenarioError> {
         match values.iter().find(|v| !v.is_finite()) {
             Some(v) => Err(self.fail(key, v, "must be finite")),
             None => Ok(()),
@@ -59,7 +61,7 @@ impl Checker<'_> {
         Ok(())
     }
 
-    fn pose(&self, prefix: &str, p: &PoseSection) -> Result<(), ScenarioError> {
+    pub(crate) fn pose(&self, prefix: &str, p: &PoseSection) -> Result<(), ScenarioError> {
         self.finite(&format!("{prefix}.position_b_m"), &p.position_b_m)?;
         self.finite(&format!("{prefix}.x_axis_b"), &p.x_axis_b)?;
         self.finite(&format!("{prefix}.z_axis_b"), &p.z_axis_b)?;
@@ -82,12 +84,35 @@ impl Checker<'_> {
         }
         Ok(())
     }
+
+    /// The `[camera]` table: sizes, intrinsics, poses, render settings.
+    pub(crate) fn camera(&self, cam: &CameraSection) -> Result<(), ScenarioError> {
+        let c = self;
+        for (key, v) in [("camera.width_px", cam.width_px), ("camera.height_px", cam.height_px)] {
+            if !(16..=16384).contains(&v) {
+                return Err(c.fail(key, v, "must be in [16, 16384]"));
+            }
+        }
+        c.range("camera.fx_px", cam.fx_px, 0.0, 1e6, false)?;
+        c.range("camera.fy_px", cam.fy_px, 0.0, 1e6, false)?;
+        c.range("camera.skew_px", cam.skew_px, -1e6, 1e6, true)?;
+        c.finite("camera.principal_point_px", &cam.principal_point_px)?;
+        c.pose("camera.pose", &cam.pose)?;
+        if !(1..=16).contains(&cam.render.samples_per_axis) {
+            return Err(c.fail("camera.render.samples_per_axis", cam.render.samples_per_axis, "must be in [1, 16]"));
+        }
+        c.range("camera.render.noise_sigma_grey", cam.render.noise_sigma_grey, 0.0, 128.0, true)?;
+        if let Some(p) = &cam.true_pose {
+            c.pose("camera.true_pose", p)?;
+        }
+        Ok(())
+    }
 }
 
 impl Scenario {
     /// Check every value; called by `load`/`parse`, and again after overrides.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        let c = Checker { scenario: self };
+        let c = Checker { origin: &self.origin };
         if self.robot != "fivebar" {
             return Err(c.fail("robot", format!("\"{}\"", self.robot), "unknown robot (known: \"fivebar\")"));
         }
@@ -106,24 +131,7 @@ impl Scenario {
             return Err(c.fail("plant.substeps", self.plant.substeps, "must be in [1, 1000]"));
         }
 
-        let cam = &self.camera;
-        for (key, v) in [("camera.width_px", cam.width_px), ("camera.height_px", cam.height_px)] {
-            if !(16..=16384).contains(&v) {
-                return Err(c.fail(key, v, "must be in [16, 16384]"));
-            }
-        }
-        c.range("camera.fx_px", cam.fx_px, 0.0, 1e6, false)?;
-        c.range("camera.fy_px", cam.fy_px, 0.0, 1e6, false)?;
-        c.range("camera.skew_px", cam.skew_px, -1e6, 1e6, true)?;
-        c.finite("camera.principal_point_px", &cam.principal_point_px)?;
-        c.pose("camera.pose", &cam.pose)?;
-        if !(1..=16).contains(&cam.render.samples_per_axis) {
-            return Err(c.fail("camera.render.samples_per_axis", cam.render.samples_per_axis, "must be in [1, 16]"));
-        }
-        c.range("camera.render.noise_sigma_grey", cam.render.noise_sigma_grey, 0.0, 128.0, true)?;
-        if let Some(p) = &cam.true_pose {
-            c.pose("camera.true_pose", p)?;
-        }
+        c.camera(&self.camera)?;
 
         let ctl = &self.controller;
         c.range("controller.lambda_per_s", ctl.lambda_per_s, 0.0, 1e4, false)?;

@@ -119,8 +119,17 @@ fn the_default_camera_is_0_8_m_above_the_centre_looking_down() {
     let camera = mepam_default_camera();
     assert!((camera.centre_b() - Vector3::new(0.0, 0.0, 0.8)).norm() < 1e-15);
     let r = camera.c_from_b.rotation;
-    assert!((r * Vector3::x() - Vector3::x()).norm() < 1e-15);
+    let yaw = MEPAM_CAMERA_YAW_DEG.to_radians();
+    assert!((r * Vector3::new(yaw.cos(), yaw.sin(), 0.0) - Vector3::x()).norm() < 1e-15);
     assert!((r * Vector3::z() + Vector3::z()).norm() < 1e-15);
+    // no rod along the pixel rows, the columns or a diagonal (the rods keep
+    // their image direction: they stay parallel to the image plane)
+    for i in 0..ARMS {
+        let u_c = r * Mepam::thesis().geometry.arms[i].normal_b();
+        assert!(u_c.z.abs() < 1e-15);
+        let deg = u_c.y.atan2(u_c.x).to_degrees().rem_euclid(45.0);
+        assert!(deg.min(45.0 - deg) >= 7.5 - 1e-9, "rod {} at {deg}° from a row, column or diagonal", i + 1);
+    }
     // the base origin is at the principal point
     let p = camera.project_b(&Vector3::zeros()).unwrap();
     assert!((p - Vector2::new(639.5, 511.5)).norm() < 1e-9);

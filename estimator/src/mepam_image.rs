@@ -1,0 +1,255 @@
+//! MEPaM from rendered images: the rods' image edges found by the
+//! moving-edges detector ([`crate::detector`]) around their predictions,
+//! then the pose as from exact edges ([`MepamEstimator::update`]).
+//!
+//! Per rod `i`, from the estimator's prediction (its last estimate):
+//! - the predicted line (camera frame) gives the two predicted image edges,
+//!   `edges_of_cylinder` (eqs. 3.6–3.7) then `ℓ_p ∝ K⁻ᵀ h̲` (eq. 3.5);
+//! - the predicted line meets driving plane `i` in the arm point `A_i`
+//!   (eq. 5.18); the rod runs from there `rod_length_m` along `y_i`, and the
+//!   projections of its two ends bound the search along each edge (the
+//!   detector skips its end margin at each end: the joint to the arm at `A_i`,
+//!   the rod's cap at the other end);
+//! - every other cylinder of the predicted robot (the other two rods, the six
+//!   arm links, the three platform edges) is projected as a capsule; samples
+//!   whose profile would come within [`MepamDetectorConfig::clearance_px`] of
+//!   one are left out. Where another rod crosses a rod, or a platform edge
+//!   meets it at `B_i`, the profile would see two overlapping limbs: the
+//!   robust fit rejects the grossly wrong points, but the ones a fraction of
+//!   a pixel off would stay and bias the fit by hundredths of a pixel, which
+//!   is a millimetre of depth here (`estimator::mepam`).
+//!
+//! The estimator's model of those other parts is only their axes (from its
+//! model robot) and a radius for each kind ([`MepamDetectorConfig`]); it
+//! knows nothing of how they are drawn. A rod with an edge not found is
+//! missing, and the update is an error naming it: nothing is guessed.
+//!
+//! No allocation per frame (the detector's buffers are allocated once),
+//! except for the trace of an overlay when one is asked for.
+
+use kinematics::mepam::{Mepam, Pose, ARMS};
+use kinematics::stage::LegEdges;
+use kinematics::{edges_of_cylinder, CameraModel, Line};
+use nalgebra::{Point3, Vector2, Vector3};
+
+use crate::detector::{DetectorConfig, EdgeDetector, EdgeLocator, GreyImage};
+use crate::mepam::{MepamEstimate, MepamEstimateError, MepamEstimator};
+use crate::EdgePoints;
+
+/// Cylinders besides the rods that can hide a rod: 6 arm links, 3 platform edges.
+const OTHER_PARTS: usize = 2 * ARMS + ARMS;
+
+/// Parameters of the MEPaM rod detector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MepamDetectorConfig {
+    /// The moving-edges detector run on every rod edge.
+    pub detector: DetectorConfig,
+    /// Radius assumed for the arm links (m), at least the real one.
+    pub link_radius_m: f64,
+    /// Radius assumed for the platform's edges (m), at least the real one.
+    pub platform_edge_radius_m: f64,
+    /// Clearance (px) kept between a sample's profile and every other
+    /// predicted cylinder's silhouette; negative disables the masking.
+    pub clearance_px: f64,
+}
+
+impl Default for MepamDetectorConfig {
+    /// The five-bar's detector settings with the partial-area edge locator
+    /// ([`EdgeLocator::Area`]; the mid-level crossing's error depends on the
+    /// sampling phase and leaves ~0.002 px on a rod's width, where the rendered
+    /// default scene then settles 0.7–8.6 mrad off the thesis poses instead of
+    /// 0.1–0.6 mrad); the thesis robot's parts with some margin (links 8 mm,
+    /// platform edges 3 mm in `camera::mepam_scene`); 2 px of clearance.
+    fn default() -> Self {
+        Self {
+            detector: DetectorConfig { locator: EdgeLocator::Area, ..DetectorConfig::default() },
+            link_radius_m: 0.010,
+            platform_edge_radius_m: 0.005,
+            clearance_px: 2.0,
+        }
+    }
+}
+
+/// The edge points found in the last image, for overlays.
+#[derive(Debug, Clone, Default)]
+pub struct MepamDetectionTrace {
+    /// Per rod and edge: (point, kept by the robust fit).
+    pub points: [[EdgePoints; 2]; ARMS],
+    /// Per rod and edge: the fitted pixel line.
+    pub lines: [[Option<Vector3<f64>>; 2]; ARMS],
+}
+
+/// The image silhouette of a predicted cylinder: a capsule around the
+/// projected axis segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Silhouette {
+    a_px: Vector2<f64>,
+    b_px: Vector2<f64>,
+    radius_px: f64,
+}
+
+impl Silhouette {
+    /// The silhouette of the cylinder of radius `radius_m` from `p0_b` to `p1_b`;
+    /// `None` when an end is behind the camera.
+    fn new(camera: &CameraModel, p0_b: &Vector3<f64>, p1_b: &Vector3<f64>, radius_m: f64) -> Option<Self> {
+        let to_c = |p: &Vector3<f64>| camera.c_from_b.transform_point(&Point3::from(*p)).coords;
+        let (c0, c1) = (to_c(p0_b), to_c(p1_b));
+        let k = &camera.intrinsics;
+        let (a_px, b_px) = (k.project(&c0).ok()?, k.project(&c1).ok()?);
+        let nearest_m = c0.z.min(c1.z);
+        (nearest_m > radius_m).then(|| Self {
+            a_px,
+            b_px,
+            radius_px: radius_m * k.fx.max(k.fy) / (nearest_m - radius_m),
+        })
+    }
+
+    /// Whether the segment `p q` comes within `clearance_px` of the capsule.
+    fn near(&self, p: &Vector2<f64>, q: &Vector2<f64>, clearance_px: f64) -> bool {
+        segment_distance(p, q, &self.a_px, &self.b_px) < self.radius_px + clearance_px
+    }
+}
+
+/// Distance between the segments `p1 q1` and `p2 q2` (px).
+fn segment_distance(p1: &Vector2<f64>, q1: &Vector2<f64>, p2: &Vector2<f64>, q2: &Vector2<f64>) -> f64 {
+    let cross = |a: &Vector2<f64>, b: &Vector2<f64>| a.x * b.y - a.y * b.x;
+    let (d1, d2) = (q1 - p1, q2 - p2);
+    let side = |o: &Vector2<f64>, d: &Vector2<f64>, x: &Vector2<f64>| cross(d, &(x - o));
+    let crosses = side(p1, &d1, p2) * side(p1, &d1, q2) < 0.0 && side(p2, &d2, p1) * side(p2, &d2, q1) < 0.0;
+    if crosses {
+        return 0.0;
+    }
+    let to_segment = |x: &Vector2<f64>, o: &Vector2<f64>, d: &Vector2<f64>| {
+        let t = if d.norm_squared() > 0.0 { ((x - o).dot(d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+        (x - (o + d * t)).norm()
+    };
+    to_segment(p1, p2, &d2).min(to_segment(q1, p2, &d2)).min(to_segment(p2, p1, &d1)).min(to_segment(q2, p1, &d1))
+}
+
+/// Finds the three rods' edges in an image, around the estimator's
+/// prediction. Holds the detector and its buffers.
+#[derive(Debug, Clone)]
+pub struct MepamRodDetector {
+    config: MepamDetectorConfig,
+    detector: EdgeDetector,
+}
+
+impl MepamRodDetector {
+    pub fn new(config: MepamDetectorConfig) -> Self {
+        Self { config, detector: EdgeDetector::new(config.detector) }
+    }
+
+    pub fn config(&self) -> &MepamDetectorConfig {
+        &self.config
+    }
+
+    /// Per rod: its two edges found in `image` around `estimator`'s
+    /// prediction, or `None` when either is not found (or the rod's
+    /// prediction has no arm point or projection). `trace`, when given,
+    /// receives the edge points (it allocates; keep it off the loop).
+    pub fn detect(
+        &mut self,
+        image: &GreyImage<'_>,
+        estimator: &MepamEstimator,
+        mut trace: Option<&mut MepamDetectionTrace>,
+    ) -> [Option<LegEdges>; ARMS] {
+        let cfg = estimator.config();
+        let (model, camera) = (&cfg.model, &cfg.camera);
+        let k = camera.intrinsics;
+        let b_from_c = camera.b_from_c();
+        let rod_r = model.geometry.rod_radius_m;
+        let predictions = estimator.prediction();
+        // the rods' axis segments (base frame) from the predicted lines
+        let rods_b: [Option<(Vector3<f64>, Vector3<f64>)>; ARMS] = std::array::from_fn(|i| {
+            let a = model.arm_point_from_line(i, &predictions[i].transformed(&b_from_c)).ok()?;
+            let arm = &model.geometry.arms[i];
+            Some((arm.point_b(&a, 0.0), arm.point_b(&a, model.geometry.rod_length_m)))
+        });
+        // every predicted cylinder's silhouette: rods 0–2, then the other parts
+        let mut parts = [None; ARMS + OTHER_PARTS];
+        for (slot, rod) in parts.iter_mut().zip(rods_b.iter()) {
+            *slot = rod.and_then(|(p0, p1)| Silhouette::new(camera, &p0, &p1, rod_r));
+        }
+        parts[ARMS..].copy_from_slice(&self.other_parts(model, camera, estimator.pose()));
+        let clearance_px = self.config.clearance_px;
+        let mut out = [None; ARMS];
+        for (rod, result) in out.iter_mut().enumerate() {
+            let Some(own) = parts[rod] else { continue };
+            let Ok(normals) = edges_of_cylinder(&predictions[rod], rod_r) else { continue };
+            // the profile at `centre` runs `reach_px` both ways along the edge normal `n`
+            let keep = |centre: &Vector2<f64>, reach_px: f64, n: &Vector2<f64>| {
+                clearance_px < 0.0 || {
+                    let (p, q) = (centre - n * reach_px, centre + n * reach_px);
+                    !parts.iter().enumerate().any(|(j, s)| j != rod && s.is_some_and(|s| s.near(&p, &q, clearance_px)))
+                }
+            };
+            let mut fits = [None; 2];
+            for (j, normal) in normals.iter().enumerate() {
+                let Ok(predicted) = k.image_line_from_normal(normal) else { continue };
+                let n = Vector2::new(predicted.x, predicted.y);
+                let mut fit = None;
+                for recovery in [false, true] {
+                    fit = self
+                        .detector
+                        .detect_where(image, &predicted, &own.a_px, &own.b_px, recovery, |c, r| keep(c, r, &n));
+                    if fit.is_some() {
+                        break;
+                    }
+                }
+                if let Some(t) = trace.as_deref_mut() {
+                    t.points[rod][j] = self.detector.last_points().collect();
+                    t.lines[rod][j] = fit.map(|f| f.line_px);
+                }
+                fits[j] = fit;
+            }
+            if let [Some(a), Some(b)] = fits {
+                let points = a.inliers + b.inliers;
+                let sum_sq =
+                    a.residual_px.powi(2) * f64::from(a.inliers) + b.residual_px.powi(2) * f64::from(b.inliers);
+                let residual_px = (sum_sq / f64::from(points.max(1))).sqrt();
+                *result = Some(LegEdges { edges_px: [a.line_px, b.line_px], residual_px, points });
+            }
+        }
+        out
+    }
+
+    /// Silhouettes of the arm links (at the model's inverse kinematics of
+    /// `pose`) and of the platform edges.
+    fn other_parts(&self, model: &Mepam, camera: &CameraModel, pose: &Pose) -> [Option<Silhouette>; OTHER_PARTS] {
+        let mut out = [None; OTHER_PARTS];
+        if let Ok(links) = model.ik(pose).and_then(|q| model.arm_link_segments_b(&q)) {
+            for (slot, (p0, p1)) in out.iter_mut().zip(links.iter().flatten()) {
+                *slot = Silhouette::new(camera, p0, p1, self.config.link_radius_m);
+            }
+        }
+        let v = model.vertices_b(pose);
+        for (k, slot) in out[2 * ARMS..].iter_mut().enumerate() {
+            *slot = Silhouette::new(camera, &v[k], &v[(k + 1) % ARMS], self.config.platform_edge_radius_m);
+        }
+        out
+    }
+}
+
+impl MepamEstimator {
+    /// Find the rods' edges in `image` around the prediction with `detector`
+    /// and estimate the pose from them ([`MepamEstimator::update`]).
+    pub fn update_from_image(
+        &mut self,
+        image: &GreyImage<'_>,
+        detector: &mut MepamRodDetector,
+        trace: Option<&mut MepamDetectionTrace>,
+    ) -> Result<MepamEstimate, MepamEstimateError> {
+        let edges = detector.detect(image, self, trace);
+        self.update(&edges)
+    }
+
+    /// The predicted lines of the rods (camera frame) at a pose, as the
+    /// estimator's model and calibrated camera see them.
+    pub fn model_lines_c(&self, pose: &Pose) -> [Line; ARMS] {
+        let cfg = self.config();
+        cfg.model.leg_lines_of_pose(pose).map(|l| l.transformed(&cfg.camera.c_from_b))
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,186 @@
+//! The simulated MEPaM: six actuated joints `q = (θ_1a, θ_1b, θ_2a, θ_2b,
+//! θ_3a, θ_3b)` (thesis 5.3.1, absolute link angles of the three
+//! planetary-belt arms), with the five-bar plant's semantics: zero-order hold
+//! of the commanded velocities, a per-joint speed clamp, an optional exact
+//! first-order actuator lag, substeps, and a step that would take the
+//! platform where it cannot be assembled is refused.
+//!
+//! The joints do not fix the platform: the arm points admit up to four
+//! assembly modes (`kinematics::mepam::fk`). The plant keeps the one it
+//! started in by tracking its pose: after every substep the forward problem
+//! is solved by Newton from the previous pose ([`Mepam::fk_newton`]), or,
+//! when Newton fails or jumps, as the mode closest to it
+//! ([`Mepam::fk_closest`]). So the plant knows its true pose, which the
+//! camera needs to draw it.
+//!
+//! Holds the *true* robot. Knows nothing of cameras, laws or the
+//! controller's model.
+
+use kinematics::mepam::{Mepam, Pose, ARMS};
+use kinematics::GeometryError;
+use nalgebra::Vector6;
+
+/// What the MEPaM plant publishes at each tick: its joint positions (encoders).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MepamPlantState {
+    /// Stamp of this state (ns of the run's clock).
+    pub stamp_ns: u64,
+    /// `q = (θ_1a, θ_1b, θ_2a, θ_2b, θ_3a, θ_3b)` (rad).
+    pub q: Vector6<f64>,
+    /// Joint velocities actually applied during the last step (rad/s).
+    pub qdot: Vector6<f64>,
+}
+
+/// Joint velocities to hold until the next command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MepamJointCommand {
+    pub state_stamp_ns: u64,
+    /// `q̇` (rad/s), ordered like `q`.
+    pub qdot: Vector6<f64>,
+}
+
+impl MepamJointCommand {
+    pub fn zero(state_stamp_ns: u64) -> Self {
+        Self { state_stamp_ns, qdot: Vector6::zeros() }
+    }
+}
+
+/// Why the MEPaM plant refused a step or a start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MepamPlantError {
+    #[error("command contains a non-finite joint velocity: q̇ = {qdot:?} rad/s")]
+    NonFiniteCommand { qdot: [f64; 6] },
+    #[error("the platform cannot be assembled there; stopped at q = {q:?} rad: {source}")]
+    NotAssemblable { q: [f64; 6], source: GeometryError },
+    #[error("the start pose is not reachable by the plant's robot: {source}")]
+    Start { source: GeometryError },
+    #[error("invalid plant configuration: {what} = {value}")]
+    Config { what: &'static str, value: f64 },
+}
+
+/// Largest RMS motion of the platform vertices (m) accepted from Newton in
+/// one substep; a larger jump is checked against every assembly mode.
+const NEWTON_TRUST_M: f64 = 0.005;
+
+/// Static parameters of the simulated MEPaM.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MepamPlantConfig {
+    /// The true robot (geometry and elbow branches).
+    pub robot: Mepam,
+    /// Actuator speed limit per joint (rad/s); commands are clamped to it.
+    pub max_joint_speed_rad_s: f64,
+    /// First-order actuator lag time constant (s); 0 for none.
+    pub actuator_lag_s: f64,
+    /// Integration substeps per `step` call.
+    pub substeps: u32,
+}
+
+impl MepamPlantConfig {
+    pub fn validate(&self) -> Result<(), MepamPlantError> {
+        if !(self.max_joint_speed_rad_s > 0.0) || !self.max_joint_speed_rad_s.is_finite() {
+            return Err(MepamPlantError::Config { what: "max_joint_speed_rad_s", value: self.max_joint_speed_rad_s });
+        }
+        if !(self.actuator_lag_s >= 0.0) || !self.actuator_lag_s.is_finite() {
+            return Err(MepamPlantError::Config { what: "actuator_lag_s", value: self.actuator_lag_s });
+        }
+        if self.substeps == 0 {
+            return Err(MepamPlantError::Config { what: "substeps", value: 0.0 });
+        }
+        Ok(())
+    }
+}
+
+/// The simulated MEPaM: joints, their velocities, and the tracked true pose.
+#[derive(Debug, Clone)]
+pub struct MepamPlant {
+    config: MepamPlantConfig,
+    q: Vector6<f64>,
+    qdot: Vector6<f64>,
+    pose: Pose,
+    stamp_ns: u64,
+}
+
+impl MepamPlant {
+    /// A plant with the platform at `start` (its joints from the true robot's
+    /// inverse kinematics), at rest.
+    pub fn new(config: MepamPlantConfig, start: &Pose) -> Result<Self, MepamPlantError> {
+        config.validate()?;
+        let robot = &config.robot;
+        let ik = robot.ik_full(start).map_err(|source| MepamPlantError::Start { source })?;
+        robot.check_slides(&ik.slides_m).map_err(|source| MepamPlantError::Start { source })?;
+        Ok(Self { config, q: ik.q, qdot: Vector6::zeros(), pose: *start, stamp_ns: 0 })
+    }
+
+    /// The state to publish.
+    pub fn state(&self) -> MepamPlantState {
+        MepamPlantState { stamp_ns: self.stamp_ns, q: self.q, qdot: self.qdot }
+    }
+
+    /// Ground truth: the platform pose, in the assembly mode the plant started in.
+    pub fn pose(&self) -> &Pose {
+        &self.pose
+    }
+
+    pub fn robot(&self) -> &Mepam {
+        &self.config.robot
+    }
+
+    /// The platform at joints `q`, in the assembly mode of `previous`; an
+    /// error where the platform cannot be assembled or slides off a rod.
+    fn track(&self, q: &Vector6<f64>, previous: &Pose) -> Result<Pose, GeometryError> {
+        let robot = &self.config.robot;
+        let arm_points = robot.arm_points(q)?;
+        let prev_v = robot.vertices_b(previous);
+        let rms_motion_m = |s: &kinematics::mepam::FkSolution| {
+            ((0..ARMS).map(|i| (s.vertices_b[i] - prev_v[i]).norm_squared()).sum::<f64>() / ARMS as f64).sqrt()
+        };
+        let solution = match robot.fk_newton(&arm_points, previous) {
+            Ok(s) if rms_motion_m(&s) <= NEWTON_TRUST_M => s,
+            _ => robot.fk_closest(&arm_points, previous)?,
+        };
+        robot.check_slides(&solution.slides_m)?;
+        Ok(solution.pose)
+    }
+
+    /// Advance by `dt_s` holding `command` (zero-order hold). A step that
+    /// would leave the assemblable set (or push a platform vertex off its
+    /// rod) is refused: the joints and the pose stay where they were and the
+    /// velocity is zero.
+    pub fn step(&mut self, command: &MepamJointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), MepamPlantError> {
+        let cmd = command.qdot;
+        self.stamp_ns = stamp_ns;
+        if !cmd.iter().all(|v| v.is_finite()) {
+            self.qdot = Vector6::zeros();
+            return Err(MepamPlantError::NonFiniteCommand { qdot: cmd.into() });
+        }
+        let limit = self.config.max_joint_speed_rad_s;
+        let target = cmd.map(|v| v.clamp(-limit, limit));
+        let h = dt_s / f64::from(self.config.substeps);
+        let tau = self.config.actuator_lag_s;
+        let (mut q, mut qdot, mut pose) = (self.q, self.qdot, self.pose);
+        for _ in 0..self.config.substeps {
+            if tau > 0.0 {
+                // exact discretisation of q̈ = (target − q̇)/τ over h, and the
+                // exact integral of the velocity over the substep
+                let a = (-h / tau).exp();
+                q += target * h + (qdot - target) * tau * (1.0 - a);
+                qdot = target + (qdot - target) * a;
+            } else {
+                qdot = target;
+                q += qdot * h;
+            }
+            match self.track(&q, &pose) {
+                Ok(p) => pose = p,
+                Err(source) => {
+                    self.qdot = Vector6::zeros();
+                    return Err(MepamPlantError::NotAssemblable { q: self.q.into(), source });
+                }
+            }
+        }
+        (self.q, self.qdot, self.pose) = (q, qdot, pose);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,159 @@
+//! `legservo-camera`: the camera as a process. Woken by each new plant
+//! state; at most one measurement per control period (`controller.period_s`),
+//! always of the newest state (states that arrive while it works are
+//! skipped).
+//!
+//! With `rendered` noise it renders the true robot into a loan of the frame
+//! topic's publisher: the renderer's read-back lands in shared memory, which
+//! the estimator then reads in place (zero copy; the loan is zeroed first
+//! because the renderer takes initialised bytes). Otherwise it publishes the
+//! exact edges through the noise model on the edges topic.
+
+use std::process::ExitCode;
+
+use camera::CameraError;
+use clap::Parser;
+use kinematics::stage::PlantState;
+use messages::services::{open, open_frames};
+use messages::{EdgesSample, FrameHeader, StageId, StateSample};
+use processes::build::{self, CameraKind};
+use processes::os::now_ns;
+use processes::stage::{exit_with, wait, waitset, Flow, StageArgs, StageError, StageNode, MAX_SLEEP};
+
+const NAME: &str = "legservo-camera";
+
+#[derive(Parser)]
+#[command(name = NAME, about = "legservo camera process: frames (or exact edges) of the newest plant state")]
+struct Cli {
+    #[command(flatten)]
+    stage: StageArgs,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    exit_with(NAME, run(&cli))
+}
+
+/// Where the measurements go.
+enum Output {
+    Edges(messages::Sender<EdgesSample>),
+    Frames { tx: messages::Sender<[u8], FrameHeader>, width: u32, height: u32 },
+}
+
+fn run(cli: &Cli) -> Result<(), StageError> {
+    let s = cli.stage.scenario()?;
+    let mut camera = build::camera(&s)?;
+    let mut node = StageNode::open(StageId::Camera, &cli.stage)?;
+    let state_rx = open::<StateSample>(node.node(), node.run())?.receiver()?;
+    let k = s.camera.intrinsics();
+    let output = match &camera {
+        CameraKind::Edges(_) => Output::Edges(open::<EdgesSample>(node.node(), node.run())?.sender()?),
+        CameraKind::Rendered(cam) => Output::Frames {
+            tx: open_frames(node.node(), node.run())?.sender(cam.frame_len())?,
+            width: k.width_px,
+            height: k.height_px,
+        },
+    };
+    let min_period_ns = (s.controller.period_s * 1e9).round() as u64;
+    let waitset = waitset()?;
+    let new_state = waitset
+        .attach_notification(state_rx.listener())
+        .map_err(|e| StageError::waitset("attach the state listener")(&e))?;
+    let beat = waitset
+        .attach_interval(node.heartbeat_period())
+        .map_err(|e| StageError::waitset("attach the heartbeat")(&e))?;
+    eprintln!("{NAME}: ready (run {}, pid {}, {})", cli.stage.run, std::process::id(), camera.describe());
+
+    let (mut last_state_seq, mut last_start_ns, mut sequence) = (None::<u64>, 0u64, 0u64);
+    loop {
+        let mut woken = false;
+        let flow = wait(&waitset, MAX_SLEEP, |id| woken |= id.has_event_from(&new_state) || id.has_event_from(&beat))?;
+        if flow == Flow::Stop {
+            return Ok(());
+        }
+        node.beat_if_due(now_ns())?;
+        if !woken {
+            continue;
+        }
+        let Some(sample) = state_rx.take_newest()? else { continue };
+        let wire = *sample.payload();
+        drop(sample);
+        let state = match PlantState::try_from(&wire) {
+            Ok(state) if last_state_seq.is_none_or(|l| wire.sequence > l) => state,
+            Ok(_) => continue, // the same state again (history): nothing new to see
+            Err(_) => {
+                node.rejected();
+                continue;
+            }
+        };
+        last_state_seq = Some(wire.sequence);
+        let start = now_ns();
+        if state.stamp_ns > start {
+            node.rejected(); // stamped in the future
+            continue;
+        }
+        // At most one measurement per period; a quarter period of slack, so
+        // a state that arrives a little early through tick jitter still counts.
+        if start < last_start_ns + min_period_ns * 3 / 4 {
+            continue;
+        }
+        last_start_ns = start;
+        match measure(&mut camera, &output, &state, sequence, start) {
+            Ok(()) => {
+                sequence += 1;
+                node.worked(now_ns().saturating_sub(start));
+            }
+            // The state cannot be drawn or its edges not computed: no frame this time.
+            Err(MeasureError::Camera(CameraError::Robot(_) | CameraError::Leg { .. })) => node.rejected(),
+            Err(MeasureError::Camera(e)) => return Err(StageError::Stage { what: "camera", message: e.to_string() }),
+            Err(MeasureError::Port(e)) => return Err(e.into()),
+        }
+    }
+}
+
+enum MeasureError {
+    Camera(CameraError),
+    Port(messages::PortError),
+}
+
+impl From<messages::PortError> for MeasureError {
+    fn from(e: messages::PortError) -> Self {
+        Self::Port(e)
+    }
+}
+
+fn measure(
+    camera: &mut CameraKind,
+    output: &Output,
+    state: &PlantState,
+    sequence: u64,
+    start: u64,
+) -> Result<(), MeasureError> {
+    match (camera, output) {
+        (CameraKind::Edges(cam), Output::Edges(tx)) => {
+            let obs = cam.observe(state).map_err(MeasureError::Camera)?;
+            tx.send(EdgesSample::from_observation(&obs, sequence, start, now_ns()))?;
+        }
+        (CameraKind::Rendered(cam), Output::Frames { tx, width, height }) => {
+            let loan_err = |source| messages::PortError::Loan { topic: "frame", source };
+            let loan = tx.publisher().loan_slice_uninit(cam.frame_len()).map_err(loan_err)?;
+            let mut frame = loan.write_from_fn(|_| 0u8);
+            cam.capture(state, frame.payload_mut()).map_err(MeasureError::Camera)?;
+            *frame.user_header_mut() = FrameHeader {
+                sequence,
+                state_stamp_ns: state.stamp_ns,
+                render_start_ns: start,
+                render_end_ns: now_ns(),
+                width: *width,
+                height: *height,
+            };
+            frame.send().map_err(|source| messages::PortError::Send { topic: "frame", source })?;
+            tx.notify()?;
+        }
+        // `build::camera` and the output are chosen from the same noise model.
+        _ => {
+            return Err(MeasureError::Camera(CameraError::NeedsRenderer("camera and output disagree")));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,138 @@
+//! `legservo-controller`: the control law as a process. Ticks at the
+//! scenario's control period (a [`Ticker`], phased `--tick-offset-us` after
+//! the plant's ticks so that a state's lines are there when it ticks) and
+//! publishes a command
+//! every tick: the law on the newest leg lines and the newest joint positions
+//! (encoders), or zero velocity when the lines are older than
+//! `--max-lines-age-ms`, the state older than `--max-state-age-ms`, or the
+//! law has no answer (a leg not seen). A tick more than half a period late,
+//! or skipped, is a missed deadline.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use kinematics::stage::{JointCommand, LegLines, PlantState};
+use messages::services::open;
+use messages::{CommandSample, LinesSample, StageId, StateSample};
+use processes::build;
+use processes::os::now_ns;
+use processes::stage::{exit_with, ns_since, waitset, Flow, StageArgs, StageError, StageNode, Ticker};
+
+const NAME: &str = "legservo-controller";
+
+#[derive(Parser)]
+#[command(name = NAME, about = "legservo controller process: joint velocities at each control period")]
+struct Cli {
+    #[command(flatten)]
+    stage: StageArgs,
+    /// Lines finished longer ago than this (ms) mean zero velocity.
+    #[arg(long, default_value_t = 200.0)]
+    max_lines_age_ms: f64,
+    /// A plant state older than this (ms) means zero velocity.
+    #[arg(long, default_value_t = 20.0)]
+    max_state_age_ms: f64,
+    /// Tick this long after the plant's ticks (µs): time for camera and estimator.
+    #[arg(long, default_value_t = 300)]
+    tick_offset_us: u64,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    exit_with(NAME, run(&cli))
+}
+
+/// The newest accepted input of one kind and when it became valid.
+struct Newest<T> {
+    value: T,
+    sequence: u64,
+    stamp_ns: u64,
+}
+
+fn accept<T>(slot: &mut Option<Newest<T>>, value: T, sequence: u64, stamp_ns: u64, now: u64) -> bool {
+    let newer = slot.as_ref().is_none_or(|n| sequence > n.sequence);
+    let plausible = stamp_ns <= now;
+    if newer && plausible {
+        *slot = Some(Newest { value, sequence, stamp_ns });
+    }
+    newer && plausible
+}
+
+fn run(cli: &Cli) -> Result<(), StageError> {
+    let s = cli.stage.scenario()?;
+    let controller = build::controller(&s)?;
+    let mut node = StageNode::open(StageId::Controller, &cli.stage)?;
+    let lines_rx = open::<LinesSample>(node.node(), node.run())?.receiver()?;
+    let state_rx = open::<StateSample>(node.node(), node.run())?.receiver()?;
+    let command_tx = open::<CommandSample>(node.node(), node.run())?.sender()?;
+
+    let period_ns = (s.controller.period_s * 1e9).round() as u64;
+    let waitset = waitset()?;
+    // The WaitSet needs an attachment; the ticks come from the ticker.
+    let _beat = waitset
+        .attach_interval(node.heartbeat_period())
+        .map_err(|e| StageError::waitset("attach the heartbeat")(&e))?;
+    let mut ticker = Ticker::new(now_ns() + period_ns, period_ns);
+    let mut phased = false;
+    let max_lines_age = (cli.max_lines_age_ms.max(0.0) * 1e6) as u64;
+    let max_state_age = (cli.max_state_age_ms.max(0.0) * 1e6) as u64;
+    eprintln!(
+        "{NAME}: ready (run {}, pid {}, {} law)",
+        cli.stage.run,
+        std::process::id(),
+        controller.config().law.name()
+    );
+
+    let mut lines: Option<Newest<LegLines>> = None;
+    let mut state: Option<Newest<PlantState>> = None;
+    let mut sequence = 0u64;
+    loop {
+        let (flow, missed) = ticker.wait(&waitset, |_| ())?;
+        if flow == Flow::Stop {
+            return Ok(());
+        }
+        for _ in 0..missed {
+            node.missed_deadline();
+        }
+        let now = now_ns();
+        if let Some(sample) = lines_rx.take_newest()? {
+            let w = *sample.payload();
+            drop(sample);
+            let ok = LegLines::try_from(&w).is_ok_and(|l| accept(&mut lines, l, w.sequence, w.estimate_end_ns, now));
+            if !ok {
+                node.rejected();
+            }
+        }
+        if let Some(sample) = state_rx.take_newest()? {
+            let w = *sample.payload();
+            drop(sample);
+            let ok = PlantState::try_from(&w).is_ok_and(|st| accept(&mut state, st, w.sequence, w.stamp_ns, now));
+            if !ok {
+                node.rejected();
+            }
+        }
+        if let (false, Some(st)) = (phased, &state) {
+            // The plant's ticks are on its own absolute schedule: lock onto it once.
+            ticker.rephase(st.stamp_ns + cli.tick_offset_us * 1000, now_ns());
+            phased = true;
+        }
+        let fresh = |stamp: u64, limit: u64| ns_since(now, stamp).is_some_and(|age| age <= limit);
+        let (command, computed) = match (&lines, &state) {
+            (Some(l), Some(st)) if fresh(l.stamp_ns, max_lines_age) && fresh(st.stamp_ns, max_state_age) => {
+                match controller.step(&st.value, &l.value) {
+                    Ok(out) => (out.command, true),
+                    Err(_) => (JointCommand::zero(l.value.state_stamp_ns), false),
+                }
+            }
+            (Some(l), _) => (JointCommand::zero(l.value.state_stamp_ns), false),
+            (None, Some(st)) => (JointCommand::zero(st.value.stamp_ns), false),
+            (None, None) => (JointCommand::zero(0), false),
+        };
+        let issued = now_ns();
+        command_tx.send(CommandSample::from_command(&command, sequence, issued.max(command.state_stamp_ns)))?;
+        sequence += 1;
+        if computed {
+            node.worked(issued.saturating_sub(now));
+        }
+        node.beat_if_due(issued)?;
+    }
+}

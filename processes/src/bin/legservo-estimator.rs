@@ -1,0 +1,144 @@
+//! `legservo-estimator`: the estimator as a process. Woken by each frame
+//! (`rendered`: it runs the edge detector on the image in shared memory,
+//! in place) or each set of exact edges (`ideal`, `thesis-rounding`), it
+//! publishes the leg lines with their fit quality and the stamps of its
+//! work. A frame whose header does not match its payload or the calibrated
+//! camera's size, or whose sequence does not advance, is counted and dropped.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use estimator::{Estimator, GreyImage};
+use kinematics::stage::{EdgeObservation, LegLines};
+use messages::services::{open, open_frames, Receiver};
+use messages::{EdgesSample, FrameHeader, LinesSample, StageId};
+use processes::build;
+use processes::os::now_ns;
+use processes::stage::{exit_with, wait, waitset, Flow, StageArgs, StageError, StageNode, MAX_SLEEP};
+
+const NAME: &str = "legservo-estimator";
+
+#[derive(Parser)]
+#[command(name = NAME, about = "legservo estimator process: leg lines from each frame or edge set")]
+struct Cli {
+    #[command(flatten)]
+    stage: StageArgs,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    exit_with(NAME, run(&cli))
+}
+
+enum Input {
+    Frames(Receiver<[u8], FrameHeader>),
+    Edges(Receiver<EdgesSample>),
+}
+
+impl Input {
+    fn listener(&self) -> &iceoryx2::port::listener::Listener<messages::Ipc> {
+        match self {
+            Self::Frames(rx) => rx.listener(),
+            Self::Edges(rx) => rx.listener(),
+        }
+    }
+}
+
+/// What one input gave: the lines and when the estimate started, or why nothing.
+enum Outcome {
+    Lines { lines: LegLines, start_ns: u64 },
+    Nothing,
+    Rejected,
+}
+
+struct Estimating {
+    estimator: Estimator,
+    width: u32,
+    height: u32,
+    last_sequence: Option<u64>,
+}
+
+impl Estimating {
+    fn is_new(&mut self, sequence: u64) -> bool {
+        let new = self.last_sequence.is_none_or(|l| sequence > l);
+        if new {
+            self.last_sequence = Some(sequence);
+        }
+        new
+    }
+
+    fn next(&mut self, input: &Input) -> Result<Outcome, StageError> {
+        match input {
+            Input::Frames(rx) => {
+                let Some(sample) = rx.take_newest()? else { return Ok(Outcome::Nothing) };
+                let Ok(info) = sample.user_header().check(sample.payload().len()) else {
+                    return Ok(Outcome::Rejected);
+                };
+                if (info.width, info.height) != (self.width, self.height) || !self.is_new(info.sequence) {
+                    return Ok(Outcome::Rejected);
+                }
+                let start_ns = now_ns();
+                let Some(image) = GreyImage::new(sample.payload(), info.width, info.height) else {
+                    return Ok(Outcome::Rejected);
+                };
+                let lines = self.estimator.update_from_image(&image, info.state_stamp_ns, None);
+                Ok(Outcome::Lines { lines, start_ns })
+            }
+            Input::Edges(rx) => {
+                let Some(sample) = rx.take_newest()? else { return Ok(Outcome::Nothing) };
+                let wire = *sample.payload();
+                drop(sample);
+                let Ok(obs) = EdgeObservation::try_from(&wire) else { return Ok(Outcome::Rejected) };
+                if !self.is_new(wire.sequence) {
+                    return Ok(Outcome::Rejected);
+                }
+                let start_ns = now_ns();
+                Ok(Outcome::Lines { lines: self.estimator.update(&obs), start_ns })
+            }
+        }
+    }
+}
+
+fn run(cli: &Cli) -> Result<(), StageError> {
+    let s = cli.stage.scenario()?;
+    let k = s.camera.intrinsics();
+    let mut work =
+        Estimating { estimator: build::estimator(&s)?, width: k.width_px, height: k.height_px, last_sequence: None };
+    let mut node = StageNode::open(StageId::Estimator, &cli.stage)?;
+    let input = match s.noise() {
+        kinematics::NoiseModel::Rendered => Input::Frames(open_frames(node.node(), node.run())?.receiver()?),
+        _ => Input::Edges(open::<EdgesSample>(node.node(), node.run())?.receiver()?),
+    };
+    let lines_tx = open::<LinesSample>(node.node(), node.run())?.sender()?;
+    let waitset = waitset()?;
+    let new_input = waitset
+        .attach_notification(input.listener())
+        .map_err(|e| StageError::waitset("attach the input listener")(&e))?;
+    let beat = waitset
+        .attach_interval(node.heartbeat_period())
+        .map_err(|e| StageError::waitset("attach the heartbeat")(&e))?;
+    eprintln!("{NAME}: ready (run {}, pid {})", cli.stage.run, std::process::id());
+
+    let mut sequence = 0;
+    loop {
+        let mut woken = false;
+        let flow = wait(&waitset, MAX_SLEEP, |id| woken |= id.has_event_from(&new_input) || id.has_event_from(&beat))?;
+        if flow == Flow::Stop {
+            return Ok(());
+        }
+        node.beat_if_due(now_ns())?;
+        if !woken {
+            continue;
+        }
+        match work.next(&input)? {
+            Outcome::Lines { lines, start_ns } => {
+                let end_ns = now_ns();
+                lines_tx.send(LinesSample::from_lines(&lines, sequence, start_ns, end_ns))?;
+                sequence += 1;
+                node.worked(end_ns.saturating_sub(start_ns));
+            }
+            Outcome::Nothing => (),
+            Outcome::Rejected => node.rejected(),
+        }
+    }
+}

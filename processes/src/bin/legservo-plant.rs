@@ -1,0 +1,142 @@
+//! `legservo-plant`: the simulated robot as a process. Ticks at the
+//! scenario's control period (a [`Ticker`]: absolute schedule, slept in the
+//! WaitSet and a final `nanosleep`), integrates the newest
+//! command over the time actually elapsed since the last tick, publishes its
+//! state stamped with the shared monotonic clock.
+//!
+//! Watchdogs: a command issued more than `--command-timeout-ms` ago counts
+//! as none (zero velocity); the plant holds still until the supervisor's
+//! heartbeat arrives and again as soon as it is older than
+//! `--supervisor-timeout-ms` (the supervisor starts the motion once all four
+//! stages are ready, and stops it by falling silent).
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use kinematics::stage::JointCommand;
+use messages::services::open;
+use messages::{CommandSample, Heartbeat, HeartbeatSample, StageId, StateSample};
+use processes::build;
+use processes::os::now_ns;
+use processes::stage::{exit_with, ns_since, waitset, Flow, StageArgs, StageError, StageNode, Ticker};
+
+const NAME: &str = "legservo-plant";
+
+#[derive(Parser)]
+#[command(name = NAME, about = "legservo plant process: the simulated robot, state at each control period")]
+struct Cli {
+    #[command(flatten)]
+    stage: StageArgs,
+    /// A command older than this (ms since it was issued) means zero velocity.
+    #[arg(long, default_value_t = 5.0)]
+    command_timeout_ms: f64,
+    /// Move only while the supervisor's last heartbeat is younger than this (ms).
+    #[arg(long, default_value_t = 250.0)]
+    supervisor_timeout_ms: f64,
+    /// Longest time integrated in one tick (ms); a longer gap is a missed deadline.
+    #[arg(long, default_value_t = 20.0)]
+    max_step_ms: f64,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    exit_with(NAME, run(&cli))
+}
+
+/// The newest accepted command and when it was issued.
+#[derive(Clone, Copy)]
+struct Held {
+    command: JointCommand,
+    issued_ns: u64,
+    sequence: u64,
+}
+
+fn ms_ns(ms: f64) -> u64 {
+    (ms.max(0.0) * 1e6) as u64
+}
+
+fn run(cli: &Cli) -> Result<(), StageError> {
+    let s = cli.stage.scenario()?;
+    let mut plant = build::plant(&s)?;
+    let mut node = StageNode::open(StageId::Plant, &cli.stage)?;
+    let state_tx = open::<StateSample>(node.node(), node.run())?.sender()?;
+    let command_rx = open::<CommandSample>(node.node(), node.run())?.receiver()?;
+    let beats_rx = open::<HeartbeatSample>(node.node(), node.run())?.receiver()?;
+
+    let period_ns = (s.controller.period_s * 1e9).round() as u64;
+    let waitset = waitset()?;
+    // The WaitSet needs an attachment; the ticks come from the ticker.
+    let _beat = waitset
+        .attach_interval(node.heartbeat_period())
+        .map_err(|e| StageError::waitset("attach the heartbeat")(&e))?;
+    let (command_timeout, supervisor_timeout) = (ms_ns(cli.command_timeout_ms), ms_ns(cli.supervisor_timeout_ms));
+    let max_step_ns = ms_ns(cli.max_step_ms).max(period_ns);
+
+    let mut last_ns = now_ns();
+    let mut ticker = Ticker::new(last_ns + period_ns, period_ns);
+    // Stamp the initial state with the clock: a zero-length step moves nothing.
+    plant
+        .step(&JointCommand::zero(0), 0.0, last_ns)
+        .map_err(|e| StageError::Stage { what: "plant", message: e.to_string() })?;
+    let mut sequence = 0;
+    state_tx.send(StateSample::from_state(&plant.state(), sequence))?;
+    let mut held: Option<Held> = None;
+    let mut supervisor_ns: Option<u64> = None;
+    let mut refusals = 0u64;
+    eprintln!("{NAME}: ready (run {}, pid {}, period {} µs)", cli.stage.run, std::process::id(), period_ns / 1000);
+
+    loop {
+        let (flow, missed) = ticker.wait(&waitset, |_| ())?;
+        if flow == Flow::Stop {
+            return Ok(());
+        }
+        for _ in 0..missed {
+            node.missed_deadline();
+        }
+        let now = now_ns();
+        if let Some(sample) = command_rx.take_newest()? {
+            let c = *sample.payload();
+            match JointCommand::try_from(&c) {
+                // Accept only a new command, issued after its state and not in the future.
+                Ok(command)
+                    if held.is_none_or(|h| c.sequence > h.sequence)
+                        && c.issued_ns >= command.state_stamp_ns
+                        && c.issued_ns <= now + period_ns =>
+                {
+                    held = Some(Held { command, issued_ns: c.issued_ns, sequence: c.sequence })
+                }
+                _ => node.rejected(),
+            }
+        }
+        let mut rejected = 0;
+        beats_rx.take_each(|b| match Heartbeat::try_from(b) {
+            Ok(h) if h.stage == StageId::Supervisor && h.stamp_ns <= now + period_ns => {
+                supervisor_ns = Some(supervisor_ns.map_or(h.stamp_ns, |t| t.max(h.stamp_ns)))
+            }
+            Ok(_) => (),
+            Err(_) => rejected += 1,
+        })?;
+        for _ in 0..rejected {
+            node.rejected();
+        }
+        let fresh = |stamp: u64, limit: u64| ns_since(now, stamp).is_some_and(|age| age <= limit);
+        let moving = supervisor_ns.is_some_and(|t| fresh(t, supervisor_timeout));
+        let command = match held {
+            Some(h) if moving && fresh(h.issued_ns, command_timeout) => h.command,
+            _ => JointCommand::zero(plant.state().stamp_ns),
+        };
+        let elapsed = now.saturating_sub(last_ns);
+        last_ns = now;
+        if let Err(e) = plant.step(&command, elapsed.min(max_step_ns) as f64 * 1e-9, now) {
+            // The plant refused the step and holds; say so once, then count.
+            if refusals == 0 {
+                eprintln!("{NAME}: {e}");
+            }
+            refusals += 1;
+        }
+        sequence += 1;
+        state_tx.send(StateSample::from_state(&plant.state(), sequence))?;
+        node.worked(now_ns().saturating_sub(now));
+        node.beat_if_due(now)?;
+    }
+}

@@ -1,0 +1,202 @@
+//! Each stage built on its own from a validated scenario, exactly as the
+//! lockstep runner (`legservo::lockstep::Stages::build`) builds all four
+//! together: same true and model robots, same start configuration, same
+//! estimator prediction, same desired features. A process builds only its
+//! own stage (the camera process alone sets up a renderer); the root crate's
+//! tests check that both constructions agree.
+//!
+//! Also the scenario overrides a supervisor passes on the command line
+//! (`--noise`, `--law`, `--target`), so a process's scenario equals the
+//! supervisor's in-memory one.
+//!
+//! Knows scenarios and stage types; nothing of iceoryx2.
+
+use camera::{Backend, EdgeCamera, RenderConfig, RenderingCamera};
+use controller::{Controller, ControllerConfig, Desired, Law};
+use estimator::{Estimator, EstimatorConfig, GreyImage};
+use kinematics::stage::{LegLines, PlantState};
+use kinematics::{Line, NoiseModel};
+use nalgebra::Vector2;
+use plant::{Plant, PlantConfig};
+use scenario::{DesiredSource, LawName, Noise, RendererName, Scenario};
+
+/// Why a stage could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error("{what}: {message}")]
+    Stage { what: &'static str, message: String },
+    #[error("the desired features could not be measured at the target: {message}")]
+    TeachByShowing { message: String },
+}
+
+fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildError {
+    move |e| BuildError::Stage { what, message: e.to_string() }
+}
+
+/// What a supervisor may have changed in a scenario after loading it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Overrides {
+    pub noise: Option<Noise>,
+    pub law: Option<LawName>,
+    pub target_m: Option<[f64; 2]>,
+}
+
+impl Overrides {
+    /// The overrides that make a freshly loaded copy of `s`'s file equal `s`.
+    pub fn of(s: &Scenario) -> Self {
+        Self { noise: Some(s.measurement.noise), law: Some(s.controller.law), target_m: Some(s.run.target_m) }
+    }
+
+    /// Applies the overrides and validates again.
+    pub fn apply(&self, s: &mut Scenario) -> Result<(), scenario::ScenarioError> {
+        if let Some(n) = self.noise {
+            s.measurement.noise = n;
+        }
+        if let Some(l) = self.law {
+            s.controller.law = l;
+        }
+        if let Some(t) = self.target_m {
+            s.run.target_m = t;
+        }
+        s.validate()
+    }
+}
+
+/// The scenario's control law as the controller's type.
+pub fn law_of(s: &Scenario) -> Law {
+    match s.controller.law {
+        LawName::Direction => Law::Direction,
+        LawName::Line => Law::Line,
+    }
+}
+
+/// The render settings of a scenario.
+pub fn render_config(s: &Scenario) -> RenderConfig {
+    RenderConfig {
+        backend: match s.camera.render.renderer {
+            RendererName::Gpu => Backend::Gpu,
+            RendererName::Cpu => Backend::Cpu,
+        },
+        samples_per_axis: s.camera.render.samples_per_axis,
+        noise_sigma_grey: s.camera.render.noise_sigma_grey,
+        seed: s.run.seed,
+        ..RenderConfig::default()
+    }
+}
+
+/// The plant at the scenario's start, holding the true robot.
+pub fn plant(s: &Scenario) -> Result<Plant, BuildError> {
+    let true_robot = s.true_robot();
+    let q0 = true_robot.ik(&s.start()).map_err(|e| stage_err("plant start")(&e))?;
+    let config = PlantConfig {
+        robot: true_robot,
+        max_joint_speed_rad_s: s.plant.max_joint_speed_rad_s,
+        actuator_lag_s: s.plant.actuator_lag_s,
+        substeps: s.plant.substeps,
+    };
+    Plant::new(config, q0).map_err(|e| stage_err("plant")(&e))
+}
+
+/// The camera of a scenario: exact edges through a noise model, or a renderer.
+pub enum CameraKind {
+    Edges(EdgeCamera),
+    Rendered(Box<RenderingCamera>),
+}
+
+impl CameraKind {
+    /// A line naming what makes the measurements.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Edges(cam) => format!("exact edges, {} noise", cam.noise().name()),
+            Self::Rendered(cam) => cam.renderer().describe(),
+        }
+    }
+
+    /// One measurement at `state` turned into lines by `estimator` (the
+    /// lockstep `CameraStage::measure`; `frame` is scratch for an image).
+    pub fn measure(
+        &mut self,
+        state: &PlantState,
+        estimator: &mut Estimator,
+        frame: &mut Vec<u8>,
+    ) -> Result<LegLines, BuildError> {
+        let err = |e: &dyn std::fmt::Display| BuildError::TeachByShowing { message: e.to_string() };
+        match self {
+            Self::Edges(cam) => Ok(estimator.update(&cam.observe(state).map_err(|e| err(&e))?)),
+            Self::Rendered(cam) => {
+                frame.resize(cam.frame_len(), 0);
+                cam.capture(state, frame).map_err(|e| err(&e))?;
+                let k = cam.camera().intrinsics;
+                let image = GreyImage::new(frame, k.width_px, k.height_px)
+                    .ok_or_else(|| err(&"the frame does not match the camera's size"))?;
+                Ok(estimator.update_from_image(&image, state.stamp_ns, None))
+            }
+        }
+    }
+}
+
+/// The camera: sees the true robot from the true pose.
+pub fn camera(s: &Scenario) -> Result<CameraKind, BuildError> {
+    let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
+    Ok(match s.noise() {
+        NoiseModel::Rendered => CameraKind::Rendered(Box::new(
+            RenderingCamera::new(s.true_robot(), true_camera, render_config(s)).map_err(|e| stage_err("camera")(&e))?,
+        )),
+        noise => {
+            CameraKind::Edges(EdgeCamera::new(s.true_robot(), true_camera, noise).map_err(|e| stage_err("camera")(&e))?)
+        }
+    })
+}
+
+/// The model's leg lines (camera frame) with the end effector at `c`.
+fn model_lines_c(s: &Scenario, c: &Vector2<f64>) -> Result<[Line; 2], BuildError> {
+    let model = s.model_robot();
+    let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
+    let q = model.ik(c).map_err(|e| stage_err("model")(&e))?;
+    let lines = model.distal_lines_b(&q, c).map_err(|e| stage_err("model")(&e))?;
+    Ok(lines.map(|l| l.transformed(&camera_model.c_from_b)))
+}
+
+fn estimator_config(s: &Scenario) -> Result<EstimatorConfig, BuildError> {
+    let model = s.model_robot();
+    Ok(EstimatorConfig {
+        camera: s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?,
+        leg_radius_m: model.geometry.leg_radius_m,
+        leg_length_m: model.geometry.distal_m,
+        detector: estimator::DetectorConfig::default(),
+    })
+}
+
+/// The estimator, its prediction at the model's start configuration.
+pub fn estimator(s: &Scenario) -> Result<Estimator, BuildError> {
+    Ok(Estimator::new(estimator_config(s)?, model_lines_c(s, &s.start())?))
+}
+
+/// The controller with the scenario's desired features. Teaching by showing
+/// (`desired = "image"`) builds a camera and measures once at the target.
+pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
+    let model = s.model_robot();
+    let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
+    let target = s.target();
+    let desired = match s.controller.desired {
+        DesiredSource::Model => {
+            Desired::from_model(&model, &camera_model, &target).map_err(|e| stage_err("desired features")(&e))?
+        }
+        DesiredSource::Image => {
+            let teach = |e: &dyn std::fmt::Display| BuildError::TeachByShowing { message: e.to_string() };
+            let q_t = s.true_robot().ik(&target).map_err(|e| teach(&e))?;
+            let state = PlantState { stamp_ns: 0, q: q_t, qdot: Vector2::zeros() };
+            let mut teacher = Estimator::new(estimator_config(s)?, model_lines_c(s, &target)?);
+            let lines = camera(s)?.measure(&state, &mut teacher, &mut Vec::new())?;
+            Desired::from_lines(&lines).ok_or_else(|| teach(&"a leg is not visible at the target"))?
+        }
+    };
+    let config = ControllerConfig {
+        law: law_of(s),
+        lambda_per_s: s.controller.lambda_per_s,
+        max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
+        model,
+        camera: camera_model,
+    };
+    Controller::new(config, desired).map_err(|e| stage_err("controller")(&e))
+}

@@ -1,0 +1,45 @@
+//! legservo's real-time process set: one thin binary per stage
+//! (`legservo-plant`, `legservo-camera`, `legservo-estimator`,
+//! `legservo-controller`, in `src/bin/`) that wraps its library stage, and
+//! the supervisor's side of the shared memory (the [`recorder`]).
+//!
+//! Why a crate of its own: the stage libraries (`plant`, `camera`,
+//! `estimator`, `controller`) must stay free of iceoryx2, and the four
+//! processes share their start-up, heartbeat and construction code; the root
+//! crate's supervisor reaches the shared memory only through this crate and
+//! `messages`.
+//!
+//! - [`build`]: each stage from a scenario, exactly as the lockstep runner builds them.
+//! - [`stage`]: command line, start-up, heartbeat, WaitSet wait, exit codes of a stage process.
+//! - [`recorder`]: the supervisor's passive subscriber (and its heartbeat that lets the plant move).
+//! - [`os`]: the shared `CLOCK_MONOTONIC` clock and signals.
+//!
+//! The loop, per process (each sleeps in a `WaitSet`, none polls):
+//! - plant: a 1 kHz [`stage::Ticker`]; integrates the newest command over the elapsed
+//!   time and publishes its state. Watchdogs: a command older than
+//!   `--command-timeout-ms` (by its issue stamp) means zero velocity, and
+//!   the plant moves only while the supervisor's heartbeat is fresh.
+//! - camera: woken by each new state; at most one measurement per control
+//!   period: exact edges (`ideal`, `thesis-rounding`, edges topic) or a
+//!   rendered frame written straight into the shared-memory loan (frame
+//!   topic). The newest state wins: states that arrive while it renders are
+//!   skipped.
+//! - estimator: woken by each frame or edge set; publishes the leg lines.
+//! - controller: a 1 kHz [`stage::Ticker`], 300 µs after the plant's ticks;
+//!   the law on the newest lines and the newest state; zero velocity when
+//!   either is older than its limit.
+//!
+//! Every process publishes a heartbeat (work cycles, work time, missed
+//! deadlines, rejected samples). Received samples are untrusted: they are
+//! decoded with checks, and a sample that fails them, or whose sequence does
+//! not advance, or whose stamps lie in the future, is counted and dropped.
+//! Per sample the stage code allocates nothing (iceoryx2's own WaitSet wait
+//! allocates a small vector when an attachment fires).
+//!
+//! This crate knows the stages' types and iceoryx2; it knows nothing of
+//! summaries, figures or experiments.
+
+pub mod build;
+pub mod os;
+pub mod recorder;
+pub mod stage;

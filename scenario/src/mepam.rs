@@ -1,0 +1,220 @@
+//! The MEPaM scenario schema (`robot = "mepam"`, thesis chapter 5 and
+//! `shared/spec/mepam.md`). Field names carry their units; the `[camera]` and
+//! `[measurement]` tables are the five-bar's. Only the line-based law exists
+//! for MEPaM (its rods never turn, so the leg-direction law sees nothing), so
+//! `[controller]` has no `law` key, and the desired lines come from the model.
+//!
+//! Knows nothing of the stages: it turns text into validated parameters.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+use kinematics::mepam::{ArmGeometry, ElbowBranch, Mepam, MepamGeometry, Pose, ARMS};
+use kinematics::{CameraModel, GeometryError, NoiseModel};
+use nalgebra::{UnitQuaternion, Vector2, Vector3};
+use serde::Deserialize;
+
+use crate::{CameraSection, MeasurementSection, ScenarioError, Sign};
+
+/// A whole MEPaM scenario file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MepamScenario {
+    /// A short name for outputs.
+    pub name: String,
+    /// Must be `"mepam"`.
+    pub robot: String,
+    /// The robot the controller, the estimator and (without a calibration
+    /// error) the plant and the camera share.
+    pub model: MepamModelSection,
+    pub plant: MepamPlantSection,
+    pub camera: CameraSection,
+    pub measurement: MeasurementSection,
+    pub controller: MepamControllerSection,
+    pub run: MepamRunSection,
+    /// The file it came from (for error messages); not a key.
+    #[serde(skip)]
+    pub origin: PathBuf,
+}
+
+/// MEPaM geometry (thesis 5.6, `mepam.md` "Layout") and elbow branches.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MepamModelSection {
+    /// Radius `r` of the circle the three driving planes are tangent to.
+    pub plane_radius_m: f64,
+    /// Azimuths `α_i` of the planes' tangent points.
+    pub azimuths_deg: [f64; ARMS],
+    /// Sun centre `(w_x, w_z)` of each arm in its plane's `(x_i, z_i)`.
+    pub sun_m: [f64; 2],
+    /// Carrier link `d1` and lever `d2` of each 2R arm.
+    pub link_a_m: f64,
+    pub link_b_m: f64,
+    /// Platform vertices `ᴱB_i` in the platform frame.
+    pub platform_vertices_m: [[f64; 3]; ARMS],
+    /// Radius and length of the rods (the observed legs).
+    pub rod_radius_m: f64,
+    pub rod_length_m: f64,
+    /// Sign of `θ_ib − θ_ia` per arm, `"+"` or `"-"` (thesis: all `"+"`).
+    pub elbows: [Sign; ARMS],
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MepamPlantSection {
+    /// Initial platform position `(x, y, z)` (the plant starts at its IK).
+    pub start_position_m: [f64; 3],
+    /// Initial angles `(φ1, φ2, φ3)`, `R = Rz(φ1) Ry(φ2) Rx(φ3)` (eq. 5.22).
+    pub start_rpy_rad: [f64; 3],
+    pub max_joint_speed_rad_s: f64,
+    /// First-order actuator lag (s); 0 for none.
+    pub actuator_lag_s: f64,
+    /// Integration substeps per control period.
+    pub substeps: u32,
+}
+
+/// The line-based law (thesis eq. 4.36 with the MEPaM matrices).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MepamControllerSection {
+    pub lambda_per_s: f64,
+    pub period_s: f64,
+    /// Saturation, keeps the direction of `q̇`.
+    pub max_joint_speed_rad_s: f64,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MepamRunSection {
+    /// Target platform position and angles.
+    pub target_position_m: [f64; 3],
+    pub target_rpy_rad: [f64; 3],
+    pub duration_s: f64,
+    /// Final position error under which the run counts as converged (with `tolerance_rad`).
+    pub tolerance_m: f64,
+    /// Final orientation error (angle of `R_dᵀ R`) under which it counts as converged.
+    pub tolerance_rad: f64,
+    /// Seed of every random choice (image noise).
+    pub seed: u64,
+}
+
+impl MepamModelSection {
+    pub fn geometry(&self) -> MepamGeometry {
+        let arm = |deg: f64| ArmGeometry {
+            azimuth_rad: deg.to_radians(),
+            plane_radius_m: self.plane_radius_m,
+            sun_m: Vector2::from(self.sun_m),
+            link_a_m: self.link_a_m,
+            link_b_m: self.link_b_m,
+        };
+        MepamGeometry {
+            arms: self.azimuths_deg.map(arm),
+            vertices_e_m: self.platform_vertices_m.map(Vector3::from),
+            rod_radius_m: self.rod_radius_m,
+            rod_length_m: self.rod_length_m,
+        }
+    }
+
+    pub fn elbows(&self) -> [ElbowBranch; ARMS] {
+        self.elbows.map(|s| match s {
+            Sign::Plus => ElbowBranch::Positive,
+            Sign::Minus => ElbowBranch::Negative,
+        })
+    }
+}
+
+/// A pose from its position and angles.
+pub fn pose_of(position_m: &[f64; 3], rpy_rad: &[f64; 3]) -> Pose {
+    Pose { position_m: Vector3::from(*position_m), rpy_rad: Vector3::from(*rpy_rad) }
+}
+
+/// Angle (rad) of the rotation between two poses, `|∠(R_aᵀ R_b)|`, as
+/// `2 atan2(|v|, |w|)` of its quaternion `(w, v)`: exact down to round-off
+/// (the trace's `acos` loses everything below ~1e-8 rad).
+pub fn orientation_error_rad(a: &Pose, b: &Pose) -> f64 {
+    let q = UnitQuaternion::from_rotation_matrix(&(a.rotation().inverse() * b.rotation()));
+    2.0 * q.imag().norm().atan2(q.w.abs())
+}
+
+impl MepamScenario {
+    /// Read, parse and validate a MEPaM scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text =
+            std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: path.to_path_buf(), source })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parse and validate scenario text; `origin` names it in errors. Keys of
+    /// the five-bar schema are refused by name first.
+    pub fn parse(text: &str, origin: &Path) -> Result<Self, ScenarioError> {
+        let parse_error = |e: toml::de::Error| ScenarioError::Parse {
+            path: origin.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        };
+        let table: toml::Table = toml::from_str(text).map_err(parse_error)?;
+        crate::mepam_validate::refuse_fivebar_keys(&table, origin)?;
+        let mut s: MepamScenario = toml::from_str(text).map_err(parse_error)?;
+        s.origin = origin.to_path_buf();
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The model robot (controller and estimator), also the plant's and the
+    /// camera's: the MEPaM schema has no calibration error on the robot.
+    pub fn model_robot(&self) -> Mepam {
+        Mepam { geometry: self.model.geometry(), elbows: self.model.elbows() }
+    }
+
+    /// The true robot (plant and camera).
+    pub fn true_robot(&self) -> Mepam {
+        self.model_robot()
+    }
+
+    /// The calibrated camera. Valid after `validate`.
+    pub fn camera_model(&self) -> Result<CameraModel, GeometryError> {
+        self.camera.pose.camera(self.camera.intrinsics())
+    }
+
+    /// The true camera: the calibrated one unless `camera.true_pose` is set.
+    pub fn true_camera(&self) -> Result<CameraModel, GeometryError> {
+        self.camera.true_pose.as_ref().unwrap_or(&self.camera.pose).camera(self.camera.intrinsics())
+    }
+
+    pub fn start(&self) -> Pose {
+        pose_of(&self.plant.start_position_m, &self.plant.start_rpy_rad)
+    }
+
+    pub fn target(&self) -> Pose {
+        pose_of(&self.run.target_position_m, &self.run.target_rpy_rad)
+    }
+
+    /// Set the target from the six numbers `(x, y, z, φ1, φ2, φ3)`.
+    pub fn set_target(&mut self, x: [f64; 6]) {
+        self.run.target_position_m = [x[0], x[1], x[2]];
+        self.run.target_rpy_rad = [x[3], x[4], x[5]];
+    }
+
+    /// The target as six numbers `(x, y, z, φ1, φ2, φ3)`.
+    pub fn target_vector(&self) -> [f64; 6] {
+        let (p, a) = (&self.run.target_position_m, &self.run.target_rpy_rad);
+        [p[0], p[1], p[2], a[0], a[1], a[2]]
+    }
+
+    /// The start as six numbers `(x, y, z, φ1, φ2, φ3)`.
+    pub fn start_vector(&self) -> [f64; 6] {
+        let (p, a) = (&self.plant.start_position_m, &self.plant.start_rpy_rad);
+        [p[0], p[1], p[2], a[0], a[1], a[2]]
+    }
+
+    pub fn noise(&self) -> NoiseModel {
+        self.measurement.noise.into()
+    }
+
+    /// Number of control ticks in the run.
+    pub fn ticks(&self) -> u64 {
+        (self.run.duration_s / self.controller.period_s).round() as u64
+    }
+}
+
+/// `π`, the largest orientation tolerance that means anything.
+pub(crate) const MAX_ANGLE_RAD: f64 = PI;

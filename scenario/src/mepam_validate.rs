@@ -1,0 +1,158 @@
+//! Checks of a MEPaM scenario that the types cannot express. Each error
+//! names the file, the key and the value.
+
+use std::path::Path;
+
+use kinematics::mepam::{Pose, ARMS};
+
+use crate::mepam::{MepamScenario, MAX_ANGLE_RAD};
+use crate::validate::Checker;
+use crate::ScenarioError;
+
+/// Keys of the five-bar schema, with what a MEPaM scenario says instead.
+const FIVEBAR_KEYS: [(&str, &str, &str); 11] = [
+    ("model", "base_m", "MEPaM's base is `plane_radius_m`, `azimuths_deg` and `sun_m`"),
+    ("model", "proximal_m", "MEPaM's arm links are `link_a_m` and `link_b_m`"),
+    ("model", "distal_m", "MEPaM's observed legs are rods: `rod_length_m`"),
+    ("model", "leg_radius_m", "MEPaM's observed legs are rods: `rod_radius_m`"),
+    ("model", "working_mode", "MEPaM's arms have `elbows`"),
+    ("model", "assembly_mode", "MEPaM keeps the assembly mode of its start pose"),
+    ("plant", "start_m", "MEPaM starts at `start_position_m` and `start_rpy_rad`"),
+    ("plant", "true_geometry", "the MEPaM schema has no calibration error on the robot yet"),
+    ("controller", "law", "MEPaM has the line-based law only (its rods never turn)"),
+    ("controller", "desired", "MEPaM's desired lines come from the model at the target"),
+    ("run", "target_m", "MEPaM's target is `target_position_m` and `target_rpy_rad`"),
+];
+
+/// Refuse, by name, a five-bar key in a MEPaM file (before the schema's own
+/// "unknown field" error, which would not say why).
+pub(crate) fn refuse_fivebar_keys(table: &toml::Table, origin: &Path) -> Result<(), ScenarioError> {
+    let c = Checker { origin };
+    for (section, key, instead) in FIVEBAR_KEYS {
+        if let Some(value) = table.get(section).and_then(|t| t.get(key)) {
+            return Err(c.fail(
+                &format!("{section}.{key}"),
+                value,
+                format!("is a five-bar key, not part of a MEPaM scenario: {instead}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl MepamScenario {
+    /// Check every value; called by `load`/`parse`, and again after overrides.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let c = Checker { origin: &self.origin };
+        if self.robot != "mepam" {
+            return Err(c.fail("robot", format!("\"{}\"", self.robot), "a MEPaM scenario must say robot = \"mepam\""));
+        }
+        if self.name.trim().is_empty() {
+            return Err(c.fail("name", "\"\"", "must not be empty"));
+        }
+        let m = &self.model;
+        c.range("model.plane_radius_m", m.plane_radius_m, 0.0, 10.0, false)?;
+        c.finite("model.azimuths_deg", &m.azimuths_deg)?;
+        for i in 0..ARMS {
+            let j = (i + 1) % ARMS;
+            let apart = (m.azimuths_deg[i] - m.azimuths_deg[j]).rem_euclid(360.0);
+            if !(apart > 1e-6 && apart < 360.0 - 1e-6) {
+                let value = format!("{:?}", m.azimuths_deg);
+                return Err(c.fail("model.azimuths_deg", value, "the three driving planes must differ"));
+            }
+        }
+        c.finite("model.sun_m", &m.sun_m)?;
+        c.range("model.link_a_m", m.link_a_m, 0.0, 10.0, false)?;
+        c.range("model.link_b_m", m.link_b_m, 0.0, 10.0, false)?;
+        for (i, v) in m.platform_vertices_m.iter().enumerate() {
+            c.finite(&format!("model.platform_vertices_m[{i}]"), v)?;
+        }
+        let v = self.model.geometry().vertices_e_m;
+        let area_m2 = (v[1] - v[0]).cross(&(v[2] - v[0])).norm() / 2.0;
+        if !(area_m2 > 1e-8) {
+            let value = format!("{:?}", m.platform_vertices_m);
+            return Err(c.fail("model.platform_vertices_m", value, "the platform's vertices must not be collinear"));
+        }
+        c.range("model.rod_radius_m", m.rod_radius_m, 0.0, 1.0, false)?;
+        c.range("model.rod_length_m", m.rod_length_m, 0.0, 100.0, false)?;
+
+        let p = &self.plant;
+        c.finite("plant.start_position_m", &p.start_position_m)?;
+        c.finite("plant.start_rpy_rad", &p.start_rpy_rad)?;
+        c.range("plant.max_joint_speed_rad_s", p.max_joint_speed_rad_s, 0.0, 1e3, false)?;
+        c.range("plant.actuator_lag_s", p.actuator_lag_s, 0.0, 10.0, true)?;
+        if !(1..=1000).contains(&p.substeps) {
+            return Err(c.fail("plant.substeps", p.substeps, "must be in [1, 1000]"));
+        }
+        c.camera(&self.camera)?;
+
+        let ctl = &self.controller;
+        c.range("controller.lambda_per_s", ctl.lambda_per_s, 0.0, 1e4, false)?;
+        c.range("controller.period_s", ctl.period_s, 1e-6, 1.0, true)?;
+        c.range("controller.max_joint_speed_rad_s", ctl.max_joint_speed_rad_s, 0.0, 1e3, false)?;
+
+        let run = &self.run;
+        c.range("run.duration_s", run.duration_s, 0.0, 3600.0, false)?;
+        if run.duration_s < ctl.period_s {
+            let reason = format!("is shorter than one control period ({} s)", ctl.period_s);
+            return Err(c.fail("run.duration_s", run.duration_s, reason));
+        }
+        if self.ticks() > 100_000_000 {
+            return Err(c.fail("run.duration_s", run.duration_s, "gives more than 1e8 control ticks"));
+        }
+        c.range("run.tolerance_m", run.tolerance_m, 0.0, 10.0, false)?;
+        c.range("run.tolerance_rad", run.tolerance_rad, 0.0, MAX_ANGLE_RAD, false)?;
+        c.finite("run.target_position_m", &run.target_position_m)?;
+        c.finite("run.target_rpy_rad", &run.target_rpy_rad)?;
+
+        let camera = self.camera_model().map_err(|e| c.fail("camera.pose", "", e.to_string()))?;
+        self.true_camera().map_err(|e| c.fail("camera.true_pose", "", e.to_string()))?;
+        self.reachable(&c, "plant.start_position_m", &self.start(), &self.start_vector(), "the start")?;
+        self.reachable(&c, "run.target_position_m", &self.target(), &self.target_vector(), "the target")?;
+        let model = self.model_robot();
+        model.inverse_jacobian(&self.target()).map_err(|e| {
+            c.fail(
+                "run.target_position_m",
+                format!("{:?}", self.target_vector()),
+                format!("lies on a singularity: {e}"),
+            )
+        })?;
+        let parallel = model.parallel_singularity(&self.target());
+        if !(parallel.abs() > 1e-6) {
+            let reason = format!("lies on a parallel singularity of the platform (det A_t/ρ³ = {parallel:.3e})");
+            return Err(c.fail("run.target_position_m", format!("{:?}", self.target_vector()), reason));
+        }
+        // the camera must see every rod, whole, at the start and at the target
+        for (key, pose, what) in [
+            ("plant.start_position_m", self.start(), "the start"),
+            ("run.target_position_m", self.target(), "the target"),
+        ] {
+            let (arm_points, _) = model.arm_points_of_pose(&pose);
+            for (i, (a, b)) in model.rod_segments_b(&arm_points).iter().enumerate() {
+                let seen = [a, b].iter().all(|p| camera.project_b(p).is_ok_and(|px| camera.intrinsics.contains(&px)));
+                if !seen {
+                    let reason = format!("rod {} is not wholly in the image at {what}", i + 1);
+                    return Err(c.fail("camera.pose", format!("{key} = {:?}", pose.to_vector().as_slice()), reason));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `Err` naming `key` unless the model can take the platform to `pose`
+    /// (every arm reaches, every vertex on its rod).
+    fn reachable(
+        &self,
+        c: &Checker<'_>,
+        key: &str,
+        pose: &Pose,
+        x: &[f64; 6],
+        what: &str,
+    ) -> Result<(), ScenarioError> {
+        let model = self.model_robot();
+        let fail =
+            |e: kinematics::GeometryError| c.fail(key, format!("{x:?}"), format!("{what} is not reachable: {e}"));
+        let ik = model.ik_full(pose).map_err(fail)?;
+        model.check_slides(&ik.slides_m).map_err(fail)
+    }
+}

@@ -1,0 +1,96 @@
+//! The real-time commands of `supervisor`: `run` through the four processes,
+//! and `bench latency`. They print a live status line and exit with the
+//! real-time error's code (2 for bad input, 1 otherwise).
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command as Process, ExitCode};
+
+use legservo::realtime::{bench_latency, run_realtime, RealtimeError, BINARIES, BIN_DIR_ENV};
+use scenario::Scenario;
+
+/// Make sure the four stage binaries sit next to this executable. Under
+/// `cargo run` (which builds only `supervisor`) they are built once here with
+/// the same profile; elsewhere a missing binary is the run's own clear error.
+pub fn ensure_stage_binaries() {
+    let Some(dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) else { return };
+    if BINARIES.iter().all(|b| dir.join(b).is_file()) || std::env::var_os(BIN_DIR_ENV).is_some() {
+        return;
+    }
+    let Some(cargo) = std::env::var_os("CARGO") else { return };
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
+    eprintln!("building the four stage processes (once): cargo build -p processes --bins");
+    let mut cmd = Process::new(cargo);
+    cmd.args(["build", "--quiet", "-p", "processes", "--bins", "--manifest-path"]).arg(&manifest);
+    if !cfg!(debug_assertions) {
+        cmd.arg("--release");
+    }
+    match cmd.status() {
+        Ok(st) if st.success() => {}
+        Ok(st) => eprintln!("warning: building the stage processes failed ({st})"),
+        Err(e) => eprintln!("warning: cannot run cargo to build the stage processes: {e}"),
+    }
+}
+
+fn fail(e: &RealtimeError) -> ExitCode {
+    eprintln!("\nerror: {e}");
+    ExitCode::from(e.exit_code())
+}
+
+/// `supervisor run SCENARIO` (real time).
+pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) -> ExitCode {
+    ensure_stage_binaries();
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
+    eprintln!("{} · real time through the plant, camera, estimator and controller processes", s.name);
+    let result = run_realtime(s, scenario_path, &out, |status| {
+        eprint!("\r  {status}\x1b[K");
+        let _ = std::io::stderr().flush();
+    });
+    eprintln!();
+    let run = match result {
+        Ok(r) => r,
+        Err(e) => return fail(&e),
+    };
+    let m = &run.summary;
+    let l = &run.latency;
+    println!("{} · {} law · {} noise · {}", m.scenario, m.controller, m.noise, m.mode);
+    println!("  start        ({:.4}, {:.4}) m", m.start[0], m.start[1]);
+    println!("  target       ({:.4}, {:.4}) m", m.target[0], m.target[1]);
+    println!(
+        "  final        ({:.6}, {:.6}) m after {:.3} s ({} control ticks)",
+        m.final_position[0], m.final_position[1], m.duration_s, m.ticks
+    );
+    println!("  final error  {:.3e} m   feature error {:.3e}", m.final_error_m, m.feature_error_final);
+    println!("  converged    {} (tolerance {} m)", if m.converged { "yes" } else { "no" }, m.tolerance_m);
+    let pct = |p: &Option<legservo::realtime::Pct>| {
+        p.map_or("-".to_string(), |p| format!("p50 {:.0} µs, p99 {:.0} µs", p.p50, p.p99))
+    };
+    println!("  state→command {}   control jitter {}", pct(&l.end_to_end_us), pct(&l.control_period_jitter_us));
+    println!(
+        "  rates        control {:.0} Hz, frames {:.1} Hz, missed deadlines {} ({})",
+        l.control_rate_hz, l.frame_rate_hz, l.missed_deadlines, l.placement
+    );
+    if let Some(r) = &m.stop_reason {
+        println!("  stopped      {r}");
+    }
+    println!(
+        "  wrote        {}/summary.json, trajectory.csv, error.png, <stage>.log (run {})",
+        out.display(),
+        run.run_name
+    );
+    ExitCode::SUCCESS
+}
+
+/// `supervisor bench latency`.
+pub fn bench_latency_cmd(seconds: f64, out: Option<PathBuf>) -> ExitCode {
+    ensure_stage_binaries();
+    let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
+    match bench_latency(seconds, &out) {
+        Ok(report) => {
+            println!("{report}");
+            println!("wrote {}/latency.json", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(&e),
+    }
+}

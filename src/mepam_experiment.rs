@@ -1,0 +1,187 @@
+//! Thesis reproduction `thesis-mepam` (thesis 5.6, experiments.md E4): the
+//! line-based law from X0 to each of X_d1 … X_d5 with λ = 1 and λ = 10, in
+//! lockstep on the default MEPaM scene; `results.json`, `table.md` (the
+//! thesis gives no table for MEPaM: ours) and the feature-error and
+//! pose-error figures against time (thesis Figs. 5.8–5.12).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use kinematics::NoiseModel;
+use plot::{Figure, Scale, Series, PALETTE};
+use scenario::{MepamScenario, Noise};
+use serde::Serialize;
+
+use crate::mepam_lockstep::{run_mepam, MepamRunOutput};
+use crate::mepam_summary::{MepamSample, MepamSummary};
+use crate::summary::write_json;
+use crate::{OutputError, RunError};
+
+/// One target of the thesis's MEPaM runs.
+pub struct MepamCase {
+    pub name: &'static str,
+    /// `(x, y, z, φ1, φ2, φ3)` (m, rad).
+    pub target: [f64; 6],
+}
+
+/// Thesis 5.6 targets (`mepam.md`).
+pub const MEPAM_CASES: [MepamCase; 5] = [
+    MepamCase { name: "X_d1", target: [-0.051, -0.016, 0.223, -0.577, 0.022, 0.722] },
+    MepamCase { name: "X_d2", target: [0.052, 0.027, 0.174, -0.888, 0.298, 0.554] },
+    MepamCase { name: "X_d3", target: [4.2e-05, 0.049, 0.329, -0.520, 0.271, 0.013] },
+    MepamCase { name: "X_d4", target: [-0.027, 0.045, 0.246, -1.231, -0.200, 0.806] },
+    MepamCase { name: "X_d5", target: [0.043, 0.059, 0.259, -1.096, -0.448, -1.200] },
+];
+
+/// The gains of the thesis runs (1/s).
+pub const MEPAM_LAMBDAS: [f64; 2] = [1.0, 10.0];
+
+/// A run of the experiment: its summary with the case and the gain.
+#[derive(Debug, Clone, Serialize)]
+pub struct MepamCaseRun {
+    pub case: String,
+    pub lambda: f64,
+    #[serde(flatten)]
+    pub summary: MepamSummary,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MepamResults {
+    pub experiment: String,
+    pub runs: Vec<MepamCaseRun>,
+}
+
+/// Everything `thesis-mepam` produced.
+pub struct MepamExperiment {
+    pub results: MepamResults,
+    pub table: String,
+}
+
+/// How far a series ever rose from one sample to the next, relative to its
+/// first value (0 for a series that never rises; non-finite samples skipped).
+pub fn largest_rise(values: impl Iterator<Item = f64>) -> f64 {
+    let mut first = None;
+    let (mut prev, mut rise) = (f64::NAN, 0.0_f64);
+    for v in values.filter(|v| v.is_finite()) {
+        first.get_or_insert(v);
+        if prev.is_finite() {
+            rise = rise.max(v - prev);
+        }
+        prev = v;
+    }
+    first.map_or(0.0, |f| if f > 0.0 { rise / f } else { rise })
+}
+
+/// Run the five targets with both gains on `base` (its target, gain and
+/// noise are replaced per run), write `results.json`, `table.md` and the
+/// figures to `out`, and report progress through `progress` (run index,
+/// total, case, λ, and the summary once done).
+pub fn thesis_mepam(
+    base: &MepamScenario,
+    noise: Noise,
+    out: &Path,
+    mut progress: impl FnMut(usize, usize, &str, f64, Option<&MepamSummary>),
+) -> Result<MepamExperiment, RunError> {
+    std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
+    let total = MEPAM_CASES.len() * MEPAM_LAMBDAS.len();
+    let mut runs = Vec::with_capacity(total);
+    let mut outputs: Vec<(usize, f64, MepamRunOutput)> = Vec::with_capacity(total);
+    for (ci, case) in MEPAM_CASES.iter().enumerate() {
+        for lambda in MEPAM_LAMBDAS {
+            let mut s = base.clone();
+            s.set_target(case.target);
+            s.controller.lambda_per_s = lambda;
+            s.measurement.noise = noise;
+            s.validate()?;
+            progress(runs.len() + 1, total, case.name, lambda, None);
+            let output = run_mepam(&s)?;
+            progress(runs.len() + 1, total, case.name, lambda, Some(&output.summary));
+            runs.push(MepamCaseRun { case: case.name.to_string(), lambda, summary: output.summary.clone() });
+            outputs.push((ci, lambda, output));
+        }
+    }
+    let results = MepamResults { experiment: "thesis-mepam".to_string(), runs };
+    write_json(&out.join("results.json"), &results)?;
+
+    // per target: feature error, position error, orientation error against time
+    let mut feature_figs = Vec::new();
+    for (ci, case) in MEPAM_CASES.iter().enumerate() {
+        let runs: Vec<(String, &[MepamSample])> = outputs
+            .iter()
+            .filter(|(c, _, _)| *c == ci)
+            .map(|(_, lambda, o)| (format!("lambda = {lambda}"), o.trajectory.as_slice()))
+            .collect();
+        let title = |what: &str| format!("{} {what}", case.name);
+        let figs = [
+            mepam_figure(&title("feature error"), "feature error |e|", &runs, |s| s.feature_error),
+            mepam_figure(&title("position error"), "position error (m)", &runs, |s| s.error_m),
+            mepam_figure(&title("orientation error"), "orientation error (rad)", &runs, |s| s.orientation_error_rad),
+        ];
+        let path = out.join(format!("{}.png", case.name.to_lowercase()));
+        plot::save_grid_png(&figs, 1, &path)
+            .map_err(|e| OutputError::Plot { path: path.clone(), message: e.to_string() })?;
+        let [feature, ..] = figs;
+        feature_figs.push(feature);
+    }
+    let grid = out.join("features.png");
+    plot::save_grid_png(&feature_figs, 2, &grid)
+        .map_err(|e| OutputError::Plot { path: grid.clone(), message: e.to_string() })?;
+
+    let table = mepam_table(&results, &outputs, NoiseModel::from(noise));
+    std::fs::write(out.join("table.md"), &table)
+        .map_err(|source| OutputError::Io { path: out.join("table.md"), source })?;
+    Ok(MepamExperiment { results, table })
+}
+
+/// One quantity (log scale) against time, one series per run.
+pub fn mepam_figure(
+    title: &str,
+    y_label: &str,
+    runs: &[(String, &[MepamSample])],
+    value: impl Fn(&MepamSample) -> f64,
+) -> Figure {
+    let mut fig = Figure::new(title, "time (s)", y_label).with_y_scale(Scale::Log10);
+    for (i, (name, traj)) in runs.iter().enumerate() {
+        let pts = traj.iter().map(|s| (s.t_s, value(s))).collect();
+        fig = fig.with_series(Series::line(name, pts, PALETTE[i % PALETTE.len()]));
+    }
+    fig
+}
+
+/// Our table of the MEPaM runs: final pose and errors per target and gain.
+pub fn mepam_table(results: &MepamResults, outputs: &[(usize, f64, MepamRunOutput)], noise: NoiseModel) -> String {
+    let mut t = String::new();
+    let _ = writeln!(t, "# thesis-mepam, noise `{}`, lockstep\n", noise.name());
+    let _ = writeln!(
+        t,
+        "Line-based law (thesis 5.3.3-5.3.4) from X0 = (0, 0, 0.180, -pi/4, 0, 0), 3 s. Position error |p(t_f) - p_d| (m), \
+         orientation error = angle of R_d^T R(t_f) (rad), feature error |l - l_d|. The thesis gives no table for MEPaM, \
+         only the error curves (Figs. 5.8-5.12); \"rise\" is the largest increase of |e| from one tick to the next, \
+         relative to its initial value (0: decreasing monotonically).\n"
+    );
+    let _ = writeln!(t, "| case | lambda (1/s) | final pose (x, y, z m; phi1, phi2, phi3 rad) | position error (m) | orientation error (rad) | feature error | rise of abs(e) | converged |");
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
+    for (run, (_, _, output)) in results.runs.iter().zip(outputs) {
+        let s = &run.summary;
+        let p = &s.final_position;
+        let rise = largest_rise(output.trajectory.iter().map(|x| x.feature_error));
+        let _ = writeln!(
+            t,
+            "| {} | {} | ({:.5}, {:.5}, {:.5}; {:.5}, {:.5}, {:.5}) | {:.2e} | {:.2e} | {:.2e} | {:.1e} | {} |",
+            run.case,
+            run.lambda,
+            p[0],
+            p[1],
+            p[2],
+            p[3],
+            p[4],
+            p[5],
+            s.final_error_m,
+            s.final_orientation_error_rad,
+            s.feature_error_final,
+            rise,
+            if s.converged { "yes" } else { "no" }
+        );
+    }
+    t
+}

@@ -1,0 +1,69 @@
+//! One rendered MEPaM frame, its rod detection and pose estimate, and an
+//! overlay a person can read (`supervisor render` on a MEPaM scenario).
+
+use std::path::Path;
+
+use camera::MepamRenderingCamera;
+use estimator::mepam::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
+use estimator::mepam_image::{MepamDetectionTrace, MepamDetectorConfig, MepamRodDetector};
+use estimator::GreyImage;
+use kinematics::mepam::Pose;
+use scenario::MepamScenario;
+
+use crate::lockstep::SetupError;
+use crate::mepam_lockstep::mepam_render_config;
+use crate::OutputError;
+
+/// A rendered MEPaM frame and what the estimator made of it.
+pub struct MepamFrame {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<u8>,
+    pub trace: MepamDetectionTrace,
+    /// The estimate, or why there is none.
+    pub estimate: Result<MepamEstimate, MepamEstimateError>,
+    /// The true pose the platform was drawn at.
+    pub truth: Pose,
+    pub renderer: String,
+}
+
+/// Render the scenario's robot at `at` (the start when `None`) and estimate
+/// its pose from the frame, the estimator started at the true pose (its
+/// prediction is the model's rods there).
+pub fn render_mepam_frame(s: &MepamScenario, at: Option<&Pose>) -> Result<MepamFrame, SetupError> {
+    let err = |what: &'static str| move |e: &dyn std::fmt::Display| SetupError::Stage { what, message: e.to_string() };
+    let truth = at.copied().unwrap_or_else(|| s.start());
+    let true_camera = s.true_camera().map_err(|e| err("camera.true_pose")(&e))?;
+    let camera_model = s.camera_model().map_err(|e| err("camera.pose")(&e))?;
+    let mut camera = MepamRenderingCamera::new(s.true_robot(), true_camera, mepam_render_config(s))
+        .map_err(|e| err("camera")(&e))?;
+    let mut pixels = vec![0u8; camera.frame_len()];
+    camera.capture(&truth, &mut pixels).map_err(|e| err("camera")(&e))?;
+    let mut estimator = MepamEstimator::new(MepamEstimatorConfig::new(camera_model, s.model_robot()), &truth)
+        .map_err(|e| err("estimator")(&e))?;
+    let (w, h) = (camera_model.intrinsics.width_px, camera_model.intrinsics.height_px);
+    let image = GreyImage::new(&pixels, w, h).ok_or_else(|| err("camera")(&"frame size"))?;
+    let mut detector = MepamRodDetector::new(MepamDetectorConfig::default());
+    let mut trace = MepamDetectionTrace::default();
+    let estimate = estimator.update_from_image(&image, &mut detector, Some(&mut trace));
+    Ok(MepamFrame { width: w, height: h, trace, estimate, truth, renderer: camera.renderer().describe(), pixels })
+}
+
+/// Write the grey frame as PNG.
+pub fn write_mepam_grey_png(path: &Path, frame: &MepamFrame) -> Result<(), OutputError> {
+    let img = image::GrayImage::from_raw(frame.width, frame.height, frame.pixels.clone())
+        .ok_or_else(|| OutputError::Plot { path: path.to_path_buf(), message: "frame size".into() })?;
+    img.save(path).map_err(|e| OutputError::Plot { path: path.to_path_buf(), message: e.to_string() })
+}
+
+/// Write the frame with the rods' edge points and fitted edges over it.
+pub fn write_mepam_overlay_png(path: &Path, frame: &MepamFrame) -> Result<(), OutputError> {
+    crate::frame::write_edges_overlay_png(
+        path,
+        frame.width,
+        frame.height,
+        &frame.pixels,
+        &frame.trace.points,
+        &frame.trace.lines,
+    )
+}

@@ -1,0 +1,242 @@
+//! Starting, watching and stopping the four stage processes: where their
+//! binaries are, their command lines (scenario file plus the overrides that
+//! make it equal the supervisor's scenario), their CPU placement (through
+//! `taskset`), their logs, their exit, and a shutdown that always ends with
+//! every child reaped (SIGTERM, wait, SIGKILL). Dropping a [`ProcessSet`]
+//! kills and reaps whatever is still running, so no error path leaves a
+//! stage behind.
+//!
+//! Knows process handling only: nothing of samples or iceoryx2.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use processes::os::{send_signal, Kill};
+use processes::stage::{LawArg, NoiseArg};
+use scenario::Scenario;
+
+use super::{Placement, RealtimeError, StageName};
+
+/// Environment variable that names the directory of the stage binaries.
+pub const BIN_DIR_ENV: &str = "LEGSERVO_BIN_DIR";
+
+/// The binary of each stage, in [`STAGES`](super::STAGES) order.
+pub const BINARIES: [&str; 4] = ["legservo-plant", "legservo-camera", "legservo-estimator", "legservo-controller"];
+
+/// Where the stage binaries are: `dir` if given, else `$LEGSERVO_BIN_DIR`,
+/// else the directory of the current executable, or its parent when that is
+/// cargo's `deps/` or `examples/` (tests and examples live there, the stage
+/// binaries one up).
+pub fn find_binaries(dir: Option<&Path>) -> Result<[PathBuf; 4], RealtimeError> {
+    let dir = match dir.map(Path::to_path_buf).or_else(|| std::env::var_os(BIN_DIR_ENV).map(PathBuf::from)) {
+        Some(d) => d,
+        None => {
+            let exe = std::env::current_exe().map_err(|source| RealtimeError::CurrentExe { source })?;
+            let here = exe.parent().map(Path::to_path_buf).unwrap_or_default();
+            match here.file_name() {
+                Some(n) if n == "deps" || n == "examples" => here.parent().map(Path::to_path_buf).unwrap_or(here),
+                _ => here,
+            }
+        }
+    };
+    let mut out: [PathBuf; 4] = Default::default();
+    for (slot, name) in out.iter_mut().zip(BINARIES) {
+        let path = dir.join(name);
+        if !path.is_file() {
+            return Err(RealtimeError::MissingBinary { binary: name, dir: dir.clone() });
+        }
+        *slot = path;
+    }
+    Ok(out)
+}
+
+/// The command-line arguments every stage gets.
+pub fn stage_args(s: &Scenario, scenario_path: &Path, run: &str) -> Vec<String> {
+    let noise = match NoiseArg::of(s.measurement.noise) {
+        NoiseArg::Ideal => "ideal",
+        NoiseArg::ThesisRounding => "thesis-rounding",
+        NoiseArg::Rendered => "rendered",
+    };
+    let law = match LawArg::of(s.controller.law) {
+        LawArg::Direction => "direction",
+        LawArg::Line => "line",
+    };
+    let [x, y] = s.run.target_m;
+    vec![
+        "--scenario".into(),
+        scenario_path.display().to_string(),
+        "--run".into(),
+        run.into(),
+        "--noise".into(),
+        noise.into(),
+        "--law".into(),
+        law.into(),
+        // `{:?}` prints an f64 that parses back to the same bits.
+        "--target".into(),
+        format!("{x:?},{y:?}"),
+    ]
+}
+
+/// The stages read the file: it must say what `s` says, up to the overrides they get.
+pub fn check_scenario_file(s: &Scenario, path: &Path) -> Result<(), RealtimeError> {
+    let mut file = Scenario::load(path)?;
+    processes::build::Overrides::of(s).apply(&mut file)?;
+    let key = |x: &Scenario| {
+        format!(
+            "{:?}",
+            (
+                &x.name,
+                &x.robot,
+                &x.model,
+                &x.plant,
+                &x.camera,
+                &x.measurement,
+                &x.controller,
+                &x.run.target_m,
+                x.run.seed
+            )
+        )
+    };
+    if key(&file) != key(s) {
+        return Err(RealtimeError::ScenarioMismatch { path: path.to_path_buf() });
+    }
+    Ok(())
+}
+
+/// How one stage process is scheduled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Scheduling {
+    pub cpu: Option<u32>,
+    /// SCHED_FIFO priority (needs CAP_SYS_NICE).
+    pub fifo: Option<u8>,
+    pub nice: i32,
+}
+
+/// One running stage.
+struct Stage {
+    name: StageName,
+    child: Child,
+    exit: Option<ExitStatus>,
+}
+
+/// The run's stage processes.
+#[derive(Default)]
+pub struct ProcessSet {
+    stages: Vec<Stage>,
+}
+
+impl ProcessSet {
+    /// Starts `binary` for `name` with `args`, stdout and stderr into `log`,
+    /// placed by `how`: on a CPU (`taskset -c`), under SCHED_FIFO (`chrt
+    /// -f`), niced (`nice -n`). Each wrapper execs the next, so the child's
+    /// pid is the stage's.
+    pub fn spawn(
+        &mut self,
+        name: StageName,
+        binary: &Path,
+        args: &[String],
+        how: Scheduling,
+        log: &Path,
+    ) -> Result<u32, RealtimeError> {
+        let Scheduling { cpu, fifo, nice } = how;
+        let io = |source| RealtimeError::Spawn { stage: name.as_str(), source };
+        let out = File::create(log).map_err(io)?;
+        let err = out.try_clone().map_err(io)?;
+        let mut argv: Vec<std::ffi::OsString> = Vec::new();
+        if let Some(cpu) = cpu {
+            argv.extend(["taskset".into(), "-c".into(), cpu.to_string().into()]);
+        }
+        if let Some(priority) = fifo {
+            argv.extend(["chrt".into(), "-f".into(), priority.to_string().into()]);
+        }
+        if nice != 0 {
+            argv.extend(["nice".into(), "-n".into(), nice.to_string().into()]);
+        }
+        argv.push(binary.as_os_str().to_owned());
+        let mut command = Command::new(&argv[0]);
+        command.args(&argv[1..]);
+        let child = command.args(args).stdin(Stdio::null()).stdout(out).stderr(err).spawn().map_err(io)?;
+        let pid = child.id();
+        self.stages.push(Stage { name, child, exit: None });
+        Ok(pid)
+    }
+
+    /// The first stage that has exited since the last call, with its status.
+    pub fn exited(&mut self) -> Option<(StageName, ExitStatus)> {
+        for s in &mut self.stages {
+            if s.exit.is_none() {
+                if let Ok(Some(status)) = s.child.try_wait() {
+                    s.exit = Some(status);
+                    return Some((s.name, status));
+                }
+            }
+        }
+        None
+    }
+
+    /// SIGTERM to every running stage (the plant first: it stops moving), a
+    /// wait of at most `timeout` for all to exit, SIGKILL for the rest; all
+    /// reaped. Returns the stages that had to be killed.
+    pub fn shutdown(&mut self, timeout: Duration) -> Vec<StageName> {
+        let mut order: Vec<usize> = (0..self.stages.len()).collect();
+        order.sort_by_key(|&i| usize::from(self.stages[i].name != StageName::Plant));
+        for i in order {
+            let s = &mut self.stages[i];
+            if s.exit.is_none() && matches!(s.child.try_wait(), Ok(None)) {
+                // A failure means it is already gone; the wait below reaps it.
+                let _ = send_signal(s.child.id(), Kill::Terminate);
+            }
+        }
+        let start = Instant::now();
+        loop {
+            let running =
+                self.stages.iter_mut().filter(|s| s.exit.is_none()).fold(0, |n, s| match s.child.try_wait() {
+                    Ok(Some(status)) => {
+                        s.exit = Some(status);
+                        n
+                    }
+                    _ => n + 1,
+                });
+            if running == 0 || start.elapsed() >= timeout {
+                break;
+            }
+            // Waiting for processes to exit: a short sleep, not a hot loop.
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        self.kill_rest()
+    }
+
+    fn kill_rest(&mut self) -> Vec<StageName> {
+        let mut killed = Vec::new();
+        for s in &mut self.stages {
+            if s.exit.is_none() {
+                let _ = s.child.kill();
+                s.exit = s.child.wait().ok();
+                killed.push(s.name);
+            }
+        }
+        killed
+    }
+}
+
+impl Drop for ProcessSet {
+    fn drop(&mut self) {
+        self.kill_rest();
+    }
+}
+
+/// The CPU of each stage under `placement`, in [`STAGES`](super::STAGES) order.
+pub fn cpus(placement: &Placement) -> [Option<u32>; 4] {
+    match placement {
+        Placement::Free => [None; 4],
+        Placement::SameCpu(cpu) => [Some(*cpu); 4],
+        Placement::PerStage(cpus) => cpus.map(Some),
+    }
+}
+
+/// A stage's log file in `out`.
+pub fn log_path(out: &Path, name: StageName) -> PathBuf {
+    out.join(format!("{}.log", name.as_str()))
+}

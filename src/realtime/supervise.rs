@@ -1,0 +1,420 @@
+//! The supervisor's run: set-up, the state machine fed by the recorder's
+//! events (starting → running → stopping), failure detection, shutdown and
+//! teardown.
+//!
+//! Failure detection, on every recorder tick (10 ms): a stage process that
+//! exited (`waitpid`), a running stage whose last heartbeat is older than
+//! the heartbeat timeout (hung, or starved), and, four times a second, a
+//! node of the run that iceoryx2 lists as dead.
+
+use std::path::Path;
+use std::time::Duration;
+
+use kinematics::stage::{JointCommand, LegLines, PlantState};
+use messages::{Heartbeat, Run, RunName};
+use processes::os::now_ns;
+use processes::recorder::{dead_nodes, Beacon, Ended, Event, Flow, Recorder};
+use scenario::Scenario;
+
+use super::latency::{HealthByStage, LatencySection, LatencyStats, StageHealth};
+use super::output::{self, Row};
+use super::spawn::{check_scenario_file, cpus, find_binaries, log_path, stage_args, ProcessSet, Scheduling};
+use super::{Phase, PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, StageName, Status, STAGES};
+use crate::OutputError;
+
+const TICK: Duration = Duration::from_millis(10);
+const BEACON_PERIOD_NS: u64 = 20_000_000;
+const NODE_CHECK_PERIOD_NS: u64 = 250_000_000;
+/// A state with every joint slower than this counts as holding still (rad/s).
+const STOPPED_RAD_S: f64 = 1e-9;
+
+/// Runs `s` through the process set with `options`; see [`super::run_realtime`].
+pub fn run_realtime_with(
+    s: &Scenario,
+    scenario_path: &Path,
+    out: &Path,
+    options: &RealtimeOptions,
+    mut progress: impl FnMut(&Status),
+) -> Result<RealtimeOutput, RealtimeError> {
+    check_scenario_file(s, scenario_path)?;
+    let binaries = find_binaries(options.bin_dir.as_deref())?;
+    let controller = processes::build::controller(s)?;
+    std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
+    let name = match &options.run_name {
+        Some(n) => RunName::new(n)?,
+        None => RunName::unique("rt")?,
+    };
+    let run = Run::new(name)?;
+    let result = supervise(s, scenario_path, out, options, &run, &binaries, &mut progress);
+    // Every process is reaped and the recorder's node dropped by now.
+    let teardown = run.teardown();
+    let recorded = result?;
+    teardown?;
+    let stop_reason = match (&recorded.failure, recorded.ended) {
+        (Some(e), _) => Some(e.to_string()),
+        (None, Ended::Signal) => Some("interrupted (SIGINT/SIGTERM)".to_string()),
+        (None, Ended::Stopped) => None,
+    };
+    // A failed run still writes what it recorded up to the failure.
+    let out_run = output::finish(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, &run);
+    output::write(out, &out_run)?;
+    match recorded.failure {
+        Some(e) => Err(e),
+        None => Ok(out_run),
+    }
+}
+
+/// What the recorder collected, and the failure that ended the run, if one did.
+struct Recorded {
+    rows: Vec<Row>,
+    go_ns: u64,
+    section: LatencySection,
+    ended: Ended,
+    failure: Option<RealtimeError>,
+}
+
+fn supervise(
+    s: &Scenario,
+    scenario_path: &Path,
+    out: &Path,
+    options: &RealtimeOptions,
+    run: &Run,
+    binaries: &[std::path::PathBuf; 4],
+    progress: &mut dyn FnMut(&Status),
+) -> Result<Recorded, RealtimeError> {
+    let mut procs = ProcessSet::default();
+    let mut recorder = Recorder::open(run, s.noise() == kinematics::NoiseModel::Rendered)?;
+    let args = stage_args(s, scenario_path, run.name().as_str());
+    for ((stage, binary), cpu) in STAGES.into_iter().zip(binaries).zip(cpus(&options.placement)) {
+        let ticking = matches!(stage, StageName::Plant | StageName::Controller);
+        let how = Scheduling {
+            cpu,
+            fifo: options.fifo_priority.filter(|_| ticking),
+            nice: if stage == StageName::Camera { options.camera_nice } else { 0 },
+        };
+        procs.spawn(stage, binary, &args, how, &log_path(out, stage))?;
+    }
+    let mut sup = Supervision::new(s, options, run, &mut procs, progress);
+    let ended = recorder.record(TICK, |beacon, event| sup.on_event(beacon, event));
+    let outcome = sup.outcome.take();
+    let interrupted = sup.interrupted;
+    let (rows, go_ns, health, rejected, stats) =
+        (std::mem::take(&mut sup.rows), sup.go_ns, sup.health(), sup.rejected, sup.stats);
+    procs.shutdown(options.shutdown_timeout);
+    drop(recorder);
+    let ended = if interrupted { Ended::Signal } else { ended? };
+    let failure = match outcome {
+        Some(Outcome::Failed { stage, reason, plant }) => {
+            Some(RealtimeError::StageFailed { stage, reason, plant, log: log_path(out, stage) })
+        }
+        Some(Outcome::StartupTimeout { waiting }) => Some(RealtimeError::StartupTimeout {
+            waiting,
+            waited_s: options.startup_timeout.as_secs_f64(),
+            logs: out.to_path_buf(),
+        }),
+        Some(Outcome::Finished) | None => None,
+    };
+    let mut placement = options.placement.to_string();
+    if let Some(p) = options.fifo_priority {
+        placement += &format!("; plant and controller SCHED_FIFO {p}");
+    }
+    if options.camera_nice != 0 {
+        placement += &format!("; camera nice {}", options.camera_nice);
+    }
+    let section = LatencySection::new(&stats, placement, health, rejected);
+    Ok(Recorded { rows, go_ns: go_ns.unwrap_or(0), section, ended, failure })
+}
+
+enum Outcome {
+    Finished,
+    Failed { stage: StageName, reason: String, plant: PlantStop },
+    StartupTimeout { waiting: String },
+}
+
+/// The newest heartbeat of a stage and when it arrived.
+#[derive(Clone, Copy)]
+struct Beat {
+    received_ns: u64,
+    beat: Heartbeat,
+}
+
+struct Supervision<'a> {
+    s: &'a Scenario,
+    options: &'a RealtimeOptions,
+    run: &'a Run,
+    procs: &'a mut ProcessSet,
+    progress: &'a mut dyn FnMut(&Status),
+    start_ns: u64,
+    go_ns: Option<u64>,
+    /// Set when a stage failed: (when, which, why).
+    failing: Option<(u64, StageName, String)>,
+    outcome: Option<Outcome>,
+    beats: [Option<Beat>; 4],
+    at_go: [Option<Heartbeat>; 4],
+    rows: Vec<Row>,
+    command: Option<JointCommand>,
+    lines: Option<LegLines>,
+    last_state: Option<(u64, PlantState)>,
+    stats: LatencyStats,
+    rejected: u64,
+    last_beacon_ns: u64,
+    last_node_check_ns: u64,
+    last_status: (u64, u64, u64),
+    commands_seen: u64,
+    frames_seen: u64,
+    interrupted: bool,
+}
+
+impl<'a> Supervision<'a> {
+    fn new(
+        s: &'a Scenario,
+        options: &'a RealtimeOptions,
+        run: &'a Run,
+        procs: &'a mut ProcessSet,
+        progress: &'a mut dyn FnMut(&Status),
+    ) -> Self {
+        let start_ns = now_ns();
+        let period_ns = (s.controller.period_s * 1e9).round() as u64;
+        let capacity = (s.run.duration_s / s.controller.period_s * 1.5) as usize + 1000;
+        Self {
+            s,
+            options,
+            run,
+            procs,
+            progress,
+            start_ns,
+            go_ns: None,
+            failing: None,
+            outcome: None,
+            beats: [None; 4],
+            at_go: [None; 4],
+            rows: Vec::with_capacity(capacity),
+            command: None,
+            lines: None,
+            last_state: None,
+            stats: LatencyStats::new(period_ns),
+            rejected: 0,
+            last_beacon_ns: 0,
+            last_node_check_ns: start_ns,
+            last_status: (start_ns, 0, 0),
+            commands_seen: 0,
+            frames_seen: 0,
+            interrupted: false,
+        }
+    }
+
+    fn running(&self) -> bool {
+        self.go_ns.is_some() && self.failing.is_none()
+    }
+
+    fn on_event(&mut self, beacon: &mut Beacon, event: Event) -> Flow {
+        match event {
+            Event::State { sequence, state } => return self.on_state(sequence, state),
+            Event::Camera(t) => {
+                self.frames_seen += 1;
+                if self.running() {
+                    self.stats.camera(t);
+                }
+            }
+            Event::Lines { lines, start_ns, end_ns, .. } => {
+                if self.running() {
+                    self.stats.lines(lines.state_stamp_ns, start_ns, end_ns);
+                }
+                self.lines = Some(lines);
+            }
+            Event::Command { sequence, command, issued_ns } => {
+                self.commands_seen += 1;
+                if self.running() {
+                    self.stats.command(sequence, command.state_stamp_ns, issued_ns);
+                }
+                self.command = Some(command);
+            }
+            Event::Heartbeat(h) => {
+                if let Some(stage) = StageName::of(h.stage) {
+                    self.beats[stage.index()] = Some(Beat { received_ns: now_ns(), beat: h });
+                }
+            }
+            Event::Rejected { .. } => self.rejected += 1,
+            Event::Tick { now_ns } => return self.on_tick(beacon, now_ns),
+        }
+        Flow::Continue
+    }
+
+    fn on_state(&mut self, sequence: u64, state: PlantState) -> Flow {
+        if self.last_state.is_some_and(|(seq, _)| sequence <= seq) {
+            self.rejected += 1;
+            return Flow::Continue;
+        }
+        self.last_state = Some((sequence, state));
+        if self.running() {
+            self.stats.state(sequence, state.stamp_ns);
+        }
+        if self.go_ns.is_some_and(|go| state.stamp_ns >= go) {
+            if self.rows.len() < self.rows.capacity() {
+                let command = self.command.map_or(nalgebra::Vector2::zeros(), |c| c.qdot);
+                self.rows.push(Row { stamp_ns: state.stamp_ns, state, command, lines: self.lines });
+            }
+            if let Some((since, stage, _)) = &self.failing {
+                if state.stamp_ns >= *since && state.qdot.amax() <= STOPPED_RAD_S {
+                    let after_ms = state.stamp_ns.saturating_sub(*since) as f64 * 1e-6;
+                    return self.fail_done(*stage, PlantStop::Observed { after_ms });
+                }
+            }
+        }
+        Flow::Continue
+    }
+
+    /// Ends a failed run with what became of the plant.
+    fn fail_done(&mut self, stage: StageName, plant: PlantStop) -> Flow {
+        let reason = self.failing.take().map_or_else(String::new, |(_, _, r)| r);
+        self.outcome = Some(Outcome::Failed { stage, reason, plant });
+        Flow::Stop
+    }
+
+    fn fail(&mut self, now: u64, stage: StageName, reason: String) -> Flow {
+        if self.failing.is_some() || self.outcome.is_some() {
+            return Flow::Continue;
+        }
+        self.failing = Some((now, stage, reason));
+        if self.go_ns.is_none() {
+            return self.fail_done(stage, PlantStop::NeverMoved);
+        }
+        if stage == StageName::Plant {
+            return self.fail_done(stage, PlantStop::PlantDead);
+        }
+        Flow::Continue
+    }
+
+    fn on_tick(&mut self, beacon: &mut Beacon, now: u64) -> Flow {
+        // Ctrl-C reaches the stages too (one process group): their exits are
+        // then the interrupt's doing, not failures.
+        if processes::os::termination_requested() {
+            self.interrupted = true;
+            return Flow::Stop;
+        }
+        if let Some((stage, status)) = self.procs.exited() {
+            if let Some((_, failed, _)) = &self.failing {
+                if stage == StageName::Plant {
+                    let failed = *failed;
+                    return self.fail_done(failed, PlantStop::PlantDead);
+                }
+            }
+            if self.fail(now, stage, format!("its process exited ({status})")) == Flow::Stop {
+                return Flow::Stop;
+            }
+        }
+        if let Some((since, stage, _)) = &self.failing {
+            if now.saturating_sub(*since) > self.options.stop_timeout.as_nanos() as u64 {
+                let stage = *stage;
+                return self.fail_done(stage, PlantStop::NotObserved);
+            }
+            self.report(now);
+            return Flow::Continue;
+        }
+        match self.go_ns {
+            None => {
+                let ready = self.beats.map(|b| b.is_some_and(|b| b.beat.cycles > 0));
+                if ready.iter().all(|&r| r) {
+                    self.go_ns = Some(now);
+                    self.at_go = self.beats.map(|b| b.map(|b| b.beat));
+                    self.send_beacon(beacon, now);
+                } else if now.saturating_sub(self.start_ns) > self.options.startup_timeout.as_nanos() as u64 {
+                    let waiting: Vec<&str> =
+                        STAGES.iter().zip(&ready).filter(|(_, r)| !**r).map(|(s, _)| s.as_str()).collect();
+                    self.outcome = Some(Outcome::StartupTimeout { waiting: waiting.join(", ") });
+                    return Flow::Stop;
+                }
+            }
+            Some(go) => {
+                if now.saturating_sub(self.last_beacon_ns) >= BEACON_PERIOD_NS {
+                    self.send_beacon(beacon, now);
+                }
+                let limit = self.options.heartbeat_timeout.as_nanos() as u64;
+                for stage in STAGES {
+                    let silent = self.beats[stage.index()].map_or(u64::MAX, |b| now.saturating_sub(b.received_ns));
+                    if silent > limit {
+                        let reason = format!("no heartbeat for {:.1} s (hung or starved)", silent as f64 * 1e-9);
+                        return self.fail(now, stage, reason);
+                    }
+                }
+                if now.saturating_sub(self.last_node_check_ns) >= NODE_CHECK_PERIOD_NS {
+                    self.last_node_check_ns = now;
+                    if let Ok(dead) = dead_nodes(self.run) {
+                        if let Some((stage, d)) =
+                            dead.iter().find_map(|d| StageName::from_node(&d.name).map(|s| (s, d)))
+                        {
+                            let reason = format!("iceoryx2 lists its node (pid {}) as dead", d.pid);
+                            return self.fail(now, stage, reason);
+                        }
+                    }
+                }
+                if now.saturating_sub(go) as f64 * 1e-9 >= self.s.run.duration_s {
+                    self.outcome = Some(Outcome::Finished);
+                    return Flow::Stop;
+                }
+            }
+        }
+        self.report(now);
+        Flow::Continue
+    }
+
+    fn send_beacon(&mut self, beacon: &mut Beacon, now: u64) {
+        // A beacon that cannot be sent only makes the plant hold: safe.
+        let _ = beacon.send(now);
+        self.last_beacon_ns = now;
+    }
+
+    /// Calls the status callback once per status period.
+    fn report(&mut self, now: u64) {
+        let (t0, commands0, frames0) = self.last_status;
+        let dt = now.saturating_sub(t0) as f64 * 1e-9;
+        if dt < self.options.status_period.as_secs_f64() {
+            return;
+        }
+        let ready = self.beats.iter().filter(|b| b.is_some_and(|b| b.beat.cycles > 0)).count();
+        let phase = match (self.go_ns, &self.failing) {
+            (None, None) => Phase::Starting { ready },
+            (_, Some(_)) => Phase::Stopping,
+            (Some(_), None) => Phase::Running,
+        };
+        let target = self.s.target();
+        let error_m = self
+            .last_state
+            .and_then(|(_, st)| self.s.true_robot().fk(&st.q).ok())
+            .map_or(f64::NAN, |c| (c - target).norm());
+        let status = Status {
+            phase,
+            t_s: self.go_ns.map_or(0.0, |go| now.saturating_sub(go) as f64 * 1e-9),
+            duration_s: self.s.run.duration_s,
+            error_m,
+            control_rate_hz: (self.commands_seen - commands0) as f64 / dt,
+            frame_rate_hz: (self.frames_seen - frames0) as f64 / dt,
+            e2e_p50_us: self.stats.end_to_end.quantile_ns(0.5).map(|n| n as f64 * 1e-3),
+            e2e_p99_us: self.stats.end_to_end.quantile_ns(0.99).map(|n| n as f64 * 1e-3),
+            rejected: self.rejected + self.beats.iter().flatten().map(|b| b.beat.rejected_samples).sum::<u64>(),
+        };
+        self.last_status = (now, self.commands_seen, self.frames_seen);
+        (self.progress)(&status);
+    }
+
+    /// Each stage's counts since the motion started.
+    fn health(&self) -> HealthByStage {
+        let h = |stage: StageName| {
+            let i = stage.index();
+            let (Some(b), base) = (self.beats[i], self.at_go[i]) else { return StageHealth::default() };
+            let base = |f: fn(&Heartbeat) -> u64| base.as_ref().map_or(0, f);
+            StageHealth {
+                cycles: b.beat.cycles.saturating_sub(base(|h| h.cycles)),
+                missed_deadlines: b.beat.missed_deadlines.saturating_sub(base(|h| h.missed_deadlines)),
+                rejected_samples: b.beat.rejected_samples.saturating_sub(base(|h| h.rejected_samples)),
+                max_work_us: b.beat.max_work_ns as f64 * 1e-3,
+            }
+        };
+        HealthByStage {
+            plant: h(StageName::Plant),
+            camera: h(StageName::Camera),
+            estimator: h(StageName::Estimator),
+            controller: h(StageName::Controller),
+        }
+    }
+}

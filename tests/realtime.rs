@@ -1,0 +1,281 @@
+//! The real-time process set end to end: the four stage binaries (built by
+//! `cargo build --release --workspace`, or by `cargo test --workspace`)
+//! under `legservo::realtime::run_realtime_with`.
+//!
+//! Every test is guarded by a timeout (a hang guard, generous); none asserts
+//! a time. The runs are serialised by a lock (two CPUs: parallel runs would
+//! only starve each other), except the one that runs two at once on purpose.
+//! Each test checks that no process and no file of its run is left.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::sync::Mutex;
+use std::time::Duration;
+
+use legservo::realtime::{run_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName};
+use messages::{Run, RunName};
+use processes::os::{send_signal, Kill};
+use scenario::{Noise, Scenario};
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn scenario_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fivebar.toml")
+}
+
+fn scenario(noise: Noise, duration_s: f64) -> Scenario {
+    let mut s = Scenario::load(&scenario_path()).expect("the default scene loads");
+    s.measurement.noise = noise;
+    s.run.duration_s = duration_s;
+    s.validate().expect("still valid");
+    s
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("realtime").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn options(run: &str) -> RealtimeOptions {
+    RealtimeOptions { run_name: Some(run.to_string()), ..RealtimeOptions::default() }
+}
+
+/// A fresh run name for this test process.
+fn run_name(tag: &str) -> String {
+    RunName::unique(tag).expect("valid tag").as_str().to_string()
+}
+
+/// Runs `body` on its own thread; fails the test after `limit` (a hang guard).
+fn with_timeout<T: Send + 'static>(limit: Duration, body: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = mpsc::channel();
+    let handle = std::thread::spawn(move || {
+        let _ = tx.send(body());
+    });
+    match rx.recv_timeout(limit) {
+        Ok(value) => {
+            let _ = handle.join();
+            value
+        }
+        Err(mpsc::RecvTimeoutError::Disconnected) => match handle.join() {
+            Err(panic) => std::panic::resume_unwind(panic),
+            Ok(()) => panic!("test body ended without a result"),
+        },
+        Err(mpsc::RecvTimeoutError::Timeout) => panic!("test did not finish within {limit:?}: hung?"),
+    }
+}
+
+/// Pids of the live processes whose command line names `binary` and `--run run`.
+fn stage_pids(run: &str, binary: Option<&str>) -> Vec<u32> {
+    let mut pids = Vec::new();
+    for entry in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let Some(pid) = entry.file_name().to_str().and_then(|n| n.parse::<u32>().ok()) else { continue };
+        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else { continue };
+        let args: Vec<String> = cmdline.split(|&b| b == 0).map(|a| String::from_utf8_lossy(a).into_owned()).collect();
+        let in_run = args.windows(2).any(|w| w[0] == "--run" && w[1] == run);
+        let is_stage = args.first().is_some_and(|a| match binary {
+            Some(b) => a.ends_with(b),
+            None => a.contains("legservo-"),
+        });
+        // A zombie has an empty cmdline: it is not "left running" once reaped, and we reap.
+        if in_run && is_stage {
+            pids.push(pid);
+        }
+    }
+    pids
+}
+
+/// Nothing of the run is left: no process, no file.
+fn assert_clean(run: &str) {
+    assert_eq!(stage_pids(run, None), Vec::<u32>::new(), "processes of run {run} left");
+    let leftovers = Run::new(RunName::new(run).unwrap()).unwrap().leftovers().unwrap();
+    assert!(leftovers.is_empty(), "files of run {run} left: {leftovers:?}");
+}
+
+#[test]
+fn the_default_scene_converges_through_the_processes() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, out) = (run_name("conv"), out_dir("converges"));
+        let s = scenario(Noise::ThesisRounding, 2.5);
+        let mut statuses = 0;
+        let result = run_realtime_with(&s, &scenario_path(), &out, &options(&run), |_| statuses += 1);
+        assert_clean(&run);
+        let r = result.unwrap();
+        let m = &r.summary;
+        assert_eq!((m.mode.as_str(), m.noise.as_str()), ("realtime", "thesis-rounding"));
+        assert!(m.converged, "final error {} m: {m:?}", m.final_error_m);
+        assert!(m.stop_reason.is_none());
+        assert!(r.trajectory.len() > 100 && r.trajectory.windows(2).all(|w| w[1].t_s >= w[0].t_s));
+        assert!(r.latency.end_to_end_us.is_some_and(|p| p.count > 10 && p.p50 > 0.0), "{:?}", r.latency);
+        assert!(r.latency.control_period_jitter_us.is_some());
+        assert!(r.latency.health.plant.cycles > 0 && r.latency.health.controller.cycles > 0);
+        assert!(statuses > 0);
+        let json = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["mode"], "realtime");
+        assert!(v["latency"]["end_to_end_us"]["p99"].is_number(), "{json}");
+        for file in ["trajectory.csv", "error.png", "plant.log", "camera.log", "estimator.log", "controller.log"] {
+            assert!(out.join(file).is_file(), "{file} missing");
+        }
+    });
+}
+
+#[test]
+fn a_rendered_run_converges_through_the_processes() {
+    with_timeout(Duration::from_secs(180), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, out) = (run_name("rend"), out_dir("rendered"));
+        let s = scenario(Noise::Rendered, 3.0);
+        let result = run_realtime_with(&s, &scenario_path(), &out, &options(&run), |_| {});
+        assert_clean(&run);
+        let r = result.unwrap();
+        assert_eq!(r.summary.noise, "rendered");
+        assert!(r.summary.converged, "final error {} m: {:?}", r.summary.final_error_m, r.summary);
+        assert!(r.latency.stages.camera.is_some_and(|p| p.count > 5), "{:?}", r.latency);
+        assert!(r.latency.frame_rate_hz > 0.0);
+    });
+}
+
+/// Starts a long run, waits until it has moved for a while, applies `act`
+/// to `victim`'s process and returns the run's result.
+fn disturb(tag: &str, victim: StageName, act: impl FnOnce(u32)) -> (String, Result<(), RealtimeError>) {
+    let (run, out) = (run_name(tag), out_dir(&format!("{tag}-{victim}")));
+    let s = scenario(Noise::Ideal, 60.0);
+    let (moving_tx, moving_rx) = mpsc::channel();
+    let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(&run) };
+    let handle = std::thread::spawn(move || {
+        let mut told = false;
+        run_realtime_with(&s, &scenario_path(), &out, &options, |st| {
+            if !told && st.phase == Phase::Running && st.t_s > 0.3 {
+                told = true;
+                let _ = moving_tx.send(());
+            }
+        })
+        .map(drop)
+    });
+    moving_rx.recv().expect("the run starts moving");
+    let binary = format!("legservo-{}", victim.as_str());
+    let pids = stage_pids(&run, Some(&binary));
+    assert_eq!(pids.len(), 1, "one {binary} of run {run}");
+    act(pids[0]);
+    let result = handle.join().expect("the supervisor does not panic");
+    (run, result)
+}
+
+#[test]
+fn a_killed_stage_is_named_and_the_plant_stops() {
+    with_timeout(Duration::from_secs(180), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        for victim in [StageName::Controller, StageName::Camera, StageName::Estimator, StageName::Plant] {
+            let (run, result) = disturb("kill", victim, |pid| send_signal(pid, Kill::Kill).unwrap());
+            assert_clean(&run);
+            if let Err(e) = &result {
+                eprintln!("killed the {victim}: {e}");
+            }
+            match result {
+                Err(RealtimeError::StageFailed { stage, plant, .. }) => {
+                    assert_eq!(stage, victim);
+                    let expected = if victim == StageName::Plant {
+                        matches!(plant, PlantStop::PlantDead)
+                    } else {
+                        matches!(plant, PlantStop::Observed { .. })
+                    };
+                    assert!(expected, "{victim}: {plant:?}");
+                }
+                other => panic!("killing the {victim}: {other:?}"),
+            }
+        }
+    });
+}
+
+#[test]
+fn a_hung_stage_is_named_and_the_plant_stops() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, result) = disturb("hang", StageName::Estimator, |pid| send_signal(pid, Kill::Stop).unwrap());
+        assert_clean(&run);
+        if let Err(e) = &result {
+            eprintln!("stopped the estimator: {e}");
+        }
+        match result {
+            Err(RealtimeError::StageFailed {
+                stage: StageName::Estimator,
+                plant: PlantStop::Observed { .. },
+                reason,
+                ..
+            }) => {
+                assert!(reason.contains("heartbeat"), "{reason}")
+            }
+            other => panic!("stopping the estimator: {other:?}"),
+        }
+    });
+}
+
+#[test]
+fn two_runs_at_once_do_not_see_each_other() {
+    with_timeout(Duration::from_secs(180), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        // Two targets: if either run saw the other's lines or commands it
+        // would not end at its own.
+        let targets = [[0.036, 0.082], [-0.172, 0.03]];
+        let handles: Vec<_> = targets
+            .iter()
+            .enumerate()
+            .map(|(i, &target)| {
+                let mut s = scenario(Noise::Ideal, 3.0);
+                s.run.target_m = target;
+                s.validate().unwrap();
+                let (run, out) = (run_name("two"), out_dir(&format!("two{i}")));
+                let handle = std::thread::spawn({
+                    let run = run.clone();
+                    move || run_realtime_with(&s, &scenario_path(), &out, &options(&run), |_| {})
+                });
+                (run, handle)
+            })
+            .collect();
+        for ((run, handle), target) in handles.into_iter().zip(targets) {
+            let r = handle.join().unwrap();
+            assert_clean(&run);
+            let r = r.unwrap();
+            assert_eq!(r.summary.target, target);
+            assert!(r.summary.converged, "run {run}: final error {} m", r.summary.final_error_m);
+        }
+    });
+}
+
+#[test]
+fn missing_binaries_are_explained() {
+    let empty = out_dir("nobin");
+    std::fs::create_dir_all(&empty).unwrap();
+    let options = RealtimeOptions { bin_dir: Some(empty.clone()), ..RealtimeOptions::default() };
+    let err = run_realtime_with(&scenario(Noise::Ideal, 1.0), &scenario_path(), &empty, &options, |_| {}).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, RealtimeError::MissingBinary { binary: "legservo-plant", .. }), "{text}");
+    assert!(text.contains("cargo build --release --workspace"), "{text}");
+}
+
+#[test]
+fn a_scenario_the_stages_cannot_see_is_refused() {
+    let mut s = scenario(Noise::Ideal, 1.0);
+    s.controller.lambda_per_s = 7.0; // not an override the stages get
+    let out = out_dir("mismatch");
+    let err = run_realtime_with(&s, &scenario_path(), &out, &RealtimeOptions::default(), |_| {}).unwrap_err();
+    assert!(matches!(err, RealtimeError::ScenarioMismatch { .. }), "{err}");
+    assert_eq!(err.exit_code(), 2);
+}
+
+#[test]
+fn the_processes_build_their_stages_as_lockstep_does() {
+    for noise in [Noise::Ideal, Noise::ThesisRounding] {
+        let s = scenario(noise, 1.0);
+        let lock = legservo::lockstep::Stages::build(&s).unwrap();
+        let plant = processes::build::plant(&s).unwrap();
+        assert_eq!(plant.state(), lock.plant.state());
+        assert_eq!(processes::build::estimator(&s).unwrap().prediction(), lock.estimator.prediction());
+        let controller = processes::build::controller(&s).unwrap();
+        assert_eq!(controller.desired(), lock.controller.desired());
+        assert_eq!(controller.config(), lock.controller.config());
+        assert_eq!(processes::build::camera(&s).unwrap().describe(), lock.camera.describe());
+    }
+}
