@@ -4,9 +4,10 @@
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command as Process, ExitCode};
+use std::process::Command as Process;
 
-use legservo::realtime::{bench_latency, run_realtime, RealtimeError, BINARIES, BIN_DIR_ENV};
+use legservo::realtime::{bench_latency, run_realtime, BINARIES, BIN_DIR_ENV};
+use legservo::RunError;
 use scenario::Scenario;
 
 /// Make sure the four stage binaries sit next to this executable. Under
@@ -32,13 +33,8 @@ pub fn ensure_stage_binaries() {
     }
 }
 
-fn fail(e: &RealtimeError) -> ExitCode {
-    eprintln!("\nerror: {e}");
-    ExitCode::from(e.exit_code())
-}
-
 /// `supervisor run SCENARIO` (real time).
-pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) -> ExitCode {
+pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) -> Result<(), RunError> {
     ensure_stage_binaries();
     let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
     eprintln!("{} · real time through the plant, camera, estimator and controller processes", s.name);
@@ -47,10 +43,7 @@ pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) ->
         let _ = std::io::stderr().flush();
     });
     eprintln!();
-    let run = match result {
-        Ok(r) => r,
-        Err(e) => return fail(&e),
-    };
+    let run = result?;
     let m = &run.summary;
     let l = &run.latency;
     println!("{} · {} law · {} noise · {}", m.scenario, m.controller, m.noise, m.mode);
@@ -78,19 +71,28 @@ pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) ->
         out.display(),
         run.run_name
     );
-    ExitCode::SUCCESS
+    Ok(())
 }
 
 /// `supervisor bench latency`.
-pub fn bench_latency_cmd(seconds: f64, out: Option<PathBuf>) -> ExitCode {
+pub fn bench_latency_cmd(seconds: f64, out: Option<PathBuf>) -> Result<(), RunError> {
     ensure_stage_binaries();
     let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
-    match bench_latency(seconds, &out) {
-        Ok(report) => {
-            println!("{report}");
-            println!("wrote {}/latency.json", out.display());
-            ExitCode::SUCCESS
-        }
-        Err(e) => fail(&e),
-    }
+    let report = bench_latency(seconds, &out)?;
+    println!("{report}");
+    println!("wrote {}/latency.json", out.display());
+    Ok(())
+}
+
+/// `supervisor` with no command: the default five-bar scene (line-based,
+/// rendered) through the four processes in real time. The stages read the
+/// scenario from a file, so the built-in copy is written next to the outputs.
+pub fn default_run() -> Result<(), RunError> {
+    let out = PathBuf::from("out/run-fivebar");
+    std::fs::create_dir_all(&out).map_err(|source| legservo::OutputError::Io { path: out.clone(), source })?;
+    let path = out.join("scenario.toml");
+    std::fs::write(&path, legservo::DEFAULT_FIVEBAR_SCENARIO)
+        .map_err(|source| legservo::OutputError::Io { path: path.clone(), source })?;
+    let s = Scenario::load(&path)?;
+    realtime_run(&s, &path, Some(out))
 }

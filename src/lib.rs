@@ -40,6 +40,8 @@ pub enum RunError {
     Setup(#[from] lockstep::SetupError),
     #[error("cannot write the results: {0}")]
     Output(#[from] OutputError),
+    #[error(transparent)]
+    Realtime(#[from] realtime::RealtimeError),
 }
 
 impl RunError {
@@ -48,6 +50,7 @@ impl RunError {
         match self {
             Self::Scenario(_) => 2,
             Self::Setup(_) | Self::Output(_) => 1,
+            Self::Realtime(e) => e.exit_code(),
         }
     }
 }

@@ -11,6 +11,7 @@ use legservo::{lockstep, write_run, RunError, DEFAULT_FIVEBAR_SCENARIO};
 use scenario::{AnyScenario, LawName, Noise, Scenario, ScenarioError};
 
 mod cli_mepam;
+mod cli_realtime;
 
 #[derive(Parser)]
 #[command(
@@ -20,8 +21,9 @@ mod cli_mepam;
     long_about = "legservo simulates a camera watching a parallel robot's cylindrical legs, estimates each \
                   leg's line (Plücker coordinates) from its two image edges, and closes the control loop on \
                   those lines. Two robots: the planar five-bar (thesis chapter 4) and the 6-dof MEPaM \
-                  (chapter 5); a scenario's `robot` key says which.\n\nWith no command, runs the thesis \
-                  five-bar experiment (E1 + E2, lockstep, thesis-rounding noise) and prints the table."
+                  (chapter 5); a scenario's `robot` key says which.\n\nWith no command, runs the default \
+                  five-bar scene (line-based law, rendered camera) in real time through the four processes \
+                  (plant, camera, estimator, controller over iceoryx2) and prints the summary."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -108,6 +110,19 @@ enum Command {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// The default scene in real time through the four processes for N
+    /// seconds, and in the same run the same pipeline in lockstep (function
+    /// calls, no IPC) and a raw iceoryx2 one-hop ping-pong with the same
+    /// payloads: per-stage and end-to-end latency p50/p90/p99/p99.9/max,
+    /// control period jitter, rates, missed deadlines. Writes DIR/latency.json.
+    Latency {
+        /// Seconds of real-time running.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Output directory. Default: out/bench.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Render + readback per frame (GL and Vulkan, 640×480 and 1280×1024, 4×4
     /// supersamples), detection per frame, and the estimator's accuracy over a
     /// sweep of configurations. Writes DIR/camera-bench.json.
@@ -181,13 +196,16 @@ fn target_of<const N: usize>(path: &Path, robot: &str, what: &str, values: &[f64
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => experiment_cmd(ExperimentArg::ThesisFivebar, NoiseArg::ThesisRounding, None, None),
+        None => cli_realtime::default_run(),
         Some(Command::Run { scenario, lockstep, controller, noise, target, out }) => {
             run_cmd(&scenario, lockstep, controller, noise, target, out)
         }
         Some(Command::Experiment { name, noise, scenario, out }) => experiment_cmd(name, noise, scenario, out),
         Some(Command::Render { scenario, target, out, overlay }) => render_cmd(&scenario, target, &out, overlay),
         Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
+        Some(Command::Bench { what: BenchCommand::Latency { seconds, out } }) => {
+            cli_realtime::bench_latency_cmd(seconds, out)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -273,7 +291,7 @@ fn run_cmd(
     }
     s.validate()?;
     if !lockstep_mode {
-        return Err(realtime_not_built(path));
+        return cli_realtime::realtime_run(&s, path, out);
     }
     let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
     let started = Instant::now();
@@ -345,13 +363,13 @@ fn experiment_cmd(
     Ok(())
 }
 
-/// The refusal (exit code 2) of a real-time run, which is not built yet.
+/// The refusal (exit code 2) of a real-time run for a robot whose process set is not built yet (MEPaM).
 fn realtime_not_built(path: &Path) -> RunError {
     RunError::Scenario(ScenarioError::Invalid {
         path: path.to_path_buf(),
         key: "--lockstep".into(),
         value: "absent".into(),
-        reason: "real-time mode (the iceoryx2 process set) is not built yet; add --lockstep to run on simulated time"
+        reason: "real-time mode (the iceoryx2 process set) is built for the five-bar only; add --lockstep to run on simulated time"
             .into(),
     })
 }

@@ -136,12 +136,10 @@ fn bad_scenario_names_file_key_and_value() {
 }
 
 #[test]
-fn real_time_mode_says_plainly_it_is_not_built_yet() {
-    let o = supervisor(&["run", "scenarios/fivebar.toml"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o).contains("real-time mode"), "{}", text(&o));
+fn a_malformed_target_is_refused_by_the_command_line() {
     let o = supervisor(&["run", "scenarios/fivebar.toml", "--lockstep", "--target", "1,x"]);
     assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("not a number"), "{}", text(&o));
 }
 
 #[test]
