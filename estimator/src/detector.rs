@@ -97,7 +97,7 @@ pub enum EdgeLocator {
 impl Default for DetectorConfig {
     fn default() -> Self {
         Self {
-            search_px: 6.0,
+            search_px: 4.0,
             recovery_search_px: 20.0,
             step_px: 1.0,
             end_margin: 0.08,
