@@ -1,31 +1,10 @@
 //! End-to-end tests of the `supervisor` binary in lockstep mode: what a user
 //! types, what comes out, and how bad input is refused.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn supervisor(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_supervisor"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("supervisor runs")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("legservo-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+mod common;
+use common::{json, supervisor, temp_dir, text};
 
 #[test]
 fn lockstep_run_writes_summary_trajectory_and_figure() {
