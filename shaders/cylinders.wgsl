@@ -1,7 +1,10 @@
 // Analytic ray–cylinder rendering of capped cylinders on screen-space proxies.
 //
 // One proxy quad per cylinder (built on the CPU, in pixel coordinates) covers
-// the cylinder's image. Every fragment of a proxy integrates its pixel area
+// the cylinder's image; the CPU cuts it into pieces (camera/src/pieces.rs),
+// each with the set of cylinders it may see and a kind: a Core piece lies
+// wholly inside one cylinder's interior, alone, and is shaded once per pixel;
+// a General piece does the work below. Every fragment of a proxy integrates its pixel area
 // with m = N² supersamples on a rank-1 lattice (camera/src/scene.rs
 // `sample_lattice`); each sample ray is intersected with *all* cylinders
 // of the scene and the nearest hit is shaded (Lambertian + ambient), so a
@@ -44,6 +47,12 @@ struct Cylinder {
     interior_l2: vec4<f32>,
     interior_axis: vec4<f32>,
     interior_slab: vec4<f32>,
+    // pieces.rs `ImageCapsule`: projected axis ends (px); radius (px)
+    rect_a: vec4<f32>,
+    rect_b: vec4<f32>,
+    // scene.rs `CapInterior`: disc centre, reach (0: none); outward normal, radius
+    cap_c: vec4<f32>,
+    cap_n: vec4<f32>,
 };
 
 struct Cylinders {
@@ -52,18 +61,34 @@ struct Cylinders {
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<uniform> cylinders: Cylinders;
+// What one draw call covers: pieces of one kind and one cylinder set (bit i
+// = cylinder i), and for Core and Alone pieces their cylinder. Uniform per
+// draw, so loops over the set and indexing by it stay scalar in llvmpipe
+// (a per-fragment index would gather).
+struct Draw {
+    mask: u32,
+    own: u32,
+    pad0: u32,
+    pad1: u32,
+};
+@group(1) @binding(0) var<uniform> draw: Draw;
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
+    // the piece's cylinder set (bit i = cylinder i) and kind (0 General, 1 Core, 2 Alone)
+    @location(0) @interpolate(flat) mask: u32,
+    @location(1) @interpolate(flat) kind: u32,
 };
 
 @vertex
-fn vs_main(@location(0) pixel: vec2<f32>) -> VertexOut {
+fn vs_main(@location(0) pixel: vec2<f32>, @location(1) mask: u32, @location(2) kind: u32) -> VertexOut {
     let size = vec2<f32>(f32(params.counts.z), f32(params.counts.w));
     // pixel coordinates (centre convention) → normalised device coordinates
     let ndc = vec2<f32>((pixel.x + 0.5) / size.x * 2.0 - 1.0, 1.0 - (pixel.y + 0.5) / size.y * 2.0);
     var out: VertexOut;
     out.clip = vec4<f32>(ndc, 0.0, 1.0);
+    out.mask = mask;
+    out.kind = kind;
     return out;
 }
 
@@ -122,73 +147,190 @@ struct FragOut {
     @location(0) grey: vec4<f32>,
 };
 
-@fragment
-fn fs_main(@builtin(position) frag: vec4<f32>) -> FragOut {
+fn shade(t: f32, n: vec3<f32>, albedo: f32) -> f32 {
+    if (t > 0.0) {
+        return albedo * (params.shade.y + params.shade.z * max(dot(n, params.light.xyz), 0.0));
+    }
+    return params.shade.x;
+}
+
+// llvmpipe runs fragments in SIMD lanes and executes both sides of every
+// `if` under a mask; only loops end early (when every lane is done). So the
+// two kinds of piece have their own entry points (and pipelines), and the
+// work per pixel is bounded by loop trip counts: over the bits of a
+// candidate set, and over the samples a pixel needs.
+
+// Whether the pixel centred at `centre` lies wholly inside cylinder c's
+// smooth side (scene.rs `Interior::contains_pixel`).
+fn interior_pixel(c: Cylinder, centre: vec2<f32>) -> bool {
+    let sa = dot(centre - c.interior_axis.xy, c.interior_axis.zw);
+    let h = vec3<f32>(centre, 1.0);
+    return c.interior_l1.w > 0.5 && sa >= c.interior_slab.x && sa <= c.interior_slab.y
+        && dot(c.interior_l1.xyz, h) <= -0.75 && dot(c.interior_l2.xyz, h) <= -0.75;
+}
+
+// Whether every supersample of the pixel whose centre ray is `dc` meets
+// cylinder c's end disc that faces the camera (scene.rs `CapInterior::contains_ray`).
+fn cap_pixel(c: Cylinder, dc: vec3<f32>) -> bool {
+    let nd = dot(c.cap_n.xyz, dc);
+    let norm = length(dc);
+    let cos_theta = -nd / norm;
+    let t = dot(c.cap_n.xyz, c.cap_c.xyz) / nd;
+    let margin = c.cap_c.w * t * norm / max(cos_theta, 1e-6);
+    return c.cap_c.w > 0.0 && nd < 0.0 && cos_theta >= 0.5 && t > 0.0
+        && length(dc * t - c.cap_c.xyz) <= c.cap_n.w - margin;
+}
+
+// Whether cylinder o lies behind c's facing disc for every supersample of
+// the pixel whose centre ray is `dc` (scene.rs `CapInterior::in_front_of`).
+fn disc_in_front(c: Cylinder, dc: vec3<f32>, o: Cylinder) -> bool {
+    let u = normalize(dc);
+    let nd = dot(c.cap_n.xyz, u);
+    let t_disc = dot(c.cap_n.xyz, c.cap_c.xyz) / nd;
+    let r = o.p0_radius.w + 0.002 * t_disc;
+    let pu = dot(o.p0_radius.xyz, u);
+    let au = dot(o.axis_len.xyz, u);
+    let qa = 1.0 - au * au;
+    let qb = 2.0 * (o.consts.x - pu * au);
+    let qc = o.consts.y - pu * pu - r * r;
+    let disc = qb * qb - 4.0 * qa * qc;
+    let sq = sqrt(max(disc, 0.0));
+    let steep = qa > 1e-6;
+    let s1 = select(0.0, max(0.0, (-qb - sq) / (2.0 * qa)), steep);
+    let s2 = select(o.axis_len.w, min(o.axis_len.w, (-qb + sq) / (2.0 * qa)), steep);
+    let missed = steep && (disc < 0.0 || s1 > s2);
+    let nearest = min(pu + s1 * au, pu + s2 * au) - r;
+    return nd < 0.0 && (missed || t_disc + 0.002 + 0.002 * t_disc < nearest);
+}
+
+// Whether cylinder c is a candidate for the pixel: its axis passes near the
+// centre ray `dc` (scene.rs `may_hit`).
+fn may_hit(c: Cylinder, dc: vec3<f32>) -> bool {
+    let da = dot(dc, c.axis_len.xyz);
+    let n2 = dot(dc, dc) - da * da;
+    let rho = select(0.0, abs(dot(dc, c.g_albedo.xyz)) / sqrt(max(n2, 1e-30)), n2 > 1e-20);
+    return rho <= c.p0_radius.w + c.consts.w * length(dc);
+}
+
+// Sample s of the pixel centred at `centre` (the rank-1 lattice), or the
+// centre itself when the pixel takes one sample.
+fn sample_point(centre: vec2<f32>, s: u32, m_lane: u32) -> vec2<f32> {
     let m = params.counts.x;
-    let g = params.lattice.x;
-    let count = params.counts.y;
-    let inv_m = 1.0 / f32(m);
-    let centre = frag.xy - vec2<f32>(0.5, 0.5);
-    // Cull: only cylinders whose axis passes near the pixel's centre ray can
-    // be hit by one of its samples (conservative, so the result is exact).
-    let pc = vec3<f32>(centre, 1.0);
-    let dc = vec3<f32>(dot(params.k_inv0.xyz, pc), dot(params.k_inv1.xyz, pc), dot(params.k_inv2.xyz, pc));
-    var mask = 0u;
-    var cand: array<u32, 16>;
-    var ncand = 0u;
-    for (var i = 0u; i < count; i = i + 1u) {
-        let c = cylinders.items[i];
-        let da = dot(dc, c.axis_len.xyz);
-        let n2 = dot(dc, dc) - da * da;
-        let rho = select(0.0, abs(dot(dc, c.g_albedo.xyz)) / sqrt(max(n2, 1e-30)), n2 > 1e-20);
-        if (rho <= c.p0_radius.w + c.consts.w * length(dc)) {
-            mask = mask | (1u << i);
-            cand[ncand] = i;
-            ncand = ncand + 1u;
-        }
+    let lattice = vec2<f32>(f32(s), f32((s * params.lattice.x) % m)) + vec2<f32>(0.5, 0.5);
+    return select(centre + lattice / f32(m) - vec2<f32>(0.5, 0.5), centre, m_lane == 1u);
+}
+
+// Core pieces: one cylinder's smooth side, nothing else near: its centre sample.
+@fragment
+fn fs_core(v: VertexOut) -> FragOut {
+    // v.clip is @builtin(position): in the fragment stage, the pixel centre + 0.5
+    let centre = v.clip.xy - vec2<f32>(0.5, 0.5);
+    let own = cylinders.items[draw.own];
+    let hit = intersect(ray(centre), own);
+    var out: FragOut;
+    out.grey = vec4<f32>(shade(hit.x, hit.yzw, own.g_albedo.w), 0.0, 0.0, 1.0);
+    return out;
+}
+
+// Alone pieces: only their own cylinder is near (its rectangle holds the
+// piece, so the rectangle test of the candidate rule always passes).
+@fragment
+fn fs_alone(v: VertexOut) -> FragOut {
+    let m = params.counts.x;
+    let centre = v.clip.xy - vec2<f32>(0.5, 0.5);
+    let own = cylinders.items[draw.own];
+    var m_lane = select(0u, m, may_hit(own, ray(centre)));
+    if (m_lane > 1u && (interior_pixel(own, centre) || cap_pixel(own, ray(centre)))) {
+        m_lane = 1u;
+    }
+    var acc = 0.0;
+    for (var s = 0u; s < m_lane; s = s + 1u) {
+        let hit = intersect(ray(sample_point(centre, s, m_lane)), own);
+        acc = acc + shade(hit.x, hit.yzw, own.g_albedo.w);
     }
     var out: FragOut;
-    if (mask == 0u) {
-        out.grey = vec4<f32>(params.shade.x, 0.0, 0.0, 1.0);
-        return out;
+    out.grey = vec4<f32>(select(acc / f32(max(m_lane, 1u)), params.shade.x, m_lane == 0u), 0.0, 0.0, 1.0);
+    return out;
+}
+
+// General pieces.
+@fragment
+fn fs_main(v: VertexOut) -> FragOut {
+    let m = params.counts.x;
+    let centre = v.clip.xy - vec2<f32>(0.5, 0.5);
+    let dc = ray(centre);
+    // Cull: a cylinder of the piece's set is a candidate when the pixel centre
+    // lies near its projected axis (pieces.rs `ImageCapsule`) and its axis
+    // passes near the centre ray (conservative, so the result is exact; camera/src/cpu.rs applies
+    // the same rule).
+    var mask = 0u;
+    var bits = draw.mask;
+    while (bits != 0u) {
+        let i = firstTrailingBit(bits);
+        bits = bits & (bits - 1u);
+        let c = cylinders.items[i];
+        let ab = c.rect_a.zw - c.rect_a.xy;
+        let tc = clamp(dot(centre - c.rect_a.xy, ab) / max(dot(ab, ab), 1e-12), 0.0, 1.0);
+        let near_axis = length(centre - c.rect_a.xy - ab * tc) <= c.rect_b.x;
+        if (near_axis && may_hit(c, dc)) {
+            mask = mask | (1u << i);
+        }
     }
-    // a pixel wholly inside one cylinder's smooth side: shade its centre once
-    var m_lane = m;
-    if (ncand == 1u && m > 1u) {
-        let c = cylinders.items[cand[0]];
-        let sa = dot(centre - c.interior_axis.xy, c.interior_axis.zw);
-        let h = vec3<f32>(centre, 1.0);
-        if (c.interior_l1.w > 0.5 && sa >= c.interior_slab.x && sa <= c.interior_slab.y
-            && dot(c.interior_l1.xyz, h) <= -0.75 && dot(c.interior_l2.xyz, h) <= -0.75) {
-            m_lane = 1u;
+    // samples this pixel needs: none (background), one (wholly inside one
+    // cylinder's smooth side: its centre), or all m
+    var m_lane = select(m, 0u, mask == 0u);
+    if (countOneBits(mask) == 1u && m > 1u) {
+        var b = draw.mask;
+        while (b != 0u) {
+            let i = firstTrailingBit(b);
+            b = b & (b - 1u);
+            if (mask == (1u << i) && (interior_pixel(cylinders.items[i], centre) || cap_pixel(cylinders.items[i], dc))) {
+                m_lane = 1u;
+            }
+        }
+    }
+    // or one where a facing disc hides every other candidate
+    if (countOneBits(mask) > 1u && m > 1u) {
+        var bx = draw.mask;
+        while (bx != 0u) {
+            let x = firstTrailingBit(bx);
+            bx = bx & (bx - 1u);
+            let cx = cylinders.items[x];
+            var hides = ((mask >> x) & 1u) != 0u && cap_pixel(cx, dc);
+            var by = draw.mask;
+            while (by != 0u) {
+                let y = firstTrailingBit(by);
+                by = by & (by - 1u);
+                if (y != x && ((mask >> y) & 1u) != 0u && !disc_in_front(cx, dc, cylinders.items[y])) {
+                    hides = false;
+                }
+            }
+            if (hides) {
+                m_lane = 1u;
+            }
         }
     }
     var acc = 0.0;
     for (var s = 0u; s < m_lane; s = s + 1u) {
-        {
-            let lattice = vec2<f32>(f32(s), f32((s * g) % m)) + vec2<f32>(0.5, 0.5);
-            let uv = select(centre + lattice * inv_m - vec2<f32>(0.5, 0.5), centre, m_lane == 1u);
-            let p = vec3<f32>(uv, 1.0);
-            let d = vec3<f32>(dot(params.k_inv0.xyz, p), dot(params.k_inv1.xyz, p), dot(params.k_inv2.xyz, p));
-            var best_t = -1.0;
-            var best_n = vec3<f32>(0.0, 0.0, 0.0);
-            var best_albedo = 0.0;
-            for (var k = 0u; k < ncand; k = k + 1u) {
-                let i = cand[k];
-                let hit = intersect(d, cylinders.items[i]);
-                if (hit.x > 0.0 && (best_t < 0.0 || hit.x < best_t)) {
-                    best_t = hit.x;
-                    best_n = hit.yzw;
-                    best_albedo = cylinders.items[i].g_albedo.w;
-                }
-            }
-            if (best_t > 0.0) {
-                acc = acc + best_albedo * (params.shade.y + params.shade.z * max(dot(best_n, params.light.xyz), 0.0));
-            } else {
-                acc = acc + params.shade.x;
+        let d = ray(sample_point(centre, s, m_lane));
+        var best_t = -1.0;
+        var best_n = vec3<f32>(0.0, 0.0, 0.0);
+        var best_albedo = 0.0;
+        var b = draw.mask;
+        while (b != 0u) {
+            let i = firstTrailingBit(b);
+            b = b & (b - 1u);
+            let c = cylinders.items[i];
+            let hit = intersect(d, c);
+            if (((mask >> i) & 1u) != 0u && hit.x > 0.0 && (best_t < 0.0 || hit.x < best_t)) {
+                best_t = hit.x;
+                best_n = hit.yzw;
+                best_albedo = c.g_albedo.w;
             }
         }
+        acc = acc + shade(best_t, best_n, best_albedo);
     }
-    out.grey = vec4<f32>(acc / f32(m_lane), 0.0, 0.0, 1.0);
+    var out: FragOut;
+    out.grey = vec4<f32>(select(acc / f32(max(m_lane, 1u)), params.shade.x, m_lane == 0u), 0.0, 0.0, 1.0);
     return out;
 }

@@ -4,17 +4,22 @@
 //!
 //! Each pixel integrates over its area with `N²` supersamples on the rank-1
 //! lattice of [`sample_lattice`], then is quantised to 8 bits (`round(255 v)`);
-//! pixels wholly inside one cylinder's smooth side ([`Interior`]) are shaded
-//! once at their centre.
+//! pixels wholly inside one cylinder's smooth side ([`Interior`]) or inside
+//! an end disc that faces the camera ([`CapInterior`]) are shaded once at
+//! their centre.
 //! `N = 1` is plain point sampling. Pixels outside every cylinder's proxy quad are
-//! background, exactly as on the GPU.
+//! background, exactly as on the GPU. A cylinder is a candidate for a pixel
+//! when the pixel's centre lies near its projected axis
+//! ([`ImageCapsule::contains`]) and its centre ray passes near the axis
+//! ([`may_hit`]): the rule the GPU's pieces apply.
 
 use kinematics::Intrinsics;
 use nalgebra::{Vector2, Vector3};
 
+use crate::pieces::ImageCapsule;
 use crate::scene::{
-    cull_reach, may_hit, proxy_quad, sample_lattice, sample_offset, shade_candidates, Interior, Prepared, Scene,
-    MAX_CYLINDERS,
+    cull_reach, may_hit, proxy_quad, sample_lattice, sample_offset, shade_candidates, CapInterior, Interior, Prepared,
+    Scene, MAX_CYLINDERS,
 };
 use crate::RenderError;
 
@@ -43,10 +48,16 @@ pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u
         *p = Prepared::new(c);
     }
     let count = scene.cylinders().len();
+    let mut capsules = [None; MAX_CYLINDERS];
+    for (r, c) in capsules.iter_mut().zip(scene.cylinders()) {
+        *r = Some(ImageCapsule::of(c, k));
+    }
     let mut interiors: [Option<Interior>; MAX_CYLINDERS] = [None; MAX_CYLINDERS];
+    let mut caps: [Option<CapInterior>; MAX_CYLINDERS] = [None; MAX_CYLINDERS];
     if m > 1 {
-        for (int, c) in interiors.iter_mut().zip(scene.cylinders()) {
+        for ((int, cap), c) in interiors.iter_mut().zip(caps.iter_mut()).zip(scene.cylinders()) {
             *int = Interior::of(c, k);
+            *cap = CapInterior::of(c, k);
         }
     }
     // mark the pixels covered by some proxy: row spans per quad
@@ -58,17 +69,36 @@ pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u
             for i in x_lo..=x_hi {
                 let centre: Vector3<f64> = k_inv * Vector3::new(i as f64, j as f64, 1.0);
                 let mut mask = 0u32;
+                let pixel = Vector2::new(i as f64, j as f64);
                 for (ci, c) in prepared.iter().take(count).enumerate() {
-                    if c.is_some_and(|c| may_hit(&centre, &c, reach[ci])) {
+                    let near = capsules[ci].is_some_and(|r: ImageCapsule| r.contains(&pixel));
+                    if near && c.is_some_and(|c| may_hit(&centre, &c, reach[ci])) {
                         mask |= 1 << ci;
                     }
                 }
                 if mask == 0 {
                     continue;
                 }
+                // one sample where a facing disc hides every other candidate
+                if m > 1 && mask.count_ones() > 1 {
+                    let front = (0..count).filter(|&x| mask & (1 << x) != 0).any(|x| {
+                        caps[x].is_some_and(|cap| {
+                            cap.contains_ray(&centre)
+                                && (0..count)
+                                    .filter(|&y| y != x && mask & (1 << y) != 0)
+                                    .all(|y| prepared[y].is_some_and(|other| cap.in_front_of(&centre, &other)))
+                        })
+                    });
+                    if front {
+                        out[j * w + i] = quantise(shade_candidates(&centre, &prepared, count, &scene.shading, mask));
+                        continue;
+                    }
+                }
                 if mask.count_ones() == 1 {
-                    let interior = &interiors[mask.trailing_zeros() as usize];
-                    if interior.is_some_and(|int| int.contains_pixel(&Vector2::new(i as f64, j as f64))) {
+                    let only = mask.trailing_zeros() as usize;
+                    if interiors[only].is_some_and(|int| int.contains_pixel(&pixel))
+                        || caps[only].is_some_and(|cap| cap.contains_ray(&centre))
+                    {
                         out[j * w + i] = quantise(shade_candidates(&centre, &prepared, count, &scene.shading, mask));
                         continue;
                     }
@@ -131,7 +161,7 @@ fn row_span(quad: &[Vector2<f64>; 4], y: f64, w: usize) -> Option<(usize, usize)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{sample_lattice, sample_offset, Interior};
+    use crate::scene::{cull_reach, may_hit, sample_lattice, sample_offset, CapInterior, Interior, Prepared};
     use crate::scene::{shade, Cylinder, Shading};
 
     #[test]
@@ -150,6 +180,20 @@ mod tests {
             radius_m: 0.015,
             albedo: 0.7,
         });
+        // a joint seen from above: its top disc faces the camera, and hides
+        // part of a link that passes under it
+        scene.push(Cylinder {
+            p0: Vector3::new(-0.2, 0.15, 1.0),
+            p1: Vector3::new(-0.2, 0.15, 0.97),
+            radius_m: 0.06,
+            albedo: 0.6,
+        });
+        scene.push(Cylinder {
+            p0: Vector3::new(-0.35, 0.25, 1.0),
+            p1: Vector3::new(-0.2, 0.15, 1.0),
+            radius_m: 0.015,
+            albedo: 0.9,
+        });
         let mut img = vec![0u8; 160 * 120];
         render(&scene, &k, 2, &mut img).unwrap();
         // brute force: every pixel, all samples, no culling; pixels wholly
@@ -158,7 +202,10 @@ mod tests {
         let k_inv = k.k_inv();
         let (m, g) = sample_lattice(2);
         let interiors: Vec<Option<Interior>> = scene.cylinders().iter().map(|c| Interior::of(c, &k)).collect();
-        let mut interior_pixels = 0;
+        let caps: Vec<Option<CapInterior>> = scene.cylinders().iter().map(|c| CapInterior::of(c, &k)).collect();
+        assert!(caps[0].is_none() && caps[1].is_none() && caps[2].is_some() && caps[3].is_none());
+        let prepared: Vec<Prepared> = scene.cylinders().iter().map(|c| Prepared::new(c).unwrap()).collect();
+        let (mut interior_pixels, mut cap_pixels, mut hidden_pixels) = (0, 0, 0);
         for j in 0..120 {
             for i in 0..160 {
                 let mut acc = 0.0;
@@ -168,15 +215,27 @@ mod tests {
                 }
                 let (got, want) = (img[(j * 160 + i) as usize], quantise(acc / f64::from(m)));
                 let p = Vector2::new(f64::from(i), f64::from(j));
+                let centre = k_inv * Vector3::new(f64::from(i), f64::from(j), 1.0);
                 if interiors.iter().flatten().any(|int| int.contains_pixel(&p)) {
                     interior_pixels += 1;
                     assert!(got.abs_diff(want) <= 1, "interior pixel ({i}, {j}): {got} vs {want}");
+                } else if caps.iter().flatten().any(|cap| cap.contains_ray(&centre)) {
+                    // constant shading on the disc: exact
+                    cap_pixels += 1;
+                    if caps[2].unwrap().in_front_of(&centre, &prepared[3])
+                        && may_hit(&centre, &prepared[3], cull_reach(&scene.cylinders()[3], &k))
+                    {
+                        hidden_pixels += 1;
+                    }
+                    assert_eq!(got, want, "disc pixel ({i}, {j})");
                 } else {
                     assert_eq!(got, want, "pixel ({i}, {j})");
                 }
             }
         }
         assert!(interior_pixels > 50);
+        assert!(cap_pixels > 100, "{cap_pixels} disc pixels");
+        assert!(hidden_pixels > 20, "{hidden_pixels} disc pixels over the link");
     }
 
     #[test]

@@ -4,12 +4,11 @@
 //! copies it to a mapped buffer and unpads the rows into the caller's buffer.
 
 use kinematics::Intrinsics;
-use nalgebra::Vector2;
-use wgpu::util::DeviceExt;
 
 use bytemuck::Zeroable;
 
-use crate::scene::{cull_reach, proxy_quad, Interior, Prepared, Scene, MAX_CYLINDERS};
+use crate::pieces::{ImageCapsule, PieceVertex, ProxyRect};
+use crate::scene::{cull_reach, proxy_quad, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS};
 use crate::RenderError;
 
 const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
@@ -37,6 +36,63 @@ struct GpuCylinder {
     interior_l2: [f32; 4],
     interior_axis: [f32; 4],
     interior_slab: [f32; 4],
+    // pieces.rs `ImageCapsule`: projected axis ends (px); radius (px, huge: everywhere)
+    rect_a: [f32; 4],
+    rect_b: [f32; 4],
+    // scene.rs `CapInterior`: disc centre and reach (w = 0: none); outward normal and radius
+    cap_c: [f32; 4],
+    cap_n: [f32; 4],
+}
+
+/// One draw call's uniform (shader `Draw`): its pieces' cylinder set and,
+/// for Core and Alone pieces, their cylinder.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GpuDraw {
+    mask: u32,
+    own: u32,
+    pad: [u32; 62],
+}
+
+/// Bytes between draw uniforms (dynamic offsets need 256-byte alignment).
+const DRAW_STRIDE: u64 = 256;
+const _: () = assert!(std::mem::size_of::<GpuDraw>() as u64 == DRAW_STRIDE);
+/// Draw uniforms the buffer holds at first; it grows when a frame needs more.
+const INITIAL_DRAWS: usize = 64;
+
+/// Vertices the piece buffer holds at first (pieces.rs: a few hundred per
+/// cylinder); it grows when a frame needs more.
+const INITIAL_VERTICES: usize = 512 * MAX_CYLINDERS;
+
+fn draw_buffer(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, draws: usize) -> (wgpu::Buffer, wgpu::BindGroup) {
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("draws"),
+        size: DRAW_STRIDE * draws as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("draw"),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: &buffer,
+                offset: 0,
+                size: wgpu::BufferSize::new(DRAW_STRIDE),
+            }),
+        }],
+    });
+    (buffer, group)
+}
+
+fn vertex_buffer(device: &wgpu::Device, vertices: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("pieces"),
+        size: (vertices * std::mem::size_of::<PieceVertex>()) as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
 }
 
 /// Mesa prints "XDG_RUNTIME_DIR is invalid or not set" at every device
@@ -70,8 +126,17 @@ pub struct AdapterDescription {
 pub struct GpuRenderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: wgpu::RenderPipeline,
+    /// One per [`PieceKind`] (pieces.rs): `fs_main`, `fs_core`, `fs_alone`.
+    pipelines: [wgpu::RenderPipeline; 3],
     bind_group: wgpu::BindGroup,
+    /// Per draw call: its [`GpuDraw`] (dynamic offset into `draws`).
+    draw_layout: wgpu::BindGroupLayout,
+    draws: wgpu::Buffer,
+    draw_group: wgpu::BindGroup,
+    draw_capacity: usize,
+    /// This frame's draw calls: (kind, first vertex, end vertex), and their uniforms.
+    runs: Vec<(u32, u32, u32)>,
+    draw_uniforms: Vec<GpuDraw>,
     params: wgpu::Buffer,
     cylinders: wgpu::Buffer,
     vertices: wgpu::Buffer,
@@ -82,7 +147,9 @@ pub struct GpuRenderer {
     padded_row: u32,
     lattice: (u32, u32),
     adapter: AdapterDescription,
-    quad_vertices: Vec<[f32; 2]>,
+    /// This frame's pieces (pieces.rs), and the GPU buffer's capacity in vertices.
+    quad_vertices: Vec<PieceVertex>,
+    vertex_capacity: usize,
 }
 
 impl GpuRenderer {
@@ -142,6 +209,8 @@ impl GpuRenderer {
         if w > max_dim || h > max_dim {
             return Err(RenderError::ImageTooLarge { width: w, height: h, max: max_dim });
         }
+        // a validation error in the built-in shader is a bug: report it, do not panic
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("cylinders.wgsl"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
@@ -158,11 +227,8 @@ impl GpuRenderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("proxy quads"),
-            contents: bytemuck::cast_slice(&[[0f32; 2]; 6 * MAX_CYLINDERS]),
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-        });
+        let vertex_capacity = INITIAL_VERTICES;
+        let vertices = vertex_buffer(&device, vertex_capacity);
         let uniform_entry = |binding| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -185,44 +251,60 @@ impl GpuRenderer {
                 wgpu::BindGroupEntry { binding: 1, resource: cylinders.as_entire_binding() },
             ],
         });
+        let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("draw"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(DRAW_STRIDE),
+                },
+                count: None,
+            }],
+        });
+        let (draws, draw_group) = draw_buffer(&device, &draw_layout, INITIAL_DRAWS);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("cylinders"),
-            bind_group_layouts: &[Some(&layout)],
+            bind_group_layouts: &[Some(&layout), Some(&draw_layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("cylinders"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: 8,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &[wgpu::VertexAttribute {
-                        format: wgpu::VertexFormat::Float32x2,
-                        offset: 0,
-                        shader_location: 0,
-                    }],
-                })],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: wgpu::TextureFormat::R8Unorm,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline_for = |fragment_entry: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(fragment_entry),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<PieceVertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &wgpu::vertex_attr_array![0 => Float32x2, 1 => Uint32, 2 => Uint32],
+                    })],
+                },
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fragment_entry),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: wgpu::TextureFormat::R8Unorm,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let pipelines = [pipeline_for("fs_main"), pipeline_for("fs_core"), pipeline_for("fs_alone")];
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Device(format!("the built-in shader is invalid (a bug): {e}")));
+        }
         let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 };
         let texture = |format, usage, label| {
             device.create_texture(&wgpu::TextureDescriptor {
@@ -253,7 +335,13 @@ impl GpuRenderer {
             target_texture,
             device,
             queue,
-            pipeline,
+            pipelines,
+            draw_layout,
+            draws,
+            draw_group,
+            draw_capacity: INITIAL_DRAWS,
+            runs: Vec::with_capacity(INITIAL_DRAWS),
+            draw_uniforms: Vec::with_capacity(INITIAL_DRAWS),
             bind_group,
             params,
             cylinders,
@@ -263,7 +351,8 @@ impl GpuRenderer {
             padded_row,
             lattice: crate::scene::sample_lattice(samples_per_axis),
             adapter: description,
-            quad_vertices: Vec::with_capacity(6 * MAX_CYLINDERS),
+            quad_vertices: Vec::with_capacity(vertex_capacity),
+            vertex_capacity,
         })
     }
 
@@ -294,7 +383,9 @@ impl GpuRenderer {
             lattice: [self.lattice.1, 0, 0, 0],
         };
         let mut gpu_cyl = [GpuCylinder::zeroed(); MAX_CYLINDERS];
-        self.quad_vertices.clear();
+        let mut rects = [None; MAX_CYLINDERS];
+        let mut quads = [None; MAX_CYLINDERS];
+        let mut interiors = [None; MAX_CYLINDERS];
         let mut count = 0;
         for c in scene.cylinders() {
             let Some(p) = Prepared::new(c) else { continue };
@@ -313,12 +404,48 @@ impl GpuRenderer {
                 g.interior_l2 = [l2.x as f32, l2.y as f32, l2.z as f32, 0.0];
                 g.interior_axis = [int.origin.x as f32, int.origin.y as f32, int.dir.x as f32, int.dir.y as f32];
                 g.interior_slab = [int.s_min as f32, int.s_max as f32, 0.0, 0.0];
+                interiors[count] = Some(int);
+            }
+            if let Some(cap) = CapInterior::of(c, &k).filter(|_| self.lattice.0 > 1) {
+                let g = &mut gpu_cyl[count];
+                g.cap_c = v3(&cap.centre, cap.reach);
+                g.cap_n = v3(&cap.normal, cap.radius_m);
+            }
+            if let (Some(q), Some(r)) = (proxy_quad(c, &k), ProxyRect::of(c, &k)) {
+                let g = &mut gpu_cyl[count];
+                let cap = ImageCapsule::of(c, &k);
+                g.rect_a = [cap.a.x as f32, cap.a.y as f32, cap.b.x as f32, cap.b.y as f32];
+                g.rect_b = [cap.radius.min(1e30) as f32, 0.0, 0.0, 0.0];
+                quads[count] = Some(q);
+                rects[count] = Some(r);
             }
             count += 1;
-            if let Some(q) = proxy_quad(c, &k) {
-                let v = |p: Vector2<f64>| [p.x as f32, p.y as f32];
-                self.quad_vertices.extend_from_slice(&[v(q[0]), v(q[1]), v(q[2]), v(q[0]), v(q[2]), v(q[3])]);
-            }
+        }
+        crate::pieces::build(&rects[..count], &interiors[..count], &quads[..count], &mut self.quad_vertices);
+        // runs of one kind and one cylinder set (a stable sort keeps each triangle's vertices together)
+        self.quad_vertices.sort_by_key(|v| (v.kind, v.mask));
+        self.runs.clear();
+        self.draw_uniforms.clear();
+        let mut start = 0;
+        while start < self.quad_vertices.len() {
+            let (kind, mask) = (self.quad_vertices[start].kind, self.quad_vertices[start].mask);
+            let end =
+                start + self.quad_vertices[start..].iter().take_while(|v| v.kind == kind && v.mask == mask).count();
+            self.runs.push((kind, start as u32, end as u32));
+            self.draw_uniforms.push(GpuDraw { mask, own: mask.trailing_zeros(), pad: [0; 62] });
+            start = end;
+        }
+        if self.runs.len() > self.draw_capacity {
+            self.draw_capacity = self.runs.len().next_power_of_two();
+            (self.draws, self.draw_group) = draw_buffer(&self.device, &self.draw_layout, self.draw_capacity);
+        }
+        if !self.draw_uniforms.is_empty() {
+            self.queue.write_buffer(&self.draws, 0, bytemuck::cast_slice(&self.draw_uniforms));
+        }
+        if self.quad_vertices.len() > self.vertex_capacity {
+            // a busier scene than any before: grow once (never per frame in a steady scene)
+            self.vertex_capacity = self.quad_vertices.len().next_power_of_two();
+            self.vertices = vertex_buffer(&self.device, self.vertex_capacity);
         }
         let params = Params { counts: [self.lattice.0, count as u32, w, h], ..params };
         self.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
@@ -336,7 +463,11 @@ impl GpuRenderer {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: bg, g: 0.0, b: 0.0, a: 1.0 }),
+                        load: if std::env::var("LOADOP").is_ok() {
+                            wgpu::LoadOp::Load
+                        } else {
+                            wgpu::LoadOp::Clear(wgpu::Color { r: bg, g: 0.0, b: 0.0, a: 1.0 })
+                        },
                         store: wgpu::StoreOp::Store,
                     },
                 })],
@@ -346,10 +477,14 @@ impl GpuRenderer {
                 multiview_mask: None,
             });
             if !self.quad_vertices.is_empty() {
-                pass.set_pipeline(&self.pipeline);
                 pass.set_bind_group(0, &self.bind_group, &[]);
-                pass.set_vertex_buffer(0, self.vertices.slice(..));
-                pass.draw(0..self.quad_vertices.len() as u32, 0..1);
+                let bytes = (self.quad_vertices.len() * std::mem::size_of::<PieceVertex>()) as u64;
+                pass.set_vertex_buffer(0, self.vertices.slice(..bytes));
+                for (d, &(kind, start, end)) in self.runs.iter().enumerate() {
+                    pass.set_pipeline(&self.pipelines[kind as usize]);
+                    pass.set_bind_group(1, &self.draw_group, &[d as u32 * DRAW_STRIDE as u32]);
+                    pass.draw(start..end, 0..1);
+                }
             }
         }
         encoder.copy_texture_to_buffer(

@@ -23,6 +23,7 @@ pub mod gpu;
 pub mod mepam_rendering;
 pub mod mepam_scene;
 mod noise;
+pub mod pieces;
 mod rendering;
 pub mod scene;
 

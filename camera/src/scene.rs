@@ -328,7 +328,7 @@ pub struct Interior {
 }
 
 /// Half-diagonal of a pixel plus a margin (px).
-const PIXEL_REACH: f64 = 0.75;
+pub const PIXEL_REACH: f64 = 0.75;
 
 impl Interior {
     /// `None` for a cylinder seen end-on, short in the image, or close to the camera.
@@ -357,6 +357,103 @@ impl Interior {
             && s <= self.s_max
             && l1.x * p.x + l1.y * p.y + l1.z <= -PIXEL_REACH
             && l2.x * p.x + l2.y * p.y + l2.z <= -PIXEL_REACH
+    }
+}
+
+/// The near end disc of a cylinder that faces the camera (a base joint seen
+/// from above, say): a pixel whose every supersample ray meets that disc
+/// sees its outer face first (the solid is convex and lies behind the disc's
+/// plane), and the disc's shading is constant, so both renderers shade such
+/// pixels once at the centre when no other cylinder is a candidate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CapInterior {
+    /// Centre of the disc and its outward unit normal (camera frame).
+    pub centre: Vector3<f64>,
+    pub normal: Vector3<f64>,
+    pub radius_m: f64,
+    /// Metres in the disc's plane per unit of `t|d| / cos θ` that a
+    /// supersample may lie from the centre sample, with a margin.
+    pub reach: f64,
+}
+
+impl CapInterior {
+    /// `None` when neither end disc faces the camera at less than 60° or the
+    /// cylinder is close to the camera.
+    pub fn of(cyl: &Cylinder, k: &Intrinsics) -> Option<Self> {
+        let r = cyl.radius_m;
+        if !(r > 0.0) || cyl.p0.z < 10.0 * r || cyl.p1.z < 10.0 * r {
+            return None;
+        }
+        let a = (cyl.p1 - cyl.p0).try_normalize(1e-12)?;
+        // the disc at p1 has outward normal +a, the one at p0 −a; it faces the
+        // camera (at the origin) when the normal points towards it
+        let (centre, normal) = if a.dot(&cyl.p1) < 0.0 {
+            (cyl.p1, a)
+        } else if a.dot(&cyl.p0) > 0.0 {
+            (cyl.p0, -a)
+        } else {
+            return None;
+        };
+        if -normal.dot(&centre.normalize()) < 0.5 {
+            return None;
+        }
+        // samples lie within 1/√2 px of the centre: 0.71/f in normalised
+        // coordinates (plus skew), here with a third of margin
+        let f_min = k.fx.min(k.fy);
+        let reach = PIXEL_REACH * 1.25 / f_min * (1.0 + k.skew.abs() / f_min);
+        Some(Self { centre, normal, radius_m: r, reach })
+    }
+
+    /// Whether every supersample of the pixel whose centre ray is `d` meets the disc.
+    pub fn contains_ray(&self, d: &Vector3<f64>) -> bool {
+        let nd = self.normal.dot(d);
+        let norm = d.norm();
+        if !(nd < 0.0) || norm == 0.0 {
+            return false;
+        }
+        let cos = -nd / norm;
+        if cos < 0.5 {
+            return false;
+        }
+        let t = self.normal.dot(&self.centre) / nd;
+        let margin = self.reach * t * norm / cos;
+        t > 0.0 && (d * t - self.centre).norm() <= self.radius_m - margin
+    }
+
+    /// Whether cylinder `other` lies, for every supersample of the pixel whose
+    /// centre ray is `d`, behind this disc. A sample ray meets `other` only
+    /// where the centre ray (unit `u`) passes within `r' = r + 0.002 t` of
+    /// its axis (samples spread by under a milliradian): at axis points
+    /// `P(s) = p0 + s a` with `|P − (P·u) u| ≤ r'`, an interval of `s`; the
+    /// nearest such point along the ray, less `r'`, bounds its hits from
+    /// below. The disc is at `t = (n·c)/(n·u)`; the margin is 2 mm + 0.2 %.
+    pub fn in_front_of(&self, d: &Vector3<f64>, other: &Prepared) -> bool {
+        let Some(u) = d.try_normalize(1e-300) else { return false };
+        let nd = self.normal.dot(&u);
+        if !(nd < 0.0) {
+            return false;
+        }
+        let t_disc = self.normal.dot(&self.centre) / nd;
+        let r = other.radius_m + 0.002 * t_disc;
+        let (pu, au) = (other.p0.dot(&u), other.a.dot(&u));
+        let qa = 1.0 - au * au;
+        let qb = 2.0 * (other.pa - pu * au);
+        let qc = other.p0sq - pu * pu - r * r;
+        let (mut s1, mut s2) = (0.0_f64, other.len);
+        if qa > 1e-9 {
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc < 0.0 {
+                return true;
+            }
+            let sq = disc.sqrt();
+            s1 = s1.max((-qb - sq) / (2.0 * qa));
+            s2 = s2.min((-qb + sq) / (2.0 * qa));
+            if s1 > s2 {
+                return true;
+            }
+        }
+        let nearest = (pu + s1 * au).min(pu + s2 * au) - r;
+        t_disc + 0.002 + 0.002 * t_disc < nearest
     }
 }
 

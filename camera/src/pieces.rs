@@ -1,0 +1,467 @@
+//! How the GPU renderer splits each cylinder's proxy quad into pieces, so
+//! that the expensive per-pixel work runs only where it is needed.
+//!
+//! llvmpipe runs fragments in SIMD lanes: in a block where one pixel needs
+//! N² supersamples, every lane pays for them, and a per-pixel candidate
+//! list costs gathers. So each proxy quad is cut, on the CPU, into convex
+//! pieces:
+//!
+//! - the **core**: pixels wholly inside the cylinder's [`Interior`] (with a
+//!   small extra margin), where the cylinder is shaded once at the pixel
+//!   centre;
+//! - the **rim**: the rest of the quad (both limbs, both ends), where the
+//!   renderer does the full work (per-pixel culling, supersampling);
+//!
+//! and every piece is cut along the cylinder's axis into chunks, each
+//! carrying the set of cylinders whose proxy rectangles it touches
+//! ([`ProxyRect::touches`]). A chunk that touches no other cylinder is drawn
+//! as [`PieceKind::Core`] (core) or [`PieceKind::Alone`] (rim), or not at all
+//! where it lies beyond a limb (the clear colour is already right there);
+//! every other chunk as [`PieceKind::General`], whose per-pixel candidates
+//! are restricted to its set.
+//!
+//! Nothing here changes a pixel: a cylinder is a candidate for a pixel only
+//! when the pixel's centre lies in its (expanded) proxy rectangle and its
+//! centre ray passes near the axis (the rule the CPU reference renderer
+//! applies too), and a chunk's set contains every cylinder whose rectangle
+//! meets the chunk. Pieces overlap by a hair so that no pixel falls between
+//! two of them; a pixel drawn twice gets the same value both times.
+
+use kinematics::Intrinsics;
+use nalgebra::Vector2;
+
+use crate::scene::{proxy_quad, Cylinder, Interior, MAX_CYLINDERS};
+
+/// How a piece's pixels are shaded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum PieceKind {
+    /// Per-pixel culling among the piece's cylinders, the interior test,
+    /// N² supersamples where needed.
+    General = 0,
+    /// Wholly inside one cylinder's interior, no other cylinder near: shade
+    /// that cylinder once at the pixel centre.
+    Core = 1,
+    /// No other cylinder near: the General work for one cylinder, which the
+    /// shader reads without indexing.
+    Alone = 2,
+}
+
+/// One vertex of a piece: pixel position, the piece's cylinder set (bit `i`
+/// = cylinder `i` of the frame) and its kind.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PieceVertex {
+    pub pixel: [f32; 2],
+    pub mask: u32,
+    pub kind: u32,
+}
+
+/// How far (px) a proxy rectangle is grown for the candidate rule: a pixel
+/// whose centre lies this close outside the rectangle still counts it (the
+/// quads already hold a 2 px margin around the cylinder's image, so this
+/// never drops a cylinder a sample could hit).
+pub const RECT_GROWTH_PX: f64 = 1.0;
+/// Extra margin (px) of the core inside the interior region.
+const CORE_MARGIN_PX: f64 = 0.05;
+/// Overlap (px) of neighbouring pieces.
+const SEAM_PX: f64 = 0.02;
+/// Length (px) of a chunk along the cylinder's axis.
+pub const CHUNK_PX: f64 = 8.0;
+/// Most chunks per piece (longer pieces get longer chunks).
+const MAX_CHUNKS: usize = 128;
+
+/// A proxy quad as an oriented rectangle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProxyRect {
+    pub centre: Vector2<f64>,
+    /// Unit direction of the first side.
+    pub dir: Vector2<f64>,
+    pub half_len: f64,
+    pub half_width: f64,
+}
+
+impl ProxyRect {
+    /// The cylinder's proxy rectangle (see [`proxy_quad`]).
+    pub fn of(cyl: &Cylinder, k: &Intrinsics) -> Option<Self> {
+        let q = proxy_quad(cyl, k)?;
+        let side = q[1] - q[0];
+        let len = side.norm();
+        let dir = if len > 1e-12 { side / len } else { Vector2::x() };
+        Some(Self {
+            centre: (q[0] + q[1] + q[2] + q[3]) * 0.25,
+            dir,
+            half_len: 0.5 * len,
+            half_width: 0.5 * (q[3] - q[0]).norm(),
+        })
+    }
+
+    fn perp(&self) -> Vector2<f64> {
+        Vector2::new(-self.dir.y, self.dir.x)
+    }
+
+    /// Whether a pixel centre lies in the rectangle grown by [`RECT_GROWTH_PX`].
+    pub fn contains(&self, p: &Vector2<f64>) -> bool {
+        let d = p - self.centre;
+        d.dot(&self.dir).abs() <= self.half_len + RECT_GROWTH_PX
+            && d.dot(&self.perp()).abs() <= self.half_width + RECT_GROWTH_PX
+    }
+
+    /// Corners of the rectangle grown by `grow` px.
+    pub fn corners(&self, grow: f64) -> [Vector2<f64>; 4] {
+        let (u, v) = (self.dir * (self.half_len + grow), self.perp() * (self.half_width + grow));
+        [self.centre - u - v, self.centre + u - v, self.centre + u + v, self.centre - u + v]
+    }
+
+    /// Whether a convex polygon meets the grown rectangle (separating axes;
+    /// conservative by a small margin).
+    pub fn touches(&self, poly: &[Vector2<f64>]) -> bool {
+        let rect = self.corners(RECT_GROWTH_PX + 0.01);
+        !(separated(&rect, poly) || separated(poly, &rect))
+    }
+}
+
+/// The image region where a cylinder can be seen by some supersample of a
+/// pixel: pixel centres within `radius` px of its projected axis segment.
+/// Every point of the cylinder lies within `r` of an axis point `P`, and a
+/// disc of radius `r` at depth `z_P` projects within `f r / (z_P − r)` of
+/// `P`'s image, so the image lies within `f r / (z_min − r)` of the segment;
+/// the radius adds a sample's reach (1/√2 px) and a margin. A cylinder close
+/// to the camera gets an infinite radius. This is the candidate rule both
+/// renderers apply (with the 3-D test `scene::may_hit`); it lies inside the
+/// grown [`ProxyRect`], so the pieces' sets hold every candidate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImageCapsule {
+    pub a: Vector2<f64>,
+    pub b: Vector2<f64>,
+    pub radius: f64,
+}
+
+impl ImageCapsule {
+    pub fn of(cyl: &Cylinder, k: &Intrinsics) -> Self {
+        let everywhere = Self { a: Vector2::zeros(), b: Vector2::zeros(), radius: f64::INFINITY };
+        let r = cyl.radius_m;
+        let z_min = cyl.p0.z.min(cyl.p1.z);
+        if z_min - r <= r.max(1e-4) {
+            return everywhere;
+        }
+        let (Ok(a), Ok(b)) = (k.project(&cyl.p0), k.project(&cyl.p1)) else { return everywhere };
+        let f = k.fx.max(k.fy) + k.skew.abs();
+        Self { a, b, radius: f * r / (z_min - r) + 1.0 }
+    }
+
+    pub fn contains(&self, p: &Vector2<f64>) -> bool {
+        if self.radius.is_infinite() {
+            return true;
+        }
+        let ab = self.b - self.a;
+        let len2 = ab.norm_squared();
+        let t = if len2 > 0.0 { ((p - self.a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        (p - (self.a + ab * t)).norm() <= self.radius
+    }
+}
+
+/// Whether an edge normal of `a` separates the convex polygons `a` and `b`.
+fn separated(a: &[Vector2<f64>], b: &[Vector2<f64>]) -> bool {
+    let n = a.len();
+    // orientation of a (so that the edge normals point outwards)
+    let area: f64 = (0..n).map(|i| a[i].perp(&a[(i + 1) % n])).sum();
+    let sign = if area >= 0.0 { 1.0 } else { -1.0 };
+    (0..n).any(|i| {
+        let e = a[(i + 1) % n] - a[i];
+        let normal = Vector2::new(e.y, -e.x) * sign;
+        let lim = normal.dot(&a[i]);
+        b.iter().all(|p| normal.dot(p) > lim)
+    })
+}
+
+/// A convex polygon of at most `N` vertices, without allocation.
+#[derive(Debug, Clone, Copy)]
+pub struct Poly {
+    v: [Vector2<f64>; 12],
+    n: usize,
+}
+
+impl Poly {
+    pub fn new(points: &[Vector2<f64>]) -> Self {
+        let mut v = [Vector2::zeros(); 12];
+        v[..points.len()].copy_from_slice(points);
+        Self { v, n: points.len() }
+    }
+
+    pub fn points(&self) -> &[Vector2<f64>] {
+        &self.v[..self.n]
+    }
+
+    /// The part where `a·p + c ≤ 0` (Sutherland–Hodgman against one half-plane).
+    pub fn clip(&self, a: Vector2<f64>, c: f64) -> Self {
+        let mut out = Self { v: [Vector2::zeros(); 12], n: 0 };
+        let f = |p: &Vector2<f64>| a.dot(p) + c;
+        for i in 0..self.n {
+            let (p, q) = (self.v[i], self.v[(i + 1) % self.n]);
+            let (fp, fq) = (f(&p), f(&q));
+            if fp <= 0.0 && out.n < 12 {
+                out.v[out.n] = p;
+                out.n += 1;
+            }
+            if (fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0) {
+                let t = fp / (fp - fq);
+                if out.n < 12 {
+                    out.v[out.n] = p + (q - p) * t;
+                    out.n += 1;
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether it encloses no area worth drawing.
+    pub fn is_empty(&self) -> bool {
+        if self.n < 3 {
+            return true;
+        }
+        let area: f64 = (0..self.n).map(|i| self.v[i].perp(&self.v[(i + 1) % self.n])).sum();
+        area.abs() < 1e-9
+    }
+}
+
+/// The pieces of every cylinder of a frame, as a triangle list.
+///
+/// `rects[i]` and `interiors[i]` belong to cylinder `i` (bit `i` of the
+/// masks); `interiors` are all `None` for point sampling.
+pub fn build(
+    rects: &[Option<ProxyRect>],
+    interiors: &[Option<Interior>],
+    quads: &[Option<[Vector2<f64>; 4]>],
+    out: &mut Vec<PieceVertex>,
+) {
+    out.clear();
+    for i in 0..rects.len().min(MAX_CYLINDERS) {
+        build_cylinder(i, rects, interiors[i], quads[i], out);
+    }
+}
+
+/// Append cylinder `i`'s pieces.
+fn build_cylinder(
+    i: usize,
+    rects: &[Option<ProxyRect>],
+    interior: Option<Interior>,
+    quad: Option<[Vector2<f64>; 4]>,
+    out: &mut Vec<PieceVertex>,
+) {
+    let (Some(rect), Some(quad)) = (rects[i], quad) else { return };
+    let quad = Poly::new(&quad);
+    match interior {
+        None => emit_chunks(&quad, rect.dir, i, rects, Emit::General, out),
+        Some(int) => {
+            // f_k(p) = l_k·(p, 1): signed distance to limb k (cylinder on the negative side);
+            // s(p) = (p − origin)·dir along the axis
+            let m = crate::scene::PIXEL_REACH + CORE_MARGIN_PX;
+            let e = SEAM_PX;
+            let [l1, l2] = int.lines;
+            let (n1, n2) = (Vector2::new(l1.x, l1.y), Vector2::new(l2.x, l2.y));
+            let od = int.origin.dot(&int.dir);
+            let (lo, hi) = (int.s_min + CORE_MARGIN_PX, int.s_max - CORE_MARGIN_PX);
+            // half-planes as clips: f ≤ t, f ≥ t, s ≤ t, s ≥ t
+            let below = |p: &Poly, n: Vector2<f64>, c: f64, t: f64| p.clip(n, c - t);
+            let above = |p: &Poly, n: Vector2<f64>, c: f64, t: f64| p.clip(-n, t - c);
+            let s_below = |p: &Poly, t: f64| p.clip(int.dir, -(od + t));
+            let s_above = |p: &Poly, t: f64| p.clip(-int.dir, od + t);
+            // beyond a limb by more than a pixel's reach: background unless another cylinder is near
+            let out1 = above(&quad, n1, l1.z, m);
+            let rest1 = below(&quad, n1, l1.z, m + e);
+            let out2 = above(&rest1, n2, l2.z, m);
+            let inner = below(&rest1, n2, l2.z, m + e);
+            emit_chunks(&out1, int.dir, i, rects, Emit::UnlessAlone, out);
+            emit_chunks(&out2, int.dir, i, rects, Emit::UnlessAlone, out);
+            // the two ends: supersampled
+            emit_chunks(&s_below(&inner, lo + e), int.dir, i, rects, Emit::General, out);
+            emit_chunks(&s_above(&inner, hi - e), int.dir, i, rects, Emit::General, out);
+            let middle = s_below(&s_above(&inner, lo - e), hi + e);
+            // the limb bands: supersampled
+            emit_chunks(&above(&middle, n1, l1.z, -m - e), int.dir, i, rects, Emit::General, out);
+            emit_chunks(
+                &above(&below(&middle, n1, l1.z, -m + e), n2, l2.z, -m - e),
+                int.dir,
+                i,
+                rects,
+                Emit::General,
+                out,
+            );
+            // the core: one sample
+            let core = s_below(&s_above(&below(&below(&inner, n1, l1.z, -m), n2, l2.z, -m), lo), hi);
+            emit_chunks(&core, int.dir, i, rects, Emit::Core, out);
+        }
+    }
+}
+
+/// What a chunk is drawn as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Emit {
+    General,
+    /// Core when no other cylinder is near, else General.
+    Core,
+    /// Not drawn when no other cylinder is near (the clear colour is right), else General.
+    UnlessAlone,
+}
+
+/// Cut `poly` into chunks along `dir` and emit each as a fan of triangles.
+fn emit_chunks(
+    poly: &Poly,
+    dir: Vector2<f64>,
+    own: usize,
+    rects: &[Option<ProxyRect>],
+    emit: Emit,
+    out: &mut Vec<PieceVertex>,
+) {
+    if poly.is_empty() {
+        return;
+    }
+    let (lo, hi) = poly.points().iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+        let s = p.dot(&dir);
+        (lo.min(s), hi.max(s))
+    });
+    let chunks = (((hi - lo) / CHUNK_PX).ceil() as usize).clamp(1, MAX_CHUNKS);
+    let step = (hi - lo) / chunks as f64;
+    for c in 0..chunks {
+        let (a, b) = (lo + step * c as f64 - SEAM_PX, lo + step * (c + 1) as f64 + SEAM_PX);
+        let piece = poly.clip(-dir, a).clip(dir, -b);
+        if piece.is_empty() {
+            continue;
+        }
+        let mut mask = 1u32 << own;
+        for (j, r) in rects.iter().enumerate() {
+            if j != own && r.is_some_and(|r| r.touches(piece.points())) {
+                mask |= 1 << j;
+            }
+        }
+        let alone = mask == 1 << own;
+        let kind = match emit {
+            Emit::UnlessAlone if alone => continue,
+            Emit::Core if alone => PieceKind::Core,
+            _ if alone => PieceKind::Alone,
+            _ => PieceKind::General,
+        } as u32;
+        let v = |p: &Vector2<f64>| PieceVertex { pixel: [p.x as f32, p.y as f32], mask, kind };
+        let pts = piece.points();
+        for t in 1..pts.len() - 1 {
+            out.extend_from_slice(&[v(&pts[0]), v(&pts[t]), v(&pts[t + 1])]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    fn k() -> Intrinsics {
+        Intrinsics::centred(640, 480, 500.0, 500.0)
+    }
+
+    fn cylinders() -> Vec<Cylinder> {
+        vec![
+            Cylinder {
+                p0: Vector3::new(-0.2, 0.05, 1.0),
+                p1: Vector3::new(0.15, -0.1, 1.1),
+                radius_m: 0.01,
+                albedo: 0.9,
+            },
+            // crosses the first one's end
+            Cylinder {
+                p0: Vector3::new(0.15, -0.1, 1.1),
+                p1: Vector3::new(0.2, 0.2, 1.0),
+                radius_m: 0.01,
+                albedo: 0.9,
+            },
+            // seen end-on: no interior
+            Cylinder {
+                p0: Vector3::new(-0.2, 0.05, 1.0),
+                p1: Vector3::new(-0.2, 0.05, 1.02),
+                radius_m: 0.02,
+                albedo: 0.6,
+            },
+        ]
+    }
+
+    fn inside(tri: &[PieceVertex], p: &Vector2<f64>) -> bool {
+        let q: Vec<Vector2<f64>> =
+            tri.iter().map(|v| Vector2::new(f64::from(v.pixel[0]), f64::from(v.pixel[1]))).collect();
+        let s = |a: Vector2<f64>, b: Vector2<f64>| (b - a).perp(&(p - a));
+        let (d1, d2, d3) = (s(q[0], q[1]), s(q[1], q[2]), s(q[2], q[0]));
+        !((d1 < 0.0 || d2 < 0.0 || d3 < 0.0) && (d1 > 0.0 || d2 > 0.0 || d3 > 0.0))
+    }
+
+    #[test]
+    fn pieces_cover_every_proxy_and_core_pixels_are_interior_and_alone() {
+        let k = k();
+        let cyl = cylinders();
+        let rects: Vec<_> = cyl.iter().map(|c| ProxyRect::of(c, &k)).collect();
+        let quads: Vec<_> = cyl.iter().map(|c| proxy_quad(c, &k)).collect();
+        let interiors: Vec<_> = cyl.iter().map(|c| Interior::of(c, &k)).collect();
+        assert!(interiors[0].is_some() && interiors[1].is_some() && interiors[2].is_none());
+        let (mut cores, mut skipped) = (0, 0);
+        for (i, quad) in quads.iter().enumerate() {
+            let mut out = Vec::new();
+            build_cylinder(i, &rects, interiors[i], *quad, &mut out);
+            assert_eq!(out.len() % 3, 0);
+            let quad = quad.unwrap();
+            let (x0, x1) = quad.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.x), a.1.max(p.x)));
+            let (y0, y1) = quad.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.y), a.1.max(p.y)));
+            for y in (y0.ceil() as i32)..=(y1.floor() as i32) {
+                for x in (x0.ceil() as i32)..=(x1.floor() as i32) {
+                    let p = Vector2::new(f64::from(x), f64::from(y));
+                    let cross: Vec<f64> = (0..4).map(|e| (quad[(e + 1) % 4] - quad[e]).perp(&(p - quad[e]))).collect();
+                    if !(cross.iter().all(|c| *c > 1e-6) || cross.iter().all(|c| *c < -1e-6)) {
+                        continue;
+                    }
+                    // every pixel centre inside the quad lies in one of the cylinder's pieces
+                    let mine: Vec<&[PieceVertex]> = out.chunks_exact(3).filter(|t| inside(t, &p)).collect();
+                    if mine.is_empty() {
+                        // left to the clear colour: no sample can hit this cylinder, and no other is near
+                        let int = interiors[i].unwrap_or_else(|| panic!("cylinder {i}: pixel {p:?} is in no piece"));
+                        let [l1, l2] = int.lines;
+                        let f = |l: Vector3<f64>| l.x * p.x + l.y * p.y + l.z;
+                        assert!(f(l1).max(f(l2)) > 0.75, "cylinder {i}: pixel {p:?} near the cylinder is in no piece");
+                        for (j, r) in rects.iter().enumerate() {
+                            assert!(j == i || !r.unwrap().contains(&p), "pixel {p:?}: left out though {j} is near");
+                        }
+                        skipped += 1;
+                        continue;
+                    }
+                    for t in &mine {
+                        assert!(t[0].mask & (1 << i) != 0);
+                        if t[0].kind == PieceKind::Core as u32 {
+                            // alone and interior
+                            cores += 1;
+                            assert_eq!(t[0].mask, 1 << i);
+                            assert!(interiors[i].unwrap().contains_pixel(&p), "core pixel {p:?} is not interior");
+                        }
+                        // every cylinder whose rectangle holds the pixel is in the piece's set
+                        for (j, r) in rects.iter().enumerate() {
+                            if r.unwrap().contains(&p) {
+                                assert!(t[0].mask & (1 << j) != 0, "pixel {p:?}: piece of {i} misses {j}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(cores > 1000, "only {cores} core pixels");
+        assert!(skipped > 500, "only {skipped} pixels left to the clear colour");
+    }
+
+    #[test]
+    fn separating_axes() {
+        let sq = |x: f64, y: f64| {
+            [Vector2::new(x, y), Vector2::new(x + 1.0, y), Vector2::new(x + 1.0, y + 1.0), Vector2::new(x, y + 1.0)]
+        };
+        assert!(!separated(&sq(0.0, 0.0), &sq(0.5, 0.5)) && !separated(&sq(0.5, 0.5), &sq(0.0, 0.0)));
+        assert!(separated(&sq(0.0, 0.0), &sq(1.5, 0.0)));
+        // reversed orientation too
+        let mut r = sq(3.0, 3.0);
+        r.reverse();
+        assert!(separated(&r, &sq(0.0, 0.0)) || separated(&sq(0.0, 0.0), &r));
+        assert!(!separated(&r, &sq(2.5, 2.5)) && !separated(&sq(2.5, 2.5), &r));
+    }
+}

@@ -1,0 +1,116 @@
+//! Where a frame's time goes: `cargo run --release --example render_cost`.
+//!
+//! Prints the GPU renderer's pieces (camera/src/pieces.rs) of the default
+//! scene at C_d3, then render + readback times of scenes with 0, 1, …, 6 of
+//! its cylinders at 1×1 and 4×4 supersamples, as wall-clock percentiles and
+//! as CPU time of the whole process per frame (llvmpipe's threads included;
+//! steadier than wall time on a shared machine). `ONLY=text` keeps the
+//! scenes whose name contains `text`; `FRAMES=n` (default 45) frames each;
+//! `WGPU_BACKEND=gl|vulkan` picks the backend.
+use camera::scene::{fivebar_scene, Scene};
+use camera::{FivebarLook, GpuRenderer, Shading};
+use kinematics::{CameraModel, FiveBar, Intrinsics};
+use nalgebra::{Vector2, Vector3};
+use std::time::Instant;
+
+fn main() {
+    let cam = CameraModel::from_axes(
+        Intrinsics::centred(1280, 1024, 1000.0, 1000.0),
+        &Vector3::new(0.0, 0.15, 1.0),
+        &Vector3::x(),
+        &Vector3::new(0.0, 0.0, -1.0),
+    )
+    .unwrap();
+    let robot = FiveBar::thesis();
+    let c = Vector2::new(0.036, 0.082);
+    let q = robot.ik(&c).unwrap();
+    let full = fivebar_scene(&robot, &q, &c, &cam, &FivebarLook::default(), Shading::default());
+    let empty = Scene::new(Shading::default());
+    let mut buf = vec![0u8; 1280 * 1024];
+    {
+        use camera::pieces::{build, ProxyRect};
+        let k = cam.intrinsics;
+        let rects: Vec<_> = full.cylinders().iter().map(|c| ProxyRect::of(c, &k)).collect();
+        let quads: Vec<_> = full.cylinders().iter().map(|c| camera::scene::proxy_quad(c, &k)).collect();
+        let ints: Vec<_> = full.cylinders().iter().map(|c| camera::scene::Interior::of(c, &k)).collect();
+        let mut out = Vec::new();
+        for i in 0..quads.len() {
+            let only: Vec<_> = quads.iter().enumerate().map(|(j, q)| if j == i { *q } else { None }).collect();
+            build(&rects, &ints, &only, &mut out);
+            let mut area = [0.0f64; 3];
+            for t in out.chunks_exact(3) {
+                let p = |i: usize| nalgebra::Vector2::new(f64::from(t[i].pixel[0]), f64::from(t[i].pixel[1]));
+                area[t[0].kind as usize] += 0.5 * (p(1) - p(0)).perp(&(p(2) - p(0))).abs();
+            }
+            println!(
+                "cylinder {i}: general {:.0} px, core {:.0} px, alone {:.0} px, interior {}",
+                area[0],
+                area[1],
+                area[2],
+                ints[i].is_some()
+            );
+        }
+        build(&rects, &ints, &quads, &mut out);
+        let mut area = [0.0f64; 3];
+        for t in out.chunks_exact(3) {
+            let p = |i: usize| nalgebra::Vector2::new(f64::from(t[i].pixel[0]), f64::from(t[i].pixel[1]));
+            area[t[0].kind as usize] += 0.5 * (p(1) - p(0)).perp(&(p(2) - p(0))).abs();
+        }
+        println!(
+            "pieces: {} vertices, general area {:.0} px, core area {:.0} px, alone {:.0} px",
+            out.len(),
+            area[0],
+            area[1],
+            area[2]
+        );
+    }
+    for n in [1u32, 4] {
+        let mut g = GpuRenderer::new(cam.intrinsics, n).unwrap();
+        let mut scenes = vec![("empty".to_string(), empty)];
+        for k in 1..=full.cylinders().len() {
+            let mut s = Scene::new(Shading::default());
+            for c in &full.cylinders()[..k] {
+                s.push(*c);
+            }
+            scenes.push((format!("{k} cylinders"), s));
+        }
+        let mut tiny = Scene::new(Shading::default());
+        let mut c0 = full.cylinders()[0];
+        c0.p1 = c0.p0 + (c0.p1 - c0.p0) * 0.01;
+        c0.radius_m = 0.001;
+        tiny.push(c0);
+        scenes.push(("tiny".to_string(), tiny));
+        for (name, s) in &scenes {
+            if let Ok(f) = std::env::var("ONLY") {
+                if !name.contains(&f) {
+                    continue;
+                }
+            }
+            let mut t = Vec::new();
+            let cpu0 = cpu_ms();
+            let n_frames: usize = std::env::var("FRAMES").ok().and_then(|v| v.parse().ok()).unwrap_or(45);
+            for i in 0..n_frames {
+                let t0 = Instant::now();
+                g.render_into(s, &mut buf).unwrap();
+                if i >= 5 {
+                    t.push(t0.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+            let cpu = (cpu_ms() - cpu0) / n_frames as f64;
+            t.sort_by(f64::total_cmp);
+            println!(
+                "samples {n}x{n} {name}: p50 {:.2} ms p90 {:.2} ms, CPU {cpu:.2} ms/frame",
+                t[t.len() / 2],
+                t[t.len() * 9 / 10]
+            );
+        }
+    }
+}
+
+/// CPU time of the whole process (all threads, llvmpipe's included), ms.
+fn cpu_ms() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let fields: Vec<&str> = stat.rsplit(')').next().unwrap_or("").split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (ticks(11) + ticks(12)) * 10.0
+}
