@@ -57,19 +57,19 @@ pub struct MepamExperiment {
     pub table: String,
 }
 
-/// How far a series ever rose from one sample to the next, relative to its
-/// first value (0 for a series that never rises; non-finite samples skipped).
-pub fn largest_rise(values: impl Iterator<Item = f64>) -> f64 {
-    let mut first = None;
-    let (mut prev, mut rise) = (f64::NAN, 0.0_f64);
+/// How often a series rose from one tick to the next, and its largest
+/// rise relative to the value it rose from (non-finite samples skipped):
+/// `(0, 0.0)` for a series that decreases monotonically.
+pub fn rises(values: impl Iterator<Item = f64>) -> (usize, f64) {
+    let (mut prev, mut count, mut largest) = (f64::NAN, 0, 0.0_f64);
     for v in values.filter(|v| v.is_finite()) {
-        first.get_or_insert(v);
-        if prev.is_finite() {
-            rise = rise.max(v - prev);
+        if v > prev {
+            count += 1;
+            largest = largest.max(if prev > 0.0 { (v - prev) / prev } else { f64::INFINITY });
         }
         prev = v;
     }
-    first.map_or(0.0, |f| if f > 0.0 { rise / f } else { rise })
+    (count, largest)
 }
 
 /// Run the five targets with both gains on `base` (its target, gain and
@@ -156,18 +156,27 @@ pub fn mepam_table(results: &MepamResults, outputs: &[(usize, f64, MepamRunOutpu
         t,
         "Line-based law (thesis 5.3.3-5.3.4) from X0 = (0, 0, 0.180, -pi/4, 0, 0), 3 s. Position error |p(t_f) - p_d| (m), \
          orientation error = angle of R_d^T R(t_f) (rad), feature error |l - l_d|. The thesis gives no table for MEPaM, \
-         only the error curves (Figs. 5.8-5.12); \"rise\" is the largest increase of |e| from one tick to the next, \
-         relative to its initial value (0: decreasing monotonically).\n"
+         only the error curves (Figs. 5.8-5.12). Rises: the ticks (of 3000) at which |e|, or the position or \
+         orientation error, grew from the tick before, and |e|'s largest such rise relative to its value then \
+         (0: decreasing monotonically; where a lambda = 10 run has reached its floor, round-off without noise, the \
+         measurement's otherwise, the errors rise and fall there).\n"
     );
-    let _ = writeln!(t, "| case | lambda (1/s) | final pose (x, y, z m; phi1, phi2, phi3 rad) | position error (m) | orientation error (rad) | feature error | rise of abs(e) | converged |");
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        t,
+        "| case | lambda (1/s) | final pose (x, y, z m; phi1, phi2, phi3 rad) | position error (m) | orientation error (rad) \
+         | feature error | rises of abs(e) | largest | rises of position, orientation error | converged |"
+    );
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|");
     for (run, (_, _, output)) in results.runs.iter().zip(outputs) {
         let s = &run.summary;
         let p = &s.final_position;
-        let rise = largest_rise(output.trajectory.iter().map(|x| x.feature_error));
+        let traj = &output.trajectory;
+        let (feature_rises, largest) = rises(traj.iter().map(|x| x.feature_error));
+        let (position_rises, _) = rises(traj.iter().map(|x| x.error_m));
+        let (orientation_rises, _) = rises(traj.iter().map(|x| x.orientation_error_rad));
         let _ = writeln!(
             t,
-            "| {} | {} | ({:.5}, {:.5}, {:.5}; {:.5}, {:.5}, {:.5}) | {:.2e} | {:.2e} | {:.2e} | {:.1e} | {} |",
+            "| {} | {} | ({:.5}, {:.5}, {:.5}; {:.5}, {:.5}, {:.5}) | {:.2e} | {:.2e} | {:.2e} | {} | {:.1e} | {}, {} | {} |",
             run.case,
             run.lambda,
             p[0],
@@ -179,7 +188,10 @@ pub fn mepam_table(results: &MepamResults, outputs: &[(usize, f64, MepamRunOutpu
             s.final_error_m,
             s.final_orientation_error_rad,
             s.feature_error_final,
-            rise,
+            feature_rises,
+            largest,
+            position_rises,
+            orientation_rises,
             if s.converged { "yes" } else { "no" }
         );
     }
