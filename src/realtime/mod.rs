@@ -106,6 +106,25 @@ impl std::fmt::Display for Placement {
     }
 }
 
+/// SCHED_FIFO priority of the plant and the controller by default: above
+/// every normal task, below the kernel's own real-time threads (99).
+pub const DEFAULT_FIFO_PRIORITY: u8 = 50;
+
+/// Whether this process may start children under SCHED_FIFO (root or
+/// CAP_SYS_NICE, and `chrt` installed): tried once with `chrt -f 1 true`.
+pub fn fifo_available() -> bool {
+    static AVAILABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *AVAILABLE.get_or_init(|| {
+        std::process::Command::new("chrt")
+            .args(["-f", "1", "true"])
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    })
+}
+
 /// How a real-time run is started and watched.
 #[derive(Debug, Clone)]
 pub struct RealtimeOptions {
@@ -117,8 +136,10 @@ pub struct RealtimeOptions {
     /// 1 kHz plant and controller, which need little CPU but need it on time.
     pub camera_nice: i32,
     /// Run the two fixed-rate stages (plant, controller) under SCHED_FIFO at
-    /// this priority (`chrt -f`; needs CAP_SYS_NICE). Default: off. Their
-    /// 1 kHz ticks then no longer queue behind other work on the CPU.
+    /// this priority (`chrt -f`; needs CAP_SYS_NICE). Their 1 kHz ticks then
+    /// no longer queue behind other work on the CPU (the renderer's threads
+    /// above all). Default: [`DEFAULT_FIFO_PRIORITY`] where the system allows
+    /// it ([`fifo_available`]), else off.
     pub fifo_priority: Option<u8>,
     /// Where the stage binaries are; default: see [`find_binaries`].
     pub bin_dir: Option<PathBuf>,
@@ -140,7 +161,7 @@ impl Default for RealtimeOptions {
             run_name: None,
             placement: Placement::Free,
             camera_nice: 10,
-            fifo_priority: None,
+            fifo_priority: fifo_available().then_some(DEFAULT_FIFO_PRIORITY),
             bin_dir: None,
             startup_timeout: Duration::from_secs(60),
             heartbeat_timeout: Duration::from_secs(2),
