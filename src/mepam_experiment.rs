@@ -197,3 +197,19 @@ pub fn mepam_table(results: &MepamResults, outputs: &[(usize, f64, MepamRunOutpu
     }
     t
 }
+
+#[cfg(test)]
+mod tests {
+    use super::rises;
+
+    #[test]
+    fn rises_counts_every_increase_and_the_largest_relative_one() {
+        assert_eq!(rises([3.0, 2.0, 1.0, 0.5].into_iter()), (0, 0.0));
+        let (count, largest) = rises([4.0, 2.0, 2.5, 1.0, 1.1, f64::NAN, 0.5].into_iter());
+        assert_eq!(count, 2);
+        assert!((largest - 0.25).abs() < 1e-12, "{largest}");
+        // equal values are no rise; a rise from zero is infinitely large
+        assert_eq!(rises([1.0, 1.0].into_iter()), (0, 0.0));
+        assert_eq!(rises([0.0, 1e-9].into_iter()), (1, f64::INFINITY));
+    }
+}

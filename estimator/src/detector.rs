@@ -1,13 +1,19 @@
 //! Image-space edge detector: moving-edges tracking of a leg's two image
 //! edges (in the manner of ViSP's `vpMeLine`).
 //!
-//! Along each predicted edge, at regular steps, the detector samples the
-//! image along the edge normal (bilinear interpolation), takes the intensity
-//! gradient peak of the expected polarity nearest to the prediction, locates
-//! the edge there with sub-pixel accuracy (mid-level crossing, see
-//! `locate`), and fits a line through the points robustly (total least squares, reweighted with Tukey's biweight on
-//! a MAD scale). The predicted normal gives the orientation: the fitted line
-//! keeps the leg on its negative side. All buffers are allocated once.
+//! Along each predicted edge, at regular steps, the detector reads an
+//! intensity profile across the edge, takes the intensity gradient peak of
+//! the expected polarity nearest to the prediction, locates the edge there
+//! with sub-pixel accuracy, and fits a line through the points robustly
+//! (total least squares, reweighted with Tukey's biweight on a MAD scale).
+//! The predicted normal gives the orientation: the fitted line keeps the leg
+//! on its negative side. All buffers are allocated once.
+//!
+//! The default locator, [`EdgeLocator::PixelArea`], reads raw pixels along
+//! the pixel row (an edge more vertical than 45°) or column through each
+//! sample point and locates the edge by the partial-area rule, which is exact
+//! for an area-sampled straight edge at any phase and slope; the older
+//! locators sample the profile along the normal by bilinear interpolation.
 
 use nalgebra::{Vector2, Vector3};
 
@@ -81,16 +87,31 @@ pub struct DetectorConfig {
 /// Sub-pixel location of an edge in an intensity profile across it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum EdgeLocator {
+    /// The partial-area rule on raw pixels: one profile per pixel row (an
+    /// edge more vertical than 45°) or column (more horizontal), read without
+    /// interpolation. A pixel is the area integral of the intensity, so the
+    /// sum of a window of three pixels across the edge is the integral of the
+    /// two sides' intensities split at the edge; with each side modelled as
+    /// linear (through the two pixels beyond the window on that side) the
+    /// edge's crossing of the row's centre line follows, exact at every phase
+    /// and slope for a straight edge between linear shadings. What is left is
+    /// the shading's curvature right at a limb (~0.002–0.005 px on the
+    /// rendered legs) and the renderer's own coverage error.
+    #[default]
+    PixelArea,
     /// Where the profile crosses the mid-level of its two sides (each side
-    /// extrapolated linearly): unbiased on average over the edge's phase
+    /// extrapolated linearly), on a profile sampled along the normal by
+    /// bilinear interpolation: unbiased on average over the edge's phase
     /// relative to the pixel grid, but off by up to ~0.1 px at a given phase,
     /// so biased for an edge along a row, a column or a diagonal (every
     /// sample at the same phase).
-    #[default]
     LevelCrossing,
     /// Where the two sides' linear models must meet for their integral to
-    /// equal the profile's (the partial-area effect): pixel values are area
-    /// integrals, so this holds at every phase, along any direction.
+    /// equal the profile's (the partial-area effect), on a profile sampled
+    /// along the normal by bilinear interpolation: exact at every phase for
+    /// an edge along a row or a column, but the interpolation smears a
+    /// slanted edge (errors of a few thousandths of a pixel that vary along
+    /// the edge).
     Area,
 }
 
@@ -105,7 +126,7 @@ impl Default for DetectorConfig {
             min_points: 12,
             max_residual_px: 1.0,
             polarity: Polarity::LegBrighter,
-            locator: EdgeLocator::LevelCrossing,
+            locator: EdgeLocator::PixelArea,
         }
     }
 }
@@ -134,7 +155,11 @@ pub struct EdgeDetector {
 
 impl EdgeDetector {
     pub fn new(config: DetectorConfig) -> Self {
-        let n = (2.0 * config.search_px.max(config.recovery_search_px)).ceil() as usize + 3;
+        // a profile along the normal, or along a row or column (up to √2 longer)
+        let search = config.search_px.max(config.recovery_search_px);
+        let along_normal = (2.0 * search).ceil() as usize + 3;
+        let along_pixels = 2 * ((search * std::f64::consts::SQRT_2).ceil() as usize + PIXEL_MARGIN as usize) + 1;
+        let n = along_normal.max(along_pixels);
         Self {
             config,
             points: Vec::with_capacity(MAX_POINTS_PER_EDGE),
@@ -168,7 +193,8 @@ impl EdgeDetector {
 
     /// [`EdgeDetector::detect`], sampling only where `keep(centre, reach)`
     /// holds: `centre` is the sample point on the predicted edge and `reach`
-    /// the half-length (px) of the profile read along the normal there, so a
+    /// the half-length (px) of the profile read there (along the normal, or
+    /// along the pixel row or column for [`EdgeLocator::PixelArea`]), so a
     /// caller can leave out the stretches where something else is predicted
     /// to cross or touch the edge (another link, a joint).
     pub fn detect_where(
@@ -207,6 +233,35 @@ impl EdgeDetector {
             Polarity::LegBrighter => -1.0,
             Polarity::LegDarker => 1.0,
         };
+        if cfg.locator == EdgeLocator::PixelArea {
+            let line = predicted / predicted.x.hypot(predicted.y);
+            self.pixel_points(image, &line, &(a + dir * start), &(a + dir * stop), search, sign, &keep);
+        } else {
+            self.normal_points(image, &a, &n, &dir, (start, stop), half, sign, &keep);
+        }
+        if self.points.len() < cfg.min_points {
+            return None;
+        }
+        let fit = self.robust_fit(predicted)?;
+        (fit.inliers as usize >= cfg.min_points && fit.residual_px <= cfg.max_residual_px).then_some(fit)
+    }
+
+    /// Edge points from profiles along the normal `n` (bilinear samples) at
+    /// every `step_px` from `a + dir · start` to `a + dir · stop`
+    /// ([`EdgeLocator::LevelCrossing`], [`EdgeLocator::Area`]).
+    #[allow(clippy::too_many_arguments)]
+    fn normal_points(
+        &mut self,
+        image: &GreyImage<'_>,
+        a: &Vector2<f64>,
+        n: &Vector2<f64>,
+        dir: &Vector2<f64>,
+        (start, stop): (f64, f64),
+        half: i32,
+        sign: f64,
+        keep: &impl Fn(&Vector2<f64>, f64) -> bool,
+    ) {
+        let cfg = self.config;
         let count = (((stop - start) / cfg.step_px).floor() as usize + 1).min(MAX_POINTS_PER_EDGE);
         for k in 0..count {
             let s = start + k as f64 * cfg.step_px;
@@ -256,18 +311,111 @@ impl EdgeDetector {
                 continue;
             }
             let located = match cfg.locator {
-                EdgeLocator::LevelCrossing => self.locate(i, sign),
                 EdgeLocator::Area => self.locate_area(i, sign),
+                EdgeLocator::LevelCrossing | EdgeLocator::PixelArea => self.locate(i, sign),
             };
             let Some(sub) = located else { continue };
             let offset = (i as f64 - f64::from(half + 1)) + sub;
             self.points.push(centre + n * offset);
         }
-        if self.points.len() < cfg.min_points {
+    }
+
+    /// Edge points from raw pixel profiles ([`EdgeLocator::PixelArea`]): for
+    /// an edge more vertical than 45° one profile per pixel row between `p0`
+    /// and `p1` (every `step_px` along the edge, rounded to whole rows), read
+    /// outwards along the row from the pixel nearest to the predicted
+    /// crossing; for a more horizontal edge the same along the columns.
+    /// `line` is the predicted line with a unit normal; the search covers
+    /// `search` px along the normal.
+    #[allow(clippy::too_many_arguments)]
+    fn pixel_points(
+        &mut self,
+        image: &GreyImage<'_>,
+        line: &Vector3<f64>,
+        p0: &Vector2<f64>,
+        p1: &Vector2<f64>,
+        search: f64,
+        sign: f64,
+        keep: &impl Fn(&Vector2<f64>, f64) -> bool,
+    ) {
+        let cfg = self.config;
+        let rows = line.x.abs() >= line.y.abs();
+        // along: the profile's axis; across: the lines (rows or columns) stepped over
+        let (major, minor) = if rows { (line.x, line.y) } else { (line.y, line.x) };
+        let (w, h) = (image.width as i64, image.height as i64);
+        let (along_len, across_len) = if rows { (w, h) } else { (h, w) };
+        let outward: i64 = if major > 0.0 { 1 } else { -1 };
+        let stride = outward * if rows { 1 } else { w };
+        // the edge's shift along the profile over one pixel across it (≤ 1)
+        let t = minor / major;
+        let half = (search / major.abs()).ceil() as i64;
+        let mid = (half + PIXEL_MARGIN) as usize;
+        let len = 2 * mid + 1;
+        let (c0, c1) = if rows { (p0.y, p1.y) } else { (p0.x, p1.x) };
+        let (c0, c1) = (c0.min(c1).ceil().max(0.0), c0.max(c1).floor().min((across_len - 1) as f64));
+        if !(c1 >= c0) {
+            return;
+        }
+        let step = (cfg.step_px * major.abs()).round().max(1.0) as i64;
+        let (c0, c1) = (c0 as i64, c1 as i64);
+        let data = image.data;
+        let mut c = c0;
+        while c <= c1 && self.points.len() < MAX_POINTS_PER_EDGE {
+            let across = c;
+            c += step;
+            // the predicted edge's crossing of this line's centre
+            let x_p = -(minor * across as f64 + line.z) / major;
+            let centre = if rows { Vector2::new(x_p, across as f64) } else { Vector2::new(across as f64, x_p) };
+            // the nearest pixel (x_p > 0 here, so truncation rounds down)
+            if !(x_p >= mid as f64 && x_p + (mid as f64) < (along_len - 1) as f64) {
+                continue;
+            }
+            let i0 = (x_p + 0.5) as i64;
+            if !keep(&centre, mid as f64 + 0.5) {
+                continue;
+            }
+            let first = if rows { across * w + i0 } else { i0 * w + across } - stride * mid as i64;
+            self.profile.clear();
+            self.profile.extend((0..len as i64).map(|k| f64::from(data[(first + k * stride) as usize])));
+            let Some(i) = self.nearest_peak(mid, PIXEL_MARGIN as usize, sign) else { continue };
+            let Some(sub) = locate_pixels(&self.profile, i, t * t, -sign) else { continue };
+            let along = i0 as f64 + outward as f64 * ((i as f64 - mid as f64) + sub);
+            self.points.push(if rows {
+                Vector2::new(along, across as f64)
+            } else {
+                Vector2::new(across as f64, along)
+            });
+        }
+    }
+
+    /// The gradient peak (central difference, signed so the expected edge is
+    /// positive) nearest to profile sample `centre`, at least `margin` samples
+    /// from either end of the profile: not the strongest (another link's edge
+    /// may be stronger but farther, as where a proximal link runs close to the
+    /// leg).
+    fn nearest_peak(&self, centre: usize, margin: usize, sign: f64) -> Option<usize> {
+        let p = &self.profile;
+        if p.len() < 2 * margin + 1 || margin < 2 {
             return None;
         }
-        let fit = self.robust_fit(predicted)?;
-        (fit.inliers as usize >= cfg.min_points && fit.residual_px <= cfg.max_residual_px).then_some(fit)
+        let g = |i: usize| sign * 0.5 * (p[i + 1] - p[i - 1]);
+        let mut best: Option<(usize, f64)> = None;
+        let mut prev = g(margin - 1);
+        let mut here = g(margin);
+        for i in margin..p.len() - margin {
+            let next = g(i + 1);
+            if here >= self.config.min_gradient && here >= prev && here > next {
+                let closer = best.is_none_or(|(b, bv)| {
+                    let (d, bd) = (i.abs_diff(centre), b.abs_diff(centre));
+                    d < bd || (d == bd && here > bv)
+                });
+                if closer {
+                    best = Some((i, here));
+                }
+            }
+            (prev, here) = (here, next);
+        }
+        best.map(|(i, _)| i)
     }
 
     /// Sub-pixel edge position relative to profile sample `i` (the gradient
@@ -346,7 +494,7 @@ impl EdgeDetector {
         // their median, so an offset prediction does not inflate the scale.
         let norm = predicted.x.hypot(predicted.y);
         let mut line = predicted / norm;
-        for _ in 0..8 {
+        for iteration in 0..8 {
             self.residuals.clear();
             self.residuals.extend(self.points.iter().map(|p| line.x * p.x + line.y * p.y + line.z));
             let med = median(&mut self.residuals);
@@ -359,7 +507,15 @@ impl EdgeDetector {
                 let r = (line.x * p.x + line.y * p.y + line.z - med) / c;
                 *w = if r.abs() < 1.0 { (1.0 - r * r).powi(2) } else { 0.0 };
             }
-            line = tls(&self.points, &self.weights)?;
+            let next = tls(&self.points, &self.weights)?;
+            // converged: no coefficient moves by more than 1e-7 (the line by
+            // ~1e-5 px at most over its span; the iterations shrink the step
+            // about eightfold each)
+            let moved = (next - line).abs().max().min((next + line).abs().max());
+            line = next;
+            if iteration > 0 && moved < 1e-7 {
+                break;
+            }
         }
         let (mut sum, mut inliers) = (0.0, 0u32);
         for (w, p) in self.weights.iter().zip(&self.points) {
@@ -377,6 +533,64 @@ impl EdgeDetector {
         }
         Some(EdgeFit { line_px: line, inliers, residual_px: (sum / f64::from(inliers)).sqrt() })
     }
+}
+
+/// Pixels beyond the gradient peak that [`locate_pixels`] reads on each side.
+const PIXEL_MARGIN: i64 = 3;
+
+/// Sub-pixel edge position along a raw pixel profile `p` (pixel `k` at
+/// `k`, the leg side first), relative to pixel `i` (the gradient peak), by
+/// the partial-area rule. Each side is modelled as linear through the two
+/// pixels just beyond a three-pixel window: the leg side through `i − 3` and
+/// `i − 2`, `G(τ)`, the far side through `i + 2` and `i + 3`, `B(τ)`. A pixel
+/// is the mean of the intensity over its square, so for a straight edge
+/// crossing the profile's centre line at `x` with slope `t` (its shift along
+/// the profile over one pixel across, `t2 = t²`),
+/// `Σ_{i−1}^{i+1} p = ∫₋₁.₅ˣ G + ∫ₓ¹·⁵ B + (B′ − G′) t²/24`, exactly, while
+/// the edge stays inside the window over the pixel's height
+/// (`|x| + |t|/2 ≤ 1.5`). The quadratic's root nearest to the peak, found
+/// once more around the pixel the edge is in when that is not `i`. Reading
+/// the leg side's level this close to the edge (rather than 3–4 px inside)
+/// keeps the shading's curvature at a lit limb (its square-root rise) from
+/// biasing the edge by more than ~0.002 px instead of ~0.008 px.
+/// `None` without contrast of the sign `polarity` (+1: the leg side
+/// brighter) or when the edge leaves the window.
+fn locate_pixels(p: &[f64], i: usize, t2: f64, polarity: f64) -> Option<f64> {
+    let x = locate_window(p, i, t2, polarity)?;
+    if x.abs() <= 0.5 {
+        return Some(x);
+    }
+    let shift: isize = if x > 0.0 { 1 } else { -1 };
+    let y = locate_window(p, i.checked_add_signed(shift)?, t2, polarity)?;
+    (y.abs() <= 0.5 + 1e-9).then_some(y + shift as f64)
+}
+
+/// [`locate_pixels`] around pixel `i` only: the edge within `1.5 − |t|/2`
+/// of `i`, or `None`.
+fn locate_window(p: &[f64], i: usize, t2: f64, polarity: f64) -> Option<f64> {
+    if i < 3 || i + 3 >= p.len() {
+        return None;
+    }
+    let (g0, g1) = (p[i - 2], p[i - 2] - p[i - 3]);
+    let (b0, b1) = (p[i + 2], p[i + 3] - p[i + 2]);
+    let mass = p[i - 1] + p[i] + p[i + 1] - (b1 - g1) * t2 / 24.0;
+    // ∫₋₁.₅ˣ G + ∫ₓ¹·⁵ B − mass = a x² + b x + c, with G(τ) = g0 + g1 (τ + 2),
+    // B(τ) = b0 + b1 (τ − 2); b = G(0) − B(0), the contrast at the peak
+    let a = 0.5 * (g1 - b1);
+    let b = (g0 - b0) + 2.0 * (g1 + b1);
+    let c = 1.5 * (g0 + b0) + 1.875 * (g1 - b1) - mass;
+    if !(b * polarity > 0.0) {
+        return None;
+    }
+    let disc = b * b - 4.0 * a * c;
+    if !(disc >= 0.0) {
+        return None;
+    }
+    // the root nearest to the peak, in the form that does not cancel
+    let x = -2.0 * c / (b + b.signum() * disc.sqrt());
+    // the contrast keeps its sign up to the edge, or the model is void
+    let contrast = b + 2.0 * a * x;
+    (contrast * polarity > 0.0 && x.abs() + 0.5 * t2.sqrt() <= 1.5 + 1e-9).then_some(x)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -409,3 +623,6 @@ fn tls(points: &[Vector2<f64>], weights: &[f64]) -> Option<Vector3<f64>> {
     let l = Vector3::new(nrm.x, nrm.y, c);
     l.iter().all(|v| v.is_finite()).then_some(l)
 }
+
+#[cfg(test)]
+mod tests;
