@@ -6,7 +6,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
-use legservo::realtime::{bench_latency, run_realtime, BINARIES, BIN_DIR_ENV};
+use legservo::realtime::{bench_latency_with, run_realtime, BenchOptions, Placement, BINARIES, BIN_DIR_ENV};
 use legservo::RunError;
 use scenario::Scenario;
 
@@ -75,10 +75,11 @@ pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) ->
 }
 
 /// `supervisor bench latency`.
-pub fn bench_latency_cmd(seconds: f64, out: Option<PathBuf>) -> Result<(), RunError> {
+pub fn bench_latency_cmd(seconds: f64, out: Option<PathBuf>, placement: Placement) -> Result<(), RunError> {
     ensure_stage_binaries();
     let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
-    let report = bench_latency(seconds, &out)?;
+    let options = BenchOptions { placement, ..BenchOptions::default() };
+    let report = bench_latency_with(seconds, &out, &options, |_| {})?;
     println!("{report}");
     println!("wrote {}/latency.json", out.display());
     Ok(())

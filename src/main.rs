@@ -108,6 +108,12 @@ enum Command {
     },
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum PlacementArg {
+    Same,
+    Free,
+}
+
 #[derive(Subcommand)]
 enum BenchCommand {
     /// The default scene in real time through the four processes for N
@@ -122,6 +128,13 @@ enum BenchCommand {
         /// Output directory. Default: out/bench.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Where the stages run: `free` (the scheduler's choice: a CPU
+        /// renderer's threads spread over every CPU; the loop stages preempt
+        /// it under SCHED_FIFO) or `same` (all four on CPU 0: every wake-up
+        /// stays on one CPU, ~5 µs a hop instead of ~40, but the renderer
+        /// has that CPU only).
+        #[arg(long, value_enum, default_value_t = PlacementArg::Free)]
+        placement: PlacementArg,
     },
     /// Render + readback per frame (GL and Vulkan, 640×480 and 1280×1024, 4×4
     /// supersamples), detection per frame, and the estimator's accuracy over a
@@ -203,8 +216,12 @@ fn main() -> ExitCode {
         Some(Command::Experiment { name, noise, scenario, out }) => experiment_cmd(name, noise, scenario, out),
         Some(Command::Render { scenario, target, out, overlay }) => render_cmd(&scenario, target, &out, overlay),
         Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
-        Some(Command::Bench { what: BenchCommand::Latency { seconds, out } }) => {
-            cli_realtime::bench_latency_cmd(seconds, out)
+        Some(Command::Bench { what: BenchCommand::Latency { seconds, out, placement } }) => {
+            let placement = match placement {
+                PlacementArg::Same => legservo::realtime::Placement::SameCpu(0),
+                PlacementArg::Free => legservo::realtime::Placement::Free,
+            };
+            cli_realtime::bench_latency_cmd(seconds, out, placement)
         }
     };
     match result {

@@ -4,12 +4,14 @@
 //! iceoryx2 one-hop ping-pong with the loop's payloads (64 B, one image) on
 //! the same CPUs; `latency.json` and a table.
 //!
-//! Placement: the default is all four stages on CPU 0, and the ping-pong's
-//! two ends there too. A WaitSet wake-up on another CPU costs some 40 µs
-//! more in this kind of VM (measured by `pingpong --pong-cpu`); on one CPU
-//! each hop is a few µs. The cost: the stages share one CPU, which a
-//! renderer on llvmpipe (a CPU rasteriser) then has alone for its threads:
-//! the frame rate drops. [`BenchOptions::placement`] picks another.
+//! Placement: the default is the scheduler's choice ([`Placement::Free`]),
+//! with the plant, the estimator and the controller under SCHED_FIFO where
+//! allowed. Measured here (2 vCPUs, llvmpipe, 10 s each): free, state →
+//! command p50 10.4 ms, 107 frames/s, control jitter p99 47 µs; all four on
+//! CPU 0, p50 16.4 ms, 63 frames/s, jitter p99 95 µs. A wake-up on another
+//! CPU costs some 30–40 µs more in this kind of VM (the raw hops show it),
+//! which is nothing next to a frame that llvmpipe renders on both CPUs in
+//! half the time it takes on one. [`BenchOptions::placement`] picks another.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -42,7 +44,7 @@ pub struct BenchOptions {
 impl Default for BenchOptions {
     fn default() -> Self {
         Self {
-            placement: Placement::SameCpu(0),
+            placement: Placement::Free,
             noise: None,
             pingpong_rounds: 5_000,
             lockstep_ticks: 1_000,
@@ -85,7 +87,7 @@ pub struct LatencyReport {
     pub converged: bool,
 }
 
-/// [`bench_latency_with`] with the default options (all on CPU 0, the scene's rendered camera).
+/// [`bench_latency_with`] with the default options (free placement, the scene's rendered camera).
 pub fn bench_latency(seconds: f64, out: &Path) -> Result<LatencyReport, RealtimeError> {
     bench_latency_with(seconds, out, &BenchOptions::default(), |_| {})
 }

@@ -106,7 +106,7 @@ impl std::fmt::Display for Placement {
     }
 }
 
-/// SCHED_FIFO priority of the plant and the controller by default: above
+/// SCHED_FIFO priority of the plant, the estimator and the controller by default: above
 /// every normal task, below the kernel's own real-time threads (99).
 pub const DEFAULT_FIFO_PRIORITY: u8 = 50;
 
@@ -135,10 +135,10 @@ pub struct RealtimeOptions {
     /// llvmpipe fills every CPU with its threads; niced, it yields to the
     /// 1 kHz plant and controller, which need little CPU but need it on time.
     pub camera_nice: i32,
-    /// Run the two fixed-rate stages (plant, controller) under SCHED_FIFO at
-    /// this priority (`chrt -f`; needs CAP_SYS_NICE). Their 1 kHz ticks then
-    /// no longer queue behind other work on the CPU (the renderer's threads
-    /// above all). Default: [`DEFAULT_FIFO_PRIORITY`] where the system allows
+    /// Run the plant, the estimator and the controller under SCHED_FIFO at
+    /// this priority (`chrt -f`; needs CAP_SYS_NICE). Their 1 kHz ticks and
+    /// the estimator's short work on each frame then no longer queue behind
+    /// other work on the CPU (the renderer's threads above all). Default: [`DEFAULT_FIFO_PRIORITY`] where the system allows
     /// it ([`fifo_available`]), else off.
     pub fifo_priority: Option<u8>,
     /// Where the stage binaries are; default: see [`find_binaries`].

@@ -86,10 +86,11 @@ fn supervise(
     let mut recorder = Recorder::open(run, s.noise() == kinematics::NoiseModel::Rendered)?;
     let args = stage_args(s, scenario_path, run.name().as_str());
     for ((stage, binary), cpu) in STAGES.into_iter().zip(binaries).zip(cpus(&options.placement)) {
-        let ticking = matches!(stage, StageName::Plant | StageName::Controller);
+        // the loop's own stages; the camera (a renderer that may fill every CPU) is not
+        let in_loop = stage != StageName::Camera;
         let how = Scheduling {
             cpu,
-            fifo: options.fifo_priority.filter(|_| ticking),
+            fifo: options.fifo_priority.filter(|_| in_loop),
             nice: if stage == StageName::Camera { options.camera_nice } else { 0 },
         };
         procs.spawn(stage, binary, &args, how, &log_path(out, stage))?;
@@ -116,7 +117,7 @@ fn supervise(
     };
     let mut placement = options.placement.to_string();
     if let Some(p) = options.fifo_priority {
-        placement += &format!("; plant and controller SCHED_FIFO {p}");
+        placement += &format!("; plant, estimator and controller SCHED_FIFO {p}");
     }
     if options.camera_nice != 0 {
         placement += &format!("; camera nice {}", options.camera_nice);
