@@ -68,7 +68,8 @@ struct Cylinders {
 struct Draw {
     mask: u32,
     own: u32,
-    pad0: u32,
+    // the cylinders of `mask` with a facing end disc (scene.rs `CapInterior`)
+    caps: u32,
     pad1: u32,
 };
 @group(1) @binding(0) var<uniform> draw: Draw;
@@ -279,35 +280,34 @@ fn fs_main(v: VertexOut) -> FragOut {
     // samples this pixel needs: none (background), one (wholly inside one
     // cylinder's smooth side: its centre), or all m
     var m_lane = select(m, 0u, mask == 0u);
-    if (countOneBits(mask) == 1u && m > 1u) {
-        var b = draw.mask;
-        while (b != 0u) {
-            let i = firstTrailingBit(b);
-            b = b & (b - 1u);
-            if (mask == (1u << i) && (interior_pixel(cylinders.items[i], centre) || cap_pixel(cylinders.items[i], dc))) {
-                m_lane = 1u;
-            }
+    // (These tests are loops over a per-lane set rather than `if`s, so that a
+    // block where no lane needs them skips them.)
+    var single = select(0u, mask, countOneBits(mask) == 1u && m > 1u);
+    while (single != 0u) {
+        let i = firstTrailingBit(single);
+        single = 0u;
+        let c = cylinders.items[i];
+        if (interior_pixel(c, centre) || cap_pixel(c, dc)) {
+            m_lane = 1u;
         }
     }
     // or one where a facing disc hides every other candidate
-    if (countOneBits(mask) > 1u && m > 1u) {
-        var bx = draw.mask;
-        while (bx != 0u) {
-            let x = firstTrailingBit(bx);
-            bx = bx & (bx - 1u);
-            let cx = cylinders.items[x];
-            var hides = ((mask >> x) & 1u) != 0u && cap_pixel(cx, dc);
-            var by = draw.mask;
-            while (by != 0u) {
-                let y = firstTrailingBit(by);
-                by = by & (by - 1u);
-                if (y != x && ((mask >> y) & 1u) != 0u && !disc_in_front(cx, dc, cylinders.items[y])) {
-                    hides = false;
-                }
+    var bx = select(0u, mask & draw.caps, countOneBits(mask) > 1u && m > 1u);
+    while (bx != 0u) {
+        let x = firstTrailingBit(bx);
+        bx = bx & (bx - 1u);
+        let cx = cylinders.items[x];
+        var hides = cap_pixel(cx, dc);
+        var by = mask & ~(1u << x);
+        while (by != 0u) {
+            let y = firstTrailingBit(by);
+            by = by & (by - 1u);
+            if (!disc_in_front(cx, dc, cylinders.items[y])) {
+                hides = false;
             }
-            if (hides) {
-                m_lane = 1u;
-            }
+        }
+        if (hides) {
+            m_lane = 1u;
         }
     }
     var acc = 0.0;

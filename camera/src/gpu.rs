@@ -51,7 +51,9 @@ struct GpuCylinder {
 struct GpuDraw {
     mask: u32,
     own: u32,
-    pad: [u32; 62],
+    /// The cylinders of `mask` with a facing end disc (`CapInterior`).
+    caps: u32,
+    pad: [u32; 61],
 }
 
 /// Bytes between draw uniforms (dynamic offsets need 256-byte alignment).
@@ -386,6 +388,7 @@ impl GpuRenderer {
         let mut rects = [None; MAX_CYLINDERS];
         let mut quads = [None; MAX_CYLINDERS];
         let mut interiors = [None; MAX_CYLINDERS];
+        let mut cap_mask = 0u32;
         let mut count = 0;
         for c in scene.cylinders() {
             let Some(p) = Prepared::new(c) else { continue };
@@ -410,6 +413,7 @@ impl GpuRenderer {
                 let g = &mut gpu_cyl[count];
                 g.cap_c = v3(&cap.centre, cap.reach);
                 g.cap_n = v3(&cap.normal, cap.radius_m);
+                cap_mask |= 1 << count;
             }
             if let (Some(q), Some(r)) = (proxy_quad(c, &k), ProxyRect::of(c, &k)) {
                 let g = &mut gpu_cyl[count];
@@ -432,7 +436,7 @@ impl GpuRenderer {
             let end =
                 start + self.quad_vertices[start..].iter().take_while(|v| v.kind == kind && v.mask == mask).count();
             self.runs.push((kind, start as u32, end as u32));
-            self.draw_uniforms.push(GpuDraw { mask, own: mask.trailing_zeros(), pad: [0; 62] });
+            self.draw_uniforms.push(GpuDraw { mask, own: mask.trailing_zeros(), caps: mask & cap_mask, pad: [0; 61] });
             start = end;
         }
         if self.runs.len() > self.draw_capacity {
