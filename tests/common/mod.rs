@@ -13,12 +13,33 @@ pub fn supervisor(args: &[&str]) -> Output {
         .expect("supervisor runs")
 }
 
-/// A fresh directory for one test's outputs.
-pub fn temp_dir(name: &str) -> PathBuf {
+/// A fresh directory for one test's outputs, removed when the test passes
+/// (kept, for a look, when it fails).
+pub fn temp_dir(name: &str) -> TempDir {
     let dir = std::env::temp_dir().join(format!("legservo-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    TempDir(dir)
+}
+
+/// See [`temp_dir`].
+#[derive(Debug)]
+pub struct TempDir(PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// stdout and stderr together.
