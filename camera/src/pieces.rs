@@ -79,6 +79,8 @@ pub struct ProxyRect {
     pub dir: Vector2<f64>,
     pub half_len: f64,
     pub half_width: f64,
+    /// The candidate region inside it.
+    pub capsule: ImageCapsule,
 }
 
 impl ProxyRect {
@@ -93,6 +95,7 @@ impl ProxyRect {
             dir,
             half_len: 0.5 * len,
             half_width: 0.5 * (q[3] - q[0]).norm(),
+            capsule: ImageCapsule::of(cyl, k),
         })
     }
 
@@ -113,11 +116,12 @@ impl ProxyRect {
         [self.centre - u - v, self.centre + u - v, self.centre + u + v, self.centre - u + v]
     }
 
-    /// Whether a convex polygon meets the grown rectangle (separating axes;
-    /// conservative by a small margin).
+    /// Whether a convex polygon meets the cylinder's candidate region: the
+    /// grown rectangle (separating axes) and the capsule inside it, each
+    /// with a small margin.
     pub fn touches(&self, poly: &[Vector2<f64>]) -> bool {
         let rect = self.corners(RECT_GROWTH_PX + 0.01);
-        !(separated(&rect, poly) || separated(poly, &rect))
+        !(separated(&rect, poly) || separated(poly, &rect)) && self.capsule.touches(poly)
     }
 }
 
@@ -151,14 +155,47 @@ impl ImageCapsule {
     }
 
     pub fn contains(&self, p: &Vector2<f64>) -> bool {
+        self.radius.is_infinite() || segment_distance(p, &self.a, &self.b) <= self.radius
+    }
+
+    /// Whether a convex polygon comes within the radius (+ 0.01 px) of the segment.
+    pub fn touches(&self, poly: &[Vector2<f64>]) -> bool {
         if self.radius.is_infinite() {
             return true;
         }
-        let ab = self.b - self.a;
-        let len2 = ab.norm_squared();
-        let t = if len2 > 0.0 { ((p - self.a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-        (p - (self.a + ab * t)).norm() <= self.radius
+        let n = poly.len();
+        let inside = |p: &Vector2<f64>| {
+            let cross: Vec<f64> = (0..n).map(|i| (poly[(i + 1) % n] - poly[i]).perp(&(p - poly[i]))).collect();
+            cross.iter().all(|c| *c >= 0.0) || cross.iter().all(|c| *c <= 0.0)
+        };
+        if n < 3 || inside(&self.a) || inside(&self.b) {
+            return n >= 3;
+        }
+        let reach = self.radius + 0.01;
+        (0..n).any(|i| {
+            let (p, q) = (poly[i], poly[(i + 1) % n]);
+            segments_cross(&p, &q, &self.a, &self.b)
+                || segment_distance(&p, &self.a, &self.b) <= reach
+                || segment_distance(&self.a, &p, &q) <= reach
+                || segment_distance(&self.b, &p, &q) <= reach
+        })
     }
+}
+
+/// Distance from `p` to the segment `ab`.
+fn segment_distance(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (p - (a + ab * t)).norm()
+}
+
+/// Whether the segments `pq` and `ab` cross.
+fn segments_cross(p: &Vector2<f64>, q: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> bool {
+    let side = |o: &Vector2<f64>, d: Vector2<f64>, x: &Vector2<f64>| d.perp(&(x - o));
+    let (d1, d2) = (side(p, q - p, a), side(p, q - p, b));
+    let (d3, d4) = (side(a, b - a, p), side(a, b - a, q));
+    d1 * d2 <= 0.0 && d3 * d4 <= 0.0
 }
 
 /// Whether an edge normal of `a` separates the convex polygons `a` and `b`.
@@ -317,6 +354,9 @@ fn emit_chunks(
     if poly.is_empty() {
         return;
     }
+    // chunks of about CHUNK_PX along `dir` (tiles across it too were tried:
+    // fewer pixels in general pieces, but more primitives cutting llvmpipe's
+    // 4×4 blocks, and slower)
     let (lo, hi) = poly.points().iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
         let s = p.dot(&dir);
         (lo.min(s), hi.max(s))
@@ -424,7 +464,10 @@ mod tests {
                         let f = |l: Vector3<f64>| l.x * p.x + l.y * p.y + l.z;
                         assert!(f(l1).max(f(l2)) > 0.75, "cylinder {i}: pixel {p:?} near the cylinder is in no piece");
                         for (j, r) in rects.iter().enumerate() {
-                            assert!(j == i || !r.unwrap().contains(&p), "pixel {p:?}: left out though {j} is near");
+                            assert!(
+                                j == i || !r.unwrap().capsule.contains(&p),
+                                "pixel {p:?}: left out though {j} is near"
+                            );
                         }
                         skipped += 1;
                         continue;
@@ -437,9 +480,9 @@ mod tests {
                             assert_eq!(t[0].mask, 1 << i);
                             assert!(interiors[i].unwrap().contains_pixel(&p), "core pixel {p:?} is not interior");
                         }
-                        // every cylinder whose rectangle holds the pixel is in the piece's set
+                        // every candidate of the pixel is in the piece's set
                         for (j, r) in rects.iter().enumerate() {
-                            if r.unwrap().contains(&p) {
+                            if r.unwrap().capsule.contains(&p) {
                                 assert!(t[0].mask & (1 << j) != 0, "pixel {p:?}: piece of {i} misses {j}");
                             }
                         }
