@@ -8,7 +8,7 @@ use legservo::mepam_experiment::thesis_mepam;
 use legservo::{mepam_lockstep, RunError, DEFAULT_MEPAM_SCENARIO};
 use scenario::{AnyScenario, MepamScenario, Noise, ScenarioError};
 
-use crate::{realtime_not_built, target_of, LawArg, NoiseArg, Numbers};
+use crate::{cli_realtime, target_of, LawArg, NoiseArg, Numbers};
 
 pub(crate) fn mepam_run_cmd(
     path: &Path,
@@ -35,7 +35,7 @@ pub(crate) fn mepam_run_cmd(
     }
     s.validate()?;
     if !lockstep_mode {
-        return Err(realtime_not_built(path));
+        return cli_realtime::mepam_realtime_run(&s, path, out);
     }
     let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
     let started = Instant::now();

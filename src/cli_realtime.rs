@@ -6,9 +6,12 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
-use legservo::realtime::{bench_latency_with, run_realtime, BenchOptions, Placement, BINARIES, BIN_DIR_ENV};
+use legservo::realtime::{
+    bench_latency_with, run_mepam_realtime, run_realtime, BenchOptions, LatencySection, Placement, BINARIES,
+    BIN_DIR_ENV,
+};
 use legservo::RunError;
-use scenario::Scenario;
+use scenario::{MepamScenario, Scenario};
 
 /// Make sure the four stage binaries sit next to this executable. Under
 /// `cargo run` (which builds only `supervisor`) they are built once here with
@@ -55,6 +58,19 @@ pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) ->
     );
     println!("  final error  {:.3e} m   feature error {:.3e}", m.final_error_m, m.feature_error_final);
     println!("  converged    {} (tolerance {} m)", if m.converged { "yes" } else { "no" }, m.tolerance_m);
+    print_latency(l);
+    if let Some(r) = &m.stop_reason {
+        println!("  stopped      {r}");
+    }
+    println!(
+        "  wrote        {}/summary.json, trajectory.csv, error.png, <stage>.log (run {})",
+        out.display(),
+        run.run_name
+    );
+    Ok(())
+}
+
+fn print_latency(l: &LatencySection) {
     let pct = |p: &Option<legservo::realtime::Pct>| {
         p.map_or("-".to_string(), |p| format!("p50 {:.0} µs, p99 {:.0} µs", p.p50, p.p99))
     };
@@ -63,6 +79,38 @@ pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) ->
         "  rates        control {:.0} Hz, frames {:.1} Hz, missed deadlines {} ({})",
         l.control_rate_hz, l.frame_rate_hz, l.missed_deadlines, l.placement
     );
+}
+
+/// `supervisor run MEPAM_SCENARIO` (real time): the same four processes on MEPaM.
+pub fn mepam_realtime_run(s: &MepamScenario, scenario_path: &Path, out: Option<PathBuf>) -> Result<(), RunError> {
+    ensure_stage_binaries();
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
+    eprintln!("{} · real time through the plant, camera, estimator and controller processes", s.name);
+    let result = run_mepam_realtime(s, scenario_path, &out, |status| {
+        eprint!("\r  {status}\x1b[K");
+        let _ = std::io::stderr().flush();
+    });
+    eprintln!();
+    let run = result?;
+    let m = &run.summary;
+    let pose = |x: &[f64; 6]| {
+        format!("({:.4}, {:.4}, {:.4}) m, ({:.4}, {:.4}, {:.4}) rad", x[0], x[1], x[2], x[3], x[4], x[5])
+    };
+    println!("{} · {} law · {} noise · {} · λ = {} 1/s", m.scenario, m.controller, m.noise, m.mode, m.lambda_per_s);
+    println!("  start        {}", pose(&m.start));
+    println!("  target       {}", pose(&m.target));
+    println!("  final        {} after {:.3} s ({} control ticks)", pose(&m.final_position), m.duration_s, m.ticks);
+    println!(
+        "  final error  {:.3e} m, {:.3e} rad   feature error {:.3e}",
+        m.final_error_m, m.final_orientation_error_rad, m.feature_error_final
+    );
+    println!(
+        "  converged    {} (tolerances {} m, {} rad)",
+        if m.converged { "yes" } else { "no" },
+        m.tolerance_m,
+        m.tolerance_rad
+    );
+    print_latency(&run.latency);
     if let Some(r) = &m.stop_reason {
         println!("  stopped      {r}");
     }

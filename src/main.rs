@@ -379,14 +379,3 @@ fn experiment_cmd(
     );
     Ok(())
 }
-
-/// The refusal (exit code 2) of a real-time run for a robot whose process set is not built yet (MEPaM).
-fn realtime_not_built(path: &Path) -> RunError {
-    RunError::Scenario(ScenarioError::Invalid {
-        path: path.to_path_buf(),
-        key: "--lockstep".into(),
-        value: "absent".into(),
-        reason: "real-time mode (the iceoryx2 process set) is built for the five-bar only; add --lockstep to run on simulated time"
-            .into(),
-    })
-}

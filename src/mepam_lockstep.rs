@@ -11,23 +11,20 @@
 //! mathematics.
 
 use camera::mepam_scene::mepam_rod_edges;
-use camera::{Backend, MepamRenderConfig, MepamRenderingCamera};
-use controller::mepam::{MepamController, MepamControllerConfig, MepamDesired};
-use estimator::mepam::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
-use estimator::mepam_image::{MepamDetectorConfig, MepamRodDetector};
+use camera::MepamRenderingCamera;
+use controller::mepam::MepamController;
+use estimator::mepam::{MepamEstimate, MepamEstimateError, MepamEstimator};
+use estimator::mepam_image::MepamRodDetector;
 use estimator::GreyImage;
 use kinematics::mepam::{Mepam, Pose};
 use kinematics::{CameraModel, NoiseModel};
 use nalgebra::Vector6;
-use plant::mepam::{MepamJointCommand, MepamPlant, MepamPlantConfig};
-use scenario::{orientation_error_rad, MepamScenario, RendererName};
+use plant::mepam::{MepamJointCommand, MepamPlant};
+use processes::build_mepam::{self, MepamCameraKind};
+use scenario::{orientation_error_rad, MepamScenario};
 
 use crate::lockstep::SetupError;
 use crate::mepam_summary::{MepamCounts, MepamSample, MepamSummary};
-
-fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> SetupError {
-    move |e| SetupError::Stage { what, message: e.to_string() }
-}
 
 /// MEPaM's camera stage: exact rod edges through a noise model, or a
 /// rendered frame that the rod detector reads.
@@ -68,21 +65,7 @@ impl MepamCameraStage {
     }
 }
 
-/// The render settings of a MEPaM scenario (its look and dome light are the
-/// camera crate's MEPaM defaults).
-pub fn mepam_render_config(s: &MepamScenario) -> MepamRenderConfig {
-    let r = &s.camera.render;
-    MepamRenderConfig {
-        backend: match r.renderer {
-            RendererName::Gpu => Backend::Gpu,
-            RendererName::Cpu => Backend::Cpu,
-        },
-        samples_per_axis: r.samples_per_axis,
-        noise_sigma_grey: r.noise_sigma_grey,
-        seed: s.run.seed,
-        ..MepamRenderConfig::default()
-    }
-}
+pub use processes::build_mepam::mepam_render_config;
 
 /// The four stages of one MEPaM run, built from a validated scenario.
 pub struct MepamStages {
@@ -93,39 +76,21 @@ pub struct MepamStages {
 }
 
 impl MepamStages {
+    /// The stages as the process binaries build them (`processes::build_mepam`).
     pub fn build(s: &MepamScenario) -> Result<Self, SetupError> {
-        let (true_robot, model) = (s.true_robot(), s.model_robot());
-        let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
-        let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
-        let plant_cfg = MepamPlantConfig {
-            robot: true_robot,
-            max_joint_speed_rad_s: s.plant.max_joint_speed_rad_s,
-            actuator_lag_s: s.plant.actuator_lag_s,
-            substeps: s.plant.substeps,
-        };
-        let plant = MepamPlant::new(plant_cfg, &s.start()).map_err(|e| stage_err("plant")(&e))?;
-        let camera = match s.noise() {
-            NoiseModel::Rendered => {
-                let cam = MepamRenderingCamera::new(true_robot, true_camera, mepam_render_config(s))
-                    .map_err(|e| stage_err("camera")(&e))?;
-                let frame = vec![0u8; cam.frame_len()];
-                let detector = Box::new(MepamRodDetector::new(MepamDetectorConfig::default()));
-                MepamCameraStage::Rendered { camera: Box::new(cam), frame, detector }
+        let camera = match build_mepam::mepam_camera(s)? {
+            MepamCameraKind::Rendered(camera) => {
+                let frame = vec![0u8; camera.frame_len()];
+                MepamCameraStage::Rendered { camera, frame, detector: Box::new(build_mepam::mepam_detector()) }
             }
-            noise => MepamCameraStage::Edges { robot: Box::new(true_robot), camera: Box::new(true_camera), noise },
+            MepamCameraKind::Edges { robot, camera, noise } => MepamCameraStage::Edges { robot, camera, noise },
         };
-        let estimator = MepamEstimator::new(MepamEstimatorConfig::new(camera_model, model), &s.start())
-            .map_err(|e| stage_err("estimator")(&e))?;
-        let desired = MepamDesired::from_model(&model, &camera_model, &s.target())
-            .map_err(|e| stage_err("desired features")(&e))?;
-        let ctl_cfg = MepamControllerConfig {
-            lambda_per_s: s.controller.lambda_per_s,
-            max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
-            model,
-            camera: camera_model,
-        };
-        let controller = MepamController::new(ctl_cfg, desired).map_err(|e| stage_err("controller")(&e))?;
-        Ok(Self { plant, camera, estimator, controller })
+        Ok(Self {
+            plant: build_mepam::mepam_plant(s)?,
+            camera,
+            estimator: build_mepam::mepam_estimator(s)?,
+            controller: build_mepam::mepam_controller(s)?,
+        })
     }
 }
 

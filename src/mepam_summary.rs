@@ -167,14 +167,19 @@ pub fn write_mepam_run(out: &Path, run: &MepamRunOutput) -> Result<(), OutputErr
     std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
     crate::summary::write_json(&out.join("summary.json"), &run.summary)?;
     write_mepam_trajectory(&out.join("trajectory.csv"), &run.trajectory)?;
-    let m = &run.summary;
-    let title = |what: &str| format!("{} {} {}: {what}", m.scenario, m.controller, m.noise);
-    let runs = [(format!("lambda = {}", m.lambda_per_s), run.trajectory.as_slice())];
+    write_mepam_figure(&out.join("error.png"), &run.summary, &run.trajectory)
+}
+
+/// `error.png` of one MEPaM run: feature, position and orientation error against time.
+pub fn write_mepam_figure(path: &Path, m: &MepamSummary, trajectory: &[MepamSample]) -> Result<(), OutputError> {
+    let mode = if m.mode == "realtime" { " realtime" } else { "" };
+    let title = |what: &str| format!("{} {} {}{mode}: {what}", m.scenario, m.controller, m.noise);
+    let runs = [(format!("lambda = {}", m.lambda_per_s), trajectory)];
     let figs = [
         mepam_figure(&title("feature error"), "feature error |e|", &runs, |s| s.feature_error),
         mepam_figure(&title("position error"), "position error (m)", &runs, |s| s.error_m),
         mepam_figure(&title("orientation error"), "orientation error (rad)", &runs, |s| s.orientation_error_rad),
     ];
-    let path = out.join("error.png");
-    plot::save_grid_png(&figs, 1, &path).map_err(|e| OutputError::Plot { path: path.clone(), message: e.to_string() })
+    plot::save_grid_png(&figs, 1, path)
+        .map_err(|e| OutputError::Plot { path: path.to_path_buf(), message: e.to_string() })
 }

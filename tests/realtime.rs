@@ -7,17 +7,16 @@
 //! only starve each other), except the one that runs two at once on purpose.
 //! Each test checks that no process and no file of its run is left.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
-use std::sync::Mutex;
 use std::time::Duration;
 
+use common::realtime::{assert_clean, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
 use legservo::realtime::{run_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName};
-use messages::{Run, RunName};
 use processes::os::{send_signal, Kill};
 use scenario::{Noise, Scenario};
-
-static SERIAL: Mutex<()> = Mutex::new(());
 
 fn scenario_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fivebar.toml")
@@ -29,67 +28,6 @@ fn scenario(noise: Noise, duration_s: f64) -> Scenario {
     s.run.duration_s = duration_s;
     s.validate().expect("still valid");
     s
-}
-
-fn out_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("realtime").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn options(run: &str) -> RealtimeOptions {
-    RealtimeOptions { run_name: Some(run.to_string()), ..RealtimeOptions::default() }
-}
-
-/// A fresh run name for this test process.
-fn run_name(tag: &str) -> String {
-    RunName::unique(tag).expect("valid tag").as_str().to_string()
-}
-
-/// Runs `body` on its own thread; fails the test after `limit` (a hang guard).
-fn with_timeout<T: Send + 'static>(limit: Duration, body: impl FnOnce() -> T + Send + 'static) -> T {
-    let (tx, rx) = mpsc::channel();
-    let handle = std::thread::spawn(move || {
-        let _ = tx.send(body());
-    });
-    match rx.recv_timeout(limit) {
-        Ok(value) => {
-            let _ = handle.join();
-            value
-        }
-        Err(mpsc::RecvTimeoutError::Disconnected) => match handle.join() {
-            Err(panic) => std::panic::resume_unwind(panic),
-            Ok(()) => panic!("test body ended without a result"),
-        },
-        Err(mpsc::RecvTimeoutError::Timeout) => panic!("test did not finish within {limit:?}: hung?"),
-    }
-}
-
-/// Pids of the live processes whose command line names `binary` and `--run run`.
-fn stage_pids(run: &str, binary: Option<&str>) -> Vec<u32> {
-    let mut pids = Vec::new();
-    for entry in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
-        let Some(pid) = entry.file_name().to_str().and_then(|n| n.parse::<u32>().ok()) else { continue };
-        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else { continue };
-        let args: Vec<String> = cmdline.split(|&b| b == 0).map(|a| String::from_utf8_lossy(a).into_owned()).collect();
-        let in_run = args.windows(2).any(|w| w[0] == "--run" && w[1] == run);
-        let is_stage = args.first().is_some_and(|a| match binary {
-            Some(b) => a.ends_with(b),
-            None => a.contains("legservo-"),
-        });
-        // A zombie has an empty cmdline: it is not "left running" once reaped, and we reap.
-        if in_run && is_stage {
-            pids.push(pid);
-        }
-    }
-    pids
-}
-
-/// Nothing of the run is left: no process, no file.
-fn assert_clean(run: &str) {
-    assert_eq!(stage_pids(run, None), Vec::<u32>::new(), "processes of run {run} left");
-    let leftovers = Run::new(RunName::new(run).unwrap()).unwrap().leftovers().unwrap();
-    assert!(leftovers.is_empty(), "files of run {run} left: {leftovers:?}");
 }
 
 #[test]

@@ -10,8 +10,9 @@
 //! negative.
 
 use iceoryx2::prelude::*;
+use kinematics::mepam::ARMS;
 use kinematics::nalgebra::Vector3;
-use kinematics::stage::{EdgeObservation, LegEdges, FIVEBAR_LEGS};
+use kinematics::stage::{EdgeObservation, LegEdges, MepamObservation, FIVEBAR_LEGS};
 
 use crate::{check_count, decode_flag, DecodeError, MAX_LEGS};
 
@@ -54,8 +55,23 @@ pub struct EdgesSample {
 
 impl EdgesSample {
     pub fn from_observation(obs: &EdgeObservation, sequence: u64, observe_start_ns: u64, observe_end_ns: u64) -> Self {
+        Self::from_legs(obs.state_stamp_ns, &obs.legs, sequence, observe_start_ns, observe_end_ns)
+    }
+
+    /// MEPaM: the three rods' edges.
+    pub fn from_mepam(obs: &MepamObservation, sequence: u64, observe_start_ns: u64, observe_end_ns: u64) -> Self {
+        Self::from_legs(obs.state_stamp_ns, &obs.rods, sequence, observe_start_ns, observe_end_ns)
+    }
+
+    fn from_legs(
+        state_stamp_ns: u64,
+        observed: &[Option<LegEdges>],
+        sequence: u64,
+        observe_start_ns: u64,
+        observe_end_ns: u64,
+    ) -> Self {
         let mut legs = [LegEdgesWire::ZERO; MAX_LEGS];
-        for (wire, leg) in legs.iter_mut().zip(&obs.legs) {
+        for (wire, leg) in legs.iter_mut().zip(observed) {
             if let Some(e) = leg {
                 *wire = LegEdgesWire {
                     edges_px: e.edges_px.map(Into::into),
@@ -66,22 +82,20 @@ impl EdgesSample {
             }
         }
         Self {
-            state_stamp_ns: obs.state_stamp_ns,
+            state_stamp_ns,
             sequence,
             observe_start_ns,
             observe_end_ns,
-            leg_count: FIVEBAR_LEGS as u32,
+            leg_count: observed.len().min(MAX_LEGS) as u32,
             reserved: 0,
             legs,
         }
     }
-}
 
-impl TryFrom<&EdgesSample> for EdgeObservation {
-    type Error = DecodeError;
-
-    fn try_from(s: &EdgesSample) -> Result<Self, DecodeError> {
-        let n = check_count("edges.leg_count", s.leg_count, FIVEBAR_LEGS)?;
+    /// The legs of an `N`-leg robot, every check of the module applied.
+    fn decode_legs<const N: usize>(&self) -> Result<[Option<LegEdges>; N], DecodeError> {
+        let s = self;
+        let n = check_count("edges.leg_count", s.leg_count, N)?;
         if s.observe_end_ns < s.observe_start_ns {
             return Err(DecodeError::TimeOrder {
                 start_field: "edges.observe_start_ns",
@@ -95,11 +109,27 @@ impl TryFrom<&EdgesSample> for EdgeObservation {
                 return Err(DecodeError::UnusedLegNotZero { index });
             }
         }
-        let mut legs = [None; FIVEBAR_LEGS];
+        let mut legs = [None; N];
         for (leg, (out, wire)) in legs.iter_mut().zip(&s.legs).enumerate() {
             *out = decode_leg(leg, wire)?;
         }
-        Ok(Self { state_stamp_ns: s.state_stamp_ns, legs })
+        Ok(legs)
+    }
+}
+
+impl TryFrom<&EdgesSample> for MepamObservation {
+    type Error = DecodeError;
+
+    fn try_from(s: &EdgesSample) -> Result<Self, DecodeError> {
+        Ok(Self { state_stamp_ns: s.state_stamp_ns, rods: s.decode_legs::<ARMS>()? })
+    }
+}
+
+impl TryFrom<&EdgesSample> for EdgeObservation {
+    type Error = DecodeError;
+
+    fn try_from(s: &EdgesSample) -> Result<Self, DecodeError> {
+        Ok(Self { state_stamp_ns: s.state_stamp_ns, legs: s.decode_legs::<FIVEBAR_LEGS>()? })
     }
 }
 
@@ -172,5 +202,16 @@ mod tests {
         assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::BadResidual { leg: 0, .. })));
         let s = EdgesSample { observe_end_ns: 9, ..good };
         assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::TimeOrder { .. })));
+    }
+
+    #[test]
+    fn mepam_rod_edges_survive_encoding_and_counts_are_checked() {
+        let o = obs();
+        let m = MepamObservation { state_stamp_ns: 5, rods: [o.legs[0], None, o.legs[0]] };
+        let s = EdgesSample::from_mepam(&m, 2, 10, 20);
+        assert_eq!(MepamObservation::try_from(&s), Ok(m));
+        assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::WrongCount { expected: 2, found: 3, .. })));
+        let five = EdgesSample::from_observation(&o, 1, 10, 20);
+        assert!(matches!(MepamObservation::try_from(&five), Err(DecodeError::WrongCount { expected: 3, .. })));
     }
 }

@@ -9,8 +9,10 @@
 //! measurement: it decodes as NaN whatever was sent.
 
 use iceoryx2::prelude::*;
+use kinematics::mepam::{Pose, ARMS};
 use kinematics::nalgebra::Vector3;
-use kinematics::stage::{LegEstimate, LegLines, FIVEBAR_LEGS};
+use kinematics::nalgebra::Vector6;
+use kinematics::stage::{LegEstimate, LegLines, MepamLines, FIVEBAR_LEGS};
 use kinematics::Line;
 
 use crate::{check_count, check_slots, decode_flag, DecodeError, MAX_LEGS};
@@ -41,7 +43,7 @@ impl LegLineWire {
 /// The estimator's output per frame (service [`Topic::Lines`](crate::Topic::Lines)).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("legservo.LinesSample.v1")]
+#[type_name("legservo.LinesSample.v2")]
 pub struct LinesSample {
     /// Stamp of the plant state the frame was rendered from.
     pub state_stamp_ns: u64,
@@ -55,6 +57,11 @@ pub struct LinesSample {
     pub has_end_effector: u32,
     /// End-effector point in the base frame (m); zeros when absent.
     pub end_effector_b: [f64; 3],
+    /// 1 when `pose` holds the estimated platform pose (MEPaM); 0: all zeros.
+    pub has_pose: u32,
+    pub reserved: u32,
+    /// MEPaM: the pose the lines give, `(x, y, z, φ1, φ2, φ3)` (m, rad).
+    pub pose: [f64; 6],
     pub legs: [LegLineWire; MAX_LEGS],
 }
 
@@ -78,16 +85,48 @@ impl LinesSample {
             leg_count: FIVEBAR_LEGS as u32,
             has_end_effector: u32::from(lines.end_effector_b.is_some()),
             end_effector_b: lines.end_effector_b.map_or([0.0; 3], Into::into),
+            has_pose: 0,
+            reserved: 0,
+            pose: [0.0; 6],
             legs,
         }
     }
-}
 
-impl TryFrom<&LinesSample> for LegLines {
-    type Error = DecodeError;
+    /// MEPaM: the three rods' lines, valid (with the end effector and the
+    /// pose) when the estimate succeeded, else the prediction.
+    pub fn from_mepam(lines: &MepamLines, sequence: u64, estimate_start_ns: u64, estimate_end_ns: u64) -> Self {
+        let valid = lines.pose.is_some();
+        let mut legs = [LegLineWire::ZERO; MAX_LEGS];
+        for (wire, line) in legs.iter_mut().zip(&lines.lines_c) {
+            *wire = LegLineWire {
+                u: line.u.into(),
+                h: line.h.into(),
+                residual_px: if valid { lines.residual_px } else { 0.0 },
+                points: 0,
+                valid: u32::from(valid),
+            };
+        }
+        let pose = lines.pose.map(|p| p.to_vector());
+        Self {
+            state_stamp_ns: lines.state_stamp_ns,
+            sequence,
+            estimate_start_ns,
+            estimate_end_ns,
+            leg_count: ARMS as u32,
+            has_end_effector: u32::from(valid),
+            end_effector_b: lines.pose.map_or([0.0; 3], |p| p.position_m.into()),
+            has_pose: u32::from(valid),
+            reserved: 0,
+            pose: pose.map_or([0.0; 6], Into::into),
+            legs,
+        }
+    }
 
-    fn try_from(s: &LinesSample) -> Result<Self, DecodeError> {
-        let n = check_count("lines.leg_count", s.leg_count, FIVEBAR_LEGS)?;
+    /// The checks every lines sample gets: count, time order, unused legs,
+    /// each leg's line; returns the legs.
+    fn decode_legs<const N: usize>(&self) -> Result<[LegEstimate; N], DecodeError> {
+        let s = self;
+        let n = check_count("lines.leg_count", s.leg_count, N)?;
         if s.estimate_end_ns < s.estimate_start_ns {
             return Err(DecodeError::TimeOrder {
                 start_field: "lines.estimate_start_ns",
@@ -106,18 +145,71 @@ impl TryFrom<&LinesSample> for LegLines {
             valid: false,
             residual_px: f64::NAN,
             points: 0,
-        }; FIVEBAR_LEGS];
+        }; N];
         for (leg, (out, wire)) in legs.iter_mut().zip(&s.legs).enumerate() {
             *out = decode_leg(leg, wire)?;
         }
-        let has_end_effector = decode_flag("lines.has_end_effector", s.has_end_effector)?;
-        let end_effector_b = if has_end_effector {
-            check_slots("lines.end_effector_b", &s.end_effector_b, 3)?;
-            Some(Vector3::from(s.end_effector_b))
+        Ok(legs)
+    }
+
+    fn decode_end_effector(&self) -> Result<Option<Vector3<f64>>, DecodeError> {
+        if decode_flag("lines.has_end_effector", self.has_end_effector)? {
+            check_slots("lines.end_effector_b", &self.end_effector_b, 3)?;
+            Ok(Some(Vector3::from(self.end_effector_b)))
         } else {
-            check_slots("lines.end_effector_b", &s.end_effector_b, 0)?;
-            None
-        };
+            check_slots("lines.end_effector_b", &self.end_effector_b, 0)?;
+            Ok(None)
+        }
+    }
+
+    fn decode_pose(&self) -> Result<Option<Pose>, DecodeError> {
+        if self.reserved != 0 {
+            return Err(DecodeError::BadFlag { field: "lines.reserved", value: self.reserved });
+        }
+        if decode_flag("lines.has_pose", self.has_pose)? {
+            check_slots("lines.pose", &self.pose, 6)?;
+            Ok(Some(Pose::from_vector(&Vector6::from(self.pose))))
+        } else {
+            check_slots("lines.pose", &self.pose, 0)?;
+            Ok(None)
+        }
+    }
+}
+
+impl TryFrom<&LinesSample> for MepamLines {
+    type Error = DecodeError;
+
+    /// A valid estimate has every rod valid, its pose and the pose's
+    /// position as the end effector; an invalid one none of them.
+    fn try_from(s: &LinesSample) -> Result<Self, DecodeError> {
+        let legs = s.decode_legs::<ARMS>()?;
+        let end_effector = s.decode_end_effector()?;
+        let pose = s.decode_pose()?;
+        let valid = pose.is_some();
+        let consistent = legs.iter().all(|l| l.valid == valid)
+            && end_effector.is_some() == valid
+            && pose.is_none_or(|p| end_effector.is_some_and(|e| e == p.position_m));
+        if !consistent {
+            return Err(DecodeError::WrongCount { field: "lines.legs.valid", expected: ARMS, found: s.leg_count });
+        }
+        Ok(Self {
+            state_stamp_ns: s.state_stamp_ns,
+            lines_c: legs.map(|l| l.line_c),
+            pose,
+            residual_px: legs[0].residual_px,
+        })
+    }
+}
+
+impl TryFrom<&LinesSample> for LegLines {
+    type Error = DecodeError;
+
+    fn try_from(s: &LinesSample) -> Result<Self, DecodeError> {
+        let legs = s.decode_legs::<FIVEBAR_LEGS>()?;
+        let end_effector_b = s.decode_end_effector()?;
+        if s.decode_pose()?.is_some() {
+            return Err(DecodeError::WrongCount { field: "lines.has_pose", expected: 0, found: 1 });
+        }
         Ok(Self { state_stamp_ns: s.state_stamp_ns, legs, end_effector_b })
     }
 }
@@ -151,7 +243,7 @@ fn decode_leg(leg: usize, wire: &LegLineWire) -> Result<LegEstimate, DecodeError
 
 // The layouts have no implicit padding: each size is the sum of its fields.
 const _: () = assert!(core::mem::size_of::<LegLineWire>() == 6 * 8 + 8 + 4 + 4);
-const _: () = assert!(core::mem::size_of::<LinesSample>() == 4 * 8 + 2 * 4 + 3 * 8 + MAX_LEGS * 64);
+const _: () = assert!(core::mem::size_of::<LinesSample>() == 4 * 8 + 2 * 4 + 3 * 8 + 2 * 4 + 6 * 8 + MAX_LEGS * 64);
 
 #[cfg(test)]
 mod tests {
@@ -214,5 +306,30 @@ mod tests {
     fn estimate_must_not_end_before_it_starts() {
         let s = LinesSample::from_lines(&lines(), 0, 10, 5);
         assert!(matches!(LegLines::try_from(&s), Err(DecodeError::TimeOrder { .. })));
+    }
+
+    #[test]
+    fn mepam_lines_survive_encoding_and_are_checked() {
+        let l = lines().legs;
+        let pose = Pose::new(0.01, -0.02, 0.2, -0.7, 0.01, 0.3);
+        let m = MepamLines {
+            state_stamp_ns: 5,
+            lines_c: [l[0].line_c, l[1].line_c, l[0].line_c],
+            pose: Some(pose),
+            residual_px: 0.0,
+        };
+        let s = LinesSample::from_mepam(&m, 1, 10, 20);
+        assert_eq!(MepamLines::try_from(&s), Ok(m));
+        assert!(LegLines::try_from(&s).is_err(), "MEPaM lines are not five-bar lines");
+        let failed = MepamLines { pose: None, residual_px: f64::NAN, ..m };
+        let decoded = MepamLines::try_from(&LinesSample::from_mepam(&failed, 2, 10, 20)).unwrap();
+        assert_eq!((decoded.pose, decoded.lines_c), (None, m.lines_c));
+        let mut bad = s;
+        bad.pose[4] = f64::NAN;
+        assert!(MepamLines::try_from(&bad).is_err());
+        let mut bad = s;
+        bad.legs[2].valid = 0;
+        assert!(MepamLines::try_from(&bad).is_err(), "a valid pose needs every rod");
+        assert!(MepamLines::try_from(&LinesSample::from_lines(&lines(), 0, 0, 0)).is_err());
     }
 }

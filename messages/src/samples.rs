@@ -12,15 +12,16 @@
 //! stamps) as arguments; decoding (`TryFrom<&Sample>`) checks everything.
 
 use iceoryx2::prelude::*;
-use kinematics::nalgebra::Vector2;
-use kinematics::stage::{JointCommand, PlantState, FIVEBAR_LEGS};
+use kinematics::mepam::Pose;
+use kinematics::nalgebra::{Vector2, Vector6};
+use kinematics::stage::{JointCommand, MepamJointCommand, MepamPlantState, MepamTrueState, PlantState, FIVEBAR_LEGS};
 
 use crate::{check_count, check_slots, DecodeError, MAX_IMAGE_SIDE, MAX_JOINTS};
 
 /// The plant's state at one tick (service [`Topic::State`](crate::Topic::State)).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("legservo.StateSample.v1")]
+#[type_name("legservo.StateSample.v2")]
 pub struct StateSample {
     /// Stamp of this state (ns of the run's clock): the origin stamp every
     /// downstream sample carries.
@@ -29,11 +30,15 @@ pub struct StateSample {
     pub sequence: u64,
     /// Used entries of `q` and `qdot`.
     pub joints: u32,
-    pub reserved: u32,
+    /// 1 when `true_pose` holds the simulated platform's pose (MEPaM); 0: all zeros.
+    pub has_true_pose: u32,
     /// Actuated joint positions (rad).
     pub q: [f64; MAX_JOINTS],
     /// Joint velocities applied during the last step (rad/s).
     pub qdot: [f64; MAX_JOINTS],
+    /// Ground truth of the simulation, for the camera and the recorder only
+    /// (MEPaM: its joints do not fix the platform): `(x, y, z, φ1, φ2, φ3)` (m, rad).
+    pub true_pose: [f64; MAX_JOINTS],
 }
 
 impl StateSample {
@@ -42,10 +47,47 @@ impl StateSample {
             stamp_ns: state.stamp_ns,
             sequence,
             joints: FIVEBAR_LEGS as u32,
-            reserved: 0,
+            has_true_pose: 0,
             q: pad(state.q.as_slice()),
             qdot: pad(state.qdot.as_slice()),
+            true_pose: [0.0; MAX_JOINTS],
         }
+    }
+
+    /// A MEPaM state with the plant's true pose.
+    pub fn from_mepam(state: &MepamTrueState, sequence: u64) -> Self {
+        let MepamTrueState { state, true_pose } = state;
+        Self {
+            stamp_ns: state.stamp_ns,
+            sequence,
+            joints: 6,
+            has_true_pose: 1,
+            q: pad(state.q.as_slice()),
+            qdot: pad(state.qdot.as_slice()),
+            true_pose: pad(true_pose.to_vector().as_slice()),
+        }
+    }
+}
+
+impl TryFrom<&StateSample> for MepamTrueState {
+    type Error = DecodeError;
+
+    fn try_from(s: &StateSample) -> Result<Self, DecodeError> {
+        let n = check_count("state.joints", s.joints, 6)?;
+        check_slots("state.q", &s.q, n)?;
+        check_slots("state.qdot", &s.qdot, n)?;
+        if !crate::decode_flag("state.has_true_pose", s.has_true_pose)? {
+            return Err(DecodeError::WrongCount { field: "state.has_true_pose", expected: 1, found: 0 });
+        }
+        check_slots("state.true_pose", &s.true_pose, 6)?;
+        Ok(Self {
+            state: MepamPlantState {
+                stamp_ns: s.stamp_ns,
+                q: Vector6::from_column_slice(&s.q),
+                qdot: Vector6::from_column_slice(&s.qdot),
+            },
+            true_pose: Pose::from_vector(&Vector6::from_column_slice(&s.true_pose)),
+        })
     }
 }
 
@@ -56,6 +98,10 @@ impl TryFrom<&StateSample> for PlantState {
         let n = check_count("state.joints", s.joints, FIVEBAR_LEGS)?;
         check_slots("state.q", &s.q, n)?;
         check_slots("state.qdot", &s.qdot, n)?;
+        check_slots("state.true_pose", &s.true_pose, 0)?;
+        if crate::decode_flag("state.has_true_pose", s.has_true_pose)? {
+            return Err(DecodeError::WrongCount { field: "state.has_true_pose", expected: 0, found: 1 });
+        }
         Ok(Self { stamp_ns: s.stamp_ns, q: Vector2::new(s.q[0], s.q[1]), qdot: Vector2::new(s.qdot[0], s.qdot[1]) })
     }
 }
@@ -86,6 +132,27 @@ impl CommandSample {
             reserved: 0,
             qdot: pad(command.qdot.as_slice()),
         }
+    }
+
+    pub fn from_mepam(command: &MepamJointCommand, sequence: u64, issued_ns: u64) -> Self {
+        Self {
+            state_stamp_ns: command.state_stamp_ns,
+            sequence,
+            issued_ns,
+            joints: 6,
+            reserved: 0,
+            qdot: pad(command.qdot.as_slice()),
+        }
+    }
+}
+
+impl TryFrom<&CommandSample> for MepamJointCommand {
+    type Error = DecodeError;
+
+    fn try_from(s: &CommandSample) -> Result<Self, DecodeError> {
+        let n = check_count("command.joints", s.joints, 6)?;
+        check_slots("command.qdot", &s.qdot, n)?;
+        Ok(Self { state_stamp_ns: s.state_stamp_ns, qdot: Vector6::from_column_slice(&s.qdot) })
     }
 }
 
@@ -274,7 +341,7 @@ impl TryFrom<&HeartbeatSample> for Heartbeat {
 }
 
 // The layouts have no implicit padding: each size is the sum of its fields.
-const _: () = assert!(core::mem::size_of::<StateSample>() == 3 * 8 + 2 * MAX_JOINTS * 8);
+const _: () = assert!(core::mem::size_of::<StateSample>() == 3 * 8 + 3 * MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<CommandSample>() == 4 * 8 + MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<FrameHeader>() == 4 * 8 + 2 * 4);
 const _: () = assert!(core::mem::size_of::<HeartbeatSample>() == 2 * 4 + 7 * 8);
@@ -314,6 +381,28 @@ mod tests {
         let mut s = StateSample::from_state(&state(), 3);
         s.joints = 6;
         assert!(matches!(PlantState::try_from(&s), Err(DecodeError::WrongCount { expected: 2, found: 6, .. })));
+    }
+
+    #[test]
+    fn mepam_state_and_command_survive_encoding_and_are_checked() {
+        let state = MepamPlantState {
+            stamp_ns: 9,
+            q: Vector6::new(0.1, 0.2, 0.3, 0.4, 0.5, 0.6),
+            qdot: Vector6::new(-1.0, 1.0, 0.0, 2.0, 0.0, 0.5),
+        };
+        let truth = MepamTrueState { state, true_pose: Pose::new(0.01, -0.02, 0.18, -0.7, 0.01, 0.02) };
+        let s = StateSample::from_mepam(&truth, 4);
+        assert_eq!(MepamTrueState::try_from(&s), Ok(truth));
+        assert!(PlantState::try_from(&s).is_err(), "a MEPaM state is not a five-bar one");
+        let mut bad = s;
+        bad.true_pose[3] = f64::NAN;
+        assert!(MepamTrueState::try_from(&bad).is_err());
+        let mut no_pose = s;
+        no_pose.has_true_pose = 0;
+        assert!(MepamTrueState::try_from(&no_pose).is_err());
+        let c = MepamJointCommand { state_stamp_ns: 9, qdot: state.qdot };
+        assert_eq!(MepamJointCommand::try_from(&CommandSample::from_mepam(&c, 1, 10)), Ok(c));
+        assert!(JointCommand::try_from(&CommandSample::from_mepam(&c, 1, 10)).is_err());
     }
 
     #[test]

@@ -20,30 +20,7 @@ use kinematics::mepam::{Mepam, Pose, ARMS};
 use kinematics::GeometryError;
 use nalgebra::Vector6;
 
-/// What the MEPaM plant publishes at each tick: its joint positions (encoders).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MepamPlantState {
-    /// Stamp of this state (ns of the run's clock).
-    pub stamp_ns: u64,
-    /// `q = (θ_1a, θ_1b, θ_2a, θ_2b, θ_3a, θ_3b)` (rad).
-    pub q: Vector6<f64>,
-    /// Joint velocities actually applied during the last step (rad/s).
-    pub qdot: Vector6<f64>,
-}
-
-/// Joint velocities to hold until the next command.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MepamJointCommand {
-    pub state_stamp_ns: u64,
-    /// `q̇` (rad/s), ordered like `q`.
-    pub qdot: Vector6<f64>,
-}
-
-impl MepamJointCommand {
-    pub fn zero(state_stamp_ns: u64) -> Self {
-        Self { state_stamp_ns, qdot: Vector6::zeros() }
-    }
-}
+pub use kinematics::stage::{MepamJointCommand, MepamPlantState};
 
 /// Why the MEPaM plant refused a step or a start.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -15,7 +15,6 @@ use std::time::Duration;
 use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
-use kinematics::stage::{JointCommand, LegLines, PlantState};
 use messages::services::{open, open_frames, Receiver, Sender};
 use messages::{
     CommandSample, DecodeError, EdgesSample, FrameHeader, Heartbeat, HeartbeatSample, Ipc, LinesSample, Run, StageId,
@@ -23,6 +22,7 @@ use messages::{
 };
 
 use crate::os::now_ns;
+use crate::robot::{Robot, RobotCommand, RobotEdges, RobotLines, RobotState};
 
 /// Why the recorder could not open or run.
 #[derive(Debug, thiserror::Error)]
@@ -57,18 +57,18 @@ pub struct CameraTimes {
 pub enum Event {
     State {
         sequence: u64,
-        state: PlantState,
+        state: RobotState,
     },
     Camera(CameraTimes),
     Lines {
         sequence: u64,
-        lines: LegLines,
+        lines: RobotLines,
         start_ns: u64,
         end_ns: u64,
     },
     Command {
         sequence: u64,
-        command: JointCommand,
+        command: RobotCommand,
         issued_ns: u64,
     },
     Heartbeat(Heartbeat),
@@ -134,14 +134,16 @@ pub struct Recorder {
     beats_rx: Receiver<HeartbeatSample>,
     beat_tx: Sender<HeartbeatSample>,
     beat: Heartbeat,
+    robot: Robot,
     node: Node<Ipc>,
     run: Run,
 }
 
 impl Recorder {
-    /// Joins `run` as node "supervisor" and creates its services; `rendered`
-    /// picks the frame topic (else the edges topic) for the camera.
-    pub fn open(run: &Run, rendered: bool) -> Result<Self, RecorderError> {
+    /// Joins `run` as node "supervisor" and creates its services; `robot`
+    /// decides how samples decode, `rendered` picks the frame topic (else
+    /// the edges topic) for the camera.
+    pub fn open(run: &Run, robot: Robot, rendered: bool) -> Result<Self, RecorderError> {
         let node = run.node("supervisor")?;
         let camera_rx = if rendered {
             CameraRx::Frames(open_frames(&node, run)?.receiver()?)
@@ -168,6 +170,7 @@ impl Recorder {
             beats_rx: beats.receiver()?,
             beat_tx: beats.sender()?,
             beat,
+            robot,
             node,
             run: run.clone(),
         })
@@ -193,6 +196,7 @@ impl Recorder {
         let g_beats = waitset.attach_notification(self.beats_rx.listener()).map_err(attach_err)?;
         let g_tick = waitset.attach_interval(tick).map_err(|e| ws_err("attach the tick")(&e))?;
         let mut beacon = Beacon { tx: &self.beat_tx, beat: &mut self.beat };
+        let robot = self.robot;
         let mut fired = [false; 6];
         loop {
             fired.fill(false);
@@ -215,7 +219,7 @@ impl Recorder {
             let mut stop = false;
             let mut emit = |beacon: &mut Beacon, event: Event| stop |= on(beacon, event) == Flow::Stop;
             if fired[0] {
-                self.state_rx.take_each(|w| match PlantState::try_from(w) {
+                self.state_rx.take_each(|w| match RobotState::decode(robot, w) {
                     Ok(state) => emit(&mut beacon, Event::State { sequence: w.sequence, state }),
                     Err(error) => emit(&mut beacon, Event::Rejected { topic: "state", error }),
                 })?;
@@ -241,7 +245,7 @@ impl Recorder {
                         }
                     }
                     CameraRx::Edges(rx) => {
-                        rx.take_each(|w| match kinematics::stage::EdgeObservation::try_from(w) {
+                        rx.take_each(|w| match RobotEdges::decode(robot, w) {
                             Ok(_) => emit(
                                 &mut beacon,
                                 Event::Camera(CameraTimes {
@@ -257,7 +261,7 @@ impl Recorder {
                 }
             }
             if fired[2] {
-                self.lines_rx.take_each(|w| match LegLines::try_from(w) {
+                self.lines_rx.take_each(|w| match RobotLines::decode(robot, w) {
                     Ok(lines) => emit(
                         &mut beacon,
                         Event::Lines {
@@ -271,7 +275,7 @@ impl Recorder {
                 })?;
             }
             if fired[3] {
-                self.command_rx.take_each(|w| match JointCommand::try_from(w) {
+                self.command_rx.take_each(|w| match RobotCommand::decode(robot, w) {
                     Ok(command) => {
                         emit(&mut beacon, Event::Command { sequence: w.sequence, command, issued_ns: w.issued_ns })
                     }

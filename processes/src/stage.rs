@@ -17,9 +17,10 @@ use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use messages::services::{open, Sender};
 use messages::{Heartbeat, HeartbeatSample, Ipc, Run, RunName, StageId};
-use scenario::{LawName, Noise, Scenario};
+use scenario::{AnyScenario, LawName, Noise, ScenarioError};
 
 use crate::build::{BuildError, Overrides};
+use crate::build_mepam::MepamOverrides;
 use crate::os::{check_clock, ClockError, ParentWatch};
 
 /// The command line every stage takes.
@@ -37,9 +38,10 @@ pub struct StageArgs {
     /// Overrides controller.law.
     #[arg(long, value_enum)]
     pub law: Option<LawArg>,
-    /// Overrides run.target_m: "X,Y" in metres.
-    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
-    pub target: Option<[f64; 2]>,
+    /// Overrides the target: "X,Y" in metres (five-bar, run.target_m) or
+    /// "x,y,z,phi1,phi2,phi3" in metres and radians (MEPaM, run.target_*).
+    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    pub target: Option<Numbers>,
     /// Heartbeat period (ms).
     #[arg(long, default_value_t = 50)]
     pub heartbeat_ms: u64,
@@ -77,32 +79,78 @@ impl LawArg {
     }
 }
 
-fn parse_pair(s: &str) -> Result<[f64; 2], String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    let [x, y] = parts.as_slice() else { return Err(format!("expected \"X,Y\", got \"{s}\"")) };
+/// Comma-separated finite numbers (a target of either robot).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Numbers(pub Vec<f64>);
+
+fn parse_numbers(s: &str) -> Result<Numbers, String> {
     let num = |v: &str| v.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or(format!("\"{v}\" is not a number"));
-    Ok([num(x)?, num(y)?])
+    let values = s.split(',').map(str::trim).map(num).collect::<Result<Vec<f64>, String>>()?;
+    if values.len() != 2 && values.len() != 6 {
+        return Err(format!("expected \"X,Y\" or \"x,y,z,phi1,phi2,phi3\", got \"{s}\""));
+    }
+    Ok(Numbers(values))
 }
 
 impl StageArgs {
-    /// The scenario file with the overrides applied, validated.
-    pub fn scenario(&self) -> Result<Scenario, StageError> {
-        let mut s = Scenario::load(&self.scenario)?;
-        let overrides = Overrides {
-            noise: self.noise.map(|n| match n {
-                NoiseArg::Ideal => Noise::Ideal,
-                NoiseArg::ThesisRounding => Noise::ThesisRounding,
-                NoiseArg::Rendered => Noise::Rendered,
-            }),
-            law: self.law.map(|l| match l {
-                LawArg::Direction => LawName::Direction,
-                LawArg::Line => LawName::Line,
-            }),
-            target_m: self.target,
+    /// The scenario file (either robot, by its `robot` key) with the
+    /// overrides applied, validated.
+    pub fn load(&self) -> Result<AnyScenario, StageError> {
+        let noise = self.noise.map(|n| match n {
+            NoiseArg::Ideal => Noise::Ideal,
+            NoiseArg::ThesisRounding => Noise::ThesisRounding,
+            NoiseArg::Rendered => Noise::Rendered,
+        });
+        let bad_target = |n: usize, what: &str| ScenarioError::Invalid {
+            path: self.scenario.clone(),
+            key: "--target".into(),
+            value: format!("{:?}", self.target.as_ref().map(|t| &t.0)),
+            reason: format!("this scenario's target is {n} numbers {what}"),
         };
-        overrides.apply(&mut s)?;
-        Ok(s)
+        Ok(match AnyScenario::load(&self.scenario)? {
+            AnyScenario::Fivebar(mut s) => {
+                let target_m = match &self.target {
+                    Some(t) => Some(<[f64; 2]>::try_from(t.0.as_slice()).map_err(|_| bad_target(2, "X,Y (m)"))?),
+                    None => None,
+                };
+                let law = self.law.map(|l| match l {
+                    LawArg::Direction => LawName::Direction,
+                    LawArg::Line => LawName::Line,
+                });
+                Overrides { noise, law, target_m }.apply(&mut s)?;
+                AnyScenario::Fivebar(s)
+            }
+            AnyScenario::Mepam(mut s) => {
+                if self.law == Some(LawArg::Direction) {
+                    return Err(ScenarioError::Invalid {
+                        path: self.scenario.clone(),
+                        key: "--law".into(),
+                        value: "direction".into(),
+                        reason: "MEPaM runs the line-based law only".into(),
+                    }
+                    .into());
+                }
+                let target = match &self.target {
+                    Some(t) => Some(
+                        <[f64; 6]>::try_from(t.0.as_slice())
+                            .map_err(|_| bad_target(6, "x,y,z,phi1,phi2,phi3 (m, rad)"))?,
+                    ),
+                    None => None,
+                };
+                MepamOverrides { noise, target }.apply(&mut s)?;
+                AnyScenario::Mepam(s)
+            }
+        })
     }
+}
+
+/// The control period of a scenario of either robot (ns).
+pub fn period_ns(s: &AnyScenario) -> u64 {
+    let period_s = match s {
+        AnyScenario::Fivebar(s) => s.controller.period_s,
+        AnyScenario::Mepam(s) => s.controller.period_s,
+    };
+    (period_s * 1e9).round() as u64
 }
 
 /// Why a stage process stopped with an error.
@@ -381,10 +429,11 @@ mod tests {
     }
 
     #[test]
-    fn pairs_parse_strictly() {
-        assert_eq!(parse_pair("0.1, -0.2"), Ok([0.1, -0.2]));
-        for bad in ["1", "1,2,3", "a,1", "NaN,1", "inf,0"] {
-            assert!(parse_pair(bad).is_err(), "{bad}");
+    fn targets_parse_strictly() {
+        assert_eq!(parse_numbers("0.1, -0.2"), Ok(Numbers(vec![0.1, -0.2])));
+        assert_eq!(parse_numbers("0,0,0.2,-0.7,0,1").map(|n| n.0.len()), Ok(6));
+        for bad in ["1", "1,2,3", "a,1", "NaN,1", "inf,0", "1,2,3,4,5,6,7"] {
+            assert!(parse_numbers(bad).is_err(), "{bad}");
         }
     }
 }

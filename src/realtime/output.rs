@@ -10,14 +10,16 @@
 
 use std::path::Path;
 
+use controller::mepam::MepamController;
 use controller::Controller;
-use kinematics::stage::{LegLines, PlantState};
 use messages::Run;
-use nalgebra::Vector2;
-use scenario::Scenario;
+use nalgebra::{Vector2, Vector6};
+use processes::robot::{RobotCommand, RobotLines, RobotState};
+use scenario::{orientation_error_rad, MepamScenario, Scenario};
 use serde::Serialize;
 
 use super::latency::LatencySection;
+use crate::mepam_summary::{write_mepam_figure, write_mepam_trajectory, MepamCounts, MepamSample, MepamSummary};
 use crate::summary::{write_json, write_trajectory, Sample, Summary};
 use crate::OutputError;
 
@@ -25,10 +27,10 @@ use crate::OutputError;
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Row {
     pub stamp_ns: u64,
-    pub state: PlantState,
-    /// The newest command the supervisor had seen (rad/s).
-    pub command: Vector2<f64>,
-    pub lines: Option<LegLines>,
+    pub state: RobotState,
+    /// The newest command the supervisor had seen.
+    pub command: Option<RobotCommand>,
+    pub lines: Option<RobotLines>,
 }
 
 /// A finished real-time run.
@@ -65,23 +67,32 @@ pub(crate) fn finish(
     let (mut saturated_ticks, mut invalid_ticks) = (0, 0);
     let trajectory: Vec<Sample> = rows
         .iter()
-        .map(|r| {
-            let position = robot.fk(&r.state.q).unwrap_or(Vector2::new(f64::NAN, f64::NAN));
-            let output = r.lines.as_ref().and_then(|l| controller.step(&r.state, l).ok());
-            let saturated = r.command.amax() >= max_speed * (1.0 - 1e-9);
+        .filter_map(|r| {
+            let RobotState::Fivebar(state) = r.state else { return None };
+            let command = match r.command {
+                Some(RobotCommand::Fivebar(c)) => c.qdot,
+                _ => Vector2::zeros(),
+            };
+            let lines = match r.lines {
+                Some(RobotLines::Fivebar(l)) => Some(l),
+                _ => None,
+            };
+            let position = robot.fk(&state.q).unwrap_or(Vector2::new(f64::NAN, f64::NAN));
+            let output = lines.as_ref().and_then(|l| controller.step(&state, l).ok());
+            let saturated = command.amax() >= max_speed * (1.0 - 1e-9);
             saturated_ticks += u64::from(saturated);
             invalid_ticks += u64::from(output.is_none());
-            Sample {
+            Some(Sample {
                 t_s: r.stamp_ns.saturating_sub(go_ns) as f64 * 1e-9,
-                q: r.state.q,
-                qdot_cmd: r.command,
+                q: state.q,
+                qdot_cmd: command,
                 position,
-                estimate: r.lines.and_then(|l| l.end_effector_b).map(|p| p.xy()),
+                estimate: lines.and_then(|l| l.end_effector_b).map(|p| p.xy()),
                 error_m: (position - target).norm(),
                 feature_error: output.map_or(f64::NAN, |o| o.feature_error),
                 saturated,
-                valid: r.lines.is_some_and(|l| l.all_valid()),
-            }
+                valid: lines.is_some_and(|l| l.all_valid()),
+            })
         })
         .collect();
     let last = trajectory.last().copied();
@@ -127,4 +138,85 @@ pub(crate) fn write(out: &Path, run: &RealtimeOutput) -> Result<(), OutputError>
     let m = &run.summary;
     let title = format!("{} {} {} realtime", m.scenario, m.controller, m.noise);
     crate::figures::write_run_figure(&out.join("error.png"), &title, &run.trajectory)
+}
+
+/// A finished real-time MEPaM run.
+#[derive(Debug, Clone)]
+pub struct MepamRealtimeOutput {
+    pub summary: MepamSummary,
+    pub latency: LatencySection,
+    pub trajectory: Vec<MepamSample>,
+    /// The iceoryx2 run name.
+    pub run_name: String,
+}
+
+/// MEPaM's real-time `summary.json`: the lockstep summary's fields, then `latency`.
+#[derive(Serialize)]
+struct MepamRealtimeSummaryJson<'a> {
+    #[serde(flatten)]
+    summary: &'a MepamSummary,
+    run_name: &'a str,
+    latency: &'a LatencySection,
+}
+
+/// The MEPaM rows as the lockstep MEPaM run reports its ticks: the true
+/// pose (the plant's, carried by its state), the estimator's pose, and the
+/// law's feature error evaluated afterwards on each row's lines.
+pub(crate) fn finish_mepam(
+    s: &MepamScenario,
+    controller: &MepamController,
+    rows: &[Row],
+    go_ns: u64,
+    latency: LatencySection,
+    stop_reason: Option<String>,
+    run: &Run,
+) -> MepamRealtimeOutput {
+    let target = s.target();
+    let max_speed = s.controller.max_joint_speed_rad_s;
+    let mut counts = MepamCounts::default();
+    let trajectory: Vec<MepamSample> = rows
+        .iter()
+        .filter_map(|r| {
+            let RobotState::Mepam(state) = r.state else { return None };
+            let command = match r.command {
+                Some(RobotCommand::Mepam(c)) => c.qdot,
+                _ => Vector6::zeros(),
+            };
+            let lines = match r.lines {
+                Some(RobotLines::Mepam(l)) => Some(l),
+                _ => None,
+            };
+            let output = lines.and_then(|l| l.pose.and_then(|p| controller.step(&p, &l.lines_c).ok()));
+            let saturated = command.amax() >= max_speed * (1.0 - 1e-9);
+            counts.saturated += u64::from(saturated);
+            counts.invalid += u64::from(output.is_none());
+            let pose = state.true_pose;
+            Some(MepamSample {
+                t_s: r.stamp_ns.saturating_sub(go_ns) as f64 * 1e-9,
+                q: state.state.q,
+                qdot_cmd: command,
+                pose: pose.to_vector(),
+                estimate: lines.and_then(|l| l.pose).map(|p| p.to_vector()),
+                error_m: (pose.position_m - target.position_m).norm(),
+                orientation_error_rad: orientation_error_rad(&target, &pose),
+                feature_error: output.map_or(f64::NAN, |o| o.feature_error),
+                saturated,
+                valid: output.is_some(),
+            })
+        })
+        .collect();
+    counts.ticks = trajectory.len() as u64;
+    let mut summary = MepamSummary::new(s, "realtime", &trajectory, counts, stop_reason);
+    // as the five-bar's: the last feature error the law had (the last rows may lack lines)
+    summary.feature_error_final =
+        trajectory.iter().rev().map(|t| t.feature_error).find(|f| f.is_finite()).unwrap_or(f64::NAN);
+    MepamRealtimeOutput { summary, latency, trajectory, run_name: run.name().as_str().to_string() }
+}
+
+/// Writes MEPaM's `summary.json`, `trajectory.csv` and `error.png` into `out`.
+pub(crate) fn write_mepam(out: &Path, run: &MepamRealtimeOutput) -> Result<(), OutputError> {
+    let json = MepamRealtimeSummaryJson { summary: &run.summary, run_name: &run.run_name, latency: &run.latency };
+    write_json(&out.join("summary.json"), &json)?;
+    write_mepam_trajectory(&out.join("trajectory.csv"), &run.trajectory)?;
+    write_mepam_figure(&out.join("error.png"), &run.summary, &run.trajectory)
 }

@@ -10,16 +10,19 @@
 use std::path::Path;
 use std::time::Duration;
 
-use kinematics::stage::{JointCommand, LegLines, PlantState};
 use messages::{Heartbeat, Run, RunName};
 use processes::os::now_ns;
 use processes::recorder::{dead_nodes, Beacon, Ended, Event, Flow, Recorder};
-use scenario::Scenario;
+use processes::robot::{RobotCommand, RobotLines, RobotState};
+use scenario::{MepamScenario, Scenario};
 
 use super::latency::{HealthByStage, LatencySection, LatencyStats, StageHealth};
 use super::output::{self, Row};
 use super::spawn::{check_scenario_file, cpus, find_binaries, log_path, stage_args, ProcessSet, Scheduling};
-use super::{Phase, PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, StageName, Status, STAGES};
+use super::{
+    MepamRealtimeOutput, Phase, PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, RtScenario, StageName,
+    Status, STAGES,
+};
 use crate::OutputError;
 
 const TICK: Duration = Duration::from_millis(10);
@@ -34,11 +37,48 @@ pub fn run_realtime_with(
     scenario_path: &Path,
     out: &Path,
     options: &RealtimeOptions,
-    mut progress: impl FnMut(&Status),
+    progress: impl FnMut(&Status),
 ) -> Result<RealtimeOutput, RealtimeError> {
+    let controller = processes::build::controller(s)?;
+    run_any(RtScenario::Fivebar(s), scenario_path, out, options, progress, |recorded, stop_reason, run| {
+        let out_run =
+            output::finish(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, run);
+        output::write(out, &out_run)?;
+        Ok(out_run)
+    })
+}
+
+/// Runs the MEPaM scenario `s` through the process set with `options`; see
+/// [`super::run_mepam_realtime`].
+pub fn run_mepam_realtime_with(
+    s: &MepamScenario,
+    scenario_path: &Path,
+    out: &Path,
+    options: &RealtimeOptions,
+    progress: impl FnMut(&Status),
+) -> Result<MepamRealtimeOutput, RealtimeError> {
+    let controller = processes::build_mepam::mepam_controller(s)?;
+    run_any(RtScenario::Mepam(s), scenario_path, out, options, progress, |recorded, stop_reason, run| {
+        let out_run =
+            output::finish_mepam(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, run);
+        output::write_mepam(out, &out_run)?;
+        Ok(out_run)
+    })
+}
+
+/// Set-up, supervision and teardown of a run of either robot; `report`
+/// turns what was recorded into the outputs and writes them (a failed run
+/// still writes what it recorded up to the failure).
+fn run_any<T>(
+    s: RtScenario,
+    scenario_path: &Path,
+    out: &Path,
+    options: &RealtimeOptions,
+    mut progress: impl FnMut(&Status),
+    report: impl FnOnce(Recorded, Option<String>, &Run) -> Result<T, OutputError>,
+) -> Result<T, RealtimeError> {
     check_scenario_file(s, scenario_path)?;
     let binaries = find_binaries(options.bin_dir.as_deref())?;
-    let controller = processes::build::controller(s)?;
     std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
     let name = match &options.run_name {
         Some(n) => RunName::new(n)?,
@@ -48,17 +88,16 @@ pub fn run_realtime_with(
     let result = supervise(s, scenario_path, out, options, &run, &binaries, &mut progress);
     // Every process is reaped and the recorder's node dropped by now.
     let teardown = run.teardown();
-    let recorded = result?;
+    let mut recorded = result?;
     teardown?;
     let stop_reason = match (&recorded.failure, recorded.ended) {
         (Some(e), _) => Some(e.to_string()),
         (None, Ended::Signal) => Some("interrupted (SIGINT/SIGTERM)".to_string()),
         (None, Ended::Stopped) => None,
     };
-    // A failed run still writes what it recorded up to the failure.
-    let out_run = output::finish(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, &run);
-    output::write(out, &out_run)?;
-    match recorded.failure {
+    let failure = recorded.failure.take();
+    let out_run = report(recorded, stop_reason, &run)?;
+    match failure {
         Some(e) => Err(e),
         None => Ok(out_run),
     }
@@ -74,7 +113,7 @@ struct Recorded {
 }
 
 fn supervise(
-    s: &Scenario,
+    s: RtScenario,
     scenario_path: &Path,
     out: &Path,
     options: &RealtimeOptions,
@@ -83,7 +122,7 @@ fn supervise(
     progress: &mut dyn FnMut(&Status),
 ) -> Result<Recorded, RealtimeError> {
     let mut procs = ProcessSet::default();
-    let mut recorder = Recorder::open(run, s.noise() == kinematics::NoiseModel::Rendered)?;
+    let mut recorder = Recorder::open(run, s.robot(), s.rendered())?;
     let args = stage_args(s, scenario_path, run.name().as_str());
     for ((stage, binary), cpu) in STAGES.into_iter().zip(binaries).zip(cpus(&options.placement)) {
         // the loop's own stages; the camera (a renderer that may fill every CPU) is not
@@ -140,7 +179,7 @@ struct Beat {
 }
 
 struct Supervision<'a> {
-    s: &'a Scenario,
+    s: RtScenario<'a>,
     options: &'a RealtimeOptions,
     run: &'a Run,
     procs: &'a mut ProcessSet,
@@ -153,9 +192,9 @@ struct Supervision<'a> {
     beats: [Option<Beat>; 4],
     at_go: [Option<Heartbeat>; 4],
     rows: Vec<Row>,
-    command: Option<JointCommand>,
-    lines: Option<LegLines>,
-    last_state: Option<(u64, PlantState)>,
+    command: Option<RobotCommand>,
+    lines: Option<RobotLines>,
+    last_state: Option<(u64, RobotState)>,
     stats: LatencyStats,
     rejected: u64,
     last_beacon_ns: u64,
@@ -168,15 +207,15 @@ struct Supervision<'a> {
 
 impl<'a> Supervision<'a> {
     fn new(
-        s: &'a Scenario,
+        s: RtScenario<'a>,
         options: &'a RealtimeOptions,
         run: &'a Run,
         procs: &'a mut ProcessSet,
         progress: &'a mut dyn FnMut(&Status),
     ) -> Self {
         let start_ns = now_ns();
-        let period_ns = (s.controller.period_s * 1e9).round() as u64;
-        let capacity = (s.run.duration_s / s.controller.period_s * 1.5) as usize + 1000;
+        let period_ns = (s.period_s() * 1e9).round() as u64;
+        let capacity = (s.duration_s() / s.period_s() * 1.5) as usize + 1000;
         Self {
             s,
             options,
@@ -219,14 +258,14 @@ impl<'a> Supervision<'a> {
             }
             Event::Lines { lines, start_ns, end_ns, .. } => {
                 if self.running() {
-                    self.stats.lines(lines.state_stamp_ns, start_ns, end_ns);
+                    self.stats.lines(lines.state_stamp_ns(), start_ns, end_ns);
                 }
                 self.lines = Some(lines);
             }
             Event::Command { sequence, command, issued_ns } => {
                 self.commands_seen += 1;
                 if self.running() {
-                    self.stats.command(sequence, command.state_stamp_ns, issued_ns);
+                    self.stats.command(sequence, command.state_stamp_ns(), issued_ns);
                 }
                 self.command = Some(command);
             }
@@ -241,23 +280,23 @@ impl<'a> Supervision<'a> {
         Flow::Continue
     }
 
-    fn on_state(&mut self, sequence: u64, state: PlantState) -> Flow {
+    fn on_state(&mut self, sequence: u64, state: RobotState) -> Flow {
         if self.last_state.is_some_and(|(seq, _)| sequence <= seq) {
             self.rejected += 1;
             return Flow::Continue;
         }
         self.last_state = Some((sequence, state));
+        let stamp_ns = state.stamp_ns();
         if self.running() {
-            self.stats.state(sequence, state.stamp_ns);
+            self.stats.state(sequence, stamp_ns);
         }
-        if self.go_ns.is_some_and(|go| state.stamp_ns >= go) {
+        if self.go_ns.is_some_and(|go| stamp_ns >= go) {
             if self.rows.len() < self.rows.capacity() {
-                let command = self.command.map_or(nalgebra::Vector2::zeros(), |c| c.qdot);
-                self.rows.push(Row { stamp_ns: state.stamp_ns, state, command, lines: self.lines });
+                self.rows.push(Row { stamp_ns, state, command: self.command, lines: self.lines });
             }
             if let Some((since, stage, _)) = &self.failing {
-                if state.stamp_ns >= *since && state.qdot.amax() <= STOPPED_RAD_S {
-                    let after_ms = state.stamp_ns.saturating_sub(*since) as f64 * 1e-6;
+                if stamp_ns >= *since && state.max_abs_qdot() <= STOPPED_RAD_S {
+                    let after_ms = stamp_ns.saturating_sub(*since) as f64 * 1e-6;
                     return self.fail_done(*stage, PlantStop::Observed { after_ms });
                 }
             }
@@ -349,7 +388,7 @@ impl<'a> Supervision<'a> {
                         }
                     }
                 }
-                if now.saturating_sub(go) as f64 * 1e-9 >= self.s.run.duration_s {
+                if now.saturating_sub(go) as f64 * 1e-9 >= self.s.duration_s() {
                     self.outcome = Some(Outcome::Finished);
                     return Flow::Stop;
                 }
@@ -378,15 +417,11 @@ impl<'a> Supervision<'a> {
             (_, Some(_)) => Phase::Stopping,
             (Some(_), None) => Phase::Running,
         };
-        let target = self.s.target();
-        let error_m = self
-            .last_state
-            .and_then(|(_, st)| self.s.true_robot().fk(&st.q).ok())
-            .map_or(f64::NAN, |c| (c - target).norm());
+        let error_m = self.last_state.map_or(f64::NAN, |(_, st)| self.s.error_m(&st));
         let status = Status {
             phase,
             t_s: self.go_ns.map_or(0.0, |go| now.saturating_sub(go) as f64 * 1e-9),
-            duration_s: self.s.run.duration_s,
+            duration_s: self.s.duration_s(),
             error_m,
             control_rate_hz: (self.commands_seen - commands0) as f64 / dt,
             frame_rate_hz: (self.frames_seen - frames0) as f64 / dt,

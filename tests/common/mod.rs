@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+pub mod realtime;
+
 /// Run `supervisor` from the repository root.
 pub fn supervisor(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_supervisor"))

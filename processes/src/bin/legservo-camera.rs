@@ -13,12 +13,12 @@ use std::process::ExitCode;
 
 use camera::CameraError;
 use clap::Parser;
-use kinematics::stage::PlantState;
 use messages::services::{open, open_frames};
 use messages::{EdgesSample, FrameHeader, StageId, StateSample};
-use processes::build::{self, CameraKind};
 use processes::os::now_ns;
-use processes::stage::{exit_with, wait, waitset, Flow, StageArgs, StageError, StageNode, MAX_SLEEP};
+use processes::robot::{AnyCamera, Robot, RobotState};
+use processes::stage::{exit_with, period_ns, wait, waitset, Flow, StageArgs, StageError, StageNode, MAX_SLEEP};
+use scenario::AnyScenario;
 
 const NAME: &str = "legservo-camera";
 
@@ -37,24 +37,29 @@ fn main() -> ExitCode {
 /// Where the measurements go.
 enum Output {
     Edges(messages::Sender<EdgesSample>),
-    Frames { tx: messages::Sender<[u8], FrameHeader>, width: u32, height: u32 },
+    Frames { tx: messages::Sender<[u8], FrameHeader>, width: u32, height: u32, len: usize },
 }
 
 fn run(cli: &Cli) -> Result<(), StageError> {
-    let s = cli.stage.scenario()?;
-    let mut camera = build::camera(&s)?;
+    let s = cli.stage.load()?;
+    let robot = Robot::of(&s);
+    let mut camera = AnyCamera::build(&s)?;
     let mut node = StageNode::open(StageId::Camera, &cli.stage)?;
     let state_rx = open::<StateSample>(node.node(), node.run())?.receiver()?;
-    let k = s.camera.intrinsics();
-    let output = match &camera {
-        CameraKind::Edges(_) => Output::Edges(open::<EdgesSample>(node.node(), node.run())?.sender()?),
-        CameraKind::Rendered(cam) => Output::Frames {
-            tx: open_frames(node.node(), node.run())?.sender(cam.frame_len())?,
+    let k = match &s {
+        AnyScenario::Fivebar(s) => s.camera.intrinsics(),
+        AnyScenario::Mepam(s) => s.camera.intrinsics(),
+    };
+    let output = match camera.frame_len() {
+        None => Output::Edges(open::<EdgesSample>(node.node(), node.run())?.sender()?),
+        Some(len) => Output::Frames {
+            tx: open_frames(node.node(), node.run())?.sender(len)?,
             width: k.width_px,
             height: k.height_px,
+            len,
         },
     };
-    let min_period_ns = (s.controller.period_s * 1e9).round() as u64;
+    let min_period_ns = period_ns(&s);
     let waitset = waitset()?;
     let new_state = waitset
         .attach_notification(state_rx.listener())
@@ -78,7 +83,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         let Some(sample) = state_rx.take_newest()? else { continue };
         let wire = *sample.payload();
         drop(sample);
-        let state = match PlantState::try_from(&wire) {
+        let state = match RobotState::decode(robot, &wire) {
             Ok(state) if last_state_seq.is_none_or(|l| wire.sequence > l) => state,
             Ok(_) => continue, // the same state again (history): nothing new to see
             Err(_) => {
@@ -88,7 +93,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         };
         last_state_seq = Some(wire.sequence);
         let start = now_ns();
-        if state.stamp_ns > start {
+        if state.stamp_ns() > start {
             node.rejected(); // stamped in the future
             continue;
         }
@@ -123,25 +128,24 @@ impl From<messages::PortError> for MeasureError {
 }
 
 fn measure(
-    camera: &mut CameraKind,
+    camera: &mut AnyCamera,
     output: &Output,
-    state: &PlantState,
+    state: &RobotState,
     sequence: u64,
     start: u64,
 ) -> Result<(), MeasureError> {
-    match (camera, output) {
-        (CameraKind::Edges(cam), Output::Edges(tx)) => {
-            let obs = cam.observe(state).map_err(MeasureError::Camera)?;
-            tx.send(EdgesSample::from_observation(&obs, sequence, start, now_ns()))?;
+    match output {
+        Output::Edges(tx) => {
+            tx.send(camera.observe(state, sequence, start, now_ns).map_err(MeasureError::Camera)?)?;
         }
-        (CameraKind::Rendered(cam), Output::Frames { tx, width, height }) => {
+        Output::Frames { tx, width, height, len } => {
             let loan_err = |source| messages::PortError::Loan { topic: "frame", source };
-            let loan = tx.publisher().loan_slice_uninit(cam.frame_len()).map_err(loan_err)?;
+            let loan = tx.publisher().loan_slice_uninit(*len).map_err(loan_err)?;
             let mut frame = loan.write_from_fn(|_| 0u8);
-            cam.capture(state, frame.payload_mut()).map_err(MeasureError::Camera)?;
+            camera.capture(state, frame.payload_mut()).map_err(MeasureError::Camera)?;
             *frame.user_header_mut() = FrameHeader {
                 sequence,
-                state_stamp_ns: state.stamp_ns,
+                state_stamp_ns: state.stamp_ns(),
                 render_start_ns: start,
                 render_end_ns: now_ns(),
                 width: *width,
@@ -149,10 +153,6 @@ fn measure(
             };
             frame.send().map_err(|source| messages::PortError::Send { topic: "frame", source })?;
             tx.notify()?;
-        }
-        // `build::camera` and the output are chosen from the same noise model.
-        _ => {
-            return Err(MeasureError::Camera(CameraError::NeedsRenderer("camera and output disagree")));
         }
     }
     Ok(())

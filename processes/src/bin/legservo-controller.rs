@@ -11,12 +11,11 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use kinematics::stage::{JointCommand, LegLines, PlantState};
 use messages::services::open;
 use messages::{CommandSample, LinesSample, StageId, StateSample};
-use processes::build;
 use processes::os::now_ns;
-use processes::stage::{exit_with, ns_since, waitset, Flow, StageArgs, StageError, StageNode, Ticker};
+use processes::robot::{AnyController, Robot, RobotCommand, RobotLines, RobotState};
+use processes::stage::{exit_with, ns_since, period_ns, waitset, Flow, StageArgs, StageError, StageNode, Ticker};
 
 const NAME: &str = "legservo-controller";
 
@@ -58,14 +57,15 @@ fn accept<T>(slot: &mut Option<Newest<T>>, value: T, sequence: u64, stamp_ns: u6
 }
 
 fn run(cli: &Cli) -> Result<(), StageError> {
-    let s = cli.stage.scenario()?;
-    let controller = build::controller(&s)?;
+    let s = cli.stage.load()?;
+    let robot = Robot::of(&s);
+    let controller = AnyController::build(&s)?;
     let mut node = StageNode::open(StageId::Controller, &cli.stage)?;
     let lines_rx = open::<LinesSample>(node.node(), node.run())?.receiver()?;
     let state_rx = open::<StateSample>(node.node(), node.run())?.receiver()?;
     let command_tx = open::<CommandSample>(node.node(), node.run())?.sender()?;
 
-    let period_ns = (s.controller.period_s * 1e9).round() as u64;
+    let period_ns = period_ns(&s);
     let waitset = waitset()?;
     // The WaitSet needs an attachment; the ticks come from the ticker.
     let _beat = waitset
@@ -75,15 +75,10 @@ fn run(cli: &Cli) -> Result<(), StageError> {
     let mut phased = false;
     let max_lines_age = (cli.max_lines_age_ms.max(0.0) * 1e6) as u64;
     let max_state_age = (cli.max_state_age_ms.max(0.0) * 1e6) as u64;
-    eprintln!(
-        "{NAME}: ready (run {}, pid {}, {} law)",
-        cli.stage.run,
-        std::process::id(),
-        controller.config().law.name()
-    );
+    eprintln!("{NAME}: ready (run {}, pid {}, {} law)", cli.stage.run, std::process::id(), controller.describe());
 
-    let mut lines: Option<Newest<LegLines>> = None;
-    let mut state: Option<Newest<PlantState>> = None;
+    let mut lines: Option<Newest<RobotLines>> = None;
+    let mut state: Option<Newest<RobotState>> = None;
     let mut sequence = 0u64;
     loop {
         let (flow, missed) = ticker.wait(&waitset, |_| ())?;
@@ -97,7 +92,8 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         if let Some(sample) = lines_rx.take_newest()? {
             let w = *sample.payload();
             drop(sample);
-            let ok = LegLines::try_from(&w).is_ok_and(|l| accept(&mut lines, l, w.sequence, w.estimate_end_ns, now));
+            let ok =
+                RobotLines::decode(robot, &w).is_ok_and(|l| accept(&mut lines, l, w.sequence, w.estimate_end_ns, now));
             if !ok {
                 node.rejected();
             }
@@ -105,30 +101,30 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         if let Some(sample) = state_rx.take_newest()? {
             let w = *sample.payload();
             drop(sample);
-            let ok = PlantState::try_from(&w).is_ok_and(|st| accept(&mut state, st, w.sequence, w.stamp_ns, now));
+            let ok = RobotState::decode(robot, &w).is_ok_and(|st| accept(&mut state, st, w.sequence, w.stamp_ns, now));
             if !ok {
                 node.rejected();
             }
         }
         if let (false, Some(st)) = (phased, &state) {
             // The plant's ticks are on its own absolute schedule: lock onto it once.
-            ticker.rephase(st.stamp_ns + cli.tick_offset_us * 1000, now_ns());
+            ticker.rephase(st.value.stamp_ns() + cli.tick_offset_us * 1000, now_ns());
             phased = true;
         }
         let fresh = |stamp: u64, limit: u64| ns_since(now, stamp).is_some_and(|age| age <= limit);
         let (command, computed) = match (&lines, &state) {
             (Some(l), Some(st)) if fresh(l.stamp_ns, max_lines_age) && fresh(st.stamp_ns, max_state_age) => {
                 match controller.step(&st.value, &l.value) {
-                    Ok(out) => (out.command, true),
-                    Err(_) => (JointCommand::zero(l.value.state_stamp_ns), false),
+                    Some(command) => (command, true),
+                    None => (RobotCommand::zero(robot, l.value.state_stamp_ns()), false),
                 }
             }
-            (Some(l), _) => (JointCommand::zero(l.value.state_stamp_ns), false),
-            (None, Some(st)) => (JointCommand::zero(st.value.stamp_ns), false),
-            (None, None) => (JointCommand::zero(0), false),
+            (Some(l), _) => (RobotCommand::zero(robot, l.value.state_stamp_ns()), false),
+            (None, Some(st)) => (RobotCommand::zero(robot, st.value.stamp_ns()), false),
+            (None, None) => (RobotCommand::zero(robot, 0), false),
         };
         let issued = now_ns();
-        command_tx.send(CommandSample::from_command(&command, sequence, issued.max(command.state_stamp_ns)))?;
+        command_tx.send(command.encode(sequence, issued.max(command.state_stamp_ns())))?;
         sequence += 1;
         if computed {
             node.worked(issued.saturating_sub(now));

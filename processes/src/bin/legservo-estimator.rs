@@ -8,13 +8,13 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use estimator::{Estimator, GreyImage};
-use kinematics::stage::{EdgeObservation, LegLines};
+use estimator::GreyImage;
 use messages::services::{open, open_frames, Receiver};
 use messages::{EdgesSample, FrameHeader, LinesSample, StageId};
-use processes::build;
 use processes::os::now_ns;
+use processes::robot::{AnyEstimator, Robot, RobotEdges, RobotLines};
 use processes::stage::{exit_with, wait, waitset, Flow, StageArgs, StageError, StageNode, MAX_SLEEP};
+use scenario::AnyScenario;
 
 const NAME: &str = "legservo-estimator";
 
@@ -45,14 +45,17 @@ impl Input {
 }
 
 /// What one input gave: the lines and when the estimate started, or why nothing.
+// A stack value per input: boxing the lines would allocate per frame.
+#[allow(clippy::large_enum_variant)]
 enum Outcome {
-    Lines { lines: LegLines, start_ns: u64 },
+    Lines { lines: RobotLines, start_ns: u64 },
     Nothing,
     Rejected,
 }
 
 struct Estimating {
-    estimator: Estimator,
+    robot: Robot,
+    estimator: AnyEstimator,
     width: u32,
     height: u32,
     last_sequence: Option<u64>,
@@ -81,31 +84,42 @@ impl Estimating {
                 let Some(image) = GreyImage::new(sample.payload(), info.width, info.height) else {
                     return Ok(Outcome::Rejected);
                 };
-                let lines = self.estimator.update_from_image(&image, info.state_stamp_ns, None);
+                let lines = self.estimator.update_from_image(&image, info.state_stamp_ns);
                 Ok(Outcome::Lines { lines, start_ns })
             }
             Input::Edges(rx) => {
                 let Some(sample) = rx.take_newest()? else { return Ok(Outcome::Nothing) };
                 let wire = *sample.payload();
                 drop(sample);
-                let Ok(obs) = EdgeObservation::try_from(&wire) else { return Ok(Outcome::Rejected) };
+                let Ok(obs) = RobotEdges::decode(self.robot, &wire) else { return Ok(Outcome::Rejected) };
                 if !self.is_new(wire.sequence) {
                     return Ok(Outcome::Rejected);
                 }
                 let start_ns = now_ns();
-                Ok(Outcome::Lines { lines: self.estimator.update(&obs), start_ns })
+                match self.estimator.update(&obs) {
+                    Some(lines) => Ok(Outcome::Lines { lines, start_ns }),
+                    None => Ok(Outcome::Rejected),
+                }
             }
         }
     }
 }
 
 fn run(cli: &Cli) -> Result<(), StageError> {
-    let s = cli.stage.scenario()?;
-    let k = s.camera.intrinsics();
-    let mut work =
-        Estimating { estimator: build::estimator(&s)?, width: k.width_px, height: k.height_px, last_sequence: None };
+    let s = cli.stage.load()?;
+    let (k, noise) = match &s {
+        AnyScenario::Fivebar(s) => (s.camera.intrinsics(), s.noise()),
+        AnyScenario::Mepam(s) => (s.camera.intrinsics(), s.noise()),
+    };
+    let mut work = Estimating {
+        robot: Robot::of(&s),
+        estimator: AnyEstimator::build(&s)?,
+        width: k.width_px,
+        height: k.height_px,
+        last_sequence: None,
+    };
     let mut node = StageNode::open(StageId::Estimator, &cli.stage)?;
-    let input = match s.noise() {
+    let input = match noise {
         kinematics::NoiseModel::Rendered => Input::Frames(open_frames(node.node(), node.run())?.receiver()?),
         _ => Input::Edges(open::<EdgesSample>(node.node(), node.run())?.receiver()?),
     };
@@ -133,7 +147,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         match work.next(&input)? {
             Outcome::Lines { lines, start_ns } => {
                 let end_ns = now_ns();
-                lines_tx.send(LinesSample::from_lines(&lines, sequence, start_ns, end_ns))?;
+                lines_tx.send(lines.encode(sequence, start_ns, end_ns))?;
                 sequence += 1;
                 node.worked(end_ns.saturating_sub(start_ns));
             }

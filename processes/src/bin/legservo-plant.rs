@@ -2,7 +2,8 @@
 //! scenario's control period (a [`Ticker`]: absolute schedule, slept in the
 //! WaitSet and a final `nanosleep`), integrates the newest
 //! command over the time actually elapsed since the last tick, publishes its
-//! state stamped with the shared monotonic clock.
+//! state stamped with the shared monotonic clock (the five-bar's or MEPaM's,
+//! by the scenario's `robot`; MEPaM's carries the true pose it tracks).
 //!
 //! Watchdogs: a command issued more than `--command-timeout-ms` ago counts
 //! as none (zero velocity); the plant holds still until the supervisor's
@@ -13,12 +14,11 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use kinematics::stage::JointCommand;
 use messages::services::open;
 use messages::{CommandSample, Heartbeat, HeartbeatSample, StageId, StateSample};
-use processes::build;
 use processes::os::now_ns;
-use processes::stage::{exit_with, ns_since, waitset, Flow, StageArgs, StageError, StageNode, Ticker};
+use processes::robot::{AnyPlant, RobotCommand};
+use processes::stage::{exit_with, ns_since, period_ns, waitset, Flow, StageArgs, StageError, StageNode, Ticker};
 
 const NAME: &str = "legservo-plant";
 
@@ -46,7 +46,7 @@ fn main() -> ExitCode {
 /// The newest accepted command and when it was issued.
 #[derive(Clone, Copy)]
 struct Held {
-    command: JointCommand,
+    command: RobotCommand,
     issued_ns: u64,
     sequence: u64,
 }
@@ -56,14 +56,15 @@ fn ms_ns(ms: f64) -> u64 {
 }
 
 fn run(cli: &Cli) -> Result<(), StageError> {
-    let s = cli.stage.scenario()?;
-    let mut plant = build::plant(&s)?;
+    let s = cli.stage.load()?;
+    let mut plant = AnyPlant::build(&s)?;
+    let robot = plant.robot();
     let mut node = StageNode::open(StageId::Plant, &cli.stage)?;
     let state_tx = open::<StateSample>(node.node(), node.run())?.sender()?;
     let command_rx = open::<CommandSample>(node.node(), node.run())?.receiver()?;
     let beats_rx = open::<HeartbeatSample>(node.node(), node.run())?.receiver()?;
 
-    let period_ns = (s.controller.period_s * 1e9).round() as u64;
+    let period_ns = period_ns(&s);
     let waitset = waitset()?;
     // The WaitSet needs an attachment; the ticks come from the ticker.
     let _beat = waitset
@@ -76,10 +77,10 @@ fn run(cli: &Cli) -> Result<(), StageError> {
     let mut ticker = Ticker::new(last_ns + period_ns, period_ns);
     // Stamp the initial state with the clock: a zero-length step moves nothing.
     plant
-        .step(&JointCommand::zero(0), 0.0, last_ns)
-        .map_err(|e| StageError::Stage { what: "plant", message: e.to_string() })?;
+        .step(&RobotCommand::zero(robot, 0), 0.0, last_ns)
+        .map_err(|message| StageError::Stage { what: "plant", message })?;
     let mut sequence = 0;
-    state_tx.send(StateSample::from_state(&plant.state(), sequence))?;
+    state_tx.send(plant.sample(sequence))?;
     let mut held: Option<Held> = None;
     let mut supervisor_ns: Option<u64> = None;
     let mut refusals = 0u64;
@@ -96,11 +97,11 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         let now = now_ns();
         if let Some(sample) = command_rx.take_newest()? {
             let c = *sample.payload();
-            match JointCommand::try_from(&c) {
+            match RobotCommand::decode(robot, &c) {
                 // Accept only a new command, issued after its state and not in the future.
                 Ok(command)
                     if held.is_none_or(|h| c.sequence > h.sequence)
-                        && c.issued_ns >= command.state_stamp_ns
+                        && c.issued_ns >= command.state_stamp_ns()
                         && c.issued_ns <= now + period_ns =>
                 {
                     held = Some(Held { command, issued_ns: c.issued_ns, sequence: c.sequence })
@@ -123,7 +124,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         let moving = supervisor_ns.is_some_and(|t| fresh(t, supervisor_timeout));
         let command = match held {
             Some(h) if moving && fresh(h.issued_ns, command_timeout) => h.command,
-            _ => JointCommand::zero(plant.state().stamp_ns),
+            _ => RobotCommand::zero(robot, plant.stamp_ns()),
         };
         let elapsed = now.saturating_sub(last_ns);
         last_ns = now;
@@ -135,7 +136,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
             refusals += 1;
         }
         sequence += 1;
-        state_tx.send(StateSample::from_state(&plant.state(), sequence))?;
+        state_tx.send(plant.sample(sequence))?;
         node.worked(now_ns().saturating_sub(now));
         node.beat_if_due(now)?;
     }

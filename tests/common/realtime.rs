@@ -1,0 +1,75 @@
+//! Helpers of the real-time tests (`realtime.rs`, `mepam_realtime.rs`):
+//! run names, output folders, a hang guard, and the check that nothing of
+//! a run is left (no process, no file).
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::sync::Mutex;
+use std::time::Duration;
+
+use legservo::realtime::RealtimeOptions;
+use messages::{Run, RunName};
+
+/// Serialises the runs of one test binary (two CPUs: parallel runs would only starve each other).
+pub static SERIAL: Mutex<()> = Mutex::new(());
+
+pub fn out_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("realtime").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+pub fn options(run: &str) -> RealtimeOptions {
+    RealtimeOptions { run_name: Some(run.to_string()), ..RealtimeOptions::default() }
+}
+
+/// A fresh run name for this test process.
+pub fn run_name(tag: &str) -> String {
+    RunName::unique(tag).expect("valid tag").as_str().to_string()
+}
+
+/// Runs `body` on its own thread; fails the test after `limit` (a hang guard).
+pub fn with_timeout<T: Send + 'static>(limit: Duration, body: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = mpsc::channel();
+    let handle = std::thread::spawn(move || {
+        let _ = tx.send(body());
+    });
+    match rx.recv_timeout(limit) {
+        Ok(value) => {
+            let _ = handle.join();
+            value
+        }
+        Err(mpsc::RecvTimeoutError::Disconnected) => match handle.join() {
+            Err(panic) => std::panic::resume_unwind(panic),
+            Ok(()) => panic!("test body ended without a result"),
+        },
+        Err(mpsc::RecvTimeoutError::Timeout) => panic!("test did not finish within {limit:?}: hung?"),
+    }
+}
+
+/// Pids of the live processes whose command line names `binary` and `--run run`.
+pub fn stage_pids(run: &str, binary: Option<&str>) -> Vec<u32> {
+    let mut pids = Vec::new();
+    for entry in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let Some(pid) = entry.file_name().to_str().and_then(|n| n.parse::<u32>().ok()) else { continue };
+        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else { continue };
+        let args: Vec<String> = cmdline.split(|&b| b == 0).map(|a| String::from_utf8_lossy(a).into_owned()).collect();
+        let in_run = args.windows(2).any(|w| w[0] == "--run" && w[1] == run);
+        let is_stage = args.first().is_some_and(|a| match binary {
+            Some(b) => a.ends_with(b),
+            None => a.contains("legservo-"),
+        });
+        // A zombie has an empty cmdline: it is not "left running" once reaped, and we reap.
+        if in_run && is_stage {
+            pids.push(pid);
+        }
+    }
+    pids
+}
+
+/// Nothing of the run is left: no process, no file.
+pub fn assert_clean(run: &str) {
+    assert_eq!(stage_pids(run, None), Vec::<u32>::new(), "processes of run {run} left");
+    let leftovers = Run::new(RunName::new(run).unwrap()).unwrap().leftovers().unwrap();
+    assert!(leftovers.is_empty(), "files of run {run} left: {leftovers:?}");
+}

@@ -1,0 +1,131 @@
+//! MEPaM through the real-time process set: the same four stage binaries
+//! and the same supervisor as the five-bar (`tests/realtime.rs`), under
+//! `legservo::realtime::run_mepam_realtime_with`.
+//!
+//! Every test is guarded by a timeout (a hang guard, generous); none asserts
+//! a time. Each checks that no process and no file of its run is left.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::Duration;
+
+use common::realtime::{assert_clean, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
+use legservo::mepam_experiment::MEPAM_CASES;
+use legservo::realtime::{run_mepam_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName};
+use processes::os::{send_signal, Kill};
+use scenario::{MepamScenario, Noise};
+
+fn scenario_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mepam.toml")
+}
+
+/// The default MEPaM scene (λ = 10) with ideal edges, `target`, `duration_s`.
+fn scenario(target: [f64; 6], duration_s: f64) -> MepamScenario {
+    let mut s = MepamScenario::load(&scenario_path()).expect("the default scene loads");
+    s.measurement.noise = Noise::Ideal;
+    s.set_target(target);
+    s.run.duration_s = duration_s;
+    s.validate().expect("still valid");
+    s
+}
+
+#[test]
+fn mepam_converges_through_the_processes_to_a_target_given_on_the_command_line() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, out) = (run_name("mconv"), out_dir("mepam-converges"));
+        // X_d2, not the file's X_d1: the stages reach it only through `--target`.
+        let target = MEPAM_CASES[1].target;
+        let s = scenario(target, 2.0);
+        let start_error_m = (s.start().position_m - s.target().position_m).norm();
+        let mut statuses = 0;
+        let result = run_mepam_realtime_with(&s, &scenario_path(), &out, &options(&run), |_| statuses += 1);
+        assert_clean(&run);
+        let r = result.unwrap();
+        let m = &r.summary;
+        assert_eq!((m.robot.as_str(), m.mode.as_str(), m.noise.as_str()), ("mepam", "realtime", "ideal"));
+        assert_eq!(m.target, target);
+        assert!(m.stop_reason.is_none(), "{:?}", m.stop_reason);
+        // Measured: 3.0e-10 m and 3.9e-9 rad after 2 s with λ = 10 from a
+        // start 5.9 cm away; the bounds leave four orders of magnitude.
+        assert!(m.final_error_m < 1e-5 && m.final_error_m < start_error_m * 1e-3, "{m:?}");
+        assert!(m.final_orientation_error_rad < 1e-4, "{m:?}");
+        assert!(m.converged, "{m:?}");
+        assert_eq!(m.invalid_ticks, 0, "ideal edges always give an estimate");
+        let estimated = m.final_position_estimated.expect("the estimator's final pose");
+        assert!((0..6).all(|i| (estimated[i] - m.final_position[i]).abs() < 1e-6), "{m:?}");
+        assert!(r.trajectory.len() > 100 && r.trajectory.windows(2).all(|w| w[1].t_s >= w[0].t_s));
+        assert!(r.latency.end_to_end_us.is_some_and(|p| p.count > 10 && p.p50 > 0.0), "{:?}", r.latency);
+        assert!(r.latency.health.plant.cycles > 0 && r.latency.health.controller.cycles > 0);
+        assert!(statuses > 0);
+        let v = common::json(&out.join("summary.json"));
+        assert_eq!((v["robot"].as_str(), v["mode"].as_str()), (Some("mepam"), Some("realtime")));
+        assert!(v["final_orientation_error_rad"].is_number() && v["latency"]["end_to_end_us"]["p99"].is_number());
+        let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+        assert!(csv.starts_with("t_s,q1a_rad,") && csv.lines().count() == r.trajectory.len() + 1);
+        for file in ["error.png", "plant.log", "camera.log", "estimator.log", "controller.log"] {
+            assert!(out.join(file).is_file(), "{file} missing");
+        }
+    });
+}
+
+#[test]
+fn a_killed_mepam_stage_is_named_and_the_plant_stops() {
+    with_timeout(Duration::from_secs(180), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        for victim in [StageName::Estimator, StageName::Plant] {
+            let (run, out) = (run_name("mkill"), out_dir(&format!("mepam-kill-{victim}")));
+            let s = scenario(MEPAM_CASES[0].target, 60.0);
+            let (moving_tx, moving_rx) = mpsc::channel();
+            let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(&run) };
+            let path = scenario_path();
+            let handle = std::thread::spawn(move || {
+                let mut told = false;
+                run_mepam_realtime_with(&s, &path, &out, &options, |st| {
+                    if !told && st.phase == Phase::Running && st.t_s > 0.3 {
+                        told = true;
+                        let _ = moving_tx.send(());
+                    }
+                })
+                .map(drop)
+            });
+            moving_rx.recv().expect("the run starts moving");
+            let binary = format!("legservo-{}", victim.as_str());
+            let pids = stage_pids(&run, Some(&binary));
+            assert_eq!(pids.len(), 1, "one {binary} of run {run}");
+            send_signal(pids[0], Kill::Kill).unwrap();
+            let result = handle.join().expect("the supervisor does not panic");
+            assert_clean(&run);
+            match result {
+                Err(RealtimeError::StageFailed { stage, plant, .. }) => {
+                    assert_eq!(stage, victim);
+                    let expected = if victim == StageName::Plant {
+                        matches!(plant, PlantStop::PlantDead)
+                    } else {
+                        matches!(plant, PlantStop::Observed { .. })
+                    };
+                    assert!(expected, "{victim}: {plant:?}");
+                }
+                other => panic!("killing the {victim}: {other:?}"),
+            }
+        }
+    });
+}
+
+#[test]
+fn the_processes_build_mepam_stages_as_lockstep_does() {
+    for noise in [Noise::Ideal, Noise::ThesisRounding] {
+        let mut s = scenario(MEPAM_CASES[2].target, 1.0);
+        s.measurement.noise = noise;
+        let lock = legservo::mepam_lockstep::MepamStages::build(&s).unwrap();
+        let plant = processes::build_mepam::mepam_plant(&s).unwrap();
+        assert_eq!((plant.state(), plant.pose()), (lock.plant.state(), lock.plant.pose()));
+        let estimator = processes::build_mepam::mepam_estimator(&s).unwrap();
+        assert_eq!(estimator.prediction(), lock.estimator.prediction());
+        let controller = processes::build_mepam::mepam_controller(&s).unwrap();
+        assert_eq!(controller.desired().lines_c, lock.controller.desired().lines_c);
+        assert_eq!(processes::build_mepam::mepam_camera(&s).unwrap().describe(), lock.camera.describe());
+    }
+}
