@@ -28,15 +28,14 @@ fn main() {
     let empty = Scene::new(Shading::default());
     let mut buf = vec![0u8; 1280 * 1024];
     {
-        use camera::pieces::{build, ProxyRect};
+        use camera::pieces::{build, build_cylinder, ProxyRect};
         let k = cam.intrinsics;
         let rects: Vec<_> = full.cylinders().iter().map(|c| ProxyRect::of(c, &k)).collect();
-        let quads: Vec<_> = full.cylinders().iter().map(|c| camera::scene::proxy_quad(c, &k)).collect();
         let ints: Vec<_> = full.cylinders().iter().map(|c| camera::scene::Interior::of(c, &k)).collect();
         let mut out = Vec::new();
-        for i in 0..quads.len() {
-            let only: Vec<_> = quads.iter().enumerate().map(|(j, q)| if j == i { *q } else { None }).collect();
-            build(&rects, &ints, &only, &mut out);
+        for (i, interior) in ints.iter().enumerate() {
+            out.clear();
+            build_cylinder(i, &rects, *interior, &mut out);
             let mut area = [0.0f64; 3];
             for t in out.chunks_exact(3) {
                 let p = |i: usize| nalgebra::Vector2::new(f64::from(t[i].pixel[0]), f64::from(t[i].pixel[1]));
@@ -47,10 +46,10 @@ fn main() {
                 area[0],
                 area[1],
                 area[2],
-                ints[i].is_some()
+                interior.is_some()
             );
         }
-        build(&rects, &ints, &quads, &mut out);
+        build(&rects, &ints, &mut out);
         let mut area = [0.0f64; 3];
         for t in out.chunks_exact(3) {
             let p = |i: usize| nalgebra::Vector2::new(f64::from(t[i].pixel[0]), f64::from(t[i].pixel[1]));

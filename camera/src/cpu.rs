@@ -48,9 +48,10 @@ pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u
         *p = Prepared::new(c);
     }
     let count = scene.cylinders().len();
-    let mut capsules = [None; MAX_CYLINDERS];
+    let everywhere = ImageCapsule { a: Vector2::zeros(), b: Vector2::zeros(), radius: f64::INFINITY };
+    let mut capsules = [everywhere; MAX_CYLINDERS];
     for (r, c) in capsules.iter_mut().zip(scene.cylinders()) {
-        *r = Some(ImageCapsule::of(c, k));
+        *r = ImageCapsule::of(c, k);
     }
     let mut interiors: [Option<Interior>; MAX_CYLINDERS] = [None; MAX_CYLINDERS];
     let mut caps: [Option<CapInterior>; MAX_CYLINDERS] = [None; MAX_CYLINDERS];
@@ -71,7 +72,7 @@ pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u
                 let mut mask = 0u32;
                 let pixel = Vector2::new(i as f64, j as f64);
                 for (ci, c) in prepared.iter().take(count).enumerate() {
-                    let near = capsules[ci].is_some_and(|r: ImageCapsule| r.contains(&pixel));
+                    let near = capsules[ci].contains(&pixel);
                     if near && c.is_some_and(|c| may_hit(&centre, &c, reach[ci])) {
                         mask |= 1 << ci;
                     }

@@ -7,8 +7,8 @@ use kinematics::Intrinsics;
 
 use bytemuck::Zeroable;
 
-use crate::pieces::{ImageCapsule, PieceVertex, ProxyRect};
-use crate::scene::{cull_reach, proxy_quad, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS};
+use crate::pieces::{PieceVertex, ProxyRect};
+use crate::scene::{cull_reach, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS};
 use crate::RenderError;
 
 const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
@@ -386,7 +386,6 @@ impl GpuRenderer {
         };
         let mut gpu_cyl = [GpuCylinder::zeroed(); MAX_CYLINDERS];
         let mut rects = [None; MAX_CYLINDERS];
-        let mut quads = [None; MAX_CYLINDERS];
         let mut interiors = [None; MAX_CYLINDERS];
         let mut cap_mask = 0u32;
         let mut count = 0;
@@ -415,19 +414,20 @@ impl GpuRenderer {
                 g.cap_n = v3(&cap.normal, cap.radius_m);
                 cap_mask |= 1 << count;
             }
-            if let (Some(q), Some(r)) = (proxy_quad(c, &k), ProxyRect::of(c, &k)) {
+            if let Some(r) = ProxyRect::of(c, &k) {
                 let g = &mut gpu_cyl[count];
-                let cap = ImageCapsule::of(c, &k);
+                let cap = r.capsule;
                 g.rect_a = [cap.a.x as f32, cap.a.y as f32, cap.b.x as f32, cap.b.y as f32];
                 g.rect_b = [cap.radius.min(1e30) as f32, 0.0, 0.0, 0.0];
-                quads[count] = Some(q);
                 rects[count] = Some(r);
             }
             count += 1;
         }
-        crate::pieces::build(&rects[..count], &interiors[..count], &quads[..count], &mut self.quad_vertices);
-        // runs of one kind and one cylinder set (a stable sort keeps each triangle's vertices together)
-        self.quad_vertices.sort_by_key(|v| (v.kind, v.mask));
+        crate::pieces::build(&rects[..count], &interiors[..count], &mut self.quad_vertices);
+        // runs of one kind and one cylinder set: sort whole triangles (pieces.rs
+        // emits triangles only), in place, without allocating
+        let triangles: &mut [[PieceVertex; 3]] = bytemuck::cast_slice_mut(&mut self.quad_vertices);
+        triangles.sort_unstable_by_key(|t| (t[0].kind, t[0].mask));
         self.runs.clear();
         self.draw_uniforms.clear();
         let mut start = 0;

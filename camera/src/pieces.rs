@@ -266,28 +266,18 @@ impl Poly {
 ///
 /// `rects[i]` and `interiors[i]` belong to cylinder `i` (bit `i` of the
 /// masks); `interiors` are all `None` for point sampling.
-pub fn build(
-    rects: &[Option<ProxyRect>],
-    interiors: &[Option<Interior>],
-    quads: &[Option<[Vector2<f64>; 4]>],
-    out: &mut Vec<PieceVertex>,
-) {
+pub fn build(rects: &[Option<ProxyRect>], interiors: &[Option<Interior>], out: &mut Vec<PieceVertex>) {
     out.clear();
-    for i in 0..rects.len().min(MAX_CYLINDERS) {
-        build_cylinder(i, rects, interiors[i], quads[i], out);
+    for (i, interior) in interiors.iter().enumerate().take(rects.len().min(MAX_CYLINDERS)) {
+        build_cylinder(i, rects, *interior, out);
     }
 }
 
-/// Append cylinder `i`'s pieces.
-fn build_cylinder(
-    i: usize,
-    rects: &[Option<ProxyRect>],
-    interior: Option<Interior>,
-    quad: Option<[Vector2<f64>; 4]>,
-    out: &mut Vec<PieceVertex>,
-) {
-    let (Some(rect), Some(quad)) = (rects[i], quad) else { return };
-    let quad = Poly::new(&quad);
+/// Append cylinder `i`'s pieces (see [`build`]).
+pub fn build_cylinder(i: usize, rects: &[Option<ProxyRect>], interior: Option<Interior>, out: &mut Vec<PieceVertex>) {
+    let Some(rect) = rects[i] else { return };
+    // the proxy quad itself
+    let quad = Poly::new(&rect.corners(0.0));
     match interior {
         None => emit_chunks(&quad, rect.dir, i, rects, Emit::General, out),
         Some(int) => {
@@ -443,7 +433,7 @@ mod tests {
         let (mut cores, mut skipped) = (0, 0);
         for (i, quad) in quads.iter().enumerate() {
             let mut out = Vec::new();
-            build_cylinder(i, &rects, interiors[i], *quad, &mut out);
+            build_cylinder(i, &rects, interiors[i], &mut out);
             assert_eq!(out.len() % 3, 0);
             let quad = quad.unwrap();
             let (x0, x1) = quad.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.x), a.1.max(p.x)));
