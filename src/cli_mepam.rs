@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use legservo::mepam_experiment::thesis_mepam;
+use legservo::mepam_summary::MepamSummary;
 use legservo::{mepam_lockstep, RunError, DEFAULT_MEPAM_SCENARIO};
 use scenario::{AnyScenario, MepamScenario, Noise, ScenarioError};
 
@@ -43,23 +44,7 @@ pub(crate) fn mepam_run_cmd(
     let wall = started.elapsed();
     legservo::mepam_summary::write_mepam_run(&out, &run)?;
     let m = &run.summary;
-    let pose = |x: &[f64; 6]| {
-        format!("({:.4}, {:.4}, {:.4}) m, ({:.4}, {:.4}, {:.4}) rad", x[0], x[1], x[2], x[3], x[4], x[5])
-    };
-    println!("{} · {} law · {} noise · {} · λ = {} 1/s", m.scenario, m.controller, m.noise, m.mode, m.lambda_per_s);
-    println!("  start        {}", pose(&m.start));
-    println!("  target       {}", pose(&m.target));
-    println!("  final        {} after {:.3} s ({} ticks)", pose(&m.final_position), m.duration_s, m.ticks);
-    println!(
-        "  final error  {:.3e} m, {:.3e} rad   feature error {:.3e}",
-        m.final_error_m, m.final_orientation_error_rad, m.feature_error_final
-    );
-    println!(
-        "  converged    {} (tolerances {} m, {} rad)",
-        if m.converged { "yes" } else { "no" },
-        m.tolerance_m,
-        m.tolerance_rad
-    );
+    print_mepam_summary(m, "ticks");
     if m.invalid_ticks > 0 {
         println!("  invalid      {} ticks without an estimate (zero commanded)", m.invalid_ticks);
     }
@@ -72,6 +57,28 @@ pub(crate) fn mepam_run_cmd(
         wall.as_secs_f64() * 1e3
     );
     Ok(())
+}
+
+/// The lines a MEPaM run prints about its result, lockstep or real time
+/// (`ticks`: what its ticks are called).
+pub(crate) fn print_mepam_summary(m: &MepamSummary, ticks: &str) {
+    let pose = |x: &[f64; 6]| {
+        format!("({:.4}, {:.4}, {:.4}) m, ({:.4}, {:.4}, {:.4}) rad", x[0], x[1], x[2], x[3], x[4], x[5])
+    };
+    println!("{} · {} law · {} noise · {} · λ = {} 1/s", m.scenario, m.controller, m.noise, m.mode, m.lambda_per_s);
+    println!("  start        {}", pose(&m.start));
+    println!("  target       {}", pose(&m.target));
+    println!("  final        {} after {:.3} s ({} {ticks})", pose(&m.final_position), m.duration_s, m.ticks);
+    println!(
+        "  final error  {:.3e} m, {:.3e} rad   feature error {:.3e}",
+        m.final_error_m, m.final_orientation_error_rad, m.feature_error_final
+    );
+    println!(
+        "  converged    {} (tolerances {} m, {} rad)",
+        if m.converged { "yes" } else { "no" },
+        m.tolerance_m,
+        m.tolerance_rad
+    );
 }
 
 pub(crate) fn mepam_experiment_cmd(

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
 use legservo::realtime::{
-    bench_latency_with, run_mepam_realtime, run_realtime, BenchOptions, LatencySection, Placement, BINARIES,
+    bench_latency_with, run_mepam_realtime, run_realtime, BenchOptions, LatencySection, Placement, Status, BINARIES,
     BIN_DIR_ENV,
 };
 use legservo::RunError;
@@ -36,15 +36,18 @@ pub fn ensure_stage_binaries() {
     }
 }
 
+/// The live status line of a real-time run, rewritten in place on stderr.
+fn show_status(status: &Status) {
+    eprint!("\r  {status}\x1b[K");
+    let _ = std::io::stderr().flush();
+}
+
 /// `supervisor run SCENARIO` (real time).
 pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) -> Result<(), RunError> {
     ensure_stage_binaries();
     let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
     eprintln!("{} · real time through the plant, camera, estimator and controller processes", s.name);
-    let result = run_realtime(s, scenario_path, &out, |status| {
-        eprint!("\r  {status}\x1b[K");
-        let _ = std::io::stderr().flush();
-    });
+    let result = run_realtime(s, scenario_path, &out, show_status);
     eprintln!();
     let run = result?;
     let m = &run.summary;
@@ -86,30 +89,11 @@ pub fn mepam_realtime_run(s: &MepamScenario, scenario_path: &Path, out: Option<P
     ensure_stage_binaries();
     let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
     eprintln!("{} · real time through the plant, camera, estimator and controller processes", s.name);
-    let result = run_mepam_realtime(s, scenario_path, &out, |status| {
-        eprint!("\r  {status}\x1b[K");
-        let _ = std::io::stderr().flush();
-    });
+    let result = run_mepam_realtime(s, scenario_path, &out, show_status);
     eprintln!();
     let run = result?;
     let m = &run.summary;
-    let pose = |x: &[f64; 6]| {
-        format!("({:.4}, {:.4}, {:.4}) m, ({:.4}, {:.4}, {:.4}) rad", x[0], x[1], x[2], x[3], x[4], x[5])
-    };
-    println!("{} · {} law · {} noise · {} · λ = {} 1/s", m.scenario, m.controller, m.noise, m.mode, m.lambda_per_s);
-    println!("  start        {}", pose(&m.start));
-    println!("  target       {}", pose(&m.target));
-    println!("  final        {} after {:.3} s ({} control ticks)", pose(&m.final_position), m.duration_s, m.ticks);
-    println!(
-        "  final error  {:.3e} m, {:.3e} rad   feature error {:.3e}",
-        m.final_error_m, m.final_orientation_error_rad, m.feature_error_final
-    );
-    println!(
-        "  converged    {} (tolerances {} m, {} rad)",
-        if m.converged { "yes" } else { "no" },
-        m.tolerance_m,
-        m.tolerance_rad
-    );
+    crate::cli_mepam::print_mepam_summary(m, "control ticks");
     print_latency(&run.latency);
     if let Some(r) = &m.stop_reason {
         println!("  stopped      {r}");
