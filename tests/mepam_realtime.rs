@@ -11,9 +11,9 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
-use common::realtime::{assert_clean, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
+use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
 use legservo::mepam_experiment::MEPAM_CASES;
-use legservo::realtime::{run_mepam_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName};
+use legservo::realtime::{run_mepam_realtime_with, Phase, RealtimeOptions, StageName};
 use processes::os::{send_signal, Kill};
 use scenario::{MepamScenario, Noise};
 
@@ -98,18 +98,7 @@ fn a_killed_mepam_stage_is_named_and_the_plant_stops() {
             send_signal(pids[0], Kill::Kill).unwrap();
             let result = handle.join().expect("the supervisor does not panic");
             assert_clean(&run);
-            match result {
-                Err(RealtimeError::StageFailed { stage, plant, .. }) => {
-                    assert_eq!(stage, victim);
-                    let expected = if victim == StageName::Plant {
-                        matches!(plant, PlantStop::PlantDead)
-                    } else {
-                        matches!(plant, PlantStop::Observed { .. })
-                    };
-                    assert!(expected, "{victim}: {plant:?}");
-                }
-                other => panic!("killing the {victim}: {other:?}"),
-            }
+            assert_killed(victim, result);
         }
     });
 }

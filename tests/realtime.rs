@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
-use common::realtime::{assert_clean, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
+use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
 use legservo::realtime::{run_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName};
 use processes::os::{send_signal, Kill};
 use scenario::{Noise, Scenario};
@@ -111,18 +111,7 @@ fn a_killed_stage_is_named_and_the_plant_stops() {
             if let Err(e) = &result {
                 eprintln!("killed the {victim}: {e}");
             }
-            match result {
-                Err(RealtimeError::StageFailed { stage, plant, .. }) => {
-                    assert_eq!(stage, victim);
-                    let expected = if victim == StageName::Plant {
-                        matches!(plant, PlantStop::PlantDead)
-                    } else {
-                        matches!(plant, PlantStop::Observed { .. })
-                    };
-                    assert!(expected, "{victim}: {plant:?}");
-                }
-                other => panic!("killing the {victim}: {other:?}"),
-            }
+            assert_killed(victim, result);
         }
     });
 }

@@ -7,7 +7,7 @@ use std::sync::mpsc;
 use std::sync::Mutex;
 use std::time::Duration;
 
-use legservo::realtime::RealtimeOptions;
+use legservo::realtime::{PlantStop, RealtimeError, RealtimeOptions, StageName};
 use messages::{Run, RunName};
 
 /// Serialises the runs of one test binary (two CPUs: parallel runs would only starve each other).
@@ -72,4 +72,21 @@ pub fn assert_clean(run: &str) {
     assert_eq!(stage_pids(run, None), Vec::<u32>::new(), "processes of run {run} left");
     let leftovers = Run::new(RunName::new(run).unwrap()).unwrap().leftovers().unwrap();
     assert!(leftovers.is_empty(), "files of run {run} left: {leftovers:?}");
+}
+
+/// A run whose `victim` stage was killed must end naming it, with the plant
+/// seen to stop (or, when the plant itself died, reported dead).
+pub fn assert_killed<T: std::fmt::Debug>(victim: StageName, result: Result<T, RealtimeError>) {
+    match result {
+        Err(RealtimeError::StageFailed { stage, plant, .. }) => {
+            assert_eq!(stage, victim);
+            let expected = if victim == StageName::Plant {
+                matches!(plant, PlantStop::PlantDead)
+            } else {
+                matches!(plant, PlantStop::Observed { .. })
+            };
+            assert!(expected, "{victim}: {plant:?}");
+        }
+        other => panic!("killing the {victim}: {other:?}"),
+    }
 }
