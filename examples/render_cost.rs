@@ -35,7 +35,7 @@ fn main() {
         let mut out = Vec::new();
         for (i, interior) in ints.iter().enumerate() {
             out.clear();
-            build_cylinder(i, &rects, *interior, &mut out);
+            build_cylinder(i, &rects, *interior, &mut out, None);
             let mut area = [0.0f64; 3];
             for t in out.chunks_exact(3) {
                 let p = |i: usize| nalgebra::Vector2::new(f64::from(t[i].pixel[0]), f64::from(t[i].pixel[1]));

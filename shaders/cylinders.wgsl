@@ -70,7 +70,8 @@ struct Draw {
     own: u32,
     // the cylinders of `mask` with a facing end disc (scene.rs `CapInterior`)
     caps: u32,
-    pad1: u32,
+    // rim list draws (fs_list): samples per pixel
+    samples: u32,
 };
 @group(1) @binding(0) var<uniform> draw: Draw;
 
@@ -332,5 +333,53 @@ fn fs_main(v: VertexOut) -> FragOut {
     }
     var out: FragOut;
     out.grey = vec4<f32>(select(acc / f32(max(m_lane, 1u)), params.shade.x, m_lane == 0u), 0.0, 0.0, 1.0);
+    return out;
+}
+
+// ---------------------------------------------------------------------------
+// The rim list (camera/src/atlas.rs): texel n of the atlas shades the list's
+// n-th pixel, whose frame coordinates the lookup texture holds (x | y << 16).
+// One draw per group: its candidate set and sample count are uniform, so
+// every lane of a block runs the same loop over the same cylinders.
+
+@group(0) @binding(2) var lookup: texture_2d<u32>;
+
+@vertex
+fn vs_atlas(@location(0) pixel: vec2<f32>, @location(1) mask: u32, @location(2) kind: u32) -> VertexOut {
+    let size = vec2<f32>(f32(params.lattice.y), f32(params.lattice.z));
+    let ndc = vec2<f32>((pixel.x + 0.5) / size.x * 2.0 - 1.0, 1.0 - (pixel.y + 0.5) / size.y * 2.0);
+    var out: VertexOut;
+    out.clip = vec4<f32>(ndc, 0.0, 1.0);
+    out.mask = mask;
+    out.kind = kind;
+    return out;
+}
+
+@fragment
+fn fs_list(v: VertexOut) -> FragOut {
+    let packed = textureLoad(lookup, vec2<u32>(v.clip.xy), 0).x;
+    let centre = vec2<f32>(f32(packed & 0xffffu), f32(packed >> 16u));
+    let n = draw.samples;
+    var acc = 0.0;
+    for (var s = 0u; s < n; s = s + 1u) {
+        let d = ray(sample_point(centre, s, n));
+        var best_t = -1.0;
+        var best_n = vec3<f32>(0.0, 0.0, 0.0);
+        var best_albedo = 0.0;
+        var b = draw.mask;
+        while (b != 0u) {
+            let i = firstTrailingBit(b);
+            b = b & (b - 1u);
+            let c = cylinders.items[i];
+            let hit = intersect(d, c);
+            let nearer = hit.x > 0.0 && (best_t < 0.0 || hit.x < best_t);
+            best_t = select(best_t, hit.x, nearer);
+            best_n = select(best_n, hit.yzw, nearer);
+            best_albedo = select(best_albedo, c.g_albedo.w, nearer);
+        }
+        acc = acc + shade(best_t, best_n, best_albedo);
+    }
+    var out: FragOut;
+    out.grey = vec4<f32>(acc / f32(max(n, 1u)), 0.0, 0.0, 1.0);
     return out;
 }

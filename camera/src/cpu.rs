@@ -4,23 +4,19 @@
 //!
 //! Each pixel integrates over its area with `N²` supersamples on the rank-1
 //! lattice of [`sample_lattice`], then is quantised to 8 bits (`round(255 v)`);
-//! pixels wholly inside one cylinder's smooth side ([`Interior`]) or inside
-//! an end disc that faces the camera ([`CapInterior`]) are shaded once at
+//! pixels wholly inside one cylinder's smooth side ([`Interior`](crate::scene::Interior)) or inside
+//! an end disc that faces the camera ([`CapInterior`](crate::scene::CapInterior)) are shaded once at
 //! their centre.
 //! `N = 1` is plain point sampling. Pixels outside every cylinder's proxy quad are
-//! background, exactly as on the GPU. A cylinder is a candidate for a pixel
-//! when the pixel's centre lies near its projected axis
-//! ([`ImageCapsule::contains`]) and its centre ray passes near the axis
-//! ([`may_hit`]): the rule the GPU's pieces apply.
+//! background, exactly as on the GPU. Which cylinders are a pixel's
+//! candidates and how many samples it takes is [`PixelRule`], shared with
+//! the GPU renderer.
 
 use kinematics::Intrinsics;
 use nalgebra::{Vector2, Vector3};
 
-use crate::pieces::ImageCapsule;
-use crate::scene::{
-    cull_reach, may_hit, proxy_quad, sample_lattice, sample_offset, shade_candidates, CapInterior, Interior, Prepared,
-    Scene, MAX_CYLINDERS,
-};
+use crate::rule::PixelRule;
+use crate::scene::{proxy_quad, sample_lattice, sample_offset, shade_candidates, Scene};
 use crate::RenderError;
 
 /// Quantise an intensity in `[0, 1]` to 8 bits.
@@ -41,27 +37,9 @@ pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u
     let k_inv = k.k_inv();
     let (m, g) = sample_lattice(samples_per_axis);
     let inv_m = 1.0 / f64::from(m);
-    let mut reach = [0.0; MAX_CYLINDERS];
-    let mut prepared = [None; MAX_CYLINDERS];
-    for ((r, p), c) in reach.iter_mut().zip(prepared.iter_mut()).zip(scene.cylinders()) {
-        *r = cull_reach(c, k);
-        *p = Prepared::new(c);
-    }
-    let count = scene.cylinders().len();
-    let everywhere = ImageCapsule { a: Vector2::zeros(), b: Vector2::zeros(), radius: f64::INFINITY };
-    let mut capsules = [everywhere; MAX_CYLINDERS];
-    for (r, c) in capsules.iter_mut().zip(scene.cylinders()) {
-        *r = ImageCapsule::of(c, k);
-    }
-    let mut interiors: [Option<Interior>; MAX_CYLINDERS] = [None; MAX_CYLINDERS];
-    let mut caps: [Option<CapInterior>; MAX_CYLINDERS] = [None; MAX_CYLINDERS];
-    if m > 1 {
-        for ((int, cap), c) in interiors.iter_mut().zip(caps.iter_mut()).zip(scene.cylinders()) {
-            *int = Interior::of(c, k);
-            *cap = CapInterior::of(c, k);
-        }
-    }
-    // mark the pixels covered by some proxy: row spans per quad
+    let rule = PixelRule::new(scene, k, samples_per_axis);
+    let (prepared, count) = (&rule.prepared, rule.count);
+    // the pixels covered by some proxy: row spans per quad
     for cyl in scene.cylinders() {
         let Some(quad) = proxy_quad(cyl, k) else { continue };
         let (y_lo, y_hi) = span(quad.iter().map(|p| p.y), h);
@@ -69,48 +47,21 @@ pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u
             let Some((x_lo, x_hi)) = row_span(&quad, j as f64, w) else { continue };
             for i in x_lo..=x_hi {
                 let centre: Vector3<f64> = k_inv * Vector3::new(i as f64, j as f64, 1.0);
-                let mut mask = 0u32;
                 let pixel = Vector2::new(i as f64, j as f64);
-                for (ci, c) in prepared.iter().take(count).enumerate() {
-                    let near = capsules[ci].contains(&pixel);
-                    if near && c.is_some_and(|c| may_hit(&centre, &c, reach[ci])) {
-                        mask |= 1 << ci;
+                let (mask, samples) = rule.classify(&pixel, &centre, u32::MAX);
+                out[j * w + i] = match samples {
+                    0 => continue,
+                    1 => quantise(shade_candidates(&centre, prepared, count, &scene.shading, mask)),
+                    _ => {
+                        let mut acc = 0.0;
+                        for s in 0..m {
+                            let (du, dv) = sample_offset(s, m, g);
+                            let d: Vector3<f64> = k_inv * Vector3::new(i as f64 + du, j as f64 + dv, 1.0);
+                            acc += shade_candidates(&d, prepared, count, &scene.shading, mask);
+                        }
+                        quantise(acc * inv_m)
                     }
-                }
-                if mask == 0 {
-                    continue;
-                }
-                // one sample where a facing disc hides every other candidate
-                if m > 1 && mask.count_ones() > 1 {
-                    let front = (0..count).filter(|&x| mask & (1 << x) != 0).any(|x| {
-                        caps[x].is_some_and(|cap| {
-                            cap.contains_ray(&centre)
-                                && (0..count)
-                                    .filter(|&y| y != x && mask & (1 << y) != 0)
-                                    .all(|y| prepared[y].is_some_and(|other| cap.in_front_of(&centre, &other)))
-                        })
-                    });
-                    if front {
-                        out[j * w + i] = quantise(shade_candidates(&centre, &prepared, count, &scene.shading, mask));
-                        continue;
-                    }
-                }
-                if mask.count_ones() == 1 {
-                    let only = mask.trailing_zeros() as usize;
-                    if interiors[only].is_some_and(|int| int.contains_pixel(&pixel))
-                        || caps[only].is_some_and(|cap| cap.contains_ray(&centre))
-                    {
-                        out[j * w + i] = quantise(shade_candidates(&centre, &prepared, count, &scene.shading, mask));
-                        continue;
-                    }
-                }
-                let mut acc = 0.0;
-                for s in 0..m {
-                    let (du, dv) = sample_offset(s, m, g);
-                    let d: Vector3<f64> = k_inv * Vector3::new(i as f64 + du, j as f64 + dv, 1.0);
-                    acc += shade_candidates(&d, &prepared, count, &scene.shading, mask);
-                }
-                out[j * w + i] = quantise(acc * inv_m);
+                };
             }
         }
     }

@@ -7,7 +7,10 @@ use kinematics::Intrinsics;
 
 use bytemuck::Zeroable;
 
+use crate::atlas::{Atlas, ATLAS_WIDTH};
+use crate::pieces::RimPiece;
 use crate::pieces::{PieceVertex, ProxyRect};
+use crate::rule::PixelRule;
 use crate::scene::{cull_reach, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS};
 use crate::RenderError;
 
@@ -53,7 +56,9 @@ struct GpuDraw {
     own: u32,
     /// The cylinders of `mask` with a facing end disc (`CapInterior`).
     caps: u32,
-    pad: [u32; 61],
+    /// Rim list draws: samples per pixel.
+    samples: u32,
+    pad: [u32; 60],
 }
 
 /// Bytes between draw uniforms (dynamic offsets need 256-byte alignment).
@@ -152,6 +157,80 @@ pub struct GpuRenderer {
     /// This frame's pieces (pieces.rs), and the GPU buffer's capacity in vertices.
     quad_vertices: Vec<PieceVertex>,
     vertex_capacity: usize,
+    samples_per_axis: u32,
+    scene_layout: wgpu::BindGroupLayout,
+    atlas_pipeline: wgpu::RenderPipeline,
+    /// This frame's rim pieces and their pixel list (atlas.rs).
+    rims: Vec<RimPiece>,
+    atlas: Atlas,
+    /// Atlas draw calls: (first vertex, end vertex, draw uniform index).
+    atlas_runs: Vec<(u32, u32, u32)>,
+    lookup_data: Vec<u32>,
+    atlas_target: AtlasTarget,
+}
+
+/// The off-screen atlas (atlas.rs): its R8 target, the lookup texture of
+/// frame pixels, and the readback buffer, for `rows` rows of [`ATLAS_WIDTH`].
+struct AtlasTarget {
+    rows: u32,
+    target_texture: wgpu::Texture,
+    target: wgpu::TextureView,
+    lookup: wgpu::Texture,
+    readback: wgpu::Buffer,
+}
+
+impl AtlasTarget {
+    fn new(device: &wgpu::Device, rows: u32) -> Self {
+        let size = wgpu::Extent3d { width: ATLAS_WIDTH, height: rows, depth_or_array_layers: 1 };
+        let texture = |format, usage, label| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let target_texture = texture(
+            wgpu::TextureFormat::R8Unorm,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            "atlas",
+        );
+        let lookup = texture(
+            wgpu::TextureFormat::R32Uint,
+            wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            "atlas lookup",
+        );
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("atlas readback"),
+            size: u64::from(ATLAS_WIDTH) * u64::from(rows),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self { rows, target: target_texture.create_view(&Default::default()), target_texture, lookup, readback }
+    }
+}
+
+fn scene_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    params: &wgpu::Buffer,
+    cylinders: &wgpu::Buffer,
+    lookup: &wgpu::Texture,
+) -> wgpu::BindGroup {
+    let view = lookup.create_view(&Default::default());
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("scene"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: cylinders.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&view) },
+        ],
+    })
 }
 
 impl GpuRenderer {
@@ -243,16 +322,23 @@ impl GpuRenderer {
         };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene"),
-            entries: &[uniform_entry(0), uniform_entry(1)],
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("scene"),
-            layout: &layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: cylinders.as_entire_binding() },
+                uniform_entry(0),
+                uniform_entry(1),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Uint,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
             ],
         });
+        let atlas_target = AtlasTarget::new(&device, 16);
+        let bind_group = scene_group(&device, &layout, &params, &cylinders, &atlas_target.lookup);
         let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("draw"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -272,13 +358,13 @@ impl GpuRenderer {
             bind_group_layouts: &[Some(&layout), Some(&draw_layout)],
             immediate_size: 0,
         });
-        let pipeline_for = |fragment_entry: &str| {
+        let pipeline_for = |vertex_entry: &str, fragment_entry: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(fragment_entry),
                 layout: Some(&pipeline_layout),
                 vertex: wgpu::VertexState {
                     module: &module,
-                    entry_point: Some("vs_main"),
+                    entry_point: Some(vertex_entry),
                     compilation_options: Default::default(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<PieceVertex>() as u64,
@@ -303,7 +389,12 @@ impl GpuRenderer {
                 cache: None,
             })
         };
-        let pipelines = [pipeline_for("fs_main"), pipeline_for("fs_core"), pipeline_for("fs_alone")];
+        let pipelines = [
+            pipeline_for("vs_main", "fs_main"),
+            pipeline_for("vs_main", "fs_core"),
+            pipeline_for("vs_main", "fs_alone"),
+        ];
+        let atlas_pipeline = pipeline_for("vs_atlas", "fs_list");
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Device(format!("the built-in shader is invalid (a bug): {e}")));
         }
@@ -355,6 +446,14 @@ impl GpuRenderer {
             adapter: description,
             quad_vertices: Vec::with_capacity(vertex_capacity),
             vertex_capacity,
+            samples_per_axis,
+            scene_layout: layout,
+            atlas_pipeline,
+            rims: Vec::new(),
+            atlas: Atlas::new(w, h),
+            atlas_runs: Vec::new(),
+            lookup_data: Vec::new(),
+            atlas_target,
         })
     }
 
@@ -389,8 +488,11 @@ impl GpuRenderer {
         let mut interiors = [None; MAX_CYLINDERS];
         let mut cap_mask = 0u32;
         let mut count = 0;
-        for c in scene.cylinders() {
+        for c in scene.cylinders().iter().take(MAX_CYLINDERS) {
+            // slot = the scene's index (the pixel rule's); a degenerate cylinder keeps an empty slot
+            count += 1;
             let Some(p) = Prepared::new(c) else { continue };
+            let count = count - 1;
             let v3 = |v: &nalgebra::Vector3<f64>, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
             gpu_cyl[count] = GpuCylinder {
                 p0_radius: v3(&p.p0, p.radius_m),
@@ -421,9 +523,10 @@ impl GpuRenderer {
                 g.rect_b = [cap.radius.min(1e30) as f32, 0.0, 0.0, 0.0];
                 rects[count] = Some(r);
             }
-            count += 1;
         }
-        crate::pieces::build(&rects[..count], &interiors[..count], &mut self.quad_vertices);
+        crate::pieces::build_split(&rects[..count], &interiors[..count], &mut self.quad_vertices, &mut self.rims);
+        let rule = PixelRule::new(scene, &k, self.samples_per_axis);
+        self.atlas.build(&self.rims, &rule, &k_inv);
         // runs of one kind and one cylinder set: sort whole triangles (pieces.rs
         // emits triangles only), in place, without allocating
         let triangles: &mut [[PieceVertex; 3]] = bytemuck::cast_slice_mut(&mut self.quad_vertices);
@@ -436,11 +539,78 @@ impl GpuRenderer {
             let end =
                 start + self.quad_vertices[start..].iter().take_while(|v| v.kind == kind && v.mask == mask).count();
             self.runs.push((kind, start as u32, end as u32));
-            self.draw_uniforms.push(GpuDraw { mask, own: mask.trailing_zeros(), caps: mask & cap_mask, pad: [0; 61] });
+            self.draw_uniforms.push(GpuDraw {
+                mask,
+                own: mask.trailing_zeros(),
+                caps: mask & cap_mask,
+                samples: 0,
+                pad: [0; 60],
+            });
             start = end;
         }
-        if self.runs.len() > self.draw_capacity {
-            self.draw_capacity = self.runs.len().next_power_of_two();
+        // the rim list: per group, rectangles over its texels (atlas row by row)
+        self.atlas_runs.clear();
+        for g in &self.atlas.groups {
+            let first = self.quad_vertices.len() as u32;
+            let mut n = g.start;
+            while n < g.end {
+                let (row, col) = (n / ATLAS_WIDTH, n % ATLAS_WIDTH);
+                // whole rows at once where the group starts at a row's start
+                let (rows, cols) = if col == 0 && g.end - n >= ATLAS_WIDTH {
+                    ((g.end - n) / ATLAS_WIDTH, ATLAS_WIDTH)
+                } else {
+                    (1, (ATLAS_WIDTH - col).min(g.end - n))
+                };
+                let (x0, x1) = (col as f32 - 0.5, (col + cols) as f32 - 0.5);
+                let (y0, y1) = (row as f32 - 0.5, (row + rows) as f32 - 0.5);
+                let v = |x: f32, y: f32| PieceVertex { pixel: [x, y], mask: g.mask, kind: 0 };
+                self.quad_vertices.extend_from_slice(&[
+                    v(x0, y0),
+                    v(x1, y0),
+                    v(x1, y1),
+                    v(x0, y0),
+                    v(x1, y1),
+                    v(x0, y1),
+                ]);
+                n += if cols == ATLAS_WIDTH { rows * ATLAS_WIDTH } else { cols };
+            }
+            self.atlas_runs.push((first, self.quad_vertices.len() as u32, self.draw_uniforms.len() as u32));
+            self.draw_uniforms.push(GpuDraw {
+                mask: g.mask,
+                own: g.mask.trailing_zeros(),
+                caps: g.mask & cap_mask,
+                samples: g.samples,
+                pad: [0; 60],
+            });
+        }
+        let rows = self.atlas.rows().max(1);
+        if rows > self.atlas_target.rows {
+            self.atlas_target = AtlasTarget::new(&self.device, rows.next_power_of_two());
+            self.bind_group =
+                scene_group(&self.device, &self.scene_layout, &self.params, &self.cylinders, &self.atlas_target.lookup);
+        }
+        if !self.atlas.pixels.is_empty() {
+            self.lookup_data.clear();
+            self.lookup_data.extend_from_slice(&self.atlas.pixels);
+            self.lookup_data.resize((rows * ATLAS_WIDTH) as usize, 0);
+            self.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &self.atlas_target.lookup,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytemuck::cast_slice(&self.lookup_data),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(4 * ATLAS_WIDTH),
+                    rows_per_image: Some(rows),
+                },
+                wgpu::Extent3d { width: ATLAS_WIDTH, height: rows, depth_or_array_layers: 1 },
+            );
+        }
+        if self.draw_uniforms.len() > self.draw_capacity {
+            self.draw_capacity = self.draw_uniforms.len().next_power_of_two();
             (self.draws, self.draw_group) = draw_buffer(&self.device, &self.draw_layout, self.draw_capacity);
         }
         if !self.draw_uniforms.is_empty() {
@@ -451,7 +621,11 @@ impl GpuRenderer {
             self.vertex_capacity = self.quad_vertices.len().next_power_of_two();
             self.vertices = vertex_buffer(&self.device, self.vertex_capacity);
         }
-        let params = Params { counts: [self.lattice.0, count as u32, w, h], ..params };
+        let params = Params {
+            counts: [self.lattice.0, count as u32, w, h],
+            lattice: [self.lattice.1, ATLAS_WIDTH, self.atlas_target.rows, 0],
+            ..params
+        };
         self.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
         self.queue.write_buffer(&self.cylinders, 0, bytemuck::cast_slice(&gpu_cyl));
         if !self.quad_vertices.is_empty() {
@@ -467,11 +641,7 @@ impl GpuRenderer {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: if std::env::var("LOADOP").is_ok() {
-                            wgpu::LoadOp::Load
-                        } else {
-                            wgpu::LoadOp::Clear(wgpu::Color { r: bg, g: 0.0, b: 0.0, a: 1.0 })
-                        },
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r: bg, g: 0.0, b: 0.0, a: 1.0 }),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
@@ -490,6 +660,49 @@ impl GpuRenderer {
                     pass.draw(start..end, 0..1);
                 }
             }
+        }
+        let atlas_rows = self.atlas.rows();
+        if atlas_rows > 0 {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("rim list"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.atlas_target.target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            let bytes = (self.quad_vertices.len() * std::mem::size_of::<PieceVertex>()) as u64;
+            pass.set_vertex_buffer(0, self.vertices.slice(..bytes));
+            pass.set_pipeline(&self.atlas_pipeline);
+            for &(start, end, d) in &self.atlas_runs {
+                pass.set_bind_group(1, &self.draw_group, &[d * DRAW_STRIDE as u32]);
+                pass.draw(start..end, 0..1);
+            }
+        }
+        if atlas_rows > 0 {
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &self.atlas_target.target_texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &self.atlas_target.readback,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(ATLAS_WIDTH),
+                        rows_per_image: Some(atlas_rows),
+                    },
+                },
+                wgpu::Extent3d { width: ATLAS_WIDTH, height: atlas_rows, depth_or_array_layers: 1 },
+            );
         }
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
@@ -510,15 +723,26 @@ impl GpuRenderer {
         );
         let submission = self.queue.submit(Some(encoder.finish()));
         let (tx, rx) = std::sync::mpsc::channel();
+        let atlas_bytes = u64::from(ATLAS_WIDTH) * u64::from(atlas_rows);
+        let tx_atlas = tx.clone();
         self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = tx.send(r);
         });
+        if atlas_rows > 0 {
+            self.atlas_target.readback.map_async(wgpu::MapMode::Read, ..atlas_bytes, move |r| {
+                let _ = tx_atlas.send(r);
+            });
+        } else {
+            drop(tx_atlas);
+        }
         self.device
             .poll(wgpu::PollType::Wait { submission_index: Some(submission), timeout: None })
             .map_err(|e| RenderError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        for _ in 0..1 + usize::from(atlas_rows > 0) {
+            rx.recv()
+                .map_err(|e| RenderError::Readback(e.to_string()))?
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+        }
         {
             let mapped = self.readback.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
             let (pw, wu) = (self.padded_row as usize, w as usize);
@@ -527,6 +751,20 @@ impl GpuRenderer {
             }
         }
         self.readback.unmap();
+        if atlas_rows > 0 {
+            {
+                let mapped = self
+                    .atlas_target
+                    .readback
+                    .get_mapped_range(..atlas_bytes)
+                    .map_err(|e| RenderError::Readback(e.to_string()))?;
+                let wu = w as usize;
+                for (&p, &v) in self.atlas.pixels.iter().zip(mapped.iter()) {
+                    out[(p >> 16) as usize * wu + (p & 0xffff) as usize] = v;
+                }
+            }
+            self.atlas_target.readback.unmap();
+        }
         Ok(())
     }
 }

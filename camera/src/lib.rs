@@ -17,6 +17,7 @@
 //! controller's models, nor of processes and transport. It is the only crate
 //! that knows wgpu.
 
+pub mod atlas;
 pub mod cpu;
 mod edge;
 pub mod gpu;
@@ -25,6 +26,7 @@ pub mod mepam_scene;
 mod noise;
 pub mod pieces;
 mod rendering;
+pub mod rule;
 pub mod scene;
 
 pub use edge::EdgeCamera;

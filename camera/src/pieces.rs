@@ -269,17 +269,46 @@ impl Poly {
 pub fn build(rects: &[Option<ProxyRect>], interiors: &[Option<Interior>], out: &mut Vec<PieceVertex>) {
     out.clear();
     for (i, interior) in interiors.iter().enumerate().take(rects.len().min(MAX_CYLINDERS)) {
-        build_cylinder(i, rects, *interior, out);
+        build_cylinder(i, rects, *interior, out, None);
     }
 }
 
-/// Append cylinder `i`'s pieces (see [`build`]).
-pub fn build_cylinder(i: usize, rects: &[Option<ProxyRect>], interior: Option<Interior>, out: &mut Vec<PieceVertex>) {
+/// A piece that is not a core piece, as a polygon with its cylinder set.
+#[derive(Debug, Clone, Copy)]
+pub struct RimPiece {
+    pub mask: u32,
+    pub poly: Poly,
+}
+
+/// As [`build`], but only the core pieces become triangles (`out`); every
+/// other piece goes to `rims` as a polygon.
+pub fn build_split(
+    rects: &[Option<ProxyRect>],
+    interiors: &[Option<Interior>],
+    out: &mut Vec<PieceVertex>,
+    rims: &mut Vec<RimPiece>,
+) {
+    out.clear();
+    rims.clear();
+    for (i, interior) in interiors.iter().enumerate().take(rects.len().min(MAX_CYLINDERS)) {
+        build_cylinder(i, rects, *interior, out, Some(rims));
+    }
+}
+
+/// Append cylinder `i`'s pieces (see [`build`]); with `rims`, its non-core
+/// pieces go there instead (see [`build_split`]).
+pub fn build_cylinder(
+    i: usize,
+    rects: &[Option<ProxyRect>],
+    interior: Option<Interior>,
+    out: &mut Vec<PieceVertex>,
+    mut rims: Option<&mut Vec<RimPiece>>,
+) {
     let Some(rect) = rects[i] else { return };
     // the proxy quad itself
     let quad = Poly::new(&rect.corners(0.0));
     match interior {
-        None => emit_chunks(&quad, rect.dir, i, rects, Emit::General, out),
+        None => emit_chunks(&quad, rect.dir, i, rects, Emit::General, out, rims.as_deref_mut()),
         Some(int) => {
             // f_k(p) = l_k·(p, 1): signed distance to limb k (cylinder on the negative side);
             // s(p) = (p − origin)·dir along the axis
@@ -299,14 +328,14 @@ pub fn build_cylinder(i: usize, rects: &[Option<ProxyRect>], interior: Option<In
             let rest1 = below(&quad, n1, l1.z, m + e);
             let out2 = above(&rest1, n2, l2.z, m);
             let inner = below(&rest1, n2, l2.z, m + e);
-            emit_chunks(&out1, int.dir, i, rects, Emit::UnlessAlone, out);
-            emit_chunks(&out2, int.dir, i, rects, Emit::UnlessAlone, out);
+            emit_chunks(&out1, int.dir, i, rects, Emit::UnlessAlone, out, rims.as_deref_mut());
+            emit_chunks(&out2, int.dir, i, rects, Emit::UnlessAlone, out, rims.as_deref_mut());
             // the two ends: supersampled
-            emit_chunks(&s_below(&inner, lo + e), int.dir, i, rects, Emit::General, out);
-            emit_chunks(&s_above(&inner, hi - e), int.dir, i, rects, Emit::General, out);
+            emit_chunks(&s_below(&inner, lo + e), int.dir, i, rects, Emit::General, out, rims.as_deref_mut());
+            emit_chunks(&s_above(&inner, hi - e), int.dir, i, rects, Emit::General, out, rims.as_deref_mut());
             let middle = s_below(&s_above(&inner, lo - e), hi + e);
             // the limb bands: supersampled
-            emit_chunks(&above(&middle, n1, l1.z, -m - e), int.dir, i, rects, Emit::General, out);
+            emit_chunks(&above(&middle, n1, l1.z, -m - e), int.dir, i, rects, Emit::General, out, rims.as_deref_mut());
             emit_chunks(
                 &above(&below(&middle, n1, l1.z, -m + e), n2, l2.z, -m - e),
                 int.dir,
@@ -314,10 +343,11 @@ pub fn build_cylinder(i: usize, rects: &[Option<ProxyRect>], interior: Option<In
                 rects,
                 Emit::General,
                 out,
+                rims.as_deref_mut(),
             );
             // the core: one sample
             let core = s_below(&s_above(&below(&below(&inner, n1, l1.z, -m), n2, l2.z, -m), lo), hi);
-            emit_chunks(&core, int.dir, i, rects, Emit::Core, out);
+            emit_chunks(&core, int.dir, i, rects, Emit::Core, out, rims);
         }
     }
 }
@@ -340,6 +370,7 @@ fn emit_chunks(
     rects: &[Option<ProxyRect>],
     emit: Emit,
     out: &mut Vec<PieceVertex>,
+    mut rims: Option<&mut Vec<RimPiece>>,
 ) {
     if poly.is_empty() {
         return;
@@ -372,6 +403,12 @@ fn emit_chunks(
             _ if alone => PieceKind::Alone,
             _ => PieceKind::General,
         } as u32;
+        if kind != PieceKind::Core as u32 {
+            if let Some(rims) = rims.as_deref_mut() {
+                rims.push(RimPiece { mask, poly: piece });
+                continue;
+            }
+        }
         let v = |p: &Vector2<f64>| PieceVertex { pixel: [p.x as f32, p.y as f32], mask, kind };
         let pts = piece.points();
         for t in 1..pts.len() - 1 {
@@ -433,7 +470,7 @@ mod tests {
         let (mut cores, mut skipped) = (0, 0);
         for (i, quad) in quads.iter().enumerate() {
             let mut out = Vec::new();
-            build_cylinder(i, &rects, interiors[i], &mut out);
+            build_cylinder(i, &rects, interiors[i], &mut out, None);
             assert_eq!(out.len() % 3, 0);
             let quad = quad.unwrap();
             let (x0, x1) = quad.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.x), a.1.max(p.x)));

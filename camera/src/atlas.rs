@@ -1,0 +1,286 @@
+//! The GPU renderer's list of rim pixels, packed densely.
+//!
+//! llvmpipe shades 4×4 blocks of pixels in SIMD lanes, and a loop runs until
+//! its last lane is done: in the frame, a block on a limb holds a few pixels
+//! that need all supersamples next to pixels that need one or none, and the
+//! block pays for the slowest. So the pixels of the proxies' rims (every
+//! piece of pieces.rs but the cores) are classified here, on the CPU, by the
+//! rule both renderers share ([`PixelRule`]), and listed by their candidate
+//! set and sample count. The GPU shades the list in a small off-screen
+//! "atlas" (texel `n` = the list's `n`-th pixel), one draw per group, so
+//! every lane of a block does the same work on the same cylinders; the
+//! renderer then writes the atlas texels over the frame's pixels.
+//!
+//! Nothing here changes a pixel's value: the rule is the CPU reference
+//! renderer's, and a pixel lies in one piece at least whose set holds all
+//! its candidates (pieces.rs). A pixel in several pieces is listed once.
+
+use nalgebra::{Matrix3, Vector2, Vector3};
+
+use crate::pieces::RimPiece;
+use crate::rule::PixelRule;
+
+/// Texels per atlas row (a multiple of wgpu's 256-byte copy row alignment).
+pub const ATLAS_WIDTH: u32 = 256;
+/// How far (px) outside a rim piece a pixel centre may lie and still be
+/// listed: more than the pieces' overlap, so that no pixel falls between a
+/// rim piece and a core piece the GPU rasterises.
+const EDGE_PX: f64 = 0.05;
+
+/// The pixels of one candidate set and sample count: list entries
+/// `start..end`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Group {
+    pub mask: u32,
+    pub samples: u32,
+    pub start: u32,
+    pub end: u32,
+}
+
+/// Reusable per-frame pixel lists for one image size (no allocation per
+/// frame once they have grown to the scene's size).
+#[derive(Debug, Clone)]
+pub struct Atlas {
+    width: u32,
+    height: u32,
+    /// One bit per frame pixel: listed this frame. All zero between frames.
+    listed: Vec<u64>,
+    touched: Vec<u32>,
+    /// (group key index, packed pixel) in the order found.
+    found: Vec<(u16, u32)>,
+    keys: Vec<(u32, u32)>,
+    /// Pixels (`x | y << 16`) in group order.
+    pub pixels: Vec<u32>,
+    pub groups: Vec<Group>,
+}
+
+impl Atlas {
+    pub fn new(width: u32, height: u32) -> Self {
+        Self {
+            width,
+            height,
+            listed: vec![0; (width as usize * height as usize).div_ceil(64)],
+            touched: Vec::new(),
+            found: Vec::new(),
+            keys: Vec::new(),
+            pixels: Vec::new(),
+            groups: Vec::new(),
+        }
+    }
+
+    /// Atlas rows the list needs.
+    pub fn rows(&self) -> u32 {
+        (self.pixels.len() as u32).div_ceil(ATLAS_WIDTH)
+    }
+
+    /// List the rim pieces' pixels that the rule does not leave to the
+    /// background, grouped by (candidates, samples).
+    pub fn build(&mut self, rims: &[RimPiece], rule: &PixelRule, k_inv: &Matrix3<f64>) {
+        self.found.clear();
+        self.keys.clear();
+        let (cx, cy, c0) = (k_inv.column(0).into_owned(), k_inv.column(1).into_owned(), k_inv.column(2).into_owned());
+        for piece in rims {
+            let pts = piece.poly.points();
+            let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.y), h.max(p.y)));
+            let y0 = (lo - EDGE_PX).ceil().max(0.0);
+            let y1 = (hi + EDGE_PX).floor().min(f64::from(self.height) - 1.0);
+            if !(y0 <= y1) {
+                continue;
+            }
+            for y in (y0 as u32)..=(y1 as u32) {
+                let Some((x0, x1)) = row_extent(pts, f64::from(y)) else { continue };
+                let x0 = (x0 - EDGE_PX).ceil().max(0.0);
+                let x1 = (x1 + EDGE_PX).floor().min(f64::from(self.width) - 1.0);
+                if !(x0 <= x1) {
+                    continue;
+                }
+                let row: Vector3<f64> = cy * f64::from(y) + c0;
+                for x in (x0 as u32)..=(x1 as u32) {
+                    let index = y as usize * self.width as usize + x as usize;
+                    let (word, bit) = (index / 64, 1u64 << (index % 64));
+                    if self.listed[word] & bit != 0 {
+                        continue;
+                    }
+                    if self.listed[word] == 0 {
+                        self.touched.push(word as u32);
+                    }
+                    self.listed[word] |= bit;
+                    let centre = cx * f64::from(x) + row;
+                    let (mask, samples) = rule.classify(&Vector2::new(f64::from(x), f64::from(y)), &centre, piece.mask);
+                    if samples == 0 {
+                        continue;
+                    }
+                    let key = match self.keys.iter().position(|&k| k == (mask, samples)) {
+                        Some(k) => k,
+                        None => {
+                            self.keys.push((mask, samples));
+                            self.keys.len() - 1
+                        }
+                    };
+                    self.found.push((key as u16, x | y << 16));
+                }
+            }
+        }
+        for &w in &self.touched {
+            self.listed[w as usize] = 0;
+        }
+        self.touched.clear();
+        // counting sort by group
+        self.groups.clear();
+        let mut start = 0u32;
+        for &(mask, samples) in &self.keys {
+            self.groups.push(Group { mask, samples, start, end: start });
+        }
+        for &(key, _) in &self.found {
+            self.groups[key as usize].end += 1;
+        }
+        for g in &mut self.groups {
+            let n = g.end;
+            g.start = start;
+            g.end = start;
+            start += n;
+        }
+        self.pixels.clear();
+        self.pixels.resize(self.found.len(), 0);
+        for &(key, pixel) in &self.found {
+            let g = &mut self.groups[key as usize];
+            self.pixels[g.end as usize] = pixel;
+            g.end += 1;
+        }
+    }
+}
+
+/// The x extent of the convex polygon along the line `y` (widened by
+/// [`EDGE_PX`] in y), or `None` when the line misses it.
+fn row_extent(pts: &[Vector2<f64>], y: f64) -> Option<(f64, f64)> {
+    let (y0, y1) = (y - EDGE_PX, y + EDGE_PX);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let n = pts.len();
+    for e in 0..n {
+        let (p, q) = (pts[e], pts[(e + 1) % n]);
+        let (a, b) = if p.y <= q.y { (p, q) } else { (q, p) };
+        if b.y < y0 || a.y > y1 {
+            continue;
+        }
+        let x_at = |yy: f64| if b.y - a.y < 1e-12 { a.x } else { a.x + (b.x - a.x) * (yy - a.y) / (b.y - a.y) };
+        for yy in [y0.max(a.y), y1.min(b.y)] {
+            let x = x_at(yy);
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pieces::{build_split, ProxyRect};
+    use crate::scene::{Cylinder, Interior, Scene, Shading};
+    use kinematics::Intrinsics;
+
+    fn scene() -> Scene {
+        let mut s = Scene::new(Shading::default());
+        let c = |p0: [f64; 3], p1: [f64; 3], r: f64| Cylinder {
+            p0: Vector3::from(p0),
+            p1: Vector3::from(p1),
+            radius_m: r,
+            albedo: 0.8,
+        };
+        s.push(c([-0.2, -0.1, 1.0], [0.15, 0.05, 1.1], 0.01));
+        s.push(c([0.15, 0.05, 1.1], [0.1, 0.2, 0.95], 0.012));
+        s.push(c([-0.2, -0.1, 1.0], [-0.2, -0.1, 0.98], 0.025));
+        s.push(c([0.5, 0.4, 1.0], [0.9, 0.5, 1.0], 0.01));
+        s
+    }
+
+    /// Every pixel the rule shades either lies in a core piece (one sample
+    /// of its only candidate) or is listed once, in the group of its
+    /// candidates and sample count; the build is repeatable.
+    #[test]
+    fn rim_pixels_are_listed_once_with_their_rule() {
+        let k = Intrinsics::centred(322, 241, 250.0, 250.0);
+        let scene = scene();
+        let rule = PixelRule::new(&scene, &k, 4);
+        let rects: Vec<_> = scene.cylinders().iter().map(|c| ProxyRect::of(c, &k)).collect();
+        let ints: Vec<_> = scene.cylinders().iter().map(|c| Interior::of(c, &k)).collect();
+        let (mut core, mut rims) = (Vec::new(), Vec::new());
+        build_split(&rects, &ints, &mut core, &mut rims);
+        assert!(!core.is_empty() && !rims.is_empty());
+        let mut atlas = Atlas::new(k.width_px, k.height_px);
+        atlas.build(&rims, &rule, &k.k_inv());
+        let first = (atlas.pixels.clone(), atlas.groups.clone());
+        atlas.build(&rims, &rule, &k.k_inv());
+        assert_eq!(first, (atlas.pixels.clone(), atlas.groups.clone()));
+        let (w, h) = (k.width_px as usize, k.height_px as usize);
+        let mut listed = vec![None; w * h];
+        for g in &atlas.groups {
+            assert!(g.samples == 1 || g.samples == 16);
+            for &p in &atlas.pixels[g.start as usize..g.end as usize] {
+                let (x, y) = ((p & 0xffff) as usize, (p >> 16) as usize);
+                assert!(x < w && y < h);
+                assert!(listed[y * w + x].is_none(), "({x}, {y}) listed twice");
+                listed[y * w + x] = Some((g.mask, g.samples));
+            }
+        }
+        assert_eq!(atlas.groups.last().unwrap().end as usize, atlas.pixels.len());
+        let inside = |tri: &[crate::pieces::PieceVertex], p: &Vector2<f64>| {
+            let v = |i: usize| Vector2::new(f64::from(tri[i].pixel[0]), f64::from(tri[i].pixel[1]));
+            let s = |a: Vector2<f64>, b: Vector2<f64>| (b - a).perp(&(p - a));
+            let (d0, d1, d2) = (s(v(0), v(1)), s(v(1), v(2)), s(v(2), v(0)));
+            (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
+        };
+        let k_inv = k.k_inv();
+        let (mut shaded, mut multi, mut beyond) = (0, 0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let p = Vector2::new(x as f64, y as f64);
+                let centre = k_inv * Vector3::new(x as f64, y as f64, 1.0);
+                let want = rule.classify(&p, &centre, u32::MAX);
+                // the proxy quads hold every pixel a sample can hit (with a
+                // margin): outside them, candidates see nothing
+                let in_quad = rects.iter().flatten().any(|r| {
+                    let c = r.corners(0.0);
+                    let q = [c[0], c[1], c[2], c[0], c[2], c[3]];
+                    let tri = |t: &[Vector2<f64>]| {
+                        let s = |a: Vector2<f64>, b: Vector2<f64>| (b - a).perp(&(p - a));
+                        let (d0, d1, d2) = (s(t[0], t[1]), s(t[1], t[2]), s(t[2], t[0]));
+                        (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
+                    };
+                    tri(&q[..3]) || tri(&q[3..])
+                });
+                if want.1 == 0 || !in_quad {
+                    if want.1 == 0 {
+                        assert!(listed[y * w + x].is_none(), "background pixel ({x}, {y}) listed");
+                    }
+                    continue;
+                }
+                shaded += 1;
+                match listed[y * w + x] {
+                    Some(got) => {
+                        assert_eq!(got, want, "pixel ({x}, {y})");
+                        multi += usize::from(got.0.count_ones() > 1);
+                    }
+                    None => {
+                        match core.chunks_exact(3).find(|t| inside(t, &p)) {
+                            Some(tri) => assert_eq!(want, (tri[0].mask, 1), "core pixel ({x}, {y})"),
+                            None => {
+                                // beyond a limb (pieces.rs leaves it to the clear colour): no sample hits
+                                for s in 0..16 {
+                                    let (du, dv) =
+                                        crate::scene::sample_offset(s, 16, crate::scene::sample_lattice(4).1);
+                                    let d = k_inv * Vector3::new(x as f64 + du, y as f64 + dv, 1.0);
+                                    let v =
+                                        crate::scene::shade_candidates(&d, &rule.prepared, 4, &scene.shading, want.0);
+                                    assert_eq!(v, scene.shading.background, "pixel ({x}, {y}) in no piece");
+                                }
+                                beyond += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(shaded > 1000 && multi > 20, "{shaded} shaded, {multi} with two candidates, {beyond} beyond a limb");
+    }
+}

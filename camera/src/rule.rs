@@ -1,0 +1,95 @@
+//! The per-pixel rule both renderers follow: which cylinders are candidates
+//! for a pixel, and how many supersamples it takes.
+//!
+//! A cylinder is a candidate when the pixel's centre lies near its projected
+//! axis ([`ImageCapsule::contains`]) and its centre ray passes near the axis
+//! ([`may_hit`]). A pixel with no candidate is background; one wholly inside
+//! the smooth side of its only candidate ([`Interior`]), inside an end disc
+//! facing the camera ([`CapInterior`]), or where such a disc hides every
+//! other candidate, is shaded once at its centre; every other pixel takes
+//! all `m = N²` supersamples. The CPU reference renderer (camera/src/cpu.rs)
+//! applies it to every pixel of the proxies; the GPU renderer
+//! (camera/src/gpu.rs) to the pixels of the proxies' rims, and to the cores
+//! through pieces.rs, whose core pieces hold only pixels the rule shades once.
+
+use kinematics::Intrinsics;
+use nalgebra::{Vector2, Vector3};
+
+use crate::pieces::ImageCapsule;
+use crate::scene::{cull_reach, may_hit, sample_lattice, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS};
+
+/// A frame's per-cylinder data for the rule.
+#[derive(Debug, Clone)]
+pub struct PixelRule {
+    pub prepared: [Option<Prepared>; MAX_CYLINDERS],
+    reach: [f64; MAX_CYLINDERS],
+    capsules: [ImageCapsule; MAX_CYLINDERS],
+    pub interiors: [Option<Interior>; MAX_CYLINDERS],
+    caps: [Option<CapInterior>; MAX_CYLINDERS],
+    pub count: usize,
+    /// Supersamples per pixel, `N²`.
+    pub m: u32,
+}
+
+impl PixelRule {
+    pub fn new(scene: &Scene, k: &Intrinsics, samples_per_axis: u32) -> Self {
+        let everywhere = ImageCapsule { a: Vector2::zeros(), b: Vector2::zeros(), radius: f64::INFINITY };
+        let mut rule = Self {
+            prepared: [None; MAX_CYLINDERS],
+            reach: [0.0; MAX_CYLINDERS],
+            capsules: [everywhere; MAX_CYLINDERS],
+            interiors: [None; MAX_CYLINDERS],
+            caps: [None; MAX_CYLINDERS],
+            count: scene.cylinders().len().min(MAX_CYLINDERS),
+            m: sample_lattice(samples_per_axis).0,
+        };
+        for (i, c) in scene.cylinders().iter().take(MAX_CYLINDERS).enumerate() {
+            rule.prepared[i] = Prepared::new(c);
+            rule.reach[i] = cull_reach(c, k);
+            rule.capsules[i] = ImageCapsule::of(c, k);
+            if rule.m > 1 {
+                rule.interiors[i] = Interior::of(c, k);
+                rule.caps[i] = CapInterior::of(c, k);
+            }
+        }
+        rule
+    }
+
+    /// The candidates among `set` (bit `i` = cylinder `i`) of the pixel
+    /// centred at `pixel`, whose centre ray is `centre`, and the samples it
+    /// takes: 0 (no candidate), 1 or `m`.
+    #[inline]
+    pub fn classify(&self, pixel: &Vector2<f64>, centre: &Vector3<f64>, set: u32) -> (u32, u32) {
+        let mut mask = 0u32;
+        let mut bits = set & ((1u32 << self.count) - 1);
+        while bits != 0 {
+            let ci = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let near = self.capsules[ci].contains(pixel);
+            if near && self.prepared[ci].is_some_and(|c| may_hit(centre, &c, self.reach[ci])) {
+                mask |= 1 << ci;
+            }
+        }
+        if mask == 0 {
+            return (0, 0);
+        }
+        if self.m == 1 {
+            return (mask, 1);
+        }
+        if mask.count_ones() == 1 {
+            let only = mask.trailing_zeros() as usize;
+            let single = self.interiors[only].is_some_and(|int| int.contains_pixel(pixel))
+                || self.caps[only].is_some_and(|cap| cap.contains_ray(centre));
+            return (mask, if single { 1 } else { self.m });
+        }
+        // a facing disc that hides every other candidate
+        let members = |skip: usize| (0..self.count).filter(move |&y| y != skip && mask & (1 << y) != 0);
+        let front = members(usize::MAX).any(|x| {
+            self.caps[x].is_some_and(|cap| {
+                cap.contains_ray(centre)
+                    && members(x).all(|y| self.prepared[y].is_some_and(|other| cap.in_front_of(centre, &other)))
+            })
+        });
+        (mask, if front { 1 } else { self.m })
+    }
+}
