@@ -1,16 +1,18 @@
 // Analytic ray–cylinder rendering of capped cylinders on screen-space proxies.
 //
 // One proxy quad per cylinder (built on the CPU, in pixel coordinates) covers
-// the cylinder's image; the CPU cuts it into pieces (camera/src/pieces.rs),
-// each with the set of cylinders it may see and a kind: a Core piece lies
-// wholly inside one cylinder's interior, alone, and is shaded once per pixel;
-// a General piece does the work below. Every fragment of a proxy integrates its pixel area
-// with m = N² supersamples on a rank-1 lattice (camera/src/scene.rs
-// `sample_lattice`); each sample ray is intersected with *all* cylinders
-// of the scene and the nearest hit is shaded (Lambertian + ambient), so a
-// pixel's value does not depend on which proxy drew it, and overlaps are
-// exact: visibility is resolved analytically (nearest hit per sample), so no
-// depth buffer is needed.
+// the cylinder's image; the CPU cuts it into pieces (camera/src/pieces.rs).
+// Core pieces lie wholly inside one cylinder's interior, with no other
+// cylinder near: they are drawn into the frame and shaded once per pixel
+// (`fs_core`). The pixels of every other piece (the rims) are classified on
+// the CPU by the rule both renderers share (camera/src/rule.rs: candidates,
+// and one or m = N² supersamples on a rank-1 lattice, camera/src/scene.rs
+// `sample_lattice`), listed by candidate set and sample count
+// (camera/src/atlas.rs), and shaded densely in an off-screen atlas
+// (`fs_list`): each sample ray is intersected with all the pixel's
+// candidates and the nearest hit is shaded (Lambertian + ambient), so
+// overlaps are exact: visibility is resolved analytically (nearest hit per
+// sample), and no depth buffer is needed.
 //
 // Pixel convention (shared/spec/geometry.md): the centre of pixel (i, j) is at
 // (u, v) = (i, j); a fragment's @builtin(position).xy is that centre + 0.5.
@@ -41,18 +43,6 @@ struct Cylinder {
     g_albedo: vec4<f32>,
     // p0·a, |p0|², |p0|² − (p0·a)² − r², cull reach (see scene.rs `cull_reach`)
     consts: vec4<f32>,
-    // scene.rs `Interior`: limb lines (a, b, c; l1.w = 1 when it exists),
-    // axis origin and direction (px), slab (s_min, s_max)
-    interior_l1: vec4<f32>,
-    interior_l2: vec4<f32>,
-    interior_axis: vec4<f32>,
-    interior_slab: vec4<f32>,
-    // pieces.rs `ImageCapsule`: projected axis ends (px); radius (px)
-    rect_a: vec4<f32>,
-    rect_b: vec4<f32>,
-    // scene.rs `CapInterior`: disc centre, reach (0: none); outward normal, radius
-    cap_c: vec4<f32>,
-    cap_n: vec4<f32>,
 };
 
 struct Cylinders {
@@ -61,17 +51,16 @@ struct Cylinders {
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<uniform> cylinders: Cylinders;
-// What one draw call covers: pieces of one kind and one cylinder set (bit i
-// = cylinder i), and for Core and Alone pieces their cylinder. Uniform per
-// draw, so loops over the set and indexing by it stay scalar in llvmpipe
-// (a per-fragment index would gather).
+// What one draw call covers: core pieces of one cylinder (`own`), or one
+// group of the rim list: its candidate set (bit i = cylinder i) and sample
+// count. Uniform per draw, so loops over the set and indexing by it stay
+// scalar in llvmpipe (a per-fragment index would gather).
 struct Draw {
     mask: u32,
     own: u32,
-    // the cylinders of `mask` with a facing end disc (scene.rs `CapInterior`)
-    caps: u32,
     // rim list draws (fs_list): samples per pixel
     samples: u32,
+    pad: u32,
 };
 @group(1) @binding(0) var<uniform> draw: Draw;
 
@@ -157,62 +146,8 @@ fn shade(t: f32, n: vec3<f32>, albedo: f32) -> f32 {
 }
 
 // llvmpipe runs fragments in SIMD lanes and executes both sides of every
-// `if` under a mask; only loops end early (when every lane is done). So the
-// two kinds of piece have their own entry points (and pipelines), and the
-// work per pixel is bounded by loop trip counts: over the bits of a
-// candidate set, and over the samples a pixel needs.
-
-// Whether the pixel centred at `centre` lies wholly inside cylinder c's
-// smooth side (scene.rs `Interior::contains_pixel`).
-fn interior_pixel(c: Cylinder, centre: vec2<f32>) -> bool {
-    let sa = dot(centre - c.interior_axis.xy, c.interior_axis.zw);
-    let h = vec3<f32>(centre, 1.0);
-    return c.interior_l1.w > 0.5 && sa >= c.interior_slab.x && sa <= c.interior_slab.y
-        && dot(c.interior_l1.xyz, h) <= -0.75 && dot(c.interior_l2.xyz, h) <= -0.75;
-}
-
-// Whether every supersample of the pixel whose centre ray is `dc` meets
-// cylinder c's end disc that faces the camera (scene.rs `CapInterior::contains_ray`).
-fn cap_pixel(c: Cylinder, dc: vec3<f32>) -> bool {
-    let nd = dot(c.cap_n.xyz, dc);
-    let norm = length(dc);
-    let cos_theta = -nd / norm;
-    let t = dot(c.cap_n.xyz, c.cap_c.xyz) / nd;
-    let margin = c.cap_c.w * t * norm / max(cos_theta, 1e-6);
-    return c.cap_c.w > 0.0 && nd < 0.0 && cos_theta >= 0.5 && t > 0.0
-        && length(dc * t - c.cap_c.xyz) <= c.cap_n.w - margin;
-}
-
-// Whether cylinder o lies behind c's facing disc for every supersample of
-// the pixel whose centre ray is `dc` (scene.rs `CapInterior::in_front_of`).
-fn disc_in_front(c: Cylinder, dc: vec3<f32>, o: Cylinder) -> bool {
-    let u = normalize(dc);
-    let nd = dot(c.cap_n.xyz, u);
-    let t_disc = dot(c.cap_n.xyz, c.cap_c.xyz) / nd;
-    let r = o.p0_radius.w + 0.002 * t_disc;
-    let pu = dot(o.p0_radius.xyz, u);
-    let au = dot(o.axis_len.xyz, u);
-    let qa = 1.0 - au * au;
-    let qb = 2.0 * (o.consts.x - pu * au);
-    let qc = o.consts.y - pu * pu - r * r;
-    let disc = qb * qb - 4.0 * qa * qc;
-    let sq = sqrt(max(disc, 0.0));
-    let steep = qa > 1e-6;
-    let s1 = select(0.0, max(0.0, (-qb - sq) / (2.0 * qa)), steep);
-    let s2 = select(o.axis_len.w, min(o.axis_len.w, (-qb + sq) / (2.0 * qa)), steep);
-    let missed = steep && (disc < 0.0 || s1 > s2);
-    let nearest = min(pu + s1 * au, pu + s2 * au) - r;
-    return nd < 0.0 && (missed || t_disc + 0.002 + 0.002 * t_disc < nearest);
-}
-
-// Whether cylinder c is a candidate for the pixel: its axis passes near the
-// centre ray `dc` (scene.rs `may_hit`).
-fn may_hit(c: Cylinder, dc: vec3<f32>) -> bool {
-    let da = dot(dc, c.axis_len.xyz);
-    let n2 = dot(dc, dc) - da * da;
-    let rho = select(0.0, abs(dot(dc, c.g_albedo.xyz)) / sqrt(max(n2, 1e-30)), n2 > 1e-20);
-    return rho <= c.p0_radius.w + c.consts.w * length(dc);
-}
+// `if` under a mask; only loops end early (when every lane is done). Hence
+// the rim list: in it, every lane of a block runs the same sample loop.
 
 // Sample s of the pixel centred at `centre` (the rank-1 lattice), or the
 // centre itself when the pixel takes one sample.
@@ -231,108 +166,6 @@ fn fs_core(v: VertexOut) -> FragOut {
     let hit = intersect(ray(centre), own);
     var out: FragOut;
     out.grey = vec4<f32>(shade(hit.x, hit.yzw, own.g_albedo.w), 0.0, 0.0, 1.0);
-    return out;
-}
-
-// Alone pieces: only their own cylinder is near (its rectangle holds the
-// piece, so the rectangle test of the candidate rule always passes).
-@fragment
-fn fs_alone(v: VertexOut) -> FragOut {
-    let m = params.counts.x;
-    let centre = v.clip.xy - vec2<f32>(0.5, 0.5);
-    let own = cylinders.items[draw.own];
-    var m_lane = select(0u, m, may_hit(own, ray(centre)));
-    if (m_lane > 1u && (interior_pixel(own, centre) || cap_pixel(own, ray(centre)))) {
-        m_lane = 1u;
-    }
-    var acc = 0.0;
-    for (var s = 0u; s < m_lane; s = s + 1u) {
-        let hit = intersect(ray(sample_point(centre, s, m_lane)), own);
-        acc = acc + shade(hit.x, hit.yzw, own.g_albedo.w);
-    }
-    var out: FragOut;
-    out.grey = vec4<f32>(select(acc / f32(max(m_lane, 1u)), params.shade.x, m_lane == 0u), 0.0, 0.0, 1.0);
-    return out;
-}
-
-// General pieces.
-@fragment
-fn fs_main(v: VertexOut) -> FragOut {
-    let m = params.counts.x;
-    let centre = v.clip.xy - vec2<f32>(0.5, 0.5);
-    let dc = ray(centre);
-    // Cull: a cylinder of the piece's set is a candidate when the pixel centre
-    // lies near its projected axis (pieces.rs `ImageCapsule`) and its axis
-    // passes near the centre ray (conservative, so the result is exact; camera/src/cpu.rs applies
-    // the same rule).
-    var mask = 0u;
-    var bits = draw.mask;
-    while (bits != 0u) {
-        let i = firstTrailingBit(bits);
-        bits = bits & (bits - 1u);
-        let c = cylinders.items[i];
-        let ab = c.rect_a.zw - c.rect_a.xy;
-        let tc = clamp(dot(centre - c.rect_a.xy, ab) / max(dot(ab, ab), 1e-12), 0.0, 1.0);
-        let near_axis = length(centre - c.rect_a.xy - ab * tc) <= c.rect_b.x;
-        if (near_axis && may_hit(c, dc)) {
-            mask = mask | (1u << i);
-        }
-    }
-    // samples this pixel needs: none (background), one (wholly inside one
-    // cylinder's smooth side: its centre), or all m
-    var m_lane = select(m, 0u, mask == 0u);
-    // (These tests are loops over a per-lane set rather than `if`s, so that a
-    // block where no lane needs them skips them.)
-    var single = select(0u, mask, countOneBits(mask) == 1u && m > 1u);
-    while (single != 0u) {
-        let i = firstTrailingBit(single);
-        single = 0u;
-        let c = cylinders.items[i];
-        if (interior_pixel(c, centre) || cap_pixel(c, dc)) {
-            m_lane = 1u;
-        }
-    }
-    // or one where a facing disc hides every other candidate
-    var bx = select(0u, mask & draw.caps, countOneBits(mask) > 1u && m > 1u);
-    while (bx != 0u) {
-        let x = firstTrailingBit(bx);
-        bx = bx & (bx - 1u);
-        let cx = cylinders.items[x];
-        var hides = cap_pixel(cx, dc);
-        var by = mask & ~(1u << x);
-        while (by != 0u) {
-            let y = firstTrailingBit(by);
-            by = by & (by - 1u);
-            if (!disc_in_front(cx, dc, cylinders.items[y])) {
-                hides = false;
-            }
-        }
-        if (hides) {
-            m_lane = 1u;
-        }
-    }
-    var acc = 0.0;
-    for (var s = 0u; s < m_lane; s = s + 1u) {
-        let d = ray(sample_point(centre, s, m_lane));
-        var best_t = -1.0;
-        var best_n = vec3<f32>(0.0, 0.0, 0.0);
-        var best_albedo = 0.0;
-        var b = draw.mask;
-        while (b != 0u) {
-            let i = firstTrailingBit(b);
-            b = b & (b - 1u);
-            let c = cylinders.items[i];
-            let hit = intersect(d, c);
-            if (((mask >> i) & 1u) != 0u && hit.x > 0.0 && (best_t < 0.0 || hit.x < best_t)) {
-                best_t = hit.x;
-                best_n = hit.yzw;
-                best_albedo = c.g_albedo.w;
-            }
-        }
-        acc = acc + shade(best_t, best_n, best_albedo);
-    }
-    var out: FragOut;
-    out.grey = vec4<f32>(select(acc / f32(max(m_lane, 1u)), params.shade.x, m_lane == 0u), 0.0, 0.0, 1.0);
     return out;
 }
 

@@ -1,7 +1,9 @@
 //! The headless wgpu renderer (GL through EGL, or Vulkan; `WGPU_BACKEND`
-//! selects). Device, pipeline and buffers are created once; each frame writes
-//! two small uniform buffers and the proxy quads, renders into an R8 target,
-//! copies it to a mapped buffer and unpads the rows into the caller's buffer.
+//! selects). Device, pipelines and buffers are created once; each frame
+//! writes two small uniform buffers, the core pieces (pieces.rs) and the rim
+//! list (atlas.rs); renders the cores into an R8 frame and the rim list into
+//! an R8 atlas; copies both to mapped buffers, unpads the frame's rows into
+//! the caller's buffer and writes the atlas texels over their pixels.
 
 use kinematics::Intrinsics;
 
@@ -11,7 +13,7 @@ use crate::atlas::{Atlas, ATLAS_WIDTH};
 use crate::pieces::RimPiece;
 use crate::pieces::{PieceVertex, ProxyRect};
 use crate::rule::PixelRule;
-use crate::scene::{cull_reach, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS};
+use crate::scene::{cull_reach, Interior, Prepared, Scene, MAX_CYLINDERS};
 use crate::RenderError;
 
 const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
@@ -34,31 +36,18 @@ struct GpuCylinder {
     axis_len: [f32; 4],
     g_albedo: [f32; 4],
     consts: [f32; 4],
-    // scene.rs `Interior`: limb lines (w = 1 when it exists), axis origin and direction, slab
-    interior_l1: [f32; 4],
-    interior_l2: [f32; 4],
-    interior_axis: [f32; 4],
-    interior_slab: [f32; 4],
-    // pieces.rs `ImageCapsule`: projected axis ends (px); radius (px, huge: everywhere)
-    rect_a: [f32; 4],
-    rect_b: [f32; 4],
-    // scene.rs `CapInterior`: disc centre and reach (w = 0: none); outward normal and radius
-    cap_c: [f32; 4],
-    cap_n: [f32; 4],
 }
 
-/// One draw call's uniform (shader `Draw`): its pieces' cylinder set and,
-/// for Core and Alone pieces, their cylinder.
+/// One draw call's uniform (shader `Draw`): a core run's cylinder (`own`),
+/// or a rim group's candidate set and sample count.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct GpuDraw {
     mask: u32,
     own: u32,
-    /// The cylinders of `mask` with a facing end disc (`CapInterior`).
-    caps: u32,
     /// Rim list draws: samples per pixel.
     samples: u32,
-    pad: [u32; 60],
+    pad: [u32; 61],
 }
 
 /// Bytes between draw uniforms (dynamic offsets need 256-byte alignment).
@@ -133,16 +122,16 @@ pub struct AdapterDescription {
 pub struct GpuRenderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    /// One per [`PieceKind`] (pieces.rs): `fs_main`, `fs_core`, `fs_alone`.
-    pipelines: [wgpu::RenderPipeline; 3],
+    /// Core pieces into the frame (`fs_core`).
+    core_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     /// Per draw call: its [`GpuDraw`] (dynamic offset into `draws`).
     draw_layout: wgpu::BindGroupLayout,
     draws: wgpu::Buffer,
     draw_group: wgpu::BindGroup,
     draw_capacity: usize,
-    /// This frame's draw calls: (kind, first vertex, end vertex), and their uniforms.
-    runs: Vec<(u32, u32, u32)>,
+    /// This frame's core draw calls: (first vertex, end vertex), and all draws' uniforms.
+    runs: Vec<(u32, u32)>,
     draw_uniforms: Vec<GpuDraw>,
     params: wgpu::Buffer,
     cylinders: wgpu::Buffer,
@@ -389,11 +378,7 @@ impl GpuRenderer {
                 cache: None,
             })
         };
-        let pipelines = [
-            pipeline_for("vs_main", "fs_main"),
-            pipeline_for("vs_main", "fs_core"),
-            pipeline_for("vs_main", "fs_alone"),
-        ];
+        let core_pipeline = pipeline_for("vs_main", "fs_core");
         let atlas_pipeline = pipeline_for("vs_atlas", "fs_list");
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Device(format!("the built-in shader is invalid (a bug): {e}")));
@@ -428,7 +413,7 @@ impl GpuRenderer {
             target_texture,
             device,
             queue,
-            pipelines,
+            core_pipeline,
             draw_layout,
             draws,
             draw_group,
@@ -486,7 +471,6 @@ impl GpuRenderer {
         let mut gpu_cyl = [GpuCylinder::zeroed(); MAX_CYLINDERS];
         let mut rects = [None; MAX_CYLINDERS];
         let mut interiors = [None; MAX_CYLINDERS];
-        let mut cap_mask = 0u32;
         let mut count = 0;
         for c in scene.cylinders().iter().take(MAX_CYLINDERS) {
             // slot = the scene's index (the pixel rule's); a degenerate cylinder keeps an empty slot
@@ -499,53 +483,25 @@ impl GpuRenderer {
                 axis_len: v3(&p.a, p.len),
                 g_albedo: v3(&p.g, p.albedo),
                 consts: [p.pa as f32, p.p0sq as f32, p.qc as f32, cull_reach(c, &k) as f32],
-                ..GpuCylinder::zeroed()
             };
-            if let Some(int) = Interior::of(c, &k).filter(|_| self.lattice.0 > 1) {
-                let g = &mut gpu_cyl[count];
-                let [l1, l2] = int.lines;
-                g.interior_l1 = [l1.x as f32, l1.y as f32, l1.z as f32, 1.0];
-                g.interior_l2 = [l2.x as f32, l2.y as f32, l2.z as f32, 0.0];
-                g.interior_axis = [int.origin.x as f32, int.origin.y as f32, int.dir.x as f32, int.dir.y as f32];
-                g.interior_slab = [int.s_min as f32, int.s_max as f32, 0.0, 0.0];
-                interiors[count] = Some(int);
-            }
-            if let Some(cap) = CapInterior::of(c, &k).filter(|_| self.lattice.0 > 1) {
-                let g = &mut gpu_cyl[count];
-                g.cap_c = v3(&cap.centre, cap.reach);
-                g.cap_n = v3(&cap.normal, cap.radius_m);
-                cap_mask |= 1 << count;
-            }
-            if let Some(r) = ProxyRect::of(c, &k) {
-                let g = &mut gpu_cyl[count];
-                let cap = r.capsule;
-                g.rect_a = [cap.a.x as f32, cap.a.y as f32, cap.b.x as f32, cap.b.y as f32];
-                g.rect_b = [cap.radius.min(1e30) as f32, 0.0, 0.0, 0.0];
-                rects[count] = Some(r);
-            }
+            interiors[count] = Interior::of(c, &k).filter(|_| self.lattice.0 > 1);
+            rects[count] = ProxyRect::of(c, &k);
         }
         crate::pieces::build_split(&rects[..count], &interiors[..count], &mut self.quad_vertices, &mut self.rims);
         let rule = PixelRule::new(scene, &k, self.samples_per_axis);
         self.atlas.build(&self.rims, &rule, &k_inv);
-        // runs of one kind and one cylinder set: sort whole triangles (pieces.rs
-        // emits triangles only), in place, without allocating
+        // runs of one cylinder: sort whole triangles (pieces.rs emits triangles
+        // only), in place, without allocating
         let triangles: &mut [[PieceVertex; 3]] = bytemuck::cast_slice_mut(&mut self.quad_vertices);
-        triangles.sort_unstable_by_key(|t| (t[0].kind, t[0].mask));
+        triangles.sort_unstable_by_key(|t| t[0].mask);
         self.runs.clear();
         self.draw_uniforms.clear();
         let mut start = 0;
         while start < self.quad_vertices.len() {
-            let (kind, mask) = (self.quad_vertices[start].kind, self.quad_vertices[start].mask);
-            let end =
-                start + self.quad_vertices[start..].iter().take_while(|v| v.kind == kind && v.mask == mask).count();
-            self.runs.push((kind, start as u32, end as u32));
-            self.draw_uniforms.push(GpuDraw {
-                mask,
-                own: mask.trailing_zeros(),
-                caps: mask & cap_mask,
-                samples: 0,
-                pad: [0; 60],
-            });
+            let mask = self.quad_vertices[start].mask;
+            let end = start + self.quad_vertices[start..].iter().take_while(|v| v.mask == mask).count();
+            self.runs.push((start as u32, end as u32));
+            self.draw_uniforms.push(GpuDraw { mask, own: mask.trailing_zeros(), samples: 1, pad: [0; 61] });
             start = end;
         }
         // the rim list: per group, rectangles over its texels (atlas row by row)
@@ -578,9 +534,8 @@ impl GpuRenderer {
             self.draw_uniforms.push(GpuDraw {
                 mask: g.mask,
                 own: g.mask.trailing_zeros(),
-                caps: g.mask & cap_mask,
                 samples: g.samples,
-                pad: [0; 60],
+                pad: [0; 61],
             });
         }
         let rows = self.atlas.rows().max(1);
@@ -654,8 +609,8 @@ impl GpuRenderer {
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 let bytes = (self.quad_vertices.len() * std::mem::size_of::<PieceVertex>()) as u64;
                 pass.set_vertex_buffer(0, self.vertices.slice(..bytes));
-                for (d, &(kind, start, end)) in self.runs.iter().enumerate() {
-                    pass.set_pipeline(&self.pipelines[kind as usize]);
+                pass.set_pipeline(&self.core_pipeline);
+                for (d, &(start, end)) in self.runs.iter().enumerate() {
                     pass.set_bind_group(1, &self.draw_group, &[d as u32 * DRAW_STRIDE as u32]);
                     pass.draw(start..end, 0..1);
                 }
