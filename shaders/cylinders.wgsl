@@ -58,9 +58,9 @@ struct Cylinders {
 struct Draw {
     mask: u32,
     own: u32,
-    // rim list draws (fs_list): samples per pixel
+    // rim list draws: samples per pixel; the second candidate (fs_list_two)
     samples: u32,
-    pad: u32,
+    second: u32,
 };
 @group(1) @binding(0) var<uniform> draw: Draw;
 
@@ -188,31 +188,97 @@ fn vs_atlas(@location(0) pixel: vec2<f32>, @location(1) mask: u32, @location(2) 
     return out;
 }
 
-@fragment
-fn fs_list(v: VertexOut) -> FragOut {
+// The pixel's samples: `SAMPLES` = m and the lattice generator are set when
+// the pipeline is made (camera/src/gpu.rs), so the loop has a constant trip
+// count and constant sample offsets, which llvmpipe unrolls and folds.
+override SAMPLES: u32 = 16u;
+override LATTICE_G: u32 = 1u;
+
+// The nearest hit among the draw's candidates along d, shaded.
+fn shade_nearest(d: vec3<f32>) -> f32 {
+    var best_t = -1.0;
+    var best_n = vec3<f32>(0.0, 0.0, 0.0);
+    var best_albedo = 0.0;
+    var b = draw.mask;
+    while (b != 0u) {
+        let i = firstTrailingBit(b);
+        b = b & (b - 1u);
+        let c = cylinders.items[i];
+        let hit = intersect(d, c);
+        let nearer = hit.x > 0.0 && (best_t < 0.0 || hit.x < best_t);
+        best_t = select(best_t, hit.x, nearer);
+        best_n = select(best_n, hit.yzw, nearer);
+        best_albedo = select(best_albedo, c.g_albedo.w, nearer);
+    }
+    return shade(best_t, best_n, best_albedo);
+}
+
+fn list_centre(v: VertexOut) -> vec2<f32> {
     let packed = textureLoad(lookup, vec2<u32>(v.clip.xy), 0).x;
-    let centre = vec2<f32>(f32(packed & 0xffffu), f32(packed >> 16u));
-    let n = draw.samples;
+    return vec2<f32>(f32(packed & 0xffffu), f32(packed >> 16u));
+}
+
+// Sample s of the pixel centred at `centre` (m = SAMPLES on the lattice).
+fn list_sample(centre: vec2<f32>, s: u32) -> vec3<f32> {
+    let lattice = vec2<f32>(f32(s), f32((s * LATTICE_G) % SAMPLES)) + vec2<f32>(0.5, 0.5);
+    return ray(centre + lattice / f32(SAMPLES) - vec2<f32>(0.5, 0.5));
+}
+
+// Groups of pixels with one candidate (`own`) that take all m samples: the
+// cylinder is read once, outside the loop (llvmpipe's loop over a set's
+// bits costs as much as the intersection).
+@fragment
+fn fs_list_one(v: VertexOut) -> FragOut {
+    let centre = list_centre(v);
+    let c = cylinders.items[draw.own];
     var acc = 0.0;
-    for (var s = 0u; s < n; s = s + 1u) {
-        let d = ray(sample_point(centre, s, n));
-        var best_t = -1.0;
-        var best_n = vec3<f32>(0.0, 0.0, 0.0);
-        var best_albedo = 0.0;
-        var b = draw.mask;
-        while (b != 0u) {
-            let i = firstTrailingBit(b);
-            b = b & (b - 1u);
-            let c = cylinders.items[i];
-            let hit = intersect(d, c);
-            let nearer = hit.x > 0.0 && (best_t < 0.0 || hit.x < best_t);
-            best_t = select(best_t, hit.x, nearer);
-            best_n = select(best_n, hit.yzw, nearer);
-            best_albedo = select(best_albedo, c.g_albedo.w, nearer);
-        }
-        acc = acc + shade(best_t, best_n, best_albedo);
+    for (var s = 0u; s < SAMPLES; s = s + 1u) {
+        let hit = intersect(list_sample(centre, s), c);
+        acc = acc + shade(hit.x, hit.yzw, c.g_albedo.w);
     }
     var out: FragOut;
-    out.grey = vec4<f32>(acc / f32(max(n, 1u)), 0.0, 0.0, 1.0);
+    out.grey = vec4<f32>(acc / f32(SAMPLES), 0.0, 0.0, 1.0);
+    return out;
+}
+
+// Groups with two candidates (`own`, `second`), all m samples.
+@fragment
+fn fs_list_two(v: VertexOut) -> FragOut {
+    let centre = list_centre(v);
+    let c1 = cylinders.items[draw.own];
+    let c2 = cylinders.items[draw.second];
+    var acc = 0.0;
+    for (var s = 0u; s < SAMPLES; s = s + 1u) {
+        let d = list_sample(centre, s);
+        let h1 = intersect(d, c1);
+        let h2 = intersect(d, c2);
+        // the nearer hit; the first on a tie, as in the loop over the set
+        let second = h2.x > 0.0 && (h1.x <= 0.0 || h2.x < h1.x);
+        let hit = select(h1, h2, second);
+        acc = acc + shade(hit.x, hit.yzw, select(c1.g_albedo.w, c2.g_albedo.w, second));
+    }
+    var out: FragOut;
+    out.grey = vec4<f32>(acc / f32(SAMPLES), 0.0, 0.0, 1.0);
+    return out;
+}
+
+// Groups of pixels that take all m samples, any number of candidates.
+@fragment
+fn fs_list(v: VertexOut) -> FragOut {
+    let centre = list_centre(v);
+    var acc = 0.0;
+    for (var s = 0u; s < SAMPLES; s = s + 1u) {
+        acc = acc + shade_nearest(list_sample(centre, s));
+    }
+    var out: FragOut;
+    out.grey = vec4<f32>(acc / f32(SAMPLES), 0.0, 0.0, 1.0);
+    return out;
+}
+
+// Groups of pixels shaded once, at their centre.
+@fragment
+fn fs_list_centre(v: VertexOut) -> FragOut {
+    var out: FragOut;
+    out.grey = vec4<f32>(shade_nearest(ray(list_centre(v))), 0.0, 0.0, 1.0);
     return out;
 }

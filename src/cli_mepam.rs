@@ -85,6 +85,7 @@ pub(crate) fn mepam_experiment_cmd(
     noise: NoiseArg,
     scenario: Option<PathBuf>,
     out: Option<PathBuf>,
+    jobs: Option<usize>,
 ) -> Result<(), RunError> {
     let base = match &scenario {
         Some(p) => match AnyScenario::load(p)? {
@@ -103,13 +104,18 @@ pub(crate) fn mepam_experiment_cmd(
     let noise: Noise = noise.into();
     let out = out.unwrap_or_else(|| PathBuf::from("out/thesis-mepam"));
     eprintln!(
-        "thesis-mepam: X0 -> X_d1 .. X_d5, lambda = 1 and 10, in lockstep, noise {}",
-        kinematics::NoiseModel::from(noise).name()
+        "thesis-mepam: X0 -> X_d1 .. X_d5, lambda = 1 and 10, in lockstep, noise {}, {} runs at a time",
+        kinematics::NoiseModel::from(noise).name(),
+        legservo::parallel::workers(jobs, 10)
     );
     let started = Instant::now();
-    let exp = thesis_mepam(&base, noise, &out, |i, n, case, lambda, done| match done {
-        None => eprint!("  [{i:>2}/{n}] {case} lambda = {lambda:<4} ..."),
-        Some(s) => eprintln!(" final error {:.3e} m, {:.3e} rad", s.final_error_m, s.final_orientation_error_rad),
+    let exp = thesis_mepam(&base, noise, &out, jobs, |i, n, case, lambda, s| {
+        eprintln!(
+            "  [{i:>2}/{n}] {case} lambda = {lambda:<4} final error {:.3e} m, {:.3e} rad   ({:.0} s)",
+            s.final_error_m,
+            s.final_orientation_error_rad,
+            started.elapsed().as_secs_f64()
+        )
     })?;
     let wall = started.elapsed();
     println!("\n{}", exp.table);

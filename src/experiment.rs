@@ -61,18 +61,18 @@ pub struct FivebarExperiment {
 }
 
 /// Run E1 + E2 with both controllers on `base` (its target and law are
-/// replaced per case), write `results.json`, `table.md` and the figures to
-/// `out`, and report progress through `progress`.
+/// replaced per case), `jobs` runs at a time (default: one per CPU), write
+/// `results.json`, `table.md` and the figures to `out`, and report each run
+/// through `progress` as it finishes (run index, total, case, law, summary).
 pub fn thesis_fivebar(
     base: &Scenario,
     noise: Noise,
     out: &Path,
-    mut progress: impl FnMut(usize, usize, &str, &str, Option<&Summary>),
+    jobs: Option<usize>,
+    mut progress: impl FnMut(usize, usize, &str, &str, &Summary),
 ) -> Result<FivebarExperiment, RunError> {
     std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
-    let total = FIVEBAR_CASES.len() * LAWS.len();
-    let mut runs = Vec::with_capacity(total);
-    let mut outputs: Vec<(usize, LawName, RunOutput)> = Vec::with_capacity(total);
+    let mut cases = Vec::with_capacity(FIVEBAR_CASES.len() * LAWS.len());
     for (ci, case) in FIVEBAR_CASES.iter().enumerate() {
         for law in LAWS {
             let mut s = base.clone();
@@ -80,13 +80,26 @@ pub fn thesis_fivebar(
             s.controller.law = law;
             s.measurement.noise = noise;
             s.validate()?;
-            progress(runs.len() + 1, total, case.name, law_word(law), None);
-            let output = lockstep::run(&s)?;
-            progress(runs.len() + 1, total, case.name, law_word(law), Some(&output.summary));
-            runs.push(CaseRun { case: case.name.to_string(), summary: output.summary.clone() });
-            outputs.push((ci, law, output));
+            cases.push((ci, law, s));
         }
     }
+    let total = cases.len();
+    let workers = crate::parallel::workers(jobs, total);
+    let outputs = crate::parallel::run_all(
+        &cases,
+        workers,
+        |(_, _, s)| Ok(lockstep::run(s)?),
+        |i, o: &RunOutput| {
+            let (ci, law, _) = &cases[i];
+            progress(i + 1, total, FIVEBAR_CASES[*ci].name, law_word(*law), &o.summary)
+        },
+    )?;
+    let outputs: Vec<(usize, LawName, RunOutput)> =
+        cases.iter().zip(outputs).map(|((ci, law, _), o)| (*ci, *law, o)).collect();
+    let runs = outputs
+        .iter()
+        .map(|(ci, _, o)| CaseRun { case: FIVEBAR_CASES[*ci].name.to_string(), summary: o.summary.clone() })
+        .collect();
     let results = Results { experiment: "thesis-fivebar".to_string(), runs };
     write_json(&out.join("results.json"), &results)?;
 

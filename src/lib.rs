@@ -15,6 +15,7 @@ pub mod mepam_experiment;
 pub mod mepam_frame;
 pub mod mepam_lockstep;
 pub mod mepam_summary;
+pub mod parallel;
 pub mod realtime;
 pub mod summary;
 

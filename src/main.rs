@@ -105,6 +105,10 @@ enum Command {
         /// Output directory (created if needed). Default: out/<experiment>.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Runs at a time (each on its own thread, with its own renderer).
+        /// Default: one per CPU. Results do not depend on it.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+        jobs: Option<u32>,
     },
 }
 
@@ -213,7 +217,9 @@ fn main() -> ExitCode {
         Some(Command::Run { scenario, lockstep, controller, noise, target, out }) => {
             run_cmd(&scenario, lockstep, controller, noise, target, out)
         }
-        Some(Command::Experiment { name, noise, scenario, out }) => experiment_cmd(name, noise, scenario, out),
+        Some(Command::Experiment { name, noise, scenario, out, jobs }) => {
+            experiment_cmd(name, noise, scenario, out, jobs.map(|j| j as usize))
+        }
         Some(Command::Render { scenario, target, out, overlay }) => render_cmd(&scenario, target, &out, overlay),
         Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
         Some(Command::Bench { what: BenchCommand::Latency { seconds, out, placement } }) => {
@@ -341,9 +347,10 @@ fn experiment_cmd(
     noise: NoiseArg,
     scenario: Option<PathBuf>,
     out: Option<PathBuf>,
+    jobs: Option<usize>,
 ) -> Result<(), RunError> {
     if let ExperimentArg::ThesisMepam = name {
-        return mepam_experiment_cmd(noise, scenario, out);
+        return mepam_experiment_cmd(noise, scenario, out, jobs);
     }
     let base = match &scenario {
         Some(p) => match AnyScenario::load(p)? {
@@ -362,13 +369,17 @@ fn experiment_cmd(
     let noise: Noise = noise.into();
     let out = out.unwrap_or_else(|| PathBuf::from("out/thesis-fivebar"));
     eprintln!(
-        "thesis-fivebar: E1 (Table 4.3.1) + E2 (Fig. 4.12) in lockstep, noise {}",
-        kinematics::NoiseModel::from(noise).name()
+        "thesis-fivebar: E1 (Table 4.3.1) + E2 (Fig. 4.12) in lockstep, noise {}, {} runs at a time",
+        kinematics::NoiseModel::from(noise).name(),
+        legservo::parallel::workers(jobs, 12)
     );
     let started = Instant::now();
-    let exp = thesis_fivebar(&base, noise, &out, |i, n, case, law, done| match done {
-        None => eprint!("  [{i:>2}/{n}] {case:<7} {law:<9} ..."),
-        Some(s) => eprintln!(" final error {:.3e} m", s.final_error_m),
+    let exp = thesis_fivebar(&base, noise, &out, jobs, |i, n, case, law, s| {
+        eprintln!(
+            "  [{i:>2}/{n}] {case:<7} {law:<9} final error {:.3e} m   ({:.0} s)",
+            s.final_error_m,
+            started.elapsed().as_secs_f64()
+        )
     })?;
     let wall = started.elapsed();
     println!("\n{}", exp.table);

@@ -73,19 +73,19 @@ pub fn rises(values: impl Iterator<Item = f64>) -> (usize, f64) {
 }
 
 /// Run the five targets with both gains on `base` (its target, gain and
-/// noise are replaced per run), write `results.json`, `table.md` and the
-/// figures to `out`, and report progress through `progress` (run index,
-/// total, case, λ, and the summary once done).
+/// noise are replaced per run), `jobs` runs at a time (default: one per
+/// CPU), write `results.json`, `table.md` and the figures to `out`, and
+/// report each run through `progress` as it finishes (run index, total,
+/// case, λ, summary).
 pub fn thesis_mepam(
     base: &MepamScenario,
     noise: Noise,
     out: &Path,
-    mut progress: impl FnMut(usize, usize, &str, f64, Option<&MepamSummary>),
+    jobs: Option<usize>,
+    mut progress: impl FnMut(usize, usize, &str, f64, &MepamSummary),
 ) -> Result<MepamExperiment, RunError> {
     std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
-    let total = MEPAM_CASES.len() * MEPAM_LAMBDAS.len();
-    let mut runs = Vec::with_capacity(total);
-    let mut outputs: Vec<(usize, f64, MepamRunOutput)> = Vec::with_capacity(total);
+    let mut cases = Vec::with_capacity(MEPAM_CASES.len() * MEPAM_LAMBDAS.len());
     for (ci, case) in MEPAM_CASES.iter().enumerate() {
         for lambda in MEPAM_LAMBDAS {
             let mut s = base.clone();
@@ -93,13 +93,30 @@ pub fn thesis_mepam(
             s.controller.lambda_per_s = lambda;
             s.measurement.noise = noise;
             s.validate()?;
-            progress(runs.len() + 1, total, case.name, lambda, None);
-            let output = run_mepam(&s)?;
-            progress(runs.len() + 1, total, case.name, lambda, Some(&output.summary));
-            runs.push(MepamCaseRun { case: case.name.to_string(), lambda, summary: output.summary.clone() });
-            outputs.push((ci, lambda, output));
+            cases.push((ci, lambda, s));
         }
     }
+    let total = cases.len();
+    let workers = crate::parallel::workers(jobs, total);
+    let outputs = crate::parallel::run_all(
+        &cases,
+        workers,
+        |(_, _, s)| Ok(run_mepam(s)?),
+        |i, o: &MepamRunOutput| {
+            let (ci, lambda, _) = &cases[i];
+            progress(i + 1, total, MEPAM_CASES[*ci].name, *lambda, &o.summary)
+        },
+    )?;
+    let outputs: Vec<(usize, f64, MepamRunOutput)> =
+        cases.iter().zip(outputs).map(|((ci, lambda, _), o)| (*ci, *lambda, o)).collect();
+    let runs = outputs
+        .iter()
+        .map(|(ci, lambda, o)| MepamCaseRun {
+            case: MEPAM_CASES[*ci].name.to_string(),
+            lambda: *lambda,
+            summary: o.summary.clone(),
+        })
+        .collect();
     let results = MepamResults { experiment: "thesis-mepam".to_string(), runs };
     write_json(&out.join("results.json"), &results)?;
 

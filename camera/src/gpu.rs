@@ -45,9 +45,10 @@ struct GpuCylinder {
 struct GpuDraw {
     mask: u32,
     own: u32,
-    /// Rim list draws: samples per pixel.
+    /// Rim list draws: samples per pixel, and the second candidate.
     samples: u32,
-    pad: [u32; 61],
+    second: u32,
+    pad: [u32; 60],
 }
 
 /// Bytes between draw uniforms (dynamic offsets need 256-byte alignment).
@@ -148,7 +149,9 @@ pub struct GpuRenderer {
     vertex_capacity: usize,
     samples_per_axis: u32,
     scene_layout: wgpu::BindGroupLayout,
-    atlas_pipeline: wgpu::RenderPipeline,
+    /// Rim groups shaded once (`fs_list_centre`), and with all samples: one
+    /// candidate (`fs_list_one`), two (`fs_list_two`), more (`fs_list`).
+    atlas_pipelines: [wgpu::RenderPipeline; 4],
     /// This frame's rim pieces and their pixel list (atlas.rs).
     rims: Vec<RimPiece>,
     atlas: Atlas,
@@ -347,6 +350,8 @@ impl GpuRenderer {
             bind_group_layouts: &[Some(&layout), Some(&draw_layout)],
             immediate_size: 0,
         });
+        let lattice = crate::scene::sample_lattice(samples_per_axis);
+        let constants = [("SAMPLES", f64::from(lattice.0)), ("LATTICE_G", f64::from(lattice.1))];
         let pipeline_for = |vertex_entry: &str, fragment_entry: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(fragment_entry),
@@ -367,7 +372,10 @@ impl GpuRenderer {
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some(fragment_entry),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: if fragment_entry.starts_with("fs_list") { &constants } else { &[] },
+                        ..Default::default()
+                    },
                     targets: &[Some(wgpu::ColorTargetState {
                         format: wgpu::TextureFormat::R8Unorm,
                         blend: None,
@@ -379,7 +387,12 @@ impl GpuRenderer {
             })
         };
         let core_pipeline = pipeline_for("vs_main", "fs_core");
-        let atlas_pipeline = pipeline_for("vs_atlas", "fs_list");
+        let atlas_pipelines = [
+            pipeline_for("vs_atlas", "fs_list_centre"),
+            pipeline_for("vs_atlas", "fs_list_one"),
+            pipeline_for("vs_atlas", "fs_list_two"),
+            pipeline_for("vs_atlas", "fs_list"),
+        ];
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Device(format!("the built-in shader is invalid (a bug): {e}")));
         }
@@ -433,7 +446,7 @@ impl GpuRenderer {
             vertex_capacity,
             samples_per_axis,
             scene_layout: layout,
-            atlas_pipeline,
+            atlas_pipelines,
             rims: Vec::new(),
             atlas: Atlas::new(w, h),
             atlas_runs: Vec::new(),
@@ -501,7 +514,7 @@ impl GpuRenderer {
             let mask = self.quad_vertices[start].mask;
             let end = start + self.quad_vertices[start..].iter().take_while(|v| v.mask == mask).count();
             self.runs.push((start as u32, end as u32));
-            self.draw_uniforms.push(GpuDraw { mask, own: mask.trailing_zeros(), samples: 1, pad: [0; 61] });
+            self.draw_uniforms.push(GpuDraw { mask, own: mask.trailing_zeros(), samples: 1, second: 0, pad: [0; 60] });
             start = end;
         }
         // the rim list: per group, rectangles over its texels (atlas row by row)
@@ -535,7 +548,8 @@ impl GpuRenderer {
                 mask: g.mask,
                 own: g.mask.trailing_zeros(),
                 samples: g.samples,
-                pad: [0; 61],
+                second: (g.mask & (g.mask - 1)).trailing_zeros().min(31),
+                pad: [0; 60],
             });
         }
         let rows = self.atlas.rows().max(1);
@@ -634,8 +648,10 @@ impl GpuRenderer {
             pass.set_bind_group(0, &self.bind_group, &[]);
             let bytes = (self.quad_vertices.len() * std::mem::size_of::<PieceVertex>()) as u64;
             pass.set_vertex_buffer(0, self.vertices.slice(..bytes));
-            pass.set_pipeline(&self.atlas_pipeline);
             for &(start, end, d) in &self.atlas_runs {
+                let u = &self.draw_uniforms[d as usize];
+                let pipeline = if u.samples <= 1 { 0 } else { (u.mask.count_ones() as usize).min(3) };
+                pass.set_pipeline(&self.atlas_pipelines[pipeline]);
                 pass.set_bind_group(1, &self.draw_group, &[d * DRAW_STRIDE as u32]);
                 pass.draw(start..end, 0..1);
             }

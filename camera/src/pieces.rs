@@ -14,11 +14,12 @@
 //!
 //! and every piece is cut along the cylinder's axis into chunks, each
 //! carrying the set of cylinders whose proxy rectangles it touches
-//! ([`ProxyRect::touches`]). A chunk that touches no other cylinder is drawn
-//! as [`PieceKind::Core`] (core) or [`PieceKind::Alone`] (rim), or not at all
+//! ([`ProxyRect::touches`]). A chunk that touches no other cylinder is
+//! [`PieceKind::Core`] (core) or [`PieceKind::Alone`] (rim), or dropped
 //! where it lies beyond a limb (the clear colour is already right there);
-//! every other chunk as [`PieceKind::General`], whose per-pixel candidates
-//! are restricted to its set.
+//! every other chunk is [`PieceKind::General`]. The GPU renderer draws the
+//! core chunks into the frame ([`build_split`]) and lists the pixels of the
+//! others (atlas.rs), each classified among its chunk's set (rule.rs).
 //!
 //! Nothing here changes a pixel: a cylinder is a candidate for a pixel only
 //! when the pixel's centre lies in its (expanded) proxy rectangle and its
