@@ -43,6 +43,10 @@ struct Cylinder {
     g_albedo: vec4<f32>,
     // p0·a, |p0|², |p0|² − (p0·a)² − r², cull reach (see scene.rs `cull_reach`)
     consts: vec4<f32>,
+    // p0·L, a·L, 1/r, r² (L: the light direction)
+    lit: vec4<f32>,
+    // p0·a + len, |p1|²
+    ends: vec4<f32>,
 };
 
 struct Cylinders {
@@ -127,6 +131,48 @@ fn intersect(d: vec3<f32>, c: Cylinder) -> vec4<f32> {
         }
     }
     return best;
+}
+
+// `intersect` without branches, returning (t, n·L) (L the light direction,
+// `dl` = d·L): the same tests in the same order, as selects (llvmpipe runs
+// both sides of an `if` anyway, and selects spare it masked stores).
+fn intersect_lit(d: vec3<f32>, dl: f32, c: Cylinder) -> vec2<f32> {
+    let a = c.axis_len.xyz;
+    let len = c.axis_len.w;
+    let pa = c.consts.x;
+    let r2 = c.lit.w;
+    let da = dot(d, a);
+    let dd = dot(d, d);
+    let dp = dot(d, c.p0_radius.xyz);
+    let n2 = dd - da * da;
+    let num = dot(d, c.g_albedo.xyz);
+    let qb = 2.0 * (pa * da - dp);
+    let disc = max(qb * qb - 4.0 * n2 * c.consts.z, 0.0);
+    let t = (-qb - sqrt(disc)) / (2.0 * max(n2, 1e-20));
+    let s = t * da - pa;
+    let side = n2 > 1e-20 && num * num <= r2 * n2 && t > 0.0 && s >= 0.0 && s <= len;
+    var best = select(-1.0, t, side);
+    var nl = (t * dl - c.lit.x - s * c.lit.y) * c.lit.z;
+    // caps at p0 (normal −a) and p1 = p0 + len·a (normal +a)
+    let flat_ray = abs(da) <= 1e-12;
+    let da_safe = select(da, 1.0, flat_ray);
+    let t0 = pa / da_safe;
+    let q0 = t0 * t0 * dd - 2.0 * t0 * dp + c.consts.y;
+    let cap0 = !flat_ray && t0 > 0.0 && (best < 0.0 || t0 < best) && q0 <= r2;
+    best = select(best, t0, cap0);
+    nl = select(nl, -c.lit.y, cap0);
+    let t1 = c.ends.x / da_safe;
+    let dp1 = dp + len * da;
+    let q1 = t1 * t1 * dd - 2.0 * t1 * dp1 + c.ends.y;
+    let cap1 = !flat_ray && t1 > 0.0 && (best < 0.0 || t1 < best) && q1 <= r2;
+    best = select(best, t1, cap1);
+    nl = select(nl, c.lit.y, cap1);
+    return vec2<f32>(best, nl);
+}
+
+// The intensity of a hit (t, n·L) of `intersect_lit`, or the background.
+fn shade_lit(hit: vec2<f32>, albedo: f32) -> f32 {
+    return select(params.shade.x, albedo * (params.shade.y + params.shade.z * max(hit.y, 0.0)), hit.x > 0.0);
 }
 
 fn ray(p: vec2<f32>) -> vec3<f32> {
@@ -233,8 +279,8 @@ fn fs_list_one(v: VertexOut) -> FragOut {
     let c = cylinders.items[draw.own];
     var acc = 0.0;
     for (var s = 0u; s < SAMPLES; s = s + 1u) {
-        let hit = intersect(list_sample(centre, s), c);
-        acc = acc + shade(hit.x, hit.yzw, c.g_albedo.w);
+        let d = list_sample(centre, s);
+        acc = acc + shade_lit(intersect_lit(d, dot(d, params.light.xyz), c), c.g_albedo.w);
     }
     var out: FragOut;
     out.grey = vec4<f32>(acc / f32(SAMPLES), 0.0, 0.0, 1.0);
@@ -250,12 +296,12 @@ fn fs_list_two(v: VertexOut) -> FragOut {
     var acc = 0.0;
     for (var s = 0u; s < SAMPLES; s = s + 1u) {
         let d = list_sample(centre, s);
-        let h1 = intersect(d, c1);
-        let h2 = intersect(d, c2);
+        let dl = dot(d, params.light.xyz);
+        let h1 = intersect_lit(d, dl, c1);
+        let h2 = intersect_lit(d, dl, c2);
         // the nearer hit; the first on a tie, as in the loop over the set
         let second = h2.x > 0.0 && (h1.x <= 0.0 || h2.x < h1.x);
-        let hit = select(h1, h2, second);
-        acc = acc + shade(hit.x, hit.yzw, select(c1.g_albedo.w, c2.g_albedo.w, second));
+        acc = acc + shade_lit(select(h1, h2, second), select(c1.g_albedo.w, c2.g_albedo.w, second));
     }
     var out: FragOut;
     out.grey = vec4<f32>(acc / f32(SAMPLES), 0.0, 0.0, 1.0);

@@ -36,6 +36,10 @@ struct GpuCylinder {
     axis_len: [f32; 4],
     g_albedo: [f32; 4],
     consts: [f32; 4],
+    /// p0·L, a·L, 1/r, r² (L: the light direction)
+    lit: [f32; 4],
+    /// p0·a + len, |p1|²
+    ends: [f32; 4],
 }
 
 /// One draw call's uniform (shader `Draw`): a core run's cylinder (`own`),
@@ -496,6 +500,13 @@ impl GpuRenderer {
                 axis_len: v3(&p.a, p.len),
                 g_albedo: v3(&p.g, p.albedo),
                 consts: [p.pa as f32, p.p0sq as f32, p.qc as f32, cull_reach(c, &k) as f32],
+                lit: [
+                    p.p0.dot(&s.light_dir_c) as f32,
+                    p.a.dot(&s.light_dir_c) as f32,
+                    (1.0 / p.radius_m) as f32,
+                    (p.radius_m * p.radius_m) as f32,
+                ],
+                ends: [(p.pa + p.len) as f32, (p.p0sq + 2.0 * p.len * p.pa + p.len * p.len) as f32, 0.0, 0.0],
             };
             interiors[count] = Interior::of(c, &k).filter(|_| self.lattice.0 > 1);
             rects[count] = ProxyRect::of(c, &k);
