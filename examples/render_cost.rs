@@ -1,7 +1,8 @@
 //! Where a frame's time goes: `cargo run --release --example render_cost`.
 //!
-//! Prints the GPU renderer's pieces (camera/src/pieces.rs) of the default
-//! scene at C_d3, then render + readback times of scenes with 0, 1, …, 6 of
+//! Prints the GPU renderer's work for the default scene at C_d3 (the core
+//! pieces of camera/src/pieces.rs, the rim list of camera/src/atlas.rs by
+//! candidates and samples, and the CPU time to list it), then render + readback times of scenes with 0, 1, …, 6 of
 //! its cylinders at 1×1 and 4×4 supersamples, as wall-clock percentiles and
 //! as CPU time of the whole process per frame (llvmpipe's threads included;
 //! steadier than wall time on a shared machine). `ONLY=text` keeps the
@@ -28,40 +29,46 @@ fn main() {
     let empty = Scene::new(Shading::default());
     let mut buf = vec![0u8; 1280 * 1024];
     {
-        use camera::pieces::{build, build_cylinder, ProxyRect};
+        // where the work is: the core pieces drawn into the frame, and the
+        // rim list (pixels by candidates and samples) shaded in the atlas
+        use camera::atlas::Atlas;
+        use camera::pieces::{build_split, ProxyRect};
+        use camera::rule::PixelRule;
         let k = cam.intrinsics;
         let rects: Vec<_> = full.cylinders().iter().map(|c| ProxyRect::of(c, &k)).collect();
         let ints: Vec<_> = full.cylinders().iter().map(|c| camera::scene::Interior::of(c, &k)).collect();
-        let mut out = Vec::new();
-        for (i, interior) in ints.iter().enumerate() {
-            out.clear();
-            build_cylinder(i, &rects, *interior, &mut out, None);
-            let mut area = [0.0f64; 3];
-            for t in out.chunks_exact(3) {
+        let (mut core, mut rims) = (Vec::new(), Vec::new());
+        build_split(&rects, &ints, &mut core, &mut rims);
+        let core_area: f64 = core
+            .chunks_exact(3)
+            .map(|t| {
                 let p = |i: usize| nalgebra::Vector2::new(f64::from(t[i].pixel[0]), f64::from(t[i].pixel[1]));
-                area[t[0].kind as usize] += 0.5 * (p(1) - p(0)).perp(&(p(2) - p(0))).abs();
-            }
-            println!(
-                "cylinder {i}: general {:.0} px, core {:.0} px, alone {:.0} px, interior {}",
-                area[0],
-                area[1],
-                area[2],
-                interior.is_some()
-            );
+                0.5 * (p(1) - p(0)).perp(&(p(2) - p(0))).abs()
+            })
+            .sum();
+        let rule = PixelRule::new(&full, &k, 4);
+        let mut atlas = Atlas::new(k.width_px, k.height_px);
+        let t0 = Instant::now();
+        let reps: u32 = std::env::var("REPS").ok().and_then(|v| v.parse().ok()).unwrap_or(50);
+        for _ in 0..reps {
+            atlas.build(&rims, &rule, &k.k_inv());
         }
-        build(&rects, &ints, &mut out);
-        let mut area = [0.0f64; 3];
-        for t in out.chunks_exact(3) {
-            let p = |i: usize| nalgebra::Vector2::new(f64::from(t[i].pixel[0]), f64::from(t[i].pixel[1]));
-            area[t[0].kind as usize] += 0.5 * (p(1) - p(0)).perp(&(p(2) - p(0))).abs();
-        }
+        let build_ms = t0.elapsed().as_secs_f64() * 1e3 / f64::from(reps);
         println!(
-            "pieces: {} vertices, general area {:.0} px, core area {:.0} px, alone {:.0} px",
-            out.len(),
-            area[0],
-            area[1],
-            area[2]
+            "4x4: {} core triangles ({core_area:.0} px, one sample), {} rim pieces -> {} listed pixels in {} groups \
+             (listed in {build_ms:.2} ms on the CPU)",
+            core.len() / 3,
+            rims.len(),
+            atlas.pixels.len(),
+            atlas.groups.len()
         );
+        let mut by: std::collections::BTreeMap<(u32, u32), u32> = Default::default();
+        for g in &atlas.groups {
+            *by.entry((g.samples, g.mask.count_ones())).or_default() += g.end - g.start;
+        }
+        for ((samples, candidates), n) in by {
+            println!("  {n:>6} px with {candidates} candidate(s), {samples} sample(s)");
+        }
     }
     for n in [1u32, 4] {
         let mut g = GpuRenderer::new(cam.intrinsics, n).unwrap();

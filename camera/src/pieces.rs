@@ -156,7 +156,7 @@ impl ImageCapsule {
     }
 
     pub fn contains(&self, p: &Vector2<f64>) -> bool {
-        self.radius.is_infinite() || segment_distance(p, &self.a, &self.b) <= self.radius
+        self.radius.is_infinite() || segment_distance_squared(p, &self.a, &self.b) <= self.radius * self.radius
     }
 
     /// Whether a convex polygon comes within the radius (+ 0.01 px) of the segment.
@@ -185,10 +185,16 @@ impl ImageCapsule {
 
 /// Distance from `p` to the segment `ab`.
 fn segment_distance(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    segment_distance_squared(p, a, b).sqrt()
+}
+
+/// Squared distance from `p` to the segment `ab`.
+#[inline]
+fn segment_distance_squared(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    (p - (a + ab * t)).norm()
+    (p - (a + ab * t)).norm_squared()
 }
 
 /// Whether the segments `pq` and `ab` cross.

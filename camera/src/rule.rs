@@ -3,7 +3,7 @@
 //!
 //! A cylinder is a candidate when the pixel's centre lies near its projected
 //! axis ([`ImageCapsule::contains`]) and its centre ray passes near the axis
-//! ([`may_hit`]). A pixel with no candidate is background; one wholly inside
+//! ([`may_hit`](crate::scene::may_hit)). A pixel with no candidate is background; one wholly inside
 //! the smooth side of its only candidate ([`Interior`]), inside an end disc
 //! facing the camera ([`CapInterior`]), or where such a disc hides every
 //! other candidate, is shaded once at its centre; every other pixel takes
@@ -16,7 +16,9 @@ use kinematics::Intrinsics;
 use nalgebra::{Vector2, Vector3};
 
 use crate::pieces::ImageCapsule;
-use crate::scene::{cull_reach, may_hit, sample_lattice, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS};
+use crate::scene::{
+    cull_reach, may_hit_with_norm, sample_lattice, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS,
+};
 
 /// A frame's per-cylinder data for the rule.
 #[derive(Debug, Clone)]
@@ -61,12 +63,13 @@ impl PixelRule {
     #[inline]
     pub fn classify(&self, pixel: &Vector2<f64>, centre: &Vector3<f64>, set: u32) -> (u32, u32) {
         let mut mask = 0u32;
-        let mut bits = set & ((1u32 << self.count) - 1);
+        let mut bits = set & ((1u64 << self.count) - 1) as u32;
+        let norm = centre.norm();
         while bits != 0 {
             let ci = bits.trailing_zeros() as usize;
             bits &= bits - 1;
             let near = self.capsules[ci].contains(pixel);
-            if near && self.prepared[ci].is_some_and(|c| may_hit(centre, &c, self.reach[ci])) {
+            if near && self.prepared[ci].is_some_and(|c| may_hit_with_norm(centre, norm, &c, self.reach[ci])) {
                 mask |= 1 << ci;
             }
         }

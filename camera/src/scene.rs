@@ -304,10 +304,22 @@ pub fn cull_reach(cyl: &Cylinder, k: &Intrinsics) -> f64 {
 /// Whether a pixel whose centre ray is `d` can see the cylinder at all
 /// (the conservative culling test both renderers use).
 pub fn may_hit(d_centre: &Vector3<f64>, c: &Prepared, reach: f64) -> bool {
+    may_hit_with_norm(d_centre, d_centre.norm(), c, reach)
+}
+
+/// [`may_hit`] with `|d_centre|` given (one square root per pixel for all
+/// cylinders), without a division: `ρ ≤ r + reach |d|` with both sides
+/// squared, `ρ² = (d·g)² / n²`.
+#[inline]
+pub fn may_hit_with_norm(d_centre: &Vector3<f64>, d_norm: f64, c: &Prepared, reach: f64) -> bool {
     let da = d_centre.dot(&c.a);
     let n2 = d_centre.norm_squared() - da * da;
-    let rho = if n2 > 1e-20 { d_centre.dot(&c.g).abs() / n2.max(1e-30).sqrt() } else { 0.0 };
-    rho <= c.radius_m + reach * d_centre.norm()
+    if !(n2 > 1e-20) {
+        return true;
+    }
+    let num = d_centre.dot(&c.g);
+    let bound = c.radius_m + reach * d_norm;
+    num * num <= bound * bound * n2
 }
 
 /// The interior of a cylinder's image: pixels that lie, whole, between the
@@ -501,6 +513,31 @@ mod tests {
 
     fn cyl() -> Cylinder {
         Cylinder { p0: Vector3::new(-0.2, 0.05, 1.0), p1: Vector3::new(0.2, 0.05, 1.0), radius_m: 0.01, albedo: 1.0 }
+    }
+
+    /// `may_hit`'s squared, division-free form against the ray–axis
+    /// distance it bounds, `ρ = |d·g| / |d × a|` (away from the boundary).
+    #[test]
+    fn may_hit_bounds_the_ray_axis_distance() {
+        let c = Prepared::new(&cyl()).unwrap();
+        let (mut inside, mut outside) = (0, 0);
+        for i in 0..2000 {
+            let (u, v) = ((i % 50) as f64 * 0.004 - 0.1, (i / 50) as f64 * 0.005 - 0.1);
+            let d = Vector3::new(u, v, 1.0);
+            let reach = 0.002;
+            let rho = d.dot(&c.g).abs() / d.cross(&c.a).norm();
+            let bound = c.radius_m + reach * d.norm();
+            if (rho - bound).abs() < 1e-9 {
+                continue;
+            }
+            assert_eq!(may_hit(&d, &c, reach), rho <= bound, "ray ({u}, {v})");
+            if rho <= bound {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+        }
+        assert!(inside > 20 && outside > 20, "{inside} inside, {outside} outside");
     }
 
     #[test]
