@@ -16,9 +16,7 @@ use kinematics::Intrinsics;
 use nalgebra::{Vector2, Vector3};
 
 use crate::pieces::ImageCapsule;
-use crate::scene::{
-    cull_reach, may_hit_with_norm, sample_lattice, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS,
-};
+use crate::scene::{cull_reach, may_hit, sample_lattice, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS};
 
 /// A frame's per-cylinder data for the rule.
 #[derive(Debug, Clone)]
@@ -64,12 +62,11 @@ impl PixelRule {
     pub fn classify(&self, pixel: &Vector2<f64>, centre: &Vector3<f64>, set: u32) -> (u32, u32) {
         let mut mask = 0u32;
         let mut bits = set & ((1u64 << self.count) - 1) as u32;
-        let norm = centre.norm();
         while bits != 0 {
             let ci = bits.trailing_zeros() as usize;
             bits &= bits - 1;
             let near = self.capsules[ci].contains(pixel);
-            if near && self.prepared[ci].is_some_and(|c| may_hit_with_norm(centre, norm, &c, self.reach[ci])) {
+            if near && self.prepared[ci].is_some_and(|c| may_hit(centre, &c, self.reach[ci])) {
                 mask |= 1 << ci;
             }
         }

@@ -288,37 +288,34 @@ pub fn shade_candidates(d: &Vector3<f64>, prepared: &[Option<Prepared>], count: 
     }
 }
 
-/// How far from a cylinder's axis (m per unit length of the unnormalised
-/// ray `K⁻¹ (u, v, 1)`) a pixel's centre ray may pass while one of the
-/// pixel's supersamples still hits the cylinder: the samples lie within
-/// `1/√2` px of the centre, i.e. within `0.71/f` of it in normalised
-/// coordinates, at ray lengths up to the cylinder's far end. Doubled for a
-/// margin against rounding; both renderers cull with it, so it never
-/// changes a pixel.
+/// How far (m) from a cylinder's axis a pixel's centre ray may pass while
+/// one of the pixel's supersamples still hits the cylinder. A sample ray
+/// `d_s = d_c + e` differs from the centre ray `d_c = K⁻¹ (u, v, 1)` by
+/// `e = K⁻¹ (δu, δv, 0)`, `|δ| ≤ 1/√2` px, so `|e| ≤ ε = (1/√2) / f_min ·
+/// (1 + |skew| / f_min)`. If it hits the cylinder at `H = t d_s`, then
+/// `|H| ≤ far` (the farthest point of the cylinder) and `t ≤ far` (`|d_s| ≥ 1`,
+/// its z component being 1), and the centre ray's point `t d_c` lies within
+/// `t ε ≤ far ε` of `H`, which lies within `r` of the axis: the two lines pass
+/// within `r + far ε` of each other. 1 % of margin against rounding; both
+/// renderers cull with it, so it never changes a pixel.
 pub fn cull_reach(cyl: &Cylinder, k: &Intrinsics) -> f64 {
     let f_min = k.fx.min(k.fy);
     let far = cyl.p0.norm().max(cyl.p1.norm()) + cyl.radius_m;
-    2.0 * 0.71 * far / f_min * (1.0 + k.skew.abs() / f_min)
+    1.01 * std::f64::consts::FRAC_1_SQRT_2 * far / f_min * (1.0 + k.skew.abs() / f_min)
 }
 
-/// Whether a pixel whose centre ray is `d` can see the cylinder at all
-/// (the conservative culling test both renderers use).
+/// Whether a pixel whose centre ray is `d` can see the cylinder at all: the
+/// centre ray passes within `r + reach` of the axis ([`cull_reach`]), the
+/// conservative culling test both renderers use.
 pub fn may_hit(d_centre: &Vector3<f64>, c: &Prepared, reach: f64) -> bool {
-    may_hit_with_norm(d_centre, d_centre.norm(), c, reach)
-}
-
-/// [`may_hit`] with `|d_centre|` given (one square root per pixel for all
-/// cylinders), without a division: `ρ ≤ r + reach |d|` with both sides
-/// squared, `ρ² = (d·g)² / n²`.
-#[inline]
-pub fn may_hit_with_norm(d_centre: &Vector3<f64>, d_norm: f64, c: &Prepared, reach: f64) -> bool {
     let da = d_centre.dot(&c.a);
     let n2 = d_centre.norm_squared() - da * da;
     if !(n2 > 1e-20) {
         return true;
     }
+    // ρ = |d·g| / √n² ≤ r + reach, squared: no root, no division
     let num = d_centre.dot(&c.g);
-    let bound = c.radius_m + reach * d_norm;
+    let bound = c.radius_m + reach;
     num * num <= bound * bound * n2
 }
 
@@ -517,6 +514,8 @@ mod tests {
 
     /// `may_hit`'s squared, division-free form against the ray–axis
     /// distance it bounds, `ρ = |d·g| / |d × a|` (away from the boundary).
+    /// (`cull_reach` itself is checked by the oracle's brute-force test in
+    /// cpu.rs: every sample of every pixel, no culling.)
     #[test]
     fn may_hit_bounds_the_ray_axis_distance() {
         let c = Prepared::new(&cyl()).unwrap();
@@ -526,7 +525,7 @@ mod tests {
             let d = Vector3::new(u, v, 1.0);
             let reach = 0.002;
             let rho = d.dot(&c.g).abs() / d.cross(&c.a).norm();
-            let bound = c.radius_m + reach * d.norm();
+            let bound = c.radius_m + reach;
             if (rho - bound).abs() < 1e-9 {
                 continue;
             }
