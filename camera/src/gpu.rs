@@ -565,7 +565,14 @@ impl GpuRenderer {
         }
         let rows = self.atlas.rows().max(1);
         if rows > self.atlas_target.rows {
-            self.atlas_target = AtlasTarget::new(&self.device, rows.next_power_of_two());
+            let max = self.device.limits().max_texture_dimension_2d;
+            if rows > max {
+                return Err(RenderError::Device(format!(
+                    "{} rim pixels need an atlas of {ATLAS_WIDTH} × {rows} texels, over the adapter's {max}",
+                    self.atlas.pixels.len()
+                )));
+            }
+            self.atlas_target = AtlasTarget::new(&self.device, rows.next_power_of_two().min(max));
             self.bind_group =
                 scene_group(&self.device, &self.scene_layout, &self.params, &self.cylinders, &self.atlas_target.lookup);
         }
