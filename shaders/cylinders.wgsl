@@ -30,7 +30,8 @@ struct Params {
     light: vec4<f32>,
     // x: samples per pixel m, y: cylinder count, z: width, w: height
     counts: vec4<u32>,
-    // x: lattice generator g (sample k at ((k + ½)/m, ((k·g mod m) + ½)/m))
+    // x: lattice generator g (sample k at ((k + ½)/m, ((k·g mod m) + ½)/m); the rim
+    // list takes it as a pipeline constant), y, z: the atlas width and height (texels)
     lattice: vec4<u32>,
 };
 
@@ -41,7 +42,7 @@ struct Cylinder {
     axis_len: vec4<f32>,
     // g = a × p0, albedo
     g_albedo: vec4<f32>,
-    // p0·a, |p0|², |p0|² − (p0·a)² − r², cull reach (see scene.rs `cull_reach`)
+    // p0·a, |p0|², |p0|² − (p0·a)² − r², unused (the CPU culls: camera/src/rule.rs)
     consts: vec4<f32>,
     // p0·L, a·L, 1/r, r² (L: the light direction)
     lit: vec4<f32>,
@@ -194,14 +195,6 @@ fn shade(t: f32, n: vec3<f32>, albedo: f32) -> f32 {
 // llvmpipe runs fragments in SIMD lanes and executes both sides of every
 // `if` under a mask; only loops end early (when every lane is done). Hence
 // the rim list: in it, every lane of a block runs the same sample loop.
-
-// Sample s of the pixel centred at `centre` (the rank-1 lattice), or the
-// centre itself when the pixel takes one sample.
-fn sample_point(centre: vec2<f32>, s: u32, m_lane: u32) -> vec2<f32> {
-    let m = params.counts.x;
-    let lattice = vec2<f32>(f32(s), f32((s * params.lattice.x) % m)) + vec2<f32>(0.5, 0.5);
-    return select(centre + lattice / f32(m) - vec2<f32>(0.5, 0.5), centre, m_lane == 1u);
-}
 
 // Core pieces: one cylinder's smooth side, nothing else near: its centre sample.
 @fragment

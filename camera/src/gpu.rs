@@ -13,7 +13,7 @@ use crate::atlas::{Atlas, ATLAS_WIDTH};
 use crate::pieces::RimPiece;
 use crate::pieces::{PieceVertex, ProxyRect};
 use crate::rule::PixelRule;
-use crate::scene::{cull_reach, Interior, Prepared, Scene, MAX_CYLINDERS};
+use crate::scene::{Interior, Prepared, Scene, MAX_CYLINDERS};
 use crate::RenderError;
 
 const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
@@ -499,7 +499,7 @@ impl GpuRenderer {
                 p0_radius: v3(&p.p0, p.radius_m),
                 axis_len: v3(&p.a, p.len),
                 g_albedo: v3(&p.g, p.albedo),
-                consts: [p.pa as f32, p.p0sq as f32, p.qc as f32, cull_reach(c, &k) as f32],
+                consts: [p.pa as f32, p.p0sq as f32, p.qc as f32, 0.0],
                 lit: [
                     p.p0.dot(&s.light_dir_c) as f32,
                     p.a.dot(&s.light_dir_c) as f32,
