@@ -3,7 +3,7 @@
 //!
 //! A cylinder is a candidate when the pixel's centre lies near its projected
 //! axis ([`ImageCapsule::contains`]) and its centre ray passes near the axis
-//! ([`may_hit`](crate::scene::may_hit)). A pixel with no candidate is background; one wholly inside
+//! ([`may_hit`]). A pixel with no candidate is background; one wholly inside
 //! the smooth side of its only candidate ([`Interior`]), inside an end disc
 //! facing the camera ([`CapInterior`]), or where such a disc hides every
 //! other candidate, is shaded once at its centre; every other pixel takes
