@@ -76,16 +76,21 @@ struct VertexOut {
     @location(1) @interpolate(flat) kind: u32,
 };
 
-@vertex
-fn vs_main(@location(0) pixel: vec2<f32>, @location(1) mask: u32, @location(2) kind: u32) -> VertexOut {
-    let size = vec2<f32>(f32(params.counts.z), f32(params.counts.w));
-    // pixel coordinates (centre convention) → normalised device coordinates
+// A vertex at `pixel` (centre convention) of a target of `size` pixels.
+fn vertex_at(pixel: vec2<f32>, size: vec2<f32>, mask: u32, kind: u32) -> VertexOut {
+    // pixel coordinates → normalised device coordinates
     let ndc = vec2<f32>((pixel.x + 0.5) / size.x * 2.0 - 1.0, 1.0 - (pixel.y + 0.5) / size.y * 2.0);
     var out: VertexOut;
     out.clip = vec4<f32>(ndc, 0.0, 1.0);
     out.mask = mask;
     out.kind = kind;
     return out;
+}
+
+// The frame's pieces.
+@vertex
+fn vs_main(@location(0) pixel: vec2<f32>, @location(1) mask: u32, @location(2) kind: u32) -> VertexOut {
+    return vertex_at(pixel, vec2<f32>(f32(params.counts.z), f32(params.counts.w)), mask, kind);
 }
 
 // Nearest hit of the ray t·d with cylinder c: (t, normal) with t < 0 for a
@@ -218,13 +223,7 @@ fn fs_core(v: VertexOut) -> FragOut {
 
 @vertex
 fn vs_atlas(@location(0) pixel: vec2<f32>, @location(1) mask: u32, @location(2) kind: u32) -> VertexOut {
-    let size = vec2<f32>(f32(params.lattice.y), f32(params.lattice.z));
-    let ndc = vec2<f32>((pixel.x + 0.5) / size.x * 2.0 - 1.0, 1.0 - (pixel.y + 0.5) / size.y * 2.0);
-    var out: VertexOut;
-    out.clip = vec4<f32>(ndc, 0.0, 1.0);
-    out.mask = mask;
-    out.kind = kind;
-    return out;
+    return vertex_at(pixel, vec2<f32>(f32(params.lattice.y), f32(params.lattice.z)), mask, kind);
 }
 
 // The pixel's samples: `SAMPLES` = m and the lattice generator are set when
