@@ -13,7 +13,7 @@ use crate::atlas::{Atlas, ATLAS_WIDTH};
 use crate::pieces::RimPiece;
 use crate::pieces::{PieceVertex, ProxyRect};
 use crate::rule::PixelRule;
-use crate::scene::{Interior, Prepared, Scene, MAX_CYLINDERS};
+use crate::scene::{Scene, MAX_CYLINDERS};
 use crate::RenderError;
 
 const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
@@ -482,17 +482,17 @@ impl GpuRenderer {
             counts: [0, 0, w, h],
             lattice: [self.lattice.1, 0, 0, 0],
         };
+        // the per-cylinder data of the pixel rule (rule.rs), which the rims'
+        // classification needs too; slot i = the scene's cylinder i, a
+        // degenerate cylinder keeps an empty slot
+        let rule = PixelRule::new(scene, &k, self.samples_per_axis);
+        let count = rule.count;
         let mut gpu_cyl = [GpuCylinder::zeroed(); MAX_CYLINDERS];
         let mut rects = [None; MAX_CYLINDERS];
-        let mut interiors = [None; MAX_CYLINDERS];
-        let mut count = 0;
-        for c in scene.cylinders().iter().take(MAX_CYLINDERS) {
-            // slot = the scene's index (the pixel rule's); a degenerate cylinder keeps an empty slot
-            count += 1;
-            let Some(p) = Prepared::new(c) else { continue };
-            let count = count - 1;
+        for (i, (c, p)) in scene.cylinders().iter().zip(rule.prepared).enumerate().take(count) {
+            let Some(p) = p else { continue };
             let v3 = |v: &nalgebra::Vector3<f64>, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
-            gpu_cyl[count] = GpuCylinder {
+            gpu_cyl[i] = GpuCylinder {
                 p0_radius: v3(&p.p0, p.radius_m),
                 axis_len: v3(&p.a, p.len),
                 g_albedo: v3(&p.g, p.albedo),
@@ -505,11 +505,9 @@ impl GpuRenderer {
                 ],
                 ends: [(p.pa + p.len) as f32, (p.p0sq + 2.0 * p.len * p.pa + p.len * p.len) as f32, 0.0, 0.0],
             };
-            interiors[count] = Interior::of(c, &k).filter(|_| self.lattice.0 > 1);
-            rects[count] = ProxyRect::of(c, &k);
+            rects[i] = ProxyRect::of(c, &k);
         }
-        crate::pieces::build_split(&rects[..count], &interiors[..count], &mut self.quad_vertices, &mut self.rims);
-        let rule = PixelRule::new(scene, &k, self.samples_per_axis);
+        crate::pieces::build_split(&rects[..count], &rule.interiors[..count], &mut self.quad_vertices, &mut self.rims);
         self.atlas.build(&self.rims, &rule, &k_inv);
         // runs of one cylinder: sort whole triangles (pieces.rs emits triangles
         // only), in place, without allocating
