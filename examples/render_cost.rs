@@ -1,9 +1,9 @@
 //! Where a frame's time goes: `cargo run --release --example render_cost`.
 //!
-//! Prints the GPU renderer's work for the default scene at C_d3 (the core
-//! pieces of camera/src/pieces.rs, the rim list of camera/src/atlas.rs by
-//! candidates and samples, and the CPU time to list it), then render + readback times of scenes with 0, 1, …, 6 of
-//! its cylinders at 1×1 and 4×4 supersamples, as wall-clock percentiles and
+//! Prints the GPU renderer's work for the default scene at C_d3 (the pieces
+//! of camera/src/pieces.rs, the pixel list of camera/src/atlas.rs by
+//! candidates and samples, and the CPU time to list it), then render +
+//! readback times of scenes with 0, 1, …, 6 of its cylinders at 1×1 and 4×4 supersamples, as wall-clock percentiles and
 //! as CPU time of the whole process per frame (llvmpipe's threads included;
 //! steadier than wall time on a shared machine). `ONLY=text` keeps the
 //! scenes whose name contains `text`; `FRAMES=n` (default 45) frames each;
@@ -29,8 +29,8 @@ fn main() {
     let empty = Scene::new(Shading::default());
     let mut buf = vec![0u8; 1280 * 1024];
     {
-        // where the work is: the core pieces drawn into the frame, and the
-        // rim list (pixels by candidates and samples) shaded in the atlas
+        // where the work is: the list of the core pieces' and the rims'
+        // pixels (by candidates and samples) shaded in the atlas
         use camera::atlas::Atlas;
         use camera::pieces::{build_split, ProxyRect};
         use camera::rule::PixelRule;
@@ -51,11 +51,11 @@ fn main() {
         let t0 = Instant::now();
         let reps: u32 = std::env::var("REPS").ok().and_then(|v| v.parse().ok()).unwrap_or(50);
         for _ in 0..reps {
-            atlas.build(&rims, &rule, &k.k_inv());
+            atlas.build(&rims, &core, &rule, &k.k_inv());
         }
         let build_ms = t0.elapsed().as_secs_f64() * 1e3 / f64::from(reps);
         println!(
-            "4x4: {} core triangles ({core_area:.0} px, one sample), {} rim pieces -> {} listed pixels in {} groups \
+            "4x4: {} core triangles ({core_area:.0} px, one sample), {} rim pieces -> {} listed pixels (cores included) in {} groups \
              (listed in {build_ms:.2} ms on the CPU)",
             core.len() / 3,
             rims.len(),

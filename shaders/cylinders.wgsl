@@ -1,18 +1,18 @@
 // Analytic ray–cylinder rendering of capped cylinders on screen-space proxies.
 //
 // One proxy quad per cylinder (built on the CPU, in pixel coordinates) covers
-// the cylinder's image; the CPU cuts it into pieces (camera/src/pieces.rs).
-// Core pieces lie wholly inside one cylinder's interior, with no other
-// cylinder near: they are drawn into the frame and shaded once per pixel
-// (`fs_core`). The pixels of every other piece (the rims) are classified on
-// the CPU by the rule both renderers share (camera/src/rule.rs: candidates,
-// and one or m = N² supersamples on a rank-1 lattice, camera/src/scene.rs
-// `sample_lattice`), listed by candidate set and sample count
-// (camera/src/atlas.rs), and shaded densely in an off-screen atlas
-// (`fs_list`): each sample ray is intersected with all the pixel's
-// candidates and the nearest hit is shaded (Lambertian + ambient), so
-// overlaps are exact: visibility is resolved analytically (nearest hit per
-// sample), and no depth buffer is needed.
+// the cylinder's image; the CPU cuts it into pieces (camera/src/pieces.rs)
+// and lists every pixel they shade (camera/src/atlas.rs): the pixels of the
+// core pieces (wholly inside one cylinder's interior, no other cylinder
+// near: shaded once), and those of every other piece (the rims), classified
+// by the rule both renderers share (camera/src/rule.rs: candidates, and one
+// or m = N² supersamples on a rank-1 lattice, camera/src/scene.rs
+// `sample_lattice`). The list, grouped by candidate set and sample count, is
+// shaded densely in an off-screen atlas (`fs_list*`): each sample ray is
+// intersected with all the pixel's candidates and the nearest hit is shaded
+// (Lambertian + ambient), so overlaps are exact: visibility is resolved
+// analytically (nearest hit per sample), and no depth buffer is needed. The
+// CPU writes the atlas texels over a frame filled with the background.
 //
 // Pixel convention (shared/spec/geometry.md): the centre of pixel (i, j) is at
 // (u, v) = (i, j); a fragment's @builtin(position).xy is that centre + 0.5.
@@ -28,7 +28,7 @@ struct Params {
     shade: vec4<f32>,
     // unit direction towards the light (camera frame), w unused
     light: vec4<f32>,
-    // x: samples per pixel m, y: cylinder count, z: width, w: height
+    // x: samples per pixel m, y: cylinder count, z: frame width, w: frame height
     counts: vec4<u32>,
     // x: lattice generator g (sample k at ((k + ½)/m, ((k·g mod m) + ½)/m); the rim
     // list takes it as a pipeline constant), y, z: the atlas width and height (texels)
@@ -56,14 +56,13 @@ struct Cylinders {
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<uniform> cylinders: Cylinders;
-// What one draw call covers: core pieces of one cylinder (`own`), or one
-// group of the rim list: its candidate set (bit i = cylinder i) and sample
-// count. Uniform per draw, so loops over the set and indexing by it stay
+// What one draw call covers: one group of the list: its candidate set (bit
+// i = cylinder i, the first `own`) and sample count. Uniform per draw, so loops over the set and indexing by it stay
 // scalar in llvmpipe (a per-fragment index would gather).
 struct Draw {
     mask: u32,
     own: u32,
-    // rim list draws: samples per pixel; the second candidate (fs_list_two)
+    // samples per pixel; the second candidate (fs_list_two)
     samples: u32,
     second: u32,
 };
@@ -85,12 +84,6 @@ fn vertex_at(pixel: vec2<f32>, size: vec2<f32>, mask: u32, kind: u32) -> VertexO
     out.mask = mask;
     out.kind = kind;
     return out;
-}
-
-// The frame's pieces.
-@vertex
-fn vs_main(@location(0) pixel: vec2<f32>, @location(1) mask: u32, @location(2) kind: u32) -> VertexOut {
-    return vertex_at(pixel, vec2<f32>(f32(params.counts.z), f32(params.counts.w)), mask, kind);
 }
 
 // Nearest hit of the ray t·d with cylinder c: (t, normal) with t < 0 for a
@@ -199,22 +192,10 @@ fn shade(t: f32, n: vec3<f32>, albedo: f32) -> f32 {
 
 // llvmpipe runs fragments in SIMD lanes and executes both sides of every
 // `if` under a mask; only loops end early (when every lane is done). Hence
-// the rim list: in it, every lane of a block runs the same sample loop.
-
-// Core pieces: one cylinder's smooth side, nothing else near: its centre sample.
-@fragment
-fn fs_core(v: VertexOut) -> FragOut {
-    // v.clip is @builtin(position): in the fragment stage, the pixel centre + 0.5
-    let centre = v.clip.xy - vec2<f32>(0.5, 0.5);
-    let own = cylinders.items[draw.own];
-    let hit = intersect(ray(centre), own);
-    var out: FragOut;
-    out.grey = vec4<f32>(shade(hit.x, hit.yzw, own.g_albedo.w), 0.0, 0.0, 1.0);
-    return out;
-}
+// the list: in it, every lane of a block runs the same sample loop.
 
 // ---------------------------------------------------------------------------
-// The rim list (camera/src/atlas.rs): texel n of the atlas shades the list's
+// The list (camera/src/atlas.rs): texel n of the atlas shades the list's
 // n-th pixel, whose frame coordinates the lookup texture holds (x | y << 16).
 // One draw per group: its candidate set and sample count are uniform, so
 // every lane of a block runs the same loop over the same cylinders.
@@ -310,6 +291,17 @@ fn fs_list(v: VertexOut) -> FragOut {
     }
     var out: FragOut;
     out.grey = vec4<f32>(acc / f32(SAMPLES), 0.0, 0.0, 1.0);
+    return out;
+}
+
+// Groups of pixels of one candidate (`own`) shaded once, at their centre:
+// the core pieces, mostly.
+@fragment
+fn fs_list_centre_one(v: VertexOut) -> FragOut {
+    let own = cylinders.items[draw.own];
+    let hit = intersect(ray(list_centre(v)), own);
+    var out: FragOut;
+    out.grey = vec4<f32>(shade(hit.x, hit.yzw, own.g_albedo.w), 0.0, 0.0, 1.0);
     return out;
 }
 

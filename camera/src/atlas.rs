@@ -1,30 +1,40 @@
-//! The GPU renderer's list of rim pixels, packed densely.
+//! The GPU renderer's list of the pixels it shades, packed densely.
 //!
 //! llvmpipe shades 4×4 blocks of pixels in SIMD lanes, and a loop runs until
 //! its last lane is done: in the frame, a block on a limb holds a few pixels
 //! that need all supersamples next to pixels that need one or none, and the
-//! block pays for the slowest. So the pixels of the proxies' rims (every
-//! piece of pieces.rs but the cores) are classified here, on the CPU, by the
-//! rule both renderers share ([`PixelRule`]), and listed by their candidate
-//! set and sample count. The GPU shades the list in a small off-screen
-//! "atlas" (texel `n` = the list's `n`-th pixel), one draw per group, so
-//! every lane of a block does the same work on the same cylinders; the
-//! renderer then writes the atlas texels over the frame's pixels.
+//! block pays for the slowest; a thin piece leaves most lanes of its blocks
+//! idle. So every pixel the renderer shades is listed here, on the CPU: the
+//! pixels of the proxies' rims (every piece of pieces.rs but the cores),
+//! classified by the rule both renderers share ([`PixelRule`]), and the
+//! pixels of the core pieces, which the rule shades once with their only
+//! cylinder. The list is grouped by candidate set and sample count; the GPU
+//! shades it in a small off-screen "atlas" (texel `n` = the list's `n`-th
+//! pixel), one draw per group, so every lane of a block does the same work
+//! on the same cylinders; the renderer then writes the atlas texels over a
+//! frame filled with the background. No pixel outside the list is drawn:
+//! the frame itself (97 % background in the default scene) never goes
+//! through the GPU.
 //!
 //! Nothing here changes a pixel's value: the rule is the CPU reference
 //! renderer's, and a pixel lies in one piece at least whose set holds all
-//! its candidates (pieces.rs). A pixel in several pieces is listed once.
+//! its candidates (pieces.rs). A pixel in several pieces is listed once; the
+//! rims are listed first, so a pixel on a seam between a core and a rim
+//! takes the rule's verdict.
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use crate::pieces::RimPiece;
+use crate::pieces::{PieceVertex, RimPiece};
 use crate::rule::PixelRule;
 
-/// Texels per atlas row (a multiple of wgpu's 256-byte copy row alignment).
+/// Texels per atlas row at least (a multiple of wgpu's 256-byte copy row
+/// alignment); the renderer widens it where the device's largest texture
+/// could not hold a whole frame's pixels.
 pub const ATLAS_WIDTH: u32 = 256;
-/// How far (px) outside a rim piece a pixel centre may lie and still be
-/// listed: more than the pieces' overlap, so that no pixel falls between a
-/// rim piece and a core piece the GPU rasterises.
+/// How far (px) outside a piece a pixel centre may lie and still be listed:
+/// more than the pieces' overlap, so that no pixel falls between two pieces.
+/// A core piece lies this much inside its cylinder's interior (pieces.rs
+/// `CORE_MARGIN_PX`), so the pixels it adds this way are shaded once too.
 const EDGE_PX: f64 = 0.05;
 
 /// The pixels of one candidate set and sample count: list entries
@@ -37,15 +47,44 @@ pub struct Group {
     pub end: u32,
 }
 
+/// One bit per frame pixel: listed this frame; all zero between frames.
+#[derive(Debug, Clone)]
+struct Listed {
+    bits: Vec<u64>,
+    touched: Vec<u32>,
+}
+
+impl Listed {
+    /// Marks the pixel at `index`; false when it was marked already.
+    #[inline]
+    fn mark(&mut self, index: usize) -> bool {
+        let (word, bit) = (index / 64, 1u64 << (index % 64));
+        let w = &mut self.bits[word];
+        if *w & bit != 0 {
+            return false;
+        }
+        if *w == 0 {
+            self.touched.push(word as u32);
+        }
+        *w |= bit;
+        true
+    }
+
+    fn clear(&mut self) {
+        for &w in &self.touched {
+            self.bits[w as usize] = 0;
+        }
+        self.touched.clear();
+    }
+}
+
 /// Reusable per-frame pixel lists for one image size (no allocation per
 /// frame once they have grown to the scene's size).
 #[derive(Debug, Clone)]
 pub struct Atlas {
     width: u32,
     height: u32,
-    /// One bit per frame pixel: listed this frame. All zero between frames.
-    listed: Vec<u64>,
-    touched: Vec<u32>,
+    listed: Listed,
     /// (group key index, packed pixel) in the order found.
     found: Vec<(u16, u32)>,
     keys: Vec<(u32, u32)>,
@@ -59,8 +98,7 @@ impl Atlas {
         Self {
             width,
             height,
-            listed: vec![0; (width as usize * height as usize).div_ceil(64)],
-            touched: Vec::new(),
+            listed: Listed { bits: vec![0; (width as usize * height as usize).div_ceil(64)], touched: Vec::new() },
             found: Vec::new(),
             keys: Vec::new(),
             pixels: Vec::new(),
@@ -68,63 +106,70 @@ impl Atlas {
         }
     }
 
-    /// Atlas rows the list needs.
-    pub fn rows(&self) -> u32 {
-        (self.pixels.len() as u32).div_ceil(ATLAS_WIDTH)
+    /// Atlas rows the list needs at `row_texels` texels per row.
+    pub fn rows(&self, row_texels: u32) -> u32 {
+        (self.pixels.len() as u32).div_ceil(row_texels)
     }
 
-    /// List the rim pieces' pixels that the rule does not leave to the
-    /// background, grouped by (candidates, samples).
-    pub fn build(&mut self, rims: &[RimPiece], rule: &PixelRule, k_inv: &Matrix3<f64>) {
+    /// The group key of (candidates, samples).
+    fn key(&mut self, mask: u32, samples: u32) -> u16 {
+        let k = match self.keys.iter().position(|&k| k == (mask, samples)) {
+            Some(k) => k,
+            None => {
+                self.keys.push((mask, samples));
+                self.keys.len() - 1
+            }
+        };
+        k as u16
+    }
+
+    /// List every pixel the renderer shades, grouped by (candidates,
+    /// samples): the rim pieces' pixels that the rule does not leave to the
+    /// background, then the core triangles' (`cores`, three vertices each,
+    /// of one cylinder: pieces.rs) not listed already, shaded once.
+    pub fn build(&mut self, rims: &[RimPiece], cores: &[PieceVertex], rule: &PixelRule, k_inv: &Matrix3<f64>) {
         self.found.clear();
         self.keys.clear();
         let (cx, cy, c0) = (k_inv.column(0).into_owned(), k_inv.column(1).into_owned(), k_inv.column(2).into_owned());
+        let (width, height) = (self.width, self.height);
+        // the last key found, so that a run of one group finds its key at once
+        let mut last: Option<((u32, u32), u16)> = None;
         for piece in rims {
-            let pts = piece.poly.points();
-            let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.y), h.max(p.y)));
-            let y0 = (lo - EDGE_PX).ceil().max(0.0);
-            let y1 = (hi + EDGE_PX).floor().min(f64::from(self.height) - 1.0);
-            if !(y0 <= y1) {
-                continue;
-            }
-            for y in (y0 as u32)..=(y1 as u32) {
-                let Some((x0, x1)) = row_extent(pts, f64::from(y)) else { continue };
-                let x0 = (x0 - EDGE_PX).ceil().max(0.0);
-                let x1 = (x1 + EDGE_PX).floor().min(f64::from(self.width) - 1.0);
-                if !(x0 <= x1) {
-                    continue;
-                }
+            for_each_pixel(piece.poly.points(), width, height, |y, xs| {
                 let row: Vector3<f64> = cy * f64::from(y) + c0;
-                for x in (x0 as u32)..=(x1 as u32) {
-                    let index = y as usize * self.width as usize + x as usize;
-                    let (word, bit) = (index / 64, 1u64 << (index % 64));
-                    if self.listed[word] & bit != 0 {
+                for x in xs {
+                    if !self.listed.mark(y as usize * width as usize + x as usize) {
                         continue;
                     }
-                    if self.listed[word] == 0 {
-                        self.touched.push(word as u32);
-                    }
-                    self.listed[word] |= bit;
                     let centre = cx * f64::from(x) + row;
-                    let (mask, samples) = rule.classify(&Vector2::new(f64::from(x), f64::from(y)), &centre, piece.mask);
-                    if samples == 0 {
+                    let verdict = rule.classify(&Vector2::new(f64::from(x), f64::from(y)), &centre, piece.mask);
+                    if verdict.1 == 0 {
                         continue;
                     }
-                    let key = match self.keys.iter().position(|&k| k == (mask, samples)) {
-                        Some(k) => k,
-                        None => {
-                            self.keys.push((mask, samples));
-                            self.keys.len() - 1
+                    let key = match last {
+                        Some((v, k)) if v == verdict => k,
+                        _ => {
+                            let k = self.key(verdict.0, verdict.1);
+                            last = Some((verdict, k));
+                            k
                         }
                     };
-                    self.found.push((key as u16, x | y << 16));
+                    self.found.push((key, x | y << 16));
                 }
-            }
+            });
         }
-        for &w in &self.touched {
-            self.listed[w as usize] = 0;
+        for tri in cores.chunks_exact(3) {
+            let pts = [0, 1, 2].map(|i| Vector2::new(f64::from(tri[i].pixel[0]), f64::from(tri[i].pixel[1])));
+            let key = self.key(tri[0].mask, 1);
+            for_each_pixel(&pts, width, height, |y, xs| {
+                for x in xs {
+                    if self.listed.mark(y as usize * width as usize + x as usize) {
+                        self.found.push((key, x | y << 16));
+                    }
+                }
+            });
         }
-        self.touched.clear();
+        self.listed.clear();
         // counting sort by group
         self.groups.clear();
         let mut start = 0u32;
@@ -146,6 +191,30 @@ impl Atlas {
             let g = &mut self.groups[key as usize];
             self.pixels[g.end as usize] = pixel;
             g.end += 1;
+        }
+    }
+}
+
+/// Calls `f(y, x0..=x1)` for each image row `y` of a `width × height` image
+/// whose pixel centres lie in the convex polygon `pts` grown by [`EDGE_PX`].
+fn for_each_pixel(
+    pts: &[Vector2<f64>],
+    width: u32,
+    height: u32,
+    mut f: impl FnMut(u32, std::ops::RangeInclusive<u32>),
+) {
+    let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.y), h.max(p.y)));
+    let y0 = (lo - EDGE_PX).ceil().max(0.0);
+    let y1 = (hi + EDGE_PX).floor().min(f64::from(height) - 1.0);
+    if !(y0 <= y1) {
+        return;
+    }
+    for y in (y0 as u32)..=(y1 as u32) {
+        let Some((x0, x1)) = row_extent(pts, f64::from(y)) else { continue };
+        let x0 = (x0 - EDGE_PX).ceil().max(0.0);
+        let x1 = (x1 + EDGE_PX).floor().min(f64::from(width) - 1.0);
+        if x0 <= x1 {
+            f(y, (x0 as u32)..=(x1 as u32));
         }
     }
 }
@@ -194,11 +263,12 @@ mod tests {
         s
     }
 
-    /// Every pixel the rule shades either lies in a core piece (one sample
-    /// of its only candidate) or is listed once, in the group of its
-    /// candidates and sample count; the build is repeatable.
+    /// Every pixel the rule shades is listed once, in the group of its
+    /// candidates and sample count (core pixels too: one sample of their
+    /// only cylinder), or lies beyond a limb where no sample hits; the
+    /// build is repeatable.
     #[test]
-    fn rim_pixels_are_listed_once_with_their_rule() {
+    fn shaded_pixels_are_listed_once_with_their_rule() {
         let k = Intrinsics::centred(322, 241, 250.0, 250.0);
         let scene = scene();
         let rule = PixelRule::new(&scene, &k, 4);
@@ -208,9 +278,9 @@ mod tests {
         build_split(&rects, &ints, &mut core, &mut rims);
         assert!(!core.is_empty() && !rims.is_empty());
         let mut atlas = Atlas::new(k.width_px, k.height_px);
-        atlas.build(&rims, &rule, &k.k_inv());
+        atlas.build(&rims, &core, &rule, &k.k_inv());
         let first = (atlas.pixels.clone(), atlas.groups.clone());
-        atlas.build(&rims, &rule, &k.k_inv());
+        atlas.build(&rims, &core, &rule, &k.k_inv());
         assert_eq!(first, (atlas.pixels.clone(), atlas.groups.clone()));
         let (w, h) = (k.width_px as usize, k.height_px as usize);
         let mut listed = vec![None; w * h];
@@ -231,7 +301,7 @@ mod tests {
             (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
         };
         let k_inv = k.k_inv();
-        let (mut shaded, mut multi, mut beyond) = (0, 0, 0);
+        let (mut shaded, mut multi, mut cores, mut beyond) = (0, 0, 0, 0);
         for y in 0..h {
             for x in 0..w {
                 let p = Vector2::new(x as f64, y as f64);
@@ -256,31 +326,28 @@ mod tests {
                     continue;
                 }
                 shaded += 1;
+                cores += usize::from(core.chunks_exact(3).any(|t| inside(t, &p)));
                 match listed[y * w + x] {
                     Some(got) => {
                         assert_eq!(got, want, "pixel ({x}, {y})");
                         multi += usize::from(got.0.count_ones() > 1);
                     }
                     None => {
-                        match core.chunks_exact(3).find(|t| inside(t, &p)) {
-                            Some(tri) => assert_eq!(want, (tri[0].mask, 1), "core pixel ({x}, {y})"),
-                            None => {
-                                // beyond a limb (pieces.rs leaves it to the clear colour): no sample hits
-                                for s in 0..16 {
-                                    let (du, dv) =
-                                        crate::scene::sample_offset(s, 16, crate::scene::sample_lattice(4).1);
-                                    let d = k_inv * Vector3::new(x as f64 + du, y as f64 + dv, 1.0);
-                                    let v =
-                                        crate::scene::shade_candidates(&d, &rule.prepared, 4, &scene.shading, want.0);
-                                    assert_eq!(v, scene.shading.background, "pixel ({x}, {y}) in no piece");
-                                }
-                                beyond += 1;
-                            }
+                        // beyond a limb (pieces.rs leaves it to the background): no sample hits
+                        for s in 0..16 {
+                            let (du, dv) = crate::scene::sample_offset(s, 16, crate::scene::sample_lattice(4).1);
+                            let d = k_inv * Vector3::new(x as f64 + du, y as f64 + dv, 1.0);
+                            let v = crate::scene::shade_candidates(&d, &rule.prepared, 4, &scene.shading, want.0);
+                            assert_eq!(v, scene.shading.background, "pixel ({x}, {y}) in no piece");
                         }
+                        beyond += 1;
                     }
                 }
             }
         }
-        assert!(shaded > 1000 && multi > 20, "{shaded} shaded, {multi} with two candidates, {beyond} beyond a limb");
+        assert!(
+            shaded > 1000 && multi > 20 && cores > 300,
+            "{shaded} shaded, {multi} with two candidates, {cores} in cores, {beyond} beyond a limb"
+        );
     }
 }

@@ -1,9 +1,9 @@
 //! The headless wgpu renderer (GL through EGL, or Vulkan; `WGPU_BACKEND`
 //! selects). Device, pipelines and buffers are created once; each frame
-//! writes two small uniform buffers, the core pieces (pieces.rs) and the rim
-//! list (atlas.rs); renders the cores into an R8 frame and the rim list into
-//! an R8 atlas; copies both to mapped buffers, unpads the frame's rows into
-//! the caller's buffer and writes the atlas texels over their pixels.
+//! cuts the proxies into pieces (pieces.rs), lists every pixel they shade
+//! (atlas.rs), writes two small uniform buffers and the list, shades the
+//! list into an R8 atlas, copies it to a mapped buffer, and writes its
+//! texels over the caller's buffer filled with the background.
 
 use kinematics::Intrinsics;
 
@@ -127,38 +127,37 @@ pub struct AdapterDescription {
 pub struct GpuRenderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    /// Core pieces into the frame (`fs_core`).
-    core_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     /// Per draw call: its [`GpuDraw`] (dynamic offset into `draws`).
     draw_layout: wgpu::BindGroupLayout,
     draws: wgpu::Buffer,
     draw_group: wgpu::BindGroup,
     draw_capacity: usize,
-    /// This frame's core draw calls: (first vertex, end vertex), and all draws' uniforms.
-    runs: Vec<(u32, u32)>,
+    /// This frame's draws' uniforms, one per group of the list.
     draw_uniforms: Vec<GpuDraw>,
     params: wgpu::Buffer,
     cylinders: wgpu::Buffer,
     vertices: wgpu::Buffer,
-    target: wgpu::TextureView,
-    target_texture: wgpu::Texture,
-    readback: wgpu::Buffer,
     intrinsics: Intrinsics,
-    padded_row: u32,
     lattice: (u32, u32),
     adapter: AdapterDescription,
-    /// This frame's pieces (pieces.rs), and the GPU buffer's capacity in vertices.
+    /// This frame's core pieces (pieces.rs), the atlas rectangles' vertices,
+    /// and the GPU buffer's capacity in vertices.
+    cores: Vec<PieceVertex>,
     quad_vertices: Vec<PieceVertex>,
     vertex_capacity: usize,
     samples_per_axis: u32,
     scene_layout: wgpu::BindGroupLayout,
-    /// Rim groups shaded once (`fs_list_centre`), and with all samples: one
-    /// candidate (`fs_list_one`), two (`fs_list_two`), more (`fs_list`).
-    atlas_pipelines: [wgpu::RenderPipeline; 4],
-    /// This frame's rim pieces and their pixel list (atlas.rs).
+    /// Groups shaded once: one candidate (`fs_list_centre_one`), more
+    /// (`fs_list_centre`); with all samples: one candidate (`fs_list_one`),
+    /// two (`fs_list_two`), more (`fs_list`).
+    atlas_pipelines: [wgpu::RenderPipeline; 5],
+    /// This frame's rim pieces and the pixel list (atlas.rs).
     rims: Vec<RimPiece>,
     atlas: Atlas,
+    /// Texels per atlas row: [`ATLAS_WIDTH`], or more where the device's
+    /// largest texture could not hold every pixel of a frame.
+    atlas_width: u32,
     /// Atlas draw calls: (first vertex, end vertex, draw uniform index).
     atlas_runs: Vec<(u32, u32, u32)>,
     lookup_data: Vec<u32>,
@@ -196,8 +195,8 @@ fn texture_2d(
 }
 
 impl AtlasTarget {
-    fn new(device: &wgpu::Device, rows: u32) -> Self {
-        let texture = |format, usage, label| texture_2d(device, (ATLAS_WIDTH, rows), format, usage, label);
+    fn new(device: &wgpu::Device, width: u32, rows: u32) -> Self {
+        let texture = |format, usage, label| texture_2d(device, (width, rows), format, usage, label);
         let target_texture = texture(
             wgpu::TextureFormat::R8Unorm,
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
@@ -210,7 +209,7 @@ impl AtlasTarget {
         );
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("atlas readback"),
-            size: u64::from(ATLAS_WIDTH) * u64::from(rows),
+            size: u64::from(width) * u64::from(rows),
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -341,7 +340,13 @@ impl GpuRenderer {
                 },
             ],
         });
-        let atlas_target = AtlasTarget::new(&device, 16);
+        // every pixel of a frame fits, each listed once
+        let pixels = u64::from(w) * u64::from(h);
+        let atlas_width = (ATLAS_WIDTH..=max_dim.max(ATLAS_WIDTH))
+            .step_by(ATLAS_WIDTH as usize)
+            .find(|&a| u64::from(a) * u64::from(max_dim) >= pixels)
+            .unwrap_or(max_dim);
+        let atlas_target = AtlasTarget::new(&device, atlas_width, 16);
         let bind_group = scene_group(&device, &layout, &params, &cylinders, &atlas_target.lookup);
         let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("draw"),
@@ -398,8 +403,8 @@ impl GpuRenderer {
                 cache: None,
             })
         };
-        let core_pipeline = pipeline_for("vs_main", "fs_core");
         let atlas_pipelines = [
+            pipeline_for("vs_atlas", "fs_list_centre_one"),
             pipeline_for("vs_atlas", "fs_list_centre"),
             pipeline_for("vs_atlas", "fs_list_one"),
             pipeline_for("vs_atlas", "fs_list_two"),
@@ -408,41 +413,22 @@ impl GpuRenderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Device(format!("the built-in shader is invalid (a bug): {e}")));
         }
-        let target_texture = texture_2d(
-            &device,
-            (w, h),
-            wgpu::TextureFormat::R8Unorm,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            "frame",
-        );
-        let padded_row = w.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded_row) * u64::from(h),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         Ok(Self {
-            target: target_texture.create_view(&Default::default()),
-            target_texture,
             device,
             queue,
-            core_pipeline,
             draw_layout,
             draws,
             draw_group,
             draw_capacity: INITIAL_DRAWS,
-            runs: Vec::with_capacity(INITIAL_DRAWS),
             draw_uniforms: Vec::with_capacity(INITIAL_DRAWS),
             bind_group,
             params,
             cylinders,
             vertices,
-            readback,
             intrinsics,
-            padded_row,
             lattice: crate::scene::sample_lattice(samples_per_axis),
             adapter: description,
+            cores: Vec::new(),
             quad_vertices: Vec::with_capacity(vertex_capacity),
             vertex_capacity,
             samples_per_axis,
@@ -450,6 +436,7 @@ impl GpuRenderer {
             atlas_pipelines,
             rims: Vec::new(),
             atlas: Atlas::new(w, h),
+            atlas_width,
             atlas_runs: Vec::new(),
             lookup_data: Vec::new(),
             atlas_target,
@@ -507,35 +494,21 @@ impl GpuRenderer {
             };
             rects[i] = ProxyRect::of(c, &k);
         }
-        crate::pieces::build_split(&rects[..count], &rule.interiors[..count], &mut self.quad_vertices, &mut self.rims);
-        self.atlas.build(&self.rims, &rule, &k_inv);
-        // runs of one cylinder: sort whole triangles (pieces.rs emits triangles
-        // only), in place, without allocating
-        let triangles: &mut [[PieceVertex; 3]] = bytemuck::cast_slice_mut(&mut self.quad_vertices);
-        triangles.sort_unstable_by_key(|t| t[0].mask);
-        self.runs.clear();
+        crate::pieces::build_split(&rects[..count], &rule.interiors[..count], &mut self.cores, &mut self.rims);
+        self.atlas.build(&self.rims, &self.cores, &rule, &k_inv);
+        // per group, rectangles over its texels (atlas row by row)
+        let aw = self.atlas_width;
+        self.quad_vertices.clear();
         self.draw_uniforms.clear();
-        let mut start = 0;
-        while start < self.quad_vertices.len() {
-            let mask = self.quad_vertices[start].mask;
-            let end = start + self.quad_vertices[start..].iter().take_while(|v| v.mask == mask).count();
-            self.runs.push((start as u32, end as u32));
-            self.draw_uniforms.push(GpuDraw { mask, own: mask.trailing_zeros(), samples: 1, second: 0, pad: [0; 60] });
-            start = end;
-        }
-        // the rim list: per group, rectangles over its texels (atlas row by row)
         self.atlas_runs.clear();
         for g in &self.atlas.groups {
             let first = self.quad_vertices.len() as u32;
             let mut n = g.start;
             while n < g.end {
-                let (row, col) = (n / ATLAS_WIDTH, n % ATLAS_WIDTH);
+                let (row, col) = (n / aw, n % aw);
                 // whole rows at once where the group starts at a row's start
-                let (rows, cols) = if col == 0 && g.end - n >= ATLAS_WIDTH {
-                    ((g.end - n) / ATLAS_WIDTH, ATLAS_WIDTH)
-                } else {
-                    (1, (ATLAS_WIDTH - col).min(g.end - n))
-                };
+                let (rows, cols) =
+                    if col == 0 && g.end - n >= aw { ((g.end - n) / aw, aw) } else { (1, (aw - col).min(g.end - n)) };
                 let (x0, x1) = (col as f32 - 0.5, (col + cols) as f32 - 0.5);
                 let (y0, y1) = (row as f32 - 0.5, (row + rows) as f32 - 0.5);
                 let v = |x: f32, y: f32| PieceVertex { pixel: [x, y], mask: g.mask, kind: 0 };
@@ -547,7 +520,7 @@ impl GpuRenderer {
                     v(x1, y1),
                     v(x0, y1),
                 ]);
-                n += if cols == ATLAS_WIDTH { rows * ATLAS_WIDTH } else { cols };
+                n += if cols == aw { rows * aw } else { cols };
             }
             self.atlas_runs.push((first, self.quad_vertices.len() as u32, self.draw_uniforms.len() as u32));
             self.draw_uniforms.push(GpuDraw {
@@ -558,23 +531,27 @@ impl GpuRenderer {
                 pad: [0; 60],
             });
         }
-        let rows = self.atlas.rows().max(1);
+        out.fill(crate::cpu::quantise(s.background));
+        let rows = self.atlas.rows(aw);
+        if rows == 0 {
+            return Ok(()); // nothing in view
+        }
         if rows > self.atlas_target.rows {
             let max = self.device.limits().max_texture_dimension_2d;
             if rows > max {
                 return Err(RenderError::Device(format!(
-                    "{} rim pixels need an atlas of {ATLAS_WIDTH} × {rows} texels, over the adapter's {max}",
+                    "{} pixels need an atlas of {aw} × {rows} texels, over the adapter's {max}",
                     self.atlas.pixels.len()
                 )));
             }
-            self.atlas_target = AtlasTarget::new(&self.device, rows.next_power_of_two().min(max));
+            self.atlas_target = AtlasTarget::new(&self.device, aw, rows.next_power_of_two().min(max));
             self.bind_group =
                 scene_group(&self.device, &self.scene_layout, &self.params, &self.cylinders, &self.atlas_target.lookup);
         }
-        if !self.atlas.pixels.is_empty() {
+        {
             self.lookup_data.clear();
             self.lookup_data.extend_from_slice(&self.atlas.pixels);
-            self.lookup_data.resize((rows * ATLAS_WIDTH) as usize, 0);
+            self.lookup_data.resize((rows * aw) as usize, 0);
             self.queue.write_texture(
                 wgpu::TexelCopyTextureInfo {
                     texture: &self.atlas_target.lookup,
@@ -583,21 +560,15 @@ impl GpuRenderer {
                     aspect: wgpu::TextureAspect::All,
                 },
                 bytemuck::cast_slice(&self.lookup_data),
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(4 * ATLAS_WIDTH),
-                    rows_per_image: Some(rows),
-                },
-                wgpu::Extent3d { width: ATLAS_WIDTH, height: rows, depth_or_array_layers: 1 },
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * aw), rows_per_image: Some(rows) },
+                wgpu::Extent3d { width: aw, height: rows, depth_or_array_layers: 1 },
             );
         }
         if self.draw_uniforms.len() > self.draw_capacity {
             self.draw_capacity = self.draw_uniforms.len().next_power_of_two();
             (self.draws, self.draw_group) = draw_buffer(&self.device, &self.draw_layout, self.draw_capacity);
         }
-        if !self.draw_uniforms.is_empty() {
-            self.queue.write_buffer(&self.draws, 0, bytemuck::cast_slice(&self.draw_uniforms));
-        }
+        self.queue.write_buffer(&self.draws, 0, bytemuck::cast_slice(&self.draw_uniforms));
         if self.quad_vertices.len() > self.vertex_capacity {
             // a busier scene than any before: grow once (never per frame in a steady scene)
             self.vertex_capacity = self.quad_vertices.len().next_power_of_two();
@@ -605,46 +576,14 @@ impl GpuRenderer {
         }
         let params = Params {
             counts: [self.lattice.0, count as u32, w, h],
-            lattice: [self.lattice.1, ATLAS_WIDTH, self.atlas_target.rows, 0],
+            lattice: [self.lattice.1, aw, self.atlas_target.rows, 0],
             ..params
         };
         self.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
         self.queue.write_buffer(&self.cylinders, 0, bytemuck::cast_slice(&gpu_cyl));
-        if !self.quad_vertices.is_empty() {
-            self.queue.write_buffer(&self.vertices, 0, bytemuck::cast_slice(&self.quad_vertices));
-        }
+        self.queue.write_buffer(&self.vertices, 0, bytemuck::cast_slice(&self.quad_vertices));
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         {
-            let bg = f64::from(crate::cpu::quantise(s.background)) / 255.0;
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("cylinders"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: bg, g: 0.0, b: 0.0, a: 1.0 }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            if !self.quad_vertices.is_empty() {
-                pass.set_bind_group(0, &self.bind_group, &[]);
-                let bytes = (self.quad_vertices.len() * std::mem::size_of::<PieceVertex>()) as u64;
-                pass.set_vertex_buffer(0, self.vertices.slice(..bytes));
-                pass.set_pipeline(&self.core_pipeline);
-                for (d, &(start, end)) in self.runs.iter().enumerate() {
-                    pass.set_bind_group(1, &self.draw_group, &[d as u32 * DRAW_STRIDE as u32]);
-                    pass.draw(start..end, 0..1);
-                }
-            }
-        }
-        let atlas_rows = self.atlas.rows();
-        if atlas_rows > 0 {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("rim list"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -663,92 +602,51 @@ impl GpuRenderer {
             pass.set_vertex_buffer(0, self.vertices.slice(..bytes));
             for &(start, end, d) in &self.atlas_runs {
                 let u = &self.draw_uniforms[d as usize];
-                let pipeline = if u.samples <= 1 { 0 } else { (u.mask.count_ones() as usize).min(3) };
+                let one = u.mask.count_ones() == 1;
+                let pipeline =
+                    if u.samples <= 1 { usize::from(!one) } else { 1 + (u.mask.count_ones() as usize).min(3) };
                 pass.set_pipeline(&self.atlas_pipelines[pipeline]);
                 pass.set_bind_group(1, &self.draw_group, &[d * DRAW_STRIDE as u32]);
                 pass.draw(start..end, 0..1);
             }
         }
-        if atlas_rows > 0 {
-            encoder.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &self.atlas_target.target_texture,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                wgpu::TexelCopyBufferInfo {
-                    buffer: &self.atlas_target.readback,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(ATLAS_WIDTH),
-                        rows_per_image: Some(atlas_rows),
-                    },
-                },
-                wgpu::Extent3d { width: ATLAS_WIDTH, height: atlas_rows, depth_or_array_layers: 1 },
-            );
-        }
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &self.target_texture,
+                texture: &self.atlas_target.target_texture,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(h),
-                },
+                buffer: &self.atlas_target.readback,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(aw), rows_per_image: Some(rows) },
             },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            wgpu::Extent3d { width: aw, height: rows, depth_or_array_layers: 1 },
         );
         let submission = self.queue.submit(Some(encoder.finish()));
         let (tx, rx) = std::sync::mpsc::channel();
-        let atlas_bytes = u64::from(ATLAS_WIDTH) * u64::from(atlas_rows);
-        let tx_atlas = tx.clone();
-        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+        let atlas_bytes = u64::from(aw) * u64::from(rows);
+        self.atlas_target.readback.map_async(wgpu::MapMode::Read, ..atlas_bytes, move |r| {
             let _ = tx.send(r);
         });
-        if atlas_rows > 0 {
-            self.atlas_target.readback.map_async(wgpu::MapMode::Read, ..atlas_bytes, move |r| {
-                let _ = tx_atlas.send(r);
-            });
-        } else {
-            drop(tx_atlas);
-        }
         self.device
             .poll(wgpu::PollType::Wait { submission_index: Some(submission), timeout: None })
             .map_err(|e| RenderError::Readback(e.to_string()))?;
-        for _ in 0..1 + usize::from(atlas_rows > 0) {
-            rx.recv()
-                .map_err(|e| RenderError::Readback(e.to_string()))?
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
-        }
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
         {
-            let mapped = self.readback.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
-            let (pw, wu) = (self.padded_row as usize, w as usize);
-            for (dst, src) in out.chunks_exact_mut(wu).zip(mapped.chunks_exact(pw)) {
-                dst.copy_from_slice(&src[..wu]);
+            let mapped = self
+                .atlas_target
+                .readback
+                .get_mapped_range(..atlas_bytes)
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            let wu = w as usize;
+            for (&p, &v) in self.atlas.pixels.iter().zip(mapped.iter()) {
+                out[(p >> 16) as usize * wu + (p & 0xffff) as usize] = v;
             }
         }
-        self.readback.unmap();
-        if atlas_rows > 0 {
-            {
-                let mapped = self
-                    .atlas_target
-                    .readback
-                    .get_mapped_range(..atlas_bytes)
-                    .map_err(|e| RenderError::Readback(e.to_string()))?;
-                let wu = w as usize;
-                for (&p, &v) in self.atlas.pixels.iter().zip(mapped.iter()) {
-                    out[(p >> 16) as usize * wu + (p & 0xffff) as usize] = v;
-                }
-            }
-            self.atlas_target.readback.unmap();
-        }
+        self.atlas_target.readback.unmap();
         Ok(())
     }
 }

@@ -17,9 +17,10 @@
 //! ([`ProxyRect::touches`]). A chunk that touches no other cylinder is
 //! [`PieceKind::Core`] (core) or [`PieceKind::Alone`] (rim), or dropped
 //! where it lies beyond a limb (the clear colour is already right there);
-//! every other chunk is [`PieceKind::General`]. The GPU renderer draws the
-//! core chunks into the frame ([`build_split`]) and lists the pixels of the
-//! others (atlas.rs), each classified among its chunk's set (rule.rs).
+//! every other chunk is [`PieceKind::General`]. The GPU renderer lists the
+//! pixels of the core chunks (one sample of their cylinder) and of the
+//! others ([`build_split`], atlas.rs), each classified among its chunk's set
+//! (rule.rs).
 //!
 //! Nothing here changes a pixel: a cylinder is a candidate for a pixel only
 //! when the pixel's centre lies in its (expanded) proxy rectangle and its

@@ -10,7 +10,8 @@
 //! all `m = N²` supersamples. The CPU reference renderer (camera/src/cpu.rs)
 //! applies it to every pixel of the proxies; the GPU renderer
 //! (camera/src/gpu.rs) to the pixels of the proxies' rims, and to the cores
-//! through pieces.rs, whose core pieces hold only pixels the rule shades once.
+//! through pieces.rs, whose core pieces hold only pixels the rule shades once
+//! (atlas.rs lists both).
 
 use kinematics::Intrinsics;
 use nalgebra::{Vector2, Vector3};
