@@ -1,7 +1,9 @@
 //! `legservo-camera`: the camera as a process. Woken by each new plant
 //! state; at most one measurement per control period (`controller.period_s`),
-//! always of the newest state (states that arrive while it works are
-//! skipped).
+//! always of a fresh state: states that arrive while it works are skipped,
+//! and so is the newest one when it came in during the last measurement
+//! (drawing it would add its age, up to a plant period, to the frame's
+//! latency; the next state is at most a period away).
 //!
 //! With `rendered` noise it renders the true robot into a loan of the frame
 //! topic's publisher: the renderer's read-back lands in shared memory, which
@@ -69,7 +71,10 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         .map_err(|e| StageError::waitset("attach the heartbeat")(&e))?;
     eprintln!("{NAME}: ready (run {}, pid {}, {})", cli.stage.run, std::process::id(), camera.describe());
 
-    let (mut last_state_seq, mut last_start_ns, mut sequence) = (None::<u64>, 0u64, 0u64);
+    let (mut last_state_seq, mut last_start_ns, mut last_end_ns, mut sequence) = (None::<u64>, 0u64, 0u64, 0u64);
+    // a state stamped this long before the last measurement ended still counts
+    // as fresh (its stamp precedes its publication by the plant's own work)
+    let stale_slack_ns = min_period_ns / 10;
     loop {
         let mut woken = false;
         let flow = wait(&waitset, MAX_SLEEP, |id| woken |= id.has_event_from(&new_state) || id.has_event_from(&beat))?;
@@ -92,6 +97,9 @@ fn run(cli: &Cli) -> Result<(), StageError> {
             }
         };
         last_state_seq = Some(wire.sequence);
+        if state.stamp_ns() + stale_slack_ns < last_end_ns {
+            continue; // came in while the last frame was made: wait for the next one
+        }
         let start = now_ns();
         if state.stamp_ns() > start {
             node.rejected(); // stamped in the future
@@ -106,7 +114,8 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         match measure(&mut camera, &output, &state, sequence, start) {
             Ok(()) => {
                 sequence += 1;
-                node.worked(now_ns().saturating_sub(start));
+                last_end_ns = now_ns();
+                node.worked(last_end_ns.saturating_sub(start));
             }
             // The state cannot be drawn or its edges not computed: no frame this time.
             Err(MeasureError::Camera(CameraError::Robot(_) | CameraError::Leg { .. })) => node.rejected(),
