@@ -32,35 +32,38 @@ fn main() {
         // where the work is: the list of the core pieces' and the rims'
         // pixels (by candidates and samples) shaded in the atlas
         use camera::atlas::Atlas;
-        use camera::pieces::{build_split, ProxyRect};
+        use camera::pieces::{build, ProxyRect};
         use camera::rule::PixelRule;
         let k = cam.intrinsics;
         let rects: Vec<_> = full.cylinders().iter().map(|c| ProxyRect::of(c, &k)).collect();
         let ints: Vec<_> = full.cylinders().iter().map(|c| camera::scene::Interior::of(c, &k)).collect();
-        let (mut core, mut rims) = (Vec::new(), Vec::new());
-        build_split(&rects, &ints, &mut core, &mut rims);
-        let core_area: f64 = core
-            .chunks_exact(3)
-            .map(|t| {
-                let p = |i: usize| nalgebra::Vector2::new(f64::from(t[i].pixel[0]), f64::from(t[i].pixel[1]));
-                0.5 * (p(1) - p(0)).perp(&(p(2) - p(0))).abs()
-            })
-            .sum();
+        let mut pieces = Vec::new();
+        let reps: u32 = std::env::var("REPS").ok().and_then(|v| v.parse().ok()).unwrap_or(50);
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            build(&rects, &ints, &mut pieces);
+        }
+        let pieces_ms = t0.elapsed().as_secs_f64() * 1e3 / f64::from(reps);
+        let area = |p: &camera::pieces::Piece| {
+            let q = p.poly.points();
+            0.5 * (0..q.len()).map(|i| q[i].perp(&q[(i + 1) % q.len()])).sum::<f64>().abs()
+        };
+        let cores: Vec<_> = pieces.iter().filter(|p| p.core).collect();
+        let core_area: f64 = cores.iter().map(|p| area(p)).sum();
         let rule = PixelRule::new(&full, &k, 4);
         let mut atlas = Atlas::new(k.width_px, k.height_px);
         let t0 = Instant::now();
-        let reps: u32 = std::env::var("REPS").ok().and_then(|v| v.parse().ok()).unwrap_or(50);
         for _ in 0..reps {
-            atlas.build(&rims, &core, &rule, &k.k_inv());
+            atlas.build(&pieces, &rule, &k.k_inv());
         }
         let build_ms = t0.elapsed().as_secs_f64() * 1e3 / f64::from(reps);
         println!(
-            "4x4: {} core triangles ({core_area:.0} px, one sample), {} rim pieces -> {} listed pixels (cores included) in {} groups \
-             (listed in {build_ms:.2} ms on the CPU)",
-            core.len() / 3,
-            rims.len(),
+            "4x4: {} core pieces ({core_area:.0} px, one sample), {} rim pieces (cut in {pieces_ms:.2} ms) -> {} \
+             listed pixels in {} groups (listed in {build_ms:.2} ms)",
+            cores.len(),
+            pieces.len() - cores.len(),
             atlas.pixels.len(),
-            atlas.groups.len()
+            atlas.groups.len(),
         );
         let mut by: std::collections::BTreeMap<(u32, u32), u32> = Default::default();
         for g in &atlas.groups {

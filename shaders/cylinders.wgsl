@@ -70,21 +70,7 @@ struct Draw {
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
-    // the piece's cylinder set (bit i = cylinder i) and kind (0 General, 1 Core, 2 Alone)
-    @location(0) @interpolate(flat) mask: u32,
-    @location(1) @interpolate(flat) kind: u32,
 };
-
-// A vertex at `pixel` (centre convention) of a target of `size` pixels.
-fn vertex_at(pixel: vec2<f32>, size: vec2<f32>, mask: u32, kind: u32) -> VertexOut {
-    // pixel coordinates → normalised device coordinates
-    let ndc = vec2<f32>((pixel.x + 0.5) / size.x * 2.0 - 1.0, 1.0 - (pixel.y + 0.5) / size.y * 2.0);
-    var out: VertexOut;
-    out.clip = vec4<f32>(ndc, 0.0, 1.0);
-    out.mask = mask;
-    out.kind = kind;
-    return out;
-}
 
 // Nearest hit of the ray t·d with cylinder c: (t, normal) with t < 0 for a
 // miss. Same formulation as `scene::intersect` (camera/src/scene.rs): the
@@ -202,9 +188,13 @@ fn shade(t: f32, n: vec3<f32>, albedo: f32) -> f32 {
 
 @group(0) @binding(2) var lookup: texture_2d<u32>;
 
+// A corner of a rectangle of texels (texel centres at integers) → clip space.
 @vertex
-fn vs_atlas(@location(0) pixel: vec2<f32>, @location(1) mask: u32, @location(2) kind: u32) -> VertexOut {
-    return vertex_at(pixel, vec2<f32>(f32(params.lattice.y), f32(params.lattice.z)), mask, kind);
+fn vs_atlas(@location(0) texel: vec2<f32>) -> VertexOut {
+    let size = vec2<f32>(f32(params.lattice.y), f32(params.lattice.z));
+    var out: VertexOut;
+    out.clip = vec4<f32>((texel.x + 0.5) / size.x * 2.0 - 1.0, 1.0 - (texel.y + 0.5) / size.y * 2.0, 0.0, 1.0);
+    return out;
 }
 
 // The pixel's samples: `SAMPLES` = m and the lattice generator are set when

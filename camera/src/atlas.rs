@@ -24,7 +24,7 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use crate::pieces::{PieceVertex, RimPiece};
+use crate::pieces::Piece;
 use crate::rule::PixelRule;
 
 /// Texels per atlas row at least (a multiple of wgpu's 256-byte copy row
@@ -70,6 +70,27 @@ impl Listed {
         true
     }
 
+    /// Marks the pixels `first..=last` (indices), calling `f` with each that
+    /// was not marked already, in order.
+    #[inline]
+    fn mark_span(&mut self, first: usize, last: usize, mut f: impl FnMut(usize)) {
+        for word in first / 64..=last / 64 {
+            let lo = if word == first / 64 { first % 64 } else { 0 };
+            let hi = if word == last / 64 { last % 64 } else { 63 };
+            let span = (u64::MAX >> (63 - hi)) & (u64::MAX << lo);
+            let w = &mut self.bits[word];
+            let mut new = span & !*w;
+            if *w == 0 && new != 0 {
+                self.touched.push(word as u32);
+            }
+            *w |= span;
+            while new != 0 {
+                f(word * 64 + new.trailing_zeros() as usize);
+                new &= new - 1;
+            }
+        }
+    }
+
     fn clear(&mut self) {
         for &w in &self.touched {
             self.bits[w as usize] = 0;
@@ -87,6 +108,7 @@ pub struct Atlas {
     listed: Listed,
     /// (group key index, packed pixel) in the order found.
     found: Vec<(u16, u32)>,
+    /// (candidates, samples) of each key.
     keys: Vec<(u32, u32)>,
     /// Pixels (`x | y << 16`) in group order.
     pub pixels: Vec<u32>,
@@ -111,12 +133,12 @@ impl Atlas {
         (self.pixels.len() as u32).div_ceil(row_texels)
     }
 
-    /// The group key of (candidates, samples).
-    fn key(&mut self, mask: u32, samples: u32) -> u16 {
-        let k = match self.keys.iter().position(|&k| k == (mask, samples)) {
+    /// The key of (candidates, samples).
+    fn key(&mut self, verdict: (u32, u32)) -> u16 {
+        let k = match self.keys.iter().position(|&k| k == verdict) {
             Some(k) => k,
             None => {
-                self.keys.push((mask, samples));
+                self.keys.push(verdict);
                 self.keys.len() - 1
             }
         };
@@ -125,20 +147,21 @@ impl Atlas {
 
     /// List every pixel the renderer shades, grouped by (candidates,
     /// samples): the rim pieces' pixels that the rule does not leave to the
-    /// background, then the core triangles' (`cores`, three vertices each,
-    /// of one cylinder: pieces.rs) not listed already, shaded once.
-    pub fn build(&mut self, rims: &[RimPiece], cores: &[PieceVertex], rule: &PixelRule, k_inv: &Matrix3<f64>) {
+    /// background, then the core pieces' (pieces.rs) not listed already,
+    /// shaded once with their cylinder.
+    pub fn build(&mut self, pieces: &[Piece], rule: &PixelRule, k_inv: &Matrix3<f64>) {
         self.found.clear();
         self.keys.clear();
         let (cx, cy, c0) = (k_inv.column(0).into_owned(), k_inv.column(1).into_owned(), k_inv.column(2).into_owned());
         let (width, height) = (self.width, self.height);
+        let w = width as usize;
         // the last key found, so that a run of one group finds its key at once
         let mut last: Option<((u32, u32), u16)> = None;
-        for piece in rims {
+        for piece in pieces.iter().filter(|p| !p.core) {
             for_each_pixel(piece.poly.points(), width, height, |y, xs| {
                 let row: Vector3<f64> = cy * f64::from(y) + c0;
                 for x in xs {
-                    if !self.listed.mark(y as usize * width as usize + x as usize) {
+                    if !self.listed.mark(y as usize * w + x as usize) {
                         continue;
                     }
                     let centre = cx * f64::from(x) + row;
@@ -149,7 +172,7 @@ impl Atlas {
                     let key = match last {
                         Some((v, k)) if v == verdict => k,
                         _ => {
-                            let k = self.key(verdict.0, verdict.1);
+                            let k = self.key(verdict);
                             last = Some((verdict, k));
                             k
                         }
@@ -158,27 +181,26 @@ impl Atlas {
                 }
             });
         }
-        for tri in cores.chunks_exact(3) {
-            let pts = [0, 1, 2].map(|i| Vector2::new(f64::from(tri[i].pixel[0]), f64::from(tri[i].pixel[1])));
-            let key = self.key(tri[0].mask, 1);
-            for_each_pixel(&pts, width, height, |y, xs| {
-                for x in xs {
-                    if self.listed.mark(y as usize * width as usize + x as usize) {
-                        self.found.push((key, x | y << 16));
-                    }
-                }
+        for piece in pieces.iter().filter(|p| p.core) {
+            let key = self.key((piece.mask, 1));
+            let (found, listed) = (&mut self.found, &mut self.listed);
+            for_each_pixel(piece.poly.points(), width, height, |y, xs| {
+                let base = y as usize * w;
+                listed.mark_span(base + *xs.start() as usize, base + *xs.end() as usize, |i| {
+                    found.push((key, (i - base) as u32 | y << 16));
+                });
             });
         }
         self.listed.clear();
         // counting sort by group
         self.groups.clear();
-        let mut start = 0u32;
         for &(mask, samples) in &self.keys {
-            self.groups.push(Group { mask, samples, start, end: start });
+            self.groups.push(Group { mask, samples, start: 0, end: 0 });
         }
         for &(key, _) in &self.found {
             self.groups[key as usize].end += 1;
         }
+        let mut start = 0u32;
         for g in &mut self.groups {
             let n = g.end;
             g.start = start;
@@ -195,8 +217,9 @@ impl Atlas {
     }
 }
 
-/// Calls `f(y, x0..=x1)` for each image row `y` of a `width × height` image
-/// whose pixel centres lie in the convex polygon `pts` grown by [`EDGE_PX`].
+/// Calls `f(y, x0..=x1)` for each image row `y` of a `width × height`
+/// image whose pixel centres lie in the convex polygon `pts` grown by
+/// [`EDGE_PX`].
 fn for_each_pixel(
     pts: &[Vector2<f64>],
     width: u32,
@@ -244,7 +267,7 @@ fn row_extent(pts: &[Vector2<f64>], y: f64) -> Option<(f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pieces::{build_split, ProxyRect};
+    use crate::pieces::{build, ProxyRect};
     use crate::scene::{Cylinder, Interior, Scene, Shading};
     use kinematics::Intrinsics;
 
@@ -274,15 +297,15 @@ mod tests {
         let rule = PixelRule::new(&scene, &k, 4);
         let rects: Vec<_> = scene.cylinders().iter().map(|c| ProxyRect::of(c, &k)).collect();
         let ints: Vec<_> = scene.cylinders().iter().map(|c| Interior::of(c, &k)).collect();
-        let (mut core, mut rims) = (Vec::new(), Vec::new());
-        build_split(&rects, &ints, &mut core, &mut rims);
-        assert!(!core.is_empty() && !rims.is_empty());
-        let mut atlas = Atlas::new(k.width_px, k.height_px);
-        atlas.build(&rims, &core, &rule, &k.k_inv());
-        let first = (atlas.pixels.clone(), atlas.groups.clone());
-        atlas.build(&rims, &core, &rule, &k.k_inv());
-        assert_eq!(first, (atlas.pixels.clone(), atlas.groups.clone()));
+        let mut pieces = Vec::new();
+        build(&rects, &ints, &mut pieces);
+        assert!(pieces.iter().any(|p| p.core) && pieces.iter().any(|p| !p.core));
         let (w, h) = (k.width_px as usize, k.height_px as usize);
+        let mut atlas = Atlas::new(k.width_px, k.height_px);
+        atlas.build(&pieces, &rule, &k.k_inv());
+        let first = (atlas.pixels.clone(), atlas.groups.clone());
+        atlas.build(&pieces, &rule, &k.k_inv());
+        assert_eq!(first, (atlas.pixels.clone(), atlas.groups.clone()), "repeatable");
         let mut listed = vec![None; w * h];
         for g in &atlas.groups {
             assert!(g.samples == 1 || g.samples == 16);
@@ -294,11 +317,11 @@ mod tests {
             }
         }
         assert_eq!(atlas.groups.last().unwrap().end as usize, atlas.pixels.len());
-        let inside = |tri: &[crate::pieces::PieceVertex], p: &Vector2<f64>| {
-            let v = |i: usize| Vector2::new(f64::from(tri[i].pixel[0]), f64::from(tri[i].pixel[1]));
-            let s = |a: Vector2<f64>, b: Vector2<f64>| (b - a).perp(&(p - a));
-            let (d0, d1, d2) = (s(v(0), v(1)), s(v(1), v(2)), s(v(2), v(0)));
-            (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
+        let inside = |piece: &crate::pieces::Piece, p: &Vector2<f64>| {
+            let q = piece.poly.points();
+            let n = q.len();
+            let side = |i: usize| (q[(i + 1) % n] - q[i]).perp(&(p - q[i]));
+            (0..n).all(|i| side(i) >= 0.0) || (0..n).all(|i| side(i) <= 0.0)
         };
         let k_inv = k.k_inv();
         let (mut shaded, mut multi, mut cores, mut beyond) = (0, 0, 0, 0);
@@ -326,7 +349,7 @@ mod tests {
                     continue;
                 }
                 shaded += 1;
-                cores += usize::from(core.chunks_exact(3).any(|t| inside(t, &p)));
+                cores += usize::from(pieces.iter().any(|t| t.core && inside(t, &p)));
                 match listed[y * w + x] {
                     Some(got) => {
                         assert_eq!(got, want, "pixel ({x}, {y})");

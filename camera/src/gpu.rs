@@ -10,8 +10,7 @@ use kinematics::Intrinsics;
 use bytemuck::Zeroable;
 
 use crate::atlas::{Atlas, ATLAS_WIDTH};
-use crate::pieces::RimPiece;
-use crate::pieces::{PieceVertex, ProxyRect};
+use crate::pieces::{Piece, ProxyRect};
 use crate::rule::PixelRule;
 use crate::scene::{Scene, MAX_CYLINDERS};
 use crate::RenderError;
@@ -61,9 +60,16 @@ const _: () = assert!(std::mem::size_of::<GpuDraw>() as u64 == DRAW_STRIDE);
 /// Draw uniforms the buffer holds at first; it grows when a frame needs more.
 const INITIAL_DRAWS: usize = 64;
 
-/// Vertices the piece buffer holds at first (pieces.rs: a few hundred per
-/// cylinder); it grows when a frame needs more.
-const INITIAL_VERTICES: usize = 512 * MAX_CYLINDERS;
+/// A corner of a rectangle of atlas texels (texel centres at integers).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+struct AtlasVertex {
+    texel: [f32; 2],
+}
+
+/// Vertices the rectangle buffer holds at first (six per rectangle, about
+/// three rectangles per group); it grows when a frame needs more.
+const INITIAL_VERTICES: usize = 64 * MAX_CYLINDERS;
 
 fn draw_buffer(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, draws: usize) -> (wgpu::Buffer, wgpu::BindGroup) {
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -90,7 +96,7 @@ fn draw_buffer(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, draws: usi
 fn vertex_buffer(device: &wgpu::Device, vertices: usize) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("pieces"),
-        size: (vertices * std::mem::size_of::<PieceVertex>()) as u64,
+        size: (vertices * std::mem::size_of::<AtlasVertex>()) as u64,
         usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
@@ -141,10 +147,8 @@ pub struct GpuRenderer {
     intrinsics: Intrinsics,
     lattice: (u32, u32),
     adapter: AdapterDescription,
-    /// This frame's core pieces (pieces.rs), the atlas rectangles' vertices,
-    /// and the GPU buffer's capacity in vertices.
-    cores: Vec<PieceVertex>,
-    quad_vertices: Vec<PieceVertex>,
+    /// The atlas rectangles' vertices, and the GPU buffer's capacity in vertices.
+    quad_vertices: Vec<AtlasVertex>,
     vertex_capacity: usize,
     samples_per_axis: u32,
     scene_layout: wgpu::BindGroupLayout,
@@ -152,8 +156,8 @@ pub struct GpuRenderer {
     /// (`fs_list_centre`); with all samples: one candidate (`fs_list_one`),
     /// two (`fs_list_two`), more (`fs_list`).
     atlas_pipelines: [wgpu::RenderPipeline; 5],
-    /// This frame's rim pieces and the pixel list (atlas.rs).
-    rims: Vec<RimPiece>,
+    /// This frame's pieces (pieces.rs) and their pixel list (atlas.rs).
+    pieces: Vec<Piece>,
     atlas: Atlas,
     /// Texels per atlas row: [`ATLAS_WIDTH`], or more where the device's
     /// largest texture could not hold every pixel of a frame.
@@ -378,9 +382,9 @@ impl GpuRenderer {
                     entry_point: Some(vertex_entry),
                     compilation_options: Default::default(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<PieceVertex>() as u64,
+                        array_stride: std::mem::size_of::<AtlasVertex>() as u64,
                         step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &wgpu::vertex_attr_array![0 => Float32x2, 1 => Uint32, 2 => Uint32],
+                        attributes: &wgpu::vertex_attr_array![0 => Float32x2],
                     })],
                 },
                 primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
@@ -428,13 +432,12 @@ impl GpuRenderer {
             intrinsics,
             lattice: crate::scene::sample_lattice(samples_per_axis),
             adapter: description,
-            cores: Vec::new(),
             quad_vertices: Vec::with_capacity(vertex_capacity),
             vertex_capacity,
             samples_per_axis,
             scene_layout: layout,
             atlas_pipelines,
-            rims: Vec::new(),
+            pieces: Vec::new(),
             atlas: Atlas::new(w, h),
             atlas_width,
             atlas_runs: Vec::new(),
@@ -494,8 +497,8 @@ impl GpuRenderer {
             };
             rects[i] = ProxyRect::of(c, &k);
         }
-        crate::pieces::build_split(&rects[..count], &rule.interiors[..count], &mut self.cores, &mut self.rims);
-        self.atlas.build(&self.rims, &self.cores, &rule, &k_inv);
+        crate::pieces::build(&rects[..count], &rule.interiors[..count], &mut self.pieces);
+        self.atlas.build(&self.pieces, &rule, &k_inv);
         // per group, rectangles over its texels (atlas row by row)
         let aw = self.atlas_width;
         self.quad_vertices.clear();
@@ -511,7 +514,7 @@ impl GpuRenderer {
                     if col == 0 && g.end - n >= aw { ((g.end - n) / aw, aw) } else { (1, (aw - col).min(g.end - n)) };
                 let (x0, x1) = (col as f32 - 0.5, (col + cols) as f32 - 0.5);
                 let (y0, y1) = (row as f32 - 0.5, (row + rows) as f32 - 0.5);
-                let v = |x: f32, y: f32| PieceVertex { pixel: [x, y], mask: g.mask, kind: 0 };
+                let v = |x: f32, y: f32| AtlasVertex { texel: [x, y] };
                 self.quad_vertices.extend_from_slice(&[
                     v(x0, y0),
                     v(x1, y0),
@@ -598,7 +601,7 @@ impl GpuRenderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &self.bind_group, &[]);
-            let bytes = (self.quad_vertices.len() * std::mem::size_of::<PieceVertex>()) as u64;
+            let bytes = (self.quad_vertices.len() * std::mem::size_of::<AtlasVertex>()) as u64;
             pass.set_vertex_buffer(0, self.vertices.slice(..bytes));
             for &(start, end, d) in &self.atlas_runs {
                 let u = &self.draw_uniforms[d as usize];

@@ -1,10 +1,7 @@
 //! How the GPU renderer splits each cylinder's proxy quad into pieces, so
 //! that the expensive per-pixel work runs only where it is needed.
 //!
-//! llvmpipe runs fragments in SIMD lanes: in a block where one pixel needs
-//! N² supersamples, every lane pays for them, and a per-pixel candidate
-//! list costs gathers. So each proxy quad is cut, on the CPU, into convex
-//! pieces:
+//! Each proxy quad is cut, on the CPU, into convex pieces:
 //!
 //! - the **core**: pixels wholly inside the cylinder's [`Interior`] (with a
 //!   small extra margin), where the cylinder is shaded once at the pixel
@@ -14,50 +11,26 @@
 //!
 //! and every piece is cut along the cylinder's axis into chunks, each
 //! carrying the set of cylinders whose proxy rectangles it touches
-//! ([`ProxyRect::touches`]). A chunk that touches no other cylinder is
-//! [`PieceKind::Core`] (core) or [`PieceKind::Alone`] (rim), or dropped
-//! where it lies beyond a limb (the clear colour is already right there);
-//! every other chunk is [`PieceKind::General`]. The GPU renderer lists the
-//! pixels of the core chunks (one sample of their cylinder) and of the
-//! others ([`build_split`], atlas.rs), each classified among its chunk's set
-//! (rule.rs).
+//! ([`ProxyRect::touches`]); runs of neighbouring chunks with the same set
+//! are merged again (a piece far from other cylinders stays whole). A chunk
+//! that touches no other cylinder is a core piece (in the core) or a rim
+//! piece of one cylinder, or dropped where it lies beyond a limb (the
+//! background is already right there); every other chunk is a rim piece of
+//! several. The GPU renderer lists the pixels of every piece (atlas.rs):
+//! a core piece's take one sample of its cylinder, the others are
+//! classified among their piece's set by the rule (rule.rs).
 //!
 //! Nothing here changes a pixel: a cylinder is a candidate for a pixel only
 //! when the pixel's centre lies in its (expanded) proxy rectangle and its
 //! centre ray passes near the axis (the rule the CPU reference renderer
 //! applies too), and a chunk's set contains every cylinder whose rectangle
 //! meets the chunk. Pieces overlap by a hair so that no pixel falls between
-//! two of them; a pixel drawn twice gets the same value both times.
+//! two of them; a pixel in two is listed once.
 
 use kinematics::Intrinsics;
 use nalgebra::Vector2;
 
 use crate::scene::{proxy_quad, Cylinder, Interior, MAX_CYLINDERS};
-
-/// How a piece's pixels are shaded.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum PieceKind {
-    /// Per-pixel culling among the piece's cylinders, the interior test,
-    /// N² supersamples where needed.
-    General = 0,
-    /// Wholly inside one cylinder's interior, no other cylinder near: shade
-    /// that cylinder once at the pixel centre.
-    Core = 1,
-    /// No other cylinder near: the General work for one cylinder, which the
-    /// shader reads without indexing.
-    Alone = 2,
-}
-
-/// One vertex of a piece: pixel position, the piece's cylinder set (bit `i`
-/// = cylinder `i` of the frame) and its kind.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct PieceVertex {
-    pub pixel: [f32; 2],
-    pub mask: u32,
-    pub kind: u32,
-}
 
 /// How far (px) a proxy rectangle is grown for the candidate rule: a pixel
 /// whose centre lies this close outside the rectangle still counts it (the
@@ -167,8 +140,8 @@ impl ImageCapsule {
         }
         let n = poly.len();
         let inside = |p: &Vector2<f64>| {
-            let cross: Vec<f64> = (0..n).map(|i| (poly[(i + 1) % n] - poly[i]).perp(&(p - poly[i]))).collect();
-            cross.iter().all(|c| *c >= 0.0) || cross.iter().all(|c| *c <= 0.0)
+            let side = |i: usize| (poly[(i + 1) % n] - poly[i]).perp(&(p - poly[i]));
+            (0..n).all(|i| side(i) >= 0.0) || (0..n).all(|i| side(i) <= 0.0)
         };
         if n < 3 || inside(&self.a) || inside(&self.b) {
             return n >= 3;
@@ -270,53 +243,33 @@ impl Poly {
     }
 }
 
-/// The pieces of every cylinder of a frame, as a triangle list.
-///
-/// `rects[i]` and `interiors[i]` belong to cylinder `i` (bit `i` of the
-/// masks); `interiors` are all `None` for point sampling.
-pub fn build(rects: &[Option<ProxyRect>], interiors: &[Option<Interior>], out: &mut Vec<PieceVertex>) {
-    out.clear();
-    for (i, interior) in interiors.iter().enumerate().take(rects.len().min(MAX_CYLINDERS)) {
-        build_cylinder(i, rects, *interior, out, None);
-    }
-}
-
-/// A piece that is not a core piece, as a polygon with its cylinder set.
+/// A convex piece of a proxy quad with its cylinder set (bit `i` =
+/// cylinder `i` of the frame); a core piece's set is its one cylinder.
 #[derive(Debug, Clone, Copy)]
-pub struct RimPiece {
+pub struct Piece {
     pub mask: u32,
+    pub core: bool,
     pub poly: Poly,
 }
 
-/// As [`build`], but only the core pieces become triangles (`out`); every
-/// other piece goes to `rims` as a polygon.
-pub fn build_split(
-    rects: &[Option<ProxyRect>],
-    interiors: &[Option<Interior>],
-    out: &mut Vec<PieceVertex>,
-    rims: &mut Vec<RimPiece>,
-) {
+/// The pieces of every cylinder of a frame (into `out`, cleared first).
+///
+/// `rects[i]` and `interiors[i]` belong to cylinder `i` (bit `i` of the
+/// masks); `interiors` are all `None` for point sampling.
+pub fn build(rects: &[Option<ProxyRect>], interiors: &[Option<Interior>], out: &mut Vec<Piece>) {
     out.clear();
-    rims.clear();
     for (i, interior) in interiors.iter().enumerate().take(rects.len().min(MAX_CYLINDERS)) {
-        build_cylinder(i, rects, *interior, out, Some(rims));
+        build_cylinder(i, rects, *interior, out);
     }
 }
 
-/// Append cylinder `i`'s pieces (see [`build`]); with `rims`, its non-core
-/// pieces go there instead (see [`build_split`]).
-pub fn build_cylinder(
-    i: usize,
-    rects: &[Option<ProxyRect>],
-    interior: Option<Interior>,
-    out: &mut Vec<PieceVertex>,
-    mut rims: Option<&mut Vec<RimPiece>>,
-) {
+/// Append cylinder `i`'s pieces (see [`build`]).
+pub fn build_cylinder(i: usize, rects: &[Option<ProxyRect>], interior: Option<Interior>, out: &mut Vec<Piece>) {
     let Some(rect) = rects[i] else { return };
     // the proxy quad itself
     let quad = Poly::new(&rect.corners(0.0));
     match interior {
-        None => emit_chunks(&quad, rect.dir, i, rects, Emit::General, out, rims.as_deref_mut()),
+        None => emit_chunks(&quad, rect.dir, i, rects, Emit::General, out),
         Some(int) => {
             // f_k(p) = l_k·(p, 1): signed distance to limb k (cylinder on the negative side);
             // s(p) = (p − origin)·dir along the axis
@@ -336,14 +289,14 @@ pub fn build_cylinder(
             let rest1 = below(&quad, n1, l1.z, m + e);
             let out2 = above(&rest1, n2, l2.z, m);
             let inner = below(&rest1, n2, l2.z, m + e);
-            emit_chunks(&out1, int.dir, i, rects, Emit::UnlessAlone, out, rims.as_deref_mut());
-            emit_chunks(&out2, int.dir, i, rects, Emit::UnlessAlone, out, rims.as_deref_mut());
+            emit_chunks(&out1, int.dir, i, rects, Emit::UnlessAlone, out);
+            emit_chunks(&out2, int.dir, i, rects, Emit::UnlessAlone, out);
             // the two ends: supersampled
-            emit_chunks(&s_below(&inner, lo + e), int.dir, i, rects, Emit::General, out, rims.as_deref_mut());
-            emit_chunks(&s_above(&inner, hi - e), int.dir, i, rects, Emit::General, out, rims.as_deref_mut());
+            emit_chunks(&s_below(&inner, lo + e), int.dir, i, rects, Emit::General, out);
+            emit_chunks(&s_above(&inner, hi - e), int.dir, i, rects, Emit::General, out);
             let middle = s_below(&s_above(&inner, lo - e), hi + e);
             // the limb bands: supersampled
-            emit_chunks(&above(&middle, n1, l1.z, -m - e), int.dir, i, rects, Emit::General, out, rims.as_deref_mut());
+            emit_chunks(&above(&middle, n1, l1.z, -m - e), int.dir, i, rects, Emit::General, out);
             emit_chunks(
                 &above(&below(&middle, n1, l1.z, -m + e), n2, l2.z, -m - e),
                 int.dir,
@@ -351,78 +304,82 @@ pub fn build_cylinder(
                 rects,
                 Emit::General,
                 out,
-                rims.as_deref_mut(),
             );
             // the core: one sample
             let core = s_below(&s_above(&below(&below(&inner, n1, l1.z, -m), n2, l2.z, -m), lo), hi);
-            emit_chunks(&core, int.dir, i, rects, Emit::Core, out, rims);
+            emit_chunks(&core, int.dir, i, rects, Emit::Core, out);
         }
     }
 }
 
-/// What a chunk is drawn as.
+/// What a chunk becomes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Emit {
     General,
     /// Core when no other cylinder is near, else General.
     Core,
-    /// Not drawn when no other cylinder is near (the clear colour is right), else General.
+    /// Dropped when no other cylinder is near (the background is right), else General.
     UnlessAlone,
 }
 
-/// Cut `poly` into chunks along `dir` and emit each as a fan of triangles.
+/// Cut `poly` into chunks along `dir`, find each chunk's set, and emit each
+/// run of neighbouring chunks with the same set and kind as one piece.
 fn emit_chunks(
     poly: &Poly,
     dir: Vector2<f64>,
     own: usize,
     rects: &[Option<ProxyRect>],
     emit: Emit,
-    out: &mut Vec<PieceVertex>,
-    mut rims: Option<&mut Vec<RimPiece>>,
+    out: &mut Vec<Piece>,
 ) {
     if poly.is_empty() {
         return;
     }
-    // chunks of about CHUNK_PX along `dir` (tiles across it too were tried:
-    // fewer pixels in general pieces, but more primitives cutting llvmpipe's
-    // 4×4 blocks, and slower)
     let (lo, hi) = poly.points().iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
         let s = p.dot(&dir);
         (lo.min(s), hi.max(s))
     });
     let chunks = (((hi - lo) / CHUNK_PX).ceil() as usize).clamp(1, MAX_CHUNKS);
     let step = (hi - lo) / chunks as f64;
+    // the run being gathered: (first chunk's start, mask, core) or none (dropped chunks)
+    let mut run: Option<(f64, u32, bool)> = None;
+    let flush = |run: Option<(f64, u32, bool)>, end: f64, out: &mut Vec<Piece>| {
+        if let Some((start, mask, core)) = run {
+            let piece = poly.clip(-dir, start).clip(dir, -end);
+            if !piece.is_empty() {
+                out.push(Piece { mask, core, poly: piece });
+            }
+        }
+    };
     for c in 0..chunks {
         let (a, b) = (lo + step * c as f64 - SEAM_PX, lo + step * (c + 1) as f64 + SEAM_PX);
         let piece = poly.clip(-dir, a).clip(dir, -b);
-        if piece.is_empty() {
-            continue;
-        }
-        let mut mask = 1u32 << own;
-        for (j, r) in rects.iter().enumerate() {
-            if j != own && r.is_some_and(|r| r.touches(piece.points())) {
-                mask |= 1 << j;
+        let this = if piece.is_empty() {
+            None
+        } else {
+            let mut mask = 1u32 << own;
+            for (j, r) in rects.iter().enumerate() {
+                if j != own && r.is_some_and(|r| r.touches(piece.points())) {
+                    mask |= 1 << j;
+                }
             }
-        }
-        let alone = mask == 1 << own;
-        let kind = match emit {
-            Emit::UnlessAlone if alone => continue,
-            Emit::Core if alone => PieceKind::Core,
-            _ if alone => PieceKind::Alone,
-            _ => PieceKind::General,
-        } as u32;
-        if kind != PieceKind::Core as u32 {
-            if let Some(rims) = rims.as_deref_mut() {
-                rims.push(RimPiece { mask, poly: piece });
-                continue;
+            let alone = mask == 1 << own;
+            match emit {
+                Emit::UnlessAlone if alone => None,
+                Emit::Core if alone => Some((mask, true)),
+                _ => Some((mask, false)),
             }
-        }
-        let v = |p: &Vector2<f64>| PieceVertex { pixel: [p.x as f32, p.y as f32], mask, kind };
-        let pts = piece.points();
-        for t in 1..pts.len() - 1 {
-            out.extend_from_slice(&[v(&pts[0]), v(&pts[t]), v(&pts[t + 1])]);
+        };
+        match (run, this) {
+            (Some((_, m, k)), Some((mask, core))) if m == mask && k == core => {}
+            _ => {
+                // the previous run ends where this chunk starts (+ the seam)
+                flush(run, a + 2.0 * SEAM_PX, out);
+                run = this.map(|(mask, core)| (a, mask, core));
+            }
         }
     }
+    flush(run, hi + SEAM_PX, out);
 }
 
 #[cfg(test)]
@@ -459,12 +416,11 @@ mod tests {
         ]
     }
 
-    fn inside(tri: &[PieceVertex], p: &Vector2<f64>) -> bool {
-        let q: Vec<Vector2<f64>> =
-            tri.iter().map(|v| Vector2::new(f64::from(v.pixel[0]), f64::from(v.pixel[1]))).collect();
-        let s = |a: Vector2<f64>, b: Vector2<f64>| (b - a).perp(&(p - a));
-        let (d1, d2, d3) = (s(q[0], q[1]), s(q[1], q[2]), s(q[2], q[0]));
-        !((d1 < 0.0 || d2 < 0.0 || d3 < 0.0) && (d1 > 0.0 || d2 > 0.0 || d3 > 0.0))
+    fn inside(piece: &Piece, p: &Vector2<f64>) -> bool {
+        let q = piece.poly.points();
+        let n = q.len();
+        let d: Vec<f64> = (0..n).map(|i| (q[(i + 1) % n] - q[i]).perp(&(p - q[i]))).collect();
+        d.iter().all(|d| *d >= 0.0) || d.iter().all(|d| *d <= 0.0)
     }
 
     #[test]
@@ -478,8 +434,8 @@ mod tests {
         let (mut cores, mut skipped) = (0, 0);
         for (i, quad) in quads.iter().enumerate() {
             let mut out = Vec::new();
-            build_cylinder(i, &rects, interiors[i], &mut out, None);
-            assert_eq!(out.len() % 3, 0);
+            build_cylinder(i, &rects, interiors[i], &mut out);
+            assert!(out.iter().all(|p| p.poly.points().len() >= 3));
             let quad = quad.unwrap();
             let (x0, x1) = quad.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.x), a.1.max(p.x)));
             let (y0, y1) = quad.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.y), a.1.max(p.y)));
@@ -491,7 +447,7 @@ mod tests {
                         continue;
                     }
                     // every pixel centre inside the quad lies in one of the cylinder's pieces
-                    let mine: Vec<&[PieceVertex]> = out.chunks_exact(3).filter(|t| inside(t, &p)).collect();
+                    let mine: Vec<&Piece> = out.iter().filter(|t| inside(t, &p)).collect();
                     if mine.is_empty() {
                         // left to the clear colour: no sample can hit this cylinder, and no other is near
                         let int = interiors[i].unwrap_or_else(|| panic!("cylinder {i}: pixel {p:?} is in no piece"));
@@ -508,17 +464,17 @@ mod tests {
                         continue;
                     }
                     for t in &mine {
-                        assert!(t[0].mask & (1 << i) != 0);
-                        if t[0].kind == PieceKind::Core as u32 {
+                        assert!(t.mask & (1 << i) != 0);
+                        if t.core {
                             // alone and interior
                             cores += 1;
-                            assert_eq!(t[0].mask, 1 << i);
+                            assert_eq!(t.mask, 1 << i);
                             assert!(interiors[i].unwrap().contains_pixel(&p), "core pixel {p:?} is not interior");
                         }
                         // every candidate of the pixel is in the piece's set
                         for (j, r) in rects.iter().enumerate() {
                             if r.unwrap().capsule.contains(&p) {
-                                assert!(t[0].mask & (1 << j) != 0, "pixel {p:?}: piece of {i} misses {j}");
+                                assert!(t.mask & (1 << j) != 0, "pixel {p:?}: piece of {i} misses {j}");
                             }
                         }
                     }
