@@ -6,7 +6,8 @@
 //! readback times of scenes with 0, 1, …, 6 of its cylinders at 1×1 and 4×4 supersamples, as wall-clock percentiles and
 //! as CPU time of the whole process per frame (llvmpipe's threads included;
 //! steadier than wall time on a shared machine). `ONLY=text` keeps the
-//! scenes whose name contains `text`; `FRAMES=n` (default 45) frames each;
+//! scenes whose name contains `text`; `AXES=1` or `4` the runs at 1×1 or
+//! 4×4 supersamples; `FRAMES=n` (default 45) frames each;
 //! `WGPU_BACKEND=gl|vulkan` picks the backend.
 use camera::scene::{fivebar_scene, Scene};
 use camera::{FivebarLook, GpuRenderer, Shading};
@@ -73,7 +74,9 @@ fn main() {
             println!("  {n:>6} px with {candidates} candidate(s), {samples} sample(s)");
         }
     }
-    for n in [1u32, 4] {
+    // `AXES=n` keeps the n×n runs only
+    let axes: Option<u32> = std::env::var("AXES").ok().and_then(|v| v.parse().ok());
+    for n in [1u32, 4].into_iter().filter(|n| axes.is_none_or(|a| a == *n)) {
         let mut g = GpuRenderer::new(cam.intrinsics, n).unwrap();
         let mut scenes = vec![("empty".to_string(), empty)];
         for k in 1..=full.cylinders().len() {
