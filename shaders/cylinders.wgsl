@@ -199,7 +199,7 @@ fn vs_atlas(@location(0) texel: vec2<f32>) -> VertexOut {
 
 // The pixel's samples: `SAMPLES` = m and the lattice generator are set when
 // the pipeline is made (camera/src/gpu.rs), so the loop has a constant trip
-// count and constant sample offsets, which llvmpipe unrolls and folds.
+// count and constant sample offsets (folded when the pipeline is made).
 override SAMPLES: u32 = 16u;
 override LATTICE_G: u32 = 1u;
 
@@ -227,10 +227,19 @@ fn list_centre(v: VertexOut) -> vec2<f32> {
     return vec2<f32>(f32(packed & 0xffffu), f32(packed >> 16u));
 }
 
-// Sample s of the pixel centred at `centre` (m = SAMPLES on the lattice).
-fn list_sample(centre: vec2<f32>, s: u32) -> vec3<f32> {
-    let lattice = vec2<f32>(f32(s), f32((s * LATTICE_G) % SAMPLES)) + vec2<f32>(0.5, 0.5);
-    return ray(centre + lattice / f32(SAMPLES) - vec2<f32>(0.5, 0.5));
+// The ray of sample 0 of the pixel centred at `centre` (m = SAMPLES on the
+// lattice): its corner sample, at ((½)/m − ½, (½)/m − ½) from the centre.
+fn first_sample(centre: vec2<f32>) -> vec3<f32> {
+    return ray(centre + vec2<f32>(0.5 / f32(SAMPLES) - 0.5, 0.5 / f32(SAMPLES) - 0.5));
+}
+
+// The ray of sample s, from sample 0's (`d0`): K⁻¹ is linear, so the offset
+// (s, s·g mod m) / m moves it along K⁻¹'s first two columns.
+fn list_sample(d0: vec3<f32>, s: u32) -> vec3<f32> {
+    let o = vec2<f32>(f32(s), f32((s * LATTICE_G) % SAMPLES)) * (1.0 / f32(SAMPLES));
+    let col0 = vec3<f32>(params.k_inv0.x, params.k_inv1.x, params.k_inv2.x);
+    let col1 = vec3<f32>(params.k_inv0.y, params.k_inv1.y, params.k_inv2.y);
+    return d0 + o.x * col0 + o.y * col1;
 }
 
 // Groups of pixels with one candidate (`own`) that take all m samples: the
@@ -238,11 +247,11 @@ fn list_sample(centre: vec2<f32>, s: u32) -> vec3<f32> {
 // bits costs as much as the intersection).
 @fragment
 fn fs_list_one(v: VertexOut) -> FragOut {
-    let centre = list_centre(v);
+    let d0 = first_sample(list_centre(v));
     let c = cylinders.items[draw.own];
     var acc = 0.0;
     for (var s = 0u; s < SAMPLES; s = s + 1u) {
-        let d = list_sample(centre, s);
+        let d = list_sample(d0, s);
         acc = acc + shade_lit(intersect_lit(d, dot(d, params.light.xyz), c), c.g_albedo.w);
     }
     var out: FragOut;
@@ -253,12 +262,12 @@ fn fs_list_one(v: VertexOut) -> FragOut {
 // Groups with two candidates (`own`, `second`), all m samples.
 @fragment
 fn fs_list_two(v: VertexOut) -> FragOut {
-    let centre = list_centre(v);
+    let d0 = first_sample(list_centre(v));
     let c1 = cylinders.items[draw.own];
     let c2 = cylinders.items[draw.second];
     var acc = 0.0;
     for (var s = 0u; s < SAMPLES; s = s + 1u) {
-        let d = list_sample(centre, s);
+        let d = list_sample(d0, s);
         let dl = dot(d, params.light.xyz);
         let h1 = intersect_lit(d, dl, c1);
         let h2 = intersect_lit(d, dl, c2);
@@ -274,10 +283,10 @@ fn fs_list_two(v: VertexOut) -> FragOut {
 // Groups of pixels that take all m samples, any number of candidates.
 @fragment
 fn fs_list(v: VertexOut) -> FragOut {
-    let centre = list_centre(v);
+    let d0 = first_sample(list_centre(v));
     var acc = 0.0;
     for (var s = 0u; s < SAMPLES; s = s + 1u) {
-        acc = acc + shade_nearest(list_sample(centre, s));
+        acc = acc + shade_nearest(list_sample(d0, s));
     }
     var out: FragOut;
     out.grey = vec4<f32>(acc / f32(SAMPLES), 0.0, 0.0, 1.0);
