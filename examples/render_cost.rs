@@ -52,19 +52,25 @@ fn main() {
         let cores: Vec<_> = pieces.iter().filter(|p| p.core).collect();
         let core_area: f64 = cores.iter().map(|p| area(p)).sum();
         let rule = PixelRule::new(&full, &k, 4);
-        let mut atlas = Atlas::new(k.width_px, k.height_px);
-        let t0 = Instant::now();
-        for _ in 0..reps {
-            atlas.build(&pieces, &rule, &k.k_inv());
+        let mut build_ms = [0.0; 2];
+        let mut atlas = Atlas::with_threads(k.width_px, k.height_px, 1);
+        for (threads, ms) in [1, 2].into_iter().zip(&mut build_ms) {
+            atlas = Atlas::with_threads(k.width_px, k.height_px, threads);
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                atlas.build(&pieces, &rule, &k.k_inv());
+            }
+            *ms = t0.elapsed().as_secs_f64() * 1e3 / f64::from(reps);
         }
-        let build_ms = t0.elapsed().as_secs_f64() * 1e3 / f64::from(reps);
         println!(
             "4x4: {} core pieces ({core_area:.0} px, one sample), {} rim pieces (cut in {pieces_ms:.2} ms) -> {} \
-             listed pixels in {} groups (listed in {build_ms:.2} ms)",
+             listed pixels in {} groups (listed in {:.2} ms on one thread, {:.2} on two)",
             cores.len(),
             pieces.len() - cores.len(),
             atlas.pixels.len(),
             atlas.groups.len(),
+            build_ms[0],
+            build_ms[1],
         );
         let mut by: std::collections::BTreeMap<(u32, u32), u32> = Default::default();
         for g in &atlas.groups {

@@ -22,6 +22,10 @@
 //! rims are listed first, so a pixel on a seam between a core and a rim
 //! takes the rule's verdict.
 
+use std::ops::Range;
+use std::sync::{mpsc, Arc};
+use std::time::Instant;
+
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use crate::pieces::Piece;
@@ -99,73 +103,59 @@ impl Listed {
     }
 }
 
-/// Reusable per-frame pixel lists for one image size (no allocation per
-/// frame once they have grown to the scene's size).
+/// What one thread lists: the pixels of a band of image rows.
 #[derive(Debug, Clone)]
-pub struct Atlas {
-    width: u32,
-    height: u32,
+struct Lister {
     listed: Listed,
-    /// (group key index, packed pixel) in the order found.
-    found: Vec<(u16, u32)>,
     /// (candidates, samples) of each key.
     keys: Vec<(u32, u32)>,
-    /// Pixels (`x | y << 16`) in group order.
-    pub pixels: Vec<u32>,
-    pub groups: Vec<Group>,
+    /// Per key, its pixels (`x | y << 16`) in the order found; the first
+    /// `keys.len()` are this frame's, the rest kept for their capacity.
+    found: Vec<Vec<u32>>,
 }
 
-impl Atlas {
-    pub fn new(width: u32, height: u32) -> Self {
+impl Lister {
+    fn new(pixels: usize) -> Self {
         Self {
-            width,
-            height,
-            listed: Listed { bits: vec![0; (width as usize * height as usize).div_ceil(64)], touched: Vec::new() },
-            found: Vec::new(),
+            listed: Listed { bits: vec![0; pixels.div_ceil(64)], touched: Vec::new() },
             keys: Vec::new(),
-            pixels: Vec::new(),
-            groups: Vec::new(),
+            found: Vec::new(),
         }
     }
 
-    /// Atlas rows the list needs at `row_texels` texels per row.
-    pub fn rows(&self, row_texels: u32) -> u32 {
-        (self.pixels.len() as u32).div_ceil(row_texels)
-    }
-
     /// The key of (candidates, samples).
-    fn key(&mut self, verdict: (u32, u32)) -> u16 {
-        let k = match self.keys.iter().position(|&k| k == verdict) {
+    fn key(&mut self, verdict: (u32, u32)) -> usize {
+        match self.keys.iter().position(|&k| k == verdict) {
             Some(k) => k,
             None => {
                 self.keys.push(verdict);
+                match self.found.get_mut(self.keys.len() - 1) {
+                    Some(f) => f.clear(),
+                    None => self.found.push(Vec::new()),
+                }
                 self.keys.len() - 1
             }
-        };
-        k as u16
+        }
     }
 
-    /// List every pixel the renderer shades, grouped by (candidates,
-    /// samples): the rim pieces' pixels that the rule does not leave to the
-    /// background, then the core pieces' (pieces.rs) not listed already,
-    /// shaded once with their cylinder.
-    pub fn build(&mut self, pieces: &[Piece], rule: &PixelRule, k_inv: &Matrix3<f64>) {
-        self.found.clear();
+    /// Lists the pixels of the image rows `rows` (see [`Atlas::build`]).
+    fn list(&mut self, job: &Job, rows: Range<u32>) {
         self.keys.clear();
+        let k_inv = &job.k_inv;
         let (cx, cy, c0) = (k_inv.column(0).into_owned(), k_inv.column(1).into_owned(), k_inv.column(2).into_owned());
-        let (width, height) = (self.width, self.height);
+        let (width, height) = job.size;
         let w = width as usize;
         // the last key found, so that a run of one group finds its key at once
-        let mut last: Option<((u32, u32), u16)> = None;
-        for piece in pieces.iter().filter(|p| !p.core) {
-            for_each_pixel(piece.poly.points(), width, height, |y, xs| {
+        let mut last: Option<((u32, u32), usize)> = None;
+        for piece in job.pieces.iter().filter(|p| !p.core) {
+            for_each_pixel(piece.poly.points(), width, height, &rows, |y, xs| {
                 let row: Vector3<f64> = cy * f64::from(y) + c0;
                 for x in xs {
                     if !self.listed.mark(y as usize * w + x as usize) {
                         continue;
                     }
                     let centre = cx * f64::from(x) + row;
-                    let verdict = rule.classify(&Vector2::new(f64::from(x), f64::from(y)), &centre, piece.mask);
+                    let verdict = job.rule.classify(&Vector2::new(f64::from(x), f64::from(y)), &centre, piece.mask);
                     if verdict.1 == 0 {
                         continue;
                     }
@@ -177,58 +167,264 @@ impl Atlas {
                             k
                         }
                     };
-                    self.found.push((key, x | y << 16));
+                    self.found[key].push(x | y << 16);
                 }
             });
         }
-        for piece in pieces.iter().filter(|p| p.core) {
+        for piece in job.pieces.iter().filter(|p| p.core) {
             let key = self.key((piece.mask, 1));
-            let (found, listed) = (&mut self.found, &mut self.listed);
-            for_each_pixel(piece.poly.points(), width, height, |y, xs| {
+            let (found, listed) = (&mut self.found[key], &mut self.listed);
+            for_each_pixel(piece.poly.points(), width, height, &rows, |y, xs| {
                 let base = y as usize * w;
                 listed.mark_span(base + *xs.start() as usize, base + *xs.end() as usize, |i| {
-                    found.push((key, (i - base) as u32 | y << 16));
+                    found.push((i - base) as u32 | y << 16);
                 });
             });
         }
         self.listed.clear();
-        // counting sort by group
-        self.groups.clear();
-        for &(mask, samples) in &self.keys {
-            self.groups.push(Group { mask, samples, start: 0, end: 0 });
-        }
-        for &(key, _) in &self.found {
-            self.groups[key as usize].end += 1;
-        }
-        let mut start = 0u32;
-        for g in &mut self.groups {
-            let n = g.end;
-            g.start = start;
-            g.end = start;
-            start += n;
-        }
-        self.pixels.clear();
-        self.pixels.resize(self.found.len(), 0);
-        for &(key, pixel) in &self.found {
-            let g = &mut self.groups[key as usize];
-            self.pixels[g.end as usize] = pixel;
-            g.end += 1;
+    }
+}
+
+/// One frame's input to the listers (owned: the helper thread outlives a
+/// frame's borrows).
+#[derive(Debug, Clone)]
+struct Job {
+    pieces: Vec<Piece>,
+    rule: PixelRule,
+    k_inv: Matrix3<f64>,
+    size: (u32, u32),
+}
+
+/// Work (rim pixels at [`RIM_COST`], core pixels at 1, estimated from the
+/// pieces' areas) below which one thread lists the whole frame: handing a
+/// band to the helper costs a wake-up (tens of µs).
+const PARALLEL_WORK: f64 = 8000.0;
+/// What classifying a rim pixel costs against listing a core pixel.
+const RIM_COST: f64 = 4.0;
+/// A wait for the helper shorter than this counts as finishing together.
+const BALANCED_S: f64 = 10e-6;
+/// How far the share of work moves per frame.
+const SHARE_STEP: f64 = 0.01;
+
+/// A band of rows of a frame to list, with the lister to list it.
+type Request = (Arc<Job>, Range<u32>, Lister);
+
+/// A persistent helper thread that lists a band of rows on request: each
+/// request carries the frame and a lister; the reply gives the lister back.
+#[derive(Debug)]
+struct Helper {
+    to: Option<mpsc::Sender<Request>>,
+    from: mpsc::Receiver<Lister>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Helper {
+    fn start() -> Option<Self> {
+        let (to, requests) = mpsc::channel::<Request>();
+        let (replies, from) = mpsc::channel();
+        let thread = std::thread::Builder::new()
+            .name("atlas lister".into())
+            .spawn(move || {
+                for (job, rows, mut lister) in requests {
+                    lister.list(&job, rows);
+                    if replies.send(lister).is_err() {
+                        return;
+                    }
+                }
+            })
+            .ok()?;
+        Some(Self { to: Some(to), from, thread: Some(thread) })
+    }
+}
+
+impl Drop for Helper {
+    fn drop(&mut self) {
+        self.to = None; // the helper's loop ends
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
         }
     }
 }
 
-/// Calls `f(y, x0..=x1)` for each image row `y` of a `width × height`
-/// image whose pixel centres lie in the convex polygon `pts` grown by
-/// [`EDGE_PX`].
+/// Reusable per-frame pixel lists for one image size (no allocation per
+/// frame once they have grown to the scene's size).
+#[derive(Debug)]
+pub struct Atlas {
+    width: u32,
+    height: u32,
+    /// This thread's lister, and the helper's while it is home.
+    main: Lister,
+    spare: Option<Lister>,
+    helper: Option<Helper>,
+    /// Whether to use a helper thread at all (more than one CPU).
+    parallel: bool,
+    parallel_work: f64,
+    /// The share of the estimated work this thread keeps: moved a step
+    /// after each frame towards where both threads finish together (the
+    /// estimate from areas is rough, and the helper starts late by a
+    /// wake-up).
+    share: f64,
+    /// Per image row, the change of the work per row there (a running sum
+    /// gives each row's work, which sets the bands).
+    row_work: Vec<f64>,
+    keys: Vec<(u32, u32)>,
+    /// Pixels (`x | y << 16`) in group order.
+    pub pixels: Vec<u32>,
+    pub groups: Vec<Group>,
+}
+
+impl Atlas {
+    /// Lists for a `width × height` image, on two threads where the machine
+    /// has more than one CPU and the frame is busy enough.
+    pub fn new(width: u32, height: u32) -> Self {
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Self::with_threads(width, height, cpus.min(2))
+    }
+
+    /// As [`Atlas::new`], on `threads` threads (1 or 2; the list does not
+    /// depend on it but for the order of pixels within a group).
+    pub fn with_threads(width: u32, height: u32, threads: usize) -> Self {
+        let pixels = width as usize * height as usize;
+        Self {
+            width,
+            height,
+            main: Lister::new(pixels),
+            spare: (threads > 1).then(|| Lister::new(pixels)),
+            helper: None,
+            parallel: threads > 1,
+            parallel_work: PARALLEL_WORK,
+            share: 0.5,
+            row_work: vec![0.0; height as usize + 1],
+            keys: Vec::new(),
+            pixels: Vec::new(),
+            groups: Vec::new(),
+        }
+    }
+
+    /// Atlas rows the list needs at `row_texels` texels per row.
+    pub fn rows(&self, row_texels: u32) -> u32 {
+        (self.pixels.len() as u32).div_ceil(row_texels)
+    }
+
+    /// List every pixel the renderer shades, grouped by (candidates,
+    /// samples): the rim pieces' pixels that the rule does not leave to the
+    /// background, then the core pieces' (pieces.rs) not listed already,
+    /// shaded once with their cylinder. On two threads, each lists a band
+    /// of image rows holding about half the work.
+    pub fn build(&mut self, pieces: &[Piece], rule: &PixelRule, k_inv: &Matrix3<f64>) {
+        let job = Job { pieces: pieces.to_vec(), rule: rule.clone(), k_inv: *k_inv, size: (self.width, self.height) };
+        let split = if self.parallel { self.split(&job) } else { None };
+        let mut other = None;
+        match split {
+            Some(split) => {
+                let job = Arc::new(job);
+                let sent = self.send(&job, split);
+                self.main.list(&job, 0..split);
+                let done = Instant::now();
+                let back = if sent { self.helper.as_ref().and_then(|h| h.from.recv().ok()) } else { None };
+                // waited for the helper: keep more next time; else give it more
+                let waited = done.elapsed().as_secs_f64() > BALANCED_S;
+                self.share = (self.share + if waited { SHARE_STEP } else { -SHARE_STEP }).clamp(0.1, 0.9);
+                let back = back.unwrap_or_else(|| {
+                    // no helper (it could not start, or died): this thread lists its band too
+                    self.helper = None;
+                    let mut l = Lister::new(self.width as usize * self.height as usize);
+                    l.list(&job, split..self.height);
+                    l
+                });
+                other = Some(back);
+            }
+            None => self.main.list(&job, 0..self.height),
+        }
+        self.gather(other.as_ref());
+        if other.is_some() {
+            self.spare = other;
+        }
+    }
+
+    /// Hands the rows from `split` down to the helper (started on first use).
+    fn send(&mut self, job: &Arc<Job>, split: u32) -> bool {
+        if self.helper.is_none() {
+            self.helper = Helper::start();
+        }
+        let (Some(helper), Some(lister)) = (&self.helper, self.spare.take()) else { return false };
+        helper.to.as_ref().is_some_and(|to| to.send((Arc::clone(job), split..self.height, lister)).is_ok())
+    }
+
+    /// Where the helper's band starts, or `None` to list on one thread.
+    fn split(&mut self, job: &Job) -> Option<u32> {
+        // each piece's work, spread evenly over its rows
+        self.row_work.iter_mut().for_each(|w| *w = 0.0);
+        let mut total = 0.0;
+        let h = f64::from(self.height);
+        for piece in &job.pieces {
+            let pts = piece.poly.points();
+            let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.y), h.max(p.y)));
+            let (lo, hi) = (lo.clamp(0.0, h - 1.0), hi.clamp(0.0, h - 1.0));
+            let work = if piece.core { 1.0 } else { RIM_COST } * polygon_area(pts);
+            let per_row = work / (hi - lo + 1.0);
+            self.row_work[lo as usize] += per_row;
+            self.row_work[hi as usize + 1] -= per_row;
+            total += work;
+        }
+        if !(total >= self.parallel_work) || self.height < 2 {
+            return None;
+        }
+        let (mut rate, mut sum) = (0.0, 0.0);
+        for y in 0..self.height - 1 {
+            rate += self.row_work[y as usize];
+            sum += rate;
+            if sum >= self.share * total {
+                return Some(y + 1);
+            }
+        }
+        None
+    }
+
+    /// Merges the listers' finds into groups (keys in the order the
+    /// listers met them; within a group, this thread's pixels first).
+    fn gather(&mut self, other: Option<&Lister>) {
+        self.keys.clear();
+        for l in [Some(&self.main), other].into_iter().flatten() {
+            for &k in &l.keys {
+                if !self.keys.contains(&k) {
+                    self.keys.push(k);
+                }
+            }
+        }
+        self.groups.clear();
+        self.pixels.clear();
+        for &(mask, samples) in &self.keys {
+            let start = self.pixels.len() as u32;
+            for l in [Some(&self.main), other].into_iter().flatten() {
+                if let Some(k) = l.keys.iter().position(|&lk| lk == (mask, samples)) {
+                    self.pixels.extend_from_slice(&l.found[k]);
+                }
+            }
+            self.groups.push(Group { mask, samples, start, end: self.pixels.len() as u32 });
+        }
+    }
+}
+
+/// The area of a convex polygon.
+fn polygon_area(pts: &[Vector2<f64>]) -> f64 {
+    let n = pts.len();
+    0.5 * (0..n).map(|i| pts[i].perp(&pts[(i + 1) % n])).sum::<f64>().abs()
+}
+
+/// Calls `f(y, x0..=x1)` for each image row `y` in `rows` of a `width ×
+/// height` image whose pixel centres lie in the convex polygon `pts` grown
+/// by [`EDGE_PX`].
 fn for_each_pixel(
     pts: &[Vector2<f64>],
     width: u32,
     height: u32,
+    rows: &Range<u32>,
     mut f: impl FnMut(u32, std::ops::RangeInclusive<u32>),
 ) {
     let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.y), h.max(p.y)));
-    let y0 = (lo - EDGE_PX).ceil().max(0.0);
-    let y1 = (hi + EDGE_PX).floor().min(f64::from(height) - 1.0);
+    let y0 = (lo - EDGE_PX).ceil().max(f64::from(rows.start));
+    let y1 = (hi + EDGE_PX).floor().min(f64::from(height.min(rows.end)) - 1.0);
     if !(y0 <= y1) {
         return;
     }
@@ -301,22 +497,33 @@ mod tests {
         build(&rects, &ints, &mut pieces);
         assert!(pieces.iter().any(|p| p.core) && pieces.iter().any(|p| !p.core));
         let (w, h) = (k.width_px as usize, k.height_px as usize);
-        let mut atlas = Atlas::new(k.width_px, k.height_px);
-        atlas.build(&pieces, &rule, &k.k_inv());
-        let first = (atlas.pixels.clone(), atlas.groups.clone());
-        atlas.build(&pieces, &rule, &k.k_inv());
-        assert_eq!(first, (atlas.pixels.clone(), atlas.groups.clone()), "repeatable");
-        let mut listed = vec![None; w * h];
-        for g in &atlas.groups {
-            assert!(g.samples == 1 || g.samples == 16);
-            for &p in &atlas.pixels[g.start as usize..g.end as usize] {
-                let (x, y) = ((p & 0xffff) as usize, (p >> 16) as usize);
-                assert!(x < w && y < h);
-                assert!(listed[y * w + x].is_none(), "({x}, {y}) listed twice");
-                listed[y * w + x] = Some((g.mask, g.samples));
+        // each pixel's group, on one thread and on two (each over a band of
+        // rows; the bands move between frames, and with them the order of
+        // pixels within a group, never a pixel's group)
+        let listing = |threads: usize| {
+            let mut atlas = Atlas::with_threads(k.width_px, k.height_px, threads);
+            atlas.parallel_work = 0.0;
+            let mut frames = Vec::new();
+            for _ in 0..3 {
+                atlas.build(&pieces, &rule, &k.k_inv());
+                assert_eq!(atlas.groups.last().unwrap().end as usize, atlas.pixels.len());
+                let mut listed = vec![None; w * h];
+                for g in &atlas.groups {
+                    assert!(g.samples == 1 || g.samples == 16);
+                    for &p in &atlas.pixels[g.start as usize..g.end as usize] {
+                        let (x, y) = ((p & 0xffff) as usize, (p >> 16) as usize);
+                        assert!(x < w && y < h);
+                        assert!(listed[y * w + x].is_none(), "({x}, {y}) listed twice");
+                        listed[y * w + x] = Some((g.mask, g.samples));
+                    }
+                }
+                frames.push(listed);
             }
-        }
-        assert_eq!(atlas.groups.last().unwrap().end as usize, atlas.pixels.len());
+            assert!(frames.windows(2).all(|f| f[0] == f[1]), "not repeatable");
+            frames.pop().unwrap()
+        };
+        let listed = listing(1);
+        assert!(listed == listing(2), "two threads list other pixels than one");
         let inside = |piece: &crate::pieces::Piece, p: &Vector2<f64>| {
             let q = piece.poly.points();
             let n = q.len();
