@@ -373,6 +373,11 @@ impl Ticker {
         self.next_ns = if anchor_ns > now_ns { anchor_ns } else { anchor_ns + (now_ns - anchor_ns) / p * p + p };
     }
 
+    /// Moves the next tick (and every later one) by `delta_ns`.
+    pub fn shift(&mut self, delta_ns: i64) {
+        self.next_ns = self.next_ns.saturating_add_signed(delta_ns);
+    }
+
     /// Sleeps until the next tick. Returns the flow and how many deadlines
     /// were missed: the tick came more than half a period late, and every
     /// tick skipped because an earlier one overran.

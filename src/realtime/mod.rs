@@ -138,6 +138,9 @@ pub struct RealtimeOptions {
     /// Niceness of the camera process (0: as the others). A renderer on
     /// llvmpipe fills every CPU with its threads; niced, it yields to the
     /// 1 kHz plant and controller, which need little CPU but need it on time.
+    /// Default: 10 without SCHED_FIFO, 0 with it (the FIFO stages preempt it
+    /// anyway, and niced it also yields to the supervisor and to everything
+    /// else on the machine: its frames took 0.6 ms longer, measured).
     pub camera_nice: i32,
     /// Run the plant, the estimator and the controller under SCHED_FIFO at
     /// this priority (`chrt -f`; needs CAP_SYS_NICE). Their 1 kHz ticks and
@@ -161,11 +164,12 @@ pub struct RealtimeOptions {
 
 impl Default for RealtimeOptions {
     fn default() -> Self {
+        let fifo_priority = fifo_available().then_some(DEFAULT_FIFO_PRIORITY);
         Self {
             run_name: None,
             placement: Placement::Free,
-            camera_nice: 10,
-            fifo_priority: fifo_available().then_some(DEFAULT_FIFO_PRIORITY),
+            camera_nice: if fifo_priority.is_some() { 0 } else { 10 },
+            fifo_priority,
             bin_dir: None,
             startup_timeout: Duration::from_secs(60),
             heartbeat_timeout: Duration::from_secs(2),

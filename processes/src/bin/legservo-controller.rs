@@ -1,12 +1,19 @@
 //! `legservo-controller`: the control law as a process. Ticks at the
-//! scenario's control period (a [`Ticker`], phased `--tick-offset-us` after
-//! the plant's ticks so that a state's lines are there when it ticks) and
-//! publishes a command
-//! every tick: the law on the newest leg lines and the newest joint positions
+//! scenario's control period (a [`Ticker`]) and publishes a command every
+//! tick: the law on the newest leg lines and the newest joint positions
 //! (encoders), or zero velocity when the lines are older than
 //! `--max-lines-age-ms`, the state older than `--max-state-age-ms`, or the
 //! law has no answer (a leg not seen). A tick more than half a period late,
 //! or skipped, is a missed deadline.
+//!
+//! The rate is fixed; the phase follows the lines. The ticks start
+//! `--tick-offset-us` after the plant's, then each new lines sample moves
+//! them a step (`--phase-step-us`) towards where half the samples wait less
+//! than `--tick-lag-us` from their publication to the tick that uses them:
+//! the camera draws fresh plant states, so lines arrive at a steady phase of
+//! the plant's schedule, a whole frame time later, and a tick just after
+//! that phase spares most of a period of waiting. `--phase-step-us 0` keeps
+//! the first phase.
 
 use std::process::ExitCode;
 
@@ -30,9 +37,16 @@ struct Cli {
     /// A plant state older than this (ms) means zero velocity.
     #[arg(long, default_value_t = 20.0)]
     max_state_age_ms: f64,
-    /// Tick this long after the plant's ticks (µs): time for camera and estimator.
+    /// Tick this long after the plant's ticks (µs) at first.
     #[arg(long, default_value_t = 300)]
     tick_offset_us: u64,
+    /// The wait (µs) from a lines sample's publication to the tick that uses
+    /// it that the phase lock aims at for half the samples.
+    #[arg(long, default_value_t = 150)]
+    tick_lag_us: u64,
+    /// How far (µs) each new lines sample moves the ticks (0: a fixed phase).
+    #[arg(long, default_value_t = 4)]
+    phase_step_us: u64,
 }
 
 fn main() -> ExitCode {
@@ -54,6 +68,23 @@ fn accept<T>(slot: &mut Option<Newest<T>>, value: T, sequence: u64, stamp_ns: u6
         *slot = Some(Newest { value, sequence, stamp_ns });
     }
     newer && plausible
+}
+
+/// How far to move the ticks after a lines sample waited `waited_ns` for
+/// its tick (see the module's text): earlier when it waited longer than
+/// `target_ns` (less than half a period longer: a longer wait means it just
+/// missed a tick), else later; by `step_ns`.
+fn phase_step(waited_ns: u64, target_ns: u64, period_ns: u64, step_ns: u64) -> i64 {
+    let p = period_ns.max(1) as i128;
+    // the wait's excess over the target, wrapped into (−p/2, p/2]
+    let excess = (i128::from(waited_ns) - i128::from(target_ns)).rem_euclid(p);
+    let excess = if excess > p / 2 { excess - p } else { excess };
+    let step = step_ns.min(period_ns / 4) as i64;
+    if excess > 0 {
+        -step
+    } else {
+        step
+    }
 }
 
 fn run(cli: &Cli) -> Result<(), StageError> {
@@ -96,6 +127,13 @@ fn run(cli: &Cli) -> Result<(), StageError> {
                 RobotLines::decode(robot, &w).is_ok_and(|l| accept(&mut lines, l, w.sequence, w.estimate_end_ns, now));
             if !ok {
                 node.rejected();
+            } else if phased {
+                ticker.shift(phase_step(
+                    now - w.estimate_end_ns,
+                    cli.tick_lag_us * 1000,
+                    period_ns,
+                    cli.phase_step_us * 1000,
+                ));
             }
         }
         if let Some(sample) = state_rx.take_newest()? {
@@ -130,5 +168,25 @@ fn run(cli: &Cli) -> Result<(), StageError> {
             node.worked(issued.saturating_sub(now));
         }
         node.beat_if_due(issued)?;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::phase_step;
+
+    #[test]
+    fn the_phase_moves_towards_the_target_wait() {
+        let (p, target, step) = (1_000_000, 150_000, 4_000);
+        // waited longer than the target: tick earlier
+        assert_eq!(phase_step(400_000, target, p, step), -4_000);
+        // waited less: tick later
+        assert_eq!(phase_step(50_000, target, p, step), 4_000);
+        // waited almost a whole period: it just missed a tick, tick later
+        assert_eq!(phase_step(950_000, target, p, step), 4_000);
+        // waited over a period (a late tick): as its wait modulo the period
+        assert_eq!(phase_step(1_400_000, target, p, step), -4_000);
+        // steps never exceed a quarter period
+        assert_eq!(phase_step(400_000, target, 8_000, step), -2_000);
     }
 }
