@@ -95,7 +95,7 @@ fn draw_buffer(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, draws: usi
 
 fn vertex_buffer(device: &wgpu::Device, vertices: usize) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("pieces"),
+        label: Some("atlas rectangles"),
         size: (vertices * std::mem::size_of::<AtlasVertex>()) as u64,
         usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
@@ -344,12 +344,15 @@ impl GpuRenderer {
                 },
             ],
         });
-        // every pixel of a frame fits, each listed once
+        // rows of a multiple of ATLAS_WIDTH (copies need 256-byte rows) such
+        // that every pixel of a frame fits, each listed once (else the widest:
+        // a frame that lists more is an error, see render_into)
         let pixels = u64::from(w) * u64::from(h);
-        let atlas_width = (ATLAS_WIDTH..=max_dim.max(ATLAS_WIDTH))
+        let widest = (max_dim / ATLAS_WIDTH * ATLAS_WIDTH).max(ATLAS_WIDTH);
+        let atlas_width = (ATLAS_WIDTH..=widest)
             .step_by(ATLAS_WIDTH as usize)
             .find(|&a| u64::from(a) * u64::from(max_dim) >= pixels)
-            .unwrap_or(max_dim);
+            .unwrap_or(widest);
         let atlas_target = AtlasTarget::new(&device, atlas_width, 16);
         let bind_group = scene_group(&device, &layout, &params, &cylinders, &atlas_target.lookup);
         let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -588,7 +591,7 @@ impl GpuRenderer {
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("rim list"),
+                label: Some("pixel list"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                     view: &self.atlas_target.target,
                     depth_slice: None,
