@@ -101,10 +101,18 @@ pub fn mepam_realtime_run(s: &MepamScenario, scenario_path: &Path, out: Option<P
 }
 
 /// `supervisor bench latency`.
-pub fn bench_latency_cmd(seconds: f64, out: Option<PathBuf>, placement: Placement) -> Result<(), RunError> {
+pub fn bench_latency_cmd(
+    seconds: f64,
+    out: Option<PathBuf>,
+    placement: Placement,
+    camera_nice: Option<i32>,
+) -> Result<(), RunError> {
     ensure_stage_binaries();
     let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
-    let options = BenchOptions { placement, ..BenchOptions::default() };
+    let mut options = BenchOptions { placement, ..BenchOptions::default() };
+    if let Some(nice) = camera_nice {
+        options.realtime.camera_nice = nice;
+    }
     let report = bench_latency_with(seconds, &out, &options, |_| {})?;
     println!("{report}");
     println!("wrote {}/latency.json", out.display());

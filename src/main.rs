@@ -139,6 +139,10 @@ enum BenchCommand {
         /// has that CPU only).
         #[arg(long, value_enum, default_value_t = PlacementArg::Free)]
         placement: PlacementArg,
+        /// Niceness of the camera process (-20..=19). Default: 0 where the
+        /// loop stages run under SCHED_FIFO, else 10 (it then yields to them).
+        #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(i32).range(-20..=19))]
+        camera_nice: Option<i32>,
     },
     /// Render + readback per frame (GL and Vulkan, 640×480 and 1280×1024, 4×4
     /// supersamples), detection per frame, and the estimator's accuracy over a
@@ -222,12 +226,12 @@ fn main() -> ExitCode {
         }
         Some(Command::Render { scenario, target, out, overlay }) => render_cmd(&scenario, target, &out, overlay),
         Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
-        Some(Command::Bench { what: BenchCommand::Latency { seconds, out, placement } }) => {
+        Some(Command::Bench { what: BenchCommand::Latency { seconds, out, placement, camera_nice } }) => {
             let placement = match placement {
                 PlacementArg::Same => legservo::realtime::Placement::SameCpu(0),
                 PlacementArg::Free => legservo::realtime::Placement::Free,
             };
-            cli_realtime::bench_latency_cmd(seconds, out, placement)
+            cli_realtime::bench_latency_cmd(seconds, out, placement, camera_nice)
         }
     };
     match result {

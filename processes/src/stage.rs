@@ -373,6 +373,11 @@ impl Ticker {
         self.next_ns = if anchor_ns > now_ns { anchor_ns } else { anchor_ns + (now_ns - anchor_ns) / p * p + p };
     }
 
+    /// When the next tick is due.
+    pub fn next_ns(&self) -> u64 {
+        self.next_ns
+    }
+
     /// Moves the next tick (and every later one) by `delta_ns`.
     pub fn shift(&mut self, delta_ns: i64) {
         self.next_ns = self.next_ns.saturating_add_signed(delta_ns);

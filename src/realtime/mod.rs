@@ -139,8 +139,9 @@ pub struct RealtimeOptions {
     /// llvmpipe fills every CPU with its threads; niced, it yields to the
     /// 1 kHz plant and controller, which need little CPU but need it on time.
     /// Default: 10 without SCHED_FIFO, 0 with it (the FIFO stages preempt it
-    /// anyway, and niced it also yields to the supervisor and to everything
-    /// else on the machine: its frames took 0.6 ms longer, measured).
+    /// anyway; niced, it also yields to the supervisor and everything else:
+    /// in 7 alternated pairs of `bench latency --camera-nice 0` / `10` its
+    /// frames took 0.1–0.5 ms less at p50 at nice 0, every time).
     pub camera_nice: i32,
     /// Run the plant, the estimator and the controller under SCHED_FIFO at
     /// this priority (`chrt -f`; needs CAP_SYS_NICE). Their 1 kHz ticks and

@@ -6,14 +6,17 @@
 //! law has no answer (a leg not seen). A tick more than half a period late,
 //! or skipped, is a missed deadline.
 //!
-//! The rate is fixed; the phase follows the lines. The ticks start
-//! `--tick-offset-us` after the plant's, then each new lines sample moves
-//! them a step (`--phase-step-us`) towards where half the samples wait less
-//! than `--tick-lag-us` from their publication to the tick that uses them:
-//! the camera draws fresh plant states, so lines arrive at a steady phase of
-//! the plant's schedule, a whole frame time later, and a tick just after
-//! that phase spares most of a period of waiting. `--phase-step-us 0` keeps
-//! the first phase.
+//! The rate is fixed; the phase follows the lines. The camera draws fresh
+//! plant states, so a lines sample is published a frame time after a plant
+//! tick, and the tick that uses it comes at the first point of the
+//! controller's grid after that: its state → command latency is the grid's
+//! offset from the plant's plus whole periods. The ticks start
+//! `--tick-offset-us` after the plant's; then each new lines sample moves
+//! them a step (`--phase-step-us`) towards the plant's grid + the median age
+//! at publication of the last 51 samples + `--tick-margin-us`, so the median
+//! sample is used by the first tick after it (state → command p50 = the
+//! median age + the margin, where a phase set by chance would add anything
+//! up to a period). `--phase-step-us 0` keeps the first phase.
 
 use std::process::ExitCode;
 
@@ -40,12 +43,13 @@ struct Cli {
     /// Tick this long after the plant's ticks (µs) at first.
     #[arg(long, default_value_t = 300)]
     tick_offset_us: u64,
-    /// The wait (µs) from a lines sample's publication to the tick that uses
-    /// it that the phase lock aims at for half the samples.
-    #[arg(long, default_value_t = 150)]
-    tick_lag_us: u64,
-    /// How far (µs) each new lines sample moves the ticks (0: a fixed phase).
-    #[arg(long, default_value_t = 4)]
+    /// How long (µs) after the median lines sample's publication the phase
+    /// lock puts a tick.
+    #[arg(long, default_value_t = 100)]
+    tick_margin_us: u64,
+    /// How far (µs) each new lines sample moves the median and the ticks (0:
+    /// a fixed phase).
+    #[arg(long, default_value_t = 8)]
     phase_step_us: u64,
 }
 
@@ -70,20 +74,44 @@ fn accept<T>(slot: &mut Option<Newest<T>>, value: T, sequence: u64, stamp_ns: u6
     newer && plausible
 }
 
-/// How far to move the ticks after a lines sample waited `waited_ns` for
-/// its tick (see the module's text): earlier when it waited longer than
-/// `target_ns` (less than half a period longer: a longer wait means it just
-/// missed a tick), else later; by `step_ns`.
-fn phase_step(waited_ns: u64, target_ns: u64, period_ns: u64, step_ns: u64) -> i64 {
-    let p = period_ns.max(1) as i128;
-    // the wait's excess over the target, wrapped into (−p/2, p/2]
-    let excess = (i128::from(waited_ns) - i128::from(target_ns)).rem_euclid(p);
-    let excess = if excess > p / 2 { excess - p } else { excess };
-    let step = step_ns.min(period_ns / 4) as i64;
-    if excess > 0 {
-        -step
-    } else {
-        step
+/// Lines samples whose ages set the median the phase lock aims at.
+const AGES: usize = 51;
+
+/// The controller's phase lock (see the module's text).
+struct PhaseLock {
+    /// The ages at publication (ns) of the last [`AGES`] lines samples, a ring.
+    ages: [i64; AGES],
+    count: usize,
+    step_ns: i64,
+    margin_ns: i64,
+}
+
+impl PhaseLock {
+    fn new(step_ns: u64, margin_ns: u64) -> Self {
+        Self { ages: [0; AGES], count: 0, step_ns: step_ns as i64, margin_ns: margin_ns as i64 }
+    }
+
+    /// The median age of the last samples (ns).
+    fn median_ns(&self) -> Option<i64> {
+        let n = self.count.min(AGES);
+        let mut ages = self.ages;
+        let ages = &mut ages[..n];
+        (n > 0).then(|| *ages.select_nth_unstable(n / 2).1)
+    }
+
+    /// For a new lines sample of the state stamped `stamp_ns`, published at
+    /// `published_ns`: how far to move the next tick (`next_ns`) of a
+    /// `period_ns` grid, at most a step (and a quarter period) either way.
+    fn step(&mut self, stamp_ns: u64, published_ns: u64, next_ns: u64, period_ns: u64) -> i64 {
+        self.ages[self.count % AGES] = published_ns as i64 - stamp_ns as i64;
+        self.count += 1;
+        let Some(median) = self.median_ns() else { return 0 };
+        // the grid point wanted: the plant's tick + the median + the margin
+        let p = period_ns.max(1) as i64;
+        let error = (stamp_ns as i64 + median + self.margin_ns - next_ns as i64).rem_euclid(p);
+        let error = if error > p / 2 { error - p } else { error };
+        let most = self.step_ns.min(p / 4);
+        error.clamp(-most, most)
     }
 }
 
@@ -103,6 +131,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         .attach_interval(node.heartbeat_period())
         .map_err(|e| StageError::waitset("attach the heartbeat")(&e))?;
     let mut ticker = Ticker::new(now_ns() + period_ns, period_ns);
+    let mut lock = PhaseLock::new(cli.phase_step_us * 1000, cli.tick_margin_us * 1000);
     let mut phased = false;
     let max_lines_age = (cli.max_lines_age_ms.max(0.0) * 1e6) as u64;
     let max_state_age = (cli.max_state_age_ms.max(0.0) * 1e6) as u64;
@@ -128,12 +157,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
             if !ok {
                 node.rejected();
             } else if phased {
-                ticker.shift(phase_step(
-                    now - w.estimate_end_ns,
-                    cli.tick_lag_us * 1000,
-                    period_ns,
-                    cli.phase_step_us * 1000,
-                ));
+                ticker.shift(lock.step(w.state_stamp_ns, w.estimate_end_ns, ticker.next_ns(), period_ns));
             }
         }
         if let Some(sample) = state_rx.take_newest()? {
@@ -173,20 +197,38 @@ fn run(cli: &Cli) -> Result<(), StageError> {
 
 #[cfg(test)]
 mod tests {
-    use super::phase_step;
+    use super::{PhaseLock, AGES};
 
     #[test]
-    fn the_phase_moves_towards_the_target_wait() {
-        let (p, target, step) = (1_000_000, 150_000, 4_000);
-        // waited longer than the target: tick earlier
-        assert_eq!(phase_step(400_000, target, p, step), -4_000);
-        // waited less: tick later
-        assert_eq!(phase_step(50_000, target, p, step), 4_000);
-        // waited almost a whole period: it just missed a tick, tick later
-        assert_eq!(phase_step(950_000, target, p, step), 4_000);
-        // waited over a period (a late tick): as its wait modulo the period
-        assert_eq!(phase_step(1_400_000, target, p, step), -4_000);
-        // steps never exceed a quarter period
-        assert_eq!(phase_step(400_000, target, 8_000, step), -2_000);
+    fn the_ticks_move_to_the_median_age_after_the_plant_s_grid() {
+        let (p, step) = (1_000_000u64, 4_000u64);
+        let mut lock = PhaseLock::new(step, 50_000);
+        // plant ticks at k ms; lines published 2.3 ms after their state;
+        // the controller's next tick at 10.9 ms: the wanted phase is 0.35 ms
+        // after the plant's, the nearer way 0.45 ms later (0.55 earlier)
+        assert_eq!(lock.step(7_000_000, 9_300_000, 10_900_000, p), 4_000);
+        assert_eq!(lock.median_ns(), Some(2_300_000));
+        // a tick at 10.2 ms is 0.15 ms early: later; at 10.6, 0.25 ms late: earlier
+        assert_eq!(lock.step(8_000_000, 10_300_000, 10_200_000, p), 4_000);
+        assert_eq!(lock.step(8_000_000, 10_300_000, 10_600_000, p), -4_000);
+        // close to the wanted phase: moves the remainder only
+        assert_eq!(lock.step(8_000_000, 10_300_000, 10_349_000, p), 1_000);
+        // the median of the last samples: a slow first frame (a shader
+        // compiled) is outvoted at once, and forgotten after AGES samples
+        let mut lock = PhaseLock::new(step, 0);
+        lock.step(0, 15_000_000, 0, p);
+        lock.step(0, 2_400_000, 0, p);
+        lock.step(0, 2_600_000, 0, p);
+        assert_eq!(lock.median_ns(), Some(2_600_000));
+        for _ in 0..AGES {
+            lock.step(0, 2_500_000, 0, p);
+        }
+        assert_eq!(lock.median_ns(), Some(2_500_000));
+        // a step of 0 keeps the phase
+        let mut fixed = PhaseLock::new(0, 50_000);
+        assert_eq!(fixed.step(7_000_000, 9_300_000, 10_900_000, p), 0);
+        // never more than a quarter period
+        let mut fast = PhaseLock::new(800_000, 0);
+        assert_eq!(fast.step(0, 500_000, 800_000, p), -250_000);
     }
 }
