@@ -7,7 +7,11 @@
 //! the smooth side of its only candidate ([`Interior`]), inside an end disc
 //! facing the camera ([`CapInterior`]), or where such a disc hides every
 //! other candidate, is shaded once at its centre; every other pixel takes
-//! all `m = N²` supersamples. The CPU reference renderer (camera/src/cpu.rs)
+//! all `m = N²` supersamples. Last, a candidate none of whose samples lies
+//! between its limb lines ([`limb_lines`]) is dropped from the pixel's set
+//! (none can hit it), after the sample count is set: the pixel's value is
+//! the same, its work smaller, and a pixel left with no candidate is
+//! background (every sample missed). The CPU reference renderer (camera/src/cpu.rs)
 //! applies it to every pixel of the proxies; the GPU renderer
 //! (camera/src/gpu.rs) to the pixels of the proxies' rims, and to the cores
 //! through pieces.rs, whose core pieces hold only pixels the rule shades once
@@ -17,7 +21,41 @@ use kinematics::Intrinsics;
 use nalgebra::{Vector2, Vector3};
 
 use crate::pieces::ImageCapsule;
-use crate::scene::{cull_reach, may_hit, sample_lattice, CapInterior, Interior, Prepared, Scene, MAX_CYLINDERS};
+use crate::scene::{
+    cull_reach, limb_lines, may_hit, sample_lattice, sample_offset, CapInterior, Interior, Prepared, Scene,
+    MAX_CYLINDERS,
+};
+
+/// How far (px) beyond a limb line every sample must lie for the cylinder
+/// to be dropped (against f32 rounding in the GPU's intersection).
+const STRIP_MARGIN_PX: f64 = 0.01;
+
+/// A cylinder's limb lines and, per line, how far beyond it a pixel centre
+/// may lie while a sample of the pixel is still on the cylinder's side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Strip {
+    lines: [Vector3<f64>; 2],
+    reach: [f64; 2],
+}
+
+impl Strip {
+    fn of(cyl: &crate::scene::Cylinder, k: &Intrinsics, (m, g): (u32, u32)) -> Option<Self> {
+        let lines = limb_lines(cyl, k)?;
+        // the largest step of a sample towards the cylinder, per line
+        let reach = lines.map(|l| {
+            (0..m).map(|s| sample_offset(s, m, g)).map(|(du, dv)| -(l.x * du + l.y * dv)).fold(0.0, f64::max)
+                + STRIP_MARGIN_PX
+        });
+        Some(Self { lines, reach })
+    }
+
+    /// Whether every sample of the pixel centred at `p` lies beyond a line.
+    #[inline]
+    fn misses(&self, p: &Vector2<f64>) -> bool {
+        let f = |i: usize| self.lines[i].x * p.x + self.lines[i].y * p.y + self.lines[i].z;
+        f(0) > self.reach[0] || f(1) > self.reach[1]
+    }
+}
 
 /// A frame's per-cylinder data for the rule.
 #[derive(Debug, Clone)]
@@ -27,6 +65,7 @@ pub struct PixelRule {
     capsules: [ImageCapsule; MAX_CYLINDERS],
     pub interiors: [Option<Interior>; MAX_CYLINDERS],
     caps: [Option<CapInterior>; MAX_CYLINDERS],
+    strips: [Option<Strip>; MAX_CYLINDERS],
     pub count: usize,
     /// Supersamples per pixel, `N²`.
     pub m: u32,
@@ -41,6 +80,7 @@ impl PixelRule {
             capsules: [everywhere; MAX_CYLINDERS],
             interiors: [None; MAX_CYLINDERS],
             caps: [None; MAX_CYLINDERS],
+            strips: [None; MAX_CYLINDERS],
             count: scene.cylinders().len().min(MAX_CYLINDERS),
             m: sample_lattice(samples_per_axis).0,
         };
@@ -48,6 +88,7 @@ impl PixelRule {
             rule.prepared[i] = Prepared::new(c);
             rule.reach[i] = cull_reach(c, k);
             rule.capsules[i] = ImageCapsule::of(c, k);
+            rule.strips[i] = Strip::of(c, k, sample_lattice(samples_per_axis));
             if rule.m > 1 {
                 rule.interiors[i] = Interior::of(c, k);
                 rule.caps[i] = CapInterior::of(c, k);
@@ -61,6 +102,26 @@ impl PixelRule {
     /// takes: 0 (no candidate), 1 or `m`.
     #[inline]
     pub fn classify(&self, pixel: &Vector2<f64>, centre: &Vector3<f64>, set: u32) -> (u32, u32) {
+        let (mask, samples) = self.candidates(pixel, centre, set);
+        // drop the candidates that no sample can see
+        let (mut seen, mut bits) = (mask, mask);
+        while bits != 0 {
+            let ci = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if self.strips[ci].is_some_and(|s| s.misses(pixel)) {
+                seen &= !(1 << ci);
+            }
+        }
+        if seen == 0 {
+            (0, 0)
+        } else {
+            (seen, samples)
+        }
+    }
+
+    /// [`PixelRule::classify`] before the limb-line test.
+    #[inline]
+    fn candidates(&self, pixel: &Vector2<f64>, centre: &Vector3<f64>, set: u32) -> (u32, u32) {
         let mut mask = 0u32;
         let mut bits = set & ((1u64 << self.count) - 1) as u32;
         while bits != 0 {

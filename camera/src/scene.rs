@@ -339,16 +339,26 @@ pub struct Interior {
 /// Half-diagonal of a pixel plus a margin (px).
 pub const PIXEL_REACH: f64 = 0.75;
 
+/// The two limb lines of a cylinder's image (pixel lines `l·(u, v, 1)`,
+/// unit normals, the cylinder on the negative side of both): the images of
+/// the side's two contour generators. The image of the capped cylinder is
+/// convex and lies between them. `None` for a cylinder close to the camera
+/// or seen end-on.
+pub fn limb_lines(cyl: &Cylinder, k: &Intrinsics) -> Option<[Vector3<f64>; 2]> {
+    let r = cyl.radius_m;
+    if cyl.p0.z < 10.0 * r || cyl.p1.z < 10.0 * r {
+        return None;
+    }
+    let axis = kinematics::Line::through_points(&cyl.p0, &cyl.p1).ok()?;
+    let normals = kinematics::edges_of_cylinder(&axis, r).ok()?;
+    Some([k.image_line_from_normal(&normals[0]).ok()?, k.image_line_from_normal(&normals[1]).ok()?])
+}
+
 impl Interior {
     /// `None` for a cylinder seen end-on, short in the image, or close to the camera.
     pub fn of(cyl: &Cylinder, k: &Intrinsics) -> Option<Self> {
         let r = cyl.radius_m;
-        if cyl.p0.z < 10.0 * r || cyl.p1.z < 10.0 * r {
-            return None;
-        }
-        let axis = kinematics::Line::through_points(&cyl.p0, &cyl.p1).ok()?;
-        let normals = kinematics::edges_of_cylinder(&axis, r).ok()?;
-        let lines = [k.image_line_from_normal(&normals[0]).ok()?, k.image_line_from_normal(&normals[1]).ok()?];
+        let lines = limb_lines(cyl, k)?;
         let (a, b) = (k.project(&cyl.p0).ok()?, k.project(&cyl.p1).ok()?);
         let dir = (b - a).try_normalize(1e-9)?;
         // an end disc of radius r at depth z projects within f r / (z − r) of its centre
