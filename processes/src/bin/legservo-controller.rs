@@ -13,7 +13,7 @@
 //! offset from the plant's plus whole periods. The ticks start
 //! `--tick-offset-us` after the plant's; then each new lines sample moves
 //! them a step (`--phase-step-us`) towards the plant's grid + the median age
-//! at publication of the last 51 samples + `--tick-margin-us`, so the median
+//! at publication of the last 1001 samples (a few seconds) + `--tick-margin-us`, so the median
 //! sample is used by the first tick after it (state → command p50 = the
 //! median age + the margin, where a phase set by chance would add anything
 //! up to a period). `--phase-step-us 0` keeps the first phase.
@@ -45,7 +45,7 @@ struct Cli {
     tick_offset_us: u64,
     /// How long (µs) after the median lines sample's publication the phase
     /// lock puts a tick.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 20)]
     tick_margin_us: u64,
     /// How far (µs) each new lines sample moves the median and the ticks (0:
     /// a fixed phase).
@@ -74,29 +74,34 @@ fn accept<T>(slot: &mut Option<Newest<T>>, value: T, sequence: u64, stamp_ns: u6
     newer && plausible
 }
 
-/// Lines samples whose ages set the median the phase lock aims at.
-const AGES: usize = 51;
+/// Lines samples whose ages set the median the phase lock aims at: a few
+/// seconds of frames. A sample just before its tick costs nothing, one just
+/// after a whole period, so the phase must not follow every swing of the
+/// frame time: replaying a 10 s trace of this machine, the median of the
+/// last 51 samples gave state → command p50 3.56 ms, of 301 3.38, of 1001
+/// 3.27, the best fixed phase in hindsight 3.09 (median age 3.06 ms).
+const AGES: usize = 1001;
+/// The median is recomputed every this many samples.
+const MEDIAN_EVERY: usize = 16;
 
 /// The controller's phase lock (see the module's text).
 struct PhaseLock {
     /// The ages at publication (ns) of the last [`AGES`] lines samples, a ring.
-    ages: [i64; AGES],
+    ages: Box<[i64; AGES]>,
     count: usize,
+    median: Option<i64>,
     step_ns: i64,
     margin_ns: i64,
 }
 
 impl PhaseLock {
     fn new(step_ns: u64, margin_ns: u64) -> Self {
-        Self { ages: [0; AGES], count: 0, step_ns: step_ns as i64, margin_ns: margin_ns as i64 }
+        Self { ages: Box::new([0; AGES]), count: 0, median: None, step_ns: step_ns as i64, margin_ns: margin_ns as i64 }
     }
 
-    /// The median age of the last samples (ns).
+    /// The median age of the last samples (ns), as of the last recomputation.
     fn median_ns(&self) -> Option<i64> {
-        let n = self.count.min(AGES);
-        let mut ages = self.ages;
-        let ages = &mut ages[..n];
-        (n > 0).then(|| *ages.select_nth_unstable(n / 2).1)
+        self.median
     }
 
     /// For a new lines sample of the state stamped `stamp_ns`, published at
@@ -105,6 +110,11 @@ impl PhaseLock {
     fn step(&mut self, stamp_ns: u64, published_ns: u64, next_ns: u64, period_ns: u64) -> i64 {
         self.ages[self.count % AGES] = published_ns as i64 - stamp_ns as i64;
         self.count += 1;
+        if self.count <= MEDIAN_EVERY || self.count.is_multiple_of(MEDIAN_EVERY) {
+            let n = self.count.min(AGES);
+            let mut ages = *self.ages;
+            self.median = Some(*ages[..n].select_nth_unstable(n / 2).1);
+        }
         let Some(median) = self.median_ns() else { return 0 };
         // the grid point wanted: the plant's tick + the median + the margin
         let p = period_ns.max(1) as i64;
@@ -224,6 +234,11 @@ mod tests {
             lock.step(0, 2_500_000, 0, p);
         }
         assert_eq!(lock.median_ns(), Some(2_500_000));
+        // later, recomputed every MEDIAN_EVERY samples
+        for _ in 0..AGES {
+            lock.step(0, 3_000_000, 0, p);
+        }
+        assert_eq!(lock.median_ns(), Some(3_000_000));
         // a step of 0 keeps the phase
         let mut fixed = PhaseLock::new(0, 50_000);
         assert_eq!(fixed.step(7_000_000, 9_300_000, 10_900_000, p), 0);
