@@ -12,11 +12,13 @@
 //! controller's grid after that: its state → command latency is the grid's
 //! offset from the plant's plus whole periods. The ticks start
 //! `--tick-offset-us` after the plant's; then each new lines sample moves
-//! them a step (`--phase-step-us`) towards the plant's grid + the median age
-//! at publication of the last 1001 samples (a few seconds) + `--tick-margin-us`, so the median
-//! sample is used by the first tick after it (state → command p50 = the
-//! median age + the margin, where a phase set by chance would add anything
-//! up to a period). `--phase-step-us 0` keeps the first phase.
+//! them a step (`--phase-step-us`) towards the plant's grid + the 60th
+//! percentile of the age at publication of the last 1001 samples (a few
+//! seconds) + `--tick-margin-us`, so the median sample is used by the first
+//! tick after it: state → command p50 ≈ that age + the margin, where a phase
+//! set by chance adds anything up to a period. (At the median itself the
+//! p50 sat on the edge: a few samples too many late, and it jumped by a
+//! whole period.) `--phase-step-us 0` keeps the first phase.
 
 use std::process::ExitCode;
 
@@ -74,14 +76,17 @@ fn accept<T>(slot: &mut Option<Newest<T>>, value: T, sequence: u64, stamp_ns: u6
     newer && plausible
 }
 
-/// Lines samples whose ages set the median the phase lock aims at: a few
-/// seconds of frames. A sample just before its tick costs nothing, one just
-/// after a whole period, so the phase must not follow every swing of the
-/// frame time: replaying a 10 s trace of this machine, the median of the
-/// last 51 samples gave state → command p50 3.56 ms, of 301 3.38, of 1001
-/// 3.27, the best fixed phase in hindsight 3.09 (median age 3.06 ms).
+/// Lines samples whose ages set the phase lock's aim: a few seconds of
+/// frames. A sample just before its tick costs nothing, one just after a
+/// whole period, so the phase must not follow every swing of the frame
+/// time: replaying a 10 s trace of this machine, the median of the last 51
+/// samples gave state → command p50 3.56 ms, of 301 3.38, of 1001 3.27, the
+/// best fixed phase in hindsight 3.09 (median age 3.06 ms); the 60th
+/// percentile of 1001, 3.32.
 const AGES: usize = 1001;
-/// The median is recomputed every this many samples.
+/// The percentile of the ages aimed at (as a fraction).
+const AIM: (usize, usize) = (3, 5);
+/// The aim is recomputed every this many samples.
 const MEDIAN_EVERY: usize = 16;
 
 /// The controller's phase lock (see the module's text).
@@ -89,6 +94,7 @@ struct PhaseLock {
     /// The ages at publication (ns) of the last [`AGES`] lines samples, a ring.
     ages: Box<[i64; AGES]>,
     count: usize,
+    /// Their [`AIM`] percentile as of the last recomputation.
     median: Option<i64>,
     step_ns: i64,
     margin_ns: i64,
@@ -99,7 +105,7 @@ impl PhaseLock {
         Self { ages: Box::new([0; AGES]), count: 0, median: None, step_ns: step_ns as i64, margin_ns: margin_ns as i64 }
     }
 
-    /// The median age of the last samples (ns), as of the last recomputation.
+    /// The aimed-at percentile of the last samples' ages (ns), as of the last recomputation.
     fn median_ns(&self) -> Option<i64> {
         self.median
     }
@@ -113,7 +119,7 @@ impl PhaseLock {
         if self.count <= MEDIAN_EVERY || self.count.is_multiple_of(MEDIAN_EVERY) {
             let n = self.count.min(AGES);
             let mut ages = *self.ages;
-            self.median = Some(*ages[..n].select_nth_unstable(n / 2).1);
+            self.median = Some(*ages[..n].select_nth_unstable(n * AIM.0 / AIM.1).1);
         }
         let Some(median) = self.median_ns() else { return 0 };
         // the grid point wanted: the plant's tick + the median + the margin
