@@ -21,6 +21,12 @@
 //! its candidates (pieces.rs). A pixel in several pieces is listed once; the
 //! rims are listed first, so a pixel on a seam between a core and a rim
 //! takes the rule's verdict.
+//!
+//! Listing is the CPU's share of a frame, done before the device starts:
+//! where there is a second CPU, a persistent helper thread lists a band of
+//! image rows (each thread keeps its own bitmap, so a pixel is listed once
+//! per band and the bands are disjoint); the band's edge moves a step after
+//! each frame towards where both threads finish together.
 
 use std::ops::Range;
 use std::sync::{mpsc, Arc};
