@@ -192,7 +192,8 @@ impl Lister {
 }
 
 /// One frame's input to the listers (owned: the helper thread outlives a
-/// frame's borrows).
+/// frame's borrows; kept between frames, so that refilling it allocates
+/// nothing once its piece list has grown).
 #[derive(Debug, Clone)]
 struct Job {
     pieces: Vec<Piece>,
@@ -233,6 +234,9 @@ impl Helper {
             .spawn(move || {
                 for (job, rows, mut lister) in requests {
                     lister.list(&job, rows);
+                    // let go of the frame before the reply: the caller then
+                    // refills it in place
+                    drop(job);
                     if replies.send(lister).is_err() {
                         return;
                     }
@@ -261,6 +265,8 @@ pub struct Atlas {
     /// This thread's lister, and the helper's while it is home.
     main: Lister,
     spare: Option<Lister>,
+    /// The last frame's input, refilled in place (see [`Job`]).
+    job: Option<Arc<Job>>,
     helper: Option<Helper>,
     /// Whether to use a helper thread at all (more than one CPU).
     parallel: bool,
@@ -296,6 +302,7 @@ impl Atlas {
             height,
             main: Lister::new(pixels),
             spare: (threads > 1).then(|| Lister::new(pixels)),
+            job: None,
             helper: None,
             parallel: threads > 1,
             parallel_work: PARALLEL_WORK,
@@ -318,12 +325,27 @@ impl Atlas {
     /// shaded once with their cylinder. On two threads, each lists a band
     /// of image rows holding about half the work.
     pub fn build(&mut self, pieces: &[Piece], rule: &PixelRule, k_inv: &Matrix3<f64>) {
-        let job = Job { pieces: pieces.to_vec(), rule: rule.clone(), k_inv: *k_inv, size: (self.width, self.height) };
+        let size = (self.width, self.height);
+        let fresh = || Arc::new(Job { pieces: pieces.to_vec(), rule: rule.clone(), k_inv: *k_inv, size });
+        let job = match self.job.take() {
+            Some(mut job) => match Arc::get_mut(&mut job) {
+                Some(j) => {
+                    j.pieces.clear();
+                    j.pieces.extend_from_slice(pieces);
+                    j.rule = rule.clone();
+                    j.k_inv = *k_inv;
+                    job
+                }
+                // the helper died holding it
+                None => fresh(),
+            },
+            None => fresh(),
+        };
+        self.job = Some(Arc::clone(&job));
         let split = if self.parallel { self.split(&job) } else { None };
         let mut other = None;
         match split {
             Some(split) => {
-                let job = Arc::new(job);
                 let sent = self.send(&job, split);
                 self.main.list(&job, 0..split);
                 let done = Instant::now();
