@@ -24,15 +24,12 @@ struct Params {
     k_inv0: vec4<f32>,
     k_inv1: vec4<f32>,
     k_inv2: vec4<f32>,
-    // background, ambient, diffuse, 1/far
+    // background, ambient, diffuse, w unused
     shade: vec4<f32>,
     // unit direction towards the light (camera frame), w unused
     light: vec4<f32>,
-    // x: samples per pixel m, y: cylinder count, z: frame width, w: frame height
-    counts: vec4<u32>,
-    // x: lattice generator g (sample k at ((k + ½)/m, ((k·g mod m) + ½)/m); the rim
-    // list takes it as a pipeline constant), y, z: the atlas width and height (texels)
-    lattice: vec4<u32>,
+    // x, y: the atlas width and height (texels)
+    atlas: vec4<u32>,
 };
 
 struct Cylinder {
@@ -62,8 +59,7 @@ struct Cylinders {
 struct Draw {
     mask: u32,
     own: u32,
-    // samples per pixel; the second candidate (fs_list_two)
-    samples: u32,
+    // the second candidate (fs_list_two)
     second: u32,
 };
 @group(1) @binding(0) var<uniform> draw: Draw;
@@ -191,7 +187,7 @@ fn shade(t: f32, n: vec3<f32>, albedo: f32) -> f32 {
 // A corner of a rectangle of texels (texel centres at integers) → clip space.
 @vertex
 fn vs_atlas(@location(0) texel: vec2<f32>) -> VertexOut {
-    let size = vec2<f32>(f32(params.lattice.y), f32(params.lattice.z));
+    let size = vec2<f32>(f32(params.atlas.x), f32(params.atlas.y));
     var out: VertexOut;
     out.clip = vec4<f32>((texel.x + 0.5) / size.x * 2.0 - 1.0, 1.0 - (texel.y + 0.5) / size.y * 2.0, 0.0, 1.0);
     return out;

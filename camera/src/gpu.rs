@@ -16,7 +16,6 @@ use crate::scene::{Scene, MAX_CYLINDERS};
 use crate::RenderError;
 
 const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
-const FAR_M: f32 = 100.0;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -24,8 +23,7 @@ struct Params {
     k_inv: [[f32; 4]; 3],
     shade: [f32; 4],
     light: [f32; 4],
-    counts: [u32; 4],
-    lattice: [u32; 4],
+    atlas: [u32; 4],
 }
 
 #[repr(C)]
@@ -41,17 +39,15 @@ struct GpuCylinder {
     ends: [f32; 4],
 }
 
-/// One draw call's uniform (shader `Draw`): a core run's cylinder (`own`),
-/// or a rim group's candidate set and sample count.
+/// One draw call's uniform (shader `Draw`): a group's candidate set, its
+/// first candidate and its second (the sample count is a pipeline constant).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct GpuDraw {
     mask: u32,
     own: u32,
-    /// Rim list draws: samples per pixel, and the second candidate.
-    samples: u32,
     second: u32,
-    pad: [u32; 60],
+    pad: [u32; 61],
 }
 
 /// Bytes between draw uniforms (dynamic offsets need 256-byte alignment).
@@ -145,7 +141,6 @@ pub struct GpuRenderer {
     cylinders: wgpu::Buffer,
     vertices: wgpu::Buffer,
     intrinsics: Intrinsics,
-    lattice: (u32, u32),
     adapter: AdapterDescription,
     /// The atlas rectangles' vertices, and the GPU buffer's capacity in vertices.
     quad_vertices: Vec<AtlasVertex>,
@@ -162,8 +157,9 @@ pub struct GpuRenderer {
     /// Texels per atlas row: [`ATLAS_WIDTH`], or more where the device's
     /// largest texture could not hold every pixel of a frame.
     atlas_width: u32,
-    /// Atlas draw calls: (first vertex, end vertex, draw uniform index).
-    atlas_runs: Vec<(u32, u32, u32)>,
+    /// Atlas draw calls: (first vertex, end vertex, draw uniform index,
+    /// entry of `atlas_pipelines`).
+    atlas_runs: Vec<(u32, u32, u32, usize)>,
     lookup_data: Vec<u32>,
     atlas_target: AtlasTarget,
 }
@@ -433,7 +429,6 @@ impl GpuRenderer {
             cylinders,
             vertices,
             intrinsics,
-            lattice: crate::scene::sample_lattice(samples_per_axis),
             adapter: description,
             quad_vertices: Vec::with_capacity(vertex_capacity),
             vertex_capacity,
@@ -466,15 +461,7 @@ impl GpuRenderer {
             return Err(RenderError::BufferSize { expected, actual: out.len() });
         }
         let k_inv = k.k_inv();
-        let row = |r: usize| [k_inv[(r, 0)] as f32, k_inv[(r, 1)] as f32, k_inv[(r, 2)] as f32, 0.0];
         let s = &scene.shading;
-        let params = Params {
-            k_inv: [row(0), row(1), row(2)],
-            shade: [s.background as f32, s.ambient as f32, s.diffuse as f32, 1.0 / FAR_M],
-            light: [s.light_dir_c.x as f32, s.light_dir_c.y as f32, s.light_dir_c.z as f32, 0.0],
-            counts: [0, 0, w, h],
-            lattice: [self.lattice.1, 0, 0, 0],
-        };
         // the per-cylinder data of the pixel rule (rule.rs), which the rims'
         // classification needs too; slot i = the scene's cylinder i, a
         // degenerate cylinder keeps an empty slot
@@ -528,13 +515,14 @@ impl GpuRenderer {
                 ]);
                 n += if cols == aw { rows * aw } else { cols };
             }
-            self.atlas_runs.push((first, self.quad_vertices.len() as u32, self.draw_uniforms.len() as u32));
+            let one = g.mask.count_ones() == 1;
+            let pipeline = if g.samples <= 1 { usize::from(!one) } else { 1 + (g.mask.count_ones() as usize).min(3) };
+            self.atlas_runs.push((first, self.quad_vertices.len() as u32, self.draw_uniforms.len() as u32, pipeline));
             self.draw_uniforms.push(GpuDraw {
                 mask: g.mask,
                 own: g.mask.trailing_zeros(),
-                samples: g.samples,
                 second: (g.mask & (g.mask - 1)).trailing_zeros().min(31),
-                pad: [0; 60],
+                pad: [0; 61],
             });
         }
         out.fill(crate::cpu::quantise(s.background));
@@ -580,10 +568,12 @@ impl GpuRenderer {
             self.vertex_capacity = self.quad_vertices.len().next_power_of_two();
             self.vertices = vertex_buffer(&self.device, self.vertex_capacity);
         }
+        let row = |r: usize| [k_inv[(r, 0)] as f32, k_inv[(r, 1)] as f32, k_inv[(r, 2)] as f32, 0.0];
         let params = Params {
-            counts: [self.lattice.0, count as u32, w, h],
-            lattice: [self.lattice.1, aw, self.atlas_target.rows, 0],
-            ..params
+            k_inv: [row(0), row(1), row(2)],
+            shade: [s.background as f32, s.ambient as f32, s.diffuse as f32, 0.0],
+            light: [s.light_dir_c.x as f32, s.light_dir_c.y as f32, s.light_dir_c.z as f32, 0.0],
+            atlas: [aw, self.atlas_target.rows, 0, 0],
         };
         self.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
         self.queue.write_buffer(&self.cylinders, 0, bytemuck::cast_slice(&gpu_cyl));
@@ -606,11 +596,7 @@ impl GpuRenderer {
             pass.set_bind_group(0, &self.bind_group, &[]);
             let bytes = (self.quad_vertices.len() * std::mem::size_of::<AtlasVertex>()) as u64;
             pass.set_vertex_buffer(0, self.vertices.slice(..bytes));
-            for &(start, end, d) in &self.atlas_runs {
-                let u = &self.draw_uniforms[d as usize];
-                let one = u.mask.count_ones() == 1;
-                let pipeline =
-                    if u.samples <= 1 { usize::from(!one) } else { 1 + (u.mask.count_ones() as usize).min(3) };
+            for &(start, end, d, pipeline) in &self.atlas_runs {
                 pass.set_pipeline(&self.atlas_pipelines[pipeline]);
                 pass.set_bind_group(1, &self.draw_group, &[d * DRAW_STRIDE as u32]);
                 pass.draw(start..end, 0..1);
