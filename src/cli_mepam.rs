@@ -48,14 +48,7 @@ pub(crate) fn mepam_run_cmd(
     if m.invalid_ticks > 0 {
         println!("  invalid      {} ticks without an estimate (zero commanded)", m.invalid_ticks);
     }
-    if let Some(r) = &m.stop_reason {
-        println!("  stopped      {r}");
-    }
-    println!(
-        "  wrote        {}/summary.json, trajectory.csv, error.png   ({:.0} ms)",
-        out.display(),
-        wall.as_secs_f64() * 1e3
-    );
+    crate::print_lockstep_end(m.stop_reason.as_deref(), &out, wall);
     Ok(())
 }
 

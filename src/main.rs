@@ -335,7 +335,14 @@ fn run_cmd(
     );
     println!("  final error  {:.3e} m   feature error {:.3e}", m.final_error_m, m.feature_error_final);
     println!("  converged    {} (tolerance {} m)", if m.converged { "yes" } else { "no" }, m.tolerance_m);
-    if let Some(r) = &m.stop_reason {
+    print_lockstep_end(m.stop_reason.as_deref(), &out, wall);
+    Ok(())
+}
+
+/// The last lines of a lockstep run's report (five-bar and MEPaM): why it
+/// stopped early, if it did, and what it wrote.
+fn print_lockstep_end(stop_reason: Option<&str>, out: &Path, wall: std::time::Duration) {
+    if let Some(r) = stop_reason {
         println!("  stopped      {r}");
     }
     println!(
@@ -343,7 +350,6 @@ fn run_cmd(
         out.display(),
         wall.as_secs_f64() * 1e3
     );
-    Ok(())
 }
 
 fn experiment_cmd(
