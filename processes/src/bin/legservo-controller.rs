@@ -45,12 +45,11 @@ struct Cli {
     /// Tick this long after the plant's ticks (µs) at first.
     #[arg(long, default_value_t = 300)]
     tick_offset_us: u64,
-    /// How long (µs) after the median lines sample's publication the phase
-    /// lock puts a tick.
+    /// How long (µs) after the aimed-at age (see above) the phase lock puts
+    /// a tick.
     #[arg(long, default_value_t = 20)]
     tick_margin_us: u64,
-    /// How far (µs) each new lines sample moves the median and the ticks (0:
-    /// a fixed phase).
+    /// How far (µs) each new lines sample moves the ticks (0: a fixed phase).
     #[arg(long, default_value_t = 8)]
     phase_step_us: u64,
 }
@@ -87,7 +86,7 @@ const AGES: usize = 1001;
 /// The percentile of the ages aimed at (as a fraction).
 const AIM: (usize, usize) = (3, 5);
 /// The aim is recomputed every this many samples.
-const MEDIAN_EVERY: usize = 16;
+const AIM_EVERY: usize = 16;
 
 /// The controller's phase lock (see the module's text).
 struct PhaseLock {
@@ -95,19 +94,19 @@ struct PhaseLock {
     ages: Box<[i64; AGES]>,
     count: usize,
     /// Their [`AIM`] percentile as of the last recomputation.
-    median: Option<i64>,
+    aim: Option<i64>,
     step_ns: i64,
     margin_ns: i64,
 }
 
 impl PhaseLock {
     fn new(step_ns: u64, margin_ns: u64) -> Self {
-        Self { ages: Box::new([0; AGES]), count: 0, median: None, step_ns: step_ns as i64, margin_ns: margin_ns as i64 }
+        Self { ages: Box::new([0; AGES]), count: 0, aim: None, step_ns: step_ns as i64, margin_ns: margin_ns as i64 }
     }
 
     /// The aimed-at percentile of the last samples' ages (ns), as of the last recomputation.
-    fn median_ns(&self) -> Option<i64> {
-        self.median
+    fn aim_ns(&self) -> Option<i64> {
+        self.aim
     }
 
     /// For a new lines sample of the state stamped `stamp_ns`, published at
@@ -116,15 +115,15 @@ impl PhaseLock {
     fn step(&mut self, stamp_ns: u64, published_ns: u64, next_ns: u64, period_ns: u64) -> i64 {
         self.ages[self.count % AGES] = published_ns as i64 - stamp_ns as i64;
         self.count += 1;
-        if self.count <= MEDIAN_EVERY || self.count.is_multiple_of(MEDIAN_EVERY) {
+        if self.count <= AIM_EVERY || self.count.is_multiple_of(AIM_EVERY) {
             let n = self.count.min(AGES);
             let mut ages = *self.ages;
-            self.median = Some(*ages[..n].select_nth_unstable(n * AIM.0 / AIM.1).1);
+            self.aim = Some(*ages[..n].select_nth_unstable(n * AIM.0 / AIM.1).1);
         }
-        let Some(median) = self.median_ns() else { return 0 };
-        // the grid point wanted: the plant's tick + the median + the margin
+        let Some(aim) = self.aim_ns() else { return 0 };
+        // the grid point wanted: the plant's tick + the aimed-at age + the margin
         let p = period_ns.max(1) as i64;
-        let error = (stamp_ns as i64 + median + self.margin_ns - next_ns as i64).rem_euclid(p);
+        let error = (stamp_ns as i64 + aim + self.margin_ns - next_ns as i64).rem_euclid(p);
         let error = if error > p / 2 { error - p } else { error };
         let most = self.step_ns.min(p / 4);
         error.clamp(-most, most)
@@ -216,35 +215,35 @@ mod tests {
     use super::{PhaseLock, AGES};
 
     #[test]
-    fn the_ticks_move_to_the_median_age_after_the_plant_s_grid() {
+    fn the_ticks_move_to_the_aimed_at_age_after_the_plant_s_grid() {
         let (p, step) = (1_000_000u64, 4_000u64);
         let mut lock = PhaseLock::new(step, 50_000);
         // plant ticks at k ms; lines published 2.3 ms after their state;
         // the controller's next tick at 10.9 ms: the wanted phase is 0.35 ms
         // after the plant's, the nearer way 0.45 ms later (0.55 earlier)
         assert_eq!(lock.step(7_000_000, 9_300_000, 10_900_000, p), 4_000);
-        assert_eq!(lock.median_ns(), Some(2_300_000));
+        assert_eq!(lock.aim_ns(), Some(2_300_000));
         // a tick at 10.2 ms is 0.15 ms early: later; at 10.6, 0.25 ms late: earlier
         assert_eq!(lock.step(8_000_000, 10_300_000, 10_200_000, p), 4_000);
         assert_eq!(lock.step(8_000_000, 10_300_000, 10_600_000, p), -4_000);
         // close to the wanted phase: moves the remainder only
         assert_eq!(lock.step(8_000_000, 10_300_000, 10_349_000, p), 1_000);
-        // the median of the last samples: a slow first frame (a shader
+        // the aim from the last samples: a slow first frame (a shader
         // compiled) is outvoted at once, and forgotten after AGES samples
         let mut lock = PhaseLock::new(step, 0);
         lock.step(0, 15_000_000, 0, p);
         lock.step(0, 2_400_000, 0, p);
         lock.step(0, 2_600_000, 0, p);
-        assert_eq!(lock.median_ns(), Some(2_600_000));
+        assert_eq!(lock.aim_ns(), Some(2_600_000));
         for _ in 0..AGES {
             lock.step(0, 2_500_000, 0, p);
         }
-        assert_eq!(lock.median_ns(), Some(2_500_000));
-        // later, recomputed every MEDIAN_EVERY samples
+        assert_eq!(lock.aim_ns(), Some(2_500_000));
+        // later, recomputed every AIM_EVERY samples
         for _ in 0..AGES {
             lock.step(0, 3_000_000, 0, p);
         }
-        assert_eq!(lock.median_ns(), Some(3_000_000));
+        assert_eq!(lock.aim_ns(), Some(3_000_000));
         // a step of 0 keeps the phase
         let mut fixed = PhaseLock::new(0, 50_000);
         assert_eq!(fixed.step(7_000_000, 9_300_000, 10_900_000, p), 0);
