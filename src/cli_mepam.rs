@@ -48,7 +48,7 @@ pub(crate) fn mepam_run_cmd(
     if m.invalid_ticks > 0 {
         println!("  invalid      {} ticks without an estimate (zero commanded)", m.invalid_ticks);
     }
-    crate::print_lockstep_end(m.stop_reason.as_deref(), &out, wall);
+    crate::print_run_end(m.stop_reason.as_deref(), &out, &crate::lockstep_tail(wall));
     Ok(())
 }
 

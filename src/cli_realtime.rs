@@ -62,16 +62,13 @@ pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) ->
     println!("  final error  {:.3e} m   feature error {:.3e}", m.final_error_m, m.feature_error_final);
     println!("  converged    {} (tolerance {} m)", if m.converged { "yes" } else { "no" }, m.tolerance_m);
     print_latency(l);
-    print_run_end(m.stop_reason.as_deref(), &out, &run.run_name);
+    crate::print_run_end(m.stop_reason.as_deref(), &out, &realtime_tail(&run.run_name));
     Ok(())
 }
 
-/// The last lines of a real-time run's report: why it stopped (if early), what it wrote.
-fn print_run_end(stop_reason: Option<&str>, out: &Path, run_name: &str) {
-    if let Some(r) = stop_reason {
-        println!("  stopped      {r}");
-    }
-    println!("  wrote        {}/summary.json, trajectory.csv, error.png, <stage>.log (run {run_name})", out.display());
+/// What a real-time run's `wrote` line ends with: the stage logs and the run's name.
+fn realtime_tail(run_name: &str) -> String {
+    format!(", <stage>.log (run {run_name})")
 }
 
 fn print_latency(l: &LatencySection) {
@@ -96,7 +93,7 @@ pub fn mepam_realtime_run(s: &MepamScenario, scenario_path: &Path, out: Option<P
     let m = &run.summary;
     crate::cli_mepam::print_mepam_summary(m, "control ticks");
     print_latency(&run.latency);
-    print_run_end(m.stop_reason.as_deref(), &out, &run.run_name);
+    crate::print_run_end(m.stop_reason.as_deref(), &out, &realtime_tail(&run.run_name));
     Ok(())
 }
 

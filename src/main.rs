@@ -335,21 +335,22 @@ fn run_cmd(
     );
     println!("  final error  {:.3e} m   feature error {:.3e}", m.final_error_m, m.feature_error_final);
     println!("  converged    {} (tolerance {} m)", if m.converged { "yes" } else { "no" }, m.tolerance_m);
-    print_lockstep_end(m.stop_reason.as_deref(), &out, wall);
+    print_run_end(m.stop_reason.as_deref(), &out, &lockstep_tail(wall));
     Ok(())
 }
 
-/// The last lines of a lockstep run's report (five-bar and MEPaM): why it
-/// stopped early, if it did, and what it wrote.
-fn print_lockstep_end(stop_reason: Option<&str>, out: &Path, wall: std::time::Duration) {
+/// The last lines of a run's report (five-bar and MEPaM, lockstep and real
+/// time): why it stopped early, if it did, and what it wrote, then `tail`.
+fn print_run_end(stop_reason: Option<&str>, out: &Path, tail: &str) {
     if let Some(r) = stop_reason {
         println!("  stopped      {r}");
     }
-    println!(
-        "  wrote        {}/summary.json, trajectory.csv, error.png   ({:.0} ms)",
-        out.display(),
-        wall.as_secs_f64() * 1e3
-    );
+    println!("  wrote        {}/summary.json, trajectory.csv, error.png{tail}", out.display());
+}
+
+/// What a lockstep run's `wrote` line ends with: its wall time.
+fn lockstep_tail(wall: std::time::Duration) -> String {
+    format!("   ({:.0} ms)", wall.as_secs_f64() * 1e3)
 }
 
 fn experiment_cmd(
