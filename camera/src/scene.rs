@@ -40,6 +40,13 @@ impl Default for Shading {
     }
 }
 
+impl Shading {
+    /// The background's 8-bit grey level: every pixel no cylinder covers.
+    pub fn background_grey(&self) -> u8 {
+        crate::cpu::quantise(self.background)
+    }
+}
+
 /// What to draw: up to [`MAX_CYLINDERS`] cylinders, no allocation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scene {
@@ -132,7 +139,18 @@ pub fn fivebar_scene(
 /// the points (largest smallest toroidal distance). Unlike the regular N×N
 /// grid, it resolves `m` coverage levels for edges of any orientation (a grid
 /// gives only N for a horizontal or vertical edge). Returns `(m, g)`.
+/// The search is `O(m³)` (12 µs for `m = 16`), so the renderers' per-frame
+/// calls find it in a table, filled on first use, for `N ≤ 16`.
 pub fn sample_lattice(samples_per_axis: u32) -> (u32, u32) {
+    static KNOWN: [std::sync::OnceLock<(u32, u32)>; 17] = [const { std::sync::OnceLock::new() }; 17];
+    match KNOWN.get(samples_per_axis as usize) {
+        Some(known) => *known.get_or_init(|| search_lattice(samples_per_axis)),
+        None => search_lattice(samples_per_axis),
+    }
+}
+
+/// [`sample_lattice`]'s search.
+fn search_lattice(samples_per_axis: u32) -> (u32, u32) {
     let m = samples_per_axis * samples_per_axis;
     if m <= 2 {
         return (m, 1);
@@ -520,6 +538,41 @@ mod tests {
 
     fn cyl() -> Cylinder {
         Cylinder { p0: Vector3::new(-0.2, 0.05, 1.0), p1: Vector3::new(0.2, 0.05, 1.0), radius_m: 0.01, albedo: 1.0 }
+    }
+
+    /// The table gives the search's lattice: one sample per column and per
+    /// row of the m × m grid (g coprime to m), spread at least as far apart
+    /// (toroidal distance) as with any other generator; N = 4, the default,
+    /// is pinned (a change of lattice changes every rendered image).
+    #[test]
+    fn sample_lattice_is_the_searched_one_and_spreads_its_samples() {
+        let spread = |m: u32, g: u32| {
+            let mut dmin = f64::INFINITY;
+            for i in 0..m {
+                for j in i + 1..m {
+                    let (a, b) = (sample_offset(i, m, g), sample_offset(j, m, g));
+                    let dx = (a.0 - b.0).abs().min(1.0 - (a.0 - b.0).abs());
+                    let dy = (a.1 - b.1).abs().min(1.0 - (a.1 - b.1).abs());
+                    dmin = dmin.min(dx.hypot(dy));
+                }
+            }
+            dmin
+        };
+        for n in 2..=6 {
+            let (m, g) = sample_lattice(n);
+            assert_eq!((m, g), search_lattice(n));
+            assert_eq!(sample_lattice(n), (m, g), "second lookup");
+            let mut rows: Vec<u32> = (0..m).map(|k| (k * g) % m).collect();
+            rows.sort_unstable();
+            assert_eq!(rows, (0..m).collect::<Vec<_>>(), "N = {n}: one sample per row");
+            let best = spread(m, g);
+            for other in (1..m).filter(|&o| (1..=o).filter(|d| o % d == 0 && m % d == 0).count() == 1) {
+                assert!(spread(m, other) <= best + 1e-12, "N = {n}: g = {other} spreads further than {g}");
+            }
+        }
+        assert_eq!(sample_lattice(1), (1, 1));
+        assert_eq!(sample_lattice(4), (16, 3));
+        assert_eq!(sample_lattice(17), search_lattice(17), "beyond the table");
     }
 
     /// `may_hit`'s squared, division-free form against the ray–axis
