@@ -116,6 +116,26 @@ fn rendered_frames_match_the_golden_references() {
     }
 }
 
+/// Rendering over a buffer the caller filled with the background (the
+/// camera process's loan) gives the same frame as rendering into any
+/// buffer, here one full of another frame and of noise; a buffer of the
+/// wrong size is refused and left as it was.
+#[test]
+fn rendering_over_the_background_gives_the_same_frame() {
+    let mut g = gpu();
+    let (scene, _) = scene_at(Vector2::new(0.036, 0.082));
+    let mut into: Vec<u8> = (0..1280 * 1024).map(|i: usize| (i.wrapping_mul(2654435761) >> 13) as u8).collect();
+    g.render_into(&scene, &mut into).unwrap();
+    let mut over = vec![scene.shading.background_grey(); 1280 * 1024];
+    g.render_over_background(&scene, &mut over).unwrap();
+    assert!(into == over, "render_over_background differs from render_into");
+    assert!(over.iter().filter(|&&p| p != scene.shading.background_grey()).count() > 10_000, "legs drawn");
+    let mut short = vec![7u8; 1280 * 1024 - 1];
+    assert!(g.render_into(&scene, &mut short).is_err());
+    assert!(g.render_over_background(&scene, &mut short).is_err());
+    assert!(short.iter().all(|&p| p == 7), "a refused buffer is left alone");
+}
+
 #[test]
 fn gpu_frames_match_the_cpu_reference() {
     let mut g = gpu();

@@ -444,6 +444,15 @@ impl GpuRenderer {
         })
     }
 
+    fn check_len(&self, out: &[u8]) -> Result<(), RenderError> {
+        let expected = self.intrinsics.width_px as usize * self.intrinsics.height_px as usize;
+        if out.len() == expected {
+            Ok(())
+        } else {
+            Err(RenderError::BufferSize { expected, actual: out.len() })
+        }
+    }
+
     pub fn adapter(&self) -> &AdapterDescription {
         &self.adapter
     }
@@ -454,12 +463,23 @@ impl GpuRenderer {
 
     /// Render `scene` and read it back into `out` (`W × H` bytes, row-major).
     pub fn render_into(&mut self, scene: &Scene, out: &mut [u8]) -> Result<(), RenderError> {
+        self.check_len(out)?;
+        out.fill(scene.shading.background_grey());
+        self.render_over_background(scene, out)
+    }
+
+    /// [`GpuRenderer::render_into`] for a buffer that holds the scene's
+    /// background grey ([`Shading::background_grey`]) at every pixel
+    /// already: only the pixels a cylinder may cover are written. For a
+    /// caller that must initialise its buffer anyway (the camera process
+    /// fills its shared-memory loan with the background instead of zeros),
+    /// it saves a pass over the frame.
+    ///
+    /// [`Shading::background_grey`]: crate::scene::Shading::background_grey
+    pub fn render_over_background(&mut self, scene: &Scene, out: &mut [u8]) -> Result<(), RenderError> {
+        self.check_len(out)?;
         let k = self.intrinsics;
-        let (w, h) = (k.width_px, k.height_px);
-        let expected = (w as usize) * (h as usize);
-        if out.len() != expected {
-            return Err(RenderError::BufferSize { expected, actual: out.len() });
-        }
+        let w = k.width_px;
         let k_inv = k.k_inv();
         let s = &scene.shading;
         // the per-cylinder data of the pixel rule (rule.rs), which the rims'
@@ -525,7 +545,6 @@ impl GpuRenderer {
                 pad: [0; 61],
             });
         }
-        out.fill(crate::cpu::quantise(s.background));
         let rows = self.atlas.rows(aw);
         if rows == 0 {
             return Ok(()); // nothing in view

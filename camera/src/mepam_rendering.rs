@@ -98,6 +98,20 @@ impl MepamRenderingCamera {
         Ok(())
     }
 
+    /// [`MepamRenderingCamera::capture`] into a buffer that holds
+    /// [`MepamRenderingCamera::background_grey`] at every pixel already.
+    pub fn capture_over_background(&mut self, pose: &Pose, out: &mut [u8]) -> Result<(), CameraError> {
+        let scene = self.scene(pose)?;
+        self.renderer.render_over_background(&scene, out)?;
+        add_gaussian_noise(out, self.config.noise_sigma_grey, &mut self.rng);
+        Ok(())
+    }
+
+    /// The grey level of the frame's background (before noise).
+    pub fn background_grey(&self) -> u8 {
+        self.config.shading.background_grey()
+    }
+
     /// The true camera.
     pub fn camera(&self) -> &CameraModel {
         &self.camera

@@ -72,6 +72,17 @@ impl Renderer {
         }
     }
 
+    /// [`Renderer::render_into`] for a buffer that already holds the
+    /// scene's background grey at every pixel
+    /// ([`GpuRenderer::render_over_background`]; the CPU reference renderer
+    /// writes every pixel regardless).
+    pub fn render_over_background(&mut self, scene: &Scene, out: &mut [u8]) -> Result<(), RenderError> {
+        match self {
+            Self::Gpu(g) => g.render_over_background(scene, out),
+            Self::Cpu { .. } => self.render_into(scene, out),
+        }
+    }
+
     /// A line naming the renderer (adapter and backend for the GPU).
     pub fn describe(&self) -> String {
         match self {
@@ -115,6 +126,20 @@ impl RenderingCamera {
         self.renderer.render_into(&scene, out)?;
         add_gaussian_noise(out, self.config.noise_sigma_grey, &mut self.rng);
         Ok(())
+    }
+
+    /// [`RenderingCamera::capture`] into a buffer that holds
+    /// [`RenderingCamera::background_grey`] at every pixel already.
+    pub fn capture_over_background(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
+        let scene = self.scene(state)?;
+        self.renderer.render_over_background(&scene, out)?;
+        add_gaussian_noise(out, self.config.noise_sigma_grey, &mut self.rng);
+        Ok(())
+    }
+
+    /// The grey level of the frame's background (before noise).
+    pub fn background_grey(&self) -> u8 {
+        self.config.shading.background_grey()
     }
 
     pub fn camera(&self) -> &CameraModel {

@@ -265,6 +265,28 @@ impl AnyCamera {
             _ => Err(CameraError::NeedsRenderer("a rendering camera of this robot")),
         }
     }
+
+    /// The frame's background grey level (rendering cameras), else `None`.
+    pub fn background_grey(&self) -> Option<u8> {
+        match self {
+            Self::Fivebar(CameraKind::Rendered(c)) => Some(c.background_grey()),
+            Self::Mepam(MepamCameraKind::Rendered(c)) => Some(c.background_grey()),
+            _ => None,
+        }
+    }
+
+    /// [`AnyCamera::capture`] into a buffer that holds
+    /// [`AnyCamera::background_grey`] at every pixel already (the renderer
+    /// writes only what the legs may cover).
+    pub fn capture_over_background(&mut self, state: &RobotState, out: &mut [u8]) -> Result<(), CameraError> {
+        match (self, state) {
+            (Self::Fivebar(CameraKind::Rendered(cam)), RobotState::Fivebar(st)) => cam.capture_over_background(st, out),
+            (Self::Mepam(MepamCameraKind::Rendered(cam)), RobotState::Mepam(st)) => {
+                cam.capture_over_background(&st.true_pose, out)
+            }
+            _ => Err(CameraError::NeedsRenderer("a rendering camera of this robot")),
+        }
+    }
 }
 
 /// The estimator process's estimator (MEPaM's with its rod detector).

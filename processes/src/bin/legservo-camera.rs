@@ -7,8 +7,9 @@
 //!
 //! With `rendered` noise it renders the true robot into a loan of the frame
 //! topic's publisher: the renderer's read-back lands in shared memory, which
-//! the estimator then reads in place (zero copy; the loan is zeroed first
-//! because the renderer takes initialised bytes). Otherwise it publishes the
+//! the estimator then reads in place (zero copy; the loan is first filled
+//! with the background grey, which the renderer then leaves alone where no
+//! leg is). Otherwise it publishes the
 //! exact edges through the noise model on the edges topic.
 
 use std::process::ExitCode;
@@ -150,8 +151,10 @@ fn measure(
         Output::Frames { tx, width, height, len } => {
             let loan_err = |source| messages::PortError::Loan { topic: "frame", source };
             let loan = tx.publisher().loan_slice_uninit(*len).map_err(loan_err)?;
-            let mut frame = loan.write_from_fn(|_| 0u8);
-            camera.capture(state, frame.payload_mut()).map_err(MeasureError::Camera)?;
+            // initialised with the background, which the renderer then need not write
+            let background = camera.background_grey().unwrap_or(0);
+            let mut frame = loan.write_from_fn(|_| background);
+            camera.capture_over_background(state, frame.payload_mut()).map_err(MeasureError::Camera)?;
             *frame.user_header_mut() = FrameHeader {
                 sequence,
                 state_stamp_ns: state.stamp_ns(),
