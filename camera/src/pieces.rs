@@ -96,6 +96,13 @@ impl ProxyRect {
     /// with a small margin.
     pub fn touches(&self, poly: &[Vector2<f64>]) -> bool {
         let rect = self.corners(RECT_GROWTH_PX + 0.01);
+        // disjoint bounding boxes separate the polygons too (most pairs, at
+        // once); else the edge normals decide
+        let (lo, hi) = bounds(&rect);
+        let (plo, phi) = bounds(poly);
+        if plo.x > hi.x || plo.y > hi.y || phi.x < lo.x || phi.y < lo.y {
+            return false;
+        }
         !(separated(&rect, poly) || separated(poly, &rect)) && self.capsule.touches(poly)
     }
 }
@@ -114,23 +121,45 @@ pub struct ImageCapsule {
     pub a: Vector2<f64>,
     pub b: Vector2<f64>,
     pub radius: f64,
+    /// `b − a` and `1 / |b − a|²` (0 for a point), for [`ImageCapsule::contains`].
+    ab: Vector2<f64>,
+    inv_len2: f64,
 }
 
 impl ImageCapsule {
+    /// Pixel centres within `radius` px of the segment `ab`.
+    pub fn new(a: Vector2<f64>, b: Vector2<f64>, radius: f64) -> Self {
+        let ab = b - a;
+        let len2 = ab.norm_squared();
+        Self { a, b, radius, ab, inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 } }
+    }
+
+    /// The whole image plane.
+    pub fn everywhere() -> Self {
+        Self::new(Vector2::zeros(), Vector2::zeros(), f64::INFINITY)
+    }
+
     pub fn of(cyl: &Cylinder, k: &Intrinsics) -> Self {
-        let everywhere = Self { a: Vector2::zeros(), b: Vector2::zeros(), radius: f64::INFINITY };
         let r = cyl.radius_m;
         let z_min = cyl.p0.z.min(cyl.p1.z);
         if z_min - r <= r.max(1e-4) {
-            return everywhere;
+            return Self::everywhere();
         }
-        let (Ok(a), Ok(b)) = (k.project(&cyl.p0), k.project(&cyl.p1)) else { return everywhere };
+        let (Ok(a), Ok(b)) = (k.project(&cyl.p0), k.project(&cyl.p1)) else { return Self::everywhere() };
         let f = k.fx.max(k.fy) + k.skew.abs();
-        Self { a, b, radius: f * r / (z_min - r) + 1.0 }
+        Self::new(a, b, f * r / (z_min - r) + 1.0)
     }
 
+    /// Whether the pixel centre `p` lies within the radius of the segment
+    /// (per pixel and candidate in the rule: no division).
+    #[inline]
     pub fn contains(&self, p: &Vector2<f64>) -> bool {
-        self.radius.is_infinite() || segment_distance_squared(p, &self.a, &self.b) <= self.radius * self.radius
+        if self.radius.is_infinite() {
+            return true;
+        }
+        let ap = p - self.a;
+        let t = (ap.dot(&self.ab) * self.inv_len2).clamp(0.0, 1.0);
+        (ap - self.ab * t).norm_squared() <= self.radius * self.radius
     }
 
     /// Whether a convex polygon comes within the radius (+ 0.01 px) of the segment.
@@ -177,6 +206,12 @@ fn segments_cross(p: &Vector2<f64>, q: &Vector2<f64>, a: &Vector2<f64>, b: &Vect
     let (d1, d2) = (side(p, q - p, a), side(p, q - p, b));
     let (d3, d4) = (side(a, b - a, p), side(a, b - a, q));
     d1 * d2 <= 0.0 && d3 * d4 <= 0.0
+}
+
+/// The corners of a point set's axis-aligned bounding box.
+fn bounds(points: &[Vector2<f64>]) -> (Vector2<f64>, Vector2<f64>) {
+    let far = Vector2::repeat(f64::INFINITY);
+    points.iter().fold((far, -far), |(lo, hi), p| (lo.inf(p), hi.sup(p)))
 }
 
 /// Whether an edge normal of `a` separates the convex polygons `a` and `b`.

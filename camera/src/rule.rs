@@ -73,7 +73,7 @@ pub struct PixelRule {
 
 impl PixelRule {
     pub fn new(scene: &Scene, k: &Intrinsics, samples_per_axis: u32) -> Self {
-        let everywhere = ImageCapsule { a: Vector2::zeros(), b: Vector2::zeros(), radius: f64::INFINITY };
+        let everywhere = ImageCapsule::everywhere();
         let mut rule = Self {
             prepared: [None; MAX_CYLINDERS],
             reach: [0.0; MAX_CYLINDERS],
