@@ -177,8 +177,9 @@ fn shade(t: f32, n: vec3<f32>, albedo: f32) -> f32 {
 // the list: in it, every lane of a block runs the same sample loop.
 
 // ---------------------------------------------------------------------------
-// The list (camera/src/atlas.rs): texel n of the atlas shades the list's
-// n-th pixel, whose frame coordinates the lookup texture holds (x | y << 16).
+// The list (camera/src/atlas.rs): each texel of a group's bands of the
+// atlas (camera/src/gpu.rs `band_texel`) shades one pixel of the list,
+// whose frame coordinates the lookup texture holds (x | y << 16).
 // One draw per group: its candidate set and sample count are uniform, so
 // every lane of a block runs the same loop over the same cylinders.
 

@@ -56,6 +56,35 @@ const _: () = assert!(std::mem::size_of::<GpuDraw>() as u64 == DRAW_STRIDE);
 /// Draw uniforms the buffer holds at first; it grows when a frame needs more.
 const INITIAL_DRAWS: usize = 64;
 
+/// Rows of an atlas band: llvmpipe shades a primitive's fragments in 4×4
+/// blocks, so each group starts on a band and fills it column by column
+/// ([`band_texel`]): its rectangles cover whole blocks but for its last
+/// column (a row-by-row fill leaves a 1-row strip at each end of a group,
+/// whose blocks run a quarter full).
+const BAND_ROWS: u32 = 4;
+/// A lookup texel that holds no pixel (the padding after a group's last band).
+const NO_PIXEL: u32 = u32::MAX;
+
+/// The atlas texel `(x, y)` of entry `i` of a group whose bands start at
+/// row `base`, in an atlas `width` texels wide: band after band, each
+/// column by column, top to bottom.
+fn band_texel(i: u32, base: u32, width: u32) -> (u32, u32) {
+    let band = BAND_ROWS * width;
+    let j = i % band;
+    (j / BAND_ROWS, base + BAND_ROWS * (i / band) + j % BAND_ROWS)
+}
+
+/// The rectangles `(x0, x1, y0, y1)` (texels `x0..x1`, rows `y0..y1`; some
+/// may be empty) that cover exactly the texels of a group of `n` entries
+/// whose bands start at row `base` ([`band_texel`]): its full bands, the
+/// full columns of its last band, and that band's last, partial column.
+fn band_rects(n: u32, base: u32, width: u32) -> [(u32, u32, u32, u32); 3] {
+    let (full, rem) = (n / (BAND_ROWS * width), n % (BAND_ROWS * width));
+    let (cols, last) = (rem / BAND_ROWS, rem % BAND_ROWS);
+    let tail = base + BAND_ROWS * full;
+    [(0, width, base, tail), (0, cols, tail, tail + BAND_ROWS), (cols, cols + 1, tail, tail + last)]
+}
+
 /// A corner of a rectangle of atlas texels (texel centres at integers).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -509,32 +538,38 @@ impl GpuRenderer {
         }
         crate::pieces::build(&rects[..count], &rule.interiors[..count], &mut self.pieces);
         self.atlas.build(&self.pieces, &rule, &k_inv);
-        // per group, rectangles over its texels (atlas row by row)
+        // each group in its own bands of the atlas (see `band_texel`), covered by at most three rectangles
         let aw = self.atlas_width;
         self.quad_vertices.clear();
         self.draw_uniforms.clear();
         self.atlas_runs.clear();
+        let mut rows = 0u32;
+        self.lookup_data.clear();
         for g in &self.atlas.groups {
             let first = self.quad_vertices.len() as u32;
-            let mut n = g.start;
-            while n < g.end {
-                let (row, col) = (n / aw, n % aw);
-                // whole rows at once where the group starts at a row's start
-                let (rows, cols) =
-                    if col == 0 && g.end - n >= aw { ((g.end - n) / aw, aw) } else { (1, (aw - col).min(g.end - n)) };
-                let (x0, x1) = (col as f32 - 0.5, (col + cols) as f32 - 0.5);
-                let (y0, y1) = (row as f32 - 0.5, (row + rows) as f32 - 0.5);
-                let v = |x: f32, y: f32| AtlasVertex { texel: [x, y] };
-                self.quad_vertices.extend_from_slice(&[
-                    v(x0, y0),
-                    v(x1, y0),
-                    v(x1, y1),
-                    v(x0, y0),
-                    v(x1, y1),
-                    v(x0, y1),
-                ]);
-                n += if cols == aw { rows * aw } else { cols };
+            let n = g.end - g.start;
+            for (x0, x1, y0, y1) in band_rects(n, rows, aw) {
+                if x1 > x0 && y1 > y0 {
+                    let (x0, x1) = (x0 as f32 - 0.5, x1 as f32 - 0.5);
+                    let (y0, y1) = (y0 as f32 - 0.5, y1 as f32 - 0.5);
+                    let v = |x: f32, y: f32| AtlasVertex { texel: [x, y] };
+                    self.quad_vertices.extend_from_slice(&[
+                        v(x0, y0),
+                        v(x1, y0),
+                        v(x1, y1),
+                        v(x0, y0),
+                        v(x1, y1),
+                        v(x0, y1),
+                    ]);
+                }
             }
+            let bands = n.div_ceil(BAND_ROWS * aw);
+            self.lookup_data.resize(((rows + BAND_ROWS * bands) * aw) as usize, NO_PIXEL);
+            for (i, &p) in (0..).zip(&self.atlas.pixels[g.start as usize..g.end as usize]) {
+                let (x, y) = band_texel(i, rows, aw);
+                self.lookup_data[(y * aw + x) as usize] = p;
+            }
+            rows += BAND_ROWS * bands;
             let one = g.mask.count_ones() == 1;
             let pipeline = if g.samples <= 1 { usize::from(!one) } else { 1 + (g.mask.count_ones() as usize).min(3) };
             self.atlas_runs.push((first, self.quad_vertices.len() as u32, self.draw_uniforms.len() as u32, pipeline));
@@ -545,7 +580,6 @@ impl GpuRenderer {
                 pad: [0; 61],
             });
         }
-        let rows = self.atlas.rows(aw);
         if rows == 0 {
             return Ok(()); // nothing in view
         }
@@ -561,22 +595,17 @@ impl GpuRenderer {
             self.bind_group =
                 scene_group(&self.device, &self.scene_layout, &self.params, &self.cylinders, &self.atlas_target.lookup);
         }
-        {
-            self.lookup_data.clear();
-            self.lookup_data.extend_from_slice(&self.atlas.pixels);
-            self.lookup_data.resize((rows * aw) as usize, 0);
-            self.queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &self.atlas_target.lookup,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                bytemuck::cast_slice(&self.lookup_data),
-                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * aw), rows_per_image: Some(rows) },
-                wgpu::Extent3d { width: aw, height: rows, depth_or_array_layers: 1 },
-            );
-        }
+        self.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.atlas_target.lookup,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytemuck::cast_slice(&self.lookup_data),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * aw), rows_per_image: Some(rows) },
+            wgpu::Extent3d { width: aw, height: rows, depth_or_array_layers: 1 },
+        );
         if self.draw_uniforms.len() > self.draw_capacity {
             self.draw_capacity = self.draw_uniforms.len().next_power_of_two();
             (self.draws, self.draw_group) = draw_buffer(&self.device, &self.draw_layout, self.draw_capacity);
@@ -653,11 +682,45 @@ impl GpuRenderer {
                 .get_mapped_range(..atlas_bytes)
                 .map_err(|e| RenderError::Readback(e.to_string()))?;
             let wu = w as usize;
-            for (&p, &v) in self.atlas.pixels.iter().zip(mapped.iter()) {
-                out[(p >> 16) as usize * wu + (p & 0xffff) as usize] = v;
+            for (&p, &v) in self.lookup_data.iter().zip(mapped.iter()) {
+                if p != NO_PIXEL {
+                    out[(p >> 16) as usize * wu + (p & 0xffff) as usize] = v;
+                }
             }
         }
         self.atlas_target.readback.unmap();
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeSet;
+
+    /// A group's entries land on distinct texels of its own bands, and its
+    /// rectangles cover those texels and no other, for group sizes around
+    /// every boundary (a column, a band) and several atlas widths.
+    #[test]
+    fn band_rectangles_cover_exactly_the_groups_texels() {
+        for width in [4, 8, 256] {
+            let band = BAND_ROWS * width;
+            for n in [0, 1, 3, 4, 5, band - 1, band, band + 1, 3 * band + 7, 5 * band] {
+                let base = 8;
+                let texels: BTreeSet<(u32, u32)> = (0..n).map(|i| band_texel(i, base, width)).collect();
+                assert_eq!(texels.len(), n as usize, "width {width}, n {n}: distinct texels");
+                let rows = BAND_ROWS * n.div_ceil(band);
+                assert!(texels.iter().all(|&(x, y)| x < width && (base..base + rows).contains(&y)));
+                let mut covered = BTreeSet::new();
+                for (x0, x1, y0, y1) in band_rects(n, base, width) {
+                    for y in y0..y1 {
+                        for x in x0..x1 {
+                            assert!(covered.insert((x, y)), "width {width}, n {n}: ({x}, {y}) covered twice");
+                        }
+                    }
+                }
+                assert_eq!(covered, texels, "width {width}, n {n}");
+            }
+        }
     }
 }
