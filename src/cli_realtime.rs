@@ -13,17 +13,23 @@ use legservo::realtime::{
 use legservo::RunError;
 use scenario::{MepamScenario, Scenario};
 
-/// Make sure the four stage binaries sit next to this executable. Under
-/// `cargo run` (which builds only `supervisor`) they are built once here with
-/// the same profile; elsewhere a missing binary is the run's own clear error.
+/// Make sure the four stage binaries sit next to this executable and are
+/// up to date. Under `cargo run` (which builds only `supervisor`) they are
+/// built here with the same profile, every time (a no-op when nothing
+/// changed; without it an edit would reach the supervisor but not the
+/// stages); elsewhere a missing binary is the run's own clear error, and a
+/// stale one is refused by its heartbeat's source id.
 pub fn ensure_stage_binaries() {
     let Some(dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) else { return };
-    if BINARIES.iter().all(|b| dir.join(b).is_file()) || std::env::var_os(BIN_DIR_ENV).is_some() {
+    if std::env::var_os(BIN_DIR_ENV).is_some() {
         return;
     }
     let Some(cargo) = std::env::var_os("CARGO") else { return };
+    let missing = !BINARIES.iter().all(|b| dir.join(b).is_file());
+    if missing {
+        eprintln!("building the four stage processes (once): cargo build -p processes --bins");
+    }
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
-    eprintln!("building the four stage processes (once): cargo build -p processes --bins");
     let mut cmd = Process::new(cargo);
     cmd.args(["build", "--quiet", "-p", "processes", "--bins", "--manifest-path"]).arg(&manifest);
     if !cfg!(debug_assertions) {

@@ -14,7 +14,9 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
-use legservo::realtime::{run_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName};
+use legservo::realtime::{
+    find_binaries, run_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName, BINARIES,
+};
 use processes::os::{send_signal, Kill};
 use scenario::{Noise, Scenario};
 
@@ -180,6 +182,45 @@ fn missing_binaries_are_explained() {
     let text = err.to_string();
     assert!(matches!(err, RealtimeError::MissingBinary { binary: "legservo-plant", .. }), "{text}");
     assert!(text.contains("cargo build --release --workspace"), "{text}");
+}
+
+/// A stage binary built from other sources than the supervisor (here the
+/// camera's, its embedded source id changed) is refused by name before the
+/// plant moves, and nothing of the run is left.
+#[test]
+fn a_stage_built_from_other_sources_is_refused() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, dir) = (run_name("stale"), out_dir("stale"));
+        std::fs::create_dir_all(&dir).unwrap();
+        let id = processes::SOURCE_ID.to_le_bytes();
+        for (path, name) in find_binaries(None).unwrap().iter().zip(BINARIES) {
+            let mut bytes = std::fs::read(path).unwrap();
+            if name == "legservo-camera" {
+                let at: Vec<usize> = (0..bytes.len().saturating_sub(7)).filter(|&i| bytes[i..i + 8] == id).collect();
+                assert!(!at.is_empty(), "the camera binary holds its source id {:016x}", processes::SOURCE_ID);
+                for i in at {
+                    bytes[i] ^= 0x5a;
+                }
+            }
+            let copy = dir.join(name);
+            std::fs::write(&copy, bytes).unwrap();
+            std::fs::set_permissions(&copy, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
+        }
+        let options = RealtimeOptions { bin_dir: Some(dir.clone()), ..options(&run) };
+        let result =
+            run_realtime_with(&scenario(Noise::Ideal, 5.0), &scenario_path(), &dir.join("out"), &options, |_| {});
+        assert_clean(&run);
+        match result {
+            Err(RealtimeError::StageFailed {
+                stage: StageName::Camera, plant: PlantStop::NeverMoved, reason, ..
+            }) => {
+                assert!(reason.contains("built from other sources"), "{reason}");
+                assert!(reason.contains("cargo build --release --workspace"), "{reason}");
+            }
+            other => panic!("a camera built from other sources: {other:?}"),
+        }
+    });
 }
 
 #[test]

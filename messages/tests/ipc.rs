@@ -75,6 +75,7 @@ fn each_sample_type_round_trips_through_iceoryx2() {
             max_work_ns: 900,
             missed_deadlines: 1,
             rejected_samples: 2,
+            source_id: 7,
         };
         tx.send(HeartbeatSample::from(&beat)).unwrap();
         let got = rx.take_newest().unwrap().expect("a heartbeat");
@@ -192,6 +193,7 @@ fn take_each_gets_the_newest_sample_of_every_publisher() {
             max_work_ns: 0,
             missed_deadlines: 0,
             rejected_samples: 0,
+            source_id: 7,
         };
         let stages = [StageId::Plant, StageId::Camera, StageId::Supervisor];
         for (tx, stage) in senders.iter().zip(stages) {

@@ -52,3 +52,24 @@ pub mod os;
 pub mod recorder;
 pub mod robot;
 pub mod stage;
+
+/// A hash of the sources the stage binaries are built from (`build.rs`):
+/// every stage sends it in its heartbeat, and the supervisor, which links
+/// this crate too, refuses a stage whose heartbeat carries another (a stale
+/// binary, left by a build of the supervisor alone).
+pub const SOURCE_ID: u64 = hex_u64(env!("LEGSERVO_SOURCE_ID"));
+
+const fn hex_u64(s: &str) -> u64 {
+    let b = s.as_bytes();
+    let (mut v, mut i) = (0u64, 0);
+    while i < b.len() {
+        let d = match b[i] {
+            c @ b'0'..=b'9' => c - b'0',
+            c @ b'a'..=b'f' => c - b'a' + 10,
+            _ => panic!("LEGSERVO_SOURCE_ID is not lower-case hex"),
+        };
+        v = v << 4 | d as u64;
+        i += 1;
+    }
+    v
+}

@@ -161,6 +161,7 @@ impl Recorder {
             max_work_ns: 0,
             missed_deadlines: 0,
             rejected_samples: 0,
+            source_id: crate::SOURCE_ID,
         };
         Ok(Self {
             state_rx: open::<StateSample>(&node, run)?.receiver()?,

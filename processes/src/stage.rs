@@ -234,6 +234,7 @@ impl StageNode {
             max_work_ns: 0,
             missed_deadlines: 0,
             rejected_samples: 0,
+            source_id: crate::SOURCE_ID,
         };
         let period_ns = args.heartbeat_ms.max(1) * 1_000_000;
         Ok(Self { heartbeat_tx, beat, period_ns, next_beat_ns: 0, parent: ParentWatch::new(), node, run })

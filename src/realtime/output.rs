@@ -135,6 +135,9 @@ pub(crate) fn write(out: &Path, run: &RealtimeOutput) -> Result<(), OutputError>
     let json = RealtimeSummaryJson { summary: &run.summary, run_name: &run.run_name, latency: &run.latency };
     write_json(&out.join("summary.json"), &json)?;
     write_trajectory(&out.join("trajectory.csv"), &run.trajectory)?;
+    if run.trajectory.is_empty() {
+        return Ok(()); // stopped before the plant moved: nothing to draw
+    }
     let m = &run.summary;
     let title = format!("{} {} {} realtime", m.scenario, m.controller, m.noise);
     crate::figures::write_run_figure(&out.join("error.png"), &title, &run.trajectory)
@@ -218,5 +221,8 @@ pub(crate) fn write_mepam(out: &Path, run: &MepamRealtimeOutput) -> Result<(), O
     let json = MepamRealtimeSummaryJson { summary: &run.summary, run_name: &run.run_name, latency: &run.latency };
     write_json(&out.join("summary.json"), &json)?;
     write_mepam_trajectory(&out.join("trajectory.csv"), &run.trajectory)?;
+    if run.trajectory.is_empty() {
+        return Ok(()); // stopped before the platform moved: nothing to draw
+    }
     write_mepam_figure(&out.join("error.png"), &run.summary, &run.trajectory)
 }

@@ -96,10 +96,16 @@ fn run_any<T>(
         (None, Ended::Stopped) => None,
     };
     let failure = recorded.failure.take();
-    let out_run = report(recorded, stop_reason, &run)?;
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(out_run),
+    let written = report(recorded, stop_reason, &run);
+    match (failure, written) {
+        // the failure is the run's error; what could be written of it is
+        (Some(e), written) => {
+            if let Err(w) = written {
+                eprintln!("warning: {w}");
+            }
+            Err(e)
+        }
+        (None, written) => Ok(written?),
     }
 }
 
@@ -169,6 +175,15 @@ enum Outcome {
     Finished,
     Failed { stage: StageName, reason: String, plant: PlantStop },
     StartupTimeout { waiting: String },
+}
+
+/// Why a stage whose heartbeat carries `source_id` is refused.
+fn stale_binary(pid: u32, source_id: u64) -> String {
+    format!(
+        "its binary (pid {pid}) was built from other sources than this supervisor (source id {source_id:016x}, \
+         the supervisor's {:016x}): rebuild the process set with `cargo build --release --workspace`",
+        processes::SOURCE_ID
+    )
 }
 
 /// The newest heartbeat of a stage and when it arrived.
@@ -271,6 +286,9 @@ impl<'a> Supervision<'a> {
             }
             Event::Heartbeat(h) => {
                 if let Some(stage) = StageName::of(h.stage) {
+                    if h.source_id != processes::SOURCE_ID {
+                        return self.fail(now_ns(), stage, stale_binary(h.pid, h.source_id));
+                    }
                     self.beats[stage.index()] = Some(Beat { received_ns: now_ns(), beat: h });
                 }
             }
