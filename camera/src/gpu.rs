@@ -67,11 +67,33 @@ const NO_PIXEL: u32 = u32::MAX;
 
 /// The atlas texel `(x, y)` of entry `i` of a group whose bands start at
 /// row `base`, in an atlas `width` texels wide: band after band, each
-/// column by column, top to bottom.
+/// column by column, top to bottom ([`place_group`] fills them so).
+#[cfg(test)]
 fn band_texel(i: u32, base: u32, width: u32) -> (u32, u32) {
     let band = BAND_ROWS * width;
     let j = i % band;
     (j / BAND_ROWS, base + BAND_ROWS * (i / band) + j % BAND_ROWS)
+}
+
+/// Writes a group's entries into the lookup texels (`lookup`: rows of
+/// `width` texels, grown to hold the group's bands, the padding
+/// [`NO_PIXEL`]) where [`band_texel`] puts them, for a group whose bands
+/// start at row `base`; returns the row after its last band.
+fn place_group(entries: &[u32], base: u32, width: u32, lookup: &mut Vec<u32>) -> u32 {
+    let bands = (entries.len() as u32).div_ceil(BAND_ROWS * width);
+    let end = base + BAND_ROWS * bands;
+    lookup.resize((end * width) as usize, NO_PIXEL);
+    // band by band, column by column: no division per entry
+    let (w, rows) = (width as usize, BAND_ROWS as usize);
+    for (k, band) in entries.chunks(rows * w).enumerate() {
+        let top = (base as usize + rows * k) * w;
+        for (x, column) in band.chunks(rows).enumerate() {
+            for (r, &p) in column.iter().enumerate() {
+                lookup[top + r * w + x] = p;
+            }
+        }
+    }
+    end
 }
 
 /// The rectangles `(x0, x1, y0, y1)` (texels `x0..x1`, rows `y0..y1`; some
@@ -563,13 +585,7 @@ impl GpuRenderer {
                     ]);
                 }
             }
-            let bands = n.div_ceil(BAND_ROWS * aw);
-            self.lookup_data.resize(((rows + BAND_ROWS * bands) * aw) as usize, NO_PIXEL);
-            for (i, &p) in (0..).zip(&self.atlas.pixels[g.start as usize..g.end as usize]) {
-                let (x, y) = band_texel(i, rows, aw);
-                self.lookup_data[(y * aw + x) as usize] = p;
-            }
-            rows += BAND_ROWS * bands;
+            rows = place_group(&self.atlas.pixels[g.start as usize..g.end as usize], rows, aw, &mut self.lookup_data);
             let one = g.mask.count_ones() == 1;
             let pipeline = if g.samples <= 1 { usize::from(!one) } else { 1 + (g.mask.count_ones() as usize).min(3) };
             self.atlas_runs.push((first, self.quad_vertices.len() as u32, self.draw_uniforms.len() as u32, pipeline));
@@ -720,6 +736,16 @@ mod tests {
                     }
                 }
                 assert_eq!(covered, texels, "width {width}, n {n}");
+                // place_group puts entry i at band_texel(i) and pads the rest
+                let entries: Vec<u32> = (0..n).map(|i| 1000 + i).collect();
+                let mut lookup = vec![NO_PIXEL; (base * width) as usize];
+                assert_eq!(place_group(&entries, base, width, &mut lookup), base + rows);
+                assert_eq!(lookup.len(), ((base + rows) * width) as usize);
+                for (i, &e) in (0..).zip(&entries) {
+                    let (x, y) = band_texel(i, base, width);
+                    assert_eq!(lookup[(y * width + x) as usize], e, "width {width}, n {n}, entry {i}");
+                }
+                assert_eq!(lookup.iter().filter(|&&p| p != NO_PIXEL).count(), n as usize);
             }
         }
     }
