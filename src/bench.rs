@@ -72,6 +72,24 @@ pub struct Accuracy {
     pub leg_depth_error_pct: Percentiles,
     /// End-effector position error (intersection of the lines), mm.
     pub end_effector_error_mm: Percentiles,
+    /// The end-effector error times sin θ, θ the angle at which the true
+    /// distal lines cross, mm: near the parallel (type 2) singularity the
+    /// intersection's error grows as 1 / sin θ for the same sub-pixel
+    /// edges; this is what the same lines would give crossing at right
+    /// angles, the camera's share of the error.
+    pub end_effector_error_sin_mm: Option<Percentiles>,
+    /// The configuration with the largest end-effector error.
+    pub worst_end_effector: Option<EndEffectorSample>,
+}
+
+/// One configuration's end-effector error and how its distal lines cross.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct EndEffectorSample {
+    /// The true end-effector position (base frame), m.
+    pub c_m: [f64; 2],
+    pub error_mm: f64,
+    /// The acute angle between the two true distal lines, degrees.
+    pub crossing_deg: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -219,7 +237,12 @@ pub fn camera_bench(frames: usize, mut progress: impl FnMut(&str)) -> CameraBenc
         edge_offset_px,
         edge_angle_px: Percentiles::of(&acc.1).unwrap_or(edge_offset_px),
         leg_depth_error_pct: Percentiles::of(&acc.2).unwrap_or(edge_offset_px),
-        end_effector_error_mm: Percentiles::of(&acc.3).unwrap_or(edge_offset_px),
+        end_effector_error_mm: Percentiles::of(&acc.3.iter().map(|e| e.error_mm).collect::<Vec<_>>())
+            .unwrap_or(edge_offset_px),
+        end_effector_error_sin_mm: Percentiles::of(
+            &acc.3.iter().map(|e| e.error_mm * e.crossing_deg.to_radians().sin()).collect::<Vec<_>>(),
+        ),
+        worst_end_effector: acc.3.iter().copied().max_by(|a, b| a.error_mm.total_cmp(&b.error_mm)),
     });
     CameraBench {
         machine: machine(),
@@ -231,7 +254,7 @@ pub fn camera_bench(frames: usize, mut progress: impl FnMut(&str)) -> CameraBenc
     }
 }
 
-type AccuracySamples = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+type AccuracySamples = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<EndEffectorSample>);
 
 fn accumulate(
     acc: &mut AccuracySamples,
@@ -261,7 +284,12 @@ fn accumulate(
         }
     }
     if let Some(p) = lines.end_effector_b {
-        acc.3.push((p.xy() - c).norm() * 1e3);
+        let cos = truth[0].u.normalize().dot(&truth[1].u.normalize()).abs().min(1.0);
+        acc.3.push(EndEffectorSample {
+            c_m: [c.x, c.y],
+            error_mm: (p.xy() - c).norm() * 1e3,
+            crossing_deg: cos.acos().to_degrees(),
+        });
     }
 }
 
@@ -312,6 +340,18 @@ pub fn camera_table(b: &CameraBench) -> String {
             ("end-effector error (mm)", a.end_effector_error_mm),
         ] {
             let _ = writeln!(t, "  {name:<38} p50 {:.4}  p90 {:.4}  p99 {:.4}  max {:.4}", p.p50, p.p90, p.p99, p.max);
+        }
+        if let Some(p) = a.end_effector_error_sin_mm {
+            let name = "  × sin θ (lines crossing at θ)";
+            let _ = writeln!(t, "  {name:<38} p50 {:.4}  p90 {:.4}  p99 {:.4}  max {:.4}", p.p50, p.p90, p.p99, p.max);
+        }
+        if let Some(w) = a.worst_end_effector {
+            let _ = writeln!(
+                t,
+                "  largest end-effector error {:.3} mm at c = ({:.4}, {:.4}) m, where the distal lines cross at {:.2}° \
+                 (the intersection's error grows as 1/sin θ near the parallel singularity)",
+                w.error_mm, w.c_m[0], w.c_m[1], w.crossing_deg
+            );
         }
     }
     for n in &b.notes {

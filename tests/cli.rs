@@ -195,4 +195,11 @@ fn camera_benchmark_writes_its_report() {
     // the sweep's edges are sub-pixel accurate
     assert!(acc["edge_offset_px"]["max"].as_f64().unwrap() < 0.2);
     assert!(text(&o).contains("detection of both legs"));
+    // the end-effector error is the edges' (well under 0.1 mm) divided by
+    // sin θ of the lines' crossing; the worst configuration is named with θ
+    assert!(acc["end_effector_error_sin_mm"]["max"].as_f64().unwrap() < 0.1, "{acc}");
+    let worst = &acc["worst_end_effector"];
+    assert!(worst["error_mm"].as_f64().unwrap() >= acc["end_effector_error_mm"]["p50"].as_f64().unwrap());
+    assert!((0.0..=90.0).contains(&worst["crossing_deg"].as_f64().unwrap()), "{worst}");
+    assert!(text(&o).contains("largest end-effector error"));
 }
