@@ -9,6 +9,8 @@ use kinematics::Intrinsics;
 
 use bytemuck::Zeroable;
 
+use std::time::{Duration, Instant};
+
 use crate::atlas::{Atlas, ATLAS_WIDTH};
 use crate::pieces::{Piece, ProxyRect};
 use crate::rule::PixelRule;
@@ -178,6 +180,7 @@ pub struct AdapterDescription {
 
 /// A headless renderer for one image size.
 pub struct GpuRenderer {
+    last_timing: FrameTiming,
     device: wgpu::Device,
     queue: wgpu::Queue,
     bind_group: wgpu::BindGroup,
@@ -492,6 +495,7 @@ impl GpuRenderer {
             atlas_runs: Vec::new(),
             lookup_data: Vec::new(),
             atlas_target,
+            last_timing: FrameTiming::default(),
         })
     }
 
@@ -514,9 +518,10 @@ impl GpuRenderer {
 
     /// Render `scene` and read it back into `out` (`W × H` bytes, row-major).
     pub fn render_into(&mut self, scene: &Scene, out: &mut [u8]) -> Result<(), RenderError> {
+        let t0 = Instant::now();
         self.check_len(out)?;
         out.fill(scene.shading.background_grey());
-        self.render_over_background(scene, out)
+        self.render_from(scene, out, t0)
     }
 
     /// [`GpuRenderer::render_into`] for a buffer that holds the scene's
@@ -528,6 +533,16 @@ impl GpuRenderer {
     ///
     /// [`Shading::background_grey`]: crate::scene::Shading::background_grey
     pub fn render_over_background(&mut self, scene: &Scene, out: &mut [u8]) -> Result<(), RenderError> {
+        self.render_from(scene, out, Instant::now())
+    }
+
+    /// Where the last frame's time went ([`FrameTiming`]).
+    pub fn last_timing(&self) -> FrameTiming {
+        self.last_timing
+    }
+
+    /// [`GpuRenderer::render_over_background`] of a frame begun at `t0`.
+    fn render_from(&mut self, scene: &Scene, out: &mut [u8], t0: Instant) -> Result<(), RenderError> {
         self.check_len(out)?;
         let k = self.intrinsics;
         let w = k.width_px;
@@ -597,6 +612,7 @@ impl GpuRenderer {
             });
         }
         if rows == 0 {
+            self.last_timing = FrameTiming { prepare: t0.elapsed(), shade: Duration::ZERO, submitted: None };
             return Ok(()); // nothing in view
         }
         if rows > self.atlas_target.rows {
@@ -679,6 +695,8 @@ impl GpuRenderer {
             },
             wgpu::Extent3d { width: aw, height: rows, depth_or_array_layers: 1 },
         );
+        let submitted = Instant::now();
+        let prepared = submitted - t0;
         let submission = self.queue.submit(Some(encoder.finish()));
         let (tx, rx) = std::sync::mpsc::channel();
         let atlas_bytes = u64::from(aw) * u64::from(rows);
@@ -705,8 +723,22 @@ impl GpuRenderer {
             }
         }
         self.atlas_target.readback.unmap();
+        self.last_timing = FrameTiming { prepare: prepared, shade: submitted.elapsed(), submitted: Some(submitted) };
         Ok(())
     }
+}
+
+/// Where a frame's time went, on the thread that asked for it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameTiming {
+    /// The CPU's part: the pixel rule, the pieces, the pixel list (on two
+    /// threads), the uploads, up to the submission.
+    pub prepare: Duration,
+    /// From the submission to the frame written: llvmpipe's (or the
+    /// device's) shading of the list, the read-back and the scatter.
+    pub shade: Duration,
+    /// When the work was submitted (`None` when nothing was in view).
+    pub submitted: Option<Instant>,
 }
 
 #[cfg(test)]

@@ -112,6 +112,11 @@ impl MepamRenderingCamera {
         self.config.shading.background_grey()
     }
 
+    /// Where the last frame's render time went (`None` for the CPU reference renderer).
+    pub fn last_timing(&self) -> Option<crate::FrameTiming> {
+        self.renderer.last_timing()
+    }
+
     /// The true camera.
     pub fn camera(&self) -> &CameraModel {
         &self.camera

@@ -83,6 +83,15 @@ impl Renderer {
         }
     }
 
+    /// Where the last frame's time went (the GPU renderer; the CPU
+    /// reference renderer does not split its time).
+    pub fn last_timing(&self) -> Option<crate::FrameTiming> {
+        match self {
+            Self::Gpu(g) => Some(g.last_timing()),
+            Self::Cpu { .. } => None,
+        }
+    }
+
     /// A line naming the renderer (adapter and backend for the GPU).
     pub fn describe(&self) -> String {
         match self {
@@ -140,6 +149,11 @@ impl RenderingCamera {
     /// The grey level of the frame's background (before noise).
     pub fn background_grey(&self) -> u8 {
         self.config.shading.background_grey()
+    }
+
+    /// Where the last frame's render time went (`None` for the CPU reference renderer).
+    pub fn last_timing(&self) -> Option<crate::FrameTiming> {
+        self.renderer.last_timing()
     }
 
     pub fn camera(&self) -> &CameraModel {

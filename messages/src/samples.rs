@@ -170,7 +170,7 @@ impl TryFrom<&CommandSample> for JointCommand {
 /// the payload is the 8-bit grey image, row-major, `width` bytes a row.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("legservo.FrameHeader.v1")]
+#[type_name("legservo.FrameHeader.v2")]
 pub struct FrameHeader {
     pub sequence: u64,
     /// Stamp of the plant state the frame was rendered from.
@@ -179,6 +179,10 @@ pub struct FrameHeader {
     pub render_end_ns: u64,
     pub width: u32,
     pub height: u32,
+    /// When the renderer's CPU part ended and its device work was
+    /// submitted (between start and end), or 0: a renderer that does not
+    /// split its time (the CPU reference).
+    pub shade_start_ns: u64,
 }
 
 /// A frame header that has been checked against its payload.
@@ -190,6 +194,7 @@ pub struct FrameInfo {
     pub render_end_ns: u64,
     pub width: u32,
     pub height: u32,
+    pub shade_start_ns: Option<u64>,
 }
 
 impl From<&FrameInfo> for FrameHeader {
@@ -201,6 +206,7 @@ impl From<&FrameInfo> for FrameHeader {
             render_end_ns: f.render_end_ns,
             width: f.width,
             height: f.height,
+            shade_start_ns: f.shade_start_ns.unwrap_or(0),
         }
     }
 }
@@ -219,13 +225,18 @@ impl FrameHeader {
                 max_side: MAX_IMAGE_SIDE,
             });
         }
-        if self.render_end_ns < self.render_start_ns {
-            return Err(DecodeError::TimeOrder {
-                start_field: "frame.render_start_ns",
-                start_ns: self.render_start_ns,
-                end_field: "frame.render_end_ns",
-                end_ns: self.render_end_ns,
-            });
+        let order = |start_field, start_ns: u64, end_field, end_ns: u64| {
+            if end_ns < start_ns {
+                Err(DecodeError::TimeOrder { start_field, start_ns, end_field, end_ns })
+            } else {
+                Ok(())
+            }
+        };
+        order("frame.render_start_ns", self.render_start_ns, "frame.render_end_ns", self.render_end_ns)?;
+        let shade_start_ns = (self.shade_start_ns != 0).then_some(self.shade_start_ns);
+        if let Some(shade) = shade_start_ns {
+            order("frame.render_start_ns", self.render_start_ns, "frame.shade_start_ns", shade)?;
+            order("frame.shade_start_ns", shade, "frame.render_end_ns", self.render_end_ns)?;
         }
         Ok(FrameInfo {
             sequence: self.sequence,
@@ -234,6 +245,7 @@ impl FrameHeader {
             render_end_ns: self.render_end_ns,
             width: self.width,
             height: self.height,
+            shade_start_ns,
         })
     }
 }
@@ -349,7 +361,7 @@ impl TryFrom<&HeartbeatSample> for Heartbeat {
 // The layouts have no implicit padding: each size is the sum of its fields.
 const _: () = assert!(core::mem::size_of::<StateSample>() == 3 * 8 + 3 * MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<CommandSample>() == 4 * 8 + MAX_JOINTS * 8);
-const _: () = assert!(core::mem::size_of::<FrameHeader>() == 4 * 8 + 2 * 4);
+const _: () = assert!(core::mem::size_of::<FrameHeader>() == 5 * 8 + 2 * 4);
 const _: () = assert!(core::mem::size_of::<HeartbeatSample>() == 2 * 4 + 8 * 8);
 
 /// `values` followed by zeros up to [`MAX_JOINTS`] (callers pass at most that many).
@@ -420,14 +432,30 @@ mod tests {
 
     #[test]
     fn frame_header_must_match_its_payload() {
-        let h =
-            FrameHeader { sequence: 1, state_stamp_ns: 2, render_start_ns: 3, render_end_ns: 4, width: 4, height: 3 };
+        let h = FrameHeader {
+            sequence: 1,
+            state_stamp_ns: 2,
+            render_start_ns: 3,
+            render_end_ns: 4,
+            width: 4,
+            height: 3,
+            shade_start_ns: 0,
+        };
         assert_eq!(h.check(12).map(|f| (f.width, f.height)), Ok((4, 3)));
         assert!(matches!(h.check(11), Err(DecodeError::ImageSize { .. })));
         let huge = FrameHeader { width: u32::MAX, height: u32::MAX, ..h };
         assert!(matches!(huge.check(0), Err(DecodeError::ImageSize { .. })));
         let backwards = FrameHeader { render_end_ns: 2, ..h };
         assert!(matches!(backwards.check(12), Err(DecodeError::TimeOrder { .. })));
+        // the split of the render, when there is one, lies inside it
+        let wide = FrameHeader { render_end_ns: 10, ..h };
+        assert_eq!(wide.check(12).map(|f| f.shade_start_ns), Ok(None));
+        let split = FrameHeader { shade_start_ns: 7, ..wide };
+        assert_eq!(split.check(12).map(|f| f.shade_start_ns), Ok(Some(7)));
+        for outside in [2, 11] {
+            let bad = FrameHeader { shade_start_ns: outside, ..wide };
+            assert!(matches!(bad.check(12), Err(DecodeError::TimeOrder { .. })), "{outside}");
+        }
     }
 
     #[test]

@@ -85,8 +85,15 @@ fn each_sample_type_round_trips_through_iceoryx2() {
         let (w, h) = (1280u32, 1024u32);
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender((w * h) as usize).unwrap());
         let pixels: Vec<u8> = (0..w * h).map(|i| (i * 7 % 251) as u8).collect();
-        let info =
-            FrameInfo { sequence: 6, state_stamp_ns: 5, render_start_ns: 20, render_end_ns: 30, width: w, height: h };
+        let info = FrameInfo {
+            sequence: 6,
+            state_stamp_ns: 5,
+            render_start_ns: 20,
+            render_end_ns: 30,
+            width: w,
+            height: h,
+            shade_start_ns: Some(24),
+        };
         tx.send_frame(&info, &pixels).unwrap();
         let got = rx.take_newest().unwrap().expect("a frame");
         assert_eq!(got.user_header().check(got.payload().len()), Ok(info));
@@ -135,6 +142,7 @@ fn garbage_in_a_received_sample_is_rejected() {
             render_end_ns: 0,
             width: 1280,
             height: 1024,
+            shade_start_ns: None,
         };
         tx.send_frame(&lying, &[0u8; 64]).unwrap();
         let got = rx.take_newest().unwrap().expect("a frame");
@@ -167,6 +175,7 @@ fn subscriber_with_buffer_one_receives_the_newest_of_five() {
                 render_end_ns: 0,
                 width: 4,
                 height: 4,
+                shade_start_ns: None,
             };
             tx.send_frame(&info, &[sequence; 16]).unwrap();
         }
@@ -299,8 +308,15 @@ fn teardown_leaves_nothing_of_the_run() {
             let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
             let (frx, ftx) = (frames.receiver().unwrap(), frames.sender(64).unwrap());
             tx.send(StateSample::from_state(&state(1), 1)).unwrap();
-            let info =
-                FrameInfo { sequence: 1, state_stamp_ns: 1, render_start_ns: 1, render_end_ns: 1, width: 8, height: 8 };
+            let info = FrameInfo {
+                sequence: 1,
+                state_stamp_ns: 1,
+                render_start_ns: 1,
+                render_end_ns: 1,
+                width: 8,
+                height: 8,
+                shade_start_ns: None,
+            };
             ftx.send_frame(&info, &[1; 64]).unwrap();
             assert!(rx.take_newest().unwrap().is_some() && frx.take_newest().unwrap().is_some());
             let leftovers = run.leftovers().unwrap();

@@ -50,6 +50,9 @@ pub struct CameraTimes {
     pub state_stamp_ns: u64,
     pub start_ns: u64,
     pub end_ns: u64,
+    /// Where a rendered frame's CPU part ended and its shading began, when
+    /// the renderer splits its time.
+    pub shade_start_ns: Option<u64>,
 }
 
 /// One received, decoded sample (or a tick of the recorder's own interval).
@@ -239,6 +242,7 @@ impl Recorder {
                                         state_stamp_ns: f.state_stamp_ns,
                                         start_ns: f.render_start_ns,
                                         end_ns: f.render_end_ns,
+                                        shade_start_ns: f.shade_start_ns,
                                     }),
                                     Err(error) => Event::Rejected { topic: "frame", error },
                                 },
@@ -254,6 +258,7 @@ impl Recorder {
                                     state_stamp_ns: w.state_stamp_ns,
                                     start_ns: w.observe_start_ns,
                                     end_ns: w.observe_end_ns,
+                                    shade_start_ns: None,
                                 }),
                             ),
                             Err(error) => emit(&mut beacon, Event::Rejected { topic: "edges", error }),

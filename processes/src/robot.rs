@@ -266,6 +266,16 @@ impl AnyCamera {
         }
     }
 
+    /// Where the last frame's render time went (rendering cameras whose
+    /// renderer splits it), else `None`.
+    pub fn last_timing(&self) -> Option<camera::FrameTiming> {
+        match self {
+            Self::Fivebar(CameraKind::Rendered(c)) => c.last_timing(),
+            Self::Mepam(MepamCameraKind::Rendered(c)) => c.last_timing(),
+            _ => None,
+        }
+    }
+
     /// The frame's background grey level (rendering cameras), else `None`.
     pub fn background_grey(&self) -> Option<u8> {
         match self {

@@ -243,6 +243,10 @@ impl std::fmt::Display for LatencyReport {
         row("end to end: state → command (processes)", &self.end_to_end_us)?;
         row("  plant → camera start", &self.stages.plant_to_camera)?;
         row("  camera work", &self.stages.camera)?;
+        if self.stages.camera_prepare.is_some() {
+            row("    prepare (scene, pixel list; CPU)", &self.stages.camera_prepare)?;
+            row("    shade + read back (llvmpipe)", &self.stages.camera_shade)?;
+        }
         row("  camera → estimator (ipc hop)", &self.stages.camera_to_estimator)?;
         row("  estimator work", &self.stages.estimator)?;
         row("  estimator → command (hop + tick + law)", &self.stages.estimator_to_command)?;

@@ -67,6 +67,8 @@ pub struct LatencyStats {
     pub end_to_end: Histogram,
     pub plant_to_camera: Histogram,
     pub camera: Histogram,
+    pub camera_prepare: Histogram,
+    pub camera_shade: Histogram,
     pub camera_to_estimator: Histogram,
     pub estimator: Histogram,
     pub estimator_to_command: Histogram,
@@ -91,6 +93,8 @@ impl LatencyStats {
             end_to_end: Histogram::new(),
             plant_to_camera: Histogram::new(),
             camera: Histogram::new(),
+            camera_prepare: Histogram::new(),
+            camera_shade: Histogram::new(),
             camera_to_estimator: Histogram::new(),
             estimator: Histogram::new(),
             estimator_to_command: Histogram::new(),
@@ -126,6 +130,10 @@ impl LatencyStats {
         let v = &mut self.clock_order_violations;
         Self::span(&mut self.plant_to_camera, v, t.state_stamp_ns, t.start_ns);
         Self::span(&mut self.camera, v, t.start_ns, t.end_ns);
+        if let Some(shade) = t.shade_start_ns {
+            Self::span(&mut self.camera_prepare, v, t.start_ns, shade);
+            Self::span(&mut self.camera_shade, v, shade, t.end_ns);
+        }
         self.frames.record(t.sequence, t.end_ns);
         self.last_camera = Some(t);
     }
@@ -181,6 +189,11 @@ pub struct StageLatencies {
     pub plant_to_camera: Option<Pct>,
     /// Camera work: render + read-back into shared memory, or the exact edges.
     pub camera: Option<Pct>,
+    /// Its CPU part (the loan, the scene, the pixel rule, pieces and list,
+    /// the uploads) and its shading (llvmpipe's work on the list, the
+    /// read-back, the scatter), for a renderer that splits its time.
+    pub camera_prepare: Option<Pct>,
+    pub camera_shade: Option<Pct>,
     /// Camera done → estimator starts (one iceoryx2 hop with a WaitSet wake-up).
     pub camera_to_estimator: Option<Pct>,
     /// Estimator work: edge detection and line fit, or lines from exact edges.
@@ -233,6 +246,8 @@ impl LatencySection {
         let stages = StageLatencies {
             plant_to_camera: Pct::of(&stats.plant_to_camera),
             camera: Pct::of(&stats.camera),
+            camera_prepare: Pct::of(&stats.camera_prepare),
+            camera_shade: Pct::of(&stats.camera_shade),
             camera_to_estimator: Pct::of(&stats.camera_to_estimator),
             estimator: Pct::of(&stats.estimator),
             estimator_to_command: Pct::of(&stats.estimator_to_command),
@@ -263,7 +278,18 @@ mod tests {
     use super::*;
 
     fn camera(sequence: u64, origin: u64, start: u64, end: u64) -> CameraTimes {
-        CameraTimes { sequence, state_stamp_ns: origin, start_ns: start, end_ns: end }
+        CameraTimes { sequence, state_stamp_ns: origin, start_ns: start, end_ns: end, shade_start_ns: None }
+    }
+
+    #[test]
+    fn a_split_frame_counts_its_two_parts() {
+        let mut s = LatencyStats::new(1_000_000);
+        s.camera(camera(0, 1_000, 1_050, 1_060));
+        assert_eq!((s.camera_prepare.count(), s.camera_shade.count()), (0, 0), "no split, no parts");
+        s.camera(CameraTimes { shade_start_ns: Some(2_030), ..camera(1, 2_000, 2_010, 2_100) });
+        assert_eq!(s.camera_prepare.max_ns(), Some(20));
+        assert_eq!(s.camera_shade.max_ns(), Some(70));
+        assert_eq!(s.camera.count(), 2);
     }
 
     #[test]

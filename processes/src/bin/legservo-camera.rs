@@ -155,13 +155,21 @@ fn measure(
             let background = camera.background_grey().unwrap_or(0);
             let mut frame = loan.write_from_fn(|_| background);
             camera.capture_over_background(state, frame.payload_mut()).map_err(MeasureError::Camera)?;
+            let end = now_ns();
+            // the renderer's submission on the run's clock (both are CLOCK_MONOTONIC;
+            // `Instant` is opaque, so measured back from now)
+            let shade_start_ns = camera
+                .last_timing()
+                .and_then(|t| t.submitted)
+                .map_or(0, |at| end.saturating_sub(at.elapsed().as_nanos() as u64).clamp(start, end));
             *frame.user_header_mut() = FrameHeader {
                 sequence,
                 state_stamp_ns: state.stamp_ns(),
                 render_start_ns: start,
-                render_end_ns: now_ns(),
+                render_end_ns: end,
                 width: *width,
                 height: *height,
+                shade_start_ns,
             };
             frame.send().map_err(|source| messages::PortError::Send { topic: "frame", source })?;
             tx.notify()?;
