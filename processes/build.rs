@@ -1,8 +1,9 @@
 //! Embeds `LEGSERVO_SOURCE_ID`: a hash of the sources the stage binaries
-//! are built from (every workspace crate but the root package's own `src/`,
-//! the shaders, the manifests and `Cargo.lock`). Each stage sends it in its
-//! heartbeat and the supervisor, which links this crate too, refuses a stage
-//! built from other sources (a stale binary left by a partial build).
+//! are built from (each workspace crate's `src/`, `build.rs` and manifest but
+//! the root package's, the shaders, the root manifest and `Cargo.lock`; not
+//! tests or examples). Each stage sends it in its heartbeat and the
+//! supervisor, which links this crate too, refuses a stage built from other
+//! sources (a stale binary left by a partial build).
 
 use std::path::{Path, PathBuf};
 
@@ -13,15 +14,24 @@ fn main() {
     let mut dirs: Vec<PathBuf> =
         std::fs::read_dir(&root).map(|entries| entries.flatten().map(|e| e.path()).collect()).unwrap_or_default();
     dirs.sort();
+    let mut watched: Vec<PathBuf> = inputs.clone();
     for dir in dirs.into_iter().filter(|d| d.is_dir()) {
-        let is_crate = dir.join("Cargo.toml").is_file() && dir != root;
-        if is_crate || dir.file_name().is_some_and(|n| n == "shaders") {
-            println!("cargo:rerun-if-changed={}", dir.display());
+        if dir.join("Cargo.toml").is_file() && dir != root {
+            for part in ["src", "build.rs", "Cargo.toml"].map(|p| dir.join(p)) {
+                if part.is_dir() {
+                    collect(&part, &mut inputs);
+                } else if part.is_file() {
+                    inputs.push(part.clone());
+                }
+                watched.push(part);
+            }
+        } else if dir.file_name().is_some_and(|n| n == "shaders") {
             collect(&dir, &mut inputs);
+            watched.push(dir);
         }
     }
-    for file in &inputs[..2] {
-        println!("cargo:rerun-if-changed={}", file.display());
+    for path in &watched {
+        println!("cargo:rerun-if-changed={}", path.display());
     }
     inputs[2..].sort();
     // FNV-1a over each file's path (relative to the root) and contents
@@ -40,14 +50,12 @@ fn main() {
     println!("cargo:rustc-env=LEGSERVO_SOURCE_ID={hash:016x}");
 }
 
-/// The `.rs`, `.wgsl` and `.toml` files under `dir` (build outputs aside).
+/// The `.rs`, `.wgsl` and `.toml` files under `dir`.
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for path in entries.flatten().map(|e| e.path()) {
         if path.is_dir() {
-            if path.file_name().is_some_and(|n| n != "target") {
-                collect(&path, out);
-            }
+            collect(&path, out);
         } else if path.extension().is_some_and(|e| e == "rs" || e == "wgsl" || e == "toml") {
             out.push(path);
         }
