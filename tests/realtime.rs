@@ -74,6 +74,15 @@ fn a_rendered_run_converges_through_the_processes() {
         assert!(r.summary.converged, "final error {} m: {:?}", r.summary.final_error_m, r.summary);
         assert!(r.latency.stages.camera.is_some_and(|p| p.count > 5), "{:?}", r.latency);
         assert!(r.latency.frame_rate_hz > 0.0);
+        // the GPU renderer splits the camera's work into its two parts
+        let (prepare, shade) = (r.latency.stages.camera_prepare, r.latency.stages.camera_shade);
+        assert!(prepare.zip(shade).is_some_and(|(p, s)| p.count == s.count && p.p50 > 0.0 && s.p50 > 0.0));
+        // our own stages' samples are never refused in a healthy run (a sample
+        // published just as the controller ticked once looked stamped in the future)
+        let h = &r.latency.health;
+        let rejected = [h.plant, h.camera, h.estimator, h.controller].map(|h| h.rejected_samples);
+        assert_eq!(rejected, [0; 4], "rejected samples (plant, camera, estimator, controller)");
+        assert_eq!(r.latency.rejected_by_supervisor, 0);
     });
 }
 

@@ -163,10 +163,12 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         for _ in 0..missed {
             node.missed_deadline();
         }
+        // the samples first, then the tick's time: a sample published between
+        // the two would otherwise look stamped in the future (and be lost)
+        let new_lines = lines_rx.take_newest()?.map(|sample| *sample.payload());
+        let new_state = state_rx.take_newest()?.map(|sample| *sample.payload());
         let now = now_ns();
-        if let Some(sample) = lines_rx.take_newest()? {
-            let w = *sample.payload();
-            drop(sample);
+        if let Some(w) = new_lines {
             let ok =
                 RobotLines::decode(robot, &w).is_ok_and(|l| accept(&mut lines, l, w.sequence, w.estimate_end_ns, now));
             if !ok {
@@ -175,9 +177,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
                 ticker.shift(lock.step(w.state_stamp_ns, w.estimate_end_ns, ticker.next_ns(), period_ns));
             }
         }
-        if let Some(sample) = state_rx.take_newest()? {
-            let w = *sample.payload();
-            drop(sample);
+        if let Some(w) = new_state {
             let ok = RobotState::decode(robot, &w).is_ok_and(|st| accept(&mut state, st, w.sequence, w.stamp_ns, now));
             if !ok {
                 node.rejected();
