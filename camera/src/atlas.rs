@@ -314,11 +314,6 @@ impl Atlas {
         }
     }
 
-    /// Atlas rows the list needs at `row_texels` texels per row.
-    pub fn rows(&self, row_texels: u32) -> u32 {
-        (self.pixels.len() as u32).div_ceil(row_texels)
-    }
-
     /// List every pixel the renderer shades, grouped by (candidates,
     /// samples): the rim pieces' pixels that the rule does not leave to the
     /// background, then the core pieces' (pieces.rs) not listed already,

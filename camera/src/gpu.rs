@@ -209,7 +209,9 @@ pub struct GpuRenderer {
     pieces: Vec<Piece>,
     atlas: Atlas,
     /// Texels per atlas row: [`ATLAS_WIDTH`], or more where the device's
-    /// largest texture could not hold every pixel of a frame.
+    /// largest texture could not hold every pixel of a frame (with the
+    /// padding of 64 groups' last bands; a frame that needs more is an
+    /// error, not a panic).
     atlas_width: u32,
     /// Atlas draw calls: (first vertex, end vertex, draw uniform index,
     /// entry of `atlas_pipelines`).
@@ -401,7 +403,8 @@ impl GpuRenderer {
         let widest = (max_dim / ATLAS_WIDTH * ATLAS_WIDTH).max(ATLAS_WIDTH);
         let atlas_width = (ATLAS_WIDTH..=widest)
             .step_by(ATLAS_WIDTH as usize)
-            .find(|&a| u64::from(a) * u64::from(max_dim) >= pixels)
+            // room for every pixel, and for the padding of 64 groups' last bands
+            .find(|&a| u64::from(a) * u64::from(max_dim.saturating_sub(64 * BAND_ROWS)) >= pixels)
             .unwrap_or(widest);
         let atlas_target = AtlasTarget::new(&device, atlas_width, 16);
         let bind_group = scene_group(&device, &layout, &params, &cylinders, &atlas_target.lookup);
