@@ -94,9 +94,11 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         for _ in 0..missed {
             node.missed_deadline();
         }
+        // the command first, then the tick's time: a command issued in between
+        // would otherwise look stale (or, after a stall, from the future)
+        let new_command = command_rx.take_newest()?.map(|sample| *sample.payload());
         let now = now_ns();
-        if let Some(sample) = command_rx.take_newest()? {
-            let c = *sample.payload();
+        if let Some(c) = new_command {
             match RobotCommand::decode(robot, &c) {
                 // Accept only a new command, issued after its state and not in the future.
                 Ok(command)
