@@ -376,6 +376,18 @@ fn emit_chunks(
     });
     let chunks = (((hi - lo) / CHUNK_PX).ceil() as usize).clamp(1, MAX_CHUNKS);
     let step = (hi - lo) / chunks as f64;
+    // each other rectangle's extent along `dir` (as `touches` grows it): a
+    // chunk is a slab across `dir`, so a rectangle outside the slab's extent
+    // cannot touch it (disjoint convex sets: `touches` would say so too)
+    let mut along = [(f64::INFINITY, f64::NEG_INFINITY); MAX_CYLINDERS];
+    for (extent, r) in along.iter_mut().zip(rects) {
+        if let Some(r) = r {
+            *extent = r.corners(RECT_GROWTH_PX + 0.01).iter().fold(*extent, |(l, h), p| {
+                let s = p.dot(&dir);
+                (l.min(s), h.max(s))
+            });
+        }
+    }
     // the run being gathered: (first chunk's start, mask, core) or none (dropped chunks)
     let mut run: Option<(f64, u32, bool)> = None;
     let flush = |run: Option<(f64, u32, bool)>, end: f64, out: &mut Vec<Piece>| {
@@ -393,8 +405,8 @@ fn emit_chunks(
             None
         } else {
             let mut mask = 1u32 << own;
-            for (j, r) in rects.iter().enumerate() {
-                if j != own && r.is_some_and(|r| r.touches(piece.points())) {
+            for (j, (r, &(rlo, rhi))) in rects.iter().zip(&along).enumerate() {
+                if j != own && rhi >= a && rlo <= b && r.is_some_and(|r| r.touches(piece.points())) {
                     mask |= 1 << j;
                 }
             }
