@@ -16,7 +16,7 @@ use kinematics::mepam::{Mepam, Pose};
 use kinematics::CameraModel;
 
 use crate::mepam_scene::{mepam_scene, MepamLook};
-use crate::noise::{add_gaussian_noise, SplitMix64};
+use crate::noise::SplitMix64;
 use crate::scene::{Scene, Shading};
 use crate::{Backend, CameraError, RenderConfig, Renderer};
 
@@ -93,18 +93,14 @@ impl MepamRenderingCamera {
     /// then add the seeded pixel noise.
     pub fn capture(&mut self, pose: &Pose, out: &mut [u8]) -> Result<(), CameraError> {
         let scene = self.scene(pose)?;
-        self.renderer.render_into(&scene, out)?;
-        add_gaussian_noise(out, self.config.noise_sigma_grey, &mut self.rng);
-        Ok(())
+        self.renderer.capture(&scene, out, false, self.config.noise_sigma_grey, &mut self.rng)
     }
 
     /// [`MepamRenderingCamera::capture`] into a buffer that holds
     /// [`MepamRenderingCamera::background_grey`] at every pixel already.
     pub fn capture_over_background(&mut self, pose: &Pose, out: &mut [u8]) -> Result<(), CameraError> {
         let scene = self.scene(pose)?;
-        self.renderer.render_over_background(&scene, out)?;
-        add_gaussian_noise(out, self.config.noise_sigma_grey, &mut self.rng);
-        Ok(())
+        self.renderer.capture(&scene, out, true, self.config.noise_sigma_grey, &mut self.rng)
     }
 
     /// The grey level of the frame's background (before noise).

@@ -92,6 +92,26 @@ impl Renderer {
         }
     }
 
+    /// What both rendering cameras' captures do: draw `scene` into `out`
+    /// (over a buffer that holds the background already when
+    /// `over_background`), then add the seeded pixel noise.
+    pub(crate) fn capture(
+        &mut self,
+        scene: &Scene,
+        out: &mut [u8],
+        over_background: bool,
+        noise_sigma_grey: f64,
+        rng: &mut SplitMix64,
+    ) -> Result<(), CameraError> {
+        if over_background {
+            self.render_over_background(scene, out)?;
+        } else {
+            self.render_into(scene, out)?;
+        }
+        add_gaussian_noise(out, noise_sigma_grey, rng);
+        Ok(())
+    }
+
     /// A line naming the renderer (adapter and backend for the GPU).
     pub fn describe(&self) -> String {
         match self {
@@ -132,18 +152,14 @@ impl RenderingCamera {
     /// Render the frame of `state` into `out` (`W × H` bytes).
     pub fn capture(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
         let scene = self.scene(state)?;
-        self.renderer.render_into(&scene, out)?;
-        add_gaussian_noise(out, self.config.noise_sigma_grey, &mut self.rng);
-        Ok(())
+        self.renderer.capture(&scene, out, false, self.config.noise_sigma_grey, &mut self.rng)
     }
 
     /// [`RenderingCamera::capture`] into a buffer that holds
     /// [`RenderingCamera::background_grey`] at every pixel already.
     pub fn capture_over_background(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
         let scene = self.scene(state)?;
-        self.renderer.render_over_background(&scene, out)?;
-        add_gaussian_noise(out, self.config.noise_sigma_grey, &mut self.rng);
-        Ok(())
+        self.renderer.capture(&scene, out, true, self.config.noise_sigma_grey, &mut self.rng)
     }
 
     /// The grey level of the frame's background (before noise).
