@@ -166,20 +166,26 @@ fn search_lattice(samples_per_axis: u32) -> (u32, u32) {
         if gcd(g, m) != 1 {
             continue;
         }
-        let mut dmin = f64::INFINITY;
-        for i in 0..m {
-            for j in i + 1..m {
-                let (a, b) = (sample_offset(i, m, g), sample_offset(j, m, g));
-                let dx = (a.0 - b.0).abs().min(1.0 - (a.0 - b.0).abs());
-                let dy = (a.1 - b.1).abs().min(1.0 - (a.1 - b.1).abs());
-                dmin = dmin.min(dx.hypot(dy));
-            }
-        }
+        let dmin = lattice_spread(m, g);
         if dmin > best.1 + 1e-12 {
             best = (g, dmin);
         }
     }
     (m, best.0)
+}
+
+/// The smallest toroidal distance between two samples of the lattice `(m, g)`.
+fn lattice_spread(m: u32, g: u32) -> f64 {
+    let mut dmin = f64::INFINITY;
+    for i in 0..m {
+        for j in i + 1..m {
+            let (a, b) = (sample_offset(i, m, g), sample_offset(j, m, g));
+            let dx = (a.0 - b.0).abs().min(1.0 - (a.0 - b.0).abs());
+            let dy = (a.1 - b.1).abs().min(1.0 - (a.1 - b.1).abs());
+            dmin = dmin.min(dx.hypot(dy));
+        }
+    }
+    dmin
 }
 
 /// Offset of supersample `k` of the lattice `(m, g)` from the pixel centre,
@@ -546,18 +552,7 @@ mod tests {
     /// is pinned (a change of lattice changes every rendered image).
     #[test]
     fn sample_lattice_is_the_searched_one_and_spreads_its_samples() {
-        let spread = |m: u32, g: u32| {
-            let mut dmin = f64::INFINITY;
-            for i in 0..m {
-                for j in i + 1..m {
-                    let (a, b) = (sample_offset(i, m, g), sample_offset(j, m, g));
-                    let dx = (a.0 - b.0).abs().min(1.0 - (a.0 - b.0).abs());
-                    let dy = (a.1 - b.1).abs().min(1.0 - (a.1 - b.1).abs());
-                    dmin = dmin.min(dx.hypot(dy));
-                }
-            }
-            dmin
-        };
+        let spread = lattice_spread;
         for n in 2..=6 {
             let (m, g) = sample_lattice(n);
             assert_eq!((m, g), search_lattice(n));
