@@ -24,6 +24,8 @@ fn placement(arg: &str) -> Option<Placement> {
 }
 
 fn main() -> std::process::ExitCode {
+    // before any thread: the renderer's Mesa reads it
+    camera::set_mesa_runtime_dir();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let seconds = args.first().and_then(|s| s.parse::<f64>().ok()).unwrap_or(5.0);
     let out = PathBuf::from(args.get(1).map_or("out/bench", String::as_str));

@@ -44,6 +44,8 @@ fn pct(v: &[f64], p: f64) -> f64 {
 }
 
 fn main() {
+    // before any thread: the renderer's Mesa reads it
+    camera::set_mesa_runtime_dir();
     let backend = match std::env::args().nth(1).as_deref() {
         Some("cpu") => Backend::Cpu,
         _ => Backend::Gpu,

@@ -23,6 +23,8 @@ const POSES: [(&str, [f64; 6]); 6] = [
 ];
 
 fn main() {
+    // before any thread: the renderer's Mesa reads it
+    camera::set_mesa_runtime_dir();
     let arg = |i: usize| std::env::args().nth(i);
     let backend = if arg(1).as_deref() == Some("cpu") { Backend::Cpu } else { Backend::Gpu };
     let samples: u32 = arg(2).and_then(|s| s.parse().ok()).unwrap_or(4);

@@ -16,6 +16,8 @@ use nalgebra::{Vector2, Vector3};
 use std::time::Instant;
 
 fn main() {
+    // before any thread: the renderer's Mesa reads it
+    camera::set_mesa_runtime_dir();
     let cam = CameraModel::from_axes(
         Intrinsics::centred(1280, 1024, 1000.0, 1000.0),
         &Vector3::new(0.0, 0.15, 1.0),

@@ -43,7 +43,7 @@ pub struct CameraStage {
 
 impl CameraStage {
     /// One frame at `state`, turned into leg lines by `estimator`.
-    pub fn measure(&mut self, state: &PlantState, estimator: &mut Estimator) -> Result<LegLines, BuildError> {
+    pub fn measure(&mut self, state: &PlantState, estimator: &mut Estimator) -> Result<LegLines, camera::CameraError> {
         self.kind.measure(state, estimator, &mut self.frame)
     }
 

@@ -215,6 +215,8 @@ fn target_of<const N: usize>(path: &Path, robot: &str, what: &str, values: &[f64
 }
 
 fn main() -> ExitCode {
+    // before any thread: the renderer's Mesa reads it
+    camera::set_mesa_runtime_dir();
     let cli = Cli::parse();
     let result = match cli.command {
         None => cli_realtime::default_run(),

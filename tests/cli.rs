@@ -4,7 +4,7 @@
 use std::path::Path;
 
 mod common;
-use common::{json, supervisor, temp_dir, text};
+use common::{assert_matches_fixture, json, supervisor, temp_dir, text};
 
 #[test]
 fn lockstep_run_writes_summary_trajectory_and_figure() {
@@ -133,6 +133,7 @@ fn thesis_fivebar_reproduces_table_4_3_1_and_is_byte_identical() {
     }
     let ra = std::fs::read(a.join("results.json")).unwrap();
     assert_eq!(ra, std::fs::read(b.join("results.json")).unwrap(), "results.json differs between two runs");
+    assert_matches_fixture(&a.join("results.json"), "thesis-fivebar-thesis-rounding.json");
     for f in ["table.md", "e1-cd1.png", "e1-cd5.png", "e2.png", "errors.png", "singularities.png"] {
         assert!(a.join(f).exists(), "{f} missing");
     }
@@ -160,6 +161,7 @@ fn thesis_fivebar_without_noise_converges_where_the_hidden_robot_allows() {
     let out = temp_dir("exp-ideal");
     let o = supervisor(&["experiment", "thesis-fivebar", "--noise", "ideal", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
+    assert_matches_fixture(&out.join("results.json"), "thesis-fivebar-ideal.json");
     let r = json(&out.join("results.json"));
     let runs = r["runs"].as_array().unwrap();
     let get =

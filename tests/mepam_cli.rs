@@ -6,7 +6,7 @@
 use std::path::Path;
 
 mod common;
-use common::{json, supervisor, temp_dir, text};
+use common::{assert_matches_fixture, json, supervisor, temp_dir, text};
 
 fn default_scenario() -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mepam.toml")).unwrap()
@@ -23,6 +23,7 @@ fn thesis_mepam_without_noise_reaches_every_target_and_is_byte_identical() {
     }
     let ra = std::fs::read(a.join("results.json")).unwrap();
     assert_eq!(ra, std::fs::read(b.join("results.json")).unwrap(), "results.json differs between two runs");
+    assert_matches_fixture(&a.join("results.json"), "thesis-mepam-ideal.json");
     for f in ["table.md", "x_d1.png", "x_d5.png", "features.png"] {
         assert!(a.join(f).exists(), "{f} missing");
     }

@@ -152,22 +152,24 @@ fn vertex_buffer(device: &wgpu::Device, vertices: usize) -> wgpu::Buffer {
 }
 
 /// Mesa prints "XDG_RUNTIME_DIR is invalid or not set" at every device
-/// creation when the variable is unset; point it at a private 0700 directory
-/// (once per process, before any other thread reads the environment).
-fn silence_mesa_runtime_dir_warning() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
-            return;
-        }
-        // one shared directory, not one per process: nothing piles up in /tmp
-        let dir = std::env::temp_dir().join("legservo-xdg-runtime");
-        if std::fs::create_dir_all(&dir).is_ok() {
-            use std::os::unix::fs::PermissionsExt;
-            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+/// creation when the variable is unset: this points it at a private 0700
+/// directory (one shared by all runs, so nothing piles up in /tmp).
+///
+/// It changes the process environment, so call it at the start of `main`,
+/// before any thread exists (another thread reading the environment
+/// meanwhile would race it); the renderer itself never touches the
+/// environment. Does nothing where the variable is set.
+pub fn set_mesa_runtime_dir() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    let dir = std::env::temp_dir().join("legservo-xdg-runtime");
+    if std::fs::create_dir_all(&dir).is_ok() {
+        use std::os::unix::fs::PermissionsExt;
+        if std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).is_ok() {
             std::env::set_var("XDG_RUNTIME_DIR", &dir);
         }
-    });
+    }
 }
 
 /// Which adapter the renderer runs on.
@@ -309,7 +311,6 @@ impl GpuRenderer {
         if samples_per_axis == 0 || samples_per_axis > 16 {
             return Err(RenderError::Samples(samples_per_axis));
         }
-        silence_mesa_runtime_dir_warning();
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = wgpu::Backends::all();
         let desc = match backend {

@@ -30,7 +30,7 @@ pub mod rule;
 pub mod scene;
 
 pub use edge::EdgeCamera;
-pub use gpu::{AdapterDescription, FrameTiming, GpuRenderer};
+pub use gpu::{set_mesa_runtime_dir, AdapterDescription, FrameTiming, GpuRenderer};
 pub use mepam_rendering::{mepam_dome_shading, MepamRenderConfig, MepamRenderingCamera};
 pub use noise::add_gaussian_noise;
 pub use rendering::{Backend, RenderConfig, Renderer, RenderingCamera};

@@ -11,7 +11,7 @@
 //!
 //! Knows scenarios and stage types; nothing of iceoryx2.
 
-use camera::{Backend, EdgeCamera, RenderConfig, RenderingCamera};
+use camera::{Backend, CameraError, EdgeCamera, RenderConfig, RenderError, RenderingCamera};
 use controller::{Controller, ControllerConfig, Desired, Law};
 use estimator::{Estimator, EstimatorConfig, GreyImage};
 use kinematics::stage::{LegLines, PlantState};
@@ -114,21 +114,21 @@ impl CameraKind {
 
     /// One measurement at `state` turned into lines by `estimator` (the
     /// lockstep `CameraStage::measure`; `frame` is scratch for an image).
+    /// A failure is the camera's, whatever the caller was measuring for.
     pub fn measure(
         &mut self,
         state: &PlantState,
         estimator: &mut Estimator,
         frame: &mut Vec<u8>,
-    ) -> Result<LegLines, BuildError> {
-        let err = |e: &dyn std::fmt::Display| BuildError::TeachByShowing { message: e.to_string() };
+    ) -> Result<LegLines, CameraError> {
         match self {
-            Self::Edges(cam) => Ok(estimator.update(&cam.observe(state).map_err(|e| err(&e))?)),
+            Self::Edges(cam) => Ok(estimator.update(&cam.observe(state)?)),
             Self::Rendered(cam) => {
                 frame.resize(cam.frame_len(), 0);
-                cam.capture(state, frame).map_err(|e| err(&e))?;
+                cam.capture(state, frame)?;
                 let k = cam.camera().intrinsics;
                 let image = GreyImage::new(frame, k.width_px, k.height_px)
-                    .ok_or_else(|| err(&"the frame does not match the camera's size"))?;
+                    .ok_or(RenderError::BufferSize { expected: cam.frame_len(), actual: frame.len() })?;
                 Ok(estimator.update_from_image(&image, state.stamp_ns, None))
             }
         }
@@ -187,7 +187,7 @@ pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
             let q_t = s.true_robot().ik(&target).map_err(|e| teach(&e))?;
             let state = PlantState { stamp_ns: 0, q: q_t, qdot: Vector2::zeros() };
             let mut teacher = Estimator::new(estimator_config(s)?, model_lines_c(s, &target)?);
-            let lines = camera(s)?.measure(&state, &mut teacher, &mut Vec::new())?;
+            let lines = camera(s)?.measure(&state, &mut teacher, &mut Vec::new()).map_err(|e| teach(&e))?;
             Desired::from_lines(&lines).ok_or_else(|| teach(&"a leg is not visible at the target"))?
         }
     };
@@ -199,4 +199,27 @@ pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
         camera: camera_model,
     };
     Controller::new(config, desired).map_err(|e| stage_err("controller")(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn default_scene() -> Scenario {
+        Scenario::parse(include_str!("../../scenarios/fivebar.toml"), Path::new("fivebar.toml")).unwrap()
+    }
+
+    #[test]
+    fn a_camera_failure_in_mid_run_is_the_camera_s_not_teaching_by_showing() {
+        let s = default_scene();
+        let mut cam = camera(&s).unwrap();
+        let mut est = estimator(&s).unwrap();
+        // joints the robot cannot be assembled at: the camera cannot draw them
+        let state = PlantState { stamp_ns: 5, q: Vector2::new(std::f64::consts::PI, 0.0), qdot: Vector2::zeros() };
+        let err = cam.measure(&state, &mut est, &mut Vec::new()).unwrap_err();
+        assert!(matches!(err, CameraError::Robot(_)), "{err:?}");
+        assert!(err.to_string().contains("cannot be assembled"), "{err}");
+        assert!(!err.to_string().contains("desired features"), "{err}");
+    }
 }

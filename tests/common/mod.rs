@@ -52,3 +52,25 @@ pub fn text(o: &Output) -> String {
 pub fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+/// Asserts that `actual` (a results.json just written) is byte for byte the
+/// fixture `tests/fixtures/NAME`, naming the first line that differs.
+pub fn assert_matches_fixture(actual: &Path, name: &str) {
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(name);
+    let want = std::fs::read_to_string(&fixture).unwrap_or_else(|e| panic!("{}: {e}", fixture.display()));
+    let got = std::fs::read_to_string(actual).unwrap_or_else(|e| panic!("{}: {e}", actual.display()));
+    if want != got {
+        let (n, (w, g)) = want
+            .lines()
+            .zip(got.lines())
+            .enumerate()
+            .find(|(_, (w, g))| w != g)
+            .unwrap_or((want.lines().count().min(got.lines().count()), ("<end>", "<end>")));
+        panic!(
+            "{} differs from {} at line {}:\n  fixture: {w}\n  now:     {g}",
+            actual.display(),
+            fixture.display(),
+            n + 1
+        );
+    }
+}

@@ -33,6 +33,8 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
+    // before any thread: the renderer's Mesa reads it
+    camera::set_mesa_runtime_dir();
     let cli = Cli::parse();
     exit_with(NAME, run(&cli))
 }
