@@ -1,5 +1,6 @@
-//! Runs `legservo::realtime::bench_latency_with` until the supervisor's CLI
-//! has `bench latency`: prints the table, writes `DIR/latency.json`.
+//! Runs `legservo::realtime::bench_latency_with` on the default five-bar
+//! scene with placements `supervisor bench latency` does not offer (per
+//! stage): prints the table, writes `DIR/latency.json`.
 //!
 //! ```sh
 //! cargo build --release --workspace
@@ -11,6 +12,8 @@
 use std::path::PathBuf;
 
 use legservo::realtime::{bench_latency_with, BenchOptions, Placement};
+use robots::fivebar::Fivebar;
+use robots::Robot;
 use scenario::Noise;
 
 fn placement(arg: &str) -> Option<Placement> {
@@ -50,7 +53,14 @@ fn main() -> std::process::ExitCode {
         }
     };
     options.realtime.fifo_priority = std::env::var("LEGSERVO_FIFO").ok().and_then(|v| v.parse().ok());
-    match bench_latency_with(seconds, &out, &options, |status| eprint!("\r  {status}   ")) {
+    let scene = match Fivebar::parse(Fivebar::DEFAULT_SCENARIO, std::path::Path::new(Fivebar::DEFAULT_SCENARIO_PATH)) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return std::process::ExitCode::from(2);
+        }
+    };
+    match bench_latency_with::<Fivebar>(scene, seconds, &out, &options, |status| eprint!("\r  {status}   ")) {
         Ok(report) => {
             eprintln!();
             println!("{report}");

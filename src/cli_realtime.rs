@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
 use legservo::realtime::{
-    bench_latency_with, run_mepam_realtime, run_realtime, BenchOptions, LatencySection, Placement, Status, BINARIES,
-    BIN_DIR_ENV,
+    bench_latency_with, run_realtime, BenchOptions, LatencySection, Placement, Status, BINARIES, BIN_DIR_ENV,
 };
 use legservo::RunError;
-use scenario::{MepamScenario, Scenario};
+use robots::registry::{self, Visit, VisitScenario};
+use robots::Robot;
 
 /// Make sure the four stage binaries sit next to this executable and are
 /// up to date. Under `cargo run` (which builds only `supervisor`) they are
@@ -48,27 +48,16 @@ fn show_status(status: &Status) {
     let _ = std::io::stderr().flush();
 }
 
-/// `supervisor run SCENARIO` (real time).
-pub fn realtime_run(s: &Scenario, scenario_path: &Path, out: Option<PathBuf>) -> Result<(), RunError> {
+/// `supervisor run SCENARIO` (real time); `s` has the command line's overrides.
+pub fn realtime_run<R: Robot>(s: &R::Scenario, out: &Path) -> Result<(), RunError> {
     ensure_stage_binaries();
-    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
-    eprintln!("{} · real time through the plant, camera, estimator and controller processes", s.name);
-    let result = run_realtime(s, scenario_path, &out, show_status);
+    eprintln!("{} · real time through the plant, camera, estimator and controller processes", R::settings(s).name);
+    let result = run_realtime::<R>(s, out, show_status);
     eprintln!();
     let run = result?;
-    let m = &run.summary;
-    let l = &run.latency;
-    println!("{} · {} law · {} noise · {}", m.scenario, m.controller, m.noise, m.mode);
-    println!("  start        ({:.4}, {:.4}) m", m.start[0], m.start[1]);
-    println!("  target       ({:.4}, {:.4}) m", m.target[0], m.target[1]);
-    println!(
-        "  final        ({:.6}, {:.6}) m after {:.3} s ({} control ticks)",
-        m.final_position[0], m.final_position[1], m.duration_s, m.ticks
-    );
-    println!("  final error  {:.3e} m   feature error {:.3e}", m.final_error_m, m.feature_error_final);
-    println!("  converged    {} (tolerance {} m)", if m.converged { "yes" } else { "no" }, m.tolerance_m);
-    print_latency(l);
-    crate::print_run_end(m.stop_reason.as_deref(), &out, &realtime_tail(&run.run_name));
+    println!("{}", R::report(&run.summary, "control ticks"));
+    print_latency(&run.latency);
+    crate::cli_report::print_run_end(R::stop_reason(&run.summary), out, &realtime_tail(&run.run_name));
     Ok(())
 }
 
@@ -88,49 +77,64 @@ fn print_latency(l: &LatencySection) {
     );
 }
 
-/// `supervisor run MEPAM_SCENARIO` (real time): the same four processes on MEPaM.
-pub fn mepam_realtime_run(s: &MepamScenario, scenario_path: &Path, out: Option<PathBuf>) -> Result<(), RunError> {
-    ensure_stage_binaries();
-    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
-    eprintln!("{} · real time through the plant, camera, estimator and controller processes", s.name);
-    let result = run_mepam_realtime(s, scenario_path, &out, show_status);
-    eprintln!();
-    let run = result?;
-    let m = &run.summary;
-    crate::cli_mepam::print_mepam_summary(m, "control ticks");
-    print_latency(&run.latency);
-    crate::print_run_end(m.stop_reason.as_deref(), &out, &realtime_tail(&run.run_name));
-    Ok(())
-}
-
-/// `supervisor bench latency`.
+/// `supervisor bench latency` on the given scenario (default: the first
+/// robot's built-in default scene).
 pub fn bench_latency_cmd(
     seconds: f64,
+    scenario: Option<PathBuf>,
     out: Option<PathBuf>,
     placement: Placement,
     camera_nice: Option<i32>,
 ) -> Result<(), RunError> {
     ensure_stage_binaries();
-    let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
     let mut options = BenchOptions { placement, ..BenchOptions::default() };
     if let Some(nice) = camera_nice {
         options.realtime.camera_nice = nice;
     }
-    let report = bench_latency_with(seconds, &out, &options, |_| {})?;
-    println!("{report}");
-    println!("wrote {}/latency.json", out.display());
-    Ok(())
+    let bench = Bench { seconds, out: out.unwrap_or_else(|| PathBuf::from("out/bench")), options };
+    match scenario {
+        Some(path) => registry::load(&path, bench)?,
+        None => registry::with(registry::NAMES[0], Default(bench)).expect("the registry lists a robot"),
+    }
 }
 
-/// `supervisor` with no command: the default five-bar scene (line-based,
-/// rendered) through the four processes in real time. The stages read the
-/// scenario from a file, so the built-in copy is written next to the outputs.
+struct Bench {
+    seconds: f64,
+    out: PathBuf,
+    options: BenchOptions,
+}
+
+impl VisitScenario for Bench {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
+        let report = bench_latency_with::<R>(s, self.seconds, &self.out, &self.options, |_| {})?;
+        println!("{report}");
+        println!("wrote {}/latency.json", self.out.display());
+        Ok(())
+    }
+}
+
+/// A visit with the robot's built-in default scene.
+struct Default<V>(V);
+
+impl<V: VisitScenario<Output = Result<(), RunError>>> Visit for Default<V> {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self) -> Self::Output {
+        let origin = PathBuf::from(format!("{} (built in)", R::DEFAULT_SCENARIO_PATH));
+        let s = R::parse(R::DEFAULT_SCENARIO, &origin)?;
+        self.0.visit::<R>(s)
+    }
+}
+
+/// `supervisor` with no command: the first robot's default scene
+/// (line-based, rendered) through the four processes in real time.
 pub fn default_run() -> Result<(), RunError> {
-    let out = PathBuf::from("out/run-fivebar");
-    std::fs::create_dir_all(&out).map_err(|source| legservo::OutputError::Io { path: out.clone(), source })?;
-    let path = out.join("scenario.toml");
-    std::fs::write(&path, legservo::DEFAULT_FIVEBAR_SCENARIO)
-        .map_err(|source| legservo::OutputError::Io { path: path.clone(), source })?;
-    let s = Scenario::load(&path)?;
-    realtime_run(&s, &path, Some(out))
+    struct Realtime;
+    impl VisitScenario for Realtime {
+        type Output = Result<(), RunError>;
+        fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
+            realtime_run::<R>(&s, &PathBuf::from(format!("out/run-{}", R::NAME)))
+        }
+    }
+    registry::with(registry::NAMES[0], Default(Realtime)).expect("the registry lists a robot")
 }

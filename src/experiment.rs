@@ -1,189 +1,49 @@
-//! Thesis reproductions. `thesis-fivebar`: E1 (Table 4.3.1, Figs. 4.7–4.11),
-//! E2 (Fig. 4.12) and E3 (Fig. 4.6), in lockstep on the default scene.
+//! The experiment runner, for any robot: the robot's experiment lays out
+//! its cases and writes its tables and figures; this runs the cases in
+//! lockstep on worker threads (one per CPU by default, each with its own
+//! stages and renderer) and reports each run as it finishes. Results come
+//! in case order and do not depend on the number of workers.
 
-use std::fmt::Write as _;
 use std::path::Path;
+use std::time::Instant;
 
-use kinematics::NoiseModel;
-use scenario::{LawName, Noise, Scenario};
-use serde::Serialize;
+use robots::{Robot, RunOutput};
+use scenario::Noise;
 
-use crate::figures::{error_figure, feature_figure, write_singularity_figure};
-use crate::lockstep::{self, RunOutput};
-use crate::summary::{write_json, Summary};
-use crate::{OutputError, RunError};
+use crate::error::RunError;
+use crate::{lockstep, parallel};
 
-/// One case of an experiment.
-pub struct Case {
-    pub name: &'static str,
-    pub target: [f64; 2],
-    /// The thesis's final errors (leg-direction, line-based), where it gives them.
-    pub thesis_errors_m: Option<(f64, f64)>,
-}
-
-/// E1 targets (thesis Table 4.3.1) and E2 (thesis Fig. 4.12).
-pub const FIVEBAR_CASES: [Case; 6] = [
-    Case { name: "E1-Cd1", target: [-0.172, 0.030], thesis_errors_m: Some((0.0184, 0.0013)) },
-    Case { name: "E1-Cd2", target: [-0.050, 0.080], thesis_errors_m: Some((0.0232, 0.0004)) },
-    Case { name: "E1-Cd3", target: [0.036, 0.082], thesis_errors_m: Some((0.0255, 0.0007)) },
-    Case { name: "E1-Cd4", target: [0.092, 0.070], thesis_errors_m: Some((0.0158, 0.0003)) },
-    Case { name: "E1-Cd5", target: [0.193, 0.013], thesis_errors_m: Some((0.0471, 0.0001)) },
-    Case { name: "E2", target: [0.104, 0.036], thesis_errors_m: None },
-];
-
-const LAWS: [LawName; 2] = [LawName::Direction, LawName::Line];
-
-fn law_word(l: LawName) -> &'static str {
-    match l {
-        LawName::Direction => "direction",
-        LawName::Line => "line",
-    }
-}
-
-/// A run of an experiment: its summary with the case name.
-#[derive(Debug, Clone, Serialize)]
-pub struct CaseRun {
-    pub case: String,
-    #[serde(flatten)]
-    pub summary: Summary,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct Results {
-    pub experiment: String,
-    pub runs: Vec<CaseRun>,
-}
-
-/// Everything `thesis-fivebar` produced.
-pub struct FivebarExperiment {
-    pub results: Results,
-    pub table: String,
-}
-
-/// Run E1 + E2 with both controllers on `base` (its target and law are
-/// replaced per case), `jobs` runs at a time (default: one per CPU), write
-/// `results.json`, `table.md` and the figures to `out`, and report each run
-/// through `progress` as it finishes (run index, total, case, law, summary).
-pub fn thesis_fivebar(
-    base: &Scenario,
+/// Runs experiment `name` of robot `R` on `base`; prints progress on
+/// stderr; returns the experiment's table.
+pub fn run<R: Robot>(
+    name: &str,
+    base: &R::Scenario,
     noise: Noise,
     out: &Path,
     jobs: Option<usize>,
-    mut progress: impl FnMut(usize, usize, &str, &str, &Summary),
-) -> Result<FivebarExperiment, RunError> {
-    std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
-    let mut cases = Vec::with_capacity(FIVEBAR_CASES.len() * LAWS.len());
-    for (ci, case) in FIVEBAR_CASES.iter().enumerate() {
-        for law in LAWS {
-            let mut s = base.clone();
-            s.run.target_m = case.target;
-            s.controller.law = law;
-            s.measurement.noise = noise;
-            s.validate()?;
-            cases.push((ci, law, s));
-        }
-    }
-    let total = cases.len();
-    let workers = crate::parallel::workers(jobs, total);
-    let outputs = crate::parallel::run_all(
-        &cases,
-        workers,
-        |(_, _, s)| Ok(lockstep::run(s)?),
-        |i, o: &RunOutput| {
-            let (ci, law, _) = &cases[i];
-            progress(i + 1, total, FIVEBAR_CASES[*ci].name, law_word(*law), &o.summary)
-        },
-    )?;
-    let outputs: Vec<(usize, LawName, RunOutput)> =
-        cases.iter().zip(outputs).map(|((ci, law, _), o)| (*ci, *law, o)).collect();
-    let runs = outputs
-        .iter()
-        .map(|(ci, _, o)| CaseRun { case: FIVEBAR_CASES[*ci].name.to_string(), summary: o.summary.clone() })
-        .collect();
-    let results = Results { experiment: "thesis-fivebar".to_string(), runs };
-    write_json(&out.join("results.json"), &results)?;
-
-    // Figures: error against time per case (thesis Figs. 4.7–4.12).
-    let mut figs = Vec::new();
-    for (ci, case) in FIVEBAR_CASES.iter().enumerate() {
-        let runs: Vec<(&str, &[crate::summary::Sample])> = outputs
-            .iter()
-            .filter(|(c, _, _)| *c == ci)
-            .map(|(_, law, o)| {
-                (if *law == LawName::Line { "line-based" } else { "leg-direction" }, o.trajectory.as_slice())
-            })
-            .collect();
-        let title = format!("{}: C_d = ({}, {})", case.name, case.target[0], case.target[1]);
-        let fig = error_figure(&title, &runs);
-        let path = out.join(format!("{}.png", case.name.to_lowercase()));
-        fig.save_png(&path).map_err(|e| OutputError::Plot { path: path.clone(), message: e.to_string() })?;
-        if case.name == "E2" {
-            let feat = feature_figure("E2: feature error (each law's own)", &runs);
-            let path = out.join("e2-features.png");
-            plot::save_grid_png(&[fig.clone(), feat], 1, &path)
-                .map_err(|e| OutputError::Plot { path: path.clone(), message: e.to_string() })?;
-        }
-        figs.push(fig);
-    }
-    let grid = out.join("errors.png");
-    plot::save_grid_png(&figs, 2, &grid)
-        .map_err(|e| OutputError::Plot { path: grid.clone(), message: e.to_string() })?;
-
-    // E3: singularity loci with the targets (thesis Fig. 4.6).
-    let targets: Vec<(String, (f64, f64))> = FIVEBAR_CASES
-        .iter()
-        .map(|c| (c.name.trim_start_matches("E1-").to_string(), (c.target[0], c.target[1])))
-        .collect();
-    write_singularity_figure(
-        &out.join("singularities.png"),
-        &base.model_robot(),
-        (base.plant.start_m[0], base.plant.start_m[1]),
-        &targets,
-    )?;
-
-    let table = fivebar_table(&results, NoiseModel::from(noise));
-    std::fs::write(out.join("table.md"), &table)
-        .map_err(|source| OutputError::Io { path: out.join("table.md"), source })?;
-    Ok(FivebarExperiment { results, table })
-}
-
-fn find<'a>(results: &'a Results, case: &str, law: &str) -> Option<&'a Summary> {
-    results.runs.iter().find(|r| r.case == case && r.summary.controller == law).map(|r| &r.summary)
-}
-
-/// The thesis Table 4.3.1 with our numbers beside the thesis's.
-pub fn fivebar_table(results: &Results, noise: NoiseModel) -> String {
-    let mut t = String::new();
-    let _ = writeln!(t, "# thesis-fivebar, noise `{}`, lockstep\n", noise.name());
-    let _ = writeln!(t, "Final position error |C(t_f) - C_d| at t_f = 3 s (m). e1: leg-direction (eq. 4.23), e2: line-based (eq. 4.36).\n");
-    let _ = writeln!(
-        t,
-        "| case | C_d (m) | C_f1 leg-direction | C_f2 line-based | e1 | e2 | e1/e2 | thesis e1 | thesis e2 |"
-    );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|");
-    for case in &FIVEBAR_CASES {
-        let (Some(d), Some(l)) = (find(results, case.name, "direction"), find(results, case.name, "line")) else {
-            continue;
-        };
-        let (te1, te2) =
-            case.thesis_errors_m.map_or(("-".into(), "-".into()), |(a, b)| (format!("{a:.4}"), format!("{b:.4}")));
-        let _ = writeln!(
-            t,
-            "| {} | ({:.3}, {:.3}) | ({:.4}, {:.4}) | ({:.4}, {:.4}) | {:.2e} | {:.2e} | {:.1} | {} | {} |",
-            case.name,
-            case.target[0],
-            case.target[1],
-            d.final_position[0],
-            d.final_position[1],
-            l.final_position[0],
-            l.final_position[1],
-            d.final_error_m,
-            l.final_error_m,
-            d.final_error_m / l.final_error_m,
-            te1,
-            te2
+) -> Result<String, RunError> {
+    let started = Instant::now();
+    let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<R::Summary>>, RunError> {
+        let total = cases.len();
+        eprintln!(
+            "{name}: {total} runs in lockstep, noise {}, {} at a time",
+            kinematics::NoiseModel::from(noise).name(),
+            parallel::workers(jobs, total)
         );
-    }
-    let _ = writeln!(t, "\nThesis values: Adams + Simulink with 1-pixel rounding (Table 4.3.1). E2 crosses the hidden robot's singular curve q1 = q2 (thesis Fig. 4.12).");
-    t
+        parallel::run_all(
+            &cases,
+            parallel::workers(jobs, total),
+            |(_, s)| Ok(lockstep::run::<R>(s)?),
+            |i, o: &RunOutput<R::Summary>| {
+                eprintln!(
+                    "  [{:>2}/{total}] {} {}   ({:.0} s)",
+                    i + 1,
+                    cases[i].0,
+                    R::progress(&o.summary),
+                    started.elapsed().as_secs_f64()
+                )
+            },
+        )
+    };
+    R::experiment(name, base, noise, out, &mut run_all)
 }

@@ -1,19 +1,14 @@
 //! Deterministic lockstep mode: the stages chained in one process on
-//! simulated time. Per tick: plant state → camera → estimator → controller →
-//! plant step, one frame per control tick, zero latency. The stage types are
-//! the very ones the process binaries wrap.
+//! simulated time, for any robot. Per tick: plant state → camera →
+//! estimator → controller → plant step, one frame per control tick, zero
+//! latency. The stage types are the very ones the process binaries wrap,
+//! built by the same functions.
 
-use controller::{ControlOutput, Controller};
-use estimator::Estimator;
-use kinematics::stage::{JointCommand, LegLines, PlantState};
-use nalgebra::Vector2;
-use plant::Plant;
-use processes::build::{self, BuildError, CameraKind};
-use scenario::Scenario;
-
-use crate::summary::{Sample, Summary};
-
-pub use processes::build::{law_of, render_config};
+use camera::CameraError;
+use controller::{ControlStep, ControllerStage};
+use plant::PlantStage;
+use robots::run::measure;
+use robots::{BuildError, Counts, Robot, RunOutput, RunRecord, Sample, MAX_COORDS};
 
 /// Why a run could not be set up.
 #[derive(Debug, thiserror::Error)]
@@ -33,137 +28,137 @@ impl From<BuildError> for SetupError {
     }
 }
 
-/// The camera stage of a run (exact edges through a noise model, or a
-/// rendered image that the estimator's detector reads) with its frame buffer,
+/// The four stages of one run, built from a validated scenario: the same
+/// construction the process binaries use, and the camera's frame buffer,
 /// allocated once.
-pub struct CameraStage {
-    kind: CameraKind,
+pub struct Stages<R: Robot> {
+    pub plant: R::Plant,
+    pub camera: R::Camera,
+    pub estimator: R::Estimator,
+    pub controller: R::Controller,
     frame: Vec<u8>,
 }
 
-impl CameraStage {
-    /// One frame at `state`, turned into leg lines by `estimator`.
-    pub fn measure(&mut self, state: &PlantState, estimator: &mut Estimator) -> Result<LegLines, camera::CameraError> {
-        self.kind.measure(state, estimator, &mut self.frame)
-    }
-
-    /// A line naming what makes the measurements.
-    pub fn describe(&self) -> String {
-        self.kind.describe()
-    }
-}
-
-/// The four stages of one run, built from a validated scenario: the same
-/// construction (`processes::build`) the process binaries use.
-pub struct Stages {
-    pub plant: Plant,
-    pub camera: CameraStage,
-    pub estimator: Estimator,
-    pub controller: Controller,
-}
-
-impl Stages {
-    pub fn build(s: &Scenario) -> Result<Self, SetupError> {
+impl<R: Robot> Stages<R> {
+    pub fn build(s: &R::Scenario) -> Result<Self, SetupError> {
         Ok(Self {
-            plant: build::plant(s)?,
-            camera: CameraStage { kind: build::camera(s)?, frame: Vec::new() },
-            estimator: build::estimator(s)?,
-            controller: build::controller(s)?,
+            plant: R::plant(s)?,
+            camera: R::camera(s)?,
+            estimator: R::estimator(s)?,
+            controller: R::controller(s)?,
+            frame: Vec::new(),
         })
     }
+
+    /// One frame of the plant's current state, turned into lines.
+    pub fn measure(&mut self, state: &R::State) -> Result<R::Lines, CameraError> {
+        measure(&mut self.camera, state, R::state_stamp_ns(state), &mut self.estimator, &mut self.frame)
+    }
 }
 
-/// A finished run: its summary and its trajectory (one sample per tick, plus
-/// the final state).
-pub struct RunOutput {
-    pub summary: Summary,
-    pub trajectory: Vec<Sample>,
+/// A tick's sample of the truth and the estimate, nothing commanded yet.
+fn sample<R: Robot>(s: &R::Scenario, t_s: f64, state: &R::State, lines: Option<&R::Lines>) -> Sample {
+    let truth = R::truth(s, state);
+    Sample {
+        t_s,
+        q: R::joints(state).0,
+        qdot_cmd: [0.0; MAX_COORDS],
+        pose: truth.pose,
+        estimate: lines.and_then(R::estimated_pose),
+        error_m: truth.error_m,
+        orientation_error_rad: truth.orientation_error_rad.unwrap_or(f64::NAN),
+        feature_error: f64::NAN,
+        saturated: false,
+        valid: false,
+    }
 }
 
-/// Run a scenario in lockstep.
-pub fn run(s: &Scenario) -> Result<RunOutput, SetupError> {
-    let mut st = Stages::build(s)?;
-    let period_s = s.controller.period_s;
-    let period_ns = (period_s * 1e9).round() as u64;
-    let ticks = s.ticks();
-    let target = s.target();
+/// The sample a recorded or simulated tick gives, with the law's answer.
+pub fn tick_sample<R: Robot>(
+    s: &R::Scenario,
+    t_s: f64,
+    state: &R::State,
+    command: Option<&R::Command>,
+    lines: Option<&R::Lines>,
+    step: Option<&ControlStep<R::Command>>,
+    saturated: bool,
+) -> Sample {
+    Sample {
+        qdot_cmd: command.map_or([0.0; MAX_COORDS], R::command_joints),
+        feature_error: step.map_or(f64::NAN, |o| o.feature_error),
+        saturated,
+        valid: lines.is_some_and(R::lines_valid),
+        ..sample::<R>(s, t_s, state, lines)
+    }
+}
+
+/// Runs a scenario in lockstep.
+pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<R::Summary>, SetupError> {
+    let mut st = Stages::<R>::build(s)?;
+    let settings = R::settings(s);
+    let (period_s, period_ns, ticks) = (settings.period_s, settings.period_ns(), settings.ticks());
     let mut trajectory = Vec::with_capacity(ticks as usize + 1);
     let mut stop_reason: Option<String> = None;
-    let mut counters = Counters::default();
+    let mut counts = Counts::default();
     let mut last_feature_error = f64::NAN;
-    let mut last_lines: Option<LegLines> = None;
-    let mut executed = 0;
+    let mut last_lines: Option<R::Lines> = None;
 
     for k in 0..ticks {
         let state = st.plant.state();
-        let (lines, output) = match st.camera.measure(&state, &mut st.estimator) {
-            Ok(lines) => {
-                let out = st.controller.step(&state, &lines);
-                (Some(lines), out)
-            }
+        let lines = match st.measure(&state) {
+            Ok(lines) => lines,
             Err(e) => {
                 stop_reason = Some(format!("camera at t = {:.3} s: {e}", k as f64 * period_s));
                 break;
             }
         };
-        let (command, feature_error, saturated) = match output {
-            Ok(ControlOutput { command, feature_error, saturated }) => (command, feature_error, saturated),
-            Err(_) => {
-                counters.invalid += 1;
-                (JointCommand::zero(state.stamp_ns), f64::NAN, false)
+        let output = st.controller.step(&state, &lines);
+        let command = output.as_ref().map_or_else(|| R::zero_command(R::state_stamp_ns(&state)), |o| o.command);
+        let saturated = output.as_ref().is_some_and(|o| o.saturated);
+        counts.invalid += u64::from(output.is_none());
+        counts.saturated += u64::from(saturated);
+        if let Some(o) = &output {
+            if o.feature_error.is_finite() {
+                last_feature_error = o.feature_error;
             }
-        };
-        counters.saturated += u64::from(saturated);
-        if feature_error.is_finite() {
-            last_feature_error = feature_error;
         }
-        let c = st.plant.end_effector();
-        let est = lines.as_ref().and_then(|l| l.end_effector_b);
-        trajectory.push(Sample {
-            t_s: k as f64 * period_s,
-            q: state.q,
-            qdot_cmd: command.qdot,
-            position: c,
-            estimate: est.map(|p| p.xy()),
-            error_m: (c - target).norm(),
-            feature_error,
+        trajectory.push(tick_sample::<R>(
+            s,
+            k as f64 * period_s,
+            &state,
+            Some(&command),
+            Some(&lines),
+            output.as_ref(),
             saturated,
-            valid: lines.as_ref().is_some_and(|l| l.all_valid()),
-        });
-        last_lines = lines;
-        executed = k + 1;
+        ));
+        last_lines = Some(lines);
+        counts.ticks = k + 1;
         if let Err(e) = st.plant.step(&command, period_s, (k + 1) * period_ns) {
             stop_reason = Some(format!("plant at t = {:.3} s: {e}", (k + 1) as f64 * period_s));
             break;
         }
     }
-    // the final state, after the last command
+    // the final state, after the last command: measured, nothing commanded
     let state = st.plant.state();
-    let c = st.plant.end_effector();
-    let final_lines = st.camera.measure(&state, &mut st.estimator).ok();
+    let final_lines = st.measure(&state).ok();
     let final_feature = final_lines
         .as_ref()
-        .and_then(|l| st.controller.step(&state, l).ok())
-        .map_or(last_feature_error, |o| o.feature_error);
-    let estimate = final_lines.or(last_lines).and_then(|l| l.end_effector_b).map(|p| p.xy());
-    trajectory.push(Sample {
-        t_s: executed as f64 * period_s,
-        q: state.q,
-        qdot_cmd: Vector2::zeros(),
-        position: c,
-        estimate,
-        error_m: (c - target).norm(),
-        feature_error: final_feature,
-        saturated: false,
-        valid: estimate.is_some(),
-    });
-    let summary =
-        Summary::new(s, "lockstep", &st, &trajectory, executed, counters.saturated, counters.invalid, stop_reason);
+        .and_then(|l| st.controller.step(&state, l))
+        .map(|o| o.feature_error)
+        .filter(|f| f.is_finite())
+        .unwrap_or(last_feature_error);
+    let lines = final_lines.or(last_lines);
+    let t_end = counts.ticks as f64 * period_s;
+    let last = sample::<R>(s, t_end, &state, lines.as_ref());
+    trajectory.push(Sample { feature_error: final_feature, valid: last.estimate.is_some(), ..last });
+    let record = RunRecord {
+        mode: "lockstep",
+        law: st.controller.law(),
+        trajectory: &trajectory,
+        counts,
+        feature_error_final: final_feature,
+        stop_reason: stop_reason.as_deref(),
+    };
+    let summary = R::summary(s, &record);
     Ok(RunOutput { summary, trajectory })
-}
-
-#[derive(Default)]
-struct Counters {
-    saturated: u64,
-    invalid: u64,
 }

@@ -1,17 +1,19 @@
-//! `supervisor`: runs scenarios and the thesis experiments.
+//! `supervisor`: runs scenarios and experiments of any robot in the registry.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use clap::{Parser, Subcommand, ValueEnum};
-use cli_mepam::{mepam_experiment_cmd, mepam_render_cmd, mepam_run_cmd};
-use legservo::experiment::thesis_fivebar;
-use legservo::{lockstep, write_run, RunError, DEFAULT_FIVEBAR_SCENARIO};
-use scenario::{AnyScenario, LawName, Noise, Scenario, ScenarioError};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use legservo::{lockstep, write_run, RunError};
+use robots::registry::{self, Visit, VisitScenario};
+use robots::Robot;
+use scenario::{Noise, ScenarioError};
 
-mod cli_mepam;
 mod cli_realtime;
+mod cli_report;
+
+use cli_report::{lockstep_tail, print_run_end};
 
 #[derive(Parser)]
 #[command(
@@ -20,10 +22,9 @@ mod cli_realtime;
     about = "legservo: vision-based control of parallel robots by observing their legs",
     long_about = "legservo simulates a camera watching a parallel robot's cylindrical legs, estimates each \
                   leg's line (Plücker coordinates) from its two image edges, and closes the control loop on \
-                  those lines. Two robots: the planar five-bar (thesis chapter 4) and the 6-dof MEPaM \
-                  (chapter 5); a scenario's `robot` key says which.\n\nWith no command, runs the default \
-                  five-bar scene (line-based law, rendered camera) in real time through the four processes \
-                  (plant, camera, estimator, controller over iceoryx2) and prints the summary."
+                  those lines; a scenario's `robot` key says which robot.\n\nWith no command, runs the default \
+                  scene (the first robot's, line-based law, rendered camera) in real time through the four \
+                  processes (plant, camera, estimator, controller over iceoryx2) and prints the summary."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -32,29 +33,24 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run one scenario and write summary.json, trajectory.csv and error.png.
+    /// Run one scenario and write summary.json, trajectory.csv, error.png and
+    /// the effective scenario.toml.
     Run {
-        /// Scenario file (TOML), e.g. scenarios/fivebar.toml or scenarios/mepam.toml;
-        /// its `robot` key ("fivebar" or "mepam") picks the robot.
+        /// Scenario file (TOML); its `robot` key picks the robot.
         scenario: PathBuf,
         /// Run the stages in one process on simulated time (deterministic).
         /// Without it the run uses the real-time process set.
         #[arg(long)]
         lockstep: bool,
-        /// Control law: `line` (Plücker lines, thesis eq. 4.36) or `direction`
-        /// (leg directions, eq. 4.23). Overrides the scenario's controller.law.
-        /// MEPaM has only `line` (its rods never turn).
-        #[arg(long, value_enum)]
-        controller: Option<LawArg>,
+        /// Control law (overrides the scenario's): one of the robot's laws.
+        #[arg(long)]
+        controller: Option<String>,
         /// Measurement noise: `ideal` (exact edges), `thesis-rounding` (edge cuts
         /// with the image border rounded to pixels) or `rendered` (edges detected
         /// in rendered images). Overrides measurement.noise.
         #[arg(long, value_enum)]
         noise: Option<NoiseArg>,
-        /// Target, base frame. Five-bar: the end-effector position "X,Y" (m),
-        /// overrides run.target_m. MEPaM: the platform pose "x,y,z,phi1,phi2,phi3"
-        /// (m, rad; R = Rz(phi1) Ry(phi2) Rx(phi3)), overrides run.target_position_m
-        /// and run.target_rpy_rad.
+        /// Target, base frame, in the robot's pose coordinates, comma-separated.
         #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
         target: Option<Numbers>,
         /// Output directory (created if needed). Default: out/run-<scenario name>.
@@ -65,11 +61,10 @@ enum Command {
     /// and write it as PNG; with --overlay, a colour PNG with the edge points
     /// the detector found (green: kept, red: rejected) and the fitted edges (yellow).
     Render {
-        /// Scenario file (TOML), five-bar or MEPaM; its [camera] and
-        /// [camera.render] settings are used.
+        /// Scenario file (TOML); its [camera] and [camera.render] settings are used.
         scenario: PathBuf,
-        /// Where to render the robot (default: the scenario's start). Five-bar: the
-        /// end-effector position "X,Y" (m). MEPaM: the pose "x,y,z,phi1,phi2,phi3" (m, rad).
+        /// Where to render the robot (default: the scenario's start), in the
+        /// robot's pose coordinates.
         #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
         target: Option<Numbers>,
         /// Output PNG file.
@@ -84,22 +79,17 @@ enum Command {
         #[command(subcommand)]
         what: BenchCommand,
     },
-    /// Run a thesis reproduction and write results.json, table.md and figures.
+    /// Run an experiment and write results.json, table.md and figures.
     Experiment {
-        /// `thesis-fivebar`: E1 (5 targets × 2 controllers, Table 4.3.1), E2
-        /// (crossing the hidden singularity, Fig. 4.12), E3 (singularity loci, Fig. 4.6).
-        /// `thesis-mepam`: E4 (thesis 5.6), the line-based law from X0 to X_d1 … X_d5
-        /// with λ = 1 and λ = 10; feature and pose error against time (Figs. 5.8–5.12).
-        #[arg(value_enum)]
-        name: ExperimentArg,
+        /// Which experiment (each robot lists its own).
+        name: String,
         /// Measurement noise for every run (default: thesis-rounding). `rendered`
-        /// draws and reads a frame per 1 ms tick: thesis-mepam then takes about
-        /// an hour on a software renderer (llvmpipe), seconds otherwise.
+        /// draws and reads a frame per 1 ms tick: on a software renderer
+        /// (llvmpipe) an experiment then takes minutes to an hour, seconds otherwise.
         #[arg(long, value_enum, default_value = "thesis-rounding")]
         noise: NoiseArg,
-        /// Base scenario (default: the built-in copy of scenarios/fivebar.toml,
-        /// or of scenarios/mepam.toml for thesis-mepam); each case replaces its
-        /// target and control law (thesis-mepam: its target and λ).
+        /// Base scenario (default: the robot's built-in default scene); each
+        /// case replaces what it varies (target, law, gain).
         #[arg(long)]
         scenario: Option<PathBuf>,
         /// Output directory (created if needed). Default: out/<experiment>.
@@ -120,15 +110,18 @@ enum PlacementArg {
 
 #[derive(Subcommand)]
 enum BenchCommand {
-    /// The default scene in real time through the four processes for N
-    /// seconds, and in the same run the same pipeline in lockstep (function
-    /// calls, no IPC) and a raw iceoryx2 one-hop ping-pong with the same
-    /// payloads: per-stage and end-to-end latency p50/p90/p99/p99.9/max,
-    /// control period jitter, rates, missed deadlines. Writes DIR/latency.json.
+    /// A scene in real time through the four processes for N seconds, and
+    /// in the same run the same pipeline in lockstep (function calls, no
+    /// IPC) and a raw iceoryx2 one-hop ping-pong with the same payloads:
+    /// per-stage and end-to-end latency p50/p90/p99/p99.9/max, control
+    /// period jitter, rates, missed deadlines. Writes DIR/latency.json.
     Latency {
         /// Seconds of real-time running.
         #[arg(long, default_value_t = 10.0)]
         seconds: f64,
+        /// Scenario file (default: the first robot's default scene, built in).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
         /// Output directory. Default: out/bench.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -146,7 +139,8 @@ enum BenchCommand {
     },
     /// Render + readback per frame (GL and Vulkan, 640×480 and 1280×1024, 4×4
     /// supersamples), detection per frame, and the estimator's accuracy over a
-    /// sweep of configurations. Writes DIR/camera-bench.json.
+    /// sweep of configurations (the first robot's default scene). Writes
+    /// DIR/camera-bench.json.
     Camera {
         /// Timed frames per backend and size.
         #[arg(long, default_value_t = 200)]
@@ -157,23 +151,12 @@ enum BenchCommand {
     },
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum LawArg {
-    Direction,
-    Line,
-}
-
+/// The measurement noise of the command line.
 #[derive(Clone, Copy, ValueEnum)]
 enum NoiseArg {
     Ideal,
     ThesisRounding,
     Rendered,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum ExperimentArg {
-    ThesisFivebar,
-    ThesisMepam,
 }
 
 impl From<NoiseArg> for Noise {
@@ -186,10 +169,9 @@ impl From<NoiseArg> for Noise {
     }
 }
 
-/// Comma-separated finite numbers ("X,Y" or "x,y,z,phi1,phi2,phi3"), one
-/// command-line value; the count is checked against the scenario's robot
-/// once it is loaded.
-#[derive(Clone, Debug)]
+/// Comma-separated finite numbers (a target), one command-line value; the
+/// count is checked against the scenario's robot once it is loaded.
+#[derive(Clone, Debug, PartialEq)]
 struct Numbers(Vec<f64>);
 
 fn parse_numbers(s: &str) -> Result<Numbers, String> {
@@ -201,39 +183,74 @@ fn parse_numbers(s: &str) -> Result<Numbers, String> {
     Ok(Numbers(values))
 }
 
-/// `--target` for a robot: 2 numbers for the five-bar, 6 for MEPaM, or an
-/// error (exit code 2) naming the robot and the count.
-fn target_of<const N: usize>(path: &Path, robot: &str, what: &str, values: &[f64]) -> Result<[f64; N], RunError> {
-    <[f64; N]>::try_from(values).map_err(|_| {
-        RunError::Scenario(ScenarioError::Invalid {
-            path: path.to_path_buf(),
-            key: "--target".into(),
-            value: format!("{values:?}"),
-            reason: format!("the {robot} scenario's target is {N} numbers {what}, got {}", values.len()),
+/// The robots' laws, experiments and target coordinates, for `--help`.
+struct Catalogue {
+    laws: Vec<String>,
+    experiments: Vec<String>,
+    targets: Vec<String>,
+}
+
+impl Visit for &mut Catalogue {
+    type Output = ();
+    fn visit<R: Robot>(self) {
+        self.laws.push(format!("{}: {}", R::TITLE, R::LAWS.join(", ")));
+        for e in R::experiments() {
+            self.experiments.push(format!("`{}` ({}): {}", e.name, R::TITLE, e.about));
+        }
+        let coords: Vec<String> = R::POSE.iter().map(|(c, u)| format!("{c} ({u})")).collect();
+        self.targets.push(format!("{}: {}", R::TITLE, coords.join(",")));
+    }
+}
+
+/// The command line, its help completed from the registry.
+fn command() -> clap::Command {
+    let mut cat = Catalogue { laws: Vec::new(), experiments: Vec::new(), targets: Vec::new() };
+    for name in registry::NAMES {
+        registry::with(name, &mut cat);
+    }
+    let robots = registry::known();
+    let target_help = format!("Target, base frame, comma-separated; {}", cat.targets.join("; "));
+    Cli::command()
+        .mut_subcommand("run", |c| {
+            c.mut_arg("scenario", |a| {
+                a.help(format!("Scenario file (TOML); its `robot` key ({robots}) picks the robot"))
+            })
+            .mut_arg("controller", |a| {
+                a.help(format!("Control law (overrides controller.law): {}", cat.laws.join("; ")))
+            })
+            .mut_arg("target", |a| a.help(target_help.clone()))
         })
-    })
+        .mut_subcommand("render", |c| c.mut_arg("target", |a| a.help(target_help.clone())))
+        .mut_subcommand("experiment", |c| c.mut_arg("name", |a| a.help(cat.experiments.join("\n"))))
 }
 
 fn main() -> ExitCode {
     // before any thread: the renderer's Mesa reads it
     camera::set_mesa_runtime_dir();
-    let cli = Cli::parse();
+    let cli = match Cli::from_arg_matches(&command().get_matches()) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     let result = match cli.command {
         None => cli_realtime::default_run(),
         Some(Command::Run { scenario, lockstep, controller, noise, target, out }) => {
-            run_cmd(&scenario, lockstep, controller, noise, target, out)
+            let run = RunCmd { path: &scenario, lockstep, controller, noise, target, out };
+            registry::load(&scenario, run).map_err(RunError::from).and_then(|r| r)
         }
         Some(Command::Experiment { name, noise, scenario, out, jobs }) => {
-            experiment_cmd(name, noise, scenario, out, jobs.map(|j| j as usize))
+            experiment_cmd(&name, noise.into(), scenario, out, jobs.map(|j| j as usize))
         }
-        Some(Command::Render { scenario, target, out, overlay }) => render_cmd(&scenario, target, &out, overlay),
+        Some(Command::Render { scenario, target, out, overlay }) => {
+            let render = RenderCmd { path: &scenario, target, out: &out, overlay };
+            registry::load(&scenario, render).map_err(RunError::from).and_then(|r| r)
+        }
         Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
-        Some(Command::Bench { what: BenchCommand::Latency { seconds, out, placement, camera_nice } }) => {
+        Some(Command::Bench { what: BenchCommand::Latency { seconds, scenario, out, placement, camera_nice } }) => {
             let placement = match placement {
                 PlacementArg::Same => legservo::realtime::Placement::SameCpu(0),
                 PlacementArg::Free => legservo::realtime::Placement::Free,
             };
-            cli_realtime::bench_latency_cmd(seconds, out, placement, camera_nice)
+            cli_realtime::bench_latency_cmd(seconds, scenario, out, placement, camera_nice)
         }
     };
     match result {
@@ -245,161 +262,201 @@ fn main() -> ExitCode {
     }
 }
 
-fn bench_camera_cmd(frames: usize, out: Option<PathBuf>) -> Result<(), RunError> {
-    let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
-    std::fs::create_dir_all(&out).map_err(|source| legservo::OutputError::Io { path: out.clone(), source })?;
-    let b = legservo::bench::camera_bench(frames, |what| eprintln!("  {what} ..."));
-    legservo::summary::write_json(&out.join("camera-bench.json"), &b)?;
-    println!("{}", legservo::bench::camera_table(&b));
-    println!("wrote {}/camera-bench.json", out.display());
-    Ok(())
+/// An override of the command line refused for this robot (exit code 2).
+fn bad_flag<R: Robot>(s: &R::Scenario, key: &str, value: String, reason: String) -> RunError {
+    RunError::Scenario(ScenarioError::Invalid {
+        path: R::settings(s).origin.to_path_buf(),
+        key: key.into(),
+        value,
+        reason,
+    })
 }
 
-fn render_cmd(path: &Path, target: Option<Numbers>, out: &Path, overlay: bool) -> Result<(), RunError> {
-    let mut s = match AnyScenario::load(path)? {
-        AnyScenario::Fivebar(s) => s,
-        AnyScenario::Mepam(s) => return mepam_render_cmd(path, s, target, out, overlay),
-    };
-    let target = target.map(|t| target_of::<2>(path, "five-bar", "\"X,Y\" (m)", &t.0)).transpose()?;
+/// Applies `--controller`, `--noise` and `--target` and validates again.
+fn apply_overrides<R: Robot>(
+    s: &mut R::Scenario,
+    law: Option<&str>,
+    noise: Option<NoiseArg>,
+    target: Option<&Numbers>,
+) -> Result<(), RunError> {
+    if let Some(law) = law {
+        R::set_law(s, law).map_err(|reason| bad_flag::<R>(s, "--controller", law.to_string(), reason))?;
+    }
+    if let Some(n) = noise {
+        R::set_noise(s, n.into());
+    }
     if let Some(t) = target {
-        s.run.target_m = t;
-        s.validate()?;
+        R::set_target(s, &t.0).map_err(|reason| bad_flag::<R>(s, "--target", format!("{:?}", t.0), reason))?;
     }
-    let frame = legservo::frame::render_frame(&s, target)?;
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|source| legservo::OutputError::Io { path: dir.to_path_buf(), source })?;
-    }
-    if overlay {
-        legservo::frame::write_overlay_png(out, &frame)?;
-    } else {
-        legservo::frame::write_grey_png(out, &frame)?;
-    }
-    println!("{} · {}×{} · {}", s.name, frame.width, frame.height, frame.renderer);
-    println!("  robot at     ({:.4}, {:.4}) m", frame.truth.x, frame.truth.y);
-    for (i, leg) in frame.lines.legs.iter().enumerate() {
-        if leg.valid {
-            println!("  leg {}        {} edge points, residual {:.3} px", i + 1, leg.points, leg.residual_px);
-        } else {
-            println!("  leg {}        not found", i + 1);
-        }
-    }
-    match frame.lines.end_effector_b {
-        Some(p) => {
-            println!("  estimate     ({:.6}, {:.6}) m, error {:.3} mm", p.x, p.y, (p.xy() - frame.truth).norm() * 1e3)
-        }
-        None => println!("  estimate     none (a leg is missing)"),
-    }
-    println!("  wrote        {}", out.display());
+    R::validate(s)?;
     Ok(())
 }
 
-fn run_cmd(
-    path: &Path,
-    lockstep_mode: bool,
-    controller: Option<LawArg>,
+/// `supervisor run SCENARIO`, once the robot is known.
+struct RunCmd<'a> {
+    path: &'a Path,
+    lockstep: bool,
+    controller: Option<String>,
     noise: Option<NoiseArg>,
     target: Option<Numbers>,
     out: Option<PathBuf>,
-) -> Result<(), RunError> {
-    let mut s = match AnyScenario::load(path)? {
-        AnyScenario::Fivebar(s) => s,
-        AnyScenario::Mepam(s) => return mepam_run_cmd(path, s, lockstep_mode, controller, noise, target, out),
-    };
-    let target = target.map(|t| target_of::<2>(path, "five-bar", "\"X,Y\" (m)", &t.0)).transpose()?;
-    if let Some(c) = controller {
-        s.controller.law = match c {
-            LawArg::Direction => LawName::Direction,
-            LawArg::Line => LawName::Line,
+}
+
+impl VisitScenario for RunCmd<'_> {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self, mut s: R::Scenario) -> Self::Output {
+        apply_overrides::<R>(&mut s, self.controller.as_deref(), self.noise, self.target.as_ref())?;
+        let out = self.out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", R::settings(&s).name)));
+        if !self.lockstep {
+            return cli_realtime::realtime_run::<R>(&s, &out);
+        }
+        let _ = self.path;
+        let started = Instant::now();
+        let run = lockstep::run::<R>(&s)?;
+        let wall = started.elapsed();
+        write_run::<R>(&out, &run, &legservo::run_title::<R>(&s, "lockstep"))?;
+        legservo::write_effective_scenario::<R>(&out, &s)?;
+        println!("{}", R::report(&run.summary, "ticks"));
+        print_run_end(R::stop_reason(&run.summary), &out, &lockstep_tail(wall));
+        Ok(())
+    }
+}
+
+/// `supervisor render SCENARIO`, once the robot is known.
+struct RenderCmd<'a> {
+    path: &'a Path,
+    target: Option<Numbers>,
+    out: &'a Path,
+    overlay: bool,
+}
+
+impl VisitScenario for RenderCmd<'_> {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self, mut s: R::Scenario) -> Self::Output {
+        let _ = self.path;
+        apply_overrides::<R>(&mut s, None, None, self.target.as_ref())?;
+        if let Some(dir) = self.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            robots::output::create_dir(dir)?;
+        }
+        let text = R::render(&s, self.target.is_some(), self.out, self.overlay).map_err(|e| match e {
+            robots::RenderFailure::Build(b) => RunError::from(b),
+            robots::RenderFailure::Output(o) => RunError::Output(o),
+        })?;
+        println!("{text}");
+        Ok(())
+    }
+}
+
+/// Finds which robot offers experiment `name`.
+struct Offers<'a>(&'a str);
+
+impl Visit for Offers<'_> {
+    type Output = bool;
+    fn visit<R: Robot>(self) -> bool {
+        R::experiments().iter().any(|e| e.name == self.0)
+    }
+}
+
+/// `supervisor experiment NAME` for the robot that offers it.
+struct ExperimentCmd<'a> {
+    name: &'a str,
+    noise: Noise,
+    scenario: Option<PathBuf>,
+    out: Option<PathBuf>,
+    jobs: Option<usize>,
+}
+
+impl Visit for ExperimentCmd<'_> {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self) -> Self::Output {
+        let base = match &self.scenario {
+            Some(p) => {
+                let text =
+                    std::fs::read_to_string(p).map_err(|source| ScenarioError::Io { path: p.clone(), source })?;
+                let robot = registry::robot_of(&text, p)?;
+                if robot != R::NAME {
+                    return Err(RunError::Scenario(ScenarioError::Invalid {
+                        path: p.clone(),
+                        key: "robot".into(),
+                        value: format!("\"{robot}\""),
+                        reason: format!("{} needs a {} scenario (robot = \"{}\")", self.name, R::TITLE, R::NAME),
+                    }));
+                }
+                R::parse(&text, p)?
+            }
+            None => R::parse(R::DEFAULT_SCENARIO, Path::new(&format!("{} (built in)", R::DEFAULT_SCENARIO_PATH)))?,
         };
+        let out = self.out.unwrap_or_else(|| PathBuf::from(format!("out/{}", self.name)));
+        let started = Instant::now();
+        let table = legservo::experiment::run::<R>(self.name, &base, self.noise, &out, self.jobs)?;
+        println!("\n{table}");
+        println!(
+            "wrote {}/results.json, table.md and the figures ({:.2} s)",
+            out.display(),
+            started.elapsed().as_secs_f64()
+        );
+        Ok(())
     }
-    if let Some(n) = noise {
-        s.measurement.noise = n.into();
-    }
-    if let Some(t) = target {
-        s.run.target_m = t;
-    }
-    s.validate()?;
-    if !lockstep_mode {
-        return cli_realtime::realtime_run(&s, path, out);
-    }
-    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", s.name)));
-    let started = Instant::now();
-    let run = lockstep::run(&s)?;
-    let wall = started.elapsed();
-    write_run(&out, &run)?;
-    let m = &run.summary;
-    println!("{} · {} law · {} noise · {}", m.scenario, m.controller, m.noise, m.mode);
-    println!("  start        ({:.4}, {:.4}) m", m.start[0], m.start[1]);
-    println!("  target       ({:.4}, {:.4}) m", m.target[0], m.target[1]);
-    println!(
-        "  final        ({:.6}, {:.6}) m after {:.3} s ({} ticks)",
-        m.final_position[0], m.final_position[1], m.duration_s, m.ticks
-    );
-    println!("  final error  {:.3e} m   feature error {:.3e}", m.final_error_m, m.feature_error_final);
-    println!("  converged    {} (tolerance {} m)", if m.converged { "yes" } else { "no" }, m.tolerance_m);
-    print_run_end(m.stop_reason.as_deref(), &out, &lockstep_tail(wall));
-    Ok(())
-}
-
-/// The last lines of a run's report (five-bar and MEPaM, lockstep and real
-/// time): why it stopped early, if it did, and what it wrote, then `tail`.
-fn print_run_end(stop_reason: Option<&str>, out: &Path, tail: &str) {
-    if let Some(r) = stop_reason {
-        println!("  stopped      {r}");
-    }
-    println!("  wrote        {}/summary.json, trajectory.csv, error.png{tail}", out.display());
-}
-
-/// What a lockstep run's `wrote` line ends with: its wall time.
-fn lockstep_tail(wall: std::time::Duration) -> String {
-    format!("   ({:.0} ms)", wall.as_secs_f64() * 1e3)
 }
 
 fn experiment_cmd(
-    name: ExperimentArg,
-    noise: NoiseArg,
+    name: &str,
+    noise: Noise,
     scenario: Option<PathBuf>,
     out: Option<PathBuf>,
     jobs: Option<usize>,
 ) -> Result<(), RunError> {
-    if let ExperimentArg::ThesisMepam = name {
-        return mepam_experiment_cmd(noise, scenario, out, jobs);
-    }
-    let base = match &scenario {
-        Some(p) => match AnyScenario::load(p)? {
-            AnyScenario::Fivebar(s) => s,
-            AnyScenario::Mepam(_) => {
-                return Err(RunError::Scenario(ScenarioError::Invalid {
-                    path: p.clone(),
-                    key: "robot".into(),
-                    value: "\"mepam\"".into(),
-                    reason: "thesis-fivebar needs a five-bar scenario (robot = \"fivebar\")".into(),
-                }))
-            }
-        },
-        None => Scenario::parse(DEFAULT_FIVEBAR_SCENARIO, Path::new("scenarios/fivebar.toml (built in)"))?,
+    let Some(robot) = registry::NAMES.iter().find(|r| registry::with(r, Offers(name)) == Some(true)) else {
+        let mut cat = Catalogue { laws: Vec::new(), experiments: Vec::new(), targets: Vec::new() };
+        for r in registry::NAMES {
+            registry::with(r, &mut cat);
+        }
+        return Err(RunError::Scenario(ScenarioError::Invalid {
+            path: PathBuf::from("(command line)"),
+            key: "experiment".into(),
+            value: format!("\"{name}\""),
+            reason: format!("no robot offers it; the experiments are:\n  {}", cat.experiments.join("\n  ")),
+        }));
     };
-    let noise: Noise = noise.into();
-    let out = out.unwrap_or_else(|| PathBuf::from("out/thesis-fivebar"));
-    eprintln!(
-        "thesis-fivebar: E1 (Table 4.3.1) + E2 (Fig. 4.12) in lockstep, noise {}, {} runs at a time",
-        kinematics::NoiseModel::from(noise).name(),
-        legservo::parallel::workers(jobs, 12)
-    );
-    let started = Instant::now();
-    let exp = thesis_fivebar(&base, noise, &out, jobs, |i, n, case, law, s| {
-        eprintln!(
-            "  [{i:>2}/{n}] {case:<7} {law:<9} final error {:.3e} m   ({:.0} s)",
-            s.final_error_m,
-            started.elapsed().as_secs_f64()
-        )
-    })?;
-    let wall = started.elapsed();
-    println!("\n{}", exp.table);
-    println!(
-        "wrote {}/results.json, table.md, e1-cd1..5.png, e2.png, e2-features.png, errors.png, singularities.png ({:.2} s)",
-        out.display(),
-        wall.as_secs_f64()
-    );
-    Ok(())
+    registry::with(robot, ExperimentCmd { name, noise, scenario, out, jobs }).expect("a registered robot")
+}
+
+fn bench_camera_cmd(frames: usize, out: Option<PathBuf>) -> Result<(), RunError> {
+    struct BenchCamera {
+        frames: usize,
+        out: PathBuf,
+    }
+    impl Visit for BenchCamera {
+        type Output = Result<(), RunError>;
+        fn visit<R: Robot>(self) -> Self::Output {
+            robots::output::create_dir(&self.out)?;
+            let Some(table) = R::camera_bench(self.frames, &self.out, &mut |what| eprintln!("  {what} ...")) else {
+                return Err(RunError::Scenario(ScenarioError::Invalid {
+                    path: PathBuf::from("(command line)"),
+                    key: "bench camera".into(),
+                    value: R::NAME.into(),
+                    reason: format!("{} offers no camera benchmark", R::TITLE),
+                }));
+            };
+            println!("{}", table?);
+            println!("wrote {}/camera-bench.json", self.out.display());
+            Ok(())
+        }
+    }
+    let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
+    registry::with(registry::NAMES[0], BenchCamera { frames, out }).expect("the registry lists a robot")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn targets_parse_strictly() {
+        assert_eq!(parse_numbers("0.1, -0.2"), Ok(Numbers(vec![0.1, -0.2])));
+        assert_eq!(parse_numbers("0,0,0.2,-0.7,0,1").map(|n| n.0.len()), Ok(6));
+        for bad in ["a,1", "NaN,1", "inf,0", "1,,2"] {
+            assert!(parse_numbers(bad).is_err(), "{bad}");
+        }
+    }
 }

@@ -9,7 +9,7 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 
-use crate::RunError;
+use crate::error::RunError;
 
 /// Worker threads for `jobs` runs: `requested`, or one per available CPU,
 /// never more than the runs.
@@ -103,7 +103,7 @@ mod tests {
                 started.fetch_add(1, Ordering::Relaxed);
                 if j == 3 {
                     let source = std::io::Error::other(format!("job {j} failed"));
-                    Err(RunError::Output(crate::OutputError::Io { path: "x".into(), source }))
+                    Err(RunError::Output(robots::OutputError::Io { path: "x".into(), source }))
                 } else {
                     Ok(j)
                 }

@@ -205,3 +205,24 @@ fn camera_benchmark_writes_its_report() {
     assert!((0.0..=90.0).contains(&worst["crossing_deg"].as_f64().unwrap()), "{worst}");
     assert!(text(&o).contains("largest end-effector error"));
 }
+
+#[test]
+fn the_help_lists_every_robot_s_laws_experiments_and_targets_from_the_registry() {
+    let o = supervisor(&["experiment", "--help"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("thesis-fivebar") && t.contains("thesis-mepam"), "{t}");
+    let t = text(&supervisor(&["run", "--help"]));
+    assert!(t.contains("direction") && t.contains("\"fivebar\", \"mepam\"") && t.contains("phi1 (rad)"), "{t}");
+    let o = supervisor(&["experiment", "thesis-hexapod"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("thesis-hexapod") && text(&o).contains("thesis-mepam"), "{}", text(&o));
+}
+
+#[test]
+fn an_experiment_refuses_another_robot_s_scenario() {
+    let o = supervisor(&["experiment", "thesis-mepam", "--scenario", "scenarios/fivebar.toml", "--noise", "ideal"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("robot") && t.contains("\"fivebar\"") && t.contains("MEPaM"), "{t}");
+}

@@ -1,6 +1,6 @@
 //! MEPaM through the real-time process set: the same four stage binaries
 //! and the same supervisor as the five-bar (`tests/realtime.rs`), under
-//! `legservo::realtime::run_mepam_realtime_with`.
+//! `legservo::realtime::run_realtime_with::<Mepam>`.
 //!
 //! Every test is guarded by a timeout (a hang guard, generous); none asserts
 //! a time. Each checks that no process and no file of its run is left.
@@ -12,9 +12,11 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
-use legservo::mepam_experiment::MEPAM_CASES;
-use legservo::realtime::{run_mepam_realtime_with, Phase, RealtimeOptions, StageName};
+use legservo::realtime::{run_realtime_with, Phase, RealtimeOptions, StageName};
 use processes::os::{send_signal, Kill};
+use robots::mepam::experiment::MEPAM_CASES;
+use robots::mepam::Mepam;
+use robots::Robot;
 use scenario::{MepamScenario, Noise};
 
 fn scenario_path() -> PathBuf {
@@ -41,7 +43,7 @@ fn mepam_converges_through_the_processes_to_a_target_given_on_the_command_line()
         let s = scenario(target, 2.0);
         let start_error_m = (s.start().position_m - s.target().position_m).norm();
         let mut statuses = 0;
-        let result = run_mepam_realtime_with(&s, &scenario_path(), &out, &options(&run), |_| statuses += 1);
+        let result = run_realtime_with::<Mepam>(&s, &out, &options(&run), |_| statuses += 1);
         assert_clean(&run);
         let r = result.unwrap();
         let m = &r.summary;
@@ -80,10 +82,9 @@ fn a_killed_mepam_stage_is_named_and_the_plant_stops() {
             let s = scenario(MEPAM_CASES[0].target, 60.0);
             let (moving_tx, moving_rx) = mpsc::channel();
             let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(&run) };
-            let path = scenario_path();
             let handle = std::thread::spawn(move || {
                 let mut told = false;
-                run_mepam_realtime_with(&s, &path, &out, &options, |st| {
+                run_realtime_with::<Mepam>(&s, &out, &options, |st| {
                     if !told && st.phase == Phase::Running && st.t_s > 0.3 {
                         told = true;
                         let _ = moving_tx.send(());
@@ -108,13 +109,13 @@ fn the_processes_build_mepam_stages_as_lockstep_does() {
     for noise in [Noise::Ideal, Noise::ThesisRounding] {
         let mut s = scenario(MEPAM_CASES[2].target, 1.0);
         s.measurement.noise = noise;
-        let lock = legservo::mepam_lockstep::MepamStages::build(&s).unwrap();
-        let plant = processes::build_mepam::mepam_plant(&s).unwrap();
+        let lock = legservo::lockstep::Stages::<Mepam>::build(&s).unwrap();
+        let plant = Mepam::plant(&s).unwrap();
         assert_eq!((plant.state(), plant.pose()), (lock.plant.state(), lock.plant.pose()));
-        let estimator = processes::build_mepam::mepam_estimator(&s).unwrap();
-        assert_eq!(estimator.prediction(), lock.estimator.prediction());
-        let controller = processes::build_mepam::mepam_controller(&s).unwrap();
+        let estimator = Mepam::estimator(&s).unwrap();
+        assert_eq!(estimator.estimator.prediction(), lock.estimator.estimator.prediction());
+        let controller = Mepam::controller(&s).unwrap();
         assert_eq!(controller.desired().lines_c, lock.controller.desired().lines_c);
-        assert_eq!(processes::build_mepam::mepam_camera(&s).unwrap().describe(), lock.camera.describe());
+        assert_eq!(Mepam::camera(&s).unwrap().describe(), lock.camera.describe());
     }
 }

@@ -18,6 +18,8 @@ use legservo::realtime::{
     find_binaries, run_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName, BINARIES,
 };
 use processes::os::{send_signal, Kill};
+use robots::fivebar::Fivebar;
+use robots::Robot;
 use scenario::{Noise, Scenario};
 
 fn scenario_path() -> PathBuf {
@@ -39,7 +41,7 @@ fn the_default_scene_converges_through_the_processes() {
         let (run, out) = (run_name("conv"), out_dir("converges"));
         let s = scenario(Noise::ThesisRounding, 2.5);
         let mut statuses = 0;
-        let result = run_realtime_with(&s, &scenario_path(), &out, &options(&run), |_| statuses += 1);
+        let result = run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| statuses += 1);
         assert_clean(&run);
         let r = result.unwrap();
         let m = &r.summary;
@@ -67,7 +69,7 @@ fn a_rendered_run_converges_through_the_processes() {
         let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let (run, out) = (run_name("rend"), out_dir("rendered"));
         let s = scenario(Noise::Rendered, 3.0);
-        let result = run_realtime_with(&s, &scenario_path(), &out, &options(&run), |_| {});
+        let result = run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| {});
         assert_clean(&run);
         let r = result.unwrap();
         assert_eq!(r.summary.noise, "rendered");
@@ -95,7 +97,7 @@ fn disturb(tag: &str, victim: StageName, act: impl FnOnce(u32)) -> (String, Resu
     let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(&run) };
     let handle = std::thread::spawn(move || {
         let mut told = false;
-        run_realtime_with(&s, &scenario_path(), &out, &options, |st| {
+        run_realtime_with::<Fivebar>(&s, &out, &options, |st| {
             if !told && st.phase == Phase::Running && st.t_s > 0.3 {
                 told = true;
                 let _ = moving_tx.send(());
@@ -167,7 +169,7 @@ fn two_runs_at_once_do_not_see_each_other() {
                 let (run, out) = (run_name("two"), out_dir(&format!("two{i}")));
                 let handle = std::thread::spawn({
                     let run = run.clone();
-                    move || run_realtime_with(&s, &scenario_path(), &out, &options(&run), |_| {})
+                    move || run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| {})
                 });
                 (run, handle)
             })
@@ -187,7 +189,7 @@ fn missing_binaries_are_explained() {
     let empty = out_dir("nobin");
     std::fs::create_dir_all(&empty).unwrap();
     let options = RealtimeOptions { bin_dir: Some(empty.clone()), ..RealtimeOptions::default() };
-    let err = run_realtime_with(&scenario(Noise::Ideal, 1.0), &scenario_path(), &empty, &options, |_| {}).unwrap_err();
+    let err = run_realtime_with::<Fivebar>(&scenario(Noise::Ideal, 1.0), &empty, &options, |_| {}).unwrap_err();
     let text = err.to_string();
     assert!(matches!(err, RealtimeError::MissingBinary { binary: "legservo-plant", .. }), "{text}");
     assert!(text.contains("cargo build --release --workspace"), "{text}");
@@ -217,8 +219,7 @@ fn a_stage_built_from_other_sources_is_refused() {
             std::fs::set_permissions(&copy, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
         }
         let options = RealtimeOptions { bin_dir: Some(dir.clone()), ..options(&run) };
-        let result =
-            run_realtime_with(&scenario(Noise::Ideal, 5.0), &scenario_path(), &dir.join("out"), &options, |_| {});
+        let result = run_realtime_with::<Fivebar>(&scenario(Noise::Ideal, 5.0), &dir.join("out"), &options, |_| {});
         assert_clean(&run);
         match result {
             Err(RealtimeError::StageFailed {
@@ -233,26 +234,40 @@ fn a_stage_built_from_other_sources_is_refused() {
 }
 
 #[test]
-fn a_scenario_the_stages_cannot_see_is_refused() {
-    let mut s = scenario(Noise::Ideal, 1.0);
-    s.controller.lambda_per_s = 7.0; // not an override the stages get
-    let out = out_dir("mismatch");
-    let err = run_realtime_with(&s, &scenario_path(), &out, &RealtimeOptions::default(), |_| {}).unwrap_err();
-    assert!(matches!(err, RealtimeError::ScenarioMismatch { .. }), "{err}");
-    assert_eq!(err.exit_code(), 2);
+fn the_stages_run_the_scenario_in_memory_through_its_effective_file() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, out) = (run_name("file"), out_dir("effective-file"));
+        // changed in memory only: no file on disk says so, no flag carries it
+        let mut s = scenario(Noise::Ideal, 2.0);
+        s.controller.lambda_per_s = 7.0;
+        s.run.target_m = [0.036, 0.082];
+        s.validate().unwrap();
+        let result = run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| {});
+        assert_clean(&run);
+        let m = result.unwrap().summary;
+        // the controller process steered to the in-memory target
+        assert!(m.final_error_m < 1e-4 && m.converged, "{m:?}");
+        let written = Fivebar::parse(&std::fs::read_to_string(out.join("scenario.toml")).unwrap(), &out).unwrap();
+        assert_eq!((written.controller.lambda_per_s, written.run.target_m), (7.0, [0.036, 0.082]));
+        assert_eq!(
+            format!("{:?}", (&written.model, &written.plant, &written.camera)),
+            format!("{:?}", (&s.model, &s.plant, &s.camera))
+        );
+    });
 }
 
 #[test]
 fn the_processes_build_their_stages_as_lockstep_does() {
     for noise in [Noise::Ideal, Noise::ThesisRounding] {
         let s = scenario(noise, 1.0);
-        let lock = legservo::lockstep::Stages::build(&s).unwrap();
-        let plant = processes::build::plant(&s).unwrap();
+        let lock = legservo::lockstep::Stages::<Fivebar>::build(&s).unwrap();
+        let plant = Fivebar::plant(&s).unwrap();
         assert_eq!(plant.state(), lock.plant.state());
-        assert_eq!(processes::build::estimator(&s).unwrap().prediction(), lock.estimator.prediction());
-        let controller = processes::build::controller(&s).unwrap();
+        assert_eq!(Fivebar::estimator(&s).unwrap().prediction(), lock.estimator.prediction());
+        let controller = Fivebar::controller(&s).unwrap();
         assert_eq!(controller.desired(), lock.controller.desired());
         assert_eq!(controller.config(), lock.controller.config());
-        assert_eq!(processes::build::camera(&s).unwrap().describe(), lock.camera.describe());
+        assert_eq!(Fivebar::camera(&s).unwrap().describe(), lock.camera.describe());
     }
 }

@@ -15,14 +15,10 @@
 use kinematics::Intrinsics;
 use nalgebra::{Vector2, Vector3};
 
+use crate::error::RenderError;
 use crate::rule::PixelRule;
+pub use crate::scene::quantise;
 use crate::scene::{proxy_quad, sample_lattice, sample_offset, shade_candidates, Scene};
-use crate::RenderError;
-
-/// Quantise an intensity in `[0, 1]` to 8 bits.
-pub fn quantise(v: f64) -> u8 {
-    (v.clamp(0.0, 1.0) * 255.0).round() as u8
-}
 
 /// Render `scene` into `out` (`W × H` bytes, row-major, row `j` at `j·W`).
 pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u8]) -> Result<(), RenderError> {

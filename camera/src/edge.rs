@@ -3,7 +3,7 @@
 use kinematics::stage::{EdgeObservation, LegEdges, PlantState};
 use kinematics::{edges_of_cylinder, CameraModel, FiveBar, NoiseModel};
 
-use crate::CameraError;
+use crate::error::CameraError;
 
 /// A camera that measures the exact edges of the observed legs through a
 /// [`NoiseModel`] (`ideal` or `thesis-rounding`).

@@ -12,10 +12,10 @@ use bytemuck::Zeroable;
 use std::time::{Duration, Instant};
 
 use crate::atlas::{Atlas, ATLAS_WIDTH};
+use crate::error::RenderError;
 use crate::pieces::{Piece, ProxyRect};
 use crate::rule::PixelRule;
 use crate::scene::{Scene, MAX_CYLINDERS};
-use crate::RenderError;
 
 const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
 

@@ -15,10 +15,11 @@
 use kinematics::mepam::{Mepam, Pose};
 use kinematics::CameraModel;
 
+use crate::error::CameraError;
 use crate::mepam_scene::{mepam_scene, MepamLook};
 use crate::noise::SplitMix64;
+use crate::rendering::{Backend, RenderConfig, Renderer};
 use crate::scene::{Scene, Shading};
-use crate::{Backend, CameraError, RenderConfig, Renderer};
 
 /// How MEPaM frames are made.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,7 +110,7 @@ impl MepamRenderingCamera {
     }
 
     /// Where the last frame's render time went (`None` for the CPU reference renderer).
-    pub fn last_timing(&self) -> Option<crate::FrameTiming> {
+    pub fn last_timing(&self) -> Option<crate::gpu::FrameTiming> {
         self.renderer.last_timing()
     }
 
@@ -137,8 +138,8 @@ mod tests {
     use std::f64::consts::FRAC_PI_4;
 
     use super::*;
+    use crate::error::RenderError;
     use crate::mepam_scene::mepam_default_camera;
-    use crate::RenderError;
     use kinematics::Intrinsics;
     use nalgebra::Vector3;
 

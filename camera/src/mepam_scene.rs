@@ -22,8 +22,8 @@ use kinematics::stage::LegEdges;
 use kinematics::{edges_of_cylinder, CameraModel, GeometryError, Intrinsics, NoiseModel};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
+use crate::error::CameraError;
 use crate::scene::{Cylinder, Scene, Shading, MAX_CYLINDERS};
-use crate::CameraError;
 
 /// Cylinders in a MEPaM scene: 3 rods, 6 arm links, 3 platform edges.
 pub const MEPAM_CYLINDERS: usize = 12;

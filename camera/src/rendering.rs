@@ -3,9 +3,10 @@
 use kinematics::stage::PlantState;
 use kinematics::{CameraModel, FiveBar};
 
+use crate::error::{CameraError, RenderError};
+use crate::gpu::GpuRenderer;
 use crate::noise::{add_gaussian_noise, SplitMix64};
 use crate::scene::{fivebar_scene, FivebarLook, Scene, Shading};
-use crate::{CameraError, GpuRenderer, RenderError};
 
 /// Which renderer draws the frames.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -85,7 +86,7 @@ impl Renderer {
 
     /// Where the last frame's time went (the GPU renderer; the CPU
     /// reference renderer does not split its time).
-    pub fn last_timing(&self) -> Option<crate::FrameTiming> {
+    pub fn last_timing(&self) -> Option<crate::gpu::FrameTiming> {
         match self {
             Self::Gpu(g) => Some(g.last_timing()),
             Self::Cpu { .. } => None,
@@ -168,7 +169,7 @@ impl RenderingCamera {
     }
 
     /// Where the last frame's render time went (`None` for the CPU reference renderer).
-    pub fn last_timing(&self) -> Option<crate::FrameTiming> {
+    pub fn last_timing(&self) -> Option<crate::gpu::FrameTiming> {
         self.renderer.last_timing()
     }
 

@@ -8,6 +8,11 @@ use nalgebra::{Point3, Vector2, Vector3};
 /// Most cylinders in one scene (five-bar: 4 links + 2 base joints; MEPaM fits too).
 pub const MAX_CYLINDERS: usize = 16;
 
+/// Quantise an intensity in `[0, 1]` to 8 bits.
+pub fn quantise(v: f64) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
 /// A capped cylinder from `p0` to `p1` (camera frame, m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cylinder {
@@ -43,7 +48,7 @@ impl Default for Shading {
 impl Shading {
     /// The background's 8-bit grey level: every pixel no cylinder covers.
     pub fn background_grey(&self) -> u8 {
-        crate::cpu::quantise(self.background)
+        quantise(self.background)
     }
 }
 

@@ -13,8 +13,10 @@
 
 mod laws;
 pub mod mepam;
+pub mod stage;
 
 pub use laws::{direction_features, intersection_point, line_features, line_jacobian_p, DirectionLaw, LineLaw};
+pub use stage::{ControlStep, ControllerStage};
 
 use kinematics::stage::{JointCommand, LegLines, PlantState};
 use kinematics::{CameraModel, FiveBar, GeometryError, Line};
@@ -168,6 +170,24 @@ impl Controller {
             command: JointCommand { state_stamp_ns: lines.state_stamp_ns, qdot },
             feature_error,
             saturated,
+        })
+    }
+}
+
+impl ControllerStage for Controller {
+    type State = PlantState;
+    type Lines = LegLines;
+    type Command = JointCommand;
+
+    fn law(&self) -> &'static str {
+        self.config.law.name()
+    }
+
+    fn step(&self, state: &PlantState, lines: &LegLines) -> Option<ControlStep<JointCommand>> {
+        Controller::step(self, state, lines).ok().map(|o| ControlStep {
+            command: o.command,
+            feature_error: o.feature_error,
+            saturated: o.saturated,
         })
     }
 }

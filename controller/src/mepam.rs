@@ -239,5 +239,30 @@ impl MepamController {
     }
 }
 
+/// As a stage, MEPaM's law reads the estimated pose and the rods' lines,
+/// not the encoders: no pose, no command.
+impl crate::ControllerStage for MepamController {
+    type State = kinematics::stage::MepamTrueState;
+    type Lines = kinematics::stage::MepamLines;
+    type Command = kinematics::stage::MepamJointCommand;
+
+    fn law(&self) -> &'static str {
+        "line"
+    }
+
+    fn step(&self, _state: &Self::State, lines: &Self::Lines) -> Option<crate::ControlStep<Self::Command>> {
+        let pose = lines.pose?;
+        let out = MepamController::step(self, &pose, &lines.lines_c).ok()?;
+        Some(crate::ControlStep {
+            command: kinematics::stage::MepamJointCommand {
+                state_stamp_ns: lines.state_stamp_ns,
+                qdot: out.qdot_rad_s,
+            },
+            feature_error: out.feature_error,
+            saturated: out.saturated,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests;

@@ -16,8 +16,10 @@
 pub mod detector;
 pub mod mepam;
 pub mod mepam_image;
+pub mod stage;
 
 pub use detector::{DetectorConfig, EdgeDetector, EdgeFit, EdgeLocator, GreyImage, Polarity};
+pub use stage::EstimatorStage;
 
 use kinematics::plucker::closest_point;
 use kinematics::stage::{EdgeObservation, LegEdges, LegEstimate, LegLines, FIVEBAR_LEGS};
@@ -161,6 +163,19 @@ impl Estimator {
             None
         };
         LegLines { state_stamp_ns: obs.state_stamp_ns, legs, end_effector_b }
+    }
+}
+
+impl EstimatorStage for Estimator {
+    type Edges = EdgeObservation;
+    type Lines = LegLines;
+
+    fn update(&mut self, edges: &EdgeObservation) -> LegLines {
+        Estimator::update(self, edges)
+    }
+
+    fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> LegLines {
+        Estimator::update_from_image(self, image, state_stamp_ns, None)
     }
 }
 

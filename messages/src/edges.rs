@@ -39,7 +39,7 @@ impl LegEdgesWire {
 /// The camera's per-state output without an image (service [`Topic::Edges`](crate::Topic::Edges)).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("legservo.EdgesSample.v1")]
+#[type_name("legservo.EdgesSample.v2")]
 pub struct EdgesSample {
     /// Stamp of the plant state the edges were computed from.
     pub state_stamp_ns: u64,
@@ -49,7 +49,8 @@ pub struct EdgesSample {
     pub observe_end_ns: u64,
     /// Used entries of `legs`.
     pub leg_count: u32,
-    pub reserved: u32,
+    /// The robot's id, checked on decoding.
+    pub robot: u32,
     pub legs: [LegEdgesWire; MAX_LEGS],
 }
 
@@ -87,7 +88,7 @@ impl EdgesSample {
             observe_start_ns,
             observe_end_ns,
             leg_count: observed.len().min(MAX_LEGS) as u32,
-            reserved: 0,
+            robot: 0,
             legs,
         }
     }

@@ -56,6 +56,32 @@ pub const MAX_LEGS: usize = 6;
 /// Largest image side accepted from a frame header (px).
 pub const MAX_IMAGE_SIDE: u32 = 16_384;
 
+/// The robot id every typed sample carries: set by the robot's encoder,
+/// checked by its decoder (a sample of another robot whose counts happen
+/// to agree must not pass).
+macro_rules! robot_tag {
+    ($($t:ty => $topic:literal),* $(,)?) => {$(
+        impl $t {
+            /// This sample tagged with robot id `id`.
+            pub fn with_robot(mut self, id: u32) -> Self {
+                self.robot = id;
+                self
+            }
+
+            /// `Ok` when the sample is of robot `id`.
+            pub fn check_robot(&self, id: u32) -> Result<(), DecodeError> {
+                if self.robot == id {
+                    Ok(())
+                } else {
+                    Err(DecodeError::WrongRobot { topic: $topic, expected: id, found: self.robot })
+                }
+            }
+        }
+    )*};
+}
+
+robot_tag!(StateSample => "state", EdgesSample => "edges", LinesSample => "lines", CommandSample => "command");
+
 /// Checks that `values[..count]` are finite and `values[count..]` are zero.
 pub(crate) fn check_slots(field: &'static str, values: &[f64], count: usize) -> Result<(), DecodeError> {
     for (index, &value) in values.iter().enumerate() {

@@ -43,7 +43,7 @@ impl LegLineWire {
 /// The estimator's output per frame (service [`Topic::Lines`](crate::Topic::Lines)).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("legservo.LinesSample.v2")]
+#[type_name("legservo.LinesSample.v3")]
 pub struct LinesSample {
     /// Stamp of the plant state the frame was rendered from.
     pub state_stamp_ns: u64,
@@ -59,7 +59,8 @@ pub struct LinesSample {
     pub end_effector_b: [f64; 3],
     /// 1 when `pose` holds the estimated platform pose (MEPaM); 0: all zeros.
     pub has_pose: u32,
-    pub reserved: u32,
+    /// The robot's id, checked on decoding.
+    pub robot: u32,
     /// MEPaM: the pose the lines give, `(x, y, z, φ1, φ2, φ3)` (m, rad).
     pub pose: [f64; 6],
     pub legs: [LegLineWire; MAX_LEGS],
@@ -86,7 +87,7 @@ impl LinesSample {
             has_end_effector: u32::from(lines.end_effector_b.is_some()),
             end_effector_b: lines.end_effector_b.map_or([0.0; 3], Into::into),
             has_pose: 0,
-            reserved: 0,
+            robot: 0,
             pose: [0.0; 6],
             legs,
         }
@@ -116,7 +117,7 @@ impl LinesSample {
             has_end_effector: u32::from(valid),
             end_effector_b: lines.pose.map_or([0.0; 3], |p| p.position_m.into()),
             has_pose: u32::from(valid),
-            reserved: 0,
+            robot: 0,
             pose: pose.map_or([0.0; 6], Into::into),
             legs,
         }
@@ -163,9 +164,6 @@ impl LinesSample {
     }
 
     fn decode_pose(&self) -> Result<Option<Pose>, DecodeError> {
-        if self.reserved != 0 {
-            return Err(DecodeError::BadFlag { field: "lines.reserved", value: self.reserved });
-        }
         if decode_flag("lines.has_pose", self.has_pose)? {
             check_slots("lines.pose", &self.pose, 6)?;
             Ok(Some(Pose::from_vector(&Vector6::from(self.pose))))

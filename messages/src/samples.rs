@@ -21,7 +21,7 @@ use crate::{check_count, check_slots, DecodeError, MAX_IMAGE_SIDE, MAX_JOINTS};
 /// The plant's state at one tick (service [`Topic::State`](crate::Topic::State)).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("legservo.StateSample.v2")]
+#[type_name("legservo.StateSample.v3")]
 pub struct StateSample {
     /// Stamp of this state (ns of the run's clock): the origin stamp every
     /// downstream sample carries.
@@ -32,6 +32,9 @@ pub struct StateSample {
     pub joints: u32,
     /// 1 when `true_pose` holds the simulated platform's pose (MEPaM); 0: all zeros.
     pub has_true_pose: u32,
+    /// The robot's id (its registry's `Robot::ID`), checked on decoding.
+    pub robot: u32,
+    pub reserved: u32,
     /// Actuated joint positions (rad).
     pub q: [f64; MAX_JOINTS],
     /// Joint velocities applied during the last step (rad/s).
@@ -48,6 +51,8 @@ impl StateSample {
             sequence,
             joints: FIVEBAR_LEGS as u32,
             has_true_pose: 0,
+            robot: 0,
+            reserved: 0,
             q: pad(state.q.as_slice()),
             qdot: pad(state.qdot.as_slice()),
             true_pose: [0.0; MAX_JOINTS],
@@ -62,6 +67,8 @@ impl StateSample {
             sequence,
             joints: 6,
             has_true_pose: 1,
+            robot: 0,
+            reserved: 0,
             q: pad(state.q.as_slice()),
             qdot: pad(state.qdot.as_slice()),
             true_pose: pad(true_pose.to_vector().as_slice()),
@@ -109,7 +116,7 @@ impl TryFrom<&StateSample> for PlantState {
 /// The controller's joint velocities (service [`Topic::Command`](crate::Topic::Command)).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("legservo.CommandSample.v1")]
+#[type_name("legservo.CommandSample.v2")]
 pub struct CommandSample {
     /// Stamp of the plant state this command was computed from.
     pub state_stamp_ns: u64,
@@ -117,7 +124,8 @@ pub struct CommandSample {
     /// When the controller issued it (ns of the run's clock).
     pub issued_ns: u64,
     pub joints: u32,
-    pub reserved: u32,
+    /// The robot's id, checked on decoding.
+    pub robot: u32,
     /// Joint velocities to hold until the next command (rad/s).
     pub qdot: [f64; MAX_JOINTS],
 }
@@ -129,7 +137,7 @@ impl CommandSample {
             sequence,
             issued_ns,
             joints: FIVEBAR_LEGS as u32,
-            reserved: 0,
+            robot: 0,
             qdot: pad(command.qdot.as_slice()),
         }
     }
@@ -140,7 +148,7 @@ impl CommandSample {
             sequence,
             issued_ns,
             joints: 6,
-            reserved: 0,
+            robot: 0,
             qdot: pad(command.qdot.as_slice()),
         }
     }
@@ -359,7 +367,7 @@ impl TryFrom<&HeartbeatSample> for Heartbeat {
 }
 
 // The layouts have no implicit padding: each size is the sum of its fields.
-const _: () = assert!(core::mem::size_of::<StateSample>() == 3 * 8 + 3 * MAX_JOINTS * 8);
+const _: () = assert!(core::mem::size_of::<StateSample>() == 4 * 8 + 3 * MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<CommandSample>() == 4 * 8 + MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<FrameHeader>() == 5 * 8 + 2 * 4);
 const _: () = assert!(core::mem::size_of::<HeartbeatSample>() == 2 * 4 + 8 * 8);

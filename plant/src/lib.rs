@@ -11,6 +11,9 @@
 //! [`mepam`] is the same for MEPaM's six joints, tracking its platform pose.
 
 pub mod mepam;
+pub mod stage;
+
+pub use stage::PlantStage;
 
 use kinematics::stage::{JointCommand, PlantState};
 use kinematics::{FiveBar, GeometryError};
@@ -125,6 +128,20 @@ impl Plant {
         self.q = q;
         self.qdot = qdot;
         Ok(())
+    }
+}
+
+impl PlantStage for Plant {
+    type State = PlantState;
+    type Command = JointCommand;
+    type Error = PlantError;
+
+    fn state(&self) -> PlantState {
+        Plant::state(self)
+    }
+
+    fn step(&mut self, command: &JointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
+        Plant::step(self, command, dt_s, stamp_ns)
     }
 }
 

@@ -159,5 +159,21 @@ impl MepamPlant {
     }
 }
 
+/// As a stage, MEPaM's plant publishes its joints with the true pose it
+/// tracks (the simulated camera draws that pose).
+impl crate::PlantStage for MepamPlant {
+    type State = kinematics::stage::MepamTrueState;
+    type Command = MepamJointCommand;
+    type Error = MepamPlantError;
+
+    fn state(&self) -> Self::State {
+        kinematics::stage::MepamTrueState { state: MepamPlant::state(self), true_pose: self.pose }
+    }
+
+    fn step(&mut self, command: &MepamJointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), MepamPlantError> {
+        MepamPlant::step(self, command, dt_s, stamp_ns)
+    }
+}
+
 #[cfg(test)]
 mod tests;

@@ -9,18 +9,17 @@
 //! crate's supervisor reaches the shared memory only through this crate and
 //! `messages`.
 //!
-//! - [`build`], [`build_mepam`]: each stage from a five-bar or MEPaM scenario, exactly as
-//!   the lockstep runners build them.
-//! - [`robot`]: the two robots behind one process set: enums that dispatch each stage's
-//!   work and each decoded sample by the scenario's `robot` key.
-//! - [`stage`]: command line, start-up, heartbeat, WaitSet wait, exit codes of a stage process.
+//! - [`stage`]: command line (the run's scenario file and name), start-up
+//!   (the robot the scenario names, resolved once through `robots::registry`;
+//!   each stage's loop is generic over `R: Robot` from there), heartbeat,
+//!   WaitSet wait, exit codes of a stage process.
 //! - [`recorder`]: the supervisor's passive subscriber (and its heartbeat that lets the plant move).
 //! - [`os`]: the shared `CLOCK_MONOTONIC` clock and signals.
 //!
 //! The loop, per process (each sleeps in a `WaitSet`, none polls):
 //! - plant: a 1 kHz [`stage::Ticker`]; integrates the newest command over the elapsed
-//!   time and publishes its state (MEPaM's with the true platform pose it tracks, which
-//!   only the simulated camera and the recorder read: the joints do not fix it). Watchdogs: a command older than
+//!   time and publishes its state (with the true pose where the joints do not fix it,
+//!   which only the simulated camera and the recorder read). Watchdogs: a command older than
 //!   `--command-timeout-ms` (by its issue stamp) means zero velocity, and
 //!   the plant moves only while the supervisor's heartbeat is fresh.
 //! - camera: woken by each new state; at most one measurement per control
@@ -28,13 +27,11 @@
 //!   rendered frame written straight into the shared-memory loan (frame
 //!   topic). The newest state wins: states that arrive while it renders are
 //!   skipped.
-//! - estimator: woken by each frame or edge set; publishes the leg lines (MEPaM: the
-//!   three rods' lines and the pose they give, or the prediction without a pose when the
-//!   estimate failed).
+//! - estimator: woken by each frame or edge set; publishes the leg lines and
+//!   the pose they give (none when the estimate failed).
 //! - controller: a 1 kHz [`stage::Ticker`], 300 µs after the plant's ticks;
-//!   the law on the newest lines and the newest state (MEPaM's law on the lines and the
-//!   estimated pose); zero velocity when either is older than its limit or the law has no
-//!   answer.
+//!   the law on the newest lines and the newest state; zero velocity when
+//!   either is older than its limit or the law has no answer.
 //!
 //! Every process publishes a heartbeat (work cycles, work time, missed
 //! deadlines, rejected samples). Received samples are untrusted: they are
@@ -43,14 +40,11 @@
 //! Per sample the stage code allocates nothing (iceoryx2's own WaitSet wait
 //! allocates a small vector when an attachment fires).
 //!
-//! This crate knows the stages' types and iceoryx2; it knows nothing of
-//! summaries, figures or experiments.
+//! This crate knows the `Robot` trait and iceoryx2; it names no robot, and
+//! knows nothing of summaries, figures or experiments.
 
-pub mod build;
-pub mod build_mepam;
 pub mod os;
 pub mod recorder;
-pub mod robot;
 pub mod stage;
 
 /// A hash of the sources the stage binaries are built from (`build.rs`):

@@ -22,7 +22,7 @@ use messages::{
 };
 
 use crate::os::now_ns;
-use crate::robot::{Robot, RobotCommand, RobotEdges, RobotLines, RobotState};
+use robots::Robot;
 
 /// Why the recorder could not open or run.
 #[derive(Debug, thiserror::Error)]
@@ -56,22 +56,22 @@ pub struct CameraTimes {
 }
 
 /// One received, decoded sample (or a tick of the recorder's own interval).
-#[derive(Debug, Clone, PartialEq)]
-pub enum Event {
+#[derive(Debug, Clone)]
+pub enum Event<R: Robot> {
     State {
         sequence: u64,
-        state: RobotState,
+        state: R::State,
     },
     Camera(CameraTimes),
     Lines {
         sequence: u64,
-        lines: RobotLines,
+        lines: R::Lines,
         start_ns: u64,
         end_ns: u64,
     },
     Command {
         sequence: u64,
-        command: RobotCommand,
+        command: R::Command,
         issued_ns: u64,
     },
     Heartbeat(Heartbeat),
@@ -128,7 +128,7 @@ pub struct DeadNode {
 }
 
 /// Subscribers to all topics of a run, and the supervisor's heartbeat.
-pub struct Recorder {
+pub struct Recorder<R: Robot> {
     // Ports first: they drop before the node.
     state_rx: Receiver<StateSample>,
     camera_rx: CameraRx,
@@ -137,16 +137,16 @@ pub struct Recorder {
     beats_rx: Receiver<HeartbeatSample>,
     beat_tx: Sender<HeartbeatSample>,
     beat: Heartbeat,
-    robot: Robot,
     node: Node<Ipc>,
     run: Run,
+    robot: std::marker::PhantomData<R>,
 }
 
-impl Recorder {
-    /// Joins `run` as node "supervisor" and creates its services; `robot`
-    /// decides how samples decode, `rendered` picks the frame topic (else
-    /// the edges topic) for the camera.
-    pub fn open(run: &Run, robot: Robot, rendered: bool) -> Result<Self, RecorderError> {
+impl<R: Robot> Recorder<R> {
+    /// Joins `run` as node "supervisor" and creates its services; samples
+    /// decode as robot `R`'s, `rendered` picks the frame topic (else the
+    /// edges topic) for the camera.
+    pub fn open(run: &Run, rendered: bool) -> Result<Self, RecorderError> {
         let node = run.node("supervisor")?;
         let camera_rx = if rendered {
             CameraRx::Frames(open_frames(&node, run)?.receiver()?)
@@ -174,9 +174,9 @@ impl Recorder {
             beats_rx: beats.receiver()?,
             beat_tx: beats.sender()?,
             beat,
-            robot,
             node,
             run: run.clone(),
+            robot: std::marker::PhantomData,
         })
     }
 
@@ -185,7 +185,7 @@ impl Recorder {
     pub fn record(
         &mut self,
         tick: Duration,
-        mut on: impl FnMut(&mut Beacon, Event) -> Flow,
+        mut on: impl FnMut(&mut Beacon, Event<R>) -> Flow,
     ) -> Result<Ended, RecorderError> {
         let waitset = WaitSetBuilder::new().create::<Ipc>().map_err(|e| ws_err("create")(&e))?;
         let camera_listener = match &self.camera_rx {
@@ -200,7 +200,6 @@ impl Recorder {
         let g_beats = waitset.attach_notification(self.beats_rx.listener()).map_err(attach_err)?;
         let g_tick = waitset.attach_interval(tick).map_err(|e| ws_err("attach the tick")(&e))?;
         let mut beacon = Beacon { tx: &self.beat_tx, beat: &mut self.beat };
-        let robot = self.robot;
         let mut fired = [false; 6];
         loop {
             fired.fill(false);
@@ -221,9 +220,9 @@ impl Recorder {
                 return Ok(Ended::Signal);
             }
             let mut stop = false;
-            let mut emit = |beacon: &mut Beacon, event: Event| stop |= on(beacon, event) == Flow::Stop;
+            let mut emit = |beacon: &mut Beacon, event: Event<R>| stop |= on(beacon, event) == Flow::Stop;
             if fired[0] {
-                self.state_rx.take_each(|w| match RobotState::decode(robot, w) {
+                self.state_rx.take_each(|w| match R::decode_state(w) {
                     Ok(state) => emit(&mut beacon, Event::State { sequence: w.sequence, state }),
                     Err(error) => emit(&mut beacon, Event::Rejected { topic: "state", error }),
                 })?;
@@ -250,7 +249,7 @@ impl Recorder {
                         }
                     }
                     CameraRx::Edges(rx) => {
-                        rx.take_each(|w| match RobotEdges::decode(robot, w) {
+                        rx.take_each(|w| match R::decode_edges(w) {
                             Ok(_) => emit(
                                 &mut beacon,
                                 Event::Camera(CameraTimes {
@@ -267,7 +266,7 @@ impl Recorder {
                 }
             }
             if fired[2] {
-                self.lines_rx.take_each(|w| match RobotLines::decode(robot, w) {
+                self.lines_rx.take_each(|w| match R::decode_lines(w) {
                     Ok(lines) => emit(
                         &mut beacon,
                         Event::Lines {
@@ -281,7 +280,7 @@ impl Recorder {
                 })?;
             }
             if fired[3] {
-                self.command_rx.take_each(|w| match RobotCommand::decode(robot, w) {
+                self.command_rx.take_each(|w| match R::decode_command(w) {
                     Ok(command) => {
                         emit(&mut beacon, Event::Command { sequence: w.sequence, command, issued_ns: w.issued_ns })
                     }

@@ -1,5 +1,5 @@
-//! What every stage process shares: its command line, its start-up (scenario
-//! with the supervisor's overrides, node, heartbeat port), its heartbeat
+//! What every stage process shares: its command line, its start-up (the
+//! run's scenario file, the robot it names, node, heartbeat port), its heartbeat
 //! bookkeeping, the WaitSet wait, and its exit codes.
 //!
 //! A stage never polls: it sleeps in a `WaitSet` (an interval, a
@@ -12,145 +12,56 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use clap::{Args, ValueEnum};
+use crate::os::{check_clock, ClockError, ParentWatch};
+use clap::Args;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use messages::services::{open, Sender};
 use messages::{Heartbeat, HeartbeatSample, Ipc, Run, RunName, StageId};
-use scenario::{AnyScenario, LawName, Noise, ScenarioError};
-
-use crate::build::{BuildError, Overrides};
-use crate::build_mepam::MepamOverrides;
-use crate::os::{check_clock, ClockError, ParentWatch};
+use robots::registry::VisitScenario;
+use robots::{BuildError, Robot};
 
 /// The command line every stage takes.
 #[derive(Debug, Clone, Args)]
 pub struct StageArgs {
-    /// Scenario file (TOML).
+    /// Scenario file (TOML): the run's effective scenario, as the
+    /// supervisor wrote it after its command line's overrides.
     #[arg(long)]
     pub scenario: PathBuf,
     /// Run name (lowercase ASCII letters and digits): which iceoryx2 world to join.
     #[arg(long)]
     pub run: String,
-    /// Overrides measurement.noise.
-    #[arg(long, value_enum)]
-    pub noise: Option<NoiseArg>,
-    /// Overrides controller.law.
-    #[arg(long, value_enum)]
-    pub law: Option<LawArg>,
-    /// Overrides the target: "X,Y" in metres (five-bar, run.target_m) or
-    /// "x,y,z,phi1,phi2,phi3" in metres and radians (MEPaM, run.target_*).
-    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
-    pub target: Option<Numbers>,
     /// Heartbeat period (ms).
     #[arg(long, default_value_t = 50)]
     pub heartbeat_ms: u64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum NoiseArg {
-    Ideal,
-    ThesisRounding,
-    Rendered,
+/// A stage's work for one robot type (the registry picks it from the
+/// scenario's `robot` key; everything after is monomorphised for it).
+pub trait StageMain {
+    fn run<R: Robot>(&self, scenario: R::Scenario) -> Result<(), StageError>;
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum LawArg {
-    Direction,
-    Line,
-}
+struct Dispatch<'a, M>(&'a M);
 
-impl NoiseArg {
-    pub fn of(n: Noise) -> Self {
-        match n {
-            Noise::Ideal => Self::Ideal,
-            Noise::ThesisRounding => Self::ThesisRounding,
-            Noise::Rendered => Self::Rendered,
-        }
+impl<M: StageMain> VisitScenario for Dispatch<'_, M> {
+    type Output = Result<(), StageError>;
+    fn visit<R: Robot>(self, scenario: R::Scenario) -> Self::Output {
+        self.0.run::<R>(scenario)
     }
-}
-
-impl LawArg {
-    pub fn of(l: LawName) -> Self {
-        match l {
-            LawName::Direction => Self::Direction,
-            LawName::Line => Self::Line,
-        }
-    }
-}
-
-/// Comma-separated finite numbers (a target of either robot).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Numbers(pub Vec<f64>);
-
-fn parse_numbers(s: &str) -> Result<Numbers, String> {
-    let num = |v: &str| v.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or(format!("\"{v}\" is not a number"));
-    let values = s.split(',').map(str::trim).map(num).collect::<Result<Vec<f64>, String>>()?;
-    if values.len() != 2 && values.len() != 6 {
-        return Err(format!("expected \"X,Y\" or \"x,y,z,phi1,phi2,phi3\", got \"{s}\""));
-    }
-    Ok(Numbers(values))
 }
 
 impl StageArgs {
-    /// The scenario file (either robot, by its `robot` key) with the
-    /// overrides applied, validated.
-    pub fn load(&self) -> Result<AnyScenario, StageError> {
-        let noise = self.noise.map(|n| match n {
-            NoiseArg::Ideal => Noise::Ideal,
-            NoiseArg::ThesisRounding => Noise::ThesisRounding,
-            NoiseArg::Rendered => Noise::Rendered,
-        });
-        let bad_target = |n: usize, what: &str| ScenarioError::Invalid {
-            path: self.scenario.clone(),
-            key: "--target".into(),
-            value: format!("{:?}", self.target.as_ref().map(|t| &t.0)),
-            reason: format!("this scenario's target is {n} numbers {what}"),
-        };
-        Ok(match AnyScenario::load(&self.scenario)? {
-            AnyScenario::Fivebar(mut s) => {
-                let target_m = match &self.target {
-                    Some(t) => Some(<[f64; 2]>::try_from(t.0.as_slice()).map_err(|_| bad_target(2, "X,Y (m)"))?),
-                    None => None,
-                };
-                let law = self.law.map(|l| match l {
-                    LawArg::Direction => LawName::Direction,
-                    LawArg::Line => LawName::Line,
-                });
-                Overrides { noise, law, target_m }.apply(&mut s)?;
-                AnyScenario::Fivebar(s)
-            }
-            AnyScenario::Mepam(mut s) => {
-                if self.law == Some(LawArg::Direction) {
-                    return Err(ScenarioError::Invalid {
-                        path: self.scenario.clone(),
-                        key: "--law".into(),
-                        value: "direction".into(),
-                        reason: "MEPaM runs the line-based law only".into(),
-                    }
-                    .into());
-                }
-                let target = match &self.target {
-                    Some(t) => Some(
-                        <[f64; 6]>::try_from(t.0.as_slice())
-                            .map_err(|_| bad_target(6, "x,y,z,phi1,phi2,phi3 (m, rad)"))?,
-                    ),
-                    None => None,
-                };
-                MepamOverrides { noise, target }.apply(&mut s)?;
-                AnyScenario::Mepam(s)
-            }
-        })
+    /// Loads the scenario file (whichever robot its `robot` key names,
+    /// validated) and runs `stage` for that robot.
+    pub fn run<M: StageMain>(&self, stage: &M) -> Result<(), StageError> {
+        robots::registry::load(&self.scenario, Dispatch(stage))?
     }
 }
 
-/// The control period of a scenario of either robot (ns).
-pub fn period_ns(s: &AnyScenario) -> u64 {
-    let period_s = match s {
-        AnyScenario::Fivebar(s) => s.controller.period_s,
-        AnyScenario::Mepam(s) => s.controller.period_s,
-    };
-    (period_s * 1e9).round() as u64
+/// The control period of a scenario (ns).
+pub fn period_ns<R: Robot>(s: &R::Scenario) -> u64 {
+    R::settings(s).period_ns()
 }
 
 /// Why a stage process stopped with an error.
@@ -437,14 +348,5 @@ mod tests {
     fn stage_names_are_the_node_names() {
         let names = [StageId::Plant, StageId::Camera, StageId::Estimator, StageId::Controller].map(stage_name);
         assert_eq!(names, ["plant", "camera", "estimator", "controller"]);
-    }
-
-    #[test]
-    fn targets_parse_strictly() {
-        assert_eq!(parse_numbers("0.1, -0.2"), Ok(Numbers(vec![0.1, -0.2])));
-        assert_eq!(parse_numbers("0,0,0.2,-0.7,0,1").map(|n| n.0.len()), Ok(6));
-        for bad in ["1", "1,2,3", "a,1", "NaN,1", "inf,0", "1,2,3,4,5,6,7"] {
-            assert!(parse_numbers(bad).is_err(), "{bad}");
-        }
     }
 }

@@ -8,30 +8,20 @@
 //! text into validated parameters.
 //!
 //! Two schemas: the five-bar's ([`Scenario`]) and MEPaM's ([`MepamScenario`]);
-//! [`AnyScenario::load`] reads the `robot` key first and picks one.
+//! `robots::registry` reads the `robot` key first and picks one. Every
+//! section serialises back to TOML (the effective scenario of a run).
 
-mod any;
+mod error;
 mod mepam;
 mod mepam_validate;
 mod model;
 mod validate;
 
-pub use any::*;
+pub use error::ScenarioError;
 pub use mepam::*;
 pub use model::*;
 
-use std::path::{Path, PathBuf};
-
-/// Why a scenario could not be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    #[error("{path}: cannot read the scenario: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
-    #[error("{path}: {message}")]
-    Parse { path: PathBuf, message: String },
-    #[error("{path}: key `{key}` = {value}: {reason}")]
-    Invalid { path: PathBuf, key: String, value: String, reason: String },
-}
+use std::path::Path;
 
 impl Scenario {
     /// Read, parse and validate a scenario file.

@@ -7,17 +7,17 @@
 //! Knows nothing of the stages: it turns text into validated parameters.
 
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use kinematics::mepam::{ArmGeometry, ElbowBranch, Mepam, MepamGeometry, Pose, ARMS};
 use kinematics::{CameraModel, GeometryError, NoiseModel};
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
 use serde::Deserialize;
 
-use crate::{CameraSection, MeasurementSection, ScenarioError, Sign};
+use crate::model::{CameraSection, MeasurementSection, Sign};
 
 /// A whole MEPaM scenario file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MepamScenario {
     /// A short name for outputs.
@@ -38,7 +38,7 @@ pub struct MepamScenario {
 }
 
 /// MEPaM geometry (thesis 5.6, `mepam.md` "Layout") and elbow branches.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MepamModelSection {
     /// Radius `r` of the circle the three driving planes are tangent to.
@@ -59,7 +59,7 @@ pub struct MepamModelSection {
     pub elbows: [Sign; ARMS],
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MepamPlantSection {
     /// Initial platform position `(x, y, z)` (the plant starts at its IK).
@@ -74,7 +74,7 @@ pub struct MepamPlantSection {
 }
 
 /// The line-based law (thesis eq. 4.36 with the MEPaM matrices).
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MepamControllerSection {
     pub lambda_per_s: f64,
@@ -83,7 +83,7 @@ pub struct MepamControllerSection {
     pub max_joint_speed_rad_s: f64,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MepamRunSection {
     /// Target platform position and angles.
@@ -137,28 +137,6 @@ pub fn orientation_error_rad(a: &Pose, b: &Pose) -> f64 {
 }
 
 impl MepamScenario {
-    /// Read, parse and validate a MEPaM scenario file.
-    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: path.to_path_buf(), source })?;
-        Self::parse(&text, path)
-    }
-
-    /// Parse and validate scenario text; `origin` names it in errors. Keys of
-    /// the five-bar schema are refused by name first.
-    pub fn parse(text: &str, origin: &Path) -> Result<Self, ScenarioError> {
-        let parse_error = |e: toml::de::Error| ScenarioError::Parse {
-            path: origin.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        };
-        let table: toml::Table = toml::from_str(text).map_err(parse_error)?;
-        crate::mepam_validate::refuse_fivebar_keys(&table, origin)?;
-        let mut s: MepamScenario = toml::from_str(text).map_err(parse_error)?;
-        s.origin = origin.to_path_buf();
-        s.validate()?;
-        Ok(s)
-    }
-
     /// The model robot (controller and estimator), also the plant's and the
     /// camera's: the MEPaM schema has no calibration error on the robot.
     pub fn model_robot(&self) -> Mepam {

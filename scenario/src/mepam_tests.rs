@@ -3,7 +3,6 @@ use std::path::Path;
 use super::*;
 
 const DEFAULT: &str = include_str!("../../scenarios/mepam.toml");
-const FIVEBAR: &str = include_str!("../../scenarios/fivebar.toml");
 
 fn parse(text: &str) -> Result<MepamScenario, ScenarioError> {
     MepamScenario::parse(text, Path::new("scenarios/test-mepam.toml"))
@@ -41,24 +40,6 @@ fn camera_default() -> kinematics::CameraModel {
         &nalgebra::Vector3::new(0.0, 0.0, -1.0),
     )
     .unwrap()
-}
-
-#[test]
-fn the_robot_key_picks_the_schema() {
-    let p = Path::new("x.toml");
-    assert!(matches!(AnyScenario::parse(DEFAULT, p).unwrap(), AnyScenario::Mepam(_)));
-    assert!(matches!(AnyScenario::parse(FIVEBAR, p).unwrap(), AnyScenario::Fivebar(_)));
-    let m = AnyScenario::parse(&DEFAULT.replace("robot = \"mepam\"", "robot = \"delta\""), p).unwrap_err().to_string();
-    assert!(m.contains("x.toml") && m.contains("`robot`") && m.contains("delta") && m.contains("unknown robot"), "{m}");
-    let m = AnyScenario::parse(&DEFAULT.replace("robot = \"mepam\"\n", ""), p).unwrap_err().to_string();
-    assert!(m.contains("`robot`") && m.contains("missing"), "{m}");
-    let m = AnyScenario::parse("robot = 3\n", p).unwrap_err().to_string();
-    assert!(m.contains("`robot`") && m.contains('3'), "{m}");
-    assert!(AnyScenario::parse("robot = [", p).unwrap_err().to_string().contains("x.toml"));
-    assert!(AnyScenario::load(Path::new("/nonexistent/m.toml"))
-        .unwrap_err()
-        .to_string()
-        .contains("/nonexistent/m.toml"));
 }
 
 #[test]

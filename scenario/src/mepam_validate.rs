@@ -5,9 +5,33 @@ use std::path::Path;
 
 use kinematics::mepam::{Pose, ARMS};
 
+use crate::error::ScenarioError;
 use crate::mepam::{MepamScenario, MAX_ANGLE_RAD};
 use crate::validate::Checker;
-use crate::ScenarioError;
+
+impl MepamScenario {
+    /// Read, parse and validate a MEPaM scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text =
+            std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: path.to_path_buf(), source })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parse and validate scenario text; `origin` names it in errors. Keys of
+    /// the five-bar schema are refused by name first.
+    pub fn parse(text: &str, origin: &Path) -> Result<Self, ScenarioError> {
+        let parse_error = |e: toml::de::Error| ScenarioError::Parse {
+            path: origin.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        };
+        let table: toml::Table = toml::from_str(text).map_err(parse_error)?;
+        refuse_fivebar_keys(&table, origin)?;
+        let mut s: MepamScenario = toml::from_str(text).map_err(parse_error)?;
+        s.origin = origin.to_path_buf();
+        s.validate()?;
+        Ok(s)
+    }
+}
 
 /// Keys of the five-bar schema, with what a MEPaM scenario says instead.
 const FIVEBAR_KEYS: [(&str, &str, &str); 11] = [

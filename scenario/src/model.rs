@@ -9,7 +9,7 @@ use nalgebra::{Vector2, Vector3};
 use serde::Deserialize;
 
 /// A whole scenario file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// A short name for outputs.
@@ -29,7 +29,7 @@ pub struct Scenario {
 }
 
 /// Five-bar geometry and modes.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSection {
     /// Actuated joint positions `A1`, `A2` in the base plane.
@@ -44,7 +44,7 @@ pub struct RobotSection {
 }
 
 /// Geometry of the plant when it differs from the model (calibration error).
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct GeometrySection {
     pub base_m: [[f64; 2]; 2],
@@ -53,7 +53,7 @@ pub struct GeometrySection {
     pub leg_radius_m: f64,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]
 pub enum Sign {
     #[serde(rename = "+")]
     Plus,
@@ -61,14 +61,14 @@ pub enum Sign {
     Minus,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Assembly {
     Below,
     Above,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSection {
     /// Initial end-effector position (the plant starts at its true robot's IK of it).
@@ -82,7 +82,7 @@ pub struct PlantSection {
     pub true_geometry: Option<GeometrySection>,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PoseSection {
     /// Camera centre in the base frame.
@@ -93,7 +93,7 @@ pub struct PoseSection {
     pub z_axis_b: [f64; 3],
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CameraSection {
     pub width_px: u32,
@@ -112,7 +112,7 @@ pub struct CameraSection {
 }
 
 /// Rendering of the camera's frames.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RenderSection {
     /// `"gpu"` (headless wgpu; `WGPU_BACKEND` picks GL or Vulkan) or `"cpu"`
@@ -124,21 +124,21 @@ pub struct RenderSection {
     pub noise_sigma_grey: f64,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum RendererName {
     Gpu,
     Cpu,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MeasurementSection {
     /// `"ideal"`, `"thesis-rounding"` or `"rendered"`.
     pub noise: Noise,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum Noise {
     Ideal,
@@ -156,7 +156,7 @@ impl From<Noise> for NoiseModel {
     }
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum LawName {
     Direction,
@@ -164,7 +164,7 @@ pub enum LawName {
 }
 
 /// Where the desired features come from.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum DesiredSource {
     /// The model's leg lines at the target.
@@ -173,7 +173,7 @@ pub enum DesiredSource {
     Image,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSection {
     pub law: LawName,
@@ -183,7 +183,7 @@ pub struct ControllerSection {
     pub desired: DesiredSource,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RunSection {
     pub target_m: [f64; 2],

@@ -3,7 +3,8 @@
 use std::fmt::Display;
 use std::path::Path;
 
-use crate::{CameraSection, GeometrySection, PoseSection, RobotSection, Scenario, ScenarioError};
+use crate::error::ScenarioError;
+use crate::model::{CameraSection, GeometrySection, PoseSection, RobotSection, Scenario};
 
 /// Builds the errors of one file (shared by the five-bar and MEPaM schemas).
 pub(crate) struct Checker<'a> {

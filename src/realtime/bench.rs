@@ -1,4 +1,5 @@
-//! `bench latency`: the default scene through the process set for N seconds,
+//! `bench latency`: a scene (the first robot's default unless one is given)
+//! through the process set for N seconds,
 //! the same pipeline in lockstep in one process (the stage calls timed:
 //! plant state → camera measure → controller step → command), and a raw
 //! iceoryx2 one-hop ping-pong with the loop's payloads (64 B, one image) on
@@ -16,16 +17,17 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+use camera::CameraStage;
+use controller::ControllerStage;
 use messages::pingpong::{ping, PingConfig, PingPongPayload, Ponger};
 use messages::{Histogram, Run, RunName};
-use scenario::Scenario;
+use plant::PlantStage;
+use robots::{write_json, BuildError, Robot};
 use serde::Serialize;
 
 use super::latency::{Pct, StageLatencies};
 use super::{run_realtime_with, Placement, RealtimeError, RealtimeOptions, Status};
 use crate::lockstep::Stages;
-use crate::summary::write_json;
-use crate::{OutputError, DEFAULT_FIVEBAR_SCENARIO};
 
 /// What the benchmark runs.
 #[derive(Debug, Clone)]
@@ -87,50 +89,48 @@ pub struct LatencyReport {
     pub converged: bool,
 }
 
-/// [`bench_latency_with`] with the default options (free placement, the scene's rendered camera).
-pub fn bench_latency(seconds: f64, out: &Path) -> Result<LatencyReport, RealtimeError> {
-    bench_latency_with(seconds, out, &BenchOptions::default(), |_| {})
+/// [`bench_latency_with`] with the default options (free placement, the scene's own camera).
+pub fn bench_latency<R: Robot>(s: R::Scenario, seconds: f64, out: &Path) -> Result<LatencyReport, RealtimeError> {
+    bench_latency_with::<R>(s, seconds, out, &BenchOptions::default(), |_| {})
 }
 
-/// Runs the three measurements and writes `out/latency.json` (the real-time
-/// run's own files go to `out/realtime/`).
-pub fn bench_latency_with(
+/// Runs the three measurements on scenario `s` (its duration set to
+/// `seconds`) and writes `out/latency.json` (the real-time run's own files
+/// go to `out/realtime/`).
+pub fn bench_latency_with<R: Robot>(
+    mut s: R::Scenario,
     seconds: f64,
     out: &Path,
     options: &BenchOptions,
     progress: impl FnMut(&Status),
 ) -> Result<LatencyReport, RealtimeError> {
-    std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
-    // The stage processes read a file: the built-in scene, written out.
-    let scenario_path = out.join("scenario.toml");
-    std::fs::write(&scenario_path, DEFAULT_FIVEBAR_SCENARIO)
-        .map_err(|source| OutputError::Io { path: scenario_path.clone(), source })?;
-    let mut s = Scenario::load(&scenario_path)?;
+    robots::output::create_dir(out)?;
     if let Some(noise) = options.noise {
-        s.measurement.noise = noise;
+        R::set_noise(&mut s, noise);
     }
-    s.run.duration_s = seconds;
-    s.validate()?;
+    R::set_duration(&mut s, seconds);
+    R::validate(&s)?;
+    let settings = R::settings(&s);
 
-    let rendered = s.noise() == kinematics::NoiseModel::Rendered;
+    let rendered = settings.noise == kinematics::NoiseModel::Rendered;
     let ticks = if rendered { options.lockstep_rendered_ticks } else { options.lockstep_ticks };
-    let (lockstep, lockstep_stages, camera) = time_lockstep(&s, ticks)?;
+    let (lockstep, lockstep_stages, camera) = time_lockstep::<R>(&s, ticks)?;
     let rt_options = RealtimeOptions { placement: options.placement, ..options.realtime.clone() };
-    let rt = run_realtime_with(&s, &scenario_path, &out.join("realtime"), &rt_options, progress)?;
+    let rt = run_realtime_with::<R>(&s, &out.join("realtime"), &rt_options, progress)?;
     let (ping_cpu, pong_cpu) = match options.placement {
         Placement::Free => (None, None),
         Placement::SameCpu(c) => (Some(c), Some(c)),
         Placement::PerStage([_, camera, estimator, _]) => (Some(camera), Some(estimator)),
     };
-    let k = s.camera.intrinsics();
+    let k = settings.intrinsics;
     let hop = |payload| raw_hop(payload, options.pingpong_rounds, ping_cpu, pong_cpu);
     let raw_command = hop(PingPongPayload::Command)?;
     let raw_image = hop(PingPongPayload::Image { width: k.width_px, height: k.height_px })?;
 
     let l = &rt.latency;
     let report = LatencyReport {
-        scenario: s.name.clone(),
-        noise: s.noise().name().to_string(),
+        scenario: settings.name.to_string(),
+        noise: settings.noise.name().to_string(),
         camera,
         seconds,
         placement: rt.latency.placement.clone(),
@@ -148,35 +148,36 @@ pub fn bench_latency_with(
         missed_deadlines: l.missed_deadlines,
         image_width: k.width_px,
         image_height: k.height_px,
-        final_error_m: rt.summary.final_error_m,
-        converged: rt.summary.converged,
+        final_error_m: R::final_error_m(&rt.summary),
+        converged: R::converged(&rt.summary),
     };
     write_json(&out.join("latency.json"), &report)?;
     Ok(report)
 }
 
 /// The lockstep loop's stage calls, timed per tick: end to end, camera, controller.
-fn time_lockstep(s: &Scenario, max_ticks: usize) -> Result<(Option<Pct>, LockstepStages, String), RealtimeError> {
-    let setup = |e: crate::lockstep::SetupError| processes::build::BuildError::Stage {
-        what: "lockstep stages",
-        message: e.to_string(),
-    };
-    let mut st = Stages::build(s).map_err(setup)?;
+fn time_lockstep<R: Robot>(
+    s: &R::Scenario,
+    max_ticks: usize,
+) -> Result<(Option<Pct>, LockstepStages, String), RealtimeError> {
+    let setup = |e: crate::lockstep::SetupError| BuildError::Stage { what: "lockstep stages", message: e.to_string() };
+    let mut st = Stages::<R>::build(s).map_err(setup)?;
     let (mut e2e, mut cam, mut ctl) = (Histogram::new(), Histogram::new(), Histogram::new());
-    let period_ns = (s.controller.period_s * 1e9).round() as u64;
-    let ticks = (s.ticks() as usize).min(max_ticks);
+    let settings = R::settings(s);
+    let (period_s, period_ns) = (settings.period_s, settings.period_ns());
+    let ticks = (settings.ticks() as usize).min(max_ticks);
     for k in 0..ticks as u64 {
         let t0 = Instant::now();
         let state = st.plant.state();
-        let Ok(lines) = st.camera.measure(&state, &mut st.estimator) else { break };
+        let Ok(lines) = st.measure(&state) else { break };
         let t1 = Instant::now();
         let command = st.controller.step(&state, &lines).map(|o| o.command);
         let t2 = Instant::now();
         e2e.record(t2 - t0);
         cam.record(t1 - t0);
         ctl.record(t2 - t1);
-        let command = command.unwrap_or(kinematics::stage::JointCommand::zero(state.stamp_ns));
-        if st.plant.step(&command, s.controller.period_s, (k + 1) * period_ns).is_err() {
+        let command = command.unwrap_or_else(|| R::zero_command(R::state_stamp_ns(&state)));
+        if st.plant.step(&command, period_s, (k + 1) * period_ns).is_err() {
             break;
         }
     }
@@ -192,7 +193,7 @@ fn raw_hop(
     pong_cpu: Option<u32>,
 ) -> Result<Option<Pct>, RealtimeError> {
     let run = Run::new(RunName::unique("bench")?)?;
-    let failed = |what: &str, e: &dyn std::fmt::Display| processes::build::BuildError::Stage {
+    let failed = |what: &str, e: &dyn std::fmt::Display| BuildError::Stage {
         what: "raw ping-pong",
         message: format!("{what}: {e}"),
     };

@@ -1,9 +1,9 @@
 //! Real-time mode: the scenario through the four stage processes
 //! (`legservo-plant`, `-camera`, `-estimator`, `-controller`, from the
 //! `processes` crate) on wall-clock time, supervised from this process.
-//! Both robots use the same processes, services and supervision:
-//! [`run_realtime`] (five-bar) and [`run_mepam_realtime`] (MEPaM) differ only
-//! in the summary and trajectory they write (each as its lockstep run does).
+//! Every robot uses the same processes, services and supervision;
+//! [`run_realtime`] is generic over the robot and writes the summary and
+//! trajectory its lockstep run would.
 //!
 //! [`run_realtime`] gives the run its own iceoryx2 world (`messages::Run`,
 //! a unique name), opens the recorder (which creates every service), starts
@@ -33,14 +33,13 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use messages::StageId;
-use processes::robot::{Robot, RobotState};
-use scenario::{MepamScenario, Scenario};
+use robots::Robot;
 
 pub use bench::{bench_latency, bench_latency_with, BenchOptions, LatencyReport};
 pub use latency::{HealthByStage, LatencySection, Pct, StageHealth, StageLatencies};
-pub use output::{MepamRealtimeOutput, RealtimeOutput};
+pub use output::RealtimeOutput;
 pub use spawn::{find_binaries, BINARIES, BIN_DIR_ENV};
-pub use supervise::{run_mepam_realtime_with, run_realtime_with};
+pub use supervise::run_realtime_with;
 
 /// A stage process.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -262,13 +261,8 @@ impl std::fmt::Display for PlantStop {
 pub enum RealtimeError {
     #[error(transparent)]
     Scenario(#[from] scenario::ScenarioError),
-    #[error(
-        "{path}: the scenario in memory differs from the file in more than measurement.noise, controller.law and \
-         the run's target, which the stage processes cannot see; write the scenario to a file"
-    )]
-    ScenarioMismatch { path: PathBuf },
     #[error("cannot build the supervisor's model: {0}")]
-    Setup(#[from] processes::build::BuildError),
+    Setup(#[from] robots::BuildError),
     #[error("cannot find this executable: {source}")]
     CurrentExe { source: std::io::Error },
     #[error(
@@ -288,90 +282,28 @@ pub enum RealtimeError {
     #[error("stage(s) {waiting} did not report ready within {waited_s:.0} s (logs in {logs})")]
     StartupTimeout { waiting: String, waited_s: f64, logs: PathBuf },
     #[error("cannot write the results: {0}")]
-    Output(#[from] crate::OutputError),
+    Output(#[from] robots::OutputError),
 }
 
 impl RealtimeError {
     /// 2 for bad input, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Self::Scenario(_) | Self::ScenarioMismatch { .. } => 2,
+            Self::Scenario(_) => 2,
             _ => 1,
         }
     }
 }
 
-/// Runs `s` (loaded from `scenario_path`, possibly with its noise, law or
-/// target changed) through the process set with the default options;
-/// writes `summary.json` (mode `realtime`, with a `latency` section),
-/// `trajectory.csv`, `error.png` and one log per stage into `out`.
-pub fn run_realtime(
-    s: &Scenario,
-    scenario_path: &Path,
+/// Runs `s` (a validated scenario, the command line's overrides applied)
+/// through the process set with the default options; writes the effective
+/// `scenario.toml` the stages read, `summary.json` (mode `realtime`, with a
+/// `latency` section), `trajectory.csv`, `error.png` and one log per stage
+/// into `out`.
+pub fn run_realtime<R: Robot>(
+    s: &R::Scenario,
     out: &Path,
     progress: impl FnMut(&Status),
-) -> Result<RealtimeOutput, RealtimeError> {
-    run_realtime_with(s, scenario_path, out, &RealtimeOptions::default(), progress)
-}
-
-/// Runs the MEPaM scenario `s` (loaded from `scenario_path`, possibly with
-/// its noise or target changed) through the same process set with the
-/// default options; writes MEPaM's `summary.json` (mode `realtime`, with a
-/// `latency` section), `trajectory.csv`, `error.png` and the stage logs into `out`.
-pub fn run_mepam_realtime(
-    s: &MepamScenario,
-    scenario_path: &Path,
-    out: &Path,
-    progress: impl FnMut(&Status),
-) -> Result<MepamRealtimeOutput, RealtimeError> {
-    run_mepam_realtime_with(s, scenario_path, out, &RealtimeOptions::default(), progress)
-}
-
-/// The scenario of a real-time run, of either robot.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum RtScenario<'a> {
-    Fivebar(&'a Scenario),
-    Mepam(&'a MepamScenario),
-}
-
-impl RtScenario<'_> {
-    pub(crate) fn robot(self) -> Robot {
-        match self {
-            Self::Fivebar(_) => Robot::Fivebar,
-            Self::Mepam(_) => Robot::Mepam,
-        }
-    }
-
-    pub(crate) fn period_s(self) -> f64 {
-        match self {
-            Self::Fivebar(s) => s.controller.period_s,
-            Self::Mepam(s) => s.controller.period_s,
-        }
-    }
-
-    pub(crate) fn duration_s(self) -> f64 {
-        match self {
-            Self::Fivebar(s) => s.run.duration_s,
-            Self::Mepam(s) => s.run.duration_s,
-        }
-    }
-
-    pub(crate) fn rendered(self) -> bool {
-        let noise = match self {
-            Self::Fivebar(s) => s.noise(),
-            Self::Mepam(s) => s.noise(),
-        };
-        noise == kinematics::NoiseModel::Rendered
-    }
-
-    /// The true position error (m) of a recorded state.
-    pub(crate) fn error_m(self, state: &RobotState) -> f64 {
-        match (self, state) {
-            (Self::Fivebar(s), RobotState::Fivebar(st)) => {
-                s.true_robot().fk(&st.q).map_or(f64::NAN, |c| (c - s.target()).norm())
-            }
-            (Self::Mepam(s), RobotState::Mepam(st)) => (st.true_pose.position_m - s.target().position_m).norm(),
-            _ => f64::NAN,
-        }
-    }
+) -> Result<RealtimeOutput<R>, RealtimeError> {
+    run_realtime_with::<R>(s, out, &RealtimeOptions::default(), progress)
 }

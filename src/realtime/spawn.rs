@@ -1,6 +1,6 @@
 //! Starting, watching and stopping the four stage processes: where their
-//! binaries are, their command lines (scenario file plus the overrides that
-//! make it equal the supervisor's scenario), their CPU placement (through
+//! binaries are, their command lines (the run's effective scenario file and
+//! its name), their CPU placement (through
 //! `taskset`), their logs, their exit, and a shutdown that always ends with
 //! every child reaped (SIGTERM, wait, SIGKILL). Dropping a [`ProcessSet`]
 //! kills and reaps whatever is still running, so no error path leaves a
@@ -14,10 +14,8 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use processes::os::{send_signal, Kill};
-use processes::stage::{LawArg, NoiseArg};
-use scenario::{MepamScenario, Scenario};
 
-use super::{Placement, RealtimeError, RtScenario, StageName};
+use super::{Placement, RealtimeError, StageName};
 
 /// Environment variable that names the directory of the stage binaries.
 pub const BIN_DIR_ENV: &str = "LEGSERVO_BIN_DIR";
@@ -52,88 +50,10 @@ pub fn find_binaries(dir: Option<&Path>) -> Result<[PathBuf; 4], RealtimeError> 
     Ok(out)
 }
 
-fn noise_word(n: scenario::Noise) -> &'static str {
-    match NoiseArg::of(n) {
-        NoiseArg::Ideal => "ideal",
-        NoiseArg::ThesisRounding => "thesis-rounding",
-        NoiseArg::Rendered => "rendered",
-    }
-}
-
-/// The command-line arguments every stage gets.
-pub fn stage_args(s: RtScenario, scenario_path: &Path, run: &str) -> Vec<String> {
-    let mut args = vec!["--scenario".into(), scenario_path.display().to_string(), "--run".into(), run.into()];
-    match s {
-        RtScenario::Fivebar(s) => {
-            let law = match LawArg::of(s.controller.law) {
-                LawArg::Direction => "direction",
-                LawArg::Line => "line",
-            };
-            let [x, y] = s.run.target_m;
-            // `{:?}` prints an f64 that parses back to the same bits.
-            let target = format!("{x:?},{y:?}");
-            args.extend(
-                ["--noise", noise_word(s.measurement.noise), "--law", law, "--target", &target].map(String::from),
-            );
-        }
-        RtScenario::Mepam(s) => {
-            let target = s.target_vector().map(|v| format!("{v:?}")).join(",");
-            args.extend(["--noise", noise_word(s.measurement.noise), "--target", &target].map(String::from));
-        }
-    }
-    args
-}
-
-/// The stages read the file: it must say what `s` says, up to the overrides they get.
-pub fn check_scenario_file(s: RtScenario, path: &Path) -> Result<(), RealtimeError> {
-    let same = match s {
-        RtScenario::Fivebar(s) => {
-            let mut file = Scenario::load(path)?;
-            processes::build::Overrides::of(s).apply(&mut file)?;
-            let key = |x: &Scenario| {
-                format!(
-                    "{:?}",
-                    (
-                        &x.name,
-                        &x.robot,
-                        &x.model,
-                        &x.plant,
-                        &x.camera,
-                        &x.measurement,
-                        &x.controller,
-                        &x.run.target_m,
-                        x.run.seed
-                    )
-                )
-            };
-            key(&file) == key(s)
-        }
-        RtScenario::Mepam(s) => {
-            let mut file = MepamScenario::load(path)?;
-            processes::build_mepam::MepamOverrides::of(s).apply(&mut file)?;
-            let key = |x: &MepamScenario| {
-                format!(
-                    "{:?}",
-                    (
-                        &x.name,
-                        &x.robot,
-                        &x.model,
-                        &x.plant,
-                        &x.camera,
-                        &x.measurement,
-                        &x.controller,
-                        x.target_vector(),
-                        x.run.seed
-                    )
-                )
-            };
-            key(&file) == key(s)
-        }
-    };
-    if !same {
-        return Err(RealtimeError::ScenarioMismatch { path: path.to_path_buf() });
-    }
-    Ok(())
+/// The command-line arguments every stage gets: the run's effective
+/// scenario file (which names the robot) and the run's name.
+pub fn stage_args(scenario_path: &Path, run: &str) -> Vec<String> {
+    vec!["--scenario".into(), scenario_path.display().to_string(), "--run".into(), run.into()]
 }
 
 /// How one stage process is scheduled.

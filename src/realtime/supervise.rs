@@ -13,17 +13,13 @@ use std::time::Duration;
 use messages::{Heartbeat, Run, RunName};
 use processes::os::now_ns;
 use processes::recorder::{dead_nodes, Beacon, Ended, Event, Flow, Recorder};
-use processes::robot::{RobotCommand, RobotLines, RobotState};
-use scenario::{MepamScenario, Scenario};
+use robots::Robot;
 
 use super::latency::{HealthByStage, LatencySection, LatencyStats, StageHealth};
 use super::output::{self, Row};
-use super::spawn::{check_scenario_file, cpus, find_binaries, log_path, stage_args, ProcessSet, Scheduling};
-use super::{
-    MepamRealtimeOutput, Phase, PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, RtScenario, StageName,
-    Status, STAGES,
-};
-use crate::OutputError;
+use super::spawn::{cpus, find_binaries, log_path, stage_args, ProcessSet, Scheduling};
+use super::{Phase, PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, StageName, Status, STAGES};
+use robots::OutputError;
 
 const TICK: Duration = Duration::from_millis(10);
 const BEACON_PERIOD_NS: u64 = 20_000_000;
@@ -32,36 +28,19 @@ const NODE_CHECK_PERIOD_NS: u64 = 250_000_000;
 const STOPPED_RAD_S: f64 = 1e-9;
 
 /// Runs `s` through the process set with `options`; see [`super::run_realtime`].
-pub fn run_realtime_with(
-    s: &Scenario,
-    scenario_path: &Path,
+pub fn run_realtime_with<R: Robot>(
+    s: &R::Scenario,
     out: &Path,
     options: &RealtimeOptions,
     progress: impl FnMut(&Status),
-) -> Result<RealtimeOutput, RealtimeError> {
-    let controller = processes::build::controller(s)?;
-    run_any(RtScenario::Fivebar(s), scenario_path, out, options, progress, |recorded, stop_reason, run| {
+) -> Result<RealtimeOutput<R>, RealtimeError> {
+    let controller = R::controller(s)?;
+    std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
+    let scenario_path = crate::files::write_effective_scenario::<R>(out, s)?;
+    run_any::<R, _>(s, &scenario_path, out, options, progress, |recorded, stop_reason, run| {
         let out_run =
-            output::finish(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, run);
-        output::write(out, &out_run)?;
-        Ok(out_run)
-    })
-}
-
-/// Runs the MEPaM scenario `s` through the process set with `options`; see
-/// [`super::run_mepam_realtime`].
-pub fn run_mepam_realtime_with(
-    s: &MepamScenario,
-    scenario_path: &Path,
-    out: &Path,
-    options: &RealtimeOptions,
-    progress: impl FnMut(&Status),
-) -> Result<MepamRealtimeOutput, RealtimeError> {
-    let controller = processes::build_mepam::mepam_controller(s)?;
-    run_any(RtScenario::Mepam(s), scenario_path, out, options, progress, |recorded, stop_reason, run| {
-        let out_run =
-            output::finish_mepam(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, run);
-        output::write_mepam(out, &out_run)?;
+            output::finish::<R>(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, run);
+        output::write(out, &out_run, &crate::files::run_title::<R>(s, "realtime"))?;
         Ok(out_run)
     })
 }
@@ -69,15 +48,14 @@ pub fn run_mepam_realtime_with(
 /// Set-up, supervision and teardown of a run of either robot; `report`
 /// turns what was recorded into the outputs and writes them (a failed run
 /// still writes what it recorded up to the failure).
-fn run_any<T>(
-    s: RtScenario,
+fn run_any<R: Robot, T>(
+    s: &R::Scenario,
     scenario_path: &Path,
     out: &Path,
     options: &RealtimeOptions,
     mut progress: impl FnMut(&Status),
-    report: impl FnOnce(Recorded, Option<String>, &Run) -> Result<T, OutputError>,
+    report: impl FnOnce(Recorded<R>, Option<String>, &Run) -> Result<T, OutputError>,
 ) -> Result<T, RealtimeError> {
-    check_scenario_file(s, scenario_path)?;
     let binaries = find_binaries(options.bin_dir.as_deref())?;
     std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
     let name = match &options.run_name {
@@ -85,7 +63,7 @@ fn run_any<T>(
         None => RunName::unique("rt")?,
     };
     let run = Run::new(name)?;
-    let result = supervise(s, scenario_path, out, options, &run, &binaries, &mut progress);
+    let result = supervise::<R>(s, scenario_path, out, options, &run, &binaries, &mut progress);
     // Every process is reaped and the recorder's node dropped by now.
     let teardown = run.teardown();
     let mut recorded = result?;
@@ -110,26 +88,27 @@ fn run_any<T>(
 }
 
 /// What the recorder collected, and the failure that ended the run, if one did.
-struct Recorded {
-    rows: Vec<Row>,
+struct Recorded<R: Robot> {
+    rows: Vec<Row<R>>,
     go_ns: u64,
     section: LatencySection,
     ended: Ended,
     failure: Option<RealtimeError>,
 }
 
-fn supervise(
-    s: RtScenario,
+fn supervise<R: Robot>(
+    s: &R::Scenario,
     scenario_path: &Path,
     out: &Path,
     options: &RealtimeOptions,
     run: &Run,
     binaries: &[std::path::PathBuf; 4],
     progress: &mut dyn FnMut(&Status),
-) -> Result<Recorded, RealtimeError> {
+) -> Result<Recorded<R>, RealtimeError> {
     let mut procs = ProcessSet::default();
-    let mut recorder = Recorder::open(run, s.robot(), s.rendered())?;
-    let args = stage_args(s, scenario_path, run.name().as_str());
+    let rendered = R::settings(s).noise == kinematics::NoiseModel::Rendered;
+    let mut recorder = Recorder::<R>::open(run, rendered)?;
+    let args = stage_args(scenario_path, run.name().as_str());
     for ((stage, binary), cpu) in STAGES.into_iter().zip(binaries).zip(cpus(&options.placement)) {
         // the loop's own stages; the camera (a renderer that may fill every CPU) is not
         let in_loop = stage != StageName::Camera;
@@ -140,7 +119,7 @@ fn supervise(
         };
         procs.spawn(stage, binary, &args, how, &log_path(out, stage))?;
     }
-    let mut sup = Supervision::new(s, options, run, &mut procs, progress);
+    let mut sup = Supervision::<R>::new(s, options, run, &mut procs, progress);
     let ended = recorder.record(TICK, |beacon, event| sup.on_event(beacon, event));
     let outcome = sup.outcome.take();
     let interrupted = sup.interrupted;
@@ -193,8 +172,8 @@ struct Beat {
     beat: Heartbeat,
 }
 
-struct Supervision<'a> {
-    s: RtScenario<'a>,
+struct Supervision<'a, R: Robot> {
+    s: &'a R::Scenario,
     options: &'a RealtimeOptions,
     run: &'a Run,
     procs: &'a mut ProcessSet,
@@ -206,10 +185,10 @@ struct Supervision<'a> {
     outcome: Option<Outcome>,
     beats: [Option<Beat>; 4],
     at_go: [Option<Heartbeat>; 4],
-    rows: Vec<Row>,
-    command: Option<RobotCommand>,
-    lines: Option<RobotLines>,
-    last_state: Option<(u64, RobotState)>,
+    rows: Vec<Row<R>>,
+    command: Option<R::Command>,
+    lines: Option<R::Lines>,
+    last_state: Option<(u64, R::State)>,
     stats: LatencyStats,
     rejected: u64,
     last_beacon_ns: u64,
@@ -220,17 +199,18 @@ struct Supervision<'a> {
     interrupted: bool,
 }
 
-impl<'a> Supervision<'a> {
+impl<'a, R: Robot> Supervision<'a, R> {
     fn new(
-        s: RtScenario<'a>,
+        s: &'a R::Scenario,
         options: &'a RealtimeOptions,
         run: &'a Run,
         procs: &'a mut ProcessSet,
         progress: &'a mut dyn FnMut(&Status),
     ) -> Self {
         let start_ns = now_ns();
-        let period_ns = (s.period_s() * 1e9).round() as u64;
-        let capacity = (s.duration_s() / s.period_s() * 1.5) as usize + 1000;
+        let settings = R::settings(s);
+        let period_ns = settings.period_ns();
+        let capacity = (settings.duration_s / settings.period_s * 1.5) as usize + 1000;
         Self {
             s,
             options,
@@ -262,7 +242,7 @@ impl<'a> Supervision<'a> {
         self.go_ns.is_some() && self.failing.is_none()
     }
 
-    fn on_event(&mut self, beacon: &mut Beacon, event: Event) -> Flow {
+    fn on_event(&mut self, beacon: &mut Beacon, event: Event<R>) -> Flow {
         match event {
             Event::State { sequence, state } => return self.on_state(sequence, state),
             Event::Camera(t) => {
@@ -273,14 +253,14 @@ impl<'a> Supervision<'a> {
             }
             Event::Lines { lines, start_ns, end_ns, .. } => {
                 if self.running() {
-                    self.stats.lines(lines.state_stamp_ns(), start_ns, end_ns);
+                    self.stats.lines(R::lines_stamp_ns(&lines), start_ns, end_ns);
                 }
                 self.lines = Some(lines);
             }
             Event::Command { sequence, command, issued_ns } => {
                 self.commands_seen += 1;
                 if self.running() {
-                    self.stats.command(sequence, command.state_stamp_ns(), issued_ns);
+                    self.stats.command(sequence, R::command_stamp_ns(&command), issued_ns);
                 }
                 self.command = Some(command);
             }
@@ -298,13 +278,13 @@ impl<'a> Supervision<'a> {
         Flow::Continue
     }
 
-    fn on_state(&mut self, sequence: u64, state: RobotState) -> Flow {
+    fn on_state(&mut self, sequence: u64, state: R::State) -> Flow {
         if self.last_state.is_some_and(|(seq, _)| sequence <= seq) {
             self.rejected += 1;
             return Flow::Continue;
         }
         self.last_state = Some((sequence, state));
-        let stamp_ns = state.stamp_ns();
+        let stamp_ns = R::state_stamp_ns(&state);
         if self.running() {
             self.stats.state(sequence, stamp_ns);
         }
@@ -313,7 +293,8 @@ impl<'a> Supervision<'a> {
                 self.rows.push(Row { stamp_ns, state, command: self.command, lines: self.lines });
             }
             if let Some((since, stage, _)) = &self.failing {
-                if stamp_ns >= *since && state.max_abs_qdot() <= STOPPED_RAD_S {
+                let still = R::joints(&state).1.iter().all(|v| v.abs() <= STOPPED_RAD_S);
+                if stamp_ns >= *since && still {
                     let after_ms = stamp_ns.saturating_sub(*since) as f64 * 1e-6;
                     return self.fail_done(*stage, PlantStop::Observed { after_ms });
                 }
@@ -406,7 +387,7 @@ impl<'a> Supervision<'a> {
                         }
                     }
                 }
-                if now.saturating_sub(go) as f64 * 1e-9 >= self.s.duration_s() {
+                if now.saturating_sub(go) as f64 * 1e-9 >= R::settings(self.s).duration_s {
                     self.outcome = Some(Outcome::Finished);
                     return Flow::Stop;
                 }
@@ -435,11 +416,11 @@ impl<'a> Supervision<'a> {
             (_, Some(_)) => Phase::Stopping,
             (Some(_), None) => Phase::Running,
         };
-        let error_m = self.last_state.map_or(f64::NAN, |(_, st)| self.s.error_m(&st));
+        let error_m = self.last_state.map_or(f64::NAN, |(_, st)| R::truth(self.s, &st).error_m);
         let status = Status {
             phase,
             t_s: self.go_ns.map_or(0.0, |go| now.saturating_sub(go) as f64 * 1e-9),
-            duration_s: self.s.duration_s(),
+            duration_s: R::settings(self.s).duration_s,
             error_m,
             control_rate_hz: (self.commands_seen - commands0) as f64 / dt,
             frame_rate_hz: (self.frames_seen - frames0) as f64 / dt,

@@ -14,14 +14,15 @@
 
 use std::process::ExitCode;
 
-use camera::CameraError;
+use camera::{CameraError, CameraStage};
 use clap::Parser;
 use messages::services::{open, open_frames};
 use messages::{EdgesSample, FrameHeader, StageId, StateSample};
 use processes::os::now_ns;
-use processes::robot::{AnyCamera, Robot, RobotState};
-use processes::stage::{exit_with, period_ns, wait, waitset, Flow, StageArgs, StageError, StageNode, MAX_SLEEP};
-use scenario::AnyScenario;
+use processes::stage::{
+    exit_with, period_ns, wait, waitset, Flow, StageArgs, StageError, StageMain, StageNode, MAX_SLEEP,
+};
+use robots::Robot;
 
 const NAME: &str = "legservo-camera";
 
@@ -36,7 +37,13 @@ fn main() -> ExitCode {
     // before any thread: the renderer's Mesa reads it
     camera::set_mesa_runtime_dir();
     let cli = Cli::parse();
-    exit_with(NAME, run(&cli))
+    exit_with(NAME, cli.stage.run(&cli))
+}
+
+impl StageMain for Cli {
+    fn run<R: Robot>(&self, s: R::Scenario) -> Result<(), StageError> {
+        run::<R>(self, &s)
+    }
 }
 
 /// Where the measurements go.
@@ -45,26 +52,18 @@ enum Output {
     Frames { tx: messages::Sender<[u8], FrameHeader>, width: u32, height: u32, len: usize },
 }
 
-fn run(cli: &Cli) -> Result<(), StageError> {
-    let s = cli.stage.load()?;
-    let robot = Robot::of(&s);
-    let mut camera = AnyCamera::build(&s)?;
+fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
+    let mut camera = R::camera(s)?;
     let mut node = StageNode::open(StageId::Camera, &cli.stage)?;
     let state_rx = open::<StateSample>(node.node(), node.run())?.receiver()?;
-    let k = match &s {
-        AnyScenario::Fivebar(s) => s.camera.intrinsics(),
-        AnyScenario::Mepam(s) => s.camera.intrinsics(),
-    };
-    let output = match camera.frame_len() {
+    let output = match camera.frame_size() {
         None => Output::Edges(open::<EdgesSample>(node.node(), node.run())?.sender()?),
-        Some(len) => Output::Frames {
-            tx: open_frames(node.node(), node.run())?.sender(len)?,
-            width: k.width_px,
-            height: k.height_px,
-            len,
-        },
+        Some((width, height)) => {
+            let len = width as usize * height as usize;
+            Output::Frames { tx: open_frames(node.node(), node.run())?.sender(len)?, width, height, len }
+        }
     };
-    let min_period_ns = period_ns(&s);
+    let min_period_ns = period_ns::<R>(s);
     let waitset = waitset()?;
     let new_state = waitset
         .attach_notification(state_rx.listener())
@@ -91,7 +90,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         let Some(sample) = state_rx.take_newest()? else { continue };
         let wire = *sample.payload();
         drop(sample);
-        let state = match RobotState::decode(robot, &wire) {
+        let state = match R::decode_state(&wire) {
             Ok(state) if last_state_seq.is_none_or(|l| wire.sequence > l) => state,
             Ok(_) => continue, // the same state again (history): nothing new to see
             Err(_) => {
@@ -100,11 +99,12 @@ fn run(cli: &Cli) -> Result<(), StageError> {
             }
         };
         last_state_seq = Some(wire.sequence);
-        if state.stamp_ns() + stale_slack_ns < last_end_ns {
+        let stamp_ns = R::state_stamp_ns(&state);
+        if stamp_ns + stale_slack_ns < last_end_ns {
             continue; // came in while the last frame was made: wait for the next one
         }
         let start = now_ns();
-        if state.stamp_ns() > start {
+        if stamp_ns > start {
             node.rejected(); // stamped in the future
             continue;
         }
@@ -114,7 +114,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
             continue;
         }
         last_start_ns = start;
-        match measure(&mut camera, &output, &state, sequence, start) {
+        match measure::<R>(&mut camera, &output, &state, sequence, start) {
             Ok(()) => {
                 sequence += 1;
                 last_end_ns = now_ns();
@@ -139,22 +139,23 @@ impl From<messages::PortError> for MeasureError {
     }
 }
 
-fn measure(
-    camera: &mut AnyCamera,
+fn measure<R: Robot>(
+    camera: &mut R::Camera,
     output: &Output,
-    state: &RobotState,
+    state: &R::State,
     sequence: u64,
     start: u64,
 ) -> Result<(), MeasureError> {
     match output {
         Output::Edges(tx) => {
-            tx.send(camera.observe(state, sequence, start, now_ns).map_err(MeasureError::Camera)?)?;
+            let edges = camera.observe(state).map_err(MeasureError::Camera)?;
+            tx.send(R::encode_edges(&edges, sequence, start, now_ns()))?;
         }
         Output::Frames { tx, width, height, len } => {
             let loan_err = |source| messages::PortError::Loan { topic: "frame", source };
             let loan = tx.publisher().loan_slice_uninit(*len).map_err(loan_err)?;
             // initialised with the background, which the renderer then need not write
-            let background = camera.background_grey().unwrap_or(0);
+            let background = camera.background_grey();
             let mut frame = loan.write_from_fn(|_| background);
             camera.capture_over_background(state, frame.payload_mut()).map_err(MeasureError::Camera)?;
             let end = now_ns();
@@ -166,7 +167,7 @@ fn measure(
                 .map_or(0, |at| end.saturating_sub(at.elapsed().as_nanos() as u64).clamp(start, end));
             *frame.user_header_mut() = FrameHeader {
                 sequence,
-                state_stamp_ns: state.stamp_ns(),
+                state_stamp_ns: R::state_stamp_ns(state),
                 render_start_ns: start,
                 render_end_ns: end,
                 width: *width,

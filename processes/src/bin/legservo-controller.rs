@@ -23,11 +23,14 @@
 use std::process::ExitCode;
 
 use clap::Parser;
+use controller::ControllerStage;
 use messages::services::open;
 use messages::{CommandSample, LinesSample, StageId, StateSample};
 use processes::os::now_ns;
-use processes::robot::{AnyController, Robot, RobotCommand, RobotLines, RobotState};
-use processes::stage::{exit_with, ns_since, period_ns, waitset, Flow, StageArgs, StageError, StageNode, Ticker};
+use processes::stage::{
+    exit_with, ns_since, period_ns, waitset, Flow, StageArgs, StageError, StageMain, StageNode, Ticker,
+};
+use robots::Robot;
 
 const NAME: &str = "legservo-controller";
 
@@ -56,7 +59,13 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    exit_with(NAME, run(&cli))
+    exit_with(NAME, cli.stage.run(&cli))
+}
+
+impl StageMain for Cli {
+    fn run<R: Robot>(&self, s: R::Scenario) -> Result<(), StageError> {
+        run::<R>(self, &s)
+    }
 }
 
 /// The newest accepted input of one kind and when it became valid.
@@ -130,16 +139,14 @@ impl PhaseLock {
     }
 }
 
-fn run(cli: &Cli) -> Result<(), StageError> {
-    let s = cli.stage.load()?;
-    let robot = Robot::of(&s);
-    let controller = AnyController::build(&s)?;
+fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
+    let controller = R::controller(s)?;
     let mut node = StageNode::open(StageId::Controller, &cli.stage)?;
     let lines_rx = open::<LinesSample>(node.node(), node.run())?.receiver()?;
     let state_rx = open::<StateSample>(node.node(), node.run())?.receiver()?;
     let command_tx = open::<CommandSample>(node.node(), node.run())?.sender()?;
 
-    let period_ns = period_ns(&s);
+    let period_ns = period_ns::<R>(s);
     let waitset = waitset()?;
     // The WaitSet needs an attachment; the ticks come from the ticker.
     let _beat = waitset
@@ -150,10 +157,10 @@ fn run(cli: &Cli) -> Result<(), StageError> {
     let mut phased = false;
     let max_lines_age = (cli.max_lines_age_ms.max(0.0) * 1e6) as u64;
     let max_state_age = (cli.max_state_age_ms.max(0.0) * 1e6) as u64;
-    eprintln!("{NAME}: ready (run {}, pid {}, {} law)", cli.stage.run, std::process::id(), controller.describe());
+    eprintln!("{NAME}: ready (run {}, pid {}, {} law)", cli.stage.run, std::process::id(), controller.law());
 
-    let mut lines: Option<Newest<RobotLines>> = None;
-    let mut state: Option<Newest<RobotState>> = None;
+    let mut lines: Option<Newest<R::Lines>> = None;
+    let mut state: Option<Newest<R::State>> = None;
     let mut sequence = 0u64;
     loop {
         let (flow, missed) = ticker.wait(&waitset, |_| ())?;
@@ -169,8 +176,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         let new_state = state_rx.take_newest()?.map(|sample| *sample.payload());
         let now = now_ns();
         if let Some(w) = new_lines {
-            let ok =
-                RobotLines::decode(robot, &w).is_ok_and(|l| accept(&mut lines, l, w.sequence, w.estimate_end_ns, now));
+            let ok = R::decode_lines(&w).is_ok_and(|l| accept(&mut lines, l, w.sequence, w.estimate_end_ns, now));
             if !ok {
                 node.rejected();
             } else if phased {
@@ -178,30 +184,30 @@ fn run(cli: &Cli) -> Result<(), StageError> {
             }
         }
         if let Some(w) = new_state {
-            let ok = RobotState::decode(robot, &w).is_ok_and(|st| accept(&mut state, st, w.sequence, w.stamp_ns, now));
+            let ok = R::decode_state(&w).is_ok_and(|st| accept(&mut state, st, w.sequence, w.stamp_ns, now));
             if !ok {
                 node.rejected();
             }
         }
         if let (false, Some(st)) = (phased, &state) {
             // The plant's ticks are on its own absolute schedule: lock onto it once.
-            ticker.rephase(st.value.stamp_ns() + cli.tick_offset_us * 1000, now_ns());
+            ticker.rephase(R::state_stamp_ns(&st.value) + cli.tick_offset_us * 1000, now_ns());
             phased = true;
         }
         let fresh = |stamp: u64, limit: u64| ns_since(now, stamp).is_some_and(|age| age <= limit);
         let (command, computed) = match (&lines, &state) {
             (Some(l), Some(st)) if fresh(l.stamp_ns, max_lines_age) && fresh(st.stamp_ns, max_state_age) => {
                 match controller.step(&st.value, &l.value) {
-                    Some(command) => (command, true),
-                    None => (RobotCommand::zero(robot, l.value.state_stamp_ns()), false),
+                    Some(step) => (step.command, true),
+                    None => (R::zero_command(R::lines_stamp_ns(&l.value)), false),
                 }
             }
-            (Some(l), _) => (RobotCommand::zero(robot, l.value.state_stamp_ns()), false),
-            (None, Some(st)) => (RobotCommand::zero(robot, st.value.stamp_ns()), false),
-            (None, None) => (RobotCommand::zero(robot, 0), false),
+            (Some(l), _) => (R::zero_command(R::lines_stamp_ns(&l.value)), false),
+            (None, Some(st)) => (R::zero_command(R::state_stamp_ns(&st.value)), false),
+            (None, None) => (R::zero_command(0), false),
         };
         let issued = now_ns();
-        command_tx.send(command.encode(sequence, issued.max(command.state_stamp_ns())))?;
+        command_tx.send(R::encode_command(&command, sequence, issued.max(R::command_stamp_ns(&command))))?;
         sequence += 1;
         if computed {
             node.worked(issued.saturating_sub(now));

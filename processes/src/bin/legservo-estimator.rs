@@ -8,13 +8,12 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use estimator::GreyImage;
+use estimator::{EstimatorStage, GreyImage};
 use messages::services::{open, open_frames, Receiver};
 use messages::{EdgesSample, FrameHeader, LinesSample, StageId};
 use processes::os::now_ns;
-use processes::robot::{AnyEstimator, Robot, RobotEdges, RobotLines};
-use processes::stage::{exit_with, wait, waitset, Flow, StageArgs, StageError, StageNode, MAX_SLEEP};
-use scenario::AnyScenario;
+use processes::stage::{exit_with, wait, waitset, Flow, StageArgs, StageError, StageMain, StageNode, MAX_SLEEP};
+use robots::Robot;
 
 const NAME: &str = "legservo-estimator";
 
@@ -27,7 +26,13 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    exit_with(NAME, run(&cli))
+    exit_with(NAME, cli.stage.run(&cli))
+}
+
+impl StageMain for Cli {
+    fn run<R: Robot>(&self, s: R::Scenario) -> Result<(), StageError> {
+        run::<R>(self, &s)
+    }
 }
 
 enum Input {
@@ -47,21 +52,20 @@ impl Input {
 /// What one input gave: the lines and when the estimate started, or why nothing.
 // A stack value per input: boxing the lines would allocate per frame.
 #[allow(clippy::large_enum_variant)]
-enum Outcome {
-    Lines { lines: RobotLines, start_ns: u64 },
+enum Outcome<L> {
+    Lines { lines: L, start_ns: u64 },
     Nothing,
     Rejected,
 }
 
-struct Estimating {
-    robot: Robot,
-    estimator: AnyEstimator,
+struct Estimating<R: Robot> {
+    estimator: R::Estimator,
     width: u32,
     height: u32,
     last_sequence: Option<u64>,
 }
 
-impl Estimating {
+impl<R: Robot> Estimating<R> {
     fn is_new(&mut self, sequence: u64) -> bool {
         let new = self.last_sequence.is_none_or(|l| sequence > l);
         if new {
@@ -70,7 +74,7 @@ impl Estimating {
         new
     }
 
-    fn next(&mut self, input: &Input) -> Result<Outcome, StageError> {
+    fn next(&mut self, input: &Input) -> Result<Outcome<R::Lines>, StageError> {
         match input {
             Input::Frames(rx) => {
                 let Some(sample) = rx.take_newest()? else { return Ok(Outcome::Nothing) };
@@ -91,33 +95,22 @@ impl Estimating {
                 let Some(sample) = rx.take_newest()? else { return Ok(Outcome::Nothing) };
                 let wire = *sample.payload();
                 drop(sample);
-                let Ok(obs) = RobotEdges::decode(self.robot, &wire) else { return Ok(Outcome::Rejected) };
+                let Ok(obs) = R::decode_edges(&wire) else { return Ok(Outcome::Rejected) };
                 if !self.is_new(wire.sequence) {
                     return Ok(Outcome::Rejected);
                 }
                 let start_ns = now_ns();
-                match self.estimator.update(&obs) {
-                    Some(lines) => Ok(Outcome::Lines { lines, start_ns }),
-                    None => Ok(Outcome::Rejected),
-                }
+                Ok(Outcome::Lines { lines: self.estimator.update(&obs), start_ns })
             }
         }
     }
 }
 
-fn run(cli: &Cli) -> Result<(), StageError> {
-    let s = cli.stage.load()?;
-    let (k, noise) = match &s {
-        AnyScenario::Fivebar(s) => (s.camera.intrinsics(), s.noise()),
-        AnyScenario::Mepam(s) => (s.camera.intrinsics(), s.noise()),
-    };
-    let mut work = Estimating {
-        robot: Robot::of(&s),
-        estimator: AnyEstimator::build(&s)?,
-        width: k.width_px,
-        height: k.height_px,
-        last_sequence: None,
-    };
+fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
+    let settings = R::settings(s);
+    let (k, noise) = (settings.intrinsics, settings.noise);
+    let mut work =
+        Estimating::<R> { estimator: R::estimator(s)?, width: k.width_px, height: k.height_px, last_sequence: None };
     let mut node = StageNode::open(StageId::Estimator, &cli.stage)?;
     let input = match noise {
         kinematics::NoiseModel::Rendered => Input::Frames(open_frames(node.node(), node.run())?.receiver()?),
@@ -147,7 +140,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         match work.next(&input)? {
             Outcome::Lines { lines, start_ns } => {
                 let end_ns = now_ns();
-                lines_tx.send(lines.encode(sequence, start_ns, end_ns))?;
+                lines_tx.send(R::encode_lines(&lines, sequence, start_ns, end_ns))?;
                 sequence += 1;
                 node.worked(end_ns.saturating_sub(start_ns));
             }

@@ -2,8 +2,8 @@
 //! scenario's control period (a [`Ticker`]: absolute schedule, slept in the
 //! WaitSet and a final `nanosleep`), integrates the newest
 //! command over the time actually elapsed since the last tick, publishes its
-//! state stamped with the shared monotonic clock (the five-bar's or MEPaM's,
-//! by the scenario's `robot`; MEPaM's carries the true pose it tracks).
+//! state stamped with the shared monotonic clock, for whichever robot the
+//! scenario names (with the true pose where the joints do not fix it).
 //!
 //! Watchdogs: a command issued more than `--command-timeout-ms` ago counts
 //! as none (zero velocity); the plant holds still until the supervisor's
@@ -16,9 +16,12 @@ use std::process::ExitCode;
 use clap::Parser;
 use messages::services::open;
 use messages::{CommandSample, Heartbeat, HeartbeatSample, StageId, StateSample};
+use plant::PlantStage;
 use processes::os::now_ns;
-use processes::robot::{AnyPlant, RobotCommand};
-use processes::stage::{exit_with, ns_since, period_ns, waitset, Flow, StageArgs, StageError, StageNode, Ticker};
+use processes::stage::{
+    exit_with, ns_since, period_ns, waitset, Flow, StageArgs, StageError, StageMain, StageNode, Ticker,
+};
+use robots::Robot;
 
 const NAME: &str = "legservo-plant";
 
@@ -40,13 +43,13 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    exit_with(NAME, run(&cli))
+    exit_with(NAME, cli.stage.run(&cli))
 }
 
 /// The newest accepted command and when it was issued.
 #[derive(Clone, Copy)]
-struct Held {
-    command: RobotCommand,
+struct Held<C> {
+    command: C,
     issued_ns: u64,
     sequence: u64,
 }
@@ -55,16 +58,20 @@ fn ms_ns(ms: f64) -> u64 {
     (ms.max(0.0) * 1e6) as u64
 }
 
-fn run(cli: &Cli) -> Result<(), StageError> {
-    let s = cli.stage.load()?;
-    let mut plant = AnyPlant::build(&s)?;
-    let robot = plant.robot();
+impl StageMain for Cli {
+    fn run<R: Robot>(&self, s: R::Scenario) -> Result<(), StageError> {
+        run::<R>(self, &s)
+    }
+}
+
+fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
+    let mut plant = R::plant(s)?;
     let mut node = StageNode::open(StageId::Plant, &cli.stage)?;
     let state_tx = open::<StateSample>(node.node(), node.run())?.sender()?;
     let command_rx = open::<CommandSample>(node.node(), node.run())?.receiver()?;
     let beats_rx = open::<HeartbeatSample>(node.node(), node.run())?.receiver()?;
 
-    let period_ns = period_ns(&s);
+    let period_ns = period_ns::<R>(s);
     let waitset = waitset()?;
     // The WaitSet needs an attachment; the ticks come from the ticker.
     let _beat = waitset
@@ -77,11 +84,11 @@ fn run(cli: &Cli) -> Result<(), StageError> {
     let mut ticker = Ticker::new(last_ns + period_ns, period_ns);
     // Stamp the initial state with the clock: a zero-length step moves nothing.
     plant
-        .step(&RobotCommand::zero(robot, 0), 0.0, last_ns)
-        .map_err(|message| StageError::Stage { what: "plant", message })?;
+        .step(&R::zero_command(0), 0.0, last_ns)
+        .map_err(|e| StageError::Stage { what: "plant", message: e.to_string() })?;
     let mut sequence = 0;
-    state_tx.send(plant.sample(sequence))?;
-    let mut held: Option<Held> = None;
+    state_tx.send(R::encode_state(&plant.state(), sequence))?;
+    let mut held: Option<Held<R::Command>> = None;
     let mut supervisor_ns: Option<u64> = None;
     let mut refusals = 0u64;
     eprintln!("{NAME}: ready (run {}, pid {}, period {} µs)", cli.stage.run, std::process::id(), period_ns / 1000);
@@ -99,11 +106,11 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         let new_command = command_rx.take_newest()?.map(|sample| *sample.payload());
         let now = now_ns();
         if let Some(c) = new_command {
-            match RobotCommand::decode(robot, &c) {
+            match R::decode_command(&c) {
                 // Accept only a new command, issued after its state and not in the future.
                 Ok(command)
                     if held.is_none_or(|h| c.sequence > h.sequence)
-                        && c.issued_ns >= command.state_stamp_ns()
+                        && c.issued_ns >= R::command_stamp_ns(&command)
                         && c.issued_ns <= now + period_ns =>
                 {
                     held = Some(Held { command, issued_ns: c.issued_ns, sequence: c.sequence })
@@ -126,7 +133,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
         let moving = supervisor_ns.is_some_and(|t| fresh(t, supervisor_timeout));
         let command = match held {
             Some(h) if moving && fresh(h.issued_ns, command_timeout) => h.command,
-            _ => RobotCommand::zero(robot, plant.stamp_ns()),
+            _ => R::zero_command(R::state_stamp_ns(&plant.state())),
         };
         let elapsed = now.saturating_sub(last_ns);
         last_ns = now;
@@ -138,7 +145,7 @@ fn run(cli: &Cli) -> Result<(), StageError> {
             refusals += 1;
         }
         sequence += 1;
-        state_tx.send(plant.sample(sequence))?;
+        state_tx.send(R::encode_state(&plant.state(), sequence))?;
         node.worked(now_ns().saturating_sub(now));
         node.beat_if_due(now)?;
     }

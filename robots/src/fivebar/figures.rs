@@ -1,46 +1,14 @@
-//! The figures a run and an experiment write (PNG, no system fonts needed).
+//! The five-bar's singularity map (thesis Fig. 4.6): the loci of its Type 1
+//! and Type 2 singularities and of the leg-direction law's hidden robot,
+//! with the targets (PNG, no system fonts needed).
 
 use std::path::Path;
 
 use kinematics::FiveBar;
 use nalgebra::Vector2;
-use plot::{Annotation, Figure, Scale, Series, PALETTE};
+use plot::{Annotation, Figure, Series, PALETTE};
 
-use crate::summary::Sample;
-use crate::OutputError;
-
-fn plot_err(path: &Path) -> impl Fn(plot::PlotError) -> OutputError + '_ {
-    move |e| OutputError::Plot { path: path.to_path_buf(), message: e.to_string() }
-}
-
-/// Position error (log scale) against time, one series per run.
-pub fn error_figure(title: &str, runs: &[(&str, &[Sample])]) -> Figure {
-    let mut fig = Figure::new(title, "time (s)", "position error (m)").with_y_scale(Scale::Log10);
-    for (i, (name, traj)) in runs.iter().enumerate() {
-        let pts = traj.iter().map(|s| (s.t_s, s.error_m)).collect();
-        fig = fig.with_series(Series::line(name, pts, PALETTE[i % PALETTE.len()]));
-    }
-    fig
-}
-
-/// Feature error norm (log scale) against time, one series per run.
-pub fn feature_figure(title: &str, runs: &[(&str, &[Sample])]) -> Figure {
-    let mut fig = Figure::new(title, "time (s)", "feature error |e|").with_y_scale(Scale::Log10);
-    for (i, (name, traj)) in runs.iter().enumerate() {
-        let pts = traj.iter().map(|s| (s.t_s, s.feature_error)).collect();
-        fig = fig.with_series(Series::dashed(name, pts, PALETTE[i % PALETTE.len()]));
-    }
-    fig
-}
-
-/// `error.png` of one run: position error and feature error against time.
-pub fn write_run_figure(path: &Path, title: &str, traj: &[Sample]) -> Result<(), OutputError> {
-    let figs = [
-        error_figure(&format!("{title}: position error"), &[("position error", traj)]),
-        feature_figure(&format!("{title}: feature error"), &[("feature error", traj)]),
-    ];
-    plot::save_grid_png(&figs, 1, path).map_err(plot_err(path))
-}
+use crate::output::OutputError;
 
 /// Sign changes of the singularity measures over a grid of the workspace
 /// (thesis Fig. 4.6), in the model's working mode.
@@ -124,7 +92,7 @@ pub fn write_singularity_figure(
     for (name, p) in targets {
         fig = fig.with_annotation(Annotation::new(p.0, p.1, name, [0, 0, 0]));
     }
-    fig.save_png(path).map_err(plot_err(path))?;
+    fig.save_png(path).map_err(OutputError::plot(path))?;
     Ok(loci)
 }
 

@@ -8,14 +8,20 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use kinematics::NoiseModel;
-use plot::{Figure, Scale, Series, PALETTE};
-use scenario::{MepamScenario, Noise};
+use scenario::{MepamScenario, Noise, ScenarioError};
 use serde::Serialize;
 
-use crate::mepam_lockstep::{run_mepam, MepamRunOutput};
-use crate::mepam_summary::{MepamSample, MepamSummary};
-use crate::summary::write_json;
-use crate::{OutputError, RunError};
+use super::summary::Summary;
+use crate::output::{create_dir, write_json, OutputError};
+use crate::robot::Experiment;
+use crate::run::{time_figure, RunAll, RunOutput, Sample};
+
+/// The experiment as `supervisor experiment` lists it.
+pub const THESIS_MEPAM: Experiment = Experiment {
+    name: "thesis-mepam",
+    about: "E4 (thesis 5.6): the line-based law from X0 to X_d1 … X_d5 with λ = 1 and λ = 10; feature and \
+            pose error against time (Figs. 5.8–5.12)",
+};
 
 /// One target of the thesis's MEPaM runs.
 pub struct MepamCase {
@@ -42,19 +48,13 @@ pub struct MepamCaseRun {
     pub case: String,
     pub lambda: f64,
     #[serde(flatten)]
-    pub summary: MepamSummary,
+    pub summary: Summary,
 }
 
 #[derive(Debug, Clone, Serialize)]
 pub struct MepamResults {
     pub experiment: String,
     pub runs: Vec<MepamCaseRun>,
-}
-
-/// Everything `thesis-mepam` produced.
-pub struct MepamExperiment {
-    pub results: MepamResults,
-    pub table: String,
 }
 
 /// How often a series rose from one tick to the next, and its largest
@@ -72,20 +72,18 @@ pub fn rises(values: impl Iterator<Item = f64>) -> (usize, f64) {
     (count, largest)
 }
 
-/// Run the five targets with both gains on `base` (its target, gain and
-/// noise are replaced per run), `jobs` runs at a time (default: one per
-/// CPU), write `results.json`, `table.md` and the figures to `out`, and
-/// report each run through `progress` as it finishes (run index, total,
-/// case, λ, summary).
-pub fn thesis_mepam(
+/// Runs the five targets with both gains on `base` (its target, gain and
+/// noise are replaced per run), every run through `run_all`, writes
+/// `results.json`, `table.md` and the figures to `out`; returns the table.
+pub fn thesis_mepam<E: From<OutputError> + From<ScenarioError>>(
     base: &MepamScenario,
     noise: Noise,
     out: &Path,
-    jobs: Option<usize>,
-    mut progress: impl FnMut(usize, usize, &str, f64, &MepamSummary),
-) -> Result<MepamExperiment, RunError> {
-    std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
-    let mut cases = Vec::with_capacity(MEPAM_CASES.len() * MEPAM_LAMBDAS.len());
+    run_all: &mut RunAll<'_, MepamScenario, Summary, E>,
+) -> Result<String, E> {
+    create_dir(out)?;
+    let mut keys = Vec::with_capacity(MEPAM_CASES.len() * MEPAM_LAMBDAS.len());
+    let mut cases = Vec::with_capacity(keys.capacity());
     for (ci, case) in MEPAM_CASES.iter().enumerate() {
         for lambda in MEPAM_LAMBDAS {
             let mut s = base.clone();
@@ -93,22 +91,12 @@ pub fn thesis_mepam(
             s.controller.lambda_per_s = lambda;
             s.measurement.noise = noise;
             s.validate()?;
-            cases.push((ci, lambda, s));
+            keys.push((ci, lambda));
+            cases.push((format!("{} lambda = {lambda:<4}", case.name), s));
         }
     }
-    let total = cases.len();
-    let workers = crate::parallel::workers(jobs, total);
-    let outputs = crate::parallel::run_all(
-        &cases,
-        workers,
-        |(_, _, s)| Ok(run_mepam(s)?),
-        |i, o: &MepamRunOutput| {
-            let (ci, lambda, _) = &cases[i];
-            progress(i + 1, total, MEPAM_CASES[*ci].name, *lambda, &o.summary)
-        },
-    )?;
-    let outputs: Vec<(usize, f64, MepamRunOutput)> =
-        cases.iter().zip(outputs).map(|((ci, lambda, _), o)| (*ci, *lambda, o)).collect();
+    let outputs: Vec<(usize, f64, RunOutput<Summary>)> =
+        keys.into_iter().zip(run_all(cases)?).map(|((ci, lambda), o)| (ci, lambda, o)).collect();
     let runs = outputs
         .iter()
         .map(|(ci, lambda, o)| MepamCaseRun {
@@ -123,50 +111,38 @@ pub fn thesis_mepam(
     // per target: feature error, position error, orientation error against time
     let mut feature_figs = Vec::new();
     for (ci, case) in MEPAM_CASES.iter().enumerate() {
-        let runs: Vec<(String, &[MepamSample])> = outputs
+        let names: Vec<String> =
+            outputs.iter().filter(|(c, _, _)| *c == ci).map(|(_, lambda, _)| format!("lambda = {lambda}")).collect();
+        let runs: Vec<(&str, &[Sample])> = outputs
             .iter()
             .filter(|(c, _, _)| *c == ci)
-            .map(|(_, lambda, o)| (format!("lambda = {lambda}"), o.trajectory.as_slice()))
+            .zip(&names)
+            .map(|((_, _, o), name)| (name.as_str(), o.trajectory.as_slice()))
             .collect();
         let title = |what: &str| format!("{} {what}", case.name);
         let figs = [
-            mepam_figure(&title("feature error"), "feature error |e|", &runs, |s| s.feature_error),
-            mepam_figure(&title("position error"), "position error (m)", &runs, |s| s.error_m),
-            mepam_figure(&title("orientation error"), "orientation error (rad)", &runs, |s| s.orientation_error_rad),
+            time_figure(&title("feature error"), "feature error |e|", &runs, false, |s| s.feature_error),
+            time_figure(&title("position error"), "position error (m)", &runs, false, |s| s.error_m),
+            time_figure(&title("orientation error"), "orientation error (rad)", &runs, false, |s| {
+                s.orientation_error_rad
+            }),
         ];
         let path = out.join(format!("{}.png", case.name.to_lowercase()));
-        plot::save_grid_png(&figs, 1, &path)
-            .map_err(|e| OutputError::Plot { path: path.clone(), message: e.to_string() })?;
+        plot::save_grid_png(&figs, 1, &path).map_err(OutputError::plot(&path))?;
         let [feature, ..] = figs;
         feature_figs.push(feature);
     }
     let grid = out.join("features.png");
-    plot::save_grid_png(&feature_figs, 2, &grid)
-        .map_err(|e| OutputError::Plot { path: grid.clone(), message: e.to_string() })?;
+    plot::save_grid_png(&feature_figs, 2, &grid).map_err(OutputError::plot(&grid))?;
 
     let table = mepam_table(&results, &outputs, NoiseModel::from(noise));
-    std::fs::write(out.join("table.md"), &table)
-        .map_err(|source| OutputError::Io { path: out.join("table.md"), source })?;
-    Ok(MepamExperiment { results, table })
-}
-
-/// One quantity (log scale) against time, one series per run.
-pub fn mepam_figure(
-    title: &str,
-    y_label: &str,
-    runs: &[(String, &[MepamSample])],
-    value: impl Fn(&MepamSample) -> f64,
-) -> Figure {
-    let mut fig = Figure::new(title, "time (s)", y_label).with_y_scale(Scale::Log10);
-    for (i, (name, traj)) in runs.iter().enumerate() {
-        let pts = traj.iter().map(|s| (s.t_s, value(s))).collect();
-        fig = fig.with_series(Series::line(name, pts, PALETTE[i % PALETTE.len()]));
-    }
-    fig
+    let path = out.join("table.md");
+    std::fs::write(&path, &table).map_err(OutputError::io(&path))?;
+    Ok(table)
 }
 
 /// Our table of the MEPaM runs: final pose and errors per target and gain.
-pub fn mepam_table(results: &MepamResults, outputs: &[(usize, f64, MepamRunOutput)], noise: NoiseModel) -> String {
+pub fn mepam_table(results: &MepamResults, outputs: &[(usize, f64, RunOutput<Summary>)], noise: NoiseModel) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "# thesis-mepam, noise `{}`, lockstep\n", noise.name());
     let _ = writeln!(

@@ -158,7 +158,7 @@ fn time_renderer(g: &mut GpuRenderer, robot: &FiveBar, cam: &CameraModel, frames
 }
 
 /// Run the camera benchmark: `frames` timed frames per backend and size.
-pub fn camera_bench(frames: usize, mut progress: impl FnMut(&str)) -> CameraBench {
+pub fn camera_bench(frames: usize, progress: &mut dyn FnMut(&str)) -> CameraBench {
     let robot = FiveBar::thesis();
     let mut notes = Vec::new();
     let mut render = Vec::new();

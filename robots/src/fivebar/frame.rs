@@ -4,14 +4,16 @@
 use std::path::Path;
 
 use camera::RenderingCamera;
-use estimator::{DetectionTrace, EdgePoints, Estimator, EstimatorConfig, GreyImage};
-use image::{GrayImage, Rgb, RgbImage};
+use estimator::{DetectionTrace, Estimator, EstimatorConfig, GreyImage};
+use image::GrayImage;
 use kinematics::stage::{LegLines, PlantState};
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 use scenario::Scenario;
 
-use crate::lockstep::{render_config, SetupError};
-use crate::OutputError;
+use super::build::render_config;
+use crate::output::OutputError;
+use crate::overlay::write_edges_overlay_png;
+use crate::robot::{BuildError, RenderFailure};
 
 /// A rendered frame and what the estimator made of it.
 pub struct Frame {
@@ -27,8 +29,8 @@ pub struct Frame {
 
 /// Render the scenario's robot at `at` (end-effector position; the start when
 /// `None`) and run the estimator on it, predictions from the model there.
-pub fn render_frame(s: &Scenario, at: Option<[f64; 2]>) -> Result<Frame, SetupError> {
-    let err = |what: &'static str| move |e: &dyn std::fmt::Display| SetupError::Stage { what, message: e.to_string() };
+pub fn render_frame(s: &Scenario, at: Option<[f64; 2]>) -> Result<Frame, BuildError> {
+    let err = BuildError::stage;
     let c = at.map_or(s.start(), Vector2::from);
     let true_robot = s.true_robot();
     let model = s.model_robot();
@@ -71,54 +73,30 @@ pub fn write_overlay_png(path: &Path, frame: &Frame) -> Result<(), OutputError> 
     write_edges_overlay_png(path, frame.width, frame.height, &frame.pixels, &frame.trace.points, &frame.trace.lines)
 }
 
-/// Write a grey `width × height` frame as a colour PNG with, per leg and
-/// edge, the edge points (green: kept, red: rejected by the robust fit) and
-/// the fitted line (yellow) over it (any robot's legs).
-pub fn write_edges_overlay_png(
-    path: &Path,
-    w: u32,
-    h: u32,
-    pixels: &[u8],
-    points: &[[EdgePoints; 2]],
-    lines: &[[Option<Vector3<f64>>; 2]],
-) -> Result<(), OutputError> {
-    if pixels.len() != w as usize * h as usize {
-        return Err(OutputError::Plot { path: path.to_path_buf(), message: "frame size".into() });
+/// `supervisor render` on a five-bar scenario: the frame at the start (or
+/// at the target), written grey or with the overlay; the lines to print.
+pub fn render_cmd(s: &Scenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure> {
+    let frame = render_frame(s, at_target.then_some(s.run.target_m))?;
+    if overlay {
+        write_overlay_png(out, &frame)?;
+    } else {
+        write_grey_png(out, &frame)?;
     }
-    let mut img = RgbImage::from_fn(w, h, |x, y| {
-        let v = pixels[(y * w + x) as usize];
-        Rgb([v, v, v])
-    });
-    let mut put = |x: f64, y: f64, c: [u8; 3]| {
-        let (xi, yi) = (x.round(), y.round());
-        if xi >= 0.0 && yi >= 0.0 && xi < f64::from(w) && yi < f64::from(h) {
-            img.put_pixel(xi as u32, yi as u32, Rgb(c));
+    let mut text = format!("{} · {}×{} · {}\n", s.name, frame.width, frame.height, frame.renderer);
+    text += &format!("  robot at     ({:.4}, {:.4}) m\n", frame.truth.x, frame.truth.y);
+    for (i, leg) in frame.lines.legs.iter().enumerate() {
+        if leg.valid {
+            text += &format!("  leg {}        {} edge points, residual {:.3} px\n", i + 1, leg.points, leg.residual_px);
+        } else {
+            text += &format!("  leg {}        not found\n", i + 1);
         }
+    }
+    text += &match frame.lines.end_effector_b {
+        Some(p) => {
+            format!("  estimate     ({:.6}, {:.6}) m, error {:.3} mm\n", p.x, p.y, (p.xy() - frame.truth).norm() * 1e3)
+        }
+        None => "  estimate     none (a leg is missing)\n".to_string(),
     };
-    for (leg_points, leg_lines) in points.iter().zip(lines) {
-        for (pts, line) in leg_points.iter().zip(leg_lines) {
-            if let (Some(line), Some(first), Some(last)) = (line, pts.first(), pts.last()) {
-                // the fitted line over the span of its points, extended a little
-                let n = Vector2::new(line.x, line.y);
-                let dir = Vector2::new(-n.y, n.x);
-                let foot = |p: Vector2<f64>| p - n * (line.dot(&Vector3::new(p.x, p.y, 1.0)));
-                let (a, b) = (foot(first.0), foot(last.0));
-                let (s0, s1) = (dir.dot(&a).min(dir.dot(&b)) - 20.0, dir.dot(&a).max(dir.dot(&b)) + 20.0);
-                let base = a - dir * dir.dot(&a);
-                let mut s = s0;
-                while s <= s1 {
-                    let p = base + dir * s;
-                    put(p.x, p.y, [255, 220, 0]);
-                    s += 0.5;
-                }
-            }
-            for (p, kept) in pts {
-                let c = if *kept { [0, 230, 60] } else { [255, 40, 40] };
-                for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
-                    put(p.x + dx, p.y + dy, c);
-                }
-            }
-        }
-    }
-    img.save(path).map_err(|e| OutputError::Plot { path: path.to_path_buf(), message: e.to_string() })
+    text += &format!("  wrote        {}", out.display());
+    Ok(text)
 }

@@ -1,65 +1,22 @@
-//! Each stage built on its own from a validated scenario, exactly as the
-//! lockstep runner (`legservo::lockstep::Stages::build`) builds all four
-//! together: same true and model robots, same start configuration, same
-//! estimator prediction, same desired features. A process builds only its
-//! own stage (the camera process alone sets up a renderer); the root crate's
-//! tests check that both constructions agree.
-//!
-//! Also the scenario overrides a supervisor passes on the command line
-//! (`--noise`, `--law`, `--target`), so a process's scenario equals the
-//! supervisor's in-memory one.
-//!
-//! Knows scenarios and stage types; nothing of iceoryx2.
+//! Each five-bar stage built on its own from a validated scenario, exactly
+//! as the lockstep runner builds all four together: same true and model
+//! robots, same start configuration, same estimator prediction, same desired
+//! features. A process builds only its own stage (the camera process alone
+//! sets up a renderer).
 
-use camera::{Backend, CameraError, EdgeCamera, RenderConfig, RenderError, RenderingCamera};
+use camera::{Backend, CameraError, CameraStage, EdgeCamera, RenderConfig, RenderingCamera};
 use controller::{Controller, ControllerConfig, Desired, Law};
-use estimator::{Estimator, EstimatorConfig, GreyImage};
-use kinematics::stage::{LegLines, PlantState};
+use estimator::{Estimator, EstimatorConfig};
+use kinematics::stage::{EdgeObservation, PlantState};
 use kinematics::{Line, NoiseModel};
 use nalgebra::Vector2;
 use plant::{Plant, PlantConfig};
-use scenario::{DesiredSource, LawName, Noise, RendererName, Scenario};
+use scenario::{DesiredSource, LawName, RendererName, Scenario};
 
-/// Why a stage could not be built.
-#[derive(Debug, thiserror::Error)]
-pub enum BuildError {
-    #[error("{what}: {message}")]
-    Stage { what: &'static str, message: String },
-    #[error("the desired features could not be measured at the target: {message}")]
-    TeachByShowing { message: String },
-}
+use crate::robot::BuildError;
 
 fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildError {
-    move |e| BuildError::Stage { what, message: e.to_string() }
-}
-
-/// What a supervisor may have changed in a scenario after loading it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Overrides {
-    pub noise: Option<Noise>,
-    pub law: Option<LawName>,
-    pub target_m: Option<[f64; 2]>,
-}
-
-impl Overrides {
-    /// The overrides that make a freshly loaded copy of `s`'s file equal `s`.
-    pub fn of(s: &Scenario) -> Self {
-        Self { noise: Some(s.measurement.noise), law: Some(s.controller.law), target_m: Some(s.run.target_m) }
-    }
-
-    /// Applies the overrides and validates again.
-    pub fn apply(&self, s: &mut Scenario) -> Result<(), scenario::ScenarioError> {
-        if let Some(n) = self.noise {
-            s.measurement.noise = n;
-        }
-        if let Some(l) = self.law {
-            s.controller.law = l;
-        }
-        if let Some(t) = self.target_m {
-            s.run.target_m = t;
-        }
-        s.validate()
-    }
+    BuildError::stage(what)
 }
 
 /// The scenario's control law as the controller's type.
@@ -111,26 +68,55 @@ impl CameraKind {
             Self::Rendered(cam) => cam.renderer().describe(),
         }
     }
+}
 
-    /// One measurement at `state` turned into lines by `estimator` (the
-    /// lockstep `CameraStage::measure`; `frame` is scratch for an image).
-    /// A failure is the camera's, whatever the caller was measuring for.
-    pub fn measure(
-        &mut self,
-        state: &PlantState,
-        estimator: &mut Estimator,
-        frame: &mut Vec<u8>,
-    ) -> Result<LegLines, CameraError> {
+impl CameraStage for CameraKind {
+    type State = PlantState;
+    type Edges = EdgeObservation;
+
+    fn describe(&self) -> String {
+        CameraKind::describe(self)
+    }
+
+    fn frame_size(&self) -> Option<(u32, u32)> {
         match self {
-            Self::Edges(cam) => Ok(estimator.update(&cam.observe(state)?)),
-            Self::Rendered(cam) => {
-                frame.resize(cam.frame_len(), 0);
-                cam.capture(state, frame)?;
-                let k = cam.camera().intrinsics;
-                let image = GreyImage::new(frame, k.width_px, k.height_px)
-                    .ok_or(RenderError::BufferSize { expected: cam.frame_len(), actual: frame.len() })?;
-                Ok(estimator.update_from_image(&image, state.stamp_ns, None))
-            }
+            Self::Edges(_) => None,
+            Self::Rendered(cam) => Some((cam.camera().intrinsics.width_px, cam.camera().intrinsics.height_px)),
+        }
+    }
+
+    fn observe(&self, state: &PlantState) -> Result<EdgeObservation, CameraError> {
+        match self {
+            Self::Edges(cam) => cam.observe(state),
+            Self::Rendered(_) => Err(CameraError::NeedsRenderer("rendered")),
+        }
+    }
+
+    fn capture(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
+        match self {
+            Self::Rendered(cam) => cam.capture(state, out),
+            Self::Edges(_) => Err(CameraError::NeedsRenderer("an edge camera")),
+        }
+    }
+
+    fn capture_over_background(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
+        match self {
+            Self::Rendered(cam) => cam.capture_over_background(state, out),
+            Self::Edges(_) => Err(CameraError::NeedsRenderer("an edge camera")),
+        }
+    }
+
+    fn background_grey(&self) -> u8 {
+        match self {
+            Self::Rendered(cam) => cam.background_grey(),
+            Self::Edges(_) => 0,
+        }
+    }
+
+    fn last_timing(&self) -> Option<camera::FrameTiming> {
+        match self {
+            Self::Rendered(cam) => cam.last_timing(),
+            Self::Edges(_) => None,
         }
     }
 }
@@ -187,7 +173,8 @@ pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
             let q_t = s.true_robot().ik(&target).map_err(|e| teach(&e))?;
             let state = PlantState { stamp_ns: 0, q: q_t, qdot: Vector2::zeros() };
             let mut teacher = Estimator::new(estimator_config(s)?, model_lines_c(s, &target)?);
-            let lines = camera(s)?.measure(&state, &mut teacher, &mut Vec::new()).map_err(|e| teach(&e))?;
+            let lines = crate::run::measure(&mut camera(s)?, &state, 0, &mut teacher, &mut Vec::new())
+                .map_err(|e| teach(&e))?;
             Desired::from_lines(&lines).ok_or_else(|| teach(&"a leg is not visible at the target"))?
         }
     };
@@ -207,7 +194,7 @@ mod tests {
     use std::path::Path;
 
     fn default_scene() -> Scenario {
-        Scenario::parse(include_str!("../../scenarios/fivebar.toml"), Path::new("fivebar.toml")).unwrap()
+        Scenario::parse(include_str!("../../../scenarios/fivebar.toml"), Path::new("fivebar.toml")).unwrap()
     }
 
     #[test]
@@ -217,7 +204,7 @@ mod tests {
         let mut est = estimator(&s).unwrap();
         // joints the robot cannot be assembled at: the camera cannot draw them
         let state = PlantState { stamp_ns: 5, q: Vector2::new(std::f64::consts::PI, 0.0), qdot: Vector2::zeros() };
-        let err = cam.measure(&state, &mut est, &mut Vec::new()).unwrap_err();
+        let err = crate::run::measure(&mut cam, &state, 5, &mut est, &mut Vec::new()).unwrap_err();
         assert!(matches!(err, CameraError::Robot(_)), "{err:?}");
         assert!(err.to_string().contains("cannot be assembled"), "{err}");
         assert!(!err.to_string().contains("desired features"), "{err}");

@@ -1,0 +1,19 @@
+//! What every robot's estimator offers the loop: the trait the lockstep
+//! runner and the estimator process drive, whatever the robot.
+
+use crate::GreyImage;
+
+/// A robot's estimator: leg lines (and the pose they give) from the
+/// camera's exact edges or from a rendered frame.
+pub trait EstimatorStage: Send {
+    type Edges;
+    /// What it publishes: the legs' lines, which are valid, and the pose
+    /// (`None` when it could not be estimated; the controller then commands zero).
+    type Lines: Copy + Send + 'static;
+
+    /// Lines from exact edges.
+    fn update(&mut self, edges: &Self::Edges) -> Self::Lines;
+
+    /// Lines from a frame of the state stamped `state_stamp_ns`.
+    fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> Self::Lines;
+}

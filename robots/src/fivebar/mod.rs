@@ -1,0 +1,23 @@
+//! The planar five-bar of thesis chapter 4: two actuated proximal links,
+//! two observed distal legs meeting at the end effector; the leg-direction
+//! law (eq. 4.23) and the line-based law (eq. 4.36).
+//!
+//! - [`build`]: each stage from a validated scenario (the lockstep runner
+//!   and every stage process build them the same way).
+//! - [`summary`]: its `summary.json`.
+//! - [`experiment`]: `thesis-fivebar` (E1, E2, E3) and [`figures`], its
+//!   singularity map.
+//! - [`frame`]: `supervisor render`.
+//! - [`bench`]: `supervisor bench camera` (render and detection cost, accuracy).
+
+pub mod bench;
+pub mod build;
+pub mod experiment;
+pub mod figures;
+pub mod frame;
+mod robot;
+pub mod summary;
+
+pub use build::CameraKind;
+pub use robot::Fivebar;
+pub use summary::Summary;

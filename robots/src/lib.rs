@@ -1,0 +1,28 @@
+//! The robots legservo drives, one module each, and the [`registry`] that
+//! lists them.
+//!
+//! A robot is a type implementing [`Robot`]: its scenario schema, its four
+//! stages (each implementing its stage crate's trait: `plant::PlantStage`,
+//! `camera::CameraStage`, `estimator::EstimatorStage`,
+//! `controller::ControllerStage`), how its stage values cross the wire, what
+//! a tick shows of the truth, its `summary.json`, its experiments and its
+//! `render` command. Everything downstream (the lockstep runner, the stage
+//! processes, the real-time supervisor, the outputs and the CLI) is written
+//! once, generic over `R: Robot`; each binary resolves the robot once at
+//! start-up through [`registry::with`] and is monomorphised from there (no
+//! `dyn` in a tick, no allocation per tick).
+//!
+//! This crate knows the robots; it does not know processes, iceoryx2's
+//! services or the supervisor (it uses only `messages`' sample layouts).
+
+pub mod fivebar;
+pub mod mepam;
+pub mod output;
+pub mod overlay;
+pub mod registry;
+mod robot;
+pub mod run;
+
+pub use output::{write_json, OutputError};
+pub use robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Truth};
+pub use run::{Columns, Counts, RunOutput, RunRecord, Sample, MAX_COORDS};

@@ -1,0 +1,232 @@
+//! MEPaM as a [`Robot`]: its stages, wire, truth and outputs.
+
+use std::path::Path;
+
+use kinematics::stage::{MepamJointCommand, MepamLines, MepamObservation, MepamTrueState};
+use messages::{CommandSample, DecodeError, EdgesSample, LinesSample, StateSample};
+use nalgebra::Vector6;
+use scenario::{orientation_error_rad, MepamScenario, Noise, ScenarioError};
+
+use crate::output::OutputError;
+use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Truth};
+use crate::run::{RunAll, RunRecord, MAX_COORDS};
+
+use super::build::{self, CameraKind, Estimator};
+use super::summary::{self, Summary};
+use super::{experiment, frame};
+
+/// MEPaM.
+#[derive(Debug, Clone, Copy)]
+pub struct Mepam;
+
+fn six(v: &Vector6<f64>) -> [f64; MAX_COORDS] {
+    (*v).into()
+}
+
+impl Robot for Mepam {
+    const NAME: &'static str = "mepam";
+    const TITLE: &'static str = "MEPaM";
+    const ID: u32 = 2;
+    const LAWS: &'static [&'static str] = &["line"];
+    const JOINTS: &'static [&'static str] = &["1a", "1b", "2a", "2b", "3a", "3b"];
+    const POSE: &'static [(&'static str, &'static str)] =
+        &[("x", "m"), ("y", "m"), ("z", "m"), ("phi1", "rad"), ("phi2", "rad"), ("phi3", "rad")];
+    const HAS_ORIENTATION: bool = true;
+    const DEFAULT_SCENARIO: &'static str = include_str!("../../../scenarios/mepam.toml");
+    const DEFAULT_SCENARIO_PATH: &'static str = "scenarios/mepam.toml";
+
+    type Scenario = MepamScenario;
+    type State = MepamTrueState;
+    type Edges = MepamObservation;
+    type Lines = MepamLines;
+    type Command = MepamJointCommand;
+    type Plant = plant::mepam::MepamPlant;
+    type Camera = CameraKind;
+    type Estimator = Estimator;
+    type Controller = controller::mepam::MepamController;
+    type Summary = Summary;
+
+    fn parse(text: &str, origin: &Path) -> Result<MepamScenario, ScenarioError> {
+        MepamScenario::parse(text, origin)
+    }
+
+    fn to_toml(s: &MepamScenario) -> Result<String, String> {
+        toml::to_string(s).map_err(|e| e.to_string())
+    }
+
+    fn settings(s: &MepamScenario) -> Settings<'_> {
+        Settings {
+            name: &s.name,
+            origin: &s.origin,
+            noise: s.noise(),
+            law: "line",
+            period_s: s.controller.period_s,
+            duration_s: s.run.duration_s,
+            max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
+            intrinsics: s.camera.intrinsics(),
+        }
+    }
+
+    fn validate(s: &MepamScenario) -> Result<(), ScenarioError> {
+        s.validate()
+    }
+
+    fn set_noise(s: &mut MepamScenario, noise: Noise) {
+        s.measurement.noise = noise;
+    }
+
+    fn set_law(_s: &mut MepamScenario, law: &str) -> Result<(), String> {
+        match law {
+            "line" => Ok(()),
+            "direction" => Err("MEPaM's rods never turn, so the leg-direction law sees nothing: use `line`".into()),
+            other => Err(format!("MEPaM's law is \"line\", not \"{other}\"")),
+        }
+    }
+
+    fn set_target(s: &mut MepamScenario, values: &[f64]) -> Result<(), String> {
+        let x = <[f64; 6]>::try_from(values).map_err(|_| {
+            format!("MEPaM's target is 6 numbers \"x,y,z,phi1,phi2,phi3\" (m, rad), got {}", values.len())
+        })?;
+        s.set_target(x);
+        Ok(())
+    }
+
+    fn set_duration(s: &mut Self::Scenario, seconds: f64) {
+        s.run.duration_s = seconds;
+    }
+
+    fn plant(s: &MepamScenario) -> Result<plant::mepam::MepamPlant, BuildError> {
+        build::plant(s)
+    }
+
+    fn camera(s: &MepamScenario) -> Result<CameraKind, BuildError> {
+        build::camera(s)
+    }
+
+    fn estimator(s: &MepamScenario) -> Result<Estimator, BuildError> {
+        Ok(Estimator { estimator: build::estimator(s)?, detector: build::detector() })
+    }
+
+    fn controller(s: &MepamScenario) -> Result<controller::mepam::MepamController, BuildError> {
+        build::controller(s)
+    }
+
+    fn state_stamp_ns(state: &MepamTrueState) -> u64 {
+        state.state.stamp_ns
+    }
+
+    fn joints(state: &MepamTrueState) -> ([f64; MAX_COORDS], [f64; MAX_COORDS]) {
+        (six(&state.state.q), six(&state.state.qdot))
+    }
+
+    fn lines_stamp_ns(lines: &MepamLines) -> u64 {
+        lines.state_stamp_ns
+    }
+
+    fn lines_valid(lines: &MepamLines) -> bool {
+        lines.pose.is_some()
+    }
+
+    fn estimated_pose(lines: &MepamLines) -> Option<[f64; MAX_COORDS]> {
+        lines.pose.map(|p| six(&p.to_vector()))
+    }
+
+    fn command_stamp_ns(command: &MepamJointCommand) -> u64 {
+        command.state_stamp_ns
+    }
+
+    fn command_joints(command: &MepamJointCommand) -> [f64; MAX_COORDS] {
+        six(&command.qdot)
+    }
+
+    fn zero_command(state_stamp_ns: u64) -> MepamJointCommand {
+        MepamJointCommand::zero(state_stamp_ns)
+    }
+
+    fn truth(s: &MepamScenario, state: &MepamTrueState) -> Truth {
+        let (pose, target) = (&state.true_pose, s.target());
+        Truth {
+            pose: six(&pose.to_vector()),
+            error_m: (pose.position_m - target.position_m).norm(),
+            orientation_error_rad: Some(orientation_error_rad(&target, pose)),
+        }
+    }
+
+    fn encode_state(state: &MepamTrueState, sequence: u64) -> StateSample {
+        StateSample::from_mepam(state, sequence).with_robot(Self::ID)
+    }
+
+    fn decode_state(w: &StateSample) -> Result<MepamTrueState, DecodeError> {
+        w.check_robot(Self::ID)?;
+        MepamTrueState::try_from(w)
+    }
+
+    fn encode_edges(edges: &MepamObservation, sequence: u64, start_ns: u64, end_ns: u64) -> EdgesSample {
+        EdgesSample::from_mepam(edges, sequence, start_ns, end_ns).with_robot(Self::ID)
+    }
+
+    fn decode_edges(w: &EdgesSample) -> Result<MepamObservation, DecodeError> {
+        w.check_robot(Self::ID)?;
+        MepamObservation::try_from(w)
+    }
+
+    fn encode_lines(lines: &MepamLines, sequence: u64, start_ns: u64, end_ns: u64) -> LinesSample {
+        LinesSample::from_mepam(lines, sequence, start_ns, end_ns).with_robot(Self::ID)
+    }
+
+    fn decode_lines(w: &LinesSample) -> Result<MepamLines, DecodeError> {
+        w.check_robot(Self::ID)?;
+        MepamLines::try_from(w)
+    }
+
+    fn encode_command(command: &MepamJointCommand, sequence: u64, issued_ns: u64) -> CommandSample {
+        CommandSample::from_mepam(command, sequence, issued_ns).with_robot(Self::ID)
+    }
+
+    fn decode_command(w: &CommandSample) -> Result<MepamJointCommand, DecodeError> {
+        w.check_robot(Self::ID)?;
+        MepamJointCommand::try_from(w)
+    }
+
+    fn summary(s: &MepamScenario, record: &RunRecord<'_>) -> Summary {
+        Summary::new(s, record)
+    }
+
+    fn report(m: &Summary, ticks: &str) -> String {
+        summary::report(m, ticks)
+    }
+
+    fn stop_reason(m: &Summary) -> Option<&str> {
+        m.stop_reason.as_deref()
+    }
+
+    fn final_error_m(m: &Summary) -> f64 {
+        m.final_error_m
+    }
+
+    fn converged(m: &Summary) -> bool {
+        m.converged
+    }
+
+    fn progress(m: &Summary) -> String {
+        format!("final error {:.3e} m, {:.3e} rad", m.final_error_m, m.final_orientation_error_rad)
+    }
+
+    fn experiments() -> &'static [Experiment] {
+        &[experiment::THESIS_MEPAM]
+    }
+
+    fn experiment<E: From<OutputError> + From<ScenarioError>>(
+        _name: &str,
+        base: &MepamScenario,
+        noise: Noise,
+        out: &Path,
+        run_all: &mut RunAll<'_, Self::Scenario, Summary, E>,
+    ) -> Result<String, E> {
+        experiment::thesis_mepam(base, noise, out, run_all)
+    }
+
+    fn render(s: &MepamScenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure> {
+        frame::render_cmd(s, at_target, out, overlay)
+    }
+}

@@ -1,0 +1,35 @@
+//! What stops a run or an experiment, and its exit code.
+
+use robots::OutputError;
+
+use crate::{lockstep, realtime};
+
+/// Anything that stops a run or an experiment.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Scenario(#[from] scenario::ScenarioError),
+    #[error("cannot set up the run: {0}")]
+    Setup(#[from] lockstep::SetupError),
+    #[error("cannot write the results: {0}")]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Realtime(#[from] realtime::RealtimeError),
+}
+
+impl RunError {
+    /// Process exit code: 2 for bad input (the scenario or its overrides), 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Scenario(_) => 2,
+            Self::Setup(_) | Self::Output(_) => 1,
+            Self::Realtime(e) => e.exit_code(),
+        }
+    }
+}
+
+impl From<robots::BuildError> for RunError {
+    fn from(e: robots::BuildError) -> Self {
+        Self::Setup(e.into())
+    }
+}
