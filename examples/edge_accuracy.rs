@@ -17,11 +17,12 @@
 //! `Estimator::detect` (both legs, 4 edges), median and p99 (µs).
 use std::time::Instant;
 
-use camera::{Backend, RenderConfig, RenderingCamera};
+use camera::{Backend, Camera, CameraStage, FivebarLook, RenderConfig};
 use estimator::{DetectionTrace, DetectorConfig, EdgeLocator, Estimator, EstimatorConfig, GreyImage};
 use kinematics::stage::PlantState;
 use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Intrinsics};
 use nalgebra::{Vector2, Vector3};
+use robots::fivebar::build::Body;
 
 #[derive(Default)]
 struct Stats {
@@ -60,9 +61,9 @@ fn main() {
     .unwrap();
     let robot = FiveBar::thesis();
     let cfg = RenderConfig { backend, samples_per_axis: samples, ..Default::default() };
-    let mut camera = RenderingCamera::new(robot, cam, cfg).unwrap();
-    println!("{}", camera.renderer().describe());
-    let mut img = vec![0u8; camera.frame_len()];
+    let mut camera = Camera::rendered(Body { robot, look: FivebarLook::default() }, cam, cfg).unwrap();
+    println!("{}", camera.describe());
+    let mut img = vec![0u8; camera.frame_len().unwrap_or(0)];
     let verbose = std::env::var("VERBOSE").is_ok();
     let reps: usize = std::env::var("REPS").map(|s| s.parse().expect("REPS")).unwrap_or(50);
     let frames_dir = std::env::var("FRAMES").ok();

@@ -5,13 +5,16 @@
 use std::f64::consts::FRAC_PI_4;
 
 use camera::mepam_scene::mepam_default_camera;
-use camera::{Backend, MepamRenderConfig, MepamRenderingCamera};
+use camera::mepam_scene::{mepam_dome_shading, MepamLook};
+use camera::{Backend, Camera, CameraStage, RenderConfig};
 use estimator::mepam::{MepamEstimator, MepamEstimatorConfig};
 use estimator::mepam_image::{MepamDetectorConfig, MepamRodDetector};
 use estimator::GreyImage;
 use kinematics::edges_of_cylinder;
 use kinematics::mepam::{Mepam, Pose};
+use kinematics::stage::{MepamPlantState, MepamTrueState};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use robots::mepam::build::Body;
 
 const POSES: [(&str, [f64; 6]); 6] = [
     ("X0", [0.0, 0.0, 0.180, -FRAC_PI_4, 0.0, 0.0]),
@@ -39,19 +42,24 @@ fn main() {
     );
     cam.c_from_b = b_from_c.inverse();
     let robot = Mepam::thesis();
-    let mut cfg = MepamRenderConfig { backend, samples_per_axis: samples, ..Default::default() };
+    let mut cfg =
+        RenderConfig { backend, samples_per_axis: samples, shading: mepam_dome_shading(), ..Default::default() };
     if let Some(d) = arg(7).and_then(|s| s.parse::<f64>().ok()) {
         // diffuse share of the light (ambient + diffuse kept at 0.9)
         cfg.shading.diffuse = d;
         cfg.shading.ambient = 0.9 - d;
     }
-    let mut camera = MepamRenderingCamera::new(robot, cam, cfg).unwrap();
+    let mut camera = Camera::rendered(Body { robot, look: MepamLook::default() }, cam, cfg).unwrap();
     println!(
         "{} · {samples}×{samples} · clearance {clearance_px} px · camera {h} m, yaw {yaw_deg}°",
-        camera.renderer().describe()
+        camera.describe()
     );
     let k = cam.intrinsics;
-    let mut frame = vec![0u8; camera.frame_len()];
+    let mut frame = vec![0u8; camera.frame_len().unwrap_or(0)];
+    let at = |pose: &kinematics::mepam::Pose| MepamTrueState {
+        state: MepamPlantState { stamp_ns: 0, q: nalgebra::Vector6::zeros(), qdot: nalgebra::Vector6::zeros() },
+        true_pose: *pose,
+    };
     let mut det_cfg = MepamDetectorConfig { clearance_px, ..Default::default() };
     if arg(6).as_deref() == Some("level") {
         det_cfg.detector.locator = estimator::EdgeLocator::LevelCrossing;
@@ -60,13 +68,13 @@ fn main() {
         let p = Pose::new(0.0, 0.0, 0.18, -FRAC_PI_4, 0.0, 0.0);
         let t = std::time::Instant::now();
         for _ in 0..n {
-            camera.capture(&p, &mut frame).unwrap();
+            camera.capture(&at(&p), &mut frame).unwrap();
         }
         println!("capture: {:.1} ms/frame", t.elapsed().as_secs_f64() * 1e3 / f64::from(n));
     }
     for (name, x) in POSES {
         let p = Pose::new(x[0], x[1], x[2], x[3], x[4], x[5]);
-        camera.capture(&p, &mut frame).unwrap();
+        camera.capture(&at(&p), &mut frame).unwrap();
         let image = GreyImage::new(&frame, k.width_px, k.height_px).unwrap();
         let mut est = MepamEstimator::new(MepamEstimatorConfig::new(cam, robot), &p).unwrap();
         let mut det = MepamRodDetector::new(det_cfg);

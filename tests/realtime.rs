@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
+use camera::CameraStage;
 use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
 use legservo::realtime::{
     find_binaries, run_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName, BINARIES,

@@ -165,5 +165,17 @@ pub fn mepam_rod_edges(
     Ok(out)
 }
 
+/// MEPaM's light: a uniform dome (ambient only, `0.9`), the five-bar's dark
+/// background. Under a uniform dome a convex matte part is evenly bright, so
+/// each rod edge is a plain step. The five-bar's light from the side of the
+/// image plane is perpendicular to the viewing rays only near the optical
+/// axis; MEPaM's rods lie up to 20° off it, where the lit limb's intensity
+/// rises like a square root towards the edge and pulls an edge locator
+/// inwards by ~0.003 px: 1–10 mrad of platform orientation through the rods'
+/// widths (measured with `examples/mepam_accuracy.rs`).
+pub fn mepam_dome_shading() -> Shading {
+    Shading { ambient: 0.9, diffuse: 0.0, ..Shading::default() }
+}
+
 #[cfg(test)]
 mod tests;

@@ -1,12 +1,10 @@
-//! The rendering camera stage: robot state → scene → 8-bit image.
-
-use kinematics::stage::PlantState;
-use kinematics::{CameraModel, FiveBar};
+//! The renderers (headless wgpu or the CPU reference) and how frames are
+//! made: scene → 8-bit image, then the seeded pixel noise.
 
 use crate::error::{CameraError, RenderError};
 use crate::gpu::GpuRenderer;
 use crate::noise::{add_gaussian_noise, SplitMix64};
-use crate::scene::{fivebar_scene, FivebarLook, Scene, Shading};
+use crate::scene::{Scene, Shading};
 
 /// Which renderer draws the frames.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -26,20 +24,13 @@ pub struct RenderConfig {
     /// Standard deviation of additive Gaussian pixel noise (grey levels); 0 = none.
     pub noise_sigma_grey: f64,
     pub seed: u64,
-    pub look: FivebarLook,
+    /// The light and the background (a robot may bring its own).
     pub shading: Shading,
 }
 
 impl Default for RenderConfig {
     fn default() -> Self {
-        Self {
-            backend: Backend::Gpu,
-            samples_per_axis: 4,
-            noise_sigma_grey: 0.0,
-            seed: 0,
-            look: FivebarLook::default(),
-            shading: Shading::default(),
-        }
+        Self { backend: Backend::Gpu, samples_per_axis: 4, noise_sigma_grey: 0.0, seed: 0, shading: Shading::default() }
     }
 }
 
@@ -124,65 +115,5 @@ impl Renderer {
                 format!("CPU reference renderer, {samples_per_axis}×{samples_per_axis} supersamples")
             }
         }
-    }
-}
-
-/// The camera stage for `rendered` noise: draws the true robot at the
-/// published state into a caller-provided buffer.
-pub struct RenderingCamera {
-    robot: FiveBar,
-    camera: CameraModel,
-    config: RenderConfig,
-    renderer: Renderer,
-    rng: SplitMix64,
-}
-
-impl RenderingCamera {
-    /// Creates the renderer (device set-up happens here, once).
-    pub fn new(robot: FiveBar, camera: CameraModel, config: RenderConfig) -> Result<Self, CameraError> {
-        let renderer = Renderer::new(camera.intrinsics, config.backend, config.samples_per_axis)?;
-        Ok(Self { robot, camera, config, renderer, rng: SplitMix64::new(config.seed) })
-    }
-
-    /// The scene at a plant state.
-    pub fn scene(&self, state: &PlantState) -> Result<Scene, CameraError> {
-        let c = self.robot.fk(&state.q).map_err(CameraError::Robot)?;
-        Ok(fivebar_scene(&self.robot, &state.q, &c, &self.camera, &self.config.look, self.config.shading))
-    }
-
-    /// Render the frame of `state` into `out` (`W × H` bytes).
-    pub fn capture(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
-        let scene = self.scene(state)?;
-        self.renderer.capture(&scene, out, false, self.config.noise_sigma_grey, &mut self.rng)
-    }
-
-    /// [`RenderingCamera::capture`] into a buffer that holds
-    /// [`RenderingCamera::background_grey`] at every pixel already.
-    pub fn capture_over_background(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
-        let scene = self.scene(state)?;
-        self.renderer.capture(&scene, out, true, self.config.noise_sigma_grey, &mut self.rng)
-    }
-
-    /// The grey level of the frame's background (before noise).
-    pub fn background_grey(&self) -> u8 {
-        self.config.shading.background_grey()
-    }
-
-    /// Where the last frame's render time went (`None` for the CPU reference renderer).
-    pub fn last_timing(&self) -> Option<crate::gpu::FrameTiming> {
-        self.renderer.last_timing()
-    }
-
-    pub fn camera(&self) -> &CameraModel {
-        &self.camera
-    }
-
-    pub fn renderer(&self) -> &Renderer {
-        &self.renderer
-    }
-
-    /// Bytes of one frame.
-    pub fn frame_len(&self) -> usize {
-        self.camera.intrinsics.width_px as usize * self.camera.intrinsics.height_px as usize
     }
 }

@@ -182,8 +182,7 @@ impl EstimatorStage for Estimator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use camera::EdgeCamera;
-    use kinematics::stage::{LegEdges, PlantState};
+    use kinematics::stage::LegEdges;
     use kinematics::{FiveBar, Intrinsics, NoiseModel};
     use nalgebra::{Vector2, Vector3};
 
@@ -202,10 +201,13 @@ mod tests {
         let q = robot.ik(&c).unwrap();
         let truth_b = robot.distal_lines_b(&q, &c).unwrap();
         let truth_c = truth_b.map(|l| l.transformed(&cam().c_from_b));
-        let obs = EdgeCamera::new(robot, cam(), noise)
-            .unwrap()
-            .observe(&PlantState { stamp_ns: 42, q, qdot: Vector2::zeros() })
-            .unwrap();
+        // the exact edges of both legs through the noise model
+        let edges = |line_c: &Line| {
+            let [n1, n2] = edges_of_cylinder(line_c, robot.geometry.leg_radius_m).unwrap();
+            let m = |n| kinematics::measurement::measure_edge(n, &cam().intrinsics, noise).unwrap();
+            m(&n1).zip(m(&n2)).map(|(a, b)| LegEdges { edges_px: [a, b], residual_px: 0.0, points: 0 })
+        };
+        let obs = EdgeObservation { state_stamp_ns: 42, legs: truth_c.map(|l| edges(&l)) };
         let est = Estimator::new(
             EstimatorConfig {
                 camera: cam(),

@@ -20,6 +20,7 @@ pub mod mepam;
 pub mod output;
 pub mod overlay;
 pub mod registry;
+mod render;
 mod robot;
 pub mod run;
 

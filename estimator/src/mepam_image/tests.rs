@@ -12,7 +12,8 @@ use std::f64::consts::FRAC_PI_4;
 
 use crate::mepam::MepamEstimatorConfig;
 use camera::mepam_scene::mepam_default_camera;
-use camera::{Backend, MepamRenderConfig, MepamRenderingCamera};
+use camera::mepam_scene::{mepam_dome_shading, mepam_scene, MepamLook};
+use camera::{Backend, Renderer};
 
 fn x0() -> Pose {
     Pose::new(0.0, 0.0, 0.180, -FRAC_PI_4, 0.0, 0.0)
@@ -42,11 +43,10 @@ fn a_blank_image_gives_no_rod_and_no_guess() {
 fn a_rendered_frame_at_x0_gives_the_pose_to_hundredths_of_a_millimetre() {
     let camera = mepam_default_camera();
     let robot = Mepam::thesis();
-    let cfg = MepamRenderConfig { backend: Backend::Cpu, samples_per_axis: 8, ..Default::default() };
-    let mut renderer = MepamRenderingCamera::new(robot, camera, cfg).unwrap();
-    let mut frame = vec![0u8; renderer.frame_len()];
-    renderer.capture(&x0(), &mut frame).unwrap();
     let k = camera.intrinsics;
+    let scene = mepam_scene(&robot, &x0(), &camera, &MepamLook::default(), mepam_dome_shading()).unwrap();
+    let mut frame = vec![0u8; k.width_px as usize * k.height_px as usize];
+    Renderer::new(k, Backend::Cpu, 8).unwrap().render_into(&scene, &mut frame).unwrap();
     let image = GreyImage::new(&frame, k.width_px, k.height_px).unwrap();
     let mut est = MepamEstimator::new(MepamEstimatorConfig::new(camera, robot), &x0()).unwrap();
     let mut detector = MepamRodDetector::new(MepamDetectorConfig::default());

@@ -4,14 +4,15 @@
 //! features. A process builds only its own stage (the camera process alone
 //! sets up a renderer).
 
-use camera::{Backend, CameraError, CameraStage, EdgeCamera, RenderConfig, RenderingCamera};
+use camera::scene::fivebar_scene;
+use camera::{CameraError, FivebarLook, RenderConfig, Scene, Shading};
 use controller::{Controller, ControllerConfig, Desired, Law};
 use estimator::{Estimator, EstimatorConfig};
-use kinematics::stage::{EdgeObservation, PlantState};
-use kinematics::{Line, NoiseModel};
+use kinematics::stage::{EdgeObservation, LegEdges, PlantState};
+use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Line, NoiseModel};
 use nalgebra::Vector2;
 use plant::{Plant, PlantConfig};
-use scenario::{DesiredSource, LawName, RendererName, Scenario};
+use scenario::{DesiredSource, LawName, Scenario};
 
 use crate::robot::BuildError;
 
@@ -27,18 +28,9 @@ pub fn law_of(s: &Scenario) -> Law {
     }
 }
 
-/// The render settings of a scenario.
+/// The render settings of a scenario, under the five-bar's side light.
 pub fn render_config(s: &Scenario) -> RenderConfig {
-    RenderConfig {
-        backend: match s.camera.render.renderer {
-            RendererName::Gpu => Backend::Gpu,
-            RendererName::Cpu => Backend::Cpu,
-        },
-        samples_per_axis: s.camera.render.samples_per_axis,
-        noise_sigma_grey: s.camera.render.noise_sigma_grey,
-        seed: s.run.seed,
-        ..RenderConfig::default()
-    }
+    crate::render::render_config(&s.camera.render, s.run.seed, Shading::default())
 }
 
 /// The plant at the scenario's start, holding the true robot.
@@ -54,84 +46,59 @@ pub fn plant(s: &Scenario) -> Result<Plant, BuildError> {
     Plant::new(config, q0).map_err(|e| stage_err("plant")(&e))
 }
 
-/// The camera of a scenario: exact edges through a noise model, or a renderer.
-pub enum CameraKind {
-    Edges(EdgeCamera),
-    Rendered(Box<RenderingCamera>),
+/// What the camera sees of the five-bar: its four links and two base
+/// joints, and the exact edges of its two distal legs.
+#[derive(Debug, Clone, Copy)]
+pub struct Body {
+    pub robot: FiveBar,
+    pub look: FivebarLook,
 }
 
-impl CameraKind {
-    /// A line naming what makes the measurements.
-    pub fn describe(&self) -> String {
-        match self {
-            Self::Edges(cam) => format!("exact edges, {} noise", cam.noise().name()),
-            Self::Rendered(cam) => cam.renderer().describe(),
-        }
-    }
-}
-
-impl CameraStage for CameraKind {
+impl camera::Body for Body {
     type State = PlantState;
     type Edges = EdgeObservation;
 
-    fn describe(&self) -> String {
-        CameraKind::describe(self)
+    fn scene(&self, state: &PlantState, camera: &CameraModel, shading: Shading) -> Result<Scene, CameraError> {
+        let c = self.robot.fk(&state.q).map_err(CameraError::Robot)?;
+        Ok(fivebar_scene(&self.robot, &state.q, &c, camera, &self.look, shading))
     }
 
-    fn frame_size(&self) -> Option<(u32, u32)> {
-        match self {
-            Self::Edges(_) => None,
-            Self::Rendered(cam) => Some((cam.camera().intrinsics.width_px, cam.camera().intrinsics.height_px)),
+    fn edges(
+        &self,
+        state: &PlantState,
+        camera: &CameraModel,
+        noise: NoiseModel,
+    ) -> Result<EdgeObservation, CameraError> {
+        let c = self.robot.fk(&state.q).map_err(CameraError::Robot)?;
+        let lines_b = self.robot.distal_lines_b(&state.q, &c).map_err(CameraError::Robot)?;
+        let mut legs = [None; 2];
+        for (i, line_b) in lines_b.iter().enumerate() {
+            let leg_error = |source| CameraError::Leg { leg: i + 1, source };
+            let line_c = line_b.transformed(&camera.c_from_b);
+            let [n1, n2] = edges_of_cylinder(&line_c, self.robot.geometry.leg_radius_m).map_err(leg_error)?;
+            let measure = |n| kinematics::measurement::measure_edge(n, &camera.intrinsics, noise);
+            legs[i] = match (measure(&n1).map_err(leg_error)?, measure(&n2).map_err(leg_error)?) {
+                (Some(a), Some(b)) => Some(LegEdges { edges_px: [a, b], residual_px: 0.0, points: 0 }),
+                _ => None,
+            };
         }
-    }
-
-    fn observe(&self, state: &PlantState) -> Result<EdgeObservation, CameraError> {
-        match self {
-            Self::Edges(cam) => cam.observe(state),
-            Self::Rendered(_) => Err(CameraError::NeedsRenderer("rendered")),
-        }
-    }
-
-    fn capture(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
-        match self {
-            Self::Rendered(cam) => cam.capture(state, out),
-            Self::Edges(_) => Err(CameraError::NeedsRenderer("an edge camera")),
-        }
-    }
-
-    fn capture_over_background(&mut self, state: &PlantState, out: &mut [u8]) -> Result<(), CameraError> {
-        match self {
-            Self::Rendered(cam) => cam.capture_over_background(state, out),
-            Self::Edges(_) => Err(CameraError::NeedsRenderer("an edge camera")),
-        }
-    }
-
-    fn background_grey(&self) -> u8 {
-        match self {
-            Self::Rendered(cam) => cam.background_grey(),
-            Self::Edges(_) => 0,
-        }
-    }
-
-    fn last_timing(&self) -> Option<camera::FrameTiming> {
-        match self {
-            Self::Rendered(cam) => cam.last_timing(),
-            Self::Edges(_) => None,
-        }
+        Ok(EdgeObservation { state_stamp_ns: state.stamp_ns, legs })
     }
 }
 
-/// The camera: sees the true robot from the true pose.
+/// The five-bar's camera stage.
+pub type CameraKind = camera::Camera<Body>;
+
+/// The camera: sees the true robot from the true pose, exact edges through
+/// a noise model or rendered frames.
 pub fn camera(s: &Scenario) -> Result<CameraKind, BuildError> {
     let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
-    Ok(match s.noise() {
-        NoiseModel::Rendered => CameraKind::Rendered(Box::new(
-            RenderingCamera::new(s.true_robot(), true_camera, render_config(s)).map_err(|e| stage_err("camera")(&e))?,
-        )),
-        noise => {
-            CameraKind::Edges(EdgeCamera::new(s.true_robot(), true_camera, noise).map_err(|e| stage_err("camera")(&e))?)
-        }
-    })
+    let body = Body { robot: s.true_robot(), look: FivebarLook::default() };
+    match s.noise() {
+        NoiseModel::Rendered => camera::Camera::rendered(body, true_camera, render_config(s)),
+        noise => camera::Camera::edges(body, true_camera, noise),
+    }
+    .map_err(|e| stage_err("camera")(&e))
 }
 
 /// The model's leg lines (camera frame) with the end effector at `c`.

@@ -3,14 +3,14 @@
 
 use std::path::Path;
 
-use camera::RenderingCamera;
+use camera::{Camera, CameraStage, FivebarLook};
 use estimator::{DetectionTrace, Estimator, EstimatorConfig, GreyImage};
 use image::GrayImage;
 use kinematics::stage::{LegLines, PlantState};
 use nalgebra::Vector2;
 use scenario::Scenario;
 
-use super::build::render_config;
+use super::build::{render_config, Body};
 use crate::output::OutputError;
 use crate::overlay::write_edges_overlay_png;
 use crate::robot::{BuildError, RenderFailure};
@@ -37,8 +37,9 @@ pub fn render_frame(s: &Scenario, at: Option<[f64; 2]>) -> Result<Frame, BuildEr
     let q = true_robot.ik(&c).map_err(|e| err("render target")(&e))?;
     let true_camera = s.true_camera().map_err(|e| err("camera.true_pose")(&e))?;
     let camera_model = s.camera_model().map_err(|e| err("camera.pose")(&e))?;
-    let mut camera = RenderingCamera::new(true_robot, true_camera, render_config(s)).map_err(|e| err("camera")(&e))?;
-    let mut pixels = vec![0u8; camera.frame_len()];
+    let body = Body { robot: true_robot, look: FivebarLook::default() };
+    let mut camera = Camera::rendered(body, true_camera, render_config(s)).map_err(|e| err("camera")(&e))?;
+    let mut pixels = vec![0u8; camera.frame_len().unwrap_or(0)];
     let state = PlantState { stamp_ns: 0, q, qdot: Vector2::zeros() };
     camera.capture(&state, &mut pixels).map_err(|e| err("camera")(&e))?;
     let q_model = model.ik(&c).map_err(|e| err("model")(&e))?;
@@ -57,7 +58,7 @@ pub fn render_frame(s: &Scenario, at: Option<[f64; 2]>) -> Result<Frame, BuildEr
     let image = GreyImage::new(&pixels, w, h).ok_or_else(|| err("camera")(&"frame size"))?;
     let mut trace = DetectionTrace::default();
     let lines = est.update_from_image(&image, 0, Some(&mut trace));
-    Ok(Frame { width: w, height: h, trace, lines, truth: c, renderer: camera.renderer().describe(), pixels })
+    Ok(Frame { width: w, height: h, trace, lines, truth: c, renderer: camera.describe(), pixels })
 }
 
 /// Write the grey frame as PNG.

@@ -3,17 +3,17 @@
 //! so both modes run the same true and model robots, start pose, estimator
 //! prediction and desired lines.
 
-use camera::mepam_scene::mepam_rod_edges;
-use camera::{Backend, CameraError, CameraStage, MepamRenderConfig, MepamRenderingCamera};
+use camera::mepam_scene::{mepam_dome_shading, mepam_rod_edges, mepam_scene, MepamLook};
+use camera::{CameraError, RenderConfig, Scene, Shading};
 use controller::mepam::{MepamController, MepamControllerConfig, MepamDesired};
 use estimator::mepam::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
 use estimator::mepam_image::{MepamDetectorConfig, MepamRodDetector};
 use estimator::{EstimatorStage, GreyImage};
-use kinematics::mepam::{Mepam, Pose, ARMS};
-use kinematics::stage::{LegEdges, MepamLines, MepamObservation, MepamTrueState};
+use kinematics::mepam::Mepam;
+use kinematics::stage::{MepamLines, MepamObservation, MepamTrueState};
 use kinematics::{CameraModel, NoiseModel};
 use plant::mepam::{MepamPlant, MepamPlantConfig};
-use scenario::{MepamScenario, RendererName};
+use scenario::MepamScenario;
 
 use crate::robot::BuildError;
 
@@ -21,20 +21,9 @@ fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildErro
     BuildError::stage(what)
 }
 
-/// The render settings of a MEPaM scenario (its look and dome light are the
-/// camera crate's MEPaM defaults).
-pub fn render_config(s: &MepamScenario) -> MepamRenderConfig {
-    let r = &s.camera.render;
-    MepamRenderConfig {
-        backend: match r.renderer {
-            RendererName::Gpu => Backend::Gpu,
-            RendererName::Cpu => Backend::Cpu,
-        },
-        samples_per_axis: r.samples_per_axis,
-        noise_sigma_grey: r.noise_sigma_grey,
-        seed: s.run.seed,
-        ..MepamRenderConfig::default()
-    }
+/// The render settings of a MEPaM scenario, under its dome light.
+pub fn render_config(s: &MepamScenario) -> RenderConfig {
+    crate::render::render_config(&s.camera.render, s.run.seed, mepam_dome_shading())
 }
 
 /// The plant at the scenario's start pose, holding the true robot.
@@ -48,89 +37,46 @@ pub fn plant(s: &MepamScenario) -> Result<MepamPlant, BuildError> {
     MepamPlant::new(config, &s.start()).map_err(|e| stage_err("plant")(&e))
 }
 
-/// MEPaM's camera: the rods' exact edges through a noise model, or a renderer.
-pub enum CameraKind {
-    Edges { robot: Box<Mepam>, camera: Box<CameraModel>, noise: NoiseModel },
-    Rendered(Box<MepamRenderingCamera>),
+/// What the camera sees of MEPaM: its rods, arm links and platform edges,
+/// and the exact edges of its three rods, at the true pose the plant tracks.
+#[derive(Debug, Clone, Copy)]
+pub struct Body {
+    pub robot: Mepam,
+    pub look: MepamLook,
 }
 
-impl CameraKind {
-    /// A line naming what makes the measurements.
-    pub fn describe(&self) -> String {
-        match self {
-            Self::Edges { noise, .. } => format!("exact rod edges, {} noise", noise.name()),
-            Self::Rendered(camera) => camera.renderer().describe(),
-        }
-    }
-
-    /// The rods' exact edges at the true pose (`Edges` only).
-    pub fn observe(&self, true_pose: &Pose) -> Result<[Option<LegEdges>; ARMS], CameraError> {
-        match self {
-            Self::Edges { robot, camera, noise } => mepam_rod_edges(robot, true_pose, camera, *noise),
-            Self::Rendered(_) => Err(CameraError::NeedsRenderer("rendered")),
-        }
-    }
-}
-
-impl CameraStage for CameraKind {
+impl camera::Body for Body {
     type State = MepamTrueState;
     type Edges = MepamObservation;
 
-    fn describe(&self) -> String {
-        CameraKind::describe(self)
+    fn scene(&self, state: &MepamTrueState, camera: &CameraModel, shading: Shading) -> Result<Scene, CameraError> {
+        mepam_scene(&self.robot, &state.true_pose, camera, &self.look, shading).map_err(CameraError::Robot)
     }
 
-    fn frame_size(&self) -> Option<(u32, u32)> {
-        match self {
-            Self::Edges { .. } => None,
-            Self::Rendered(cam) => Some((cam.camera().intrinsics.width_px, cam.camera().intrinsics.height_px)),
-        }
-    }
-
-    fn observe(&self, state: &MepamTrueState) -> Result<MepamObservation, CameraError> {
-        let rods = CameraKind::observe(self, &state.true_pose)?;
+    fn edges(
+        &self,
+        state: &MepamTrueState,
+        camera: &CameraModel,
+        noise: NoiseModel,
+    ) -> Result<MepamObservation, CameraError> {
+        let rods = mepam_rod_edges(&self.robot, &state.true_pose, camera, noise)?;
         Ok(MepamObservation { state_stamp_ns: state.state.stamp_ns, rods })
-    }
-
-    fn capture(&mut self, state: &MepamTrueState, out: &mut [u8]) -> Result<(), CameraError> {
-        match self {
-            Self::Rendered(cam) => cam.capture(&state.true_pose, out),
-            Self::Edges { .. } => Err(CameraError::NeedsRenderer("an edge camera")),
-        }
-    }
-
-    fn capture_over_background(&mut self, state: &MepamTrueState, out: &mut [u8]) -> Result<(), CameraError> {
-        match self {
-            Self::Rendered(cam) => cam.capture_over_background(&state.true_pose, out),
-            Self::Edges { .. } => Err(CameraError::NeedsRenderer("an edge camera")),
-        }
-    }
-
-    fn background_grey(&self) -> u8 {
-        match self {
-            Self::Rendered(cam) => cam.background_grey(),
-            Self::Edges { .. } => 0,
-        }
-    }
-
-    fn last_timing(&self) -> Option<camera::FrameTiming> {
-        match self {
-            Self::Rendered(cam) => cam.last_timing(),
-            Self::Edges { .. } => None,
-        }
     }
 }
 
-/// The camera: sees the true robot from the true pose.
+/// MEPaM's camera stage.
+pub type CameraKind = camera::Camera<Body>;
+
+/// The camera: sees the true robot from the true pose, the rods' exact
+/// edges through a noise model or rendered frames.
 pub fn camera(s: &MepamScenario) -> Result<CameraKind, BuildError> {
     let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
-    Ok(match s.noise() {
-        NoiseModel::Rendered => CameraKind::Rendered(Box::new(
-            MepamRenderingCamera::new(s.true_robot(), true_camera, render_config(s))
-                .map_err(|e| stage_err("camera")(&e))?,
-        )),
-        noise => CameraKind::Edges { robot: Box::new(s.true_robot()), camera: Box::new(true_camera), noise },
-    })
+    let body = Body { robot: s.true_robot(), look: MepamLook::default() };
+    match s.noise() {
+        NoiseModel::Rendered => camera::Camera::rendered(body, true_camera, render_config(s)),
+        noise => camera::Camera::edges(body, true_camera, noise),
+    }
+    .map_err(|e| stage_err("camera")(&e))
 }
 
 /// The estimator, its prediction at the model's start pose.

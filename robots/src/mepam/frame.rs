@@ -3,14 +3,17 @@
 
 use std::path::Path;
 
-use camera::MepamRenderingCamera;
+use camera::mepam_scene::MepamLook;
+use camera::{Camera, CameraStage};
 use estimator::mepam::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
 use estimator::mepam_image::{MepamDetectionTrace, MepamDetectorConfig, MepamRodDetector};
 use estimator::GreyImage;
 use kinematics::mepam::Pose;
+use kinematics::stage::{MepamPlantState, MepamTrueState};
+use nalgebra::Vector6;
 use scenario::MepamScenario;
 
-use super::build::render_config;
+use super::build::{render_config, Body};
 use crate::output::OutputError;
 use crate::robot::{BuildError, RenderFailure};
 
@@ -35,10 +38,14 @@ pub fn render_mepam_frame(s: &MepamScenario, at: Option<&Pose>) -> Result<MepamF
     let truth = at.copied().unwrap_or_else(|| s.start());
     let true_camera = s.true_camera().map_err(|e| err("camera.true_pose")(&e))?;
     let camera_model = s.camera_model().map_err(|e| err("camera.pose")(&e))?;
-    let mut camera =
-        MepamRenderingCamera::new(s.true_robot(), true_camera, render_config(s)).map_err(|e| err("camera")(&e))?;
-    let mut pixels = vec![0u8; camera.frame_len()];
-    camera.capture(&truth, &mut pixels).map_err(|e| err("camera")(&e))?;
+    let body = Body { robot: s.true_robot(), look: MepamLook::default() };
+    let mut camera = Camera::rendered(body, true_camera, render_config(s)).map_err(|e| err("camera")(&e))?;
+    let mut pixels = vec![0u8; camera.frame_len().unwrap_or(0)];
+    let state = MepamTrueState {
+        state: MepamPlantState { stamp_ns: 0, q: Vector6::zeros(), qdot: Vector6::zeros() },
+        true_pose: truth,
+    };
+    camera.capture(&state, &mut pixels).map_err(|e| err("camera")(&e))?;
     let mut estimator = MepamEstimator::new(MepamEstimatorConfig::new(camera_model, s.model_robot()), &truth)
         .map_err(|e| err("estimator")(&e))?;
     let (w, h) = (camera_model.intrinsics.width_px, camera_model.intrinsics.height_px);
@@ -46,7 +53,7 @@ pub fn render_mepam_frame(s: &MepamScenario, at: Option<&Pose>) -> Result<MepamF
     let mut detector = MepamRodDetector::new(MepamDetectorConfig::default());
     let mut trace = MepamDetectionTrace::default();
     let estimate = estimator.update_from_image(&image, &mut detector, Some(&mut trace));
-    Ok(MepamFrame { width: w, height: h, trace, estimate, truth, renderer: camera.renderer().describe(), pixels })
+    Ok(MepamFrame { width: w, height: h, trace, estimate, truth, renderer: camera.describe(), pixels })
 }
 
 /// Write the grey frame as PNG.
