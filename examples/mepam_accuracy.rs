@@ -4,17 +4,17 @@
 //! errors. `cargo run --release --example mepam_accuracy [cpu|gpu] [samples] [clearance_px] [camera_height_m]`.
 use std::f64::consts::FRAC_PI_4;
 
-use camera::mepam_scene::mepam_default_camera;
-use camera::mepam_scene::{mepam_dome_shading, MepamLook};
 use camera::{Backend, Camera, CameraStage, RenderConfig};
-use estimator::mepam::{MepamEstimator, MepamEstimatorConfig};
-use estimator::mepam_image::{MepamDetectorConfig, MepamRodDetector};
 use estimator::GreyImage;
 use kinematics::edges_of_cylinder;
-use kinematics::mepam::{Mepam, Pose};
-use kinematics::stage::{MepamPlantState, MepamTrueState};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use robots::mepam::build::Body;
+use robots::mepam::detect::{MepamDetectorConfig, MepamRodDetector};
+use robots::mepam::estimate::{MepamEstimator, MepamEstimatorConfig};
+use robots::mepam::model::{Mepam, Pose};
+use robots::mepam::scene::mepam_default_camera;
+use robots::mepam::scene::{mepam_dome_shading, MepamLook};
+use robots::mepam::stage::{MepamPlantState, MepamTrueState};
 
 const POSES: [(&str, [f64; 6]); 6] = [
     ("X0", [0.0, 0.0, 0.180, -FRAC_PI_4, 0.0, 0.0]),
@@ -56,7 +56,7 @@ fn main() {
     );
     let k = cam.intrinsics;
     let mut frame = vec![0u8; camera.frame_len().unwrap_or(0)];
-    let at = |pose: &kinematics::mepam::Pose| MepamTrueState {
+    let at = |pose: &robots::mepam::model::Pose| MepamTrueState {
         state: MepamPlantState { stamp_ns: 0, q: nalgebra::Vector6::zeros(), qdot: nalgebra::Vector6::zeros() },
         true_pose: *pose,
     };
@@ -111,9 +111,9 @@ fn main() {
                 let dp = (r.fk.pose.position_m - p.position_m).norm();
                 let dr = (p.rotation().inverse() * r.fk.pose.rotation()).angle();
                 // where the line-based law settles: Mᵀ⁺ e = 0, δX = −Mᵀ⁺ (l_meas − l_true)
-                let m_t = controller::mepam::mepam_interaction_matrix(&robot, &cam, &p);
-                let b = controller::mepam::mepam_line_features(&r.lines_c)
-                    - controller::mepam::mepam_line_features(&truth_c);
+                let m_t = robots::mepam::law::mepam_interaction_matrix(&robot, &cam, &p);
+                let b = robots::mepam::law::mepam_line_features(&r.lines_c)
+                    - robots::mepam::law::mepam_line_features(&truth_c);
                 let dx = -m_t.pseudo_inverse(1e-12).unwrap() * b;
                 let settled = Pose::from_vector(&(p.to_vector() + dx));
                 let sp = (settled.position_m - p.position_m).norm();

@@ -16,9 +16,10 @@ use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, 
 use legservo::realtime::{run_realtime_with, Phase, RealtimeOptions, StageName};
 use processes::os::{send_signal, Kill};
 use robots::mepam::experiment::MEPAM_CASES;
+use robots::mepam::schema::MepamScenario;
 use robots::mepam::Mepam;
 use robots::Robot;
-use scenario::{MepamScenario, Noise};
+use scenario::Noise;
 
 fn scenario_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mepam.toml")

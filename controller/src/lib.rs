@@ -12,7 +12,6 @@
 //! transport.
 
 mod laws;
-pub mod mepam;
 pub mod stage;
 
 pub use laws::{direction_features, intersection_point, line_features, line_jacobian_p, DirectionLaw, LineLaw};

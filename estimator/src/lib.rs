@@ -14,8 +14,6 @@
 //! mode) and [`mepam_image`] (the rods' edges found in a rendered frame).
 
 pub mod detector;
-pub mod mepam;
-pub mod mepam_image;
 pub mod stage;
 
 pub use detector::{DetectorConfig, EdgeDetector, EdgeFit, EdgeLocator, GreyImage, Polarity};

@@ -14,7 +14,6 @@ pub mod cylinder;
 pub mod error;
 pub mod fivebar;
 pub mod measurement;
-pub mod mepam;
 pub mod plucker;
 pub mod stage;
 

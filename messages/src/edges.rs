@@ -10,9 +10,8 @@
 //! negative.
 
 use iceoryx2::prelude::*;
-use kinematics::mepam::ARMS;
 use kinematics::nalgebra::Vector3;
-use kinematics::stage::{EdgeObservation, LegEdges, MepamObservation, FIVEBAR_LEGS};
+use kinematics::stage::{EdgeObservation, LegEdges, FIVEBAR_LEGS};
 
 use crate::{check_count, decode_flag, DecodeError, MAX_LEGS};
 
@@ -59,12 +58,8 @@ impl EdgesSample {
         Self::from_legs(obs.state_stamp_ns, &obs.legs, sequence, observe_start_ns, observe_end_ns)
     }
 
-    /// MEPaM: the three rods' edges.
-    pub fn from_mepam(obs: &MepamObservation, sequence: u64, observe_start_ns: u64, observe_end_ns: u64) -> Self {
-        Self::from_legs(obs.state_stamp_ns, &obs.rods, sequence, observe_start_ns, observe_end_ns)
-    }
-
-    fn from_legs(
+    /// The edges of any robot's observed legs (`None`: not seen).
+    pub fn from_legs(
         state_stamp_ns: u64,
         observed: &[Option<LegEdges>],
         sequence: u64,
@@ -94,7 +89,7 @@ impl EdgesSample {
     }
 
     /// The legs of an `N`-leg robot, every check of the module applied.
-    fn decode_legs<const N: usize>(&self) -> Result<[Option<LegEdges>; N], DecodeError> {
+    pub fn decode_legs<const N: usize>(&self) -> Result<[Option<LegEdges>; N], DecodeError> {
         let s = self;
         let n = check_count("edges.leg_count", s.leg_count, N)?;
         if s.observe_end_ns < s.observe_start_ns {
@@ -115,14 +110,6 @@ impl EdgesSample {
             *out = decode_leg(leg, wire)?;
         }
         Ok(legs)
-    }
-}
-
-impl TryFrom<&EdgesSample> for MepamObservation {
-    type Error = DecodeError;
-
-    fn try_from(s: &EdgesSample) -> Result<Self, DecodeError> {
-        Ok(Self { state_stamp_ns: s.state_stamp_ns, rods: s.decode_legs::<ARMS>()? })
     }
 }
 
@@ -203,16 +190,5 @@ mod tests {
         assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::BadResidual { leg: 0, .. })));
         let s = EdgesSample { observe_end_ns: 9, ..good };
         assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::TimeOrder { .. })));
-    }
-
-    #[test]
-    fn mepam_rod_edges_survive_encoding_and_counts_are_checked() {
-        let o = obs();
-        let m = MepamObservation { state_stamp_ns: 5, rods: [o.legs[0], None, o.legs[0]] };
-        let s = EdgesSample::from_mepam(&m, 2, 10, 20);
-        assert_eq!(MepamObservation::try_from(&s), Ok(m));
-        assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::WrongCount { expected: 2, found: 3, .. })));
-        let five = EdgesSample::from_observation(&o, 1, 10, 20);
-        assert!(matches!(MepamObservation::try_from(&five), Err(DecodeError::WrongCount { expected: 3, .. })));
     }
 }

@@ -9,10 +9,9 @@
 //! measurement: it decodes as NaN whatever was sent.
 
 use iceoryx2::prelude::*;
-use kinematics::mepam::{Pose, ARMS};
 use kinematics::nalgebra::Vector3;
-use kinematics::nalgebra::Vector6;
-use kinematics::stage::{LegEstimate, LegLines, MepamLines, FIVEBAR_LEGS};
+
+use kinematics::stage::{LegEstimate, LegLines, FIVEBAR_LEGS};
 use kinematics::Line;
 
 use crate::{check_count, check_slots, decode_flag, DecodeError, MAX_LEGS};
@@ -68,64 +67,55 @@ pub struct LinesSample {
 
 impl LinesSample {
     pub fn from_lines(lines: &LegLines, sequence: u64, estimate_start_ns: u64, estimate_end_ns: u64) -> Self {
+        let end_effector = lines.end_effector_b.map(Into::into);
+        Self::from_legs(
+            lines.state_stamp_ns,
+            sequence,
+            (estimate_start_ns, estimate_end_ns),
+            &lines.legs,
+            end_effector,
+            None,
+        )
+    }
+
+    /// The lines of any robot's observed legs, the end-effector point and
+    /// the pose (six numbers) they give, when they give them.
+    pub fn from_legs(
+        state_stamp_ns: u64,
+        sequence: u64,
+        (estimate_start_ns, estimate_end_ns): (u64, u64),
+        observed: &[LegEstimate],
+        end_effector_b: Option<[f64; 3]>,
+        pose: Option<[f64; 6]>,
+    ) -> Self {
         let mut legs = [LegLineWire::ZERO; MAX_LEGS];
-        for (wire, leg) in legs.iter_mut().zip(&lines.legs) {
+        for (wire, leg) in legs.iter_mut().zip(observed) {
             *wire = LegLineWire {
                 u: leg.line_c.u.into(),
                 h: leg.line_c.h.into(),
-                residual_px: leg.residual_px,
+                residual_px: if leg.valid { leg.residual_px } else { 0.0 },
                 points: leg.points,
                 valid: u32::from(leg.valid),
             };
         }
         Self {
-            state_stamp_ns: lines.state_stamp_ns,
+            state_stamp_ns,
             sequence,
             estimate_start_ns,
             estimate_end_ns,
-            leg_count: FIVEBAR_LEGS as u32,
-            has_end_effector: u32::from(lines.end_effector_b.is_some()),
-            end_effector_b: lines.end_effector_b.map_or([0.0; 3], Into::into),
-            has_pose: 0,
+            leg_count: observed.len().min(MAX_LEGS) as u32,
+            has_end_effector: u32::from(end_effector_b.is_some()),
+            end_effector_b: end_effector_b.unwrap_or([0.0; 3]),
+            has_pose: u32::from(pose.is_some()),
             robot: 0,
-            pose: [0.0; 6],
-            legs,
-        }
-    }
-
-    /// MEPaM: the three rods' lines, valid (with the end effector and the
-    /// pose) when the estimate succeeded, else the prediction.
-    pub fn from_mepam(lines: &MepamLines, sequence: u64, estimate_start_ns: u64, estimate_end_ns: u64) -> Self {
-        let valid = lines.pose.is_some();
-        let mut legs = [LegLineWire::ZERO; MAX_LEGS];
-        for (wire, line) in legs.iter_mut().zip(&lines.lines_c) {
-            *wire = LegLineWire {
-                u: line.u.into(),
-                h: line.h.into(),
-                residual_px: if valid { lines.residual_px } else { 0.0 },
-                points: 0,
-                valid: u32::from(valid),
-            };
-        }
-        let pose = lines.pose.map(|p| p.to_vector());
-        Self {
-            state_stamp_ns: lines.state_stamp_ns,
-            sequence,
-            estimate_start_ns,
-            estimate_end_ns,
-            leg_count: ARMS as u32,
-            has_end_effector: u32::from(valid),
-            end_effector_b: lines.pose.map_or([0.0; 3], |p| p.position_m.into()),
-            has_pose: u32::from(valid),
-            robot: 0,
-            pose: pose.map_or([0.0; 6], Into::into),
+            pose: pose.unwrap_or([0.0; 6]),
             legs,
         }
     }
 
     /// The checks every lines sample gets: count, time order, unused legs,
     /// each leg's line; returns the legs.
-    fn decode_legs<const N: usize>(&self) -> Result<[LegEstimate; N], DecodeError> {
+    pub fn decode_legs<const N: usize>(&self) -> Result<[LegEstimate; N], DecodeError> {
         let s = self;
         let n = check_count("lines.leg_count", s.leg_count, N)?;
         if s.estimate_end_ns < s.estimate_start_ns {
@@ -153,7 +143,8 @@ impl LinesSample {
         Ok(legs)
     }
 
-    fn decode_end_effector(&self) -> Result<Option<Vector3<f64>>, DecodeError> {
+    /// The end-effector point, when the sample carries one.
+    pub fn decode_end_effector(&self) -> Result<Option<Vector3<f64>>, DecodeError> {
         if decode_flag("lines.has_end_effector", self.has_end_effector)? {
             check_slots("lines.end_effector_b", &self.end_effector_b, 3)?;
             Ok(Some(Vector3::from(self.end_effector_b)))
@@ -163,39 +154,15 @@ impl LinesSample {
         }
     }
 
-    fn decode_pose(&self) -> Result<Option<Pose>, DecodeError> {
+    /// The pose (six numbers), when the sample carries one.
+    pub fn decode_pose(&self) -> Result<Option<[f64; 6]>, DecodeError> {
         if decode_flag("lines.has_pose", self.has_pose)? {
             check_slots("lines.pose", &self.pose, 6)?;
-            Ok(Some(Pose::from_vector(&Vector6::from(self.pose))))
+            Ok(Some(self.pose))
         } else {
             check_slots("lines.pose", &self.pose, 0)?;
             Ok(None)
         }
-    }
-}
-
-impl TryFrom<&LinesSample> for MepamLines {
-    type Error = DecodeError;
-
-    /// A valid estimate has every rod valid, its pose and the pose's
-    /// position as the end effector; an invalid one none of them.
-    fn try_from(s: &LinesSample) -> Result<Self, DecodeError> {
-        let legs = s.decode_legs::<ARMS>()?;
-        let end_effector = s.decode_end_effector()?;
-        let pose = s.decode_pose()?;
-        let valid = pose.is_some();
-        let consistent = legs.iter().all(|l| l.valid == valid)
-            && end_effector.is_some() == valid
-            && pose.is_none_or(|p| end_effector.is_some_and(|e| e == p.position_m));
-        if !consistent {
-            return Err(DecodeError::WrongCount { field: "lines.legs.valid", expected: ARMS, found: s.leg_count });
-        }
-        Ok(Self {
-            state_stamp_ns: s.state_stamp_ns,
-            lines_c: legs.map(|l| l.line_c),
-            pose,
-            residual_px: legs[0].residual_px,
-        })
     }
 }
 
@@ -304,30 +271,5 @@ mod tests {
     fn estimate_must_not_end_before_it_starts() {
         let s = LinesSample::from_lines(&lines(), 0, 10, 5);
         assert!(matches!(LegLines::try_from(&s), Err(DecodeError::TimeOrder { .. })));
-    }
-
-    #[test]
-    fn mepam_lines_survive_encoding_and_are_checked() {
-        let l = lines().legs;
-        let pose = Pose::new(0.01, -0.02, 0.2, -0.7, 0.01, 0.3);
-        let m = MepamLines {
-            state_stamp_ns: 5,
-            lines_c: [l[0].line_c, l[1].line_c, l[0].line_c],
-            pose: Some(pose),
-            residual_px: 0.0,
-        };
-        let s = LinesSample::from_mepam(&m, 1, 10, 20);
-        assert_eq!(MepamLines::try_from(&s), Ok(m));
-        assert!(LegLines::try_from(&s).is_err(), "MEPaM lines are not five-bar lines");
-        let failed = MepamLines { pose: None, residual_px: f64::NAN, ..m };
-        let decoded = MepamLines::try_from(&LinesSample::from_mepam(&failed, 2, 10, 20)).unwrap();
-        assert_eq!((decoded.pose, decoded.lines_c), (None, m.lines_c));
-        let mut bad = s;
-        bad.pose[4] = f64::NAN;
-        assert!(MepamLines::try_from(&bad).is_err());
-        let mut bad = s;
-        bad.legs[2].valid = 0;
-        assert!(MepamLines::try_from(&bad).is_err(), "a valid pose needs every rod");
-        assert!(MepamLines::try_from(&LinesSample::from_lines(&lines(), 0, 0, 0)).is_err());
     }
 }

@@ -12,9 +12,8 @@
 //! stamps) as arguments; decoding (`TryFrom<&Sample>`) checks everything.
 
 use iceoryx2::prelude::*;
-use kinematics::mepam::Pose;
-use kinematics::nalgebra::{Vector2, Vector6};
-use kinematics::stage::{JointCommand, MepamJointCommand, MepamPlantState, MepamTrueState, PlantState, FIVEBAR_LEGS};
+use kinematics::nalgebra::Vector2;
+use kinematics::stage::{JointCommand, PlantState, FIVEBAR_LEGS};
 
 use crate::{check_count, check_slots, DecodeError, MAX_IMAGE_SIDE, MAX_JOINTS};
 
@@ -46,55 +45,47 @@ pub struct StateSample {
 
 impl StateSample {
     pub fn from_state(state: &PlantState, sequence: u64) -> Self {
+        Self::from_joints(state.stamp_ns, sequence, state.q.as_slice(), state.qdot.as_slice(), None)
+    }
+
+    /// A state of any robot: its joints, and the true pose where the
+    /// joints do not fix it (six numbers).
+    pub fn from_joints(stamp_ns: u64, sequence: u64, q: &[f64], qdot: &[f64], true_pose: Option<&[f64]>) -> Self {
         Self {
-            stamp_ns: state.stamp_ns,
+            stamp_ns,
             sequence,
-            joints: FIVEBAR_LEGS as u32,
-            has_true_pose: 0,
+            joints: q.len().min(MAX_JOINTS) as u32,
+            has_true_pose: u32::from(true_pose.is_some()),
             robot: 0,
             reserved: 0,
-            q: pad(state.q.as_slice()),
-            qdot: pad(state.qdot.as_slice()),
-            true_pose: [0.0; MAX_JOINTS],
+            q: pad(q),
+            qdot: pad(qdot),
+            true_pose: true_pose.map_or([0.0; MAX_JOINTS], pad),
         }
     }
 
-    /// A MEPaM state with the plant's true pose.
-    pub fn from_mepam(state: &MepamTrueState, sequence: u64) -> Self {
-        let MepamTrueState { state, true_pose } = state;
-        Self {
-            stamp_ns: state.stamp_ns,
-            sequence,
-            joints: 6,
-            has_true_pose: 1,
-            robot: 0,
-            reserved: 0,
-            q: pad(state.q.as_slice()),
-            qdot: pad(state.qdot.as_slice()),
-            true_pose: pad(true_pose.to_vector().as_slice()),
-        }
-    }
-}
-
-impl TryFrom<&StateSample> for MepamTrueState {
-    type Error = DecodeError;
-
-    fn try_from(s: &StateSample) -> Result<Self, DecodeError> {
-        let n = check_count("state.joints", s.joints, 6)?;
+    /// The joints of an `N`-joint robot and, when `with_pose`, the true pose:
+    /// the count, the unused slots and the pose flag checked.
+    #[allow(clippy::type_complexity)]
+    pub fn decode_joints<const N: usize>(
+        &self,
+        with_pose: bool,
+    ) -> Result<([f64; N], [f64; N], Option<[f64; MAX_JOINTS]>), DecodeError> {
+        let s = self;
+        let n = check_count("state.joints", s.joints, N)?;
         check_slots("state.q", &s.q, n)?;
         check_slots("state.qdot", &s.qdot, n)?;
-        if !crate::decode_flag("state.has_true_pose", s.has_true_pose)? {
-            return Err(DecodeError::WrongCount { field: "state.has_true_pose", expected: 1, found: 0 });
+        let has = crate::decode_flag("state.has_true_pose", s.has_true_pose)?;
+        if has != with_pose {
+            return Err(DecodeError::WrongCount {
+                field: "state.has_true_pose",
+                expected: usize::from(with_pose),
+                found: s.has_true_pose,
+            });
         }
-        check_slots("state.true_pose", &s.true_pose, 6)?;
-        Ok(Self {
-            state: MepamPlantState {
-                stamp_ns: s.stamp_ns,
-                q: Vector6::from_column_slice(&s.q),
-                qdot: Vector6::from_column_slice(&s.qdot),
-            },
-            true_pose: Pose::from_vector(&Vector6::from_column_slice(&s.true_pose)),
-        })
+        check_slots("state.true_pose", &s.true_pose, if with_pose { MAX_JOINTS } else { 0 })?;
+        let head = |v: &[f64; MAX_JOINTS]| std::array::from_fn(|i| v[i]);
+        Ok((head(&s.q), head(&s.qdot), with_pose.then_some(s.true_pose)))
     }
 }
 
@@ -102,14 +93,8 @@ impl TryFrom<&StateSample> for PlantState {
     type Error = DecodeError;
 
     fn try_from(s: &StateSample) -> Result<Self, DecodeError> {
-        let n = check_count("state.joints", s.joints, FIVEBAR_LEGS)?;
-        check_slots("state.q", &s.q, n)?;
-        check_slots("state.qdot", &s.qdot, n)?;
-        check_slots("state.true_pose", &s.true_pose, 0)?;
-        if crate::decode_flag("state.has_true_pose", s.has_true_pose)? {
-            return Err(DecodeError::WrongCount { field: "state.has_true_pose", expected: 0, found: 1 });
-        }
-        Ok(Self { stamp_ns: s.stamp_ns, q: Vector2::new(s.q[0], s.q[1]), qdot: Vector2::new(s.qdot[0], s.qdot[1]) })
+        let (q, qdot, _) = s.decode_joints::<FIVEBAR_LEGS>(false)?;
+        Ok(Self { stamp_ns: s.stamp_ns, q: Vector2::from(q), qdot: Vector2::from(qdot) })
     }
 }
 
@@ -132,35 +117,26 @@ pub struct CommandSample {
 
 impl CommandSample {
     pub fn from_command(command: &JointCommand, sequence: u64, issued_ns: u64) -> Self {
+        Self::from_joints(command.state_stamp_ns, sequence, issued_ns, command.qdot.as_slice())
+    }
+
+    /// Joint velocities of any robot.
+    pub fn from_joints(state_stamp_ns: u64, sequence: u64, issued_ns: u64, qdot: &[f64]) -> Self {
         Self {
-            state_stamp_ns: command.state_stamp_ns,
+            state_stamp_ns,
             sequence,
             issued_ns,
-            joints: FIVEBAR_LEGS as u32,
+            joints: qdot.len().min(MAX_JOINTS) as u32,
             robot: 0,
-            qdot: pad(command.qdot.as_slice()),
+            qdot: pad(qdot),
         }
     }
 
-    pub fn from_mepam(command: &MepamJointCommand, sequence: u64, issued_ns: u64) -> Self {
-        Self {
-            state_stamp_ns: command.state_stamp_ns,
-            sequence,
-            issued_ns,
-            joints: 6,
-            robot: 0,
-            qdot: pad(command.qdot.as_slice()),
-        }
-    }
-}
-
-impl TryFrom<&CommandSample> for MepamJointCommand {
-    type Error = DecodeError;
-
-    fn try_from(s: &CommandSample) -> Result<Self, DecodeError> {
-        let n = check_count("command.joints", s.joints, 6)?;
-        check_slots("command.qdot", &s.qdot, n)?;
-        Ok(Self { state_stamp_ns: s.state_stamp_ns, qdot: Vector6::from_column_slice(&s.qdot) })
+    /// The joint velocities of an `N`-joint robot, count and unused slots checked.
+    pub fn decode_joints<const N: usize>(&self) -> Result<[f64; N], DecodeError> {
+        let n = check_count("command.joints", self.joints, N)?;
+        check_slots("command.qdot", &self.qdot, n)?;
+        Ok(std::array::from_fn(|i| self.qdot[i]))
     }
 }
 
@@ -168,9 +144,7 @@ impl TryFrom<&CommandSample> for JointCommand {
     type Error = DecodeError;
 
     fn try_from(s: &CommandSample) -> Result<Self, DecodeError> {
-        let n = check_count("command.joints", s.joints, FIVEBAR_LEGS)?;
-        check_slots("command.qdot", &s.qdot, n)?;
-        Ok(Self { state_stamp_ns: s.state_stamp_ns, qdot: Vector2::new(s.qdot[0], s.qdot[1]) })
+        Ok(Self { state_stamp_ns: s.state_stamp_ns, qdot: Vector2::from(s.decode_joints::<FIVEBAR_LEGS>()?) })
     }
 }
 
@@ -407,28 +381,6 @@ mod tests {
         let mut s = StateSample::from_state(&state(), 3);
         s.joints = 6;
         assert!(matches!(PlantState::try_from(&s), Err(DecodeError::WrongCount { expected: 2, found: 6, .. })));
-    }
-
-    #[test]
-    fn mepam_state_and_command_survive_encoding_and_are_checked() {
-        let state = MepamPlantState {
-            stamp_ns: 9,
-            q: Vector6::new(0.1, 0.2, 0.3, 0.4, 0.5, 0.6),
-            qdot: Vector6::new(-1.0, 1.0, 0.0, 2.0, 0.0, 0.5),
-        };
-        let truth = MepamTrueState { state, true_pose: Pose::new(0.01, -0.02, 0.18, -0.7, 0.01, 0.02) };
-        let s = StateSample::from_mepam(&truth, 4);
-        assert_eq!(MepamTrueState::try_from(&s), Ok(truth));
-        assert!(PlantState::try_from(&s).is_err(), "a MEPaM state is not a five-bar one");
-        let mut bad = s;
-        bad.true_pose[3] = f64::NAN;
-        assert!(MepamTrueState::try_from(&bad).is_err());
-        let mut no_pose = s;
-        no_pose.has_true_pose = 0;
-        assert!(MepamTrueState::try_from(&no_pose).is_err());
-        let c = MepamJointCommand { state_stamp_ns: 9, qdot: state.qdot };
-        assert_eq!(MepamJointCommand::try_from(&CommandSample::from_mepam(&c, 1, 10)), Ok(c));
-        assert!(JointCommand::try_from(&CommandSample::from_mepam(&c, 1, 10)).is_err());
     }
 
     #[test]

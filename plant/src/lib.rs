@@ -10,7 +10,6 @@
 //! or transport: it consumes [`JointCommand`]s and publishes [`PlantState`]s.
 //! [`mepam`] is the same for MEPaM's six joints, tracking its platform pose.
 
-pub mod mepam;
 pub mod stage;
 
 pub use stage::PlantStage;

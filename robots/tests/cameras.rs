@@ -3,12 +3,13 @@
 
 use std::f64::consts::FRAC_PI_4;
 
-use camera::mepam_scene::{mepam_default_camera, mepam_dome_shading, MepamLook};
 use camera::{Backend, Camera, CameraError, CameraStage, FivebarLook, RenderConfig, RenderError};
-use kinematics::mepam::{Mepam, Pose};
-use kinematics::stage::{MepamPlantState, MepamTrueState, PlantState};
+use kinematics::stage::PlantState;
 use kinematics::{CameraModel, FiveBar, Intrinsics, NoiseModel};
 use nalgebra::{Vector2, Vector3, Vector6};
+use robots::mepam::model::{Mepam, Pose};
+use robots::mepam::scene::{mepam_default_camera, mepam_dome_shading, MepamLook};
+use robots::mepam::stage::{MepamPlantState, MepamTrueState};
 use robots::{fivebar, mepam};
 
 fn fivebar_camera() -> CameraModel {

@@ -7,18 +7,17 @@
 //! the value. This crate knows nothing of the stages' behaviour: it only turns
 //! text into validated parameters.
 //!
-//! Two schemas: the five-bar's ([`Scenario`]) and MEPaM's ([`MepamScenario`]);
+//! The five-bar's schema ([`Scenario`]) and the sections every robot shares
+//! (camera, measurement, the checks of `validate`); each robot's schema lives
+//! in its `robots` module, and
 //! `robots::registry` reads the `robot` key first and picks one. Every
 //! section serialises back to TOML (the effective scenario of a run).
 
 mod error;
-mod mepam;
-mod mepam_validate;
 mod model;
-mod validate;
+pub mod validate;
 
 pub use error::ScenarioError;
-pub use mepam::*;
 pub use model::*;
 
 use std::path::Path;
@@ -43,7 +42,5 @@ impl Scenario {
     }
 }
 
-#[cfg(test)]
-mod mepam_tests;
 #[cfg(test)]
 mod tests;

@@ -7,12 +7,12 @@ use crate::error::ScenarioError;
 use crate::model::{CameraSection, GeometrySection, PoseSection, RobotSection, Scenario};
 
 /// Builds the errors of one file (shared by the five-bar and MEPaM schemas).
-pub(crate) struct Checker<'a> {
-    pub(crate) origin: &'a Path,
+pub struct Checker<'a> {
+    pub origin: &'a Path,
 }
 
 impl Checker<'_> {
-    pub(crate) fn fail(&self, key: &str, value: impl Display, reason: impl Into<String>) -> ScenarioError {
+    pub fn fail(&self, key: &str, value: impl Display, reason: impl Into<String>) -> ScenarioError {
         ScenarioError::Invalid {
             path: self.origin.to_path_buf(),
             key: key.to_string(),
@@ -22,7 +22,7 @@ impl Checker<'_> {
     }
 
     /// `lo < v ≤ hi` (or `lo ≤ v` with `inclusive_lo`), finite.
-    pub(crate) fn range(&self, key: &str, v: f64, lo: f64, hi: f64, inclusive_lo: bool) -> Result<(), ScenarioError> {
+    pub fn range(&self, key: &str, v: f64, lo: f64, hi: f64, inclusive_lo: bool) -> Result<(), ScenarioError> {
         let ok = v.is_finite() && v <= hi && if inclusive_lo { v >= lo } else { v > lo };
         if ok {
             Ok(())
@@ -32,7 +32,7 @@ impl Checker<'_> {
         }
     }
 
-    pub(crate) fn finite(&self, key: &str, values: &[f64]) -> Result<(), ScenarioError> {
+    pub fn finite(&self, key: &str, values: &[f64]) -> Result<(), ScenarioError> {
         match values.iter().find(|v| !v.is_finite()) {
             Some(v) => Err(self.fail(key, v, "must be finite")),
             None => Ok(()),
@@ -62,7 +62,7 @@ impl Checker<'_> {
         Ok(())
     }
 
-    pub(crate) fn pose(&self, prefix: &str, p: &PoseSection) -> Result<(), ScenarioError> {
+    pub fn pose(&self, prefix: &str, p: &PoseSection) -> Result<(), ScenarioError> {
         self.finite(&format!("{prefix}.position_b_m"), &p.position_b_m)?;
         self.finite(&format!("{prefix}.x_axis_b"), &p.x_axis_b)?;
         self.finite(&format!("{prefix}.z_axis_b"), &p.z_axis_b)?;
@@ -87,7 +87,7 @@ impl Checker<'_> {
     }
 
     /// The `[camera]` table: sizes, intrinsics, poses, render settings.
-    pub(crate) fn camera(&self, cam: &CameraSection) -> Result<(), ScenarioError> {
+    pub fn camera(&self, cam: &CameraSection) -> Result<(), ScenarioError> {
         let c = self;
         for (key, v) in [("camera.width_px", cam.width_px), ("camera.height_px", cam.height_px)] {
             if !(16..=16384).contains(&v) {

@@ -3,17 +3,17 @@
 //! so both modes run the same true and model robots, start pose, estimator
 //! prediction and desired lines.
 
-use camera::mepam_scene::{mepam_dome_shading, mepam_rod_edges, mepam_scene, MepamLook};
+use crate::mepam::detect::{MepamDetectorConfig, MepamRodDetector};
+use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
+use crate::mepam::law::{MepamController, MepamControllerConfig, MepamDesired};
+use crate::mepam::model::Mepam;
+use crate::mepam::scene::{mepam_dome_shading, mepam_rod_edges, mepam_scene, MepamLook};
+use crate::mepam::schema::MepamScenario;
+use crate::mepam::sim::{MepamPlant, MepamPlantConfig};
+use crate::mepam::stage::{MepamLines, MepamObservation, MepamTrueState};
 use camera::{CameraError, RenderConfig, Scene, Shading};
-use controller::mepam::{MepamController, MepamControllerConfig, MepamDesired};
-use estimator::mepam::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
-use estimator::mepam_image::{MepamDetectorConfig, MepamRodDetector};
 use estimator::{EstimatorStage, GreyImage};
-use kinematics::mepam::Mepam;
-use kinematics::stage::{MepamLines, MepamObservation, MepamTrueState};
 use kinematics::{CameraModel, NoiseModel};
-use plant::mepam::{MepamPlant, MepamPlantConfig};
-use scenario::MepamScenario;
 
 use crate::robot::BuildError;
 

@@ -7,8 +7,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use crate::mepam::schema::MepamScenario;
 use kinematics::NoiseModel;
-use scenario::{MepamScenario, Noise, ScenarioError};
+use scenario::{Noise, ScenarioError};
 use serde::Serialize;
 
 use super::summary::Summary;

@@ -3,15 +3,15 @@
 
 use std::path::Path;
 
-use camera::mepam_scene::MepamLook;
+use crate::mepam::detect::{MepamDetectionTrace, MepamDetectorConfig, MepamRodDetector};
+use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
+use crate::mepam::model::Pose;
+use crate::mepam::scene::MepamLook;
+use crate::mepam::schema::MepamScenario;
+use crate::mepam::stage::{MepamPlantState, MepamTrueState};
 use camera::{Camera, CameraStage};
-use estimator::mepam::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
-use estimator::mepam_image::{MepamDetectionTrace, MepamDetectorConfig, MepamRodDetector};
 use estimator::GreyImage;
-use kinematics::mepam::Pose;
-use kinematics::stage::{MepamPlantState, MepamTrueState};
 use nalgebra::Vector6;
-use scenario::MepamScenario;
 
 use super::build::{render_config, Body};
 use crate::output::OutputError;
@@ -106,7 +106,7 @@ pub fn render_cmd(s: &MepamScenario, at_target: bool, out: &Path, overlay: bool)
         Ok(e) => format!(
             "  estimate     error {:.4} mm, {:.4} mrad ({:?} path)\n",
             (e.fk.pose.position_m - frame.truth.position_m).norm() * 1e3,
-            scenario::orientation_error_rad(&frame.truth, &e.fk.pose) * 1e3,
+            crate::mepam::schema::orientation_error_rad(&frame.truth, &e.fk.pose) * 1e3,
             e.path
         ),
         Err(e) => format!("  estimate     none: {e}\n"),

@@ -2,6 +2,13 @@
 //! actuated joints each, three rods of fixed direction to the platform; the
 //! line-based law on the rods' Plücker lines.
 //!
+//! - [`model`]: geometry, IK, FK in every assembly mode, `J⁺`, the poses.
+//! - [`stage`]: its stage values; [`wire`]: them on the wire.
+//! - [`sim`]: the plant (tracks its assembly mode); [`scene`]: what the
+//!   camera draws and the rods' exact edges; [`estimate`] and [`detect`]:
+//!   rod edges → lines → pose, and the rods found in a frame; [`law`]: the
+//!   line-based law.
+//! - [`schema`], [`validate`]: its scenario.
 //! - [`build`]: each stage from a validated scenario.
 //! - [`summary`]: its `summary.json` (the five-bar's fields with the
 //!   orientation error and tolerance).
@@ -9,10 +16,20 @@
 //! - [`frame`]: `supervisor render`.
 
 pub mod build;
+pub mod detect;
+pub mod estimate;
 pub mod experiment;
 pub mod frame;
+pub mod law;
+pub mod model;
 mod robot;
+pub mod scene;
+pub mod schema;
+pub mod sim;
+pub mod stage;
 pub mod summary;
+pub mod validate;
+pub mod wire;
 
 pub use build::{CameraKind, Estimator};
 pub use robot::Mepam;

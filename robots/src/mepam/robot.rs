@@ -2,10 +2,11 @@
 
 use std::path::Path;
 
-use kinematics::stage::{MepamJointCommand, MepamLines, MepamObservation, MepamTrueState};
+use crate::mepam::schema::{orientation_error_rad, MepamScenario};
+use crate::mepam::stage::{MepamJointCommand, MepamLines, MepamObservation, MepamTrueState};
 use messages::{CommandSample, DecodeError, EdgesSample, LinesSample, StateSample};
 use nalgebra::Vector6;
-use scenario::{orientation_error_rad, MepamScenario, Noise, ScenarioError};
+use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
 use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Truth};
@@ -13,7 +14,7 @@ use crate::run::{RunAll, RunRecord, MAX_COORDS};
 
 use super::build::{self, CameraKind, Estimator};
 use super::summary::{self, Summary};
-use super::{experiment, frame};
+use super::{experiment, frame, wire};
 
 /// MEPaM.
 #[derive(Debug, Clone, Copy)]
@@ -40,10 +41,10 @@ impl Robot for Mepam {
     type Edges = MepamObservation;
     type Lines = MepamLines;
     type Command = MepamJointCommand;
-    type Plant = plant::mepam::MepamPlant;
+    type Plant = crate::mepam::sim::MepamPlant;
     type Camera = CameraKind;
     type Estimator = Estimator;
-    type Controller = controller::mepam::MepamController;
+    type Controller = crate::mepam::law::MepamController;
     type Summary = Summary;
 
     fn parse(text: &str, origin: &Path) -> Result<MepamScenario, ScenarioError> {
@@ -95,7 +96,7 @@ impl Robot for Mepam {
         s.run.duration_s = seconds;
     }
 
-    fn plant(s: &MepamScenario) -> Result<plant::mepam::MepamPlant, BuildError> {
+    fn plant(s: &MepamScenario) -> Result<crate::mepam::sim::MepamPlant, BuildError> {
         build::plant(s)
     }
 
@@ -107,7 +108,7 @@ impl Robot for Mepam {
         Ok(Estimator { estimator: build::estimator(s)?, detector: build::detector() })
     }
 
-    fn controller(s: &MepamScenario) -> Result<controller::mepam::MepamController, BuildError> {
+    fn controller(s: &MepamScenario) -> Result<crate::mepam::law::MepamController, BuildError> {
         build::controller(s)
     }
 
@@ -153,39 +154,39 @@ impl Robot for Mepam {
     }
 
     fn encode_state(state: &MepamTrueState, sequence: u64) -> StateSample {
-        StateSample::from_mepam(state, sequence).with_robot(Self::ID)
+        wire::encode_state(state, sequence).with_robot(Self::ID)
     }
 
     fn decode_state(w: &StateSample) -> Result<MepamTrueState, DecodeError> {
         w.check_robot(Self::ID)?;
-        MepamTrueState::try_from(w)
+        wire::decode_state(w)
     }
 
     fn encode_edges(edges: &MepamObservation, sequence: u64, start_ns: u64, end_ns: u64) -> EdgesSample {
-        EdgesSample::from_mepam(edges, sequence, start_ns, end_ns).with_robot(Self::ID)
+        wire::encode_edges(edges, sequence, start_ns, end_ns).with_robot(Self::ID)
     }
 
     fn decode_edges(w: &EdgesSample) -> Result<MepamObservation, DecodeError> {
         w.check_robot(Self::ID)?;
-        MepamObservation::try_from(w)
+        wire::decode_edges(w)
     }
 
     fn encode_lines(lines: &MepamLines, sequence: u64, start_ns: u64, end_ns: u64) -> LinesSample {
-        LinesSample::from_mepam(lines, sequence, start_ns, end_ns).with_robot(Self::ID)
+        wire::encode_lines(lines, sequence, start_ns, end_ns).with_robot(Self::ID)
     }
 
     fn decode_lines(w: &LinesSample) -> Result<MepamLines, DecodeError> {
         w.check_robot(Self::ID)?;
-        MepamLines::try_from(w)
+        wire::decode_lines(w)
     }
 
     fn encode_command(command: &MepamJointCommand, sequence: u64, issued_ns: u64) -> CommandSample {
-        CommandSample::from_mepam(command, sequence, issued_ns).with_robot(Self::ID)
+        wire::encode_command(command, sequence, issued_ns).with_robot(Self::ID)
     }
 
     fn decode_command(w: &CommandSample) -> Result<MepamJointCommand, DecodeError> {
         w.check_robot(Self::ID)?;
-        MepamJointCommand::try_from(w)
+        wire::decode_command(w)
     }
 
     fn summary(s: &MepamScenario, record: &RunRecord<'_>) -> Summary {

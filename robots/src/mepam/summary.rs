@@ -2,7 +2,7 @@
 //! plus the orientation error and its tolerance) and what `supervisor run`
 //! prints of it.
 
-use scenario::MepamScenario;
+use crate::mepam::schema::MepamScenario;
 use serde::Serialize;
 
 use crate::run::RunRecord;

@@ -40,7 +40,7 @@
 //! (planes, platform, rod radius); nothing of images (the edges come from the
 //! detector or an exact-edge camera), of the control law or of transport.
 
-use kinematics::mepam::{ArmPoints, FkSolution, Mepam, Pose, ARMS};
+use crate::mepam::model::{ArmPoints, FkSolution, Mepam, Pose, ARMS};
 use kinematics::stage::LegEdges;
 use kinematics::{axis_from_edges, CameraModel, GeometryError, Line};
 use nalgebra::{Matrix6, Vector2, Vector3, Vector6};

@@ -1,8 +1,9 @@
 use std::path::Path;
 
 use super::*;
+use scenario::ScenarioError;
 
-const DEFAULT: &str = include_str!("../../scenarios/mepam.toml");
+const DEFAULT: &str = include_str!("../../../../scenarios/mepam.toml");
 
 fn parse(text: &str) -> Result<MepamScenario, ScenarioError> {
     MepamScenario::parse(text, Path::new("scenarios/test-mepam.toml"))
@@ -15,8 +16,8 @@ fn message(text: &str) -> String {
 #[test]
 fn the_default_scenario_is_the_thesis_robot_x0_and_the_default_camera() {
     let s = parse(DEFAULT).unwrap();
-    assert_eq!(s.model_robot(), kinematics::mepam::Mepam::thesis());
-    let x0 = kinematics::mepam::Pose::new(0.0, 0.0, 0.180, -std::f64::consts::FRAC_PI_4, 0.0, 0.0);
+    assert_eq!(s.model_robot(), crate::mepam::model::Mepam::thesis());
+    let x0 = crate::mepam::model::Pose::new(0.0, 0.0, 0.180, -std::f64::consts::FRAC_PI_4, 0.0, 0.0);
     assert_eq!(s.start(), x0);
     assert_eq!(s.target_vector(), [-0.051, -0.016, 0.223, -0.577, 0.022, 0.722]);
     assert_eq!(s.ticks(), 3000);
@@ -28,7 +29,7 @@ fn the_default_scenario_is_the_thesis_robot_x0_and_the_default_camera() {
     assert!((cam.c_from_b.to_homogeneous() - default.c_from_b.to_homogeneous()).norm() < 1e-12);
 }
 
-/// `camera::mepam_scene::mepam_default_camera()`, written out (this crate
+/// `crate::mepam::scene::mepam_default_camera()`, written out (this crate
 /// does not depend on the camera crate): 0.8 m up, looking down, image x
 /// along base x turned 22.5° about z.
 fn camera_default() -> kinematics::CameraModel {

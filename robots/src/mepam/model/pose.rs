@@ -155,7 +155,7 @@ mod tests {
             a.rpy_rad[k] += eps;
             b.rpy_rad[k] -= eps;
             let fd = (a.rotation().into_inner() - b.rotation().into_inner()) / (2.0 * eps);
-            let analytic = crate::skew(w) * p.rotation().into_inner();
+            let analytic = kinematics::skew(w) * p.rotation().into_inner();
             assert!((fd - analytic).norm() < 1e-8, "axis {k}");
         }
     }

@@ -9,12 +9,12 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use kinematics::mepam::{ArmGeometry, ElbowBranch, Mepam, MepamGeometry, Pose, ARMS};
+use crate::mepam::model::{ArmGeometry, ElbowBranch, Mepam, MepamGeometry, Pose, ARMS};
 use kinematics::{CameraModel, GeometryError, NoiseModel};
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
 use serde::Deserialize;
 
-use crate::model::{CameraSection, MeasurementSection, Sign};
+use scenario::{CameraSection, MeasurementSection, Sign};
 
 /// A whole MEPaM scenario file.
 #[derive(Debug, Clone, Deserialize, serde::Serialize)]
@@ -196,3 +196,6 @@ impl MepamScenario {
 
 /// `π`, the largest orientation tolerance that means anything.
 pub(crate) const MAX_ANGLE_RAD: f64 = PI;
+
+#[cfg(test)]
+mod tests;

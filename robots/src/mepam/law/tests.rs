@@ -18,7 +18,7 @@ fn pose(v: &[f64; 6]) -> Pose {
     Pose::new(v[0], v[1], v[2], v[3], v[4], v[5])
 }
 
-/// The default MEPaM camera (`camera::mepam_scene`): 0.8 m above the centre,
+/// The default MEPaM camera (`crate::mepam::scene`): 0.8 m above the centre,
 /// looking down, image x along base x.
 fn cam() -> CameraModel {
     CameraModel::from_axes(

@@ -4,7 +4,7 @@
 
 use nalgebra::{DMatrix, Schur};
 
-use crate::GeometryError;
+use kinematics::GeometryError;
 
 /// `Σ c_k x^k`, ascending coefficients.
 #[derive(Debug, Clone, PartialEq)]

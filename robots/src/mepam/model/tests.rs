@@ -5,12 +5,12 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6};
 
 use super::*;
-use crate::fivebar::wrap_angle;
-use crate::Line;
+use kinematics::fivebar::wrap_angle;
+use kinematics::Line;
 
 /// testdata/reference-vectors.json: values computed independently (numpy).
 pub(super) fn reference_poses() -> Vec<serde_json::Value> {
-    let r: serde_json::Value = serde_json::from_str(include_str!("../../../testdata/reference-vectors.json"))
+    let r: serde_json::Value = serde_json::from_str(include_str!("../../../../testdata/reference-vectors.json"))
         .expect("reference vectors parse");
     r["mepam"]["poses"].as_array().expect("mepam poses").clone()
 }

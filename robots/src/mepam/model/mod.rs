@@ -47,7 +47,7 @@ pub use pose::Pose;
 
 use nalgebra::Vector2;
 
-use crate::GeometryError;
+use kinematics::GeometryError;
 
 /// Number of arms (and legs, and platform vertices).
 pub const ARMS: usize = 3;

@@ -58,7 +58,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use super::poly::{resultant_monic_quadratics, BiPoly, Poly};
 use super::{ensure_finite, ArmPoints, Mepam, Pose, ARMS};
-use crate::GeometryError;
+use kinematics::GeometryError;
 
 /// One assembly mode: a slide triple and the pose it gives.
 #[derive(Debug, Clone, Copy, PartialEq)]

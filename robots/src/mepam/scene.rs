@@ -17,13 +17,13 @@
 
 use std::f64::consts::PI;
 
-use kinematics::mepam::{Mepam, Pose, ARMS};
+use crate::mepam::model::{Mepam, Pose, ARMS};
 use kinematics::stage::LegEdges;
 use kinematics::{edges_of_cylinder, CameraModel, GeometryError, Intrinsics, NoiseModel};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-use crate::error::CameraError;
-use crate::scene::{Cylinder, Scene, Shading, MAX_CYLINDERS};
+use camera::scene::{Cylinder, Scene, Shading, MAX_CYLINDERS};
+use camera::CameraError;
 
 /// Cylinders in a MEPaM scene: 3 rods, 6 arm links, 3 platform edges.
 pub const MEPAM_CYLINDERS: usize = 12;
@@ -55,7 +55,7 @@ pub const MEPAM_CAMERA_YAW_DEG: f64 = 22.5;
 /// the renderer's supersampling pattern at a few hundredths) no longer
 /// averages out along the edge; at 0.001 px of rod width per 0.025 mm of
 /// depth that is millimetres. With 22.5° every rod is 7.5° or more from the
-/// rows, the columns and both diagonals (`estimator::mepam_image`).
+/// rows, the columns and both diagonals ([`super::detect`]).
 ///
 /// Why: the rods are horizontal (along the plane normals `y_i`), so seen from
 /// above each is at 70–90° to every viewing ray, never end-on, and the three
@@ -64,7 +64,7 @@ pub const MEPAM_CAMERA_YAW_DEG: f64 = 22.5;
 /// vertical axis: they project 438–602 px long and stay at least 146 px
 /// inside the image (tested). The camera is as close as that margin allows
 /// because depth comes from a rod's apparent width (20–26 px here) and its
-/// error grows with the square of the distance (`estimator::mepam`). From
+/// error grows with the square of the distance ([`super::estimate`]). From
 /// above, the arms (in the vertical driving planes, outside the rods' middle
 /// parts) hide almost nothing; what hides a rod's edges is the other rods
 /// where they cross it (their axes even meet at X0, where all three are at

@@ -6,7 +6,7 @@
 //! platform where it cannot be assembled is refused.
 //!
 //! The joints do not fix the platform: the arm points admit up to four
-//! assembly modes (`kinematics::mepam::fk`). The plant keeps the one it
+//! assembly modes (`crate::mepam::model::fk`). The plant keeps the one it
 //! started in by tracking its pose: after every substep the forward problem
 //! is solved by Newton from the previous pose ([`Mepam::fk_newton`]), or,
 //! when Newton fails or jumps, as the mode closest to it
@@ -16,11 +16,11 @@
 //! Holds the *true* robot. Knows nothing of cameras, laws or the
 //! controller's model.
 
-use kinematics::mepam::{Mepam, Pose, ARMS};
+use crate::mepam::model::{Mepam, Pose, ARMS};
 use kinematics::GeometryError;
 use nalgebra::Vector6;
 
-pub use kinematics::stage::{MepamJointCommand, MepamPlantState};
+pub use crate::mepam::stage::{MepamJointCommand, MepamPlantState};
 
 /// Why the MEPaM plant refused a step or a start.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -108,7 +108,7 @@ impl MepamPlant {
         let robot = &self.config.robot;
         let arm_points = robot.arm_points(q)?;
         let prev_v = robot.vertices_b(previous);
-        let rms_motion_m = |s: &kinematics::mepam::FkSolution| {
+        let rms_motion_m = |s: &crate::mepam::model::FkSolution| {
             ((0..ARMS).map(|i| (s.vertices_b[i] - prev_v[i]).norm_squared()).sum::<f64>() / ARMS as f64).sqrt()
         };
         let solution = match robot.fk_newton(&arm_points, previous) {
@@ -161,13 +161,13 @@ impl MepamPlant {
 
 /// As a stage, MEPaM's plant publishes its joints with the true pose it
 /// tracks (the simulated camera draws that pose).
-impl crate::PlantStage for MepamPlant {
-    type State = kinematics::stage::MepamTrueState;
+impl plant::PlantStage for MepamPlant {
+    type State = crate::mepam::stage::MepamTrueState;
     type Command = MepamJointCommand;
     type Error = MepamPlantError;
 
     fn state(&self) -> Self::State {
-        kinematics::stage::MepamTrueState { state: MepamPlant::state(self), true_pose: self.pose }
+        crate::mepam::stage::MepamTrueState { state: MepamPlant::state(self), true_pose: self.pose }
     }
 
     fn step(&mut self, command: &MepamJointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), MepamPlantError> {

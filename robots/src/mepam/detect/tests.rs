@@ -10,9 +10,9 @@ fn segment_distance_is_zero_when_crossing_and_euclidean_otherwise() {
 
 use std::f64::consts::FRAC_PI_4;
 
-use crate::mepam::MepamEstimatorConfig;
-use camera::mepam_scene::mepam_default_camera;
-use camera::mepam_scene::{mepam_dome_shading, mepam_scene, MepamLook};
+use crate::mepam::estimate::MepamEstimatorConfig;
+use crate::mepam::scene::mepam_default_camera;
+use crate::mepam::scene::{mepam_dome_shading, mepam_scene, MepamLook};
 use camera::{Backend, Renderer};
 
 fn x0() -> Pose {

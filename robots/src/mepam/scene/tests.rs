@@ -1,7 +1,7 @@
 use std::f64::consts::FRAC_PI_4;
 
 use super::*;
-use crate::scene::intersect;
+use camera::scene::intersect;
 use nalgebra::{Vector2, Vector6};
 
 /// Thesis 5.6: start pose and the five targets.

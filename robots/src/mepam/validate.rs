@@ -3,11 +3,11 @@
 
 use std::path::Path;
 
-use kinematics::mepam::{Pose, ARMS};
+use crate::mepam::model::{Pose, ARMS};
 
-use crate::error::ScenarioError;
-use crate::mepam::{MepamScenario, MAX_ANGLE_RAD};
-use crate::validate::Checker;
+use crate::mepam::schema::{MepamScenario, MAX_ANGLE_RAD};
+use scenario::validate::Checker;
+use scenario::ScenarioError;
 
 impl MepamScenario {
     /// Read, parse and validate a MEPaM scenario file.

@@ -4,8 +4,8 @@
 use nalgebra::{Vector2, Vector3, Vector6};
 
 use super::{ensure_finite, ArmGeometry, ArmPoints, ElbowBranch, Mepam, Pose, ARMS};
-use crate::fivebar::wrap_angle;
-use crate::{GeometryError, Line};
+use kinematics::fivebar::wrap_angle;
+use kinematics::{GeometryError, Line};
 
 /// A segment `(start, end)` in the base frame (m), for a renderer.
 pub type Segment = (Vector3<f64>, Vector3<f64>);

@@ -38,11 +38,11 @@
 //! Knows the controller's model robot and the calibrated camera pose; knows
 //! nothing of images, of the plant's true geometry or of transport.
 
-use kinematics::mepam::{Mepam, Pose, ARMS};
+use crate::mepam::model::{Mepam, Pose, ARMS};
 use kinematics::{CameraModel, GeometryError, Line};
 use nalgebra::{SMatrix, SVector, Vector6};
 
-use crate::ControlError;
+use controller::ControlError;
 
 /// Number of line features: three rods × `(u, h)`.
 pub const MEPAM_FEATURES: usize = 6 * ARMS;
@@ -241,20 +241,20 @@ impl MepamController {
 
 /// As a stage, MEPaM's law reads the estimated pose and the rods' lines,
 /// not the encoders: no pose, no command.
-impl crate::ControllerStage for MepamController {
-    type State = kinematics::stage::MepamTrueState;
-    type Lines = kinematics::stage::MepamLines;
-    type Command = kinematics::stage::MepamJointCommand;
+impl controller::ControllerStage for MepamController {
+    type State = crate::mepam::stage::MepamTrueState;
+    type Lines = crate::mepam::stage::MepamLines;
+    type Command = crate::mepam::stage::MepamJointCommand;
 
     fn law(&self) -> &'static str {
         "line"
     }
 
-    fn step(&self, _state: &Self::State, lines: &Self::Lines) -> Option<crate::ControlStep<Self::Command>> {
+    fn step(&self, _state: &Self::State, lines: &Self::Lines) -> Option<controller::ControlStep<Self::Command>> {
         let pose = lines.pose?;
         let out = MepamController::step(self, &pose, &lines.lines_c).ok()?;
-        Some(crate::ControlStep {
-            command: kinematics::stage::MepamJointCommand {
+        Some(controller::ControlStep {
+            command: crate::mepam::stage::MepamJointCommand {
                 state_stamp_ns: lines.state_stamp_ns,
                 qdot: out.qdot_rad_s,
             },

@@ -17,7 +17,7 @@
 //!   meets it at `B_i`, the profile would see two overlapping limbs: the
 //!   robust fit rejects the grossly wrong points, but the ones a fraction of
 //!   a pixel off would stay and bias the fit by hundredths of a pixel, which
-//!   is a millimetre of depth here (`estimator::mepam`).
+//!   is a millimetre of depth here ([`super::estimate`]).
 //!
 //! The estimator's model of those other parts is only their axes (from its
 //! model robot) and a radius for each kind ([`MepamDetectorConfig`]); it
@@ -27,14 +27,14 @@
 //! No allocation per frame (the detector's buffers are allocated once),
 //! except for the trace of an overlay when one is asked for.
 
-use kinematics::mepam::{Mepam, Pose, ARMS};
+use crate::mepam::model::{Mepam, Pose, ARMS};
 use kinematics::stage::LegEdges;
 use kinematics::{edges_of_cylinder, CameraModel, Line};
 use nalgebra::{Point3, Vector2, Vector3};
 
-use crate::detector::{DetectorConfig, EdgeDetector, EdgeLocator, GreyImage};
-use crate::mepam::{MepamEstimate, MepamEstimateError, MepamEstimator};
-use crate::EdgePoints;
+use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator};
+use estimator::detector::{DetectorConfig, EdgeDetector, EdgeLocator, GreyImage};
+use estimator::EdgePoints;
 
 /// Cylinders besides the rods that can hide a rod: 6 arm links, 3 platform edges.
 const OTHER_PARTS: usize = 2 * ARMS + ARMS;
@@ -59,7 +59,7 @@ impl Default for MepamDetectorConfig {
     /// sampling phase and leaves ~0.002 px on a rod's width, where the rendered
     /// default scene then settles 0.7–8.6 mrad off the thesis poses instead of
     /// 0.1–0.6 mrad); the thesis robot's parts with some margin (links 8 mm,
-    /// platform edges 3 mm in `camera::mepam_scene`); 2 px of clearance.
+    /// platform edges 3 mm in [`super::scene`]); 2 px of clearance.
     fn default() -> Self {
         Self {
             detector: DetectorConfig { locator: EdgeLocator::Area, ..DetectorConfig::default() },

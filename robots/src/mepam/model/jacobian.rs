@@ -12,7 +12,7 @@
 use nalgebra::{Matrix2, Matrix3x6, Matrix6, Vector3, Vector6};
 
 use super::{ensure_finite, Mepam, Pose, ARMS};
-use crate::{skew, GeometryError};
+use kinematics::{skew, GeometryError};
 
 /// Smallest `|sin(θ_ia − θ_ib)|` for which [`Mepam::inverse_jacobian`] is
 /// computed; below it the arm is stretched or folded (eq. 5.36).

@@ -19,7 +19,7 @@ fn pose(v: &[f64; 6]) -> Pose {
 }
 
 fn cam() -> CameraModel {
-    camera::mepam_scene::mepam_default_camera()
+    crate::mepam::scene::mepam_default_camera()
 }
 
 fn estimator(camera: CameraModel, start: &Pose) -> MepamEstimator {
@@ -32,7 +32,7 @@ fn true_lines_c(camera: &CameraModel, p: &Pose) -> [Line; ARMS] {
 
 /// The rods' exact edges through a noise model (the exact-edge camera).
 fn edges(camera: &CameraModel, p: &Pose, noise: NoiseModel) -> [Option<LegEdges>; ARMS] {
-    camera::mepam_scene::mepam_rod_edges(&Mepam::thesis(), p, camera, noise).unwrap()
+    crate::mepam::scene::mepam_rod_edges(&Mepam::thesis(), p, camera, noise).unwrap()
 }
 
 fn path(target: &[f64; 6], steps: usize) -> impl Iterator<Item = Pose> {
