@@ -4,14 +4,14 @@
 //! features. A process builds only its own stage (the camera process alone
 //! sets up a renderer).
 
+use super::law::{Controller, ControllerConfig, Desired, Law};
+use super::sim::{Plant, PlantConfig};
 use camera::scene::fivebar_scene;
 use camera::{CameraError, FivebarLook, RenderConfig, Scene, Shading};
-use controller::{Controller, ControllerConfig, Desired, Law};
 use estimator::{Estimator, EstimatorConfig};
 use kinematics::stage::{EdgeObservation, LegEdges, PlantState};
 use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Line, NoiseModel};
 use nalgebra::Vector2;
-use plant::{Plant, PlantConfig};
 use scenario::{DesiredSource, LawName, Scenario};
 
 use crate::robot::BuildError;

@@ -15,7 +15,10 @@ pub mod build;
 pub mod experiment;
 pub mod figures;
 pub mod frame;
+pub mod law;
+mod laws;
 mod robot;
+pub mod sim;
 pub mod summary;
 
 pub use build::CameraKind;

@@ -39,10 +39,10 @@ impl Robot for Fivebar {
     type Edges = EdgeObservation;
     type Lines = LegLines;
     type Command = JointCommand;
-    type Plant = plant::Plant;
+    type Plant = super::sim::Plant;
     type Camera = CameraKind;
     type Estimator = estimator::Estimator;
-    type Controller = controller::Controller;
+    type Controller = super::law::Controller;
     type Summary = Summary;
 
     fn parse(text: &str, origin: &Path) -> Result<Scenario, ScenarioError> {
@@ -93,7 +93,7 @@ impl Robot for Fivebar {
         s.run.duration_s = seconds;
     }
 
-    fn plant(s: &Scenario) -> Result<plant::Plant, BuildError> {
+    fn plant(s: &Scenario) -> Result<super::sim::Plant, BuildError> {
         build::plant(s)
     }
 
@@ -105,7 +105,7 @@ impl Robot for Fivebar {
         build::estimator(s)
     }
 
-    fn controller(s: &Scenario) -> Result<controller::Controller, BuildError> {
+    fn controller(s: &Scenario) -> Result<super::law::Controller, BuildError> {
         build::controller(s)
     }
 

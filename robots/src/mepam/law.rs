@@ -111,17 +111,6 @@ impl MepamLineLaw {
     }
 }
 
-/// Scale `q̇` (6 joints) so no joint exceeds `max_rad_s`; the direction of
-/// `q̇` is kept (the six-joint counterpart of [`crate::saturate`]).
-pub fn saturate_joint_speeds(qdot: Vector6<f64>, max_rad_s: f64) -> (Vector6<f64>, bool) {
-    let peak = qdot.amax();
-    if peak > max_rad_s {
-        (qdot * (max_rad_s / peak), true)
-    } else {
-        (qdot, false)
-    }
-}
-
 /// Static parameters of the MEPaM controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MepamControllerConfig {
@@ -231,7 +220,7 @@ impl MepamController {
         let law = MepamLineLaw::new(measured_lines_c, &self.desired.lines_c, m_t);
         let pose_rate = law.pose_rate(self.config.lambda_per_s)?;
         let j_inv = model.inverse_jacobian(pose_estimate)?;
-        let (qdot, saturated) = saturate_joint_speeds(j_inv * pose_rate, self.config.max_joint_speed_rad_s);
+        let (qdot, saturated) = controller::saturate(j_inv * pose_rate, self.config.max_joint_speed_rad_s);
         if !qdot.iter().all(|v| v.is_finite()) {
             return Err(ControlError::PseudoInverse("non-finite joint velocity"));
         }

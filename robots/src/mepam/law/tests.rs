@@ -226,10 +226,10 @@ fn closed_loop_with_lambda_1_decreases_the_error_monotonically() {
 
 #[test]
 fn saturation_keeps_the_direction_of_qdot() {
-    let (q, sat) = saturate_joint_speeds(Vector6::new(4.0, -1.0, 0.5, 0.0, -8.0, 2.0), 2.0);
+    let (q, sat) = controller::saturate(Vector6::new(4.0, -1.0, 0.5, 0.0, -8.0, 2.0), 2.0);
     assert!(sat);
     assert_eq!(q, Vector6::new(1.0, -0.25, 0.125, 0.0, -2.0, 0.5));
-    let (q, sat) = saturate_joint_speeds(Vector6::new(1.0, -1.5, 0.0, 0.0, 0.0, 2.0), 2.0);
+    let (q, sat) = controller::saturate(Vector6::new(1.0, -1.5, 0.0, 0.0, 0.0, 2.0), 2.0);
     assert!(!sat && q == Vector6::new(1.0, -1.5, 0.0, 0.0, 0.0, 2.0));
     // a saturated command in closed loop keeps every joint within the bound
     let target = pose(&TARGETS[4]);

@@ -1,7 +1,7 @@
+use super::super::laws::intersection_point;
 use super::*;
 use kinematics::stage::LegEstimate;
 use kinematics::Intrinsics;
-use laws::intersection_point;
 use nalgebra::SVector;
 
 fn cam() -> CameraModel {

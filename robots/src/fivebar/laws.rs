@@ -5,7 +5,7 @@ use kinematics::plucker::closest_point_with_jacobian;
 use kinematics::{skew, GeometryError, Line};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
-use crate::ControlError;
+use controller::ControlError;
 
 /// Singular values below this (relative to the largest) are dropped by the
 /// pseudo-inverses.

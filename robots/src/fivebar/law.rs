@@ -1,0 +1,179 @@
+//! The five-bar's two visual-servoing laws (thesis chapter 4) on the newest
+//! leg lines, with joint-speed saturation.
+//!
+//! - [`Law::Direction`]: leg-direction-based (thesis 4.1.2, eq. 4.23), the
+//!   older approach, whose hidden robot has its own singularities.
+//! - [`Law::Line`]: line-based on Plücker coordinates (thesis 4.1.3, eq. 4.36).
+//!
+//! Both evaluate `J⁺` of the controller's geometric *model* at the measured
+//! joint positions (encoders); the image features alone decide where the
+//! robot ends. The controller knows the model robot and the calibrated camera
+//! pose; it knows nothing of images, of the plant's true geometry or of
+//! transport.
+
+pub use super::laws::{direction_features, intersection_point, line_features, line_jacobian_p, DirectionLaw, LineLaw};
+
+use controller::{saturate, ControlError, ControlStep, ControllerStage};
+use kinematics::stage::{JointCommand, LegLines, PlantState};
+use kinematics::{CameraModel, FiveBar, GeometryError, Line};
+use nalgebra::{Vector2, Vector3};
+
+/// Which control law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Law {
+    Direction,
+    Line,
+}
+
+impl Law {
+    /// The word used on the command line, in scenarios and in summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Direction => "direction",
+            Self::Line => "line",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Self> {
+        [Self::Direction, Self::Line].into_iter().find(|l| l.name() == s)
+    }
+}
+
+/// Static parameters of the controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig {
+    pub law: Law,
+    /// Gain `λ` (1/s) of `ė = −λ e`.
+    pub lambda_per_s: f64,
+    /// Saturation: the largest joint speed commanded (rad/s). The whole `q̇`
+    /// is scaled down, so its direction is kept.
+    pub max_joint_speed_rad_s: f64,
+    /// The controller's model of the robot.
+    pub model: FiveBar,
+    /// The calibrated camera (its pose maps base-frame twists).
+    pub camera: CameraModel,
+}
+
+impl ControllerConfig {
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if !(self.lambda_per_s > 0.0) || !self.lambda_per_s.is_finite() {
+            return Err(ControlError::Config { what: "lambda_per_s", value: self.lambda_per_s });
+        }
+        if !(self.max_joint_speed_rad_s > 0.0) || !self.max_joint_speed_rad_s.is_finite() {
+            return Err(ControlError::Config { what: "max_joint_speed_rad_s", value: self.max_joint_speed_rad_s });
+        }
+        Ok(())
+    }
+}
+
+/// Desired leg lines (camera frame): `l_d`, and `u_d` for the direction law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Desired {
+    pub lines_c: [Line; 2],
+}
+
+impl Desired {
+    /// From the model at the target end-effector position (the default).
+    pub fn from_model(model: &FiveBar, camera: &CameraModel, target: &Vector2<f64>) -> Result<Self, GeometryError> {
+        let q = model.ik(target)?;
+        let lines_b = model.distal_lines_b(&q, target)?;
+        Ok(Self { lines_c: lines_b.map(|l| l.transformed(&camera.c_from_b)) })
+    }
+
+    /// From the lines estimated in an image taken at the target ("teach by
+    /// showing").
+    pub fn from_lines(lines: &LegLines) -> Option<Self> {
+        lines.all_valid().then(|| Self { lines_c: [lines.legs[0].line_c, lines.legs[1].line_c] })
+    }
+}
+
+/// One control tick's result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlOutput {
+    pub command: JointCommand,
+    /// Norm of the law's own feature error (`|u × u_d|` stacked, or `|l − l_d|`).
+    pub feature_error: f64,
+    /// Whether the command was scaled down by the saturation.
+    pub saturated: bool,
+}
+
+/// The controller: a law, its desired features and the model.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    config: ControllerConfig,
+    desired: Desired,
+}
+
+impl Controller {
+    pub fn new(config: ControllerConfig, desired: Desired) -> Result<Self, ControlError> {
+        config.validate()?;
+        Ok(Self { config, desired })
+    }
+
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    pub fn desired(&self) -> &Desired {
+        &self.desired
+    }
+
+    /// The law's joint velocities for the newest lines and joint positions.
+    /// On error the caller must command zero velocity.
+    pub fn step(&self, state: &PlantState, lines: &LegLines) -> Result<ControlOutput, ControlError> {
+        for (i, leg) in lines.legs.iter().enumerate() {
+            if !leg.valid {
+                return Err(ControlError::LegInvalid { leg: i + 1 });
+            }
+        }
+        let measured = [lines.legs[0].line_c, lines.legs[1].line_c];
+        let model = &self.config.model;
+        let c_model = model.fk(&state.q)?;
+        let j_inv = model.inverse_jacobian(&state.q, &c_model)?;
+        let r_cb = self.config.camera.c_from_b.rotation;
+        let lambda = self.config.lambda_per_s;
+        let (tau_c, feature_error): (Vector3<f64>, f64) = match self.config.law {
+            Law::Direction => {
+                let m_b = model.direction_interaction_b(&state.q, &c_model)?;
+                let law = DirectionLaw::new(&measured, &self.desired.lines_c, &m_b, &r_cb);
+                (law.twist(lambda)?, law.error.norm())
+            }
+            Law::Line => {
+                let law = LineLaw::new(&measured, &self.desired.lines_c)?;
+                (law.twist(lambda)?, law.error.norm())
+            }
+        };
+        let tau_b = r_cb.inverse() * tau_c;
+        let qdot = j_inv * tau_b.xy();
+        let (qdot, saturated) = saturate(qdot, self.config.max_joint_speed_rad_s);
+        if !qdot.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::PseudoInverse("non-finite joint velocity"));
+        }
+        Ok(ControlOutput {
+            command: JointCommand { state_stamp_ns: lines.state_stamp_ns, qdot },
+            feature_error,
+            saturated,
+        })
+    }
+}
+
+impl ControllerStage for Controller {
+    type State = PlantState;
+    type Lines = LegLines;
+    type Command = JointCommand;
+
+    fn law(&self) -> &'static str {
+        self.config.law.name()
+    }
+
+    fn step(&self, state: &PlantState, lines: &LegLines) -> Option<ControlStep<JointCommand>> {
+        Controller::step(self, state, lines).ok().map(|o| ControlStep {
+            command: o.command,
+            feature_error: o.feature_error,
+            saturated: o.saturated,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;
