@@ -17,12 +17,14 @@
 //! `Estimator::detect` (both legs, 4 edges), median and p99 (µs).
 use std::time::Instant;
 
-use camera::{Backend, Camera, CameraStage, FivebarLook, RenderConfig};
-use estimator::{DetectionTrace, DetectorConfig, EdgeLocator, Estimator, EstimatorConfig, GreyImage};
+use camera::{Backend, Camera, CameraStage, RenderConfig};
+use estimator::{DetectorConfig, EdgeLocator, GreyImage};
 use kinematics::stage::PlantState;
 use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Intrinsics};
 use nalgebra::{Vector2, Vector3};
 use robots::fivebar::build::Body;
+use robots::fivebar::estimate::{DetectionTrace, Estimator, EstimatorConfig};
+use robots::fivebar::scene::FivebarLook;
 
 #[derive(Default)]
 struct Stats {

@@ -9,10 +9,11 @@
 //! scenes whose name contains `text`; `AXES=1` or `4` the runs at 1×1 or
 //! 4×4 supersamples; `FRAMES=n` (default 45) frames each;
 //! `WGPU_BACKEND=gl|vulkan` picks the backend.
-use camera::scene::{fivebar_scene, Scene};
-use camera::{FivebarLook, GpuRenderer, Shading};
+use camera::scene::Scene;
+use camera::{GpuRenderer, Shading};
 use kinematics::{CameraModel, FiveBar, Intrinsics};
 use nalgebra::{Vector2, Vector3};
+use robots::fivebar::scene::{fivebar_scene, FivebarLook};
 use std::time::Instant;
 
 fn main() {

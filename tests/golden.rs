@@ -14,10 +14,12 @@
 
 use std::path::{Path, PathBuf};
 
-use camera::{cpu, scene::fivebar_scene, FivebarLook, GpuRenderer, Scene, Shading};
-use estimator::{DetectionTrace, DetectorConfig, Estimator, EstimatorConfig, GreyImage};
+use camera::{cpu, GpuRenderer, Scene, Shading};
+use estimator::{DetectorConfig, GreyImage};
 use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Intrinsics, Line};
 use nalgebra::{Vector2, Vector3};
+use robots::fivebar::estimate::{DetectionTrace, Estimator, EstimatorConfig};
+use robots::fivebar::scene::{fivebar_scene, FivebarLook};
 
 /// Largest difference allowed at any pixel (one supersample flipping).
 const MAX_PIXEL_DIFF: i32 = 16;

@@ -7,8 +7,7 @@
 //!   rendered with analytic ray–cylinder shading: on the GPU through
 //!   headless wgpu ([`gpu`]), or by the CPU reference renderer ([`cpu`])
 //!   that is the GPU's test oracle; it implements [`CameraStage`].
-//! - The robots' scenes (still here: [`scene::fivebar_scene`],
-//!   [`mepam_scene`]).
+//! - The robots' scenes are in their `robots` modules.
 //!
 //! The camera holds the *true* geometry of the robot and the *true* camera
 //! pose (which may differ from what the estimator and the controller
@@ -33,5 +32,5 @@ pub use error::{CameraError, RenderError};
 pub use gpu::{set_mesa_runtime_dir, AdapterDescription, FrameTiming, GpuRenderer};
 pub use noise::add_gaussian_noise;
 pub use rendering::{Backend, RenderConfig, Renderer};
-pub use scene::{Cylinder, FivebarLook, Scene, Shading};
+pub use scene::{Cylinder, Scene, Shading};
 pub use stage::CameraStage;

@@ -192,7 +192,7 @@ mod tests {
 
     #[test]
     fn camera_from_axes_maps_as_the_default_scene_says() {
-        // default five-bar scene: centre 1 m in front of (0, 0.15), x along base x,
+        // a camera 1 m in front of the base point (0, 0.15), x along base x,
         // y along base −y, optical axis towards the plane.
         let cam = CameraModel::from_axes(
             Intrinsics::centred(1280, 1024, 1000.0, 1000.0),

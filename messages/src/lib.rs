@@ -47,10 +47,10 @@ pub use services::{Channel, Receiver, Sender, Topic};
 pub type Ipc = iceoryx2::service::ipc::Service;
 
 /// Capacity of the joint arrays of the samples: enough for the six actuated
-/// joints of the MEPaM; the five-bar uses the first two.
+/// joints of the robots here (a robot uses the first `joints`).
 pub const MAX_JOINTS: usize = 6;
 
-/// Capacity of the per-leg array of [`LinesSample`]: the MEPaM's six legs.
+/// Capacity of the per-leg array of [`LinesSample`] and [`EdgesSample`]: six legs.
 pub const MAX_LEGS: usize = 6;
 
 /// Largest image side accepted from a frame header (px).

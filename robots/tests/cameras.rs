@@ -3,10 +3,11 @@
 
 use std::f64::consts::FRAC_PI_4;
 
-use camera::{Backend, Camera, CameraError, CameraStage, FivebarLook, RenderConfig, RenderError};
+use camera::{Backend, Camera, CameraError, CameraStage, RenderConfig, RenderError};
 use kinematics::stage::PlantState;
 use kinematics::{CameraModel, FiveBar, Intrinsics, NoiseModel};
 use nalgebra::{Vector2, Vector3, Vector6};
+use robots::fivebar::scene::FivebarLook;
 use robots::mepam::model::{Mepam, Pose};
 use robots::mepam::scene::{mepam_default_camera, mepam_dome_shading, MepamLook};
 use robots::mepam::stage::{MepamPlantState, MepamTrueState};

@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::error::ScenarioError;
 use crate::model::{CameraSection, GeometrySection, PoseSection, RobotSection, Scenario};
 
-/// Builds the errors of one file (shared by the five-bar and MEPaM schemas).
+/// Builds the errors of one file (shared by every robot's schema).
 pub struct Checker<'a> {
     pub origin: &'a Path,
 }

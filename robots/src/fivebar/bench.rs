@@ -5,9 +5,10 @@
 use std::fmt::Write as _;
 use std::time::Instant;
 
-use camera::scene::fivebar_scene;
-use camera::{cpu, FivebarLook, GpuRenderer, Shading};
-use estimator::{DetectionTrace, DetectorConfig, Estimator, EstimatorConfig, GreyImage};
+use super::estimate::{DetectionTrace, Estimator, EstimatorConfig};
+use super::scene::{fivebar_scene, FivebarLook};
+use camera::{cpu, GpuRenderer, Shading};
+use estimator::{DetectorConfig, GreyImage};
 use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Intrinsics, Line};
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;

@@ -4,11 +4,11 @@
 //! features. A process builds only its own stage (the camera process alone
 //! sets up a renderer).
 
+use super::estimate::{Estimator, EstimatorConfig};
 use super::law::{Controller, ControllerConfig, Desired, Law};
+use super::scene::{fivebar_scene, FivebarLook};
 use super::sim::{Plant, PlantConfig};
-use camera::scene::fivebar_scene;
-use camera::{CameraError, FivebarLook, RenderConfig, Scene, Shading};
-use estimator::{Estimator, EstimatorConfig};
+use camera::{CameraError, RenderConfig, Scene, Shading};
 use kinematics::stage::{EdgeObservation, LegEdges, PlantState};
 use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Line, NoiseModel};
 use nalgebra::Vector2;

@@ -3,8 +3,10 @@
 
 use std::path::Path;
 
-use camera::{Camera, CameraStage, FivebarLook};
-use estimator::{DetectionTrace, Estimator, EstimatorConfig, GreyImage};
+use super::estimate::{DetectionTrace, Estimator, EstimatorConfig};
+use super::scene::FivebarLook;
+use camera::{Camera, CameraStage};
+use estimator::GreyImage;
 use image::GrayImage;
 use kinematics::stage::{LegLines, PlantState};
 use nalgebra::Vector2;

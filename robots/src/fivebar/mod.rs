@@ -12,12 +12,14 @@
 
 pub mod bench;
 pub mod build;
+pub mod estimate;
 pub mod experiment;
 pub mod figures;
 pub mod frame;
 pub mod law;
 mod laws;
 mod robot;
+pub mod scene;
 pub mod sim;
 pub mod summary;
 

@@ -41,7 +41,7 @@ impl Robot for Fivebar {
     type Command = JointCommand;
     type Plant = super::sim::Plant;
     type Camera = CameraKind;
-    type Estimator = estimator::Estimator;
+    type Estimator = super::estimate::Estimator;
     type Controller = super::law::Controller;
     type Summary = Summary;
 
@@ -101,7 +101,7 @@ impl Robot for Fivebar {
         build::camera(s)
     }
 
-    fn estimator(s: &Scenario) -> Result<estimator::Estimator, BuildError> {
+    fn estimator(s: &Scenario) -> Result<super::estimate::Estimator, BuildError> {
         build::estimator(s)
     }
 
