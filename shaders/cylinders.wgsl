@@ -14,7 +14,7 @@
 // analytically (nearest hit per sample), and no depth buffer is needed. The
 // CPU writes the atlas texels over a frame filled with the background.
 //
-// Pixel convention (shared/spec/geometry.md): the centre of pixel (i, j) is at
+// Pixel convention (docs/frames.md): the centre of pixel (i, j) is at
 // (u, v) = (i, j); a fragment's @builtin(position).xy is that centre + 0.5.
 // This file mirrors camera/src/scene.rs (`intersect`, `shade`), the CPU
 // reference the tests compare against.

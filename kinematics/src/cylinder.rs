@@ -118,7 +118,7 @@ mod tests {
 
     #[test]
     fn edges_match_reference_vectors() {
-        // shared/testdata/reference-vectors.json, "cylinder_edges" (numpy, float64)
+        // testdata/reference-vectors.json, "cylinder_edges" (computed independently, numpy, float64)
         let cases = [
             (
                 [0.0750572799628002, 0.23832828058174532, 1.2205485521961548],

@@ -1,7 +1,6 @@
 use super::*;
 
-/// shared/testdata/reference-vectors.json (copied to testdata/): values
-/// computed independently of this project (numpy, float64).
+/// testdata/reference-vectors.json: values computed independently of this project (numpy, float64).
 fn reference() -> serde_json::Value {
     serde_json::from_str(include_str!("../../testdata/reference-vectors.json")).expect("reference vectors parse")
 }

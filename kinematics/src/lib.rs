@@ -2,7 +2,7 @@
 //! camera, cylindrical legs and their image edges, the measurement noise models
 //! that work on exact edges, and the five-bar mechanism (thesis chapters 3–4).
 //!
-//! Conventions are those of `shared/spec/geometry.md`: `c_from_b` maps base
+//! Conventions are those of `docs/frames.md`: `c_from_b` maps base
 //! coordinates to camera coordinates, a line is `(u, h)` with `h = P × u`,
 //! pixel `(i, j)` has its centre at `(u, v) = (i, j)`.
 //!

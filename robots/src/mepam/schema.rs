@@ -1,5 +1,5 @@
-//! The MEPaM scenario schema (`robot = "mepam"`, thesis chapter 5 and
-//! `shared/spec/mepam.md`). Field names carry their units; the `[camera]` and
+//! The MEPaM scenario schema (`robot = "mepam"`, thesis chapter 5; the
+//! geometry as in [`super::model`]). Field names carry their units; the `[camera]` and
 //! `[measurement]` tables are the five-bar's. Only the line-based law exists
 //! for MEPaM (its rods never turn, so the leg-direction law sees nothing), so
 //! `[controller]` has no `law` key, and the desired lines come from the model.

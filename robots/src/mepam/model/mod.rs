@@ -1,6 +1,7 @@
-//! MEPaM, the 6-dof parallel robot of thesis chapter 5, as reconstructed in
-//! `shared/spec/mepam.md` (which wins over the thesis's partly garbled
-//! equations 5.1–5.34).
+//! MEPaM, the 6-dof parallel robot of thesis chapter 5, as implemented here:
+//! the layout below is the reference (where the thesis's equations 5.1–5.34
+//! are garbled, it was rebuilt from their geometry and checked against
+//! independently computed vectors, `testdata/`).
 //!
 //! # Layout
 //! - Base frame `b`: `z` up, origin at the centre of the device.
