@@ -25,6 +25,18 @@ pub enum ControlError {
     Config { what: &'static str, value: f64 },
 }
 
+/// Checks a law's gain `λ` (1/s) and its joint-speed limit (rad/s): both
+/// finite and positive.
+pub fn check_gains(lambda_per_s: f64, max_joint_speed_rad_s: f64) -> Result<(), ControlError> {
+    if !(lambda_per_s > 0.0) || !lambda_per_s.is_finite() {
+        return Err(ControlError::Config { what: "lambda_per_s", value: lambda_per_s });
+    }
+    if !(max_joint_speed_rad_s > 0.0) || !max_joint_speed_rad_s.is_finite() {
+        return Err(ControlError::Config { what: "max_joint_speed_rad_s", value: max_joint_speed_rad_s });
+    }
+    Ok(())
+}
+
 /// Scale `q̇` so no joint exceeds `max`; the direction of `q̇` is kept.
 pub fn saturate<const N: usize>(qdot: SVector<f64, N>, max: f64) -> (SVector<f64, N>, bool) {
     let peak = qdot.amax();

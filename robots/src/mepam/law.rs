@@ -127,13 +127,7 @@ pub struct MepamControllerConfig {
 
 impl MepamControllerConfig {
     pub fn validate(&self) -> Result<(), ControlError> {
-        if !(self.lambda_per_s > 0.0) || !self.lambda_per_s.is_finite() {
-            return Err(ControlError::Config { what: "lambda_per_s", value: self.lambda_per_s });
-        }
-        if !(self.max_joint_speed_rad_s > 0.0) || !self.max_joint_speed_rad_s.is_finite() {
-            return Err(ControlError::Config { what: "max_joint_speed_rad_s", value: self.max_joint_speed_rad_s });
-        }
-        Ok(())
+        controller::check_gains(self.lambda_per_s, self.max_joint_speed_rad_s)
     }
 }
 
