@@ -92,26 +92,34 @@ mod tests {
         assert_eq!(seen, (0..9).map(|i| (i as usize, i * i)).collect::<Vec<_>>());
     }
 
+    fn failing_at_3(j: u32) -> Result<u32, RunError> {
+        if j == 3 {
+            let source = std::io::Error::other(format!("job {j} failed"));
+            Err(RunError::Output(robots::OutputError::Io { path: "x".into(), source }))
+        } else {
+            Ok(j)
+        }
+    }
+
     #[test]
     fn a_failure_is_returned_and_stops_new_runs() {
         let jobs: Vec<u32> = (0..20).collect();
+        // One worker: the order is fixed, so exactly jobs 0..=3 start.
         let started = AtomicUsize::new(0);
         let r = run_all(
             &jobs,
-            2,
+            1,
             |&j| {
                 started.fetch_add(1, Ordering::Relaxed);
-                if j == 3 {
-                    let source = std::io::Error::other(format!("job {j} failed"));
-                    Err(RunError::Output(robots::OutputError::Io { path: "x".into(), source }))
-                } else {
-                    Ok(j)
-                }
+                failing_at_3(j)
             },
             |_, _| {},
         );
         assert!(matches!(r, Err(RunError::Output(e)) if e.to_string().contains("job 3 failed")));
-        assert!(started.load(Ordering::Relaxed) < 20);
+        assert_eq!(started.load(Ordering::Relaxed), 4);
+        // Two workers: how many start depends on scheduling, the failure returned does not.
+        let r = run_all(&jobs, 2, |&j| failing_at_3(j), |_, _| {});
+        assert!(matches!(r, Err(RunError::Output(e)) if e.to_string().contains("job 3 failed")));
         assert_eq!(workers(Some(8), 3), 3);
         assert_eq!(workers(Some(0), 3), 1);
     }
