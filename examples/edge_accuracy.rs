@@ -19,12 +19,13 @@ use std::time::Instant;
 
 use camera::{Backend, Camera, CameraStage, RenderConfig};
 use estimator::{DetectorConfig, EdgeLocator, GreyImage};
-use kinematics::stage::PlantState;
-use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Intrinsics};
+use kinematics::{edges_of_cylinder, CameraModel, Intrinsics};
 use nalgebra::{Vector2, Vector3};
 use robots::fivebar::build::Body;
 use robots::fivebar::estimate::{DetectionTrace, Estimator, EstimatorConfig};
+use robots::fivebar::model::FiveBar;
 use robots::fivebar::scene::FivebarLook;
+use robots::fivebar::stage::PlantState;
 
 #[derive(Default)]
 struct Stats {

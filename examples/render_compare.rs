@@ -1,8 +1,9 @@
 //! Render the default five-bar scene on the GPU and the CPU, report the
 //! difference and the GPU frame time: `cargo run --release --example render_compare`.
 use camera::{cpu, GpuRenderer, Shading};
-use kinematics::{CameraModel, FiveBar, Intrinsics};
+use kinematics::{CameraModel, Intrinsics};
 use nalgebra::{Vector2, Vector3};
+use robots::fivebar::model::FiveBar;
 use robots::fivebar::scene::{fivebar_scene, FivebarLook};
 use std::time::Instant;
 

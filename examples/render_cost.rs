@@ -11,8 +11,9 @@
 //! `WGPU_BACKEND=gl|vulkan` picks the backend.
 use camera::scene::Scene;
 use camera::{GpuRenderer, Shading};
-use kinematics::{CameraModel, FiveBar, Intrinsics};
+use kinematics::{CameraModel, Intrinsics};
 use nalgebra::{Vector2, Vector3};
+use robots::fivebar::model::FiveBar;
 use robots::fivebar::scene::{fivebar_scene, FivebarLook};
 use std::time::Instant;
 

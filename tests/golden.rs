@@ -16,9 +16,10 @@ use std::path::{Path, PathBuf};
 
 use camera::{cpu, GpuRenderer, Scene, Shading};
 use estimator::{DetectorConfig, GreyImage};
-use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Intrinsics, Line};
+use kinematics::{edges_of_cylinder, CameraModel, Intrinsics, Line};
 use nalgebra::{Vector2, Vector3};
 use robots::fivebar::estimate::{DetectionTrace, Estimator, EstimatorConfig};
+use robots::fivebar::model::FiveBar;
 use robots::fivebar::scene::{fivebar_scene, FivebarLook};
 
 /// Largest difference allowed at any pixel (one supersample flipping).

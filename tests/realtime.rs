@@ -19,9 +19,10 @@ use legservo::realtime::{
     find_binaries, run_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName, BINARIES,
 };
 use processes::os::{send_signal, Kill};
+use robots::fivebar::schema::Scenario;
 use robots::fivebar::Fivebar;
 use robots::Robot;
-use scenario::{Noise, Scenario};
+use scenario::Noise;
 
 fn scenario_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fivebar.toml")

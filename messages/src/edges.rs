@@ -11,7 +11,7 @@
 
 use iceoryx2::prelude::*;
 use kinematics::nalgebra::Vector3;
-use kinematics::stage::{EdgeObservation, LegEdges, FIVEBAR_LEGS};
+use kinematics::stage::LegEdges;
 
 use crate::{check_count, decode_flag, DecodeError, MAX_LEGS};
 
@@ -54,10 +54,6 @@ pub struct EdgesSample {
 }
 
 impl EdgesSample {
-    pub fn from_observation(obs: &EdgeObservation, sequence: u64, observe_start_ns: u64, observe_end_ns: u64) -> Self {
-        Self::from_legs(obs.state_stamp_ns, &obs.legs, sequence, observe_start_ns, observe_end_ns)
-    }
-
     /// The edges of any robot's observed legs (`None`: not seen).
     pub fn from_legs(
         state_stamp_ns: u64,
@@ -113,14 +109,6 @@ impl EdgesSample {
     }
 }
 
-impl TryFrom<&EdgesSample> for EdgeObservation {
-    type Error = DecodeError;
-
-    fn try_from(s: &EdgesSample) -> Result<Self, DecodeError> {
-        Ok(Self { state_stamp_ns: s.state_stamp_ns, legs: s.decode_legs::<FIVEBAR_LEGS>()? })
-    }
-}
-
 fn decode_leg(leg: usize, wire: &LegEdgesWire) -> Result<Option<LegEdges>, DecodeError> {
     if !decode_flag("edges.legs.present", wire.present)? {
         if *wire != LegEdgesWire::ZERO {
@@ -156,39 +144,37 @@ const _: () = assert!(core::mem::size_of::<EdgesSample>() == 4 * 8 + 2 * 4 + MAX
 mod tests {
     use super::*;
 
-    fn obs() -> EdgeObservation {
+    fn legs() -> [Option<LegEdges>; 2] {
         let e = |a: f64, c: f64| Vector3::new(a.cos(), a.sin(), c);
-        EdgeObservation {
-            state_stamp_ns: 5,
-            legs: [Some(LegEdges { edges_px: [e(0.3, -100.0), e(0.31, -120.0)], residual_px: 0.0, points: 0 }), None],
-        }
+        [Some(LegEdges { edges_px: [e(0.3, -100.0), e(0.31, -120.0)], residual_px: 0.0, points: 0 }), None]
     }
 
     #[test]
     fn edges_survive_encoding() {
-        let s = EdgesSample::from_observation(&obs(), 1, 10, 20);
-        assert_eq!(EdgeObservation::try_from(&s), Ok(obs()));
+        let s = EdgesSample::from_legs(5, &legs(), 1, 10, 20);
+        assert_eq!((s.decode_legs::<2>(), s.state_stamp_ns), (Ok(legs()), 5));
+        assert!(matches!(s.decode_legs::<3>(), Err(DecodeError::WrongCount { expected: 3, found: 2, .. })));
     }
 
     #[test]
     fn garbage_edges_are_rejected() {
-        let good = EdgesSample::from_observation(&obs(), 1, 10, 20);
+        let good = EdgesSample::from_legs(5, &legs(), 1, 10, 20);
         let mut s = good;
         s.legs[0].edges_px[1][2] = f64::NAN;
-        assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::NonFiniteLeg { leg: 0, .. })));
+        assert!(matches!(s.decode_legs::<2>(), Err(DecodeError::NonFiniteLeg { leg: 0, .. })));
         let mut s = good;
         s.legs[0].edges_px[0][0] *= 2.0;
-        assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::NotNormalisedEdge { leg: 0, edge: 0, .. })));
+        assert!(matches!(s.decode_legs::<2>(), Err(DecodeError::NotNormalisedEdge { leg: 0, edge: 0, .. })));
         let mut s = good;
         s.legs[1].points = 3;
-        assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::UnusedLegNotZero { index: 1 })));
+        assert!(matches!(s.decode_legs::<2>(), Err(DecodeError::UnusedLegNotZero { index: 1 })));
         let mut s = good;
         s.legs[0].present = 2;
-        assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::BadFlag { value: 2, .. })));
+        assert!(matches!(s.decode_legs::<2>(), Err(DecodeError::BadFlag { value: 2, .. })));
         let mut s = good;
         s.legs[0].residual_px = -1.0;
-        assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::BadResidual { leg: 0, .. })));
+        assert!(matches!(s.decode_legs::<2>(), Err(DecodeError::BadResidual { leg: 0, .. })));
         let s = EdgesSample { observe_end_ns: 9, ..good };
-        assert!(matches!(EdgeObservation::try_from(&s), Err(DecodeError::TimeOrder { .. })));
+        assert!(matches!(s.decode_legs::<2>(), Err(DecodeError::TimeOrder { .. })));
     }
 }

@@ -11,7 +11,7 @@
 use iceoryx2::prelude::*;
 use kinematics::nalgebra::Vector3;
 
-use kinematics::stage::{LegEstimate, LegLines, FIVEBAR_LEGS};
+use kinematics::stage::LegEstimate;
 use kinematics::Line;
 
 use crate::{check_count, check_slots, decode_flag, DecodeError, MAX_LEGS};
@@ -56,28 +56,17 @@ pub struct LinesSample {
     pub has_end_effector: u32,
     /// End-effector point in the base frame (m); zeros when absent.
     pub end_effector_b: [f64; 3],
-    /// 1 when `pose` holds the estimated platform pose (MEPaM); 0: all zeros.
+    /// 1 when `pose` holds the estimated platform pose (a robot with an
+    /// orientation); 0: all zeros.
     pub has_pose: u32,
     /// The robot's id, checked on decoding.
     pub robot: u32,
-    /// MEPaM: the pose the lines give, `(x, y, z, φ1, φ2, φ3)` (m, rad).
+    /// The pose the lines give, `(x, y, z, φ1, φ2, φ3)` (m, rad).
     pub pose: [f64; 6],
     pub legs: [LegLineWire; MAX_LEGS],
 }
 
 impl LinesSample {
-    pub fn from_lines(lines: &LegLines, sequence: u64, estimate_start_ns: u64, estimate_end_ns: u64) -> Self {
-        let end_effector = lines.end_effector_b.map(Into::into);
-        Self::from_legs(
-            lines.state_stamp_ns,
-            sequence,
-            (estimate_start_ns, estimate_end_ns),
-            &lines.legs,
-            end_effector,
-            None,
-        )
-    }
-
     /// The lines of any robot's observed legs, the end-effector point and
     /// the pose (six numbers) they give, when they give them.
     pub fn from_legs(
@@ -166,19 +155,6 @@ impl LinesSample {
     }
 }
 
-impl TryFrom<&LinesSample> for LegLines {
-    type Error = DecodeError;
-
-    fn try_from(s: &LinesSample) -> Result<Self, DecodeError> {
-        let legs = s.decode_legs::<FIVEBAR_LEGS>()?;
-        let end_effector_b = s.decode_end_effector()?;
-        if s.decode_pose()?.is_some() {
-            return Err(DecodeError::WrongCount { field: "lines.has_pose", expected: 0, found: 1 });
-        }
-        Ok(Self { state_stamp_ns: s.state_stamp_ns, legs, end_effector_b })
-    }
-}
-
 fn decode_leg(leg: usize, wire: &LegLineWire) -> Result<LegEstimate, DecodeError> {
     for (field, values) in [("u", &wire.u), ("h", &wire.h)] {
         if let Some((index, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
@@ -213,6 +189,30 @@ const _: () = assert!(core::mem::size_of::<LinesSample>() == 4 * 8 + 2 * 4 + 3 *
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two legs and the end effector, as a two-leg robot sends them.
+    #[derive(Debug, PartialEq)]
+    struct LegLines {
+        state_stamp_ns: u64,
+        legs: [LegEstimate; 2],
+        end_effector_b: Option<Vector3<f64>>,
+    }
+
+    impl LinesSample {
+        fn from_lines(l: &LegLines, sequence: u64, start_ns: u64, end_ns: u64) -> Self {
+            let e = l.end_effector_b.map(Into::into);
+            Self::from_legs(l.state_stamp_ns, sequence, (start_ns, end_ns), &l.legs, e, None)
+        }
+    }
+
+    impl TryFrom<&LinesSample> for LegLines {
+        type Error = DecodeError;
+
+        fn try_from(s: &LinesSample) -> Result<Self, DecodeError> {
+            let legs = s.decode_legs::<2>()?;
+            Ok(Self { state_stamp_ns: s.state_stamp_ns, legs, end_effector_b: s.decode_end_effector()? })
+        }
+    }
 
     fn lines() -> LegLines {
         let l0 = Line::from_point_direction(&Vector3::new(0.1, 0.2, 1.0), &Vector3::new(1.0, 2.0, 0.5)).unwrap();

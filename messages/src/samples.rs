@@ -9,11 +9,10 @@
 //! carries a layout version: change it whenever the layout changes.
 //!
 //! Encoding is infallible and takes what the stage type lacks (sequence,
-//! stamps) as arguments; decoding (`TryFrom<&Sample>`) checks everything.
+//! stamps) as arguments; decoding (`decode_*`, `TryFrom<&Sample>`) checks
+//! everything. Each robot maps its own stage values onto these (`robots`).
 
 use iceoryx2::prelude::*;
-use kinematics::nalgebra::Vector2;
-use kinematics::stage::{JointCommand, PlantState, FIVEBAR_LEGS};
 
 use crate::{check_count, check_slots, DecodeError, MAX_IMAGE_SIDE, MAX_JOINTS};
 
@@ -29,7 +28,8 @@ pub struct StateSample {
     pub sequence: u64,
     /// Used entries of `q` and `qdot`.
     pub joints: u32,
-    /// 1 when `true_pose` holds the simulated platform's pose (MEPaM); 0: all zeros.
+    /// 1 when `true_pose` holds the simulated platform's pose (a robot whose
+    /// joints do not fix it); 0: all zeros.
     pub has_true_pose: u32,
     /// The robot's id (its registry's `Robot::ID`), checked on decoding.
     pub robot: u32,
@@ -39,15 +39,11 @@ pub struct StateSample {
     /// Joint velocities applied during the last step (rad/s).
     pub qdot: [f64; MAX_JOINTS],
     /// Ground truth of the simulation, for the camera and the recorder only
-    /// (MEPaM: its joints do not fix the platform): `(x, y, z, φ1, φ2, φ3)` (m, rad).
+    /// (where the joints do not fix the platform): `(x, y, z, φ1, φ2, φ3)` (m, rad).
     pub true_pose: [f64; MAX_JOINTS],
 }
 
 impl StateSample {
-    pub fn from_state(state: &PlantState, sequence: u64) -> Self {
-        Self::from_joints(state.stamp_ns, sequence, state.q.as_slice(), state.qdot.as_slice(), None)
-    }
-
     /// A state of any robot: its joints, and the true pose where the
     /// joints do not fix it (six numbers).
     pub fn from_joints(stamp_ns: u64, sequence: u64, q: &[f64], qdot: &[f64], true_pose: Option<&[f64]>) -> Self {
@@ -89,15 +85,6 @@ impl StateSample {
     }
 }
 
-impl TryFrom<&StateSample> for PlantState {
-    type Error = DecodeError;
-
-    fn try_from(s: &StateSample) -> Result<Self, DecodeError> {
-        let (q, qdot, _) = s.decode_joints::<FIVEBAR_LEGS>(false)?;
-        Ok(Self { stamp_ns: s.stamp_ns, q: Vector2::from(q), qdot: Vector2::from(qdot) })
-    }
-}
-
 /// The controller's joint velocities (service [`Topic::Command`](crate::Topic::Command)).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
@@ -116,10 +103,6 @@ pub struct CommandSample {
 }
 
 impl CommandSample {
-    pub fn from_command(command: &JointCommand, sequence: u64, issued_ns: u64) -> Self {
-        Self::from_joints(command.state_stamp_ns, sequence, issued_ns, command.qdot.as_slice())
-    }
-
     /// Joint velocities of any robot.
     pub fn from_joints(state_stamp_ns: u64, sequence: u64, issued_ns: u64, qdot: &[f64]) -> Self {
         Self {
@@ -137,14 +120,6 @@ impl CommandSample {
         let n = check_count("command.joints", self.joints, N)?;
         check_slots("command.qdot", &self.qdot, n)?;
         Ok(std::array::from_fn(|i| self.qdot[i]))
-    }
-}
-
-impl TryFrom<&CommandSample> for JointCommand {
-    type Error = DecodeError;
-
-    fn try_from(s: &CommandSample) -> Result<Self, DecodeError> {
-        Ok(Self { state_stamp_ns: s.state_stamp_ns, qdot: Vector2::from(s.decode_joints::<FIVEBAR_LEGS>()?) })
     }
 }
 
@@ -359,35 +334,42 @@ fn pad(values: &[f64]) -> [f64; MAX_JOINTS] {
 mod tests {
     use super::*;
 
-    fn state() -> PlantState {
-        PlantState { stamp_ns: 7, q: Vector2::new(0.1, -0.2), qdot: Vector2::new(1.0, 2.0) }
+    fn state() -> StateSample {
+        StateSample::from_joints(7, 3, &[0.1, -0.2], &[1.0, 2.0], None)
     }
 
     #[test]
     fn state_survives_encoding() {
-        let s = StateSample::from_state(&state(), 3);
-        assert_eq!(PlantState::try_from(&s), Ok(state()));
+        let s = state();
+        assert_eq!(s.decode_joints::<2>(false), Ok(([0.1, -0.2], [1.0, 2.0], None)));
+        let pose = [0.01, -0.02, 0.18, -0.7, 0.01, 0.02];
+        let with_pose = StateSample::from_joints(7, 3, &[0.0; 6], &[0.0; 6], Some(&pose));
+        assert_eq!(with_pose.decode_joints::<6>(true).map(|d| d.2), Ok(Some(pose)));
     }
 
     #[test]
     fn nan_joint_is_rejected() {
-        let mut s = StateSample::from_state(&state(), 3);
+        let mut s = state();
         s.q[1] = f64::NAN;
-        assert!(matches!(PlantState::try_from(&s), Err(DecodeError::NonFinite { field: "state.q", index: 1, .. })));
+        assert!(matches!(s.decode_joints::<2>(false), Err(DecodeError::NonFinite { field: "state.q", index: 1, .. })));
     }
 
     #[test]
     fn joint_count_must_match_the_stage_type() {
-        let mut s = StateSample::from_state(&state(), 3);
+        let mut s = state();
         s.joints = 6;
-        assert!(matches!(PlantState::try_from(&s), Err(DecodeError::WrongCount { expected: 2, found: 6, .. })));
+        assert!(matches!(s.decode_joints::<2>(false), Err(DecodeError::WrongCount { expected: 2, found: 6, .. })));
+        assert!(matches!(
+            state().decode_joints::<2>(true),
+            Err(DecodeError::WrongCount { field: "state.has_true_pose", .. })
+        ));
     }
 
     #[test]
     fn garbage_past_the_count_is_rejected() {
-        let mut c = CommandSample::from_command(&JointCommand::zero(1), 0, 2);
+        let mut c = CommandSample::from_joints(1, 0, 2, &[0.0, 0.0]);
         c.qdot[4] = 1e300;
-        assert!(matches!(JointCommand::try_from(&c), Err(DecodeError::UnusedSlotNotZero { index: 4, .. })));
+        assert!(matches!(c.decode_joints::<2>(), Err(DecodeError::UnusedSlotNotZero { index: 4, .. })));
     }
 
     #[test]

@@ -7,33 +7,41 @@ use std::time::Duration;
 
 use common::{with_timeout, TestRun, LIMIT};
 use iceoryx2::prelude::*;
-use kinematics::nalgebra::{Vector2, Vector3};
-use kinematics::stage::{JointCommand, LegEstimate, LegLines, PlantState};
+use kinematics::nalgebra::Vector3;
+use kinematics::stage::LegEstimate;
 use kinematics::Line;
 use messages::services::{open, open_frames};
 use messages::{
     CommandSample, DecodeError, FrameInfo, Heartbeat, HeartbeatSample, Ipc, LinesSample, StageId, StateSample,
 };
 
-fn state(stamp_ns: u64) -> PlantState {
-    PlantState { stamp_ns, q: Vector2::new(0.3, -1.2), qdot: Vector2::new(0.01, -0.02) }
+/// A two-joint robot's state.
+fn state(stamp_ns: u64, sequence: u64) -> StateSample {
+    StateSample::from_joints(stamp_ns, sequence, &[0.3, -1.2], &[0.01, -0.02], None)
 }
 
-fn lines() -> LegLines {
+type Joints = ([f64; 2], [f64; 2], Option<[f64; 6]>);
+
+const JOINTS: Result<Joints, DecodeError> = Ok(([0.3, -1.2], [0.01, -0.02], None));
+
+const END_EFFECTOR: [f64; 3] = [0.0, 0.2, 0.0];
+
+/// A two-leg robot's estimate.
+fn legs() -> [LegEstimate; 2] {
     let leg = |p: Vector3<f64>, d: Vector3<f64>| LegEstimate {
         line_c: Line::from_point_direction(&p, &d).expect("non-zero direction"),
         valid: true,
         residual_px: 0.3,
         points: 25,
     };
-    LegLines {
-        state_stamp_ns: 11,
-        legs: [
-            leg(Vector3::new(0.1, 0.0, 1.0), Vector3::new(0.0, 1.0, 0.1)),
-            leg(Vector3::new(-0.1, 0.0, 1.0), Vector3::new(0.3, 1.0, 0.0)),
-        ],
-        end_effector_b: Some(Vector3::new(0.0, 0.2, 0.0)),
-    }
+    [
+        leg(Vector3::new(0.1, 0.0, 1.0), Vector3::new(0.0, 1.0, 0.1)),
+        leg(Vector3::new(-0.1, 0.0, 1.0), Vector3::new(0.3, 1.0, 0.0)),
+    ]
+}
+
+fn lines(sequence: u64, start_ns: u64, end_ns: u64) -> LinesSample {
+    LinesSample::from_legs(11, sequence, (start_ns, end_ns), &legs(), Some(END_EFFECTOR), None)
 }
 
 #[test]
@@ -44,23 +52,24 @@ fn each_sample_type_round_trips_through_iceoryx2() {
 
         let ch = open::<StateSample>(&node, &run).unwrap();
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
-        tx.send(StateSample::from_state(&state(5), 1)).unwrap();
+        tx.send(state(5, 1)).unwrap();
         let got = rx.take_newest().unwrap().expect("a state sample");
-        assert_eq!((PlantState::try_from(got.payload()), got.payload().sequence), (Ok(state(5)), 1));
+        assert_eq!((got.payload().decode_joints::<2>(false), got.payload().sequence), (JOINTS, 1));
+        assert_eq!(got.payload().stamp_ns, 5);
 
         let ch = open::<CommandSample>(&node, &run).unwrap();
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
-        let command = JointCommand { state_stamp_ns: 5, qdot: Vector2::new(0.5, -0.25) };
-        tx.send(CommandSample::from_command(&command, 2, 9)).unwrap();
+        tx.send(CommandSample::from_joints(5, 2, 9, &[0.5, -0.25])).unwrap();
         let got = rx.take_newest().unwrap().expect("a command sample");
-        assert_eq!(JointCommand::try_from(got.payload()), Ok(command));
+        assert_eq!((got.payload().decode_joints::<2>(), got.payload().state_stamp_ns), (Ok([0.5, -0.25]), 5));
         assert_eq!(got.payload().issued_ns, 9);
 
         let ch = open::<LinesSample>(&node, &run).unwrap();
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
-        tx.send(LinesSample::from_lines(&lines(), 3, 100, 140)).unwrap();
+        tx.send(lines(3, 100, 140)).unwrap();
         let got = rx.take_newest().unwrap().expect("a lines sample");
-        assert_eq!(LegLines::try_from(got.payload()), Ok(lines()));
+        assert_eq!(got.payload().decode_legs::<2>(), Ok(legs()));
+        assert_eq!(got.payload().decode_end_effector(), Ok(Some(Vector3::from(END_EFFECTOR))));
         assert_eq!((got.payload().estimate_start_ns, got.payload().estimate_end_ns), (100, 140));
 
         let ch = open::<HeartbeatSample>(&node, &run).unwrap();
@@ -109,28 +118,30 @@ fn garbage_in_a_received_sample_is_rejected() {
 
         let ch = open::<StateSample>(&node, &run).unwrap();
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
-        let mut bad = StateSample::from_state(&state(1), 0);
+        let mut bad = state(1, 0);
         bad.qdot[0] = f64::NAN;
         tx.send(bad).unwrap();
         let got = rx.take_newest().unwrap().expect("a state sample");
-        assert!(matches!(PlantState::try_from(got.payload()), Err(DecodeError::NonFinite { field: "state.qdot", .. })));
+        let decoded = got.payload().decode_joints::<2>(false);
+        assert!(matches!(decoded, Err(DecodeError::NonFinite { field: "state.qdot", .. })));
 
         let ch = open::<LinesSample>(&node, &run).unwrap();
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
-        let mut bad = LinesSample::from_lines(&lines(), 0, 0, 0);
+        let mut bad = lines(0, 0, 0);
         bad.leg_count = 1_000_000;
         bad.has_end_effector = 0xdead_beef;
         tx.send(bad).unwrap();
         let got = rx.take_newest().unwrap().expect("a lines sample");
-        assert!(matches!(LegLines::try_from(got.payload()), Err(DecodeError::WrongCount { found: 1_000_000, .. })));
+        assert!(matches!(got.payload().decode_legs::<2>(), Err(DecodeError::WrongCount { found: 1_000_000, .. })));
+        assert!(got.payload().decode_end_effector().is_err(), "a flag that is neither 0 nor 1");
 
         let ch = open::<CommandSample>(&node, &run).unwrap();
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
-        let mut bad = CommandSample::from_command(&JointCommand::zero(0), 0, 0);
+        let mut bad = CommandSample::from_joints(0, 0, 0, &[0.0, 0.0]);
         bad.qdot[1] = f64::NEG_INFINITY;
         tx.send(bad).unwrap();
         let got = rx.take_newest().unwrap().expect("a command");
-        assert!(JointCommand::try_from(got.payload()).is_err());
+        assert!(got.payload().decode_joints::<2>().is_err());
 
         // A header that promises more pixels than the payload holds.
         let ch = open_frames(&node, &run).unwrap();
@@ -158,7 +169,7 @@ fn subscriber_with_buffer_one_receives_the_newest_of_five() {
         let ch = open::<StateSample>(&node, &run).unwrap();
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
         for sequence in 1..=5 {
-            tx.send(StateSample::from_state(&state(sequence * 10), sequence)).unwrap();
+            tx.send(state(sequence * 10, sequence)).unwrap();
         }
         let got = rx.take_newest().unwrap().expect("the newest sample");
         assert_eq!((got.payload().sequence, got.payload().stamp_ns), (5, 50));
@@ -223,20 +234,17 @@ fn take_each_gets_the_newest_sample_of_every_publisher() {
 #[test]
 fn edges_round_trip_through_iceoryx2() {
     with_timeout(LIMIT, || {
-        use kinematics::stage::{EdgeObservation, LegEdges};
+        use kinematics::stage::LegEdges;
         let run = TestRun::new("edges");
         let node = run.node("edges").unwrap();
         let ch = open::<messages::EdgesSample>(&node, &run).unwrap();
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
         let e = |a: f64, c: f64| Vector3::new(a.cos(), a.sin(), c);
-        let obs = EdgeObservation {
-            state_stamp_ns: 9,
-            legs: [None, Some(LegEdges { edges_px: [e(1.0, 3.0), e(1.1, 4.0)], residual_px: 0.1, points: 12 })],
-        };
-        tx.send(messages::EdgesSample::from_observation(&obs, 4, 10, 12)).unwrap();
+        let legs = [None, Some(LegEdges { edges_px: [e(1.0, 3.0), e(1.1, 4.0)], residual_px: 0.1, points: 12 })];
+        tx.send(messages::EdgesSample::from_legs(9, &legs, 4, 10, 12)).unwrap();
         let got = rx.take_newest().unwrap().expect("the edge set");
-        assert_eq!(got.payload().sequence, 4);
-        assert_eq!(EdgeObservation::try_from(got.payload()), Ok(obs));
+        assert_eq!((got.payload().sequence, got.payload().state_stamp_ns), (4, 9));
+        assert_eq!(got.payload().decode_legs::<2>(), Ok(legs));
     });
 }
 
@@ -249,7 +257,7 @@ fn a_sent_sample_wakes_the_waitset_of_its_receiver() {
         let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
         let waitset = WaitSetBuilder::new().create::<Ipc>().unwrap();
         let guard = waitset.attach_notification(rx.listener()).unwrap();
-        tx.send(CommandSample::from_command(&JointCommand::zero(3), 1, 4)).unwrap();
+        tx.send(CommandSample::from_joints(3, 1, 4, &[0.0, 0.0])).unwrap();
         let mut woke = false;
         // The 30 s timeout only bounds a failure; a pass wakes at once.
         waitset
@@ -275,11 +283,7 @@ fn runs_with_different_prefixes_do_not_see_each_other() {
         let (ch_a, ch_b) =
             (open::<StateSample>(&node_a, &run_a).unwrap(), open::<StateSample>(&node_b, &run_b).unwrap());
         let (rx_b, tx_a) = (ch_b.receiver().unwrap(), ch_a.sender().unwrap());
-        assert_eq!(
-            tx_a.send(StateSample::from_state(&state(1), 1)).unwrap(),
-            0,
-            "run A's publisher reached a subscriber"
-        );
+        assert_eq!(tx_a.send(state(1, 1)).unwrap(), 0, "run A's publisher reached a subscriber");
         assert!(rx_b.take_newest().unwrap().is_none());
 
         let mut seen_by_b = Vec::new();
@@ -307,7 +311,7 @@ fn teardown_leaves_nothing_of_the_run() {
             let frames = open_frames(&node, &run).unwrap();
             let (rx, tx) = (ch.receiver().unwrap(), ch.sender().unwrap());
             let (frx, ftx) = (frames.receiver().unwrap(), frames.sender(64).unwrap());
-            tx.send(StateSample::from_state(&state(1), 1)).unwrap();
+            tx.send(state(1, 1)).unwrap();
             let info = FrameInfo {
                 sequence: 1,
                 state_stamp_ns: 1,

@@ -3,10 +3,17 @@
 use std::path::Path;
 
 use estimator::EdgePoints;
-use image::{Rgb, RgbImage};
+use image::{GrayImage, Rgb, RgbImage};
 use nalgebra::{Vector2, Vector3};
 
 use crate::output::OutputError;
+
+/// Write a grey `width × height` frame as a PNG (any robot's frame).
+pub fn write_grey_png(path: &Path, w: u32, h: u32, pixels: &[u8]) -> Result<(), OutputError> {
+    let img = GrayImage::from_raw(w, h, pixels.to_vec())
+        .ok_or_else(|| OutputError::Plot { path: path.to_path_buf(), message: "frame size".into() })?;
+    img.save(path).map_err(|e| OutputError::Plot { path: path.to_path_buf(), message: e.to_string() })
+}
 
 /// Write a grey `width × height` frame as a colour PNG with, per leg and
 /// edge, the edge points (green: kept, red: rejected by the robust fit) and

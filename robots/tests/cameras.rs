@@ -4,10 +4,11 @@
 use std::f64::consts::FRAC_PI_4;
 
 use camera::{Backend, Camera, CameraError, CameraStage, RenderConfig, RenderError};
-use kinematics::stage::PlantState;
-use kinematics::{CameraModel, FiveBar, Intrinsics, NoiseModel};
+use kinematics::{CameraModel, Intrinsics, NoiseModel};
 use nalgebra::{Vector2, Vector3, Vector6};
+use robots::fivebar::model::FiveBar;
 use robots::fivebar::scene::FivebarLook;
+use robots::fivebar::stage::PlantState;
 use robots::mepam::model::{Mepam, Pose};
 use robots::mepam::scene::{mepam_default_camera, mepam_dome_shading, MepamLook};
 use robots::mepam::stage::{MepamPlantState, MepamTrueState};

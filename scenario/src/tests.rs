@@ -1,80 +1,105 @@
 use super::*;
+use kinematics::NoiseModel;
+use nalgebra::Vector3;
+use validate::Checker;
 
-const DEFAULT: &str = include_str!("../../scenarios/fivebar.toml");
-
-fn parse(text: &str) -> Result<Scenario, ScenarioError> {
-    Scenario::parse(text, Path::new("scenarios/test.toml"))
+/// A document of the shared sections only, parsed as strictly as a robot's schema.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    camera: CameraSection,
+    measurement: MeasurementSection,
 }
 
-fn message(text: &str) -> String {
-    parse(text).expect_err("must be refused").to_string()
+const CAMERA: &str = r#"
+[camera]
+width_px = 1280
+height_px = 1024
+fx_px = 1000.0
+fy_px = 1000.0
+skew_px = 0.0
+principal_point_px = [639.5, 511.5]
+
+[camera.pose]
+position_b_m = [0.0, 0.15, 1.0]
+x_axis_b = [1.0, 0.0, 0.0]
+z_axis_b = [0.0, 0.0, -1.0]
+
+[camera.render]
+renderer = "gpu"
+samples_per_axis = 4
+noise_sigma_grey = 0.0
+
+[measurement]
+noise = "thesis-rounding"
+"#;
+
+fn doc(text: &str) -> Result<Doc, ScenarioError> {
+    from_toml(text, Path::new("scenarios/test.toml"))
+}
+
+fn checked(text: &str) -> Result<Doc, ScenarioError> {
+    let d = doc(text)?;
+    Checker { origin: Path::new("scenarios/test.toml") }.camera(&d.camera)?;
+    Ok(d)
 }
 
 #[test]
-fn the_default_scenario_is_valid_and_matches_the_spec() {
-    let s = parse(DEFAULT).unwrap();
-    assert_eq!(s.start(), nalgebra::Vector2::new(0.0, 0.196));
-    assert_eq!(s.model_robot(), kinematics::FiveBar::thesis());
-    assert_eq!(s.true_robot(), s.model_robot());
-    assert_eq!(s.ticks(), 3000);
-    let cam = s.camera_model().unwrap();
-    let k = kinematics::Intrinsics::centred(1280, 1024, 1000.0, 1000.0);
-    assert_eq!(cam.intrinsics, k);
-    let p = cam.project_b(&nalgebra::Vector3::new(0.0, 0.15, 0.0)).unwrap();
+fn shared_sections_parse_and_give_the_camera() {
+    let d = checked(CAMERA).unwrap();
+    assert_eq!(d.measurement.noise, Noise::ThesisRounding);
+    assert_eq!(NoiseModel::from(d.measurement.noise), NoiseModel::ThesisRounding);
+    let cam = d.camera.calibrated().unwrap();
+    assert_eq!(cam.intrinsics, kinematics::Intrinsics::centred(1280, 1024, 1000.0, 1000.0));
+    let p = cam.project_b(&Vector3::new(0.0, 0.15, 0.0)).unwrap();
     assert!((p - nalgebra::Vector2::new(639.5, 511.5)).norm() < 1e-9);
+    assert_eq!(d.camera.actual().unwrap(), cam, "no true pose: the calibrated one");
 }
 
 #[test]
-fn unknown_key_is_named_with_the_file() {
-    let text = DEFAULT.replace("lambda_per_s = 5.0", "lambda_per_s = 5.0\nlamda = 3.0");
-    let m = message(&text);
-    assert!(m.contains("scenarios/test.toml") && m.contains("lamda"), "{m}");
+fn a_true_camera_pose_is_kept_apart_from_the_calibrated_one() {
+    let text = format!("{CAMERA}\n[camera.true_pose]\nposition_b_m = [0.002, 0.15, 1.0]\nx_axis_b = [1.0, 0.0, 0.0]\nz_axis_b = [0.0, 0.0, -1.0]\n");
+    // The true pose table must follow [camera]'s own keys: put it where TOML allows.
+    let text =
+        text.replace("[measurement]\nnoise = \"thesis-rounding\"\n", "") + "\n[measurement]\nnoise = \"ideal\"\n";
+    let d = checked(&text).unwrap();
+    let shift = d.camera.actual().unwrap().centre_b() - d.camera.calibrated().unwrap().centre_b();
+    assert!((shift - Vector3::new(0.002, 0.0, 0.0)).norm() < 1e-12);
 }
 
 #[test]
-fn missing_key_is_named() {
-    let text = DEFAULT.replace("period_s = 0.001\n", "");
-    let m = message(&text);
-    assert!(m.contains("period_s") && m.contains("missing"), "{m}");
+fn an_unknown_key_is_named_with_the_file() {
+    let e = doc(&CAMERA.replace("fx_px = 1000.0", "fx_px = 1000.0\nfocal = 3.0")).unwrap_err().to_string();
+    assert!(e.contains("scenarios/test.toml") && e.contains("focal"), "{e}");
+    let e = doc(&CAMERA.replace("noise = \"thesis-rounding\"", "noise = \"gaussian\"")).unwrap_err().to_string();
+    assert!(e.contains("gaussian"), "{e}");
 }
 
 #[test]
-fn out_of_range_value_names_key_and_value() {
-    let text = DEFAULT.replace("lambda_per_s = 5.0", "lambda_per_s = -2.5");
-    let m = message(&text);
-    assert!(m.contains("controller.lambda_per_s") && m.contains("-2.5"), "{m}");
-    let text = DEFAULT.replace("width_px = 1280", "width_px = 3");
-    assert!(message(&text).contains("camera.width_px"));
-    let text = DEFAULT.replace("noise = \"rendered\"", "noise = \"gaussian\"");
-    assert!(message(&text).contains("gaussian"));
+fn camera_values_out_of_range_name_key_and_value() {
+    let e = checked(&CAMERA.replace("width_px = 1280", "width_px = 3")).unwrap_err().to_string();
+    assert!(e.contains("camera.width_px") && e.contains('3'), "{e}");
+    let e = checked(&CAMERA.replace("fx_px = 1000.0", "fx_px = -5.0")).unwrap_err().to_string();
+    assert!(e.contains("camera.fx_px") && e.contains("-5"), "{e}");
+    let e = checked(&CAMERA.replace("samples_per_axis = 4", "samples_per_axis = 0")).unwrap_err().to_string();
+    assert!(e.contains("camera.render.samples_per_axis"), "{e}");
 }
 
 #[test]
-fn unreachable_target_is_refused() {
-    let text = DEFAULT.replace("target_m = [0.036, 0.082]", "target_m = [0.0, 0.9]");
-    let m = message(&text);
-    assert!(m.contains("run.target_m") && m.contains("not reachable"), "{m}");
+fn camera_axes_must_be_orthogonal_and_not_zero() {
+    let e = checked(&CAMERA.replace("x_axis_b = [1.0, 0.0, 0.0]", "x_axis_b = [1.0, 0.0, -0.5]")).unwrap_err();
+    assert!(e.to_string().contains("camera.pose.x_axis_b") && e.to_string().contains("orthogonal"), "{e}");
+    let e = checked(&CAMERA.replace("z_axis_b = [0.0, 0.0, -1.0]", "z_axis_b = [0.0, 0.0, 0.0]")).unwrap_err();
+    assert!(e.to_string().contains("camera.pose.z_axis_b"), "{e}");
 }
 
 #[test]
-fn camera_axes_must_be_orthogonal() {
-    let text = DEFAULT.replace("x_axis_b = [1.0, 0.0, 0.0]", "x_axis_b = [1.0, 0.0, -0.5]");
-    assert!(message(&text).contains("camera.pose.x_axis_b"));
-}
-
-#[test]
-fn true_geometry_is_kept_separate_from_the_model() {
-    let text = DEFAULT.replace(
-        "# [plant.true_geometry]\n# base_m = [[-0.275, 0.0], [0.275, 0.0]]\n# proximal_m = [0.301, 0.30]\n# distal_m = [0.35, 0.35]\n# leg_radius_m = 0.01",
-        "[plant.true_geometry]\nbase_m = [[-0.275, 0.0], [0.275, 0.0]]\nproximal_m = [0.301, 0.30]\ndistal_m = [0.35, 0.35]\nleg_radius_m = 0.01",
-    );
-    let s = parse(&text).unwrap();
-    assert_eq!(s.true_robot().geometry.proximal_m, [0.301, 0.30]);
-    assert_eq!(s.model_robot().geometry.proximal_m, [0.30, 0.30]);
-}
-
-#[test]
-fn unreadable_file_names_the_path() {
-    let e = Scenario::load(Path::new("/nonexistent/x.toml")).unwrap_err();
-    assert!(e.to_string().contains("/nonexistent/x.toml"));
+fn checker_ranges_say_which_bound() {
+    let c = Checker { origin: Path::new("f.toml") };
+    assert!(c.range("k", 0.0, 0.0, 1.0, true).is_ok());
+    let e = c.range("k", 0.0, 0.0, 1.0, false).unwrap_err().to_string();
+    assert!(e.contains("f.toml") && e.contains("`k`") && e.contains("(0, 1]"), "{e}");
+    let e = c.range("k", f64::NAN, 0.0, 1.0, true).unwrap_err().to_string();
+    assert!(e.contains("NaN") && e.contains("[0, 1]"), "{e}");
+    assert!(c.finite("v", &[1.0, f64::INFINITY]).unwrap_err().to_string().contains("inf"));
 }

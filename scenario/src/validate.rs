@@ -1,10 +1,11 @@
-//! Range checks that the types cannot express. Each error names the key.
+//! Range checks that the types cannot express, for every robot's schema.
+//! Each error names the file, the key and the value.
 
 use std::fmt::Display;
 use std::path::Path;
 
 use crate::error::ScenarioError;
-use crate::model::{CameraSection, GeometrySection, PoseSection, RobotSection, Scenario};
+use crate::model::{CameraSection, PoseSection};
 
 /// Builds the errors of one file (shared by every robot's schema).
 pub struct Checker<'a> {
@@ -39,27 +40,50 @@ impl Checker<'_> {
         }
     }
 
-    fn geometry(
-        &self,
-        prefix: &str,
-        base: &[[f64; 2]; 2],
-        l1: &[f64; 2],
-        l2: &[f64; 2],
-        r: f64,
-    ) -> Result<(), ScenarioError> {
-        self.finite(&format!("{prefix}.base_m"), &[base[0][0], base[0][1], base[1][0], base[1][1]])?;
-        for (i, v) in l1.iter().enumerate() {
-            self.range(&format!("{prefix}.proximal_m[{i}]"), *v, 0.0, 100.0, false)?;
+    /// The scenario's `name` and `robot` keys: `robot` must be `expected`
+    /// (the schema being read), `name` not empty.
+    pub fn names(&self, name: &str, robot: &str, expected: &str) -> Result<(), ScenarioError> {
+        if robot != expected {
+            let reason = format!("this is a {expected} scenario: robot must be \"{expected}\"");
+            return Err(self.fail("robot", format!("\"{robot}\""), reason));
         }
-        for (i, v) in l2.iter().enumerate() {
-            self.range(&format!("{prefix}.distal_m[{i}]"), *v, 0.0, 100.0, false)?;
-        }
-        self.range(&format!("{prefix}.leg_radius_m"), r, 0.0, 1.0, false)?;
-        let gap = ((base[1][0] - base[0][0]).powi(2) + (base[1][1] - base[0][1]).powi(2)).sqrt();
-        if !(gap > 0.0) {
-            return Err(self.fail(&format!("{prefix}.base_m"), format!("{base:?}"), "the two base points must differ"));
+        if name.trim().is_empty() {
+            return Err(self.fail("name", "\"\"", "must not be empty"));
         }
         Ok(())
+    }
+
+    /// A plant's actuators: `plant.max_joint_speed_rad_s`,
+    /// `plant.actuator_lag_s`, `plant.substeps`.
+    pub fn actuators(
+        &self,
+        max_joint_speed_rad_s: f64,
+        actuator_lag_s: f64,
+        substeps: u32,
+    ) -> Result<(), ScenarioError> {
+        self.range("plant.max_joint_speed_rad_s", max_joint_speed_rad_s, 0.0, 1e3, false)?;
+        self.range("plant.actuator_lag_s", actuator_lag_s, 0.0, 10.0, true)?;
+        if !(1..=1000).contains(&substeps) {
+            return Err(self.fail("plant.substeps", substeps, "must be in [1, 1000]"));
+        }
+        Ok(())
+    }
+
+    /// The controller's gain, period and speed limit, and the run's length
+    /// in those periods and its position tolerance.
+    pub fn control_and_run(&self, c: &ControlRun) -> Result<(), ScenarioError> {
+        self.range("controller.lambda_per_s", c.lambda_per_s, 0.0, 1e4, false)?;
+        self.range("controller.period_s", c.period_s, 1e-6, 1.0, true)?;
+        self.range("controller.max_joint_speed_rad_s", c.max_joint_speed_rad_s, 0.0, 1e3, false)?;
+        self.range("run.duration_s", c.duration_s, 0.0, 3600.0, false)?;
+        if c.duration_s < c.period_s {
+            let reason = format!("is shorter than one control period ({} s)", c.period_s);
+            return Err(self.fail("run.duration_s", c.duration_s, reason));
+        }
+        if (c.duration_s / c.period_s).round() > 1e8 {
+            return Err(self.fail("run.duration_s", c.duration_s, "gives more than 1e8 control ticks"));
+        }
+        self.range("run.tolerance_m", c.tolerance_m, 0.0, 10.0, false)
     }
 
     pub fn pose(&self, prefix: &str, p: &PoseSection) -> Result<(), ScenarioError> {
@@ -110,67 +134,12 @@ impl Checker<'_> {
     }
 }
 
-impl Scenario {
-    /// Check every value; called by `load`/`parse`, and again after overrides.
-    pub fn validate(&self) -> Result<(), ScenarioError> {
-        let c = Checker { origin: &self.origin };
-        if self.robot != "fivebar" {
-            return Err(c.fail("robot", format!("\"{}\"", self.robot), "unknown robot (known: \"fivebar\")"));
-        }
-        if self.name.trim().is_empty() {
-            return Err(c.fail("name", "\"\"", "must not be empty"));
-        }
-        let RobotSection { base_m, proximal_m, distal_m, leg_radius_m, .. } = &self.model;
-        c.geometry("model", base_m, proximal_m, distal_m, *leg_radius_m)?;
-        if let Some(GeometrySection { base_m, proximal_m, distal_m, leg_radius_m }) = &self.plant.true_geometry {
-            c.geometry("plant.true_geometry", base_m, proximal_m, distal_m, *leg_radius_m)?;
-        }
-        c.finite("plant.start_m", &self.plant.start_m)?;
-        c.range("plant.max_joint_speed_rad_s", self.plant.max_joint_speed_rad_s, 0.0, 1e3, false)?;
-        c.range("plant.actuator_lag_s", self.plant.actuator_lag_s, 0.0, 10.0, true)?;
-        if !(1..=1000).contains(&self.plant.substeps) {
-            return Err(c.fail("plant.substeps", self.plant.substeps, "must be in [1, 1000]"));
-        }
-
-        c.camera(&self.camera)?;
-
-        let ctl = &self.controller;
-        c.range("controller.lambda_per_s", ctl.lambda_per_s, 0.0, 1e4, false)?;
-        c.range("controller.period_s", ctl.period_s, 1e-6, 1.0, true)?;
-        c.range("controller.max_joint_speed_rad_s", ctl.max_joint_speed_rad_s, 0.0, 1e3, false)?;
-
-        let run = &self.run;
-        c.range("run.duration_s", run.duration_s, 0.0, 3600.0, false)?;
-        if run.duration_s < ctl.period_s {
-            return Err(c.fail(
-                "run.duration_s",
-                run.duration_s,
-                format!("is shorter than one control period ({} s)", ctl.period_s),
-            ));
-        }
-        if self.ticks() > 100_000_000 {
-            return Err(c.fail("run.duration_s", run.duration_s, "gives more than 1e8 control ticks"));
-        }
-        c.range("run.tolerance_m", run.tolerance_m, 0.0, 10.0, false)?;
-        c.finite("run.target_m", &run.target_m)?;
-
-        // Reachability, before anything moves: the start for the plant's
-        // true robot and for the model, the target for the model.
-        let start = self.start();
-        for (robot, who) in [(self.true_robot(), "the plant's robot"), (self.model_robot(), "the model")] {
-            robot.ik(&start).map_err(|e| {
-                c.fail("plant.start_m", format!("{:?}", self.plant.start_m), format!("not reachable by {who}: {e}"))
-            })?;
-        }
-        let model = self.model_robot();
-        let q_target = model
-            .ik(&self.target())
-            .map_err(|e| c.fail("run.target_m", format!("{:?}", run.target_m), format!("not reachable: {e}")))?;
-        model.inverse_jacobian(&q_target, &self.target()).map_err(|e| {
-            c.fail("run.target_m", format!("{:?}", run.target_m), format!("lies on a singularity of the robot: {e}"))
-        })?;
-        self.camera_model().map_err(|e| c.fail("camera.pose", "", e.to_string()))?;
-        self.true_camera().map_err(|e| c.fail("camera.true_pose", "", e.to_string()))?;
-        Ok(())
-    }
+/// The keys of `[controller]` and `[run]` every robot's schema has.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlRun {
+    pub lambda_per_s: f64,
+    pub period_s: f64,
+    pub max_joint_speed_rad_s: f64,
+    pub duration_s: f64,
+    pub tolerance_m: f64,
 }

@@ -7,9 +7,10 @@ use std::time::Instant;
 
 use super::estimate::{DetectionTrace, Estimator, EstimatorConfig};
 use super::scene::{fivebar_scene, FivebarLook};
+use crate::fivebar::model::FiveBar;
 use camera::{cpu, GpuRenderer, Shading};
 use estimator::{DetectorConfig, GreyImage};
-use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Intrinsics, Line};
+use kinematics::{edges_of_cylinder, CameraModel, Intrinsics, Line};
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 
@@ -262,7 +263,7 @@ fn accumulate(
     cam: &CameraModel,
     truth: &[Line; 2],
     trace: &DetectionTrace,
-    lines: &kinematics::stage::LegLines,
+    lines: &crate::fivebar::stage::LegLines,
     c: &Vector2<f64>,
 ) {
     for (leg, t) in truth.iter().enumerate() {

@@ -8,11 +8,13 @@ use super::estimate::{Estimator, EstimatorConfig};
 use super::law::{Controller, ControllerConfig, Desired, Law};
 use super::scene::{fivebar_scene, FivebarLook};
 use super::sim::{Plant, PlantConfig};
+use crate::fivebar::model::FiveBar;
+use crate::fivebar::schema::{DesiredSource, LawName, Scenario};
+use crate::fivebar::stage::{EdgeObservation, PlantState};
 use camera::{CameraError, RenderConfig, Scene, Shading};
-use kinematics::stage::{EdgeObservation, LegEdges, PlantState};
-use kinematics::{edges_of_cylinder, CameraModel, FiveBar, Line, NoiseModel};
+use kinematics::stage::LegEdges;
+use kinematics::{edges_of_cylinder, CameraModel, Line, NoiseModel};
 use nalgebra::Vector2;
-use scenario::{DesiredSource, LawName, Scenario};
 
 use crate::robot::BuildError;
 

@@ -11,9 +11,10 @@
 //! It knows the *calibrated* camera and the legs' radius and length, nothing
 //! of the robot's other geometry, of the control law or of transport.
 
+use crate::fivebar::stage::{EdgeObservation, LegLines, FIVEBAR_LEGS};
 use estimator::{DetectorConfig, EdgeDetector, EdgePoints, EstimatorStage, GreyImage};
 use kinematics::plucker::closest_point;
-use kinematics::stage::{EdgeObservation, LegEdges, LegEstimate, LegLines, FIVEBAR_LEGS};
+use kinematics::stage::{LegEdges, LegEstimate};
 use kinematics::{axis_from_edges, edges_of_cylinder, CameraModel, Line};
 use nalgebra::Point3;
 
@@ -170,8 +171,9 @@ impl EstimatorStage for Estimator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fivebar::model::FiveBar;
     use kinematics::stage::LegEdges;
-    use kinematics::{FiveBar, Intrinsics, NoiseModel};
+    use kinematics::{Intrinsics, NoiseModel};
     use nalgebra::{Vector2, Vector3};
 
     fn cam() -> CameraModel {

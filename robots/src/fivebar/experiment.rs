@@ -4,8 +4,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use crate::fivebar::schema::{LawName, Scenario};
 use kinematics::NoiseModel;
-use scenario::{LawName, Noise, Scenario, ScenarioError};
+use scenario::{Noise, ScenarioError};
 use serde::Serialize;
 
 use super::figures::write_singularity_figure;

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use kinematics::FiveBar;
+use crate::fivebar::model::FiveBar;
 use nalgebra::Vector2;
 use plot::{Annotation, Figure, Series, PALETTE};
 

@@ -5,12 +5,11 @@ use std::path::Path;
 
 use super::estimate::{DetectionTrace, Estimator, EstimatorConfig};
 use super::scene::FivebarLook;
+use crate::fivebar::schema::Scenario;
+use crate::fivebar::stage::{LegLines, PlantState};
 use camera::{Camera, CameraStage};
 use estimator::GreyImage;
-use image::GrayImage;
-use kinematics::stage::{LegLines, PlantState};
 use nalgebra::Vector2;
-use scenario::Scenario;
 
 use super::build::{render_config, Body};
 use crate::output::OutputError;
@@ -65,9 +64,7 @@ pub fn render_frame(s: &Scenario, at: Option<[f64; 2]>) -> Result<Frame, BuildEr
 
 /// Write the grey frame as PNG.
 pub fn write_grey_png(path: &Path, frame: &Frame) -> Result<(), OutputError> {
-    let img = GrayImage::from_raw(frame.width, frame.height, frame.pixels.clone())
-        .ok_or_else(|| OutputError::Plot { path: path.to_path_buf(), message: "frame size".into() })?;
-    img.save(path).map_err(|e| OutputError::Plot { path: path.to_path_buf(), message: e.to_string() })
+    crate::overlay::write_grey_png(path, frame.width, frame.height, &frame.pixels)
 }
 
 /// Write a colour PNG with the detected edge points (green: kept, red:

@@ -13,9 +13,10 @@
 
 pub use super::laws::{direction_features, intersection_point, line_features, line_jacobian_p, DirectionLaw, LineLaw};
 
+use crate::fivebar::model::FiveBar;
+use crate::fivebar::stage::{JointCommand, LegLines, PlantState};
 use controller::{saturate, ControlError, ControlStep, ControllerStage};
-use kinematics::stage::{JointCommand, LegLines, PlantState};
-use kinematics::{CameraModel, FiveBar, GeometryError, Line};
+use kinematics::{CameraModel, GeometryError, Line};
 use nalgebra::{Vector2, Vector3};
 
 /// Which control law.

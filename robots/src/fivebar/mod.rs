@@ -2,6 +2,10 @@
 //! two observed distal legs meeting at the end effector; the leg-direction
 //! law (eq. 4.23) and the line-based law (eq. 4.36).
 //!
+//! - [`model`]: geometry, IK/FK in both assembly modes, `J⁺`, singularity
+//!   measures, the legs' lines.
+//! - [`stage`]: its stage values; [`wire`]: them on the wire.
+//! - [`schema`]: its scenario (read and checked in `validate`).
 //! - [`build`]: each stage from a validated scenario (the lockstep runner
 //!   and every stage process build them the same way).
 //! - [`summary`]: its `summary.json`.
@@ -18,11 +22,18 @@ pub mod figures;
 pub mod frame;
 pub mod law;
 mod laws;
+pub mod model;
 mod robot;
 pub mod scene;
+pub mod schema;
 pub mod sim;
+pub mod stage;
 pub mod summary;
+mod validate;
+pub mod wire;
 
 pub use build::CameraKind;
+pub use model::{AssemblyMode, FiveBar, FiveBarGeometry, RootSign, WorkingMode};
 pub use robot::Fivebar;
+pub use schema::Scenario;
 pub use summary::Summary;

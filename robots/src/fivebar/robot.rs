@@ -2,10 +2,11 @@
 
 use std::path::Path;
 
-use kinematics::stage::{EdgeObservation, JointCommand, LegLines, PlantState};
+use crate::fivebar::schema::{LawName, Scenario};
+use crate::fivebar::stage::{EdgeObservation, JointCommand, LegLines, PlantState};
 use messages::{CommandSample, DecodeError, EdgesSample, LinesSample, StateSample};
 use nalgebra::Vector2;
-use scenario::{LawName, Noise, Scenario, ScenarioError};
+use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
 use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Truth};
@@ -13,7 +14,7 @@ use crate::run::{RunAll, RunRecord, MAX_COORDS};
 
 use super::build::{self, CameraKind};
 use super::summary::{self, Summary};
-use super::{bench, experiment, frame};
+use super::{bench, experiment, frame, wire};
 
 /// The five-bar.
 #[derive(Debug, Clone, Copy)]
@@ -147,39 +148,39 @@ impl Robot for Fivebar {
     }
 
     fn encode_state(state: &PlantState, sequence: u64) -> StateSample {
-        StateSample::from_state(state, sequence).with_robot(Self::ID)
+        wire::encode_state(state, sequence).with_robot(Self::ID)
     }
 
     fn decode_state(w: &StateSample) -> Result<PlantState, DecodeError> {
         w.check_robot(Self::ID)?;
-        PlantState::try_from(w)
+        wire::decode_state(w)
     }
 
     fn encode_edges(edges: &EdgeObservation, sequence: u64, start_ns: u64, end_ns: u64) -> EdgesSample {
-        EdgesSample::from_observation(edges, sequence, start_ns, end_ns).with_robot(Self::ID)
+        wire::encode_edges(edges, sequence, start_ns, end_ns).with_robot(Self::ID)
     }
 
     fn decode_edges(w: &EdgesSample) -> Result<EdgeObservation, DecodeError> {
         w.check_robot(Self::ID)?;
-        EdgeObservation::try_from(w)
+        wire::decode_edges(w)
     }
 
     fn encode_lines(lines: &LegLines, sequence: u64, start_ns: u64, end_ns: u64) -> LinesSample {
-        LinesSample::from_lines(lines, sequence, start_ns, end_ns).with_robot(Self::ID)
+        wire::encode_lines(lines, sequence, start_ns, end_ns).with_robot(Self::ID)
     }
 
     fn decode_lines(w: &LinesSample) -> Result<LegLines, DecodeError> {
         w.check_robot(Self::ID)?;
-        LegLines::try_from(w)
+        wire::decode_lines(w)
     }
 
     fn encode_command(command: &JointCommand, sequence: u64, issued_ns: u64) -> CommandSample {
-        CommandSample::from_command(command, sequence, issued_ns).with_robot(Self::ID)
+        wire::encode_command(command, sequence, issued_ns).with_robot(Self::ID)
     }
 
     fn decode_command(w: &CommandSample) -> Result<JointCommand, DecodeError> {
         w.check_robot(Self::ID)?;
-        JointCommand::try_from(w)
+        wire::decode_command(w)
     }
 
     fn summary(s: &Scenario, record: &RunRecord<'_>) -> Summary {

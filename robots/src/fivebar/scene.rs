@@ -1,8 +1,9 @@
 //! What the camera draws of the five-bar: its four links (the distal legs
 //! first) and its two base joints, as capped cylinders.
 
+use crate::fivebar::model::FiveBar;
 use camera::{Cylinder, Scene, Shading};
-use kinematics::{CameraModel, FiveBar};
+use kinematics::CameraModel;
 use nalgebra::{Point3, Vector2, Vector3};
 
 /// What of the five-bar is drawn and how.

@@ -4,8 +4,9 @@
 //! it started in, and holds its own *true* geometry, separate from the
 //! controller's model (so a scenario can set a calibration error).
 
-use kinematics::stage::{JointCommand, PlantState};
-use kinematics::{FiveBar, GeometryError};
+use crate::fivebar::model::FiveBar;
+use crate::fivebar::stage::{JointCommand, PlantState};
+use kinematics::GeometryError;
 use nalgebra::Vector2;
 
 /// Why the plant refused a step.
@@ -184,7 +185,10 @@ mod tests {
     #[test]
     fn keeps_its_assembly_mode_and_refuses_to_disassemble() {
         let mut p = Plant::new(config(), c0_q()).unwrap();
-        assert_eq!(p.robot().assembly_mode_of(&p.state().q, &p.end_effector()), kinematics::AssemblyMode::Below);
+        assert_eq!(
+            p.robot().assembly_mode_of(&p.state().q, &p.end_effector()),
+            crate::fivebar::model::AssemblyMode::Below
+        );
         // open the elbows until the distal links cannot close
         let cmd = JointCommand { state_stamp_ns: 0, qdot: Vector2::new(2.0, -2.0) };
         let mut refused = false;

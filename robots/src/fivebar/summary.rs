@@ -1,6 +1,6 @@
 //! The five-bar's `summary.json` and what `supervisor run` prints of it.
 
-use scenario::Scenario;
+use crate::fivebar::schema::Scenario;
 use serde::Serialize;
 
 use crate::run::RunRecord;

@@ -58,9 +58,7 @@ pub fn render_mepam_frame(s: &MepamScenario, at: Option<&Pose>) -> Result<MepamF
 
 /// Write the grey frame as PNG.
 pub fn write_mepam_grey_png(path: &Path, frame: &MepamFrame) -> Result<(), OutputError> {
-    let img = image::GrayImage::from_raw(frame.width, frame.height, frame.pixels.clone())
-        .ok_or_else(|| OutputError::Plot { path: path.to_path_buf(), message: "frame size".into() })?;
-    img.save(path).map_err(|e| OutputError::Plot { path: path.to_path_buf(), message: e.to_string() })
+    crate::overlay::write_grey_png(path, frame.width, frame.height, &frame.pixels)
 }
 
 /// Write the frame with the rods' edge points and fitted edges over it.

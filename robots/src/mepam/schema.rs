@@ -1,6 +1,6 @@
 //! The MEPaM scenario schema (`robot = "mepam"`, thesis chapter 5; the
 //! geometry as in [`super::model`]). Field names carry their units; the `[camera]` and
-//! `[measurement]` tables are the five-bar's. Only the line-based law exists
+//! `[measurement]` tables are every robot's (`scenario`). Only the line-based law exists
 //! for MEPaM (its rods never turn, so the leg-direction law sees nothing), so
 //! `[controller]` has no `law` key, and the desired lines come from the model.
 //!
@@ -150,12 +150,12 @@ impl MepamScenario {
 
     /// The calibrated camera. Valid after `validate`.
     pub fn camera_model(&self) -> Result<CameraModel, GeometryError> {
-        self.camera.pose.camera(self.camera.intrinsics())
+        self.camera.calibrated()
     }
 
     /// The true camera: the calibrated one unless `camera.true_pose` is set.
     pub fn true_camera(&self) -> Result<CameraModel, GeometryError> {
-        self.camera.true_pose.as_ref().unwrap_or(&self.camera.pose).camera(self.camera.intrinsics())
+        self.camera.actual()
     }
 
     pub fn start(&self) -> Pose {

@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::mepam::model::{Pose, ARMS};
 
 use crate::mepam::schema::{MepamScenario, MAX_ANGLE_RAD};
-use scenario::validate::Checker;
+use scenario::validate::{Checker, ControlRun};
 use scenario::ScenarioError;
 
 impl MepamScenario {
@@ -68,12 +68,7 @@ impl MepamScenario {
     /// Check every value; called by `load`/`parse`, and again after overrides.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         let c = Checker { origin: &self.origin };
-        if self.robot != "mepam" {
-            return Err(c.fail("robot", format!("\"{}\"", self.robot), "a MEPaM scenario must say robot = \"mepam\""));
-        }
-        if self.name.trim().is_empty() {
-            return Err(c.fail("name", "\"\"", "must not be empty"));
-        }
+        c.names(&self.name, &self.robot, "mepam")?;
         let m = &self.model;
         c.range("model.plane_radius_m", m.plane_radius_m, 0.0, 10.0, false)?;
         c.finite("model.azimuths_deg", &m.azimuths_deg)?;
@@ -103,28 +98,17 @@ impl MepamScenario {
         let p = &self.plant;
         c.finite("plant.start_position_m", &p.start_position_m)?;
         c.finite("plant.start_rpy_rad", &p.start_rpy_rad)?;
-        c.range("plant.max_joint_speed_rad_s", p.max_joint_speed_rad_s, 0.0, 1e3, false)?;
-        c.range("plant.actuator_lag_s", p.actuator_lag_s, 0.0, 10.0, true)?;
-        if !(1..=1000).contains(&p.substeps) {
-            return Err(c.fail("plant.substeps", p.substeps, "must be in [1, 1000]"));
-        }
+        c.actuators(p.max_joint_speed_rad_s, p.actuator_lag_s, p.substeps)?;
         c.camera(&self.camera)?;
 
-        let ctl = &self.controller;
-        c.range("controller.lambda_per_s", ctl.lambda_per_s, 0.0, 1e4, false)?;
-        c.range("controller.period_s", ctl.period_s, 1e-6, 1.0, true)?;
-        c.range("controller.max_joint_speed_rad_s", ctl.max_joint_speed_rad_s, 0.0, 1e3, false)?;
-
-        let run = &self.run;
-        c.range("run.duration_s", run.duration_s, 0.0, 3600.0, false)?;
-        if run.duration_s < ctl.period_s {
-            let reason = format!("is shorter than one control period ({} s)", ctl.period_s);
-            return Err(c.fail("run.duration_s", run.duration_s, reason));
-        }
-        if self.ticks() > 100_000_000 {
-            return Err(c.fail("run.duration_s", run.duration_s, "gives more than 1e8 control ticks"));
-        }
-        c.range("run.tolerance_m", run.tolerance_m, 0.0, 10.0, false)?;
+        let (ctl, run) = (&self.controller, &self.run);
+        c.control_and_run(&ControlRun {
+            lambda_per_s: ctl.lambda_per_s,
+            period_s: ctl.period_s,
+            max_joint_speed_rad_s: ctl.max_joint_speed_rad_s,
+            duration_s: run.duration_s,
+            tolerance_m: run.tolerance_m,
+        })?;
         c.range("run.tolerance_rad", run.tolerance_rad, 0.0, MAX_ANGLE_RAD, false)?;
         c.finite("run.target_position_m", &run.target_position_m)?;
         c.finite("run.target_rpy_rad", &run.target_rpy_rad)?;

@@ -78,7 +78,8 @@ pub fn decode_command(w: &CommandSample) -> Result<MepamJointCommand, DecodeErro
 #[cfg(test)]
 mod tests {
     use super::*;
-    use kinematics::stage::{EdgeObservation, LegEdges, LegLines, PlantState};
+    use crate::fivebar::stage::EdgeObservation;
+    use kinematics::stage::LegEdges;
     use kinematics::Line;
     use nalgebra::Vector3;
 
@@ -94,7 +95,7 @@ mod tests {
         let back = decode_state(&s).unwrap();
         assert_eq!(back.state, truth.state);
         assert!((back.true_pose.to_vector() - truth.true_pose.to_vector()).norm() < 1e-15);
-        assert!(PlantState::try_from(&s).is_err(), "a MEPaM state is not a five-bar one");
+        assert!(crate::fivebar::wire::decode_state(&s).is_err(), "a MEPaM state is not a five-bar one");
         let mut bad = s;
         bad.true_pose[3] = f64::NAN;
         assert!(decode_state(&bad).is_err());
@@ -103,7 +104,7 @@ mod tests {
         assert!(decode_state(&no_pose).is_err());
         let c = MepamJointCommand { state_stamp_ns: 9, qdot: state.qdot };
         assert_eq!(decode_command(&encode_command(&c, 1, 10)), Ok(c));
-        assert!(kinematics::stage::JointCommand::try_from(&encode_command(&c, 1, 10)).is_err());
+        assert!(crate::fivebar::wire::decode_command(&encode_command(&c, 1, 10)).is_err());
     }
 
     #[test]
@@ -113,8 +114,9 @@ mod tests {
         let m = MepamObservation { state_stamp_ns: 5, rods: [leg, None, leg] };
         let s = encode_edges(&m, 2, 10, 20);
         assert_eq!(decode_edges(&s), Ok(m));
-        assert!(EdgeObservation::try_from(&s).is_err(), "three rods are not two legs");
-        let five = EdgesSample::from_observation(&EdgeObservation { state_stamp_ns: 5, legs: [leg, None] }, 1, 10, 20);
+        assert!(crate::fivebar::wire::decode_edges(&s).is_err(), "three rods are not two legs");
+        let five =
+            crate::fivebar::wire::encode_edges(&EdgeObservation { state_stamp_ns: 5, legs: [leg, None] }, 1, 10, 20);
         assert!(matches!(decode_edges(&five), Err(DecodeError::WrongCount { expected: 3, .. })));
     }
 
@@ -132,7 +134,7 @@ mod tests {
         let back = decode_lines(&s).unwrap();
         assert_eq!((back.lines_c, back.residual_px), (m.lines_c, m.residual_px));
         assert!((back.pose.unwrap().to_vector() - pose.to_vector()).norm() < 1e-15);
-        assert!(LegLines::try_from(&s).is_err(), "MEPaM lines are not five-bar lines");
+        assert!(crate::fivebar::wire::decode_lines(&s).is_err(), "MEPaM lines are not five-bar lines");
         let failed = MepamLines { pose: None, residual_px: f64::NAN, ..m };
         let decoded = decode_lines(&encode_lines(&failed, 2, 10, 20)).unwrap();
         assert_eq!((decoded.pose, decoded.lines_c), (None, m.lines_c));

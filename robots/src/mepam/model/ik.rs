@@ -4,7 +4,7 @@
 use nalgebra::{Vector2, Vector3, Vector6};
 
 use super::{ensure_finite, ArmGeometry, ArmPoints, ElbowBranch, Mepam, Pose, ARMS};
-use kinematics::fivebar::wrap_angle;
+use kinematics::wrap_angle;
 use kinematics::{GeometryError, Line};
 
 /// A segment `(start, end)` in the base frame (m), for a renderer.

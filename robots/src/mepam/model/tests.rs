@@ -5,7 +5,7 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6};
 
 use super::*;
-use kinematics::fivebar::wrap_angle;
+use kinematics::wrap_angle;
 use kinematics::Line;
 
 /// testdata/reference-vectors.json: values computed independently (numpy).

@@ -1,4 +1,4 @@
-//! The planar five-bar mechanism (thesis chapter 4, `fivebar.md`).
+//! The planar five-bar mechanism (thesis chapter 4).
 //!
 //! Base frame: the mechanism moves in the plane `z = 0`; actuated joints at
 //! `A_i`, elbows `B_i = A_i + l1_i v_i` with `v_i = (cos q_i, sin q_i)`, end
@@ -7,7 +7,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
-use crate::{GeometryError, Line};
+use kinematics::{wrap_angle, GeometryError, Line};
 
 /// Sign of the square root in the inverse kinematics (eq. 4.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -280,16 +280,5 @@ impl FiveBar {
     }
 }
 
-/// Wrap an angle to `(−π, π]`.
-pub fn wrap_angle(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    let mut r = a.rem_euclid(two_pi);
-    if r > std::f64::consts::PI {
-        r -= two_pi;
-    }
-    r
-}
-
 #[cfg(test)]
-#[path = "fivebar_tests.rs"]
 mod tests;
