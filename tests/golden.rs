@@ -233,3 +233,104 @@ fn point_sampling_is_much_less_accurate_than_area_sampling() {
     let (rp, ra) = (residual(&a), residual(&b));
     assert!(rp > 2.0 * ra, "point sampling residual {rp:.3} px vs area sampling {ra:.3} px");
 }
+
+/// The Delta's default scene (`scenarios/delta.toml`): its calibrated
+/// camera, the true robot with its platform at `p`, the forearms' lines.
+mod delta {
+    use super::*;
+    use robots::delta::estimate::{DetectionTrace, Estimator, EstimatorConfig, FIT_WINDOW};
+    use robots::delta::model::Delta;
+    use robots::delta::scene::{delta_dome_shading, delta_scene, DeltaLook};
+    use robots::Robot;
+
+    pub fn camera() -> CameraModel {
+        let s = robots::delta::Delta::parse(robots::delta::Delta::DEFAULT_SCENARIO, Path::new("delta.toml")).unwrap();
+        s.camera_model().unwrap()
+    }
+
+    pub fn scene_at(p: Vector3<f64>) -> (Scene, [Line; 3]) {
+        let robot = Delta::default_delta();
+        let theta = robot.ik(&p).unwrap();
+        let cam = camera();
+        let lines = robot.forearm_lines_c(&p, &theta, &cam.c_from_b).unwrap();
+        (delta_scene(&robot, &p, &theta, &cam, &DeltaLook::default(), delta_dome_shading()).unwrap(), lines)
+    }
+
+    /// Offset and angle error (px, as in `edge_errors`) of each fitted
+    /// forearm edge, and the platform point's error (m).
+    pub fn errors(frame: &[u8], p: Vector3<f64>, truth: &[Line; 3]) -> (Vec<(f64, f64)>, f64) {
+        let cam = camera();
+        let cfg = EstimatorConfig {
+            camera: cam,
+            model: Delta::default_delta(),
+            detector: DetectorConfig::default(),
+            window: FIT_WINDOW,
+        };
+        let mut est = Estimator::new(cfg, p).unwrap();
+        let mut trace = DetectionTrace::default();
+        let lines = est.update_from_image(&GreyImage::new(frame, 1280, 1024).unwrap(), 0, Some(&mut trace));
+        assert!(lines.all_valid(), "every forearm found at {p:?}");
+        let mut out = vec![];
+        for (leg, line) in truth.iter().enumerate() {
+            let exact =
+                edges_of_cylinder(line, 0.008).unwrap().map(|n| cam.intrinsics.image_line_from_normal(&n).unwrap());
+            // the fitted pair may come in either order
+            for fit in trace.lines[leg].iter().map(|f| f.unwrap()) {
+                let e = if (fit - exact[0]).norm().min((fit + exact[0]).norm())
+                    < (fit - exact[1]).norm().min((fit + exact[1]).norm())
+                {
+                    exact[0]
+                } else {
+                    exact[1]
+                };
+                let e = if e.dot(&fit) < 0.0 { -e } else { e };
+                let kept: Vec<Vector2<f64>> = trace.points[leg].iter().flatten().filter(|p| p.1).map(|p| p.0).collect();
+                let on_fit = |q: Vector2<f64>| q - Vector2::new(fit.x, fit.y) * fit.dot(&Vector3::new(q.x, q.y, 1.0));
+                let dist = |q: Vector2<f64>| e.dot(&Vector3::new(q.x, q.y, 1.0));
+                let (a, b) = (kept[0], kept[kept.len() - 1]);
+                let (da, db) = (dist(on_fit(a)), dist(on_fit(b)));
+                out.push((((da + db) / 2.0).abs(), ((da - db) / 2.0).abs()));
+            }
+        }
+        (out, (lines.platform_b.unwrap() - p).norm())
+    }
+}
+
+#[test]
+fn the_delta_frame_at_p0_matches_its_golden_reference() {
+    let mut g = GpuRenderer::new(delta::camera().intrinsics, 4).unwrap();
+    let mut frame = vec![0u8; 1280 * 1024];
+    let (scene, _) = delta::scene_at(Vector3::new(0.0, 0.0, -0.60));
+    g.render_into(&scene, &mut frame).unwrap();
+    check_golden("delta-p0", &frame);
+}
+
+/// Over the working box (its corners, the start, the experiment's targets)
+/// every forearm's fitted edges lie on the geometric ones, and the
+/// estimator's platform point is within a few tenths of a millimetre.
+#[test]
+fn delta_rendered_edges_and_platform_lie_where_geometry_says() {
+    let mut g = GpuRenderer::new(delta::camera().intrinsics, 8).unwrap();
+    let mut frame = vec![0u8; 1280 * 1024];
+    let mut points = vec![Vector3::new(0.0, 0.0, -0.60), Vector3::new(0.0, 0.0, -0.50)];
+    for x in [-0.2, 0.2] {
+        for y in [-0.2, 0.2] {
+            for z in [-0.85, -0.45] {
+                points.push(Vector3::new(x, y, z));
+            }
+        }
+    }
+    let (mut worst_edge, mut worst_p) = (0.0f64, 0.0f64);
+    for p in points {
+        let (scene, truth) = delta::scene_at(p);
+        g.render_into(&scene, &mut frame).unwrap();
+        let (edges, p_err) = delta::errors(&frame, p, &truth);
+        for (offset, angle) in edges {
+            assert!(offset <= 0.05 && angle <= 0.05, "edge error {offset:.4} / {angle:.4} px at {p:?}");
+            worst_edge = worst_edge.max(offset.max(angle));
+        }
+        assert!(p_err <= 1e-3, "platform error {:.3} mm at {p:?}", p_err * 1e3);
+        worst_p = worst_p.max(p_err);
+    }
+    eprintln!("Delta: worst edge error {worst_edge:.4} px, worst platform error {:.3} mm", worst_p * 1e3);
+}

@@ -15,6 +15,7 @@
 //! This crate knows the robots; it does not know processes, iceoryx2's
 //! services or the supervisor (it uses only `messages`' sample layouts).
 
+pub mod delta;
 pub mod fivebar;
 pub mod mepam;
 pub mod output;

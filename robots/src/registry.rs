@@ -8,12 +8,13 @@ use std::path::Path;
 
 use scenario::ScenarioError;
 
+use crate::delta::Delta;
 use crate::fivebar::Fivebar;
 use crate::mepam::Mepam;
 use crate::robot::Robot;
 
 /// The robots, by their scenario `robot` key; the first is the default.
-pub const NAMES: &[&str] = &[Fivebar::NAME, Mepam::NAME];
+pub const NAMES: &[&str] = &[Fivebar::NAME, Mepam::NAME, Delta::NAME];
 
 /// Something to do with a robot type.
 pub trait Visit {
@@ -33,12 +34,14 @@ pub fn with<V: Visit>(name: &str, v: V) -> Option<V::Output> {
         Some(v.visit::<Fivebar>())
     } else if name == Mepam::NAME {
         Some(v.visit::<Mepam>())
+    } else if name == Delta::NAME {
+        Some(v.visit::<Delta>())
     } else {
         None
     }
 }
 
-/// The robots' names as a message lists them: `"fivebar", "mepam"`.
+/// The robots' names as a message lists them: `"fivebar", "mepam", "delta"`.
 pub fn known() -> String {
     NAMES.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")
 }
@@ -130,11 +133,15 @@ mod tests {
         let six = crate::mepam::Mepam::DEFAULT_SCENARIO;
         assert_eq!(parse(five, p, Seen).unwrap().0, "fivebar");
         assert_eq!(parse(six, p, Seen).unwrap().0, "mepam");
-        let m = parse(&six.replace("robot = \"mepam\"", "robot = \"delta\""), p, Seen).unwrap_err().to_string();
+        assert_eq!(parse(crate::delta::Delta::DEFAULT_SCENARIO, p, Seen).unwrap().0, "delta");
+        let m = parse(&six.replace("robot = \"mepam\"", "robot = \"quattro\""), p, Seen).unwrap_err().to_string();
         assert!(
-            m.contains("x.toml") && m.contains("`robot`") && m.contains("delta") && m.contains("unknown robot"),
+            m.contains("x.toml") && m.contains("`robot`") && m.contains("quattro") && m.contains("unknown robot"),
             "{m}"
         );
+        // a MEPaM file that says it is a Delta is read, and refused, by the Delta's schema
+        let e = parse(&six.replace("robot = \"mepam\"", "robot = \"delta\""), p, Seen).unwrap_err();
+        assert!(matches!(e, ScenarioError::Parse { .. }) && e.to_string().contains("x.toml"), "{e}");
         let m = parse("robot = 3\n", p, Seen).unwrap_err().to_string();
         assert!(m.contains("`robot`") && m.contains('3'), "{m}");
         assert!(parse("robot = [", p, Seen).unwrap_err().to_string().contains("x.toml"));
@@ -150,7 +157,7 @@ mod tests {
         let p = Path::new("x.toml");
         assert_eq!(robot_of("robot = \"mepam\"\n[other]\nk = 1", p).unwrap(), "mepam");
         let e = robot_of("robot = \"hexapod\"", p).unwrap_err().to_string();
-        assert!(e.contains("robot") && e.contains("hexapod") && e.contains("\"fivebar\", \"mepam\""), "{e}");
+        assert!(e.contains("robot") && e.contains("hexapod") && e.contains("\"fivebar\", \"mepam\", \"delta\""), "{e}");
         let e = robot_of("name = \"x\"", p).unwrap_err().to_string();
         assert!(e.contains("(missing)"), "{e}");
     }

@@ -1,0 +1,154 @@
+//! Each Delta stage built on its own from a validated scenario, exactly as
+//! the lockstep runner builds all four together: same true and model robots,
+//! same start configuration, same estimator prediction, same desired
+//! features. A process builds only its own stage (the camera process alone
+//! sets up a renderer).
+
+use camera::{CameraError, RenderConfig, Scene, Shading};
+use kinematics::{CameraModel, NoiseModel};
+use nalgebra::Vector3;
+
+use super::estimate::{Estimator, EstimatorConfig};
+use super::law::{Controller, ControllerConfig, Desired, Law};
+use super::model::{AssemblyMode, Delta};
+use super::scene::{delta_dome_shading, delta_scene, forearm_edges, DeltaLook};
+use super::schema::{DeltaDesired, DeltaLawName, DeltaScenario};
+use super::sim::{Plant, PlantConfig};
+use super::stage::{DeltaObservation, DeltaState};
+use crate::robot::BuildError;
+
+fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildError {
+    BuildError::stage(what)
+}
+
+/// The scenario's control law as the controller's type.
+pub fn law_of(s: &DeltaScenario) -> Law {
+    match s.controller.law {
+        DeltaLawName::Direction => Law::Direction,
+        DeltaLawName::Line => Law::Line,
+    }
+}
+
+/// The render settings of a scenario, under the Delta's dome light.
+pub fn render_config(s: &DeltaScenario) -> RenderConfig {
+    crate::render::render_config(&s.camera.render, s.run.seed, delta_dome_shading())
+}
+
+/// The plant at the scenario's start, holding the true robot.
+pub fn plant(s: &DeltaScenario) -> Result<Plant, BuildError> {
+    let true_robot = s.true_robot();
+    let q0 = true_robot.ik(&s.start()).map_err(|e| stage_err("plant start")(&e))?;
+    let config = PlantConfig {
+        robot: true_robot,
+        assembly: s.assembly(),
+        max_joint_speed_rad_s: s.plant.max_joint_speed_rad_s,
+        actuator_lag_s: s.plant.actuator_lag_s,
+        substeps: s.plant.substeps,
+    };
+    Plant::new(config, q0).map_err(|e| stage_err("plant")(&e))
+}
+
+/// What the camera sees of the Delta: its arms, base and platform, and the
+/// exact edges of its three forearms.
+#[derive(Debug, Clone, Copy)]
+pub struct Body {
+    pub robot: Delta,
+    pub assembly: AssemblyMode,
+    pub look: DeltaLook,
+}
+
+impl Body {
+    fn platform(&self, state: &DeltaState) -> Result<Vector3<f64>, CameraError> {
+        self.robot.fk(&state.q, self.assembly).map_err(|e| CameraError::Robot(e.into()))
+    }
+}
+
+impl camera::Body for Body {
+    type State = DeltaState;
+    type Edges = DeltaObservation;
+
+    fn scene(&self, state: &DeltaState, camera: &CameraModel, shading: Shading) -> Result<Scene, CameraError> {
+        let p = self.platform(state)?;
+        delta_scene(&self.robot, &p, &state.q, camera, &self.look, shading).map_err(|e| CameraError::Robot(e.into()))
+    }
+
+    fn edges(
+        &self,
+        state: &DeltaState,
+        camera: &CameraModel,
+        noise: NoiseModel,
+    ) -> Result<DeltaObservation, CameraError> {
+        let p = self.platform(state)?;
+        let forearms = forearm_edges(&self.robot, &p, &state.q, camera, noise)?;
+        Ok(DeltaObservation { state_stamp_ns: state.stamp_ns, forearms })
+    }
+}
+
+/// The Delta's camera stage.
+pub type CameraKind = camera::Camera<Body>;
+
+/// The camera's body: the true robot in the scenario's assembly mode.
+pub fn body(s: &DeltaScenario) -> Body {
+    Body { robot: s.true_robot(), assembly: s.assembly(), look: DeltaLook::default() }
+}
+
+/// The camera: sees the true robot from the true pose, exact edges through
+/// a noise model or rendered frames.
+pub fn camera(s: &DeltaScenario) -> Result<CameraKind, BuildError> {
+    let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
+    match s.noise() {
+        NoiseModel::Rendered => camera::Camera::rendered(body(s), true_camera, render_config(s)),
+        noise => camera::Camera::edges(body(s), true_camera, noise),
+    }
+    .map_err(|e| stage_err("camera")(&e))
+}
+
+/// The estimator's parameters: the calibrated camera and the model.
+pub fn estimator_config(s: &DeltaScenario) -> Result<EstimatorConfig, BuildError> {
+    Ok(EstimatorConfig {
+        camera: s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?,
+        model: s.model_robot(),
+        detector: estimator::DetectorConfig::default(),
+        window: super::estimate::FIT_WINDOW,
+    })
+}
+
+/// The estimator, its prediction the model's forearms with the platform at `at`.
+pub fn estimator_at(s: &DeltaScenario, at: &Vector3<f64>) -> Result<Estimator, BuildError> {
+    Estimator::new(estimator_config(s)?, *at).map_err(|e| stage_err("estimator")(&e))
+}
+
+/// The estimator, its prediction at the scenario's start.
+pub fn estimator(s: &DeltaScenario) -> Result<Estimator, BuildError> {
+    estimator_at(s, &s.start())
+}
+
+/// The controller with the scenario's desired features. Teaching by showing
+/// (`desired = "image"`) builds a camera and measures once at the target.
+pub fn controller(s: &DeltaScenario) -> Result<Controller, BuildError> {
+    let model = s.model_robot();
+    let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
+    let target = s.target();
+    let desired = match s.controller.desired {
+        DeltaDesired::Model => {
+            Desired::from_model(&model, &camera_model, &target).map_err(|e| stage_err("desired features")(&e))?
+        }
+        DeltaDesired::Image => {
+            let teach = |e: &dyn std::fmt::Display| BuildError::TeachByShowing { message: e.to_string() };
+            let q_t = s.true_robot().ik(&target).map_err(|e| teach(&e))?;
+            let state = DeltaState { stamp_ns: 0, q: q_t, qdot: Vector3::zeros() };
+            let mut teacher = estimator_at(s, &target)?;
+            let lines = crate::run::measure(&mut camera(s)?, &state, 0, &mut teacher, &mut Vec::new())
+                .map_err(|e| stage_err("camera at the target")(&e))?;
+            Desired::from_lines(&lines).ok_or_else(|| teach(&"a forearm is not visible at the target"))?
+        }
+    };
+    let config = ControllerConfig {
+        law: law_of(s),
+        lambda_per_s: s.controller.lambda_per_s,
+        max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
+        model,
+        camera: camera_model,
+    };
+    Controller::new(config, desired).map_err(|e| stage_err("controller")(&e))
+}

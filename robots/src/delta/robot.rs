@@ -1,0 +1,227 @@
+//! The Delta as a [`Robot`]: its stages, wire, truth and outputs.
+
+use std::path::Path;
+
+use messages::{CommandSample, DecodeError, EdgesSample, LinesSample, StateSample};
+use nalgebra::Vector3;
+use scenario::{Noise, ScenarioError};
+
+use crate::output::OutputError;
+use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Truth};
+use crate::run::{RunAll, RunRecord, MAX_COORDS};
+
+use super::build::{self, CameraKind};
+use super::schema::{DeltaLawName, DeltaScenario};
+use super::stage::{DeltaCommand, DeltaLines, DeltaObservation, DeltaState};
+use super::summary::{self, Summary};
+use super::{experiment, frame, wire};
+
+/// The Delta.
+#[derive(Debug, Clone, Copy)]
+pub struct Delta;
+
+fn three(v: &Vector3<f64>) -> [f64; MAX_COORDS] {
+    [v[0], v[1], v[2], 0.0, 0.0, 0.0]
+}
+
+impl Robot for Delta {
+    const NAME: &'static str = "delta";
+    const TITLE: &'static str = "Delta";
+    const ID: u32 = 3;
+    const LAWS: &'static [&'static str] = &["line", "direction"];
+    const JOINTS: &'static [&'static str] = &["1", "2", "3"];
+    const POSE: &'static [(&'static str, &'static str)] = &[("x", "m"), ("y", "m"), ("z", "m")];
+    const HAS_ORIENTATION: bool = false;
+    const DEFAULT_SCENARIO: &'static str = include_str!("../../../scenarios/delta.toml");
+    const DEFAULT_SCENARIO_PATH: &'static str = "scenarios/delta.toml";
+
+    type Scenario = DeltaScenario;
+    type State = DeltaState;
+    type Edges = DeltaObservation;
+    type Lines = DeltaLines;
+    type Command = DeltaCommand;
+    type Plant = super::sim::Plant;
+    type Camera = CameraKind;
+    type Estimator = super::estimate::Estimator;
+    type Controller = super::law::Controller;
+    type Summary = Summary;
+
+    fn parse(text: &str, origin: &Path) -> Result<DeltaScenario, ScenarioError> {
+        DeltaScenario::parse(text, origin)
+    }
+
+    fn to_toml(s: &DeltaScenario) -> Result<String, String> {
+        toml::to_string(s).map_err(|e| e.to_string())
+    }
+
+    fn settings(s: &DeltaScenario) -> Settings<'_> {
+        Settings {
+            name: &s.name,
+            origin: &s.origin,
+            noise: s.noise(),
+            law: build::law_of(s).name(),
+            period_s: s.controller.period_s,
+            duration_s: s.run.duration_s,
+            max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
+            intrinsics: s.camera.intrinsics(),
+        }
+    }
+
+    fn validate(s: &DeltaScenario) -> Result<(), ScenarioError> {
+        s.validate()
+    }
+
+    fn set_noise(s: &mut DeltaScenario, noise: Noise) {
+        s.measurement.noise = noise;
+    }
+
+    fn set_law(s: &mut DeltaScenario, law: &str) -> Result<(), String> {
+        s.controller.law = match law {
+            "line" => DeltaLawName::Line,
+            "direction" => DeltaLawName::Direction,
+            other => return Err(format!("the Delta's laws are \"line\" and \"direction\", not \"{other}\"")),
+        };
+        Ok(())
+    }
+
+    fn set_target(s: &mut DeltaScenario, values: &[f64]) -> Result<(), String> {
+        s.run.target_m = <[f64; 3]>::try_from(values)
+            .map_err(|_| format!("the Delta's target is 3 numbers \"X,Y,Z\" (m), got {}", values.len()))?;
+        Ok(())
+    }
+
+    fn set_duration(s: &mut DeltaScenario, seconds: f64) {
+        s.run.duration_s = seconds;
+    }
+
+    fn plant(s: &DeltaScenario) -> Result<super::sim::Plant, BuildError> {
+        build::plant(s)
+    }
+
+    fn camera(s: &DeltaScenario) -> Result<CameraKind, BuildError> {
+        build::camera(s)
+    }
+
+    fn estimator(s: &DeltaScenario) -> Result<super::estimate::Estimator, BuildError> {
+        build::estimator(s)
+    }
+
+    fn controller(s: &DeltaScenario) -> Result<super::law::Controller, BuildError> {
+        build::controller(s)
+    }
+
+    fn state_stamp_ns(state: &DeltaState) -> u64 {
+        state.stamp_ns
+    }
+
+    fn joints(state: &DeltaState) -> ([f64; MAX_COORDS], [f64; MAX_COORDS]) {
+        (three(&state.q), three(&state.qdot))
+    }
+
+    fn lines_stamp_ns(lines: &DeltaLines) -> u64 {
+        lines.state_stamp_ns
+    }
+
+    fn lines_valid(lines: &DeltaLines) -> bool {
+        lines.all_valid()
+    }
+
+    fn estimated_pose(lines: &DeltaLines) -> Option<[f64; MAX_COORDS]> {
+        lines.platform_b.as_ref().map(three)
+    }
+
+    fn command_stamp_ns(command: &DeltaCommand) -> u64 {
+        command.state_stamp_ns
+    }
+
+    fn command_joints(command: &DeltaCommand) -> [f64; MAX_COORDS] {
+        three(&command.qdot)
+    }
+
+    fn zero_command(state_stamp_ns: u64) -> DeltaCommand {
+        DeltaCommand::zero(state_stamp_ns)
+    }
+
+    fn truth(s: &DeltaScenario, state: &DeltaState) -> Truth {
+        let p = s.true_robot().fk(&state.q, s.assembly()).unwrap_or(Vector3::repeat(f64::NAN));
+        Truth { pose: three(&p), error_m: (p - s.target()).norm(), orientation_error_rad: None }
+    }
+
+    fn encode_state(state: &DeltaState, sequence: u64) -> StateSample {
+        wire::encode_state(state, sequence).with_robot(Self::ID)
+    }
+
+    fn decode_state(w: &StateSample) -> Result<DeltaState, DecodeError> {
+        w.check_robot(Self::ID)?;
+        wire::decode_state(w)
+    }
+
+    fn encode_edges(edges: &DeltaObservation, sequence: u64, start_ns: u64, end_ns: u64) -> EdgesSample {
+        wire::encode_edges(edges, sequence, start_ns, end_ns).with_robot(Self::ID)
+    }
+
+    fn decode_edges(w: &EdgesSample) -> Result<DeltaObservation, DecodeError> {
+        w.check_robot(Self::ID)?;
+        wire::decode_edges(w)
+    }
+
+    fn encode_lines(lines: &DeltaLines, sequence: u64, start_ns: u64, end_ns: u64) -> LinesSample {
+        wire::encode_lines(lines, sequence, start_ns, end_ns).with_robot(Self::ID)
+    }
+
+    fn decode_lines(w: &LinesSample) -> Result<DeltaLines, DecodeError> {
+        w.check_robot(Self::ID)?;
+        wire::decode_lines(w)
+    }
+
+    fn encode_command(command: &DeltaCommand, sequence: u64, issued_ns: u64) -> CommandSample {
+        wire::encode_command(command, sequence, issued_ns).with_robot(Self::ID)
+    }
+
+    fn decode_command(w: &CommandSample) -> Result<DeltaCommand, DecodeError> {
+        w.check_robot(Self::ID)?;
+        wire::decode_command(w)
+    }
+
+    fn summary(s: &DeltaScenario, record: &RunRecord<'_>) -> Summary {
+        Summary::new(s, record)
+    }
+
+    fn report(m: &Summary, ticks: &str) -> String {
+        summary::report(m, ticks)
+    }
+
+    fn stop_reason(m: &Summary) -> Option<&str> {
+        m.stop_reason.as_deref()
+    }
+
+    fn final_error_m(m: &Summary) -> f64 {
+        m.final_error_m
+    }
+
+    fn converged(m: &Summary) -> bool {
+        m.converged
+    }
+
+    fn progress(m: &Summary) -> String {
+        format!("final error {:.3e} m", m.final_error_m)
+    }
+
+    fn experiments() -> &'static [Experiment] {
+        &[experiment::DELTA]
+    }
+
+    fn experiment<E: From<OutputError> + From<ScenarioError>>(
+        _name: &str,
+        base: &DeltaScenario,
+        noise: Noise,
+        out: &Path,
+        run_all: &mut RunAll<'_, DeltaScenario, Summary, E>,
+    ) -> Result<String, E> {
+        experiment::delta(base, noise, out, run_all)
+    }
+
+    fn render(s: &DeltaScenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure> {
+        frame::render_cmd(s, at_target, out, overlay)
+    }
+}
