@@ -37,17 +37,17 @@ pub struct PlantConfig {
 }
 
 impl PlantConfig {
+    /// Its actuators.
+    pub fn actuators(&self) -> plant::Actuators {
+        plant::Actuators {
+            max_joint_speed_rad_s: self.max_joint_speed_rad_s,
+            actuator_lag_s: self.actuator_lag_s,
+            substeps: self.substeps,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), PlantError> {
-        if !(self.max_joint_speed_rad_s > 0.0) || !self.max_joint_speed_rad_s.is_finite() {
-            return Err(PlantError::Config { what: "max_joint_speed_rad_s", value: self.max_joint_speed_rad_s });
-        }
-        if !(self.actuator_lag_s >= 0.0) || !self.actuator_lag_s.is_finite() {
-            return Err(PlantError::Config { what: "actuator_lag_s", value: self.actuator_lag_s });
-        }
-        if self.substeps == 0 {
-            return Err(PlantError::Config { what: "substeps", value: 0.0 });
-        }
-        Ok(())
+        self.actuators().check().map_err(|(what, value)| PlantError::Config { what, value })
     }
 }
 
@@ -96,23 +96,7 @@ impl Plant {
             self.stamp_ns = stamp_ns;
             return Err(PlantError::NonFiniteCommand { qdot: cmd.into() });
         }
-        let limit = self.config.max_joint_speed_rad_s;
-        let target = cmd.map(|v| v.clamp(-limit, limit));
-        let h = dt_s / f64::from(self.config.substeps);
-        let (mut q, mut qdot) = (self.q, self.qdot);
-        for _ in 0..self.config.substeps {
-            let tau = self.config.actuator_lag_s;
-            if tau > 0.0 {
-                // exact discretisation of qdot' = (target − qdot)/tau over h
-                let a = (-h / tau).exp();
-                let next = target + (qdot - target) * a;
-                q += target * h + (qdot - target) * tau * (1.0 - a);
-                qdot = next;
-            } else {
-                qdot = target;
-                q += qdot * h;
-            }
-        }
+        let (q, qdot) = self.config.actuators().integrate((self.q, self.qdot), &cmd, dt_s);
         self.stamp_ns = stamp_ns;
         if let Err(e) = self.config.robot.fk(&q, self.config.assembly) {
             self.qdot = Vector3::zeros();

@@ -53,17 +53,17 @@ pub struct MepamPlantConfig {
 }
 
 impl MepamPlantConfig {
+    /// Its actuators.
+    pub fn actuators(&self) -> plant::Actuators {
+        plant::Actuators {
+            max_joint_speed_rad_s: self.max_joint_speed_rad_s,
+            actuator_lag_s: self.actuator_lag_s,
+            substeps: self.substeps,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), MepamPlantError> {
-        if !(self.max_joint_speed_rad_s > 0.0) || !self.max_joint_speed_rad_s.is_finite() {
-            return Err(MepamPlantError::Config { what: "max_joint_speed_rad_s", value: self.max_joint_speed_rad_s });
-        }
-        if !(self.actuator_lag_s >= 0.0) || !self.actuator_lag_s.is_finite() {
-            return Err(MepamPlantError::Config { what: "actuator_lag_s", value: self.actuator_lag_s });
-        }
-        if self.substeps == 0 {
-            return Err(MepamPlantError::Config { what: "substeps", value: 0.0 });
-        }
-        Ok(())
+        self.actuators().check().map_err(|(what, value)| MepamPlantError::Config { what, value })
     }
 }
 
@@ -130,22 +130,11 @@ impl MepamPlant {
             self.qdot = Vector6::zeros();
             return Err(MepamPlantError::NonFiniteCommand { qdot: cmd.into() });
         }
-        let limit = self.config.max_joint_speed_rad_s;
-        let target = cmd.map(|v| v.clamp(-limit, limit));
-        let h = dt_s / f64::from(self.config.substeps);
-        let tau = self.config.actuator_lag_s;
+        let actuators = self.config.actuators();
+        let (target, h) = (actuators.target(&cmd), actuators.substep_s(dt_s));
         let (mut q, mut qdot, mut pose) = (self.q, self.qdot, self.pose);
         for _ in 0..self.config.substeps {
-            if tau > 0.0 {
-                // exact discretisation of q̈ = (target − q̇)/τ over h, and the
-                // exact integral of the velocity over the substep
-                let a = (-h / tau).exp();
-                q += target * h + (qdot - target) * tau * (1.0 - a);
-                qdot = target + (qdot - target) * a;
-            } else {
-                qdot = target;
-                q += qdot * h;
-            }
+            (q, qdot) = actuators.substep((q, qdot), &target, h);
             match self.track(&q, &pose) {
                 Ok(p) => pose = p,
                 Err(source) => {
