@@ -130,16 +130,26 @@ pub fn delta<E: From<OutputError> + From<ScenarioError>>(
     }
     let [_, vertical] = write_singularity_map(&out.join("singularities.png"), &base.model_robot(), -0.536, &marks)?;
 
-    let settle: Vec<(usize, DeltaLawName, Option<f64>)> =
-        outputs.iter().map(|(ci, law, o)| (*ci, *law, settle_time_s(&o.trajectory, SETTLED_M))).collect();
+    let settle: Vec<(usize, DeltaLawName, Option<f64>)> = outputs
+        .iter()
+        .map(|(ci, law, o)| (*ci, *law, settle_time_s(&o.trajectory, settled_m(NoiseModel::from(noise)))))
+        .collect();
     let table = delta_table(&results, &settle, NoiseModel::from(noise), vertical.hidden_min.0);
     let path = out.join("table.md");
     std::fs::write(&path, &table).map_err(OutputError::io(&path))?;
     Ok(table)
 }
 
-/// The error a run must stay under to count as settled in the table (m).
-pub const SETTLED_M: f64 = 1e-6;
+/// The error a run must stay under to count as settled in the table (m):
+/// 1 µm with exact edges, 0.1 mm on rendered frames (what their sub-pixel
+/// edges give), 1 cm with edges rounded to pixels.
+pub fn settled_m(noise: NoiseModel) -> f64 {
+    match noise {
+        NoiseModel::Ideal => 1e-6,
+        NoiseModel::Rendered => 1e-4,
+        NoiseModel::ThesisRounding => 1e-2,
+    }
+}
 
 /// The time from which the position error stays at or below `limit_m`, if
 /// it does by the end of the run.
@@ -175,7 +185,8 @@ pub fn delta_table(
         t,
         "Final platform error |p(t_f) - p_d| (m). e1: leg-direction law, e2: line-based law. \
          h: the hidden robot's measure l_b s_min(N^T) where the leg-direction run ended (0 on its singularity). \
-         t1, t2: from when each error stays within {SETTLED_M:e} m.\n"
+         t1, t2: from when each error stays within {:e} m.\n",
+        settled_m(noise)
     );
     let _ = writeln!(t, "| case | p_d (m) | p_f leg-direction | e1 | h | t1 (s) | e2 | t2 (s) | about |");
     let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|");

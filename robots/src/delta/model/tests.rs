@@ -358,4 +358,3 @@ fn parallel_forearms_are_a_type2_configuration_too() {
     assert!(matches!(m.forward_jacobian_at(&p, &theta), Err(DeltaError::Type2Singular { .. })));
     assert!(matches!(m.fk_both(&theta), Err(DeltaError::CollinearCentres { .. })));
 }
-

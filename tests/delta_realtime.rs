@@ -1,0 +1,54 @@
+//! The Delta through the real-time process set: the same four stage
+//! binaries and the same supervisor as the other robots, under
+//! `legservo::realtime::run_realtime_with::<Delta>`.
+//!
+//! Guarded by a timeout (a hang guard, generous); it asserts no time. It
+//! checks that no process and no file of its run is left.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use common::realtime::{assert_clean, options, out_dir, run_name, with_timeout, SERIAL};
+use legservo::realtime::run_realtime_with;
+use robots::delta::{Delta, DeltaScenario};
+use scenario::Noise;
+
+fn scenario_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/delta.toml")
+}
+
+#[test]
+fn the_delta_converges_through_the_processes_with_both_laws() {
+    with_timeout(Duration::from_secs(180), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        for (law, tag) in [
+            (robots::delta::schema::DeltaLawName::Line, "dline"),
+            (robots::delta::schema::DeltaLawName::Direction, "ddir"),
+        ] {
+            let (run, out) = (run_name(tag), out_dir(tag));
+            let mut s = DeltaScenario::load(&scenario_path()).expect("the default scene loads");
+            s.measurement.noise = Noise::Ideal;
+            s.controller.law = law;
+            s.run.target_m = [-0.12, -0.12, -0.58];
+            s.run.duration_s = 3.0;
+            s.validate().expect("still valid");
+            let result = run_realtime_with::<Delta>(&s, &out, &options(&run), |_| ());
+            assert_clean(&run);
+            let r = result.unwrap();
+            let m = &r.summary;
+            assert_eq!((m.robot.as_str(), m.mode.as_str()), ("delta", "realtime"));
+            assert!(m.stop_reason.is_none(), "{:?}", m.stop_reason);
+            // 0.22 m to go with λ = 5 and a 2 rad/s limit: lockstep ends 1e-7 m
+            // off after 3 s; real time loses the start-up and a few ticks
+            assert!(m.final_error_m < 1e-4, "{law:?}: {m:?}");
+            assert!(m.converged && m.invalid_ticks == 0, "{m:?}");
+            let est = m.final_position_estimated.expect("the estimator's final platform point");
+            assert!((0..3).all(|i| (est[i] - m.final_position[i]).abs() < 1e-6), "{m:?}");
+            assert!(r.latency.end_to_end_us.is_some_and(|p| p.count > 10), "{:?}", r.latency);
+            let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+            assert!(csv.starts_with("t_s,q1_rad,q2_rad,q3_rad,"));
+        }
+    });
+}
