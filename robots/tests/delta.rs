@@ -126,3 +126,32 @@ fn a_delta_sample_is_not_a_mepam_one_though_both_have_three_legs() {
     assert_eq!(Delta::decode_state(&w).unwrap(), state);
     assert!(matches!(Mepam::decode_state(&w), Err(messages::DecodeError::WrongRobot { expected: 2, found: 3, .. })));
 }
+
+/// In real time frames come tens of milliseconds apart: the estimator looks
+/// for the forearms where the platform will be, moved on at the velocity of
+/// its last two estimates, and holds still after a frame without one.
+#[test]
+fn the_estimator_looks_ahead_at_the_platform_s_velocity() {
+    let mut s = default();
+    Delta::set_noise(&mut s, scenario::Noise::Ideal);
+    let camera = build::camera(&s).unwrap();
+    let robot = s.true_robot();
+    let mut est = build::estimator_at(&s, &s.start()).unwrap();
+    let at = |p: Vector3<f64>, stamp_ns: u64| {
+        let state = DeltaState { stamp_ns, q: robot.ik(&p).unwrap(), qdot: Vector3::zeros() };
+        camera.observe(&state).unwrap()
+    };
+    let v = Vector3::new(0.2, -0.1, 0.05); // m/s
+    let p0 = s.start();
+    for k in 0..3u64 {
+        let lines = EstimatorStage::update(&mut est, &at(p0 + v * (0.03 * k as f64), 30_000_000 * k));
+        assert!(lines.platform_b.is_some());
+    }
+    let ahead = est.predicted_platform_b(90_000_000);
+    assert!((ahead - (p0 + v * 0.09)).norm() < 1e-9, "{ahead:?}");
+    // a frame without the forearms: the prediction stops where the last estimate was
+    let mut lost = at(p0 + v * 0.09, 90_000_000);
+    lost.forearms[1] = None;
+    assert!(EstimatorStage::update(&mut est, &lost).platform_b.is_none());
+    assert!((est.predicted_platform_b(120_000_000) - (p0 + v * 0.06)).norm() < 1e-9);
+}

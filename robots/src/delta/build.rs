@@ -108,7 +108,7 @@ pub fn estimator_config(s: &DeltaScenario) -> Result<EstimatorConfig, BuildError
     Ok(EstimatorConfig {
         camera: s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?,
         model: s.model_robot(),
-        detector: estimator::DetectorConfig::default(),
+        detector: super::estimate::detector_config(),
         window: super::estimate::FIT_WINDOW,
     })
 }

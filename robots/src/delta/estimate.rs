@@ -7,8 +7,13 @@
 //! (`kinematics::axis_from_edges`), oriented to agree with the prediction
 //! (the last estimate, or the scenario's start at start-up). In a rendered
 //! frame the edges are found by `estimator`'s moving-edges detector along
-//! each forearm's predicted segment, from its elbow to its attachment, as
-//! the model places them at the predicted platform point.
+//! each forearm's predicted image, as the model places it at the predicted
+//! platform point: the last estimate moved on at the velocity of the last
+//! two (frames come at tens of hertz in real time, while the platform
+//! moves up to half a metre a second: a forearm's edge would leave the
+//! detector's search band between two frames if it were looked for where
+//! it last was). After a frame without a platform point the prediction
+//! holds still (the controller then commands zero).
 //!
 //! It knows the *calibrated* camera and the controller's model of the robot
 //! (the forearms' radius, where they end, the platform offsets), nothing of
@@ -59,17 +64,59 @@ pub struct Estimator {
     config: EstimatorConfig,
     /// Each forearm's last valid line (camera frame).
     prediction_c: [Line; ARMS],
-    /// The last platform point (base frame): where the forearms are looked for.
+    /// The last platform point (base frame) and the state stamp it is of.
     platform_b: Vector3<f64>,
+    platform_stamp_ns: Option<u64>,
+    /// Its velocity from the last two estimates (m/s); zero after a miss.
+    velocity_b: Vector3<f64>,
     detector: EdgeDetector,
 }
+
+/// The Delta's edge detector: the default one with a recovery search of
+/// ±40 px. Before the second estimate gives a velocity, and after a frame
+/// without the forearms, an edge is where it last was plus whatever the
+/// platform did meanwhile: at 20 frames/s and 0.6 m/s that is 3 cm, about
+/// 22 px in the default camera. The forearms are ≥ 32 px from any other
+/// part's edge of the same polarity in the fitted stretch.
+pub fn detector_config() -> DetectorConfig {
+    DetectorConfig { recovery_search_px: 40.0, ..DetectorConfig::default() }
+}
+
+/// The longest extrapolation of the prediction (s): beyond it, the last
+/// estimate is used as it is.
+const MAX_EXTRAPOLATION_S: f64 = 0.2;
+/// The fastest platform velocity believed (m/s).
+const MAX_SPEED_M_S: f64 = 3.0;
 
 impl Estimator {
     /// Starts from the model's forearms with the platform at `start_b`.
     pub fn new(config: EstimatorConfig, start_b: Vector3<f64>) -> Result<Self, super::model::DeltaError> {
         let theta = config.model.ik(&start_b)?;
         let prediction_c = config.model.forearm_lines_c(&start_b, &theta, &config.camera.c_from_b)?;
-        Ok(Self { config, prediction_c, platform_b: start_b, detector: EdgeDetector::new(config.detector) })
+        Ok(Self {
+            config,
+            prediction_c,
+            platform_b: start_b,
+            platform_stamp_ns: None,
+            velocity_b: Vector3::zeros(),
+            detector: EdgeDetector::new(config.detector),
+        })
+    }
+
+    /// Where the platform is expected in a frame of the state stamped
+    /// `state_stamp_ns`: the last estimate moved on at its velocity.
+    pub fn predicted_platform_b(&self, state_stamp_ns: u64) -> Vector3<f64> {
+        match self.platform_stamp_ns {
+            Some(t) if state_stamp_ns > t => {
+                let dt = (state_stamp_ns - t) as f64 * 1e-9;
+                if dt <= MAX_EXTRAPOLATION_S {
+                    self.platform_b + self.velocity_b * dt
+                } else {
+                    self.platform_b
+                }
+            }
+            _ => self.platform_b,
+        }
     }
 
     /// The current prediction of each forearm (its last valid estimate).
@@ -112,13 +159,20 @@ impl Estimator {
         let k = cam.intrinsics;
         let mut forearms = [None; ARMS];
         let model = &self.config.model;
-        let Ok(segments) = model.ik(&self.platform_b).and_then(|theta| model.segments_b(&self.platform_b, &theta))
-        else {
+        let seen_at = |p: &Vector3<f64>| {
+            let theta = model.ik(p)?;
+            Ok::<_, super::model::DeltaError>((
+                model.segments_b(p, &theta)?,
+                model.forearm_lines_c(p, &theta, &cam.c_from_b)?,
+            ))
+        };
+        let predicted = self.predicted_platform_b(state_stamp_ns);
+        let Ok((segments, lines_c)) = seen_at(&predicted).or_else(|_| seen_at(&self.platform_b)) else {
             return DeltaObservation { state_stamp_ns, forearms };
         };
         let to_c = |p: &Vector3<f64>| cam.c_from_b.transform_point(&Point3::from(*p)).coords;
         for (i, forearm) in forearms.iter_mut().enumerate() {
-            let pred = self.prediction_c[i];
+            let pred = lines_c[i];
             let (b, c) = segments[i][1];
             let (w0, w1) = self.config.window;
             let (start, end) = (b + (c - b) * w0, b + (c - b) * w1);
@@ -176,8 +230,19 @@ impl Estimator {
                 *prediction = leg.line_c;
             }
         }
-        if let Some(p) = platform_b {
-            self.platform_b = p;
+        match platform_b {
+            Some(p) => {
+                let velocity = match self.platform_stamp_ns {
+                    Some(t) if obs.state_stamp_ns > t => {
+                        (p - self.platform_b) / ((obs.state_stamp_ns - t) as f64 * 1e-9)
+                    }
+                    _ => Vector3::zeros(),
+                };
+                self.velocity_b = if velocity.norm() <= MAX_SPEED_M_S { velocity } else { Vector3::zeros() };
+                self.platform_b = p;
+                self.platform_stamp_ns = Some(obs.state_stamp_ns);
+            }
+            None => self.velocity_b = Vector3::zeros(),
         }
         DeltaLines { state_stamp_ns: obs.state_stamp_ns, forearms, platform_b }
     }
