@@ -62,8 +62,10 @@ fn out_dir() -> PathBuf {
     d
 }
 
-fn save(path: &Path, pixels: &[u8]) {
-    image::GrayImage::from_raw(1280, 1024, pixels.to_vec()).unwrap().save(path).unwrap();
+/// Saves a frame `width` pixels wide.
+fn save(path: &Path, pixels: &[u8], width: u32) {
+    let height = pixels.len() as u32 / width;
+    image::GrayImage::from_raw(width, height, pixels.to_vec()).unwrap().save(path).unwrap();
 }
 
 /// `(max |diff|, share of pixels differing by more than 1)`, and the diff image.
@@ -75,18 +77,23 @@ fn compare(a: &[u8], b: &[u8]) -> (i32, f64, Vec<u8>) {
     (max, share, img)
 }
 
-fn check_golden(name: &str, actual: &[u8]) {
+fn check_golden(name: &str, actual: &[u8], width: u32) {
     let reference = golden_dir().join(format!("{name}.png"));
-    save(&out_dir().join(format!("{name}-actual.png")), actual);
+    save(&out_dir().join(format!("{name}-actual.png")), actual, width);
     let update = std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1");
     match image::open(&reference) {
         Ok(img) => {
             let expected = img.to_luma8().into_raw();
-            assert_eq!(expected.len(), actual.len(), "{name}: reference has another size");
+            assert!(
+                expected.len() == actual.len() && img.width() == width,
+                "{name}: reference has another size ({}×{})",
+                img.width(),
+                img.height()
+            );
             let (max, share, diff) = compare(actual, &expected);
-            save(&out_dir().join(format!("{name}-diff.png")), &diff);
+            save(&out_dir().join(format!("{name}-diff.png")), &diff, width);
             if update && (max > 0) {
-                save(&reference, actual);
+                save(&reference, actual, width);
                 return;
             }
             assert!(
@@ -97,7 +104,7 @@ fn check_golden(name: &str, actual: &[u8]) {
         }
         Err(e) => {
             if update {
-                save(&reference, actual);
+                save(&reference, actual, width);
             } else {
                 panic!(
                     "{name}: reference {} missing or unreadable ({e}); run with UPDATE_GOLDEN=1 to create it",
@@ -115,7 +122,7 @@ fn rendered_frames_match_the_golden_references() {
     for (name, c) in [("fivebar-c0", Vector2::new(0.0, 0.196)), ("fivebar-cd3", Vector2::new(0.036, 0.082))] {
         let (scene, _) = scene_at(c);
         g.render_into(&scene, &mut frame).unwrap();
-        check_golden(name, &frame);
+        check_golden(name, &frame, 1280);
     }
 }
 
@@ -238,7 +245,7 @@ fn point_sampling_is_much_less_accurate_than_area_sampling() {
 /// camera, the true robot with its platform at `p`, the forearms' lines.
 mod delta {
     use super::*;
-    use robots::delta::estimate::{DetectionTrace, Estimator, EstimatorConfig, FIT_WINDOW};
+    use robots::delta::estimate::{DetectionTrace, Estimator, EstimatorConfig};
     use robots::delta::model::Delta;
     use robots::delta::scene::{delta_dome_shading, delta_scene, DeltaLook};
     use robots::Robot;
@@ -260,15 +267,12 @@ mod delta {
     /// forearm edge, and the platform point's error (m).
     pub fn errors(frame: &[u8], p: Vector3<f64>, truth: &[Line; 3]) -> (Vec<(f64, f64)>, f64) {
         let cam = camera();
-        let cfg = EstimatorConfig {
-            camera: cam,
-            model: Delta::default_delta(),
-            detector: DetectorConfig::default(),
-            window: FIT_WINDOW,
-        };
+        let cfg = EstimatorConfig::new(cam, Delta::default_delta());
         let mut est = Estimator::new(cfg, p).unwrap();
         let mut trace = DetectionTrace::default();
-        let lines = est.update_from_image(&GreyImage::new(frame, 1280, 1024).unwrap(), 0, Some(&mut trace));
+        let k = cam.intrinsics;
+        let lines =
+            est.update_from_image(&GreyImage::new(frame, k.width_px, k.height_px).unwrap(), 0, Some(&mut trace));
         assert!(lines.all_valid(), "every forearm found at {p:?}");
         let mut out = vec![];
         for (leg, line) in truth.iter().enumerate() {
@@ -298,21 +302,35 @@ mod delta {
 
 #[test]
 fn the_delta_frame_at_p0_matches_its_golden_reference() {
-    let mut g = GpuRenderer::new(delta::camera().intrinsics, 4).unwrap();
-    let mut frame = vec![0u8; 1280 * 1024];
+    let k = delta::camera().intrinsics;
+    let mut g = GpuRenderer::new(k, 4).unwrap();
+    let mut frame = vec![0u8; (k.width_px * k.height_px) as usize];
     let (scene, _) = delta::scene_at(Vector3::new(0.0, 0.0, -0.60));
     g.render_into(&scene, &mut frame).unwrap();
-    check_golden("delta-p0", &frame);
+    check_golden("delta-p0", &frame, k.width_px);
 }
 
 /// Over the working box (its corners, the start, the experiment's targets)
 /// every forearm's fitted edges lie on the geometric ones, and the
-/// estimator's platform point is within a few tenths of a millimetre.
+/// estimator's platform point is within a quarter of a millimetre (0.03–0.04
+/// mm RMS about a point, `examples/delta_accuracy.rs`).
 #[test]
 fn delta_rendered_edges_and_platform_lie_where_geometry_says() {
-    let mut g = GpuRenderer::new(delta::camera().intrinsics, 8).unwrap();
-    let mut frame = vec![0u8; 1280 * 1024];
-    let mut points = vec![Vector3::new(0.0, 0.0, -0.60), Vector3::new(0.0, 0.0, -0.50)];
+    let k = delta::camera().intrinsics;
+    let mut g = GpuRenderer::new(k, 8).unwrap();
+    let mut frame = vec![0u8; (k.width_px * k.height_px) as usize];
+    // the start, the experiment's targets, the box's corners
+    let mut points: Vec<Vector3<f64>> = [
+        [0.0, 0.0, -0.60],
+        [0.12, 0.10, -0.52],
+        [-0.15, 0.08, -0.72],
+        [0.06, -0.15, -0.80],
+        [-0.12, -0.12, -0.58],
+        [0.0, 0.0, -0.50],
+    ]
+    .into_iter()
+    .map(Vector3::from)
+    .collect();
     for x in [-0.2, 0.2] {
         for y in [-0.2, 0.2] {
             for z in [-0.85, -0.45] {
@@ -329,7 +347,8 @@ fn delta_rendered_edges_and_platform_lie_where_geometry_says() {
             assert!(offset <= 0.05 && angle <= 0.05, "edge error {offset:.4} / {angle:.4} px at {p:?}");
             worst_edge = worst_edge.max(offset.max(angle));
         }
-        assert!(p_err <= 1e-3, "platform error {:.3} mm at {p:?}", p_err * 1e3);
+        eprintln!("Delta at {p:?}: platform error {:.3} mm", p_err * 1e3);
+        assert!(p_err <= 0.25e-3, "platform error {:.3} mm at {p:?}", p_err * 1e3);
         worst_p = worst_p.max(p_err);
     }
     eprintln!("Delta: worst edge error {worst_edge:.4} px, worst platform error {:.3} mm", worst_p * 1e3);

@@ -2,7 +2,8 @@
 //! implements ([`EstimatorStage`]: leg lines, and the pose they give, from
 //! exact edges or from a frame) and the image-space edge detector every
 //! robot's estimator uses ([`detector`]: a moving-edges tracker after ViSP's
-//! `vpMeLine`, sub-pixel edge locators, a robust line fit). Each robot's
+//! `vpMeLine`, sub-pixel edge locators, a robust line fit) with the
+//! other parts' silhouettes it leaves out ([`silhouette`]). Each robot's
 //! estimator (which legs, their prediction, the pose from the lines) lives
 //! in its `robots` module.
 //!
@@ -10,6 +11,7 @@
 //! robots, control laws or transport.
 
 pub mod detector;
+pub mod silhouette;
 pub mod stage;
 
 pub use detector::{DetectorConfig, EdgeDetector, EdgeFit, EdgeLocator, GreyImage, Polarity};

@@ -42,7 +42,7 @@ fn bad_scenarios_are_refused_naming_the_key_and_the_value() {
     let m = refused(&text.replace("target_m = [0.10, -0.05, -0.70]", "target_m = [0.9, 0.0, -0.6]"));
     assert!(m.contains("run.target_m") && m.contains("not reachable") && m.contains("0.9"), "{m}");
     // a forearm out of view: a lens too long for the scene
-    let m = refused(&text.replace("fx_px = 880.0", "fx_px = 3000.0").replace("fy_px = 880.0", "fy_px = 3000.0"));
+    let m = refused(&text.replace("fx_px = 1100.0", "fx_px = 3000.0").replace("fy_px = 1100.0", "fy_px = 3000.0"));
     assert!(m.contains("camera.pose") && m.contains("out of view") && m.contains("forearm"), "{m}");
     let m = refused(&text.replace("forearm_m = 0.70", "forearm_m = -0.70"));
     assert!(m.contains("model.forearm_m") && m.contains("-0.7"), "{m}");

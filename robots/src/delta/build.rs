@@ -105,12 +105,7 @@ pub fn camera(s: &DeltaScenario) -> Result<CameraKind, BuildError> {
 
 /// The estimator's parameters: the calibrated camera and the model.
 pub fn estimator_config(s: &DeltaScenario) -> Result<EstimatorConfig, BuildError> {
-    Ok(EstimatorConfig {
-        camera: s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?,
-        model: s.model_robot(),
-        detector: super::estimate::detector_config(),
-        window: super::estimate::FIT_WINDOW,
-    })
+    Ok(EstimatorConfig::new(s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?, s.model_robot()))
 }
 
 /// The estimator, its prediction the model's forearms with the platform at `at`.

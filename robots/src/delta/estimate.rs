@@ -13,16 +13,23 @@
 //! moves up to half a metre a second: a forearm's edge would leave the
 //! detector's search band between two frames if it were looked for where
 //! it last was). After a frame without a platform point the prediction
-//! holds still (the controller then commands zero).
+//! holds still (the controller then commands zero). Each forearm is looked
+//! for along all of its length, less the samples whose profile would come
+//! near another predicted part's silhouette (`estimator::silhouette`): the
+//! platform point is at the forearms' far ends, and each forearm's tilt in
+//! depth, which carries to it, is measured from the change of the
+//! forearm's width along the fitted stretch: the longer, the better.
 //!
-//! It knows the *calibrated* camera and the controller's model of the robot
-//! (the forearms' radius, where they end, the platform offsets), nothing of
-//! the control law, of the plant's true geometry or of transport.
+//! It knows the *calibrated* camera, the controller's model of the robot
+//! (the forearms' radius, where they end, the platform offsets) and a size
+//! for each other part ([`OtherParts`]), nothing of the control law, of the
+//! plant's true geometry, of how the parts are drawn or of transport.
 
+use estimator::silhouette::Silhouette;
 use estimator::{DetectorConfig, EdgeDetector, EdgePoints, EstimatorStage, GreyImage};
 use kinematics::stage::{LegEdges, LegEstimate};
 use kinematics::{axis_from_edges, edges_of_cylinder, CameraModel, Line};
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point3, Vector2, Vector3};
 
 use super::model::laws::{line_features, platform_point_from_lines};
 use super::model::{Delta, ARMS};
@@ -37,17 +44,61 @@ pub struct EstimatorConfig {
     pub model: Delta,
     /// The image-space edge detector (rendered images only).
     pub detector: DetectorConfig,
-    /// Where along each forearm its edges are fitted, as fractions of its
-    /// length from the elbow (rendered images only): a stretch no other
-    /// part comes near in the image over the working box (the default
-    /// scene's camera and [`FIT_WINDOW`]).
+    /// Where along each forearm its edges are looked for, as fractions of
+    /// its length from the elbow (rendered images only; the detector then
+    /// skips its end margin at each end).
     pub window: (f64, f64),
+    /// The other parts the fitted stretches keep clear of (rendered images
+    /// only).
+    pub parts: OtherParts,
 }
 
-/// The default stretch of each forearm its edges are fitted on (from the
-/// elbow): near the top of the box a forearm's upper third passes its own
-/// upper arm and the base's edge in the default camera's image.
-pub const FIT_WINDOW: (f64, f64) = (0.36, 0.89);
+impl EstimatorConfig {
+    /// The default detector, window and parts for `camera` and `model`.
+    pub fn new(camera: CameraModel, model: Delta) -> Self {
+        Self { camera, model, detector: detector_config(), window: FIT_WINDOW, parts: OtherParts::default() }
+    }
+}
+
+/// The default stretch of each forearm its edges are looked for on: all of
+/// it. The detector's end margin leaves out its ends, the other parts'
+/// silhouettes whatever comes near it (its own upper arm at the elbow, the
+/// platform at its end, the base, the other arms where they cross it in
+/// the image). The longer the stretch, the better the forearm's tilt in
+/// depth is measured (from the change of its width along it), and so the
+/// platform point, at the stretch's far end.
+pub const FIT_WINDOW: (f64, f64) = (0.0, 1.0);
+
+/// What the estimator assumes of the parts besides the forearms (each at
+/// least as large as drawn), and the clearance (px) an edge sample's profile
+/// keeps from their silhouettes ([`estimator::silhouette`]). Negative
+/// clearance: no part is left out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OtherParts {
+    pub upper_arm_radius_m: f64,
+    /// The base disc: radius and thickness, its lower face at `z = 0`.
+    pub base_radius_m: f64,
+    pub base_thickness_m: f64,
+    /// The platform disc, centred on the platform point.
+    pub platform_radius_m: f64,
+    pub platform_thickness_m: f64,
+    pub clearance_px: f64,
+}
+
+impl Default for OtherParts {
+    /// The default scene's parts ([`super::scene::DeltaLook`]) with a few
+    /// millimetres of margin, 2 px of clearance.
+    fn default() -> Self {
+        Self {
+            upper_arm_radius_m: 0.018,
+            base_radius_m: 0.185,
+            base_thickness_m: 0.035,
+            platform_radius_m: 0.075,
+            platform_thickness_m: 0.02,
+            clearance_px: 2.0,
+        }
+    }
+}
 
 /// The edge points the detector found in the last image, for overlays.
 #[derive(Debug, Clone, Default)]
@@ -73,14 +124,22 @@ pub struct Estimator {
 }
 
 /// The Delta's edge detector: the default one with a recovery search of
-/// ±40 px. Before the second estimate gives a velocity, and after a frame
-/// without the forearms, an edge is where it last was plus whatever the
-/// platform did meanwhile: at 20 frames/s and 0.6 m/s that is 3 cm, about
-/// 22 px in the default camera. The forearms are ≥ 32 px from any other
-/// part's edge of the same polarity in the fitted stretch.
+/// ±40 px and an end margin of 2 % (the joints at a forearm's ends are left
+/// out by the other parts' silhouettes). Before the second estimate gives a
+/// velocity, and after a frame without the forearms, an edge is where it
+/// last was plus whatever the platform did meanwhile: at 18 frames/s and
+/// 0.6 m/s that is 3.3 cm, about 31 px in the default camera.
 pub fn detector_config() -> DetectorConfig {
-    DetectorConfig { recovery_search_px: 40.0, ..DetectorConfig::default() }
+    DetectorConfig { recovery_search_px: 40.0, end_margin: 0.02, ..DetectorConfig::default() }
 }
+
+/// How far (px) from a sample's centre another part is looked for. A
+/// tracking profile reaches the search band and the locator's margin
+/// (4 + 3 px); a recovery profile reaches ±44 px, but the locator reads only
+/// the pixels around the edge it finds, near the prediction: leaving out
+/// every sample with a part 44 px away would leave out most of a forearm
+/// just when it is to be found again.
+const PROFILE_REACH_PX: f64 = 8.0;
 
 /// The longest extrapolation of the prediction (s): beyond it, the last
 /// estimate is used as it is.
@@ -171,6 +230,18 @@ impl Estimator {
             return DeltaObservation { state_stamp_ns, forearms };
         };
         let to_c = |p: &Vector3<f64>| cam.c_from_b.transform_point(&Point3::from(*p)).coords;
+        let parts = self.config.parts;
+        // the silhouettes: forearms 0–2, upper arms 3–5, the base, the platform
+        let mut silhouettes = [None; 2 * ARMS + 2];
+        for (i, [(a, b), (_, c)]) in segments.iter().enumerate() {
+            silhouettes[i] = Silhouette::cylinder(&cam, b, c, model.geometry.forearm_radius_m);
+            silhouettes[ARMS + i] = Silhouette::cylinder(&cam, a, b, parts.upper_arm_radius_m);
+        }
+        let base_centre = Vector3::new(0.0, 0.0, parts.base_thickness_m / 2.0);
+        silhouettes[2 * ARMS] =
+            Silhouette::disc(&cam, &base_centre, &Vector3::z(), parts.base_radius_m, parts.base_thickness_m);
+        silhouettes[2 * ARMS + 1] =
+            Silhouette::disc(&cam, &predicted, &Vector3::z(), parts.platform_radius_m, parts.platform_thickness_m);
         for (i, forearm) in forearms.iter_mut().enumerate() {
             let pred = lines_c[i];
             let (b, c) = segments[i][1];
@@ -178,12 +249,23 @@ impl Estimator {
             let (start, end) = (b + (c - b) * w0, b + (c - b) * w1);
             let (Ok(p_start), Ok(p_end)) = (k.project(&to_c(&start)), k.project(&to_c(&end))) else { continue };
             let Ok(normals) = edges_of_cylinder(&pred, model.geometry.forearm_radius_m) else { continue };
+            // a sample's profile reaches `reach` px from `centre` along a row
+            // or a column: keep it when that disc (at most PROFILE_REACH_PX)
+            // is clear of every other part
+            let keep = |centre: &Vector2<f64>, reach: f64| {
+                let reach = reach.min(PROFILE_REACH_PX) + parts.clearance_px;
+                parts.clearance_px < 0.0
+                    || !silhouettes
+                        .iter()
+                        .enumerate()
+                        .any(|(j, s)| j != i && s.is_some_and(|s| s.near(centre, centre, reach)))
+            };
             let mut fits = [None; 2];
             for (j, n) in normals.iter().enumerate() {
                 let Ok(predicted) = k.image_line_from_normal(n) else { continue };
-                let mut fit = self.detector.detect(image, &predicted, &p_start, &p_end, false);
+                let mut fit = self.detector.detect_where(image, &predicted, &p_start, &p_end, false, keep);
                 if fit.is_none() {
-                    fit = self.detector.detect(image, &predicted, &p_start, &p_end, true);
+                    fit = self.detector.detect_where(image, &predicted, &p_start, &p_end, true, keep);
                 }
                 if let Some(t) = trace.as_deref_mut() {
                     t.points[i][j] = self.detector.last_points().collect();

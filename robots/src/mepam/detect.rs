@@ -30,10 +30,11 @@
 use crate::mepam::model::{Mepam, Pose, ARMS};
 use kinematics::stage::LegEdges;
 use kinematics::{edges_of_cylinder, CameraModel, Line};
-use nalgebra::{Point3, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
 
 use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator};
 use estimator::detector::{DetectorConfig, EdgeDetector, EdgeLocator, GreyImage};
+use estimator::silhouette::Silhouette;
 use estimator::EdgePoints;
 
 /// Cylinders besides the rods that can hide a rod: 6 arm links, 3 platform edges.
@@ -79,53 +80,6 @@ pub struct MepamDetectionTrace {
     pub lines: [[Option<Vector3<f64>>; 2]; ARMS],
 }
 
-/// The image silhouette of a predicted cylinder: a capsule around the
-/// projected axis segment.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Silhouette {
-    a_px: Vector2<f64>,
-    b_px: Vector2<f64>,
-    radius_px: f64,
-}
-
-impl Silhouette {
-    /// The silhouette of the cylinder of radius `radius_m` from `p0_b` to `p1_b`;
-    /// `None` when an end is behind the camera.
-    fn new(camera: &CameraModel, p0_b: &Vector3<f64>, p1_b: &Vector3<f64>, radius_m: f64) -> Option<Self> {
-        let to_c = |p: &Vector3<f64>| camera.c_from_b.transform_point(&Point3::from(*p)).coords;
-        let (c0, c1) = (to_c(p0_b), to_c(p1_b));
-        let k = &camera.intrinsics;
-        let (a_px, b_px) = (k.project(&c0).ok()?, k.project(&c1).ok()?);
-        let nearest_m = c0.z.min(c1.z);
-        (nearest_m > radius_m).then(|| Self {
-            a_px,
-            b_px,
-            radius_px: radius_m * k.fx.max(k.fy) / (nearest_m - radius_m),
-        })
-    }
-
-    /// Whether the segment `p q` comes within `clearance_px` of the capsule.
-    fn near(&self, p: &Vector2<f64>, q: &Vector2<f64>, clearance_px: f64) -> bool {
-        segment_distance(p, q, &self.a_px, &self.b_px) < self.radius_px + clearance_px
-    }
-}
-
-/// Distance between the segments `p1 q1` and `p2 q2` (px).
-fn segment_distance(p1: &Vector2<f64>, q1: &Vector2<f64>, p2: &Vector2<f64>, q2: &Vector2<f64>) -> f64 {
-    let cross = |a: &Vector2<f64>, b: &Vector2<f64>| a.x * b.y - a.y * b.x;
-    let (d1, d2) = (q1 - p1, q2 - p2);
-    let side = |o: &Vector2<f64>, d: &Vector2<f64>, x: &Vector2<f64>| cross(d, &(x - o));
-    let crosses = side(p1, &d1, p2) * side(p1, &d1, q2) < 0.0 && side(p2, &d2, p1) * side(p2, &d2, q1) < 0.0;
-    if crosses {
-        return 0.0;
-    }
-    let to_segment = |x: &Vector2<f64>, o: &Vector2<f64>, d: &Vector2<f64>| {
-        let t = if d.norm_squared() > 0.0 { ((x - o).dot(d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
-        (x - (o + d * t)).norm()
-    };
-    to_segment(p1, p2, &d2).min(to_segment(q1, p2, &d2)).min(to_segment(p2, p1, &d1)).min(to_segment(q2, p1, &d1))
-}
-
 /// Finds the three rods' edges in an image, around the estimator's
 /// prediction. Holds the detector and its buffers.
 #[derive(Debug, Clone)]
@@ -168,7 +122,7 @@ impl MepamRodDetector {
         // every predicted cylinder's silhouette: rods 0–2, then the other parts
         let mut parts = [None; ARMS + OTHER_PARTS];
         for (slot, rod) in parts.iter_mut().zip(rods_b.iter()) {
-            *slot = rod.and_then(|(p0, p1)| Silhouette::new(camera, &p0, &p1, rod_r));
+            *slot = rod.and_then(|(p0, p1)| Silhouette::cylinder(camera, &p0, &p1, rod_r));
         }
         parts[ARMS..].copy_from_slice(&self.other_parts(model, camera, estimator.pose()));
         let clearance_px = self.config.clearance_px;
@@ -219,12 +173,12 @@ impl MepamRodDetector {
         let mut out = [None; OTHER_PARTS];
         if let Ok(links) = model.ik(pose).and_then(|q| model.arm_link_segments_b(&q)) {
             for (slot, (p0, p1)) in out.iter_mut().zip(links.iter().flatten()) {
-                *slot = Silhouette::new(camera, p0, p1, self.config.link_radius_m);
+                *slot = Silhouette::cylinder(camera, p0, p1, self.config.link_radius_m);
             }
         }
         let v = model.vertices_b(pose);
         for (k, slot) in out[2 * ARMS..].iter_mut().enumerate() {
-            *slot = Silhouette::new(camera, &v[k], &v[(k + 1) % ARMS], self.config.platform_edge_radius_m);
+            *slot = Silhouette::cylinder(camera, &v[k], &v[(k + 1) % ARMS], self.config.platform_edge_radius_m);
         }
         out
     }

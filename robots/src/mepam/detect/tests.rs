@@ -1,13 +1,5 @@
 use super::*;
 
-#[test]
-fn segment_distance_is_zero_when_crossing_and_euclidean_otherwise() {
-    let v = |x: f64, y: f64| Vector2::new(x, y);
-    assert_eq!(segment_distance(&v(0.0, 0.0), &v(2.0, 2.0), &v(0.0, 2.0), &v(2.0, 0.0)), 0.0);
-    assert!((segment_distance(&v(0.0, 0.0), &v(1.0, 0.0), &v(3.0, 4.0), &v(3.0, 9.0)) - 20f64.sqrt()).abs() < 1e-12);
-    assert!((segment_distance(&v(0.0, 0.0), &v(4.0, 0.0), &v(2.0, 1.0), &v(2.0, 3.0)) - 1.0).abs() < 1e-12);
-}
-
 use std::f64::consts::FRAC_PI_4;
 
 use crate::mepam::estimate::MepamEstimatorConfig;
