@@ -58,6 +58,9 @@ pub fn realtime_run<R: Robot>(s: &R::Scenario, out: &Path) -> Result<(), RunErro
     println!("{}", R::report(&run.summary, "control ticks"));
     print_latency(&run.latency);
     crate::cli_report::print_run_end(R::stop_reason(&run.summary), out, &realtime_tail(&run.run_name));
+    if run.interrupted {
+        return Err(RunError::Interrupted);
+    }
     Ok(())
 }
 

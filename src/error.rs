@@ -15,15 +15,21 @@ pub enum RunError {
     Output(#[from] OutputError),
     #[error(transparent)]
     Realtime(#[from] realtime::RealtimeError),
+    /// SIGINT or SIGTERM ended the run; its outputs are written.
+    #[error("interrupted: the run stopped early (its summary and trajectory are written)")]
+    Interrupted,
 }
 
 impl RunError {
-    /// Process exit code: 2 for bad input (the scenario or its overrides), 1 otherwise.
+    /// Process exit code: 2 for bad input (the scenario or its overrides),
+    /// 130 when interrupted, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Scenario(_) => 2,
             Self::Setup(_) | Self::Output(_) => 1,
             Self::Realtime(e) => e.exit_code(),
+            // the shell's code for a process ended by SIGINT
+            Self::Interrupted => 130,
         }
     }
 }

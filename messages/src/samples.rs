@@ -248,6 +248,9 @@ pub struct Heartbeat {
     /// Deadlines missed and received samples rejected by decoding, since start.
     pub missed_deadlines: u64,
     pub rejected_samples: u64,
+    /// Ticks it held the robot still for want of a fresh input, since start
+    /// (the controller: lines or state too old; the plant: no fresh command).
+    pub held_ticks: u64,
     /// What the sender was built from (a hash of its sources; the
     /// supervisor refuses a stage whose id differs from its own).
     pub source_id: u64,
@@ -256,7 +259,7 @@ pub struct Heartbeat {
 /// Heartbeat and timing statistics of one stage (service [`Topic::Heartbeat`](crate::Topic::Heartbeat)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("legservo.HeartbeatSample.v2")]
+#[type_name("legservo.HeartbeatSample.v3")]
 pub struct HeartbeatSample {
     /// A [`StageId`] as number.
     pub stage: u32,
@@ -268,6 +271,7 @@ pub struct HeartbeatSample {
     pub max_work_ns: u64,
     pub missed_deadlines: u64,
     pub rejected_samples: u64,
+    pub held_ticks: u64,
     pub source_id: u64,
 }
 
@@ -283,6 +287,7 @@ impl From<&Heartbeat> for HeartbeatSample {
             max_work_ns: h.max_work_ns,
             missed_deadlines: h.missed_deadlines,
             rejected_samples: h.rejected_samples,
+            held_ticks: h.held_ticks,
             source_id: h.source_id,
         }
     }
@@ -310,6 +315,7 @@ impl TryFrom<&HeartbeatSample> for Heartbeat {
             max_work_ns: s.max_work_ns,
             missed_deadlines: s.missed_deadlines,
             rejected_samples: s.rejected_samples,
+            held_ticks: s.held_ticks,
             source_id: s.source_id,
         })
     }
@@ -319,7 +325,7 @@ impl TryFrom<&HeartbeatSample> for Heartbeat {
 const _: () = assert!(core::mem::size_of::<StateSample>() == 4 * 8 + 3 * MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<CommandSample>() == 4 * 8 + MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<FrameHeader>() == 5 * 8 + 2 * 4);
-const _: () = assert!(core::mem::size_of::<HeartbeatSample>() == 2 * 4 + 8 * 8);
+const _: () = assert!(core::mem::size_of::<HeartbeatSample>() == 2 * 4 + 9 * 8);
 
 /// `values` followed by zeros up to [`MAX_JOINTS`] (callers pass at most that many).
 fn pad(values: &[f64]) -> [f64; MAX_JOINTS] {
@@ -412,6 +418,7 @@ mod tests {
             max_work_ns: 6,
             missed_deadlines: 0,
             rejected_samples: 0,
+            held_ticks: 8,
             source_id: 7,
         };
         let mut s = HeartbeatSample::from(&h);

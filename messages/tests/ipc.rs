@@ -84,6 +84,7 @@ fn each_sample_type_round_trips_through_iceoryx2() {
             max_work_ns: 900,
             missed_deadlines: 1,
             rejected_samples: 2,
+            held_ticks: 5,
             source_id: 7,
         };
         tx.send(HeartbeatSample::from(&beat)).unwrap();
@@ -213,6 +214,7 @@ fn take_each_gets_the_newest_sample_of_every_publisher() {
             max_work_ns: 0,
             missed_deadlines: 0,
             rejected_samples: 0,
+            held_ticks: 0,
             source_id: 7,
         };
         let stages = [StageId::Plant, StageId::Camera, StageId::Supervisor];

@@ -42,6 +42,8 @@ fn duration_ns(d: Duration) -> u64 {
 pub enum Kill {
     /// SIGTERM: asks the process to stop (a stage's WaitSet returns).
     Terminate,
+    /// SIGINT: Ctrl-C.
+    Interrupt,
     /// SIGKILL.
     Kill,
     /// SIGSTOP: freezes the process (tests: a hung stage).
@@ -55,6 +57,7 @@ pub fn send_signal(pid: u32, signal: Kill) -> Result<(), String> {
     let pid = i32::try_from(pid).map_err(|_| format!("pid {pid} out of range"))?;
     let signal = match signal {
         Kill::Terminate => Signal::Terminate,
+        Kill::Interrupt => Signal::Interrupt,
         Kill::Kill => Signal::Kill,
         Kill::Stop => Signal::StopExecution,
         Kill::Continue => Signal::Continue,

@@ -164,6 +164,7 @@ impl<R: Robot> Recorder<R> {
             max_work_ns: 0,
             missed_deadlines: 0,
             rejected_samples: 0,
+            held_ticks: 0,
             source_id: crate::SOURCE_ID,
         };
         Ok(Self {

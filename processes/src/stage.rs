@@ -145,6 +145,7 @@ impl StageNode {
             max_work_ns: 0,
             missed_deadlines: 0,
             rejected_samples: 0,
+            held_ticks: 0,
             source_id: crate::SOURCE_ID,
         };
         let period_ns = args.heartbeat_ms.max(1) * 1_000_000;
@@ -178,6 +179,11 @@ impl StageNode {
     /// A received sample failed decoding or a plausibility check.
     pub fn rejected(&mut self) {
         self.beat.rejected_samples += 1;
+    }
+
+    /// This tick held the robot still for want of a fresh input.
+    pub fn held(&mut self) {
+        self.beat.held_ticks += 1;
     }
 
     pub fn cycles(&self) -> u64 {

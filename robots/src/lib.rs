@@ -26,5 +26,5 @@ mod robot;
 pub mod run;
 
 pub use output::{write_json, OutputError};
-pub use robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Truth};
+pub use robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};
 pub use run::{Columns, Counts, RunOutput, RunRecord, Sample, MAX_COORDS};

@@ -9,7 +9,7 @@ use estimator::EstimatorStage;
 use kinematics::{Intrinsics, NoiseModel};
 use messages::{CommandSample, DecodeError, EdgesSample, LinesSample, StateSample};
 use plant::PlantStage;
-use scenario::{Noise, ScenarioError};
+use scenario::{Noise, ScenarioError, SupervisionSection};
 
 use crate::output::OutputError;
 use crate::run::{Columns, RunAll, RunRecord, MAX_COORDS};
@@ -47,6 +47,46 @@ pub struct Settings<'a> {
     pub max_joint_speed_rad_s: f64,
     /// The camera's image (rendered frames are this size).
     pub intrinsics: Intrinsics,
+    /// The real-time loop's age bounds.
+    pub supervision: Supervision,
+}
+
+/// How old the real-time loop's inputs may be before it holds the robot
+/// still: the scenario's `[supervision]`, each key left out from the
+/// robot's [`Robot::SUPERVISION`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Supervision {
+    /// The controller's newest lines (s since they were finished).
+    pub max_lines_age_s: f64,
+    /// The controller's newest plant state (s since its stamp).
+    pub max_state_age_s: f64,
+    /// The plant's newest command (s since it was issued).
+    pub command_timeout_s: f64,
+}
+
+impl Supervision {
+    /// `section`'s bounds, the missing ones from `defaults`.
+    pub fn resolve(section: &Option<SupervisionSection>, defaults: Self) -> Self {
+        let s = section.unwrap_or_default();
+        let ms = |v: Option<f64>, default_s: f64| v.map_or(default_s, |v| v * 1e-3);
+        Self {
+            max_lines_age_s: ms(s.max_lines_age_ms, defaults.max_lines_age_s),
+            max_state_age_s: ms(s.max_state_age_ms, defaults.max_state_age_s),
+            command_timeout_s: ms(s.command_timeout_ms, defaults.command_timeout_s),
+        }
+    }
+
+    pub fn max_lines_age_ns(&self) -> u64 {
+        (self.max_lines_age_s * 1e9).round() as u64
+    }
+
+    pub fn max_state_age_ns(&self) -> u64 {
+        (self.max_state_age_s * 1e9).round() as u64
+    }
+
+    pub fn command_timeout_ns(&self) -> u64 {
+        (self.command_timeout_s * 1e9).round() as u64
+    }
 }
 
 impl Settings<'_> {
@@ -104,6 +144,9 @@ pub trait Robot: Sized + Send + Sync + 'static {
     const DEFAULT_SCENARIO: &'static str;
     /// Where that scene lives in the repository.
     const DEFAULT_SCENARIO_PATH: &'static str;
+    /// The real-time loop's default age bounds: a few frame periods of the
+    /// robot's default scene, which normal runs never reach.
+    const SUPERVISION: Supervision;
     /// The trajectory's columns.
     const COLUMNS: Columns = Columns { joints: Self::JOINTS, pose: Self::POSE, orientation: Self::HAS_ORIENTATION };
 

@@ -125,3 +125,23 @@ impl CameraSection {
         }
     }
 }
+
+/// `[supervision]` (optional, every key optional): how old the real-time
+/// loop's inputs may be before it holds the robot still. A key left out
+/// takes the robot's default, a few of its frame periods (its
+/// `Supervision` defaults in `robots`).
+#[derive(Debug, Clone, Copy, Default, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisionSection {
+    /// The controller commands zero velocity while its newest lines were
+    /// finished longer ago than this (ms), and resumes with fresh ones.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_lines_age_ms: Option<f64>,
+    /// The same for the newest plant state (ms).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_state_age_ms: Option<f64>,
+    /// The plant's watchdog: a command issued longer ago than this (ms)
+    /// means zero velocity.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub command_timeout_ms: Option<f64>,
+}

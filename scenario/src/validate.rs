@@ -5,7 +5,7 @@ use std::fmt::Display;
 use std::path::Path;
 
 use crate::error::ScenarioError;
-use crate::model::{CameraSection, PoseSection};
+use crate::model::{CameraSection, PoseSection, SupervisionSection};
 
 /// Builds the errors of one file (shared by every robot's schema).
 pub struct Checker<'a> {
@@ -129,6 +129,26 @@ impl Checker<'_> {
         c.range("camera.render.noise_sigma_grey", cam.render.noise_sigma_grey, 0.0, 128.0, true)?;
         if let Some(p) = &cam.true_pose {
             c.pose("camera.true_pose", p)?;
+        }
+        Ok(())
+    }
+}
+
+/// The longest age bound `[supervision]` accepts (ms).
+pub const MAX_AGE_BOUND_MS: f64 = 10_000.0;
+
+impl Checker<'_> {
+    /// `[supervision]`: each bound given is in (0, 10 s].
+    pub fn supervision(&self, s: &Option<SupervisionSection>) -> Result<(), ScenarioError> {
+        let Some(s) = s else { return Ok(()) };
+        for (key, v) in [
+            ("supervision.max_lines_age_ms", s.max_lines_age_ms),
+            ("supervision.max_state_age_ms", s.max_state_age_ms),
+            ("supervision.command_timeout_ms", s.command_timeout_ms),
+        ] {
+            if let Some(v) = v {
+                self.range(key, v, 0.0, MAX_AGE_BOUND_MS, false)?;
+            }
         }
         Ok(())
     }

@@ -208,6 +208,9 @@ pub struct StageHealth {
     pub cycles: u64,
     pub missed_deadlines: u64,
     pub rejected_samples: u64,
+    /// Ticks held still for want of a fresh input (the controller's lines
+    /// or state, the plant's command: `[supervision]`).
+    pub held_ticks: u64,
     /// Longest work cycle in the last heartbeat period (µs).
     pub max_work_us: f64,
 }
@@ -219,6 +222,54 @@ pub struct HealthByStage {
     pub camera: StageHealth,
     pub estimator: StageHealth,
     pub controller: StageHealth,
+}
+
+/// What the loop's age bounds (`[supervision]`) did in a run.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct FreshnessReport {
+    pub max_lines_age_ms: f64,
+    pub max_state_age_ms: f64,
+    pub command_timeout_ms: f64,
+    /// Ticks the controller held still for want of fresh lines or state.
+    pub controller_held_ticks: u64,
+    /// Ticks the plant held still for want of a fresh command.
+    pub plant_held_ticks: u64,
+    /// The largest joint's travel (rad) while the newest lines the
+    /// supervisor had were of a state older than `max_lines_age_ms`: motion
+    /// without a fresh measurement.
+    pub travel_on_stale_lines_rad: f64,
+}
+
+impl FreshnessReport {
+    pub fn new(bounds: &robots::Supervision, health: &HealthByStage, travel_on_stale_lines_rad: f64) -> Self {
+        Self {
+            max_lines_age_ms: bounds.max_lines_age_s * 1e3,
+            max_state_age_ms: bounds.max_state_age_s * 1e3,
+            command_timeout_ms: bounds.command_timeout_s * 1e3,
+            controller_held_ticks: health.controller.held_ticks,
+            plant_held_ticks: health.plant.held_ticks,
+            travel_on_stale_lines_rad,
+        }
+    }
+}
+
+/// The largest joint's travel (rad) between consecutive rows whose newest
+/// lines measured a state older than `max_age_ns` (or are missing): each
+/// row is `(stamp_ns, joints, stamp of the newest lines' state)`.
+pub fn travel_on_stale_lines(rows: impl Iterator<Item = (u64, Vec<f64>, Option<u64>)>, max_age_ns: u64) -> f64 {
+    let mut travel: Vec<f64> = Vec::new();
+    let mut previous: Option<Vec<f64>> = None;
+    for (stamp_ns, q, lines_ns) in rows {
+        let stale = lines_ns.is_none_or(|l| stamp_ns.saturating_sub(l) > max_age_ns);
+        if let (true, Some(p)) = (stale, &previous) {
+            travel.resize(q.len(), 0.0);
+            for (t, (a, b)) in travel.iter_mut().zip(p.iter().zip(&q)) {
+                *t += (b - a).abs();
+            }
+        }
+        previous = Some(q);
+    }
+    travel.into_iter().fold(0.0, f64::max)
 }
 
 /// The `latency` section of a real-time `summary.json`.
@@ -239,10 +290,17 @@ pub struct LatencySection {
     pub rejected_by_supervisor: u64,
     pub clock_order_violations: u64,
     pub commands_unseen_by_supervisor: u64,
+    pub supervision: FreshnessReport,
 }
 
 impl LatencySection {
-    pub fn new(stats: &LatencyStats, placement: String, health: HealthByStage, rejected: u64) -> Self {
+    pub fn new(
+        stats: &LatencyStats,
+        placement: String,
+        health: HealthByStage,
+        rejected: u64,
+        supervision: FreshnessReport,
+    ) -> Self {
         let stages = StageLatencies {
             plant_to_camera: Pct::of(&stats.plant_to_camera),
             camera: Pct::of(&stats.camera),
@@ -269,6 +327,7 @@ impl LatencySection {
             rejected_by_supervisor: rejected,
             clock_order_violations: stats.clock_order_violations,
             commands_unseen_by_supervisor: stats.commands_unseen,
+            supervision,
         }
     }
 }
@@ -276,6 +335,23 @@ impl LatencySection {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn travel_counts_only_the_motion_on_stale_lines() {
+        let ms = 1_000_000u64;
+        // a row per ms; lines of the state at 0 ms until 10 ms, then none fresher:
+        // with a 4 ms bound rows 5..=10 are stale (age > 4 ms); each row moves
+        // joint 2 by 0.01 rad and joint 1 by −0.002
+        let rows = (0..=10u64).map(|k| (k * ms, vec![-0.002 * k as f64, 0.01 * k as f64], Some(0)));
+        let t = travel_on_stale_lines(rows, 4 * ms);
+        assert!((t - 0.06).abs() < 1e-12, "{t}");
+        // lines that follow the state: nothing stale
+        let rows = (0..=10u64).map(|k| (k * ms, vec![0.01 * k as f64], Some(k.saturating_sub(1) * ms)));
+        assert_eq!(travel_on_stale_lines(rows, 4 * ms), 0.0);
+        // no lines at all: every step counts
+        let rows = (0..=3u64).map(|k| (k * ms, vec![0.5 * k as f64], None));
+        assert!((travel_on_stale_lines(rows, 4 * ms) - 1.5).abs() < 1e-12);
+    }
 
     fn camera(sequence: u64, origin: u64, start: u64, end: u64) -> CameraTimes {
         CameraTimes { sequence, state_stamp_ns: origin, start_ns: start, end_ns: end, shade_start_ns: None }

@@ -36,6 +36,8 @@ pub struct RealtimeOutput<R: Robot> {
     pub trajectory: Vec<Sample>,
     /// The iceoryx2 run name (its files were under `/dev/shm/lsv_<name>_*` and `/tmp/lsv-<name>/`).
     pub run_name: String,
+    /// SIGINT or SIGTERM ended the run before its duration.
+    pub interrupted: bool,
 }
 
 /// `summary.json` of a real-time run: the lockstep summary's fields, then `latency`.
@@ -86,7 +88,7 @@ pub(crate) fn finish<R: Robot>(
         stop_reason: stop_reason.as_deref(),
     };
     let summary = R::summary(s, &record);
-    RealtimeOutput { summary, latency, trajectory, run_name: run.name().as_str().to_string() }
+    RealtimeOutput { summary, latency, trajectory, run_name: run.name().as_str().to_string(), interrupted: false }
 }
 
 /// Writes `summary.json`, `trajectory.csv` and `error.png` into `out`.

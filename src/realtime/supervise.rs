@@ -15,7 +15,9 @@ use processes::os::now_ns;
 use processes::recorder::{dead_nodes, Beacon, Ended, Event, Flow, Recorder};
 use robots::Robot;
 
-use super::latency::{HealthByStage, LatencySection, LatencyStats, StageHealth};
+use super::latency::{
+    travel_on_stale_lines, FreshnessReport, HealthByStage, LatencySection, LatencyStats, StageHealth,
+};
 use super::output::{self, Row};
 use super::spawn::{cpus, find_binaries, log_path, stage_args, ProcessSet, Scheduling};
 use super::{Phase, PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, StageName, Status, STAGES};
@@ -38,8 +40,10 @@ pub fn run_realtime_with<R: Robot>(
     std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
     let scenario_path = crate::files::write_effective_scenario::<R>(out, s)?;
     run_any::<R, _>(s, &scenario_path, out, options, progress, |recorded, stop_reason, run| {
-        let out_run =
+        let interrupted = recorded.ended == Ended::Signal;
+        let mut out_run =
             output::finish::<R>(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, run);
+        out_run.interrupted = interrupted;
         output::write(out, &out_run, &crate::files::run_title::<R>(s, "realtime"))?;
         Ok(out_run)
     })
@@ -146,7 +150,16 @@ fn supervise<R: Robot>(
     if options.camera_nice != 0 {
         placement += &format!("; camera nice {}", options.camera_nice);
     }
-    let section = LatencySection::new(&stats, placement, health, rejected);
+    let bounds = R::settings(s).supervision;
+    let joints = R::JOINTS.len();
+    let travel = travel_on_stale_lines(
+        rows.iter().map(|r| {
+            (r.stamp_ns, R::joints(&r.state).0[..joints].to_vec(), r.lines.as_ref().map(|l| R::lines_stamp_ns(l)))
+        }),
+        bounds.max_lines_age_ns(),
+    );
+    let freshness = FreshnessReport::new(&bounds, &health, travel);
+    let section = LatencySection::new(&stats, placement, health, rejected, freshness);
     Ok(Recorded { rows, go_ns: go_ns.unwrap_or(0), section, ended, failure })
 }
 
@@ -442,6 +455,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
                 cycles: b.beat.cycles.saturating_sub(base(|h| h.cycles)),
                 missed_deadlines: b.beat.missed_deadlines.saturating_sub(base(|h| h.missed_deadlines)),
                 rejected_samples: b.beat.rejected_samples.saturating_sub(base(|h| h.rejected_samples)),
+                held_ticks: b.beat.held_ticks.saturating_sub(base(|h| h.held_ticks)),
                 max_work_us: b.beat.max_work_ns as f64 * 1e-3,
             }
         };

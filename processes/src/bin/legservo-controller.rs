@@ -40,11 +40,14 @@ struct Cli {
     #[command(flatten)]
     stage: StageArgs,
     /// Lines finished longer ago than this (ms) mean zero velocity.
-    #[arg(long, default_value_t = 200.0)]
-    max_lines_age_ms: f64,
-    /// A plant state older than this (ms) means zero velocity.
-    #[arg(long, default_value_t = 20.0)]
-    max_state_age_ms: f64,
+    /// Default: the scenario's `supervision.max_lines_age_ms`, else the
+    /// robot's.
+    #[arg(long)]
+    max_lines_age_ms: Option<f64>,
+    /// A plant state older than this (ms) means zero velocity. Default: the
+    /// scenario's `supervision.max_state_age_ms`, else the robot's.
+    #[arg(long)]
+    max_state_age_ms: Option<f64>,
     /// Tick this long after the plant's ticks (µs) at first.
     #[arg(long, default_value_t = 300)]
     tick_offset_us: u64,
@@ -155,8 +158,10 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
     let mut ticker = Ticker::new(now_ns() + period_ns, period_ns);
     let mut lock = PhaseLock::new(cli.phase_step_us * 1000, cli.tick_margin_us * 1000);
     let mut phased = false;
-    let max_lines_age = (cli.max_lines_age_ms.max(0.0) * 1e6) as u64;
-    let max_state_age = (cli.max_state_age_ms.max(0.0) * 1e6) as u64;
+    let bounds = R::settings(s).supervision;
+    let ms_ns = |ms: f64| (ms.max(0.0) * 1e6) as u64;
+    let max_lines_age = cli.max_lines_age_ms.map_or(bounds.max_lines_age_ns(), ms_ns);
+    let max_state_age = cli.max_state_age_ms.map_or(bounds.max_state_age_ns(), ms_ns);
     eprintln!("{NAME}: ready (run {}, pid {}, {} law)", cli.stage.run, std::process::id(), controller.law());
 
     let mut lines: Option<Newest<R::Lines>> = None;
@@ -202,9 +207,18 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
                     None => (R::zero_command(R::lines_stamp_ns(&l.value)), false),
                 }
             }
-            (Some(l), _) => (R::zero_command(R::lines_stamp_ns(&l.value)), false),
-            (None, Some(st)) => (R::zero_command(R::state_stamp_ns(&st.value)), false),
-            (None, None) => (R::zero_command(0), false),
+            (Some(l), _) => {
+                node.held();
+                (R::zero_command(R::lines_stamp_ns(&l.value)), false)
+            }
+            (None, Some(st)) => {
+                node.held();
+                (R::zero_command(R::state_stamp_ns(&st.value)), false)
+            }
+            (None, None) => {
+                node.held();
+                (R::zero_command(0), false)
+            }
         };
         let issued = now_ns();
         command_tx.send(R::encode_command(&command, sequence, issued.max(R::command_stamp_ns(&command))))?;

@@ -30,9 +30,11 @@ const NAME: &str = "legservo-plant";
 struct Cli {
     #[command(flatten)]
     stage: StageArgs,
-    /// A command older than this (ms since it was issued) means zero velocity.
-    #[arg(long, default_value_t = 5.0)]
-    command_timeout_ms: f64,
+    /// A command older than this (ms since it was issued) means zero
+    /// velocity. Default: the scenario's `supervision.command_timeout_ms`,
+    /// else the robot's.
+    #[arg(long)]
+    command_timeout_ms: Option<f64>,
     /// Move only while the supervisor's last heartbeat is younger than this (ms).
     #[arg(long, default_value_t = 250.0)]
     supervisor_timeout_ms: f64,
@@ -77,7 +79,8 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
     let _beat = waitset
         .attach_interval(node.heartbeat_period())
         .map_err(|e| StageError::waitset("attach the heartbeat")(&e))?;
-    let (command_timeout, supervisor_timeout) = (ms_ns(cli.command_timeout_ms), ms_ns(cli.supervisor_timeout_ms));
+    let command_timeout = cli.command_timeout_ms.map_or(R::settings(s).supervision.command_timeout_ns(), ms_ns);
+    let supervisor_timeout = ms_ns(cli.supervisor_timeout_ms);
     let max_step_ns = ms_ns(cli.max_step_ms).max(period_ns);
 
     let mut last_ns = now_ns();
@@ -133,7 +136,13 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
         let moving = supervisor_ns.is_some_and(|t| fresh(t, supervisor_timeout));
         let command = match held {
             Some(h) if moving && fresh(h.issued_ns, command_timeout) => h.command,
-            _ => R::zero_command(R::state_stamp_ns(&plant.state())),
+            _ => {
+                // held for want of a fresh command while the supervisor lets it move
+                if moving {
+                    node.held();
+                }
+                R::zero_command(R::state_stamp_ns(&plant.state()))
+            }
         };
         let elapsed = now.saturating_sub(last_ns);
         last_ns = now;

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Truth};
+use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};
 use crate::run::{RunAll, RunRecord, MAX_COORDS};
 
 use super::build::{self, CameraKind};
@@ -34,6 +34,10 @@ impl Robot for Delta {
     const HAS_ORIENTATION: bool = false;
     const DEFAULT_SCENARIO: &'static str = include_str!("../../../scenarios/delta.toml");
     const DEFAULT_SCENARIO_PATH: &'static str = "scenarios/delta.toml";
+    /// Rendered frames of the default scene come every 40–65 ms on the
+    /// software renderer: lines older than 250 ms mean a stage has stopped.
+    const SUPERVISION: Supervision =
+        Supervision { max_lines_age_s: 0.250, max_state_age_s: 0.020, command_timeout_s: 0.005 };
 
     type Scenario = DeltaScenario;
     type State = DeltaState;
@@ -64,6 +68,7 @@ impl Robot for Delta {
             duration_s: s.run.duration_s,
             max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
             intrinsics: s.camera.intrinsics(),
+            supervision: Supervision::resolve(&s.supervision, Self::SUPERVISION),
         }
     }
 

@@ -11,7 +11,7 @@ use kinematics::{CameraModel, GeometryError, NoiseModel};
 use nalgebra::Vector3;
 use serde::Deserialize;
 
-use scenario::{CameraSection, MeasurementSection};
+use scenario::{CameraSection, MeasurementSection, SupervisionSection};
 
 use super::model::{AssemblyMode, Delta, DeltaGeometry, ElbowMode, ARMS};
 
@@ -30,6 +30,9 @@ pub struct DeltaScenario {
     pub measurement: MeasurementSection,
     pub controller: DeltaControllerSection,
     pub run: DeltaRunSection,
+    /// Optional: the real-time loop's age bounds (every robot's `[supervision]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supervision: Option<SupervisionSection>,
     /// The file it came from (for error messages); not a key.
     #[serde(skip)]
     pub origin: PathBuf,

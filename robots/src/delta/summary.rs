@@ -77,7 +77,7 @@ impl Summary {
             period_s: s.controller.period_s,
             duration_s: last.map_or(0.0, |l| l.t_s),
             ticks: r.counts.ticks,
-            converged: stop_reason.is_none() && final_error_m <= s.run.tolerance_m,
+            converged: final_error_m <= s.run.tolerance_m,
             tolerance_m: s.run.tolerance_m,
             saturated_ticks: r.counts.saturated,
             invalid_ticks: r.counts.invalid,

@@ -41,6 +41,7 @@ impl DeltaScenario {
         c.finite("plant.start_m", &p.start_m)?;
         c.actuators(p.max_joint_speed_rad_s, p.actuator_lag_s, p.substeps)?;
         c.camera(&self.camera)?;
+        c.supervision(&self.supervision)?;
         let (ctl, run) = (&self.controller, &self.run);
         c.control_and_run(&ControlRun {
             lambda_per_s: ctl.lambda_per_s,

@@ -9,7 +9,7 @@ use nalgebra::Vector2;
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Truth};
+use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};
 use crate::run::{RunAll, RunRecord, MAX_COORDS};
 
 use super::build::{self, CameraKind};
@@ -34,6 +34,10 @@ impl Robot for Fivebar {
     const HAS_ORIENTATION: bool = false;
     const DEFAULT_SCENARIO: &'static str = include_str!("../../../scenarios/fivebar.toml");
     const DEFAULT_SCENARIO_PATH: &'static str = "scenarios/fivebar.toml";
+    /// Frames come every 3–4 ms (exact edges faster): lines older than 30 ms
+    /// mean a stage has stopped.
+    const SUPERVISION: Supervision =
+        Supervision { max_lines_age_s: 0.030, max_state_age_s: 0.020, command_timeout_s: 0.005 };
 
     type Scenario = Scenario;
     type State = PlantState;
@@ -64,6 +68,7 @@ impl Robot for Fivebar {
             duration_s: s.run.duration_s,
             max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
             intrinsics: s.camera.intrinsics(),
+            supervision: Supervision::resolve(&s.supervision, Self::SUPERVISION),
         }
     }
 

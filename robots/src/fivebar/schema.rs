@@ -12,7 +12,7 @@ use kinematics::{CameraModel, GeometryError, NoiseModel};
 use nalgebra::Vector2;
 use serde::Deserialize;
 
-use scenario::{CameraSection, MeasurementSection, Sign};
+use scenario::{CameraSection, MeasurementSection, Sign, SupervisionSection};
 
 use super::model::{AssemblyMode, FiveBar, FiveBarGeometry, RootSign, WorkingMode};
 
@@ -31,6 +31,9 @@ pub struct Scenario {
     pub measurement: MeasurementSection,
     pub controller: ControllerSection,
     pub run: RunSection,
+    /// Optional: the real-time loop's age bounds (every robot's `[supervision]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supervision: Option<SupervisionSection>,
     /// The file it came from (for error messages); not a key.
     #[serde(skip)]
     pub origin: PathBuf,

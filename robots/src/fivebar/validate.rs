@@ -41,6 +41,7 @@ impl Scenario {
         c.actuators(self.plant.max_joint_speed_rad_s, self.plant.actuator_lag_s, self.plant.substeps)?;
 
         c.camera(&self.camera)?;
+        c.supervision(&self.supervision)?;
 
         let (ctl, run) = (&self.controller, &self.run);
         c.control_and_run(&ControlRun {

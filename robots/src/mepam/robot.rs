@@ -9,7 +9,7 @@ use nalgebra::Vector6;
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Truth};
+use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};
 use crate::run::{RunAll, RunRecord, MAX_COORDS};
 
 use super::build::{self, CameraKind, Estimator};
@@ -35,6 +35,10 @@ impl Robot for Mepam {
     const HAS_ORIENTATION: bool = true;
     const DEFAULT_SCENARIO: &'static str = include_str!("../../../scenarios/mepam.toml");
     const DEFAULT_SCENARIO_PATH: &'static str = "scenarios/mepam.toml";
+    /// Rendered frames come about every 13 ms (79 frames/s on the software
+    /// renderer): lines older than 100 ms mean a stage has stopped.
+    const SUPERVISION: Supervision =
+        Supervision { max_lines_age_s: 0.100, max_state_age_s: 0.020, command_timeout_s: 0.005 };
 
     type Scenario = MepamScenario;
     type State = MepamTrueState;
@@ -65,6 +69,7 @@ impl Robot for Mepam {
             duration_s: s.run.duration_s,
             max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
             intrinsics: s.camera.intrinsics(),
+            supervision: Supervision::resolve(&s.supervision, Self::SUPERVISION),
         }
     }
 

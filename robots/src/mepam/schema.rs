@@ -14,7 +14,7 @@ use kinematics::{CameraModel, GeometryError, NoiseModel};
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
 use serde::Deserialize;
 
-use scenario::{CameraSection, MeasurementSection, Sign};
+use scenario::{CameraSection, MeasurementSection, Sign, SupervisionSection};
 
 /// A whole MEPaM scenario file.
 #[derive(Debug, Clone, Deserialize, serde::Serialize)]
@@ -32,6 +32,9 @@ pub struct MepamScenario {
     pub measurement: MeasurementSection,
     pub controller: MepamControllerSection,
     pub run: MepamRunSection,
+    /// Optional: the real-time loop's age bounds (every robot's `[supervision]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supervision: Option<SupervisionSection>,
     /// The file it came from (for error messages); not a key.
     #[serde(skip)]
     pub origin: PathBuf,

@@ -35,7 +35,8 @@ pub struct Summary {
     pub period_s: f64,
     pub duration_s: f64,
     pub ticks: u64,
-    /// Both final errors within their tolerances, and no early stop.
+    /// Both final errors within their tolerances, whatever ended the run
+    /// (`stop_reason` says what did).
     pub converged: bool,
     pub tolerance_m: f64,
     pub tolerance_rad: f64,
@@ -70,9 +71,7 @@ impl Summary {
             period_s: s.controller.period_s,
             duration_s: last.map_or(0.0, |l| l.t_s),
             ticks: r.counts.ticks,
-            converged: stop_reason.is_none()
-                && final_error_m <= s.run.tolerance_m
-                && final_orientation_error_rad <= s.run.tolerance_rad,
+            converged: final_error_m <= s.run.tolerance_m && final_orientation_error_rad <= s.run.tolerance_rad,
             tolerance_m: s.run.tolerance_m,
             tolerance_rad: s.run.tolerance_rad,
             saturated_ticks: r.counts.saturated,

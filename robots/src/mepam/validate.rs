@@ -100,6 +100,7 @@ impl MepamScenario {
         c.finite("plant.start_rpy_rad", &p.start_rpy_rad)?;
         c.actuators(p.max_joint_speed_rad_s, p.actuator_lag_s, p.substeps)?;
         c.camera(&self.camera)?;
+        c.supervision(&self.supervision)?;
 
         let (ctl, run) = (&self.controller, &self.run);
         c.control_and_run(&ControlRun {

@@ -1,0 +1,172 @@
+//! Faults in the real-time loop: a stage killed while the robot moves must
+//! leave the robot still within the freshness bounds (`[supervision]`), and
+//! the run's summary must say how far it moved without a fresh measurement.
+//!
+//! Guarded by a timeout (a hang guard); no time is asserted, only what the
+//! summary reports of the motion.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::Duration;
+
+use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
+use legservo::realtime::{run_realtime_with, Phase, RealtimeError, RealtimeOptions, StageName};
+use processes::os::{send_signal, Kill};
+use robots::fivebar::schema::Scenario;
+use robots::fivebar::Fivebar;
+
+fn scenario_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fivebar.toml")
+}
+
+/// The default scene as it is (rendered frames), long enough not to end first.
+fn default_scene() -> Scenario {
+    let mut s = Scenario::load(&scenario_path()).expect("the default scene loads");
+    s.run.duration_s = 30.0;
+    s
+}
+
+/// Sends `signal` to `victim` 0.6 s into the motion of the default scene,
+/// checks the run's result with `check`; returns the run's `summary.json`
+/// (written for a failed run too).
+fn disturb_at_0_6_s(
+    victim: StageName,
+    signal: Kill,
+    check: impl FnOnce(Result<(), RealtimeError>),
+) -> serde_json::Value {
+    let tag = format!("fault-{victim}-{signal:?}");
+    let (run, out) = (run_name("fault"), out_dir(&tag));
+    let s = default_scene();
+    let (moving_tx, moving_rx) = mpsc::channel();
+    let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(&run) };
+    let out_run = out.clone();
+    let handle = std::thread::spawn(move || {
+        let mut told = false;
+        run_realtime_with::<Fivebar>(&s, &out_run, &options, |st| {
+            if !told && st.phase == Phase::Running && st.t_s >= 0.6 {
+                told = true;
+                let _ = moving_tx.send(());
+            }
+        })
+        .map(drop)
+    });
+    moving_rx.recv().expect("the run starts moving");
+    let binary = format!("legservo-{}", victim.as_str());
+    let pids = stage_pids(&run, Some(&binary));
+    assert_eq!(pids.len(), 1, "one {binary} of run {run}");
+    send_signal(pids[0], signal).expect("the signal is sent");
+    let result = handle.join().expect("the supervisor does not panic");
+    if signal == Kill::Stop {
+        let _ = send_signal(pids[0], Kill::Continue);
+    }
+    assert_clean(&run);
+    check(result);
+    let text = std::fs::read_to_string(Path::new(&out).join("summary.json")).expect("a failed run writes its summary");
+    serde_json::from_str(&text).expect("summary.json is JSON")
+}
+
+#[test]
+fn a_killed_camera_or_estimator_stops_the_robot_at_once() {
+    with_timeout(Duration::from_secs(240), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        for victim in [StageName::Camera, StageName::Estimator] {
+            let summary = disturb_at_0_6_s(victim, Kill::Kill, |result| assert_killed(victim, result));
+            let sup = &summary["latency"]["supervision"];
+            let travel = sup["travel_on_stale_lines_rad"].as_f64().expect("travel_on_stale_lines_rad");
+            eprintln!("killed the {victim}: {travel:.2e} rad on stale lines; {}", summary["stop_reason"]);
+            assert!(travel <= 0.01, "{victim}: {travel} rad of joint travel on stale lines");
+            assert!(summary["stop_reason"].as_str().is_some_and(|r| r.contains(victim.as_str())), "{summary}");
+        }
+    });
+}
+
+/// A camera that hangs (SIGSTOP) is noticed only when its heartbeat is
+/// missed (1 s here); meanwhile the controller's lines grow old and it
+/// holds the robot still after `max_lines_age_ms`.
+#[test]
+fn a_hung_camera_leaves_the_robot_still_on_stale_lines() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let summary = disturb_at_0_6_s(StageName::Camera, Kill::Stop, |result| {
+            assert!(matches!(result, Err(RealtimeError::StageFailed { stage: StageName::Camera, .. })), "{result:?}")
+        });
+        let sup = &summary["latency"]["supervision"];
+        let travel = sup["travel_on_stale_lines_rad"].as_f64().expect("travel_on_stale_lines_rad");
+        let held = sup["controller_held_ticks"].as_u64().expect("controller_held_ticks");
+        eprintln!("stopped the camera: {travel:.2e} rad on stale lines, the controller held {held} ticks");
+        assert!(travel <= 0.01, "{travel} rad of joint travel on stale lines");
+        // ~1 s of 1 kHz ticks without fresh lines, less the first 30 ms
+        assert!(held > 500, "the controller held {held} ticks");
+    });
+}
+
+/// A normal run keeps to the bounds: it converges, and moves (next to)
+/// nothing on stale lines (a stall of the shared machine may make a few
+/// lines late; the controller then holds).
+#[test]
+fn a_normal_run_never_holds_for_stale_inputs() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, out) = (run_name("fresh"), out_dir("fresh"));
+        let mut s = default_scene();
+        s.run.duration_s = 2.0;
+        run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| ()).expect("the run converges");
+        assert_clean(&run);
+        let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let sup = &summary["latency"]["supervision"];
+        assert!(sup["travel_on_stale_lines_rad"].as_f64().is_some_and(|t| t < 0.01), "{sup}");
+        assert!(sup["plant_held_ticks"].as_u64().is_some(), "{sup}");
+        assert!((sup["max_lines_age_ms"].as_f64().unwrap() - 30.0).abs() < 1e-9, "{sup}");
+    });
+}
+
+/// Ctrl-C: the run stops, its summary and trajectory are written, the
+/// summary says why it stopped, `converged` follows the final error, and the
+/// exit code is 130.
+#[test]
+fn an_interrupted_run_says_so_and_exits_130() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let out = common::temp_dir("sigint");
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_supervisor"))
+            .args(["run", "scenarios/fivebar.toml", "--out", out.to_str().unwrap()])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            // without CARGO the supervisor does not rebuild the stage binaries first
+            .env_remove("CARGO")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("supervisor starts");
+        // wait for the status line to show the motion well under way
+        let mut stderr = child.stderr.take().unwrap();
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            use std::io::Read;
+            let (mut buf, mut seen) = ([0u8; 4096], String::new());
+            let mut told = false;
+            while let Ok(n) = stderr.read(&mut buf) {
+                if n == 0 {
+                    break;
+                }
+                seen.push_str(&String::from_utf8_lossy(&buf[..n]));
+                if !told && seen.contains("t  1.") {
+                    told = true;
+                    let _ = tx.send(());
+                }
+            }
+        });
+        rx.recv_timeout(Duration::from_secs(60)).expect("the run gets past 1 s");
+        send_signal(child.id(), Kill::Interrupt).expect("SIGINT");
+        let status = child.wait().expect("supervisor exits");
+        assert_eq!(status.code(), Some(130), "exit status {status:?}");
+        let summary = common::json(&out.join("summary.json"));
+        let reason = summary["stop_reason"].as_str().unwrap_or_default();
+        assert!(reason.contains("interrupted"), "{summary}");
+        let (e, tol) = (summary["final_error_m"].as_f64().unwrap(), summary["tolerance_m"].as_f64().unwrap());
+        assert_eq!(summary["converged"].as_bool(), Some(e <= tol), "{summary}");
+        assert!(out.join("trajectory.csv").exists());
+    });
+}
