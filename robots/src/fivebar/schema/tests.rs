@@ -82,3 +82,28 @@ fn unreadable_file_names_the_path() {
     let e = Scenario::load(Path::new("/nonexistent/x.toml")).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/x.toml"));
 }
+
+#[test]
+fn the_supervision_bounds_default_to_the_robot_s_and_are_checked() {
+    use crate::robot::Robot;
+    let s = parse(DEFAULT).unwrap();
+    assert_eq!(s.supervision, None);
+    assert_eq!(crate::fivebar::Fivebar::settings(&s).supervision, crate::fivebar::Fivebar::SUPERVISION);
+    // the commented block in the file, switched on, with one bound changed
+    let on = DEFAULT
+        .replace("# [supervision]", "[supervision]")
+        .replace("# max_lines_age_ms = 30.0", "max_lines_age_ms = 45.0");
+    let s = parse(&on).unwrap();
+    let bounds = crate::fivebar::Fivebar::settings(&s).supervision;
+    assert_eq!(bounds.max_lines_age_ns(), 45_000_000);
+    assert_eq!(bounds.command_timeout_s, crate::fivebar::Fivebar::SUPERVISION.command_timeout_s);
+    // it writes back as it was read
+    let again = parse(&crate::fivebar::Fivebar::to_toml(&s).unwrap()).unwrap();
+    assert_eq!(again.supervision, s.supervision);
+    for bad in ["0.0", "-5.0", "nan", "20000.0"] {
+        let m = message(&on.replace("max_lines_age_ms = 45.0", &format!("max_lines_age_ms = {bad}")));
+        assert!(m.contains("supervision.max_lines_age_ms"), "{bad}: {m}");
+    }
+    let m = message(&on.replace("max_lines_age_ms = 45.0", "max_line_age_ms = 45.0"));
+    assert!(m.contains("max_line_age_ms"), "{m}");
+}
