@@ -141,3 +141,15 @@ pub fn default_run() -> Result<(), RunError> {
     }
     registry::with(registry::NAMES[0], Default(Realtime)).expect("the registry lists a robot")
 }
+
+/// `supervisor clean`: the stale runs' files removed, a line each.
+pub fn clean_cmd() -> Result<(), RunError> {
+    let lines = legservo::realtime::clean_stale_runs()?;
+    if lines.is_empty() {
+        println!("nothing to clean: no run left files behind");
+    }
+    for line in lines {
+        println!("{line}");
+    }
+    Ok(())
+}

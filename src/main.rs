@@ -74,6 +74,10 @@ enum Command {
         #[arg(long)]
         overlay: bool,
     },
+    /// Remove what real-time runs whose supervisor died left behind (shared
+    /// memory under /dev/shm, root folders under /tmp); a run still in use is
+    /// left alone. Every real-time run does this first.
+    Clean,
     /// Benchmarks: medians and tail percentiles, the machine named.
     Bench {
         #[command(subcommand)]
@@ -244,6 +248,7 @@ fn main() -> ExitCode {
             let render = RenderCmd { path: &scenario, target, out: &out, overlay };
             registry::load(&scenario, render).map_err(RunError::from).and_then(|r| r)
         }
+        Some(Command::Clean) => cli_realtime::clean_cmd(),
         Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
         Some(Command::Bench { what: BenchCommand::Latency { seconds, scenario, out, placement, camera_nice } }) => {
             let placement = match placement {

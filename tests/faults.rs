@@ -11,8 +11,10 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
-use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
-use legservo::realtime::{run_realtime_with, Phase, RealtimeError, RealtimeOptions, StageName};
+use common::realtime::{
+    assert_clean, assert_killed, disturb, options, out_dir, run_name, stage_pids, with_timeout, SERIAL,
+};
+use legservo::realtime::{run_realtime_with, RealtimeError, StageName};
 use processes::os::{send_signal, Kill};
 use robots::fivebar::schema::Scenario;
 use robots::fivebar::Fivebar;
@@ -38,28 +40,14 @@ fn disturb_at_0_6_s(
 ) -> serde_json::Value {
     let tag = format!("fault-{victim}-{signal:?}");
     let (run, out) = (run_name("fault"), out_dir(&tag));
-    let s = default_scene();
-    let (moving_tx, moving_rx) = mpsc::channel();
-    let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(&run) };
-    let out_run = out.clone();
-    let handle = std::thread::spawn(move || {
-        let mut told = false;
-        run_realtime_with::<Fivebar>(&s, &out_run, &options, |st| {
-            if !told && st.phase == Phase::Running && st.t_s >= 0.6 {
-                told = true;
-                let _ = moving_tx.send(());
-            }
-        })
-        .map(drop)
+    let result = disturb::<Fivebar>(default_scene(), &run, &out, 0.6, victim, |pid| {
+        send_signal(pid, signal).expect("the signal is sent")
     });
-    moving_rx.recv().expect("the run starts moving");
-    let binary = format!("legservo-{}", victim.as_str());
-    let pids = stage_pids(&run, Some(&binary));
-    assert_eq!(pids.len(), 1, "one {binary} of run {run}");
-    send_signal(pids[0], signal).expect("the signal is sent");
-    let result = handle.join().expect("the supervisor does not panic");
     if signal == Kill::Stop {
-        let _ = send_signal(pids[0], Kill::Continue);
+        // let a frozen stage go, should it still be there
+        for pid in stage_pids(&run, None) {
+            let _ = send_signal(pid, Kill::Continue);
+        }
     }
     assert_clean(&run);
     check(result);
@@ -152,7 +140,7 @@ fn an_interrupted_run_says_so_and_exits_130() {
                     break;
                 }
                 seen.push_str(&String::from_utf8_lossy(&buf[..n]));
-                if !told && seen.contains("t  1.") {
+                if !told && latest_t_s(&seen).is_some_and(|t| t >= 1.0) {
                     told = true;
                     let _ = tx.send(());
                 }
@@ -168,5 +156,82 @@ fn an_interrupted_run_says_so_and_exits_130() {
         let (e, tol) = (summary["final_error_m"].as_f64().unwrap(), summary["tolerance_m"].as_f64().unwrap());
         assert_eq!(summary["converged"].as_bool(), Some(e <= tol), "{summary}");
         assert!(out.join("trajectory.csv").exists());
+    });
+}
+
+/// The motion's time in the last status line of a real-time run's stderr
+/// (`t  0.46/3.00 s …`).
+fn latest_t_s(stderr: &str) -> Option<f64> {
+    let line = stderr.rsplit('\r').find(|l| l.contains("/") && l.trim_start().starts_with('t'))?;
+    line.trim_start().strip_prefix('t')?.split('/').next()?.trim().parse().ok()
+}
+
+/// The run name (`--run NAME`) of the stage processes whose parent is `pid`.
+fn run_of_children(pid: u32) -> Option<String> {
+    for entry in std::fs::read_dir("/proc").ok()?.flatten() {
+        let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else { continue };
+        // pid (comm) state ppid …: comm may hold spaces, so split after the last ')'
+        let ppid = stat.rsplit_once(')').and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<u32>().ok());
+        if ppid != Some(pid) {
+            continue;
+        }
+        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else { continue };
+        let args: Vec<String> = cmdline.split(|&b| b == 0).map(|a| String::from_utf8_lossy(a).into_owned()).collect();
+        if let Some(w) = args.windows(2).find(|w| w[0] == "--run") {
+            return Some(w[1].clone());
+        }
+    }
+    None
+}
+
+/// kill -9 of the supervisor: its stages stop by themselves, its files stay
+/// until `supervisor clean` (or the next real-time run, which cleans first)
+/// removes them; nothing of the run is left after.
+#[test]
+fn a_killed_supervisor_s_run_is_cleaned_up_after() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let out = common::temp_dir("supkill");
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_supervisor"))
+            .args(["run", "scenarios/fivebar.toml", "--out", out.to_str().unwrap()])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .env_remove("CARGO")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("supervisor starts");
+        let mut stderr = child.stderr.take().unwrap();
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            use std::io::Read;
+            let (mut buf, mut seen, mut told) = ([0u8; 4096], String::new(), false);
+            while let Ok(n) = stderr.read(&mut buf) {
+                if n == 0 {
+                    break;
+                }
+                seen.push_str(&String::from_utf8_lossy(&buf[..n]));
+                if !told && latest_t_s(&seen).is_some_and(|t| t >= 0.4) {
+                    told = true;
+                    let _ = tx.send(());
+                }
+            }
+        });
+        rx.recv_timeout(Duration::from_secs(60)).expect("the run gets moving");
+        let run = run_of_children(child.id()).expect("the supervisor's stages name their run");
+        send_signal(child.id(), Kill::Kill).expect("kill -9");
+        let _ = child.wait();
+        // the stages notice their parent is gone and stop
+        let t0 = std::time::Instant::now();
+        while !stage_pids(&run, None).is_empty() && t0.elapsed() < Duration::from_secs(10) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        assert_eq!(stage_pids(&run, None), Vec::<u32>::new(), "stages of run {run} outlived their supervisor");
+        let left = messages::Run::new(messages::RunName::new(&run).unwrap()).unwrap().leftovers().unwrap();
+        assert!(!left.is_empty(), "a killed supervisor leaves its run's files (else this test tests nothing)");
+        std::thread::sleep(legservo::realtime::STALE_AFTER + Duration::from_millis(200));
+        let o = common::supervisor(&["clean"]);
+        let said = common::text(&o);
+        assert!(o.status.success() && said.contains(&format!("removed run {run}")), "{said}");
+        assert_clean(&run);
     });
 }

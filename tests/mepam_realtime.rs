@@ -8,12 +8,11 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::mpsc;
 use std::time::Duration;
 
 use camera::CameraStage;
-use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
-use legservo::realtime::{run_realtime_with, Phase, RealtimeOptions, StageName};
+use common::realtime::{assert_clean, assert_killed, disturb, options, out_dir, run_name, with_timeout, SERIAL};
+use legservo::realtime::{run_realtime_with, StageName};
 use processes::os::{send_signal, Kill};
 use robots::mepam::experiment::MEPAM_CASES;
 use robots::mepam::schema::MepamScenario;
@@ -82,24 +81,8 @@ fn a_killed_mepam_stage_is_named_and_the_plant_stops() {
         for victim in [StageName::Estimator, StageName::Plant] {
             let (run, out) = (run_name("mkill"), out_dir(&format!("mepam-kill-{victim}")));
             let s = scenario(MEPAM_CASES[0].target, 60.0);
-            let (moving_tx, moving_rx) = mpsc::channel();
-            let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(&run) };
-            let handle = std::thread::spawn(move || {
-                let mut told = false;
-                run_realtime_with::<Mepam>(&s, &out, &options, |st| {
-                    if !told && st.phase == Phase::Running && st.t_s > 0.3 {
-                        told = true;
-                        let _ = moving_tx.send(());
-                    }
-                })
-                .map(drop)
-            });
-            moving_rx.recv().expect("the run starts moving");
-            let binary = format!("legservo-{}", victim.as_str());
-            let pids = stage_pids(&run, Some(&binary));
-            assert_eq!(pids.len(), 1, "one {binary} of run {run}");
-            send_signal(pids[0], Kill::Kill).unwrap();
-            let result = handle.join().expect("the supervisor does not panic");
+            let kill = |pid| send_signal(pid, Kill::Kill).unwrap();
+            let result = disturb::<Mepam>(s, &run, &out, 0.3, victim, kill);
             assert_clean(&run);
             assert_killed(victim, result);
         }

@@ -10,13 +10,12 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::mpsc;
 use std::time::Duration;
 
 use camera::CameraStage;
-use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
+use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, with_timeout, SERIAL};
 use legservo::realtime::{
-    find_binaries, run_realtime_with, Phase, PlantStop, RealtimeError, RealtimeOptions, StageName, BINARIES,
+    find_binaries, run_realtime_with, PlantStop, RealtimeError, RealtimeOptions, StageName, BINARIES,
 };
 use processes::os::{send_signal, Kill};
 use robots::fivebar::schema::Scenario;
@@ -94,25 +93,7 @@ fn a_rendered_run_converges_through_the_processes() {
 /// to `victim`'s process and returns the run's result.
 fn disturb(tag: &str, victim: StageName, act: impl FnOnce(u32)) -> (String, Result<(), RealtimeError>) {
     let (run, out) = (run_name(tag), out_dir(&format!("{tag}-{victim}")));
-    let s = scenario(Noise::Ideal, 60.0);
-    let (moving_tx, moving_rx) = mpsc::channel();
-    let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(&run) };
-    let handle = std::thread::spawn(move || {
-        let mut told = false;
-        run_realtime_with::<Fivebar>(&s, &out, &options, |st| {
-            if !told && st.phase == Phase::Running && st.t_s > 0.3 {
-                told = true;
-                let _ = moving_tx.send(());
-            }
-        })
-        .map(drop)
-    });
-    moving_rx.recv().expect("the run starts moving");
-    let binary = format!("legservo-{}", victim.as_str());
-    let pids = stage_pids(&run, Some(&binary));
-    assert_eq!(pids.len(), 1, "one {binary} of run {run}");
-    act(pids[0]);
-    let result = handle.join().expect("the supervisor does not panic");
+    let result = common::realtime::disturb::<Fivebar>(scenario(Noise::Ideal, 60.0), &run, &out, 0.3, victim, act);
     (run, result)
 }
 

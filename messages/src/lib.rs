@@ -39,7 +39,7 @@ pub use error::{DecodeError, PortError, RunError, ServiceError};
 pub use histogram::{Histogram, Percentiles};
 pub use lines::{LegLineWire, LinesSample};
 pub use pingpong::{PingPongPayload, PingPongReport};
-pub use run::{Run, RunName, TeardownReport};
+pub use run::{clean_stale_runs, stale_runs, Run, RunName, TeardownReport};
 pub use samples::{CommandSample, FrameHeader, FrameInfo, Heartbeat, HeartbeatSample, StageId, StateSample};
 pub use services::{Channel, Receiver, Sender, Topic};
 

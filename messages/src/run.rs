@@ -212,6 +212,49 @@ impl Run {
     }
 }
 
+/// Where iceoryx2 puts the runs' root directories (`/tmp/lsv-<name>/`).
+const ROOT_PARENT: &str = "/tmp";
+
+/// The runs whose files (a root directory `/tmp/lsv-<name>/` or shared
+/// memory `/dev/shm/lsv_<name>_*`) were all last changed at least `min_age`
+/// ago, by name: candidates for [`clean_stale_runs`].
+pub fn stale_runs(min_age: std::time::Duration) -> Result<Vec<RunName>, RunError> {
+    let now = SystemTime::now();
+    // per run name, the newest change of any of its files
+    let mut newest: std::collections::BTreeMap<String, SystemTime> = std::collections::BTreeMap::new();
+    let mut scan = |dir: &str, name_of: &dyn Fn(&str) -> Option<String>| -> Result<(), RunError> {
+        let io = |source| RunError::Remove { run: String::new(), path: PathBuf::from(dir), source };
+        for entry in std::fs::read_dir(dir).map_err(io)?.flatten() {
+            let file = entry.file_name();
+            let Some(name) = file.to_str().and_then(name_of) else { continue };
+            if RunName::new(&name).is_err() {
+                continue;
+            }
+            let changed = entry.metadata().and_then(|m| m.modified()).unwrap_or(now);
+            let slot = newest.entry(name).or_insert(changed);
+            *slot = (*slot).max(changed);
+        }
+        Ok(())
+    };
+    scan(ROOT_PARENT, &|f| f.strip_prefix("lsv-").map(str::to_owned))?;
+    scan(SHM_DIR, &|f| f.strip_prefix("lsv_").and_then(|r| r.split_once('_')).map(|(n, _)| n.to_owned()))?;
+    Ok(newest
+        .into_iter()
+        .filter(|(_, t)| now.duration_since(*t).is_ok_and(|age| age >= min_age))
+        .filter_map(|(n, _)| RunName::new(&n).ok())
+        .collect())
+}
+
+/// One stale run looked at by [`clean_stale_runs`], and what became of it.
+pub type Cleaned = (RunName, Result<TeardownReport, RunError>);
+
+/// Tears down every [`stale_runs`] run that no live process uses (a run with
+/// a live node is left alone: [`Run::teardown`] refuses it). Returns each
+/// run looked at with what became of it.
+pub fn clean_stale_runs(min_age: std::time::Duration) -> Result<Vec<Cleaned>, RunError> {
+    Ok(stale_runs(min_age)?.into_iter().map(|name| (name.clone(), Run::new(name).and_then(|r| r.teardown()))).collect())
+}
+
 /// Removes `path`; one already gone is fine.
 fn remove(run: &RunName, path: &StdPath, op: impl Fn(&StdPath) -> std::io::Result<()>) -> Result<(), RunError> {
     match op(path) {

@@ -295,6 +295,32 @@ impl RealtimeError {
     }
 }
 
+/// How long a run's files must have stood unchanged before a run whose
+/// processes are gone counts as stale (a run being started has its first
+/// live node within milliseconds of its first file).
+pub const STALE_AFTER: Duration = Duration::from_secs(2);
+
+/// Removes what earlier runs whose supervisor died left behind (their
+/// shared-memory files and root folders); a run with a live process is left
+/// alone. Returns a line per run removed.
+pub fn clean_stale_runs() -> Result<Vec<String>, RealtimeError> {
+    let mut lines = Vec::new();
+    for (name, result) in messages::clean_stale_runs(STALE_AFTER)? {
+        match result {
+            Ok(r) => lines.push(format!(
+                "removed run {}: {} dead node(s), {} shared-memory file(s){}",
+                name.as_str(),
+                r.dead_nodes_cleaned,
+                r.shm_files_removed,
+                if r.root_removed { ", its root folder" } else { "" }
+            )),
+            Err(messages::RunError::NodesAlive { .. }) => {} // in use
+            Err(e) => lines.push(format!("left run {}: {e}", name.as_str())),
+        }
+    }
+    Ok(lines)
+}
+
 /// Runs `s` (a validated scenario, the command line's overrides applied)
 /// through the process set with the default options; writes the effective
 /// `scenario.toml` the stages read, `summary.json` (mode `realtime`, with a

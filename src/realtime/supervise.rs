@@ -61,6 +61,10 @@ fn run_any<R: Robot, T>(
     report: impl FnOnce(Recorded<R>, Option<String>, &Run) -> Result<T, OutputError>,
 ) -> Result<T, RealtimeError> {
     let binaries = find_binaries(options.bin_dir.as_deref())?;
+    // what runs whose supervisor died left behind goes first
+    for line in super::clean_stale_runs()? {
+        eprintln!("{line}");
+    }
     std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
     let name = match &options.run_name {
         Some(n) => RunName::new(n)?,

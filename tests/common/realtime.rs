@@ -90,3 +90,36 @@ pub fn assert_killed<T: std::fmt::Debug>(victim: StageName, result: Result<T, Re
         other => panic!("killing the {victim}: {other:?}"),
     }
 }
+
+/// Runs robot `R`'s scenario `s` in real time as run `run` into `out`
+/// (heartbeat timeout 1 s), and once the motion has gone on for `after_s`
+/// applies `act` to `victim`'s process (its pid); returns the run's result.
+#[allow(dead_code)] // not every test binary disturbs a run
+pub fn disturb<R: robots::Robot>(
+    s: R::Scenario,
+    run: &str,
+    out: &Path,
+    after_s: f64,
+    victim: StageName,
+    act: impl FnOnce(u32),
+) -> Result<(), RealtimeError> {
+    let (moving_tx, moving_rx) = mpsc::channel();
+    let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(run) };
+    let out = out.to_path_buf();
+    let handle = std::thread::spawn(move || {
+        let mut told = false;
+        legservo::realtime::run_realtime_with::<R>(&s, &out, &options, |st| {
+            if !told && st.phase == legservo::realtime::Phase::Running && st.t_s >= after_s {
+                told = true;
+                let _ = moving_tx.send(());
+            }
+        })
+        .map(drop)
+    });
+    moving_rx.recv().expect("the run starts moving");
+    let binary = format!("legservo-{}", victim.as_str());
+    let pids = stage_pids(run, Some(&binary));
+    assert_eq!(pids.len(), 1, "one {binary} of run {run}");
+    act(pids[0]);
+    handle.join().expect("the supervisor does not panic")
+}
