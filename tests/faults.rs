@@ -111,6 +111,38 @@ fn a_normal_run_never_holds_for_stale_inputs() {
     });
 }
 
+/// Starts `supervisor run scenarios/fivebar.toml --out OUT` (real time) and
+/// returns it once its status line shows the motion at `after_s` or later.
+fn supervisor_moving(out: &Path, after_s: f64) -> std::process::Child {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_supervisor"))
+        .args(["run", "scenarios/fivebar.toml", "--out", out.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        // without CARGO the supervisor does not rebuild the stage binaries first
+        .env_remove("CARGO")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("supervisor starts");
+    let mut stderr = child.stderr.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        use std::io::Read;
+        let (mut buf, mut seen, mut told) = ([0u8; 4096], String::new(), false);
+        while let Ok(n) = stderr.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            seen.push_str(&String::from_utf8_lossy(&buf[..n]));
+            if !told && latest_t_s(&seen).is_some_and(|t| t >= after_s) {
+                told = true;
+                let _ = tx.send(());
+            }
+        }
+    });
+    rx.recv_timeout(Duration::from_secs(60)).unwrap_or_else(|e| panic!("the run gets to {after_s} s: {e}"));
+    child
+}
+
 /// Ctrl-C: the run stops, its summary and trajectory are written, the
 /// summary says why it stopped, `converged` follows the final error, and the
 /// exit code is 130.
@@ -119,34 +151,7 @@ fn an_interrupted_run_says_so_and_exits_130() {
     with_timeout(Duration::from_secs(120), || {
         let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let out = common::temp_dir("sigint");
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_supervisor"))
-            .args(["run", "scenarios/fivebar.toml", "--out", out.to_str().unwrap()])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            // without CARGO the supervisor does not rebuild the stage binaries first
-            .env_remove("CARGO")
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .expect("supervisor starts");
-        // wait for the status line to show the motion well under way
-        let mut stderr = child.stderr.take().unwrap();
-        let (tx, rx) = mpsc::channel();
-        std::thread::spawn(move || {
-            use std::io::Read;
-            let (mut buf, mut seen) = ([0u8; 4096], String::new());
-            let mut told = false;
-            while let Ok(n) = stderr.read(&mut buf) {
-                if n == 0 {
-                    break;
-                }
-                seen.push_str(&String::from_utf8_lossy(&buf[..n]));
-                if !told && latest_t_s(&seen).is_some_and(|t| t >= 1.0) {
-                    told = true;
-                    let _ = tx.send(());
-                }
-            }
-        });
-        rx.recv_timeout(Duration::from_secs(60)).expect("the run gets past 1 s");
+        let mut child = supervisor_moving(&out, 1.0);
         send_signal(child.id(), Kill::Interrupt).expect("SIGINT");
         let status = child.wait().expect("supervisor exits");
         assert_eq!(status.code(), Some(130), "exit status {status:?}");
@@ -192,31 +197,7 @@ fn a_killed_supervisor_s_run_is_cleaned_up_after() {
     with_timeout(Duration::from_secs(120), || {
         let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let out = common::temp_dir("supkill");
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_supervisor"))
-            .args(["run", "scenarios/fivebar.toml", "--out", out.to_str().unwrap()])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .env_remove("CARGO")
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .expect("supervisor starts");
-        let mut stderr = child.stderr.take().unwrap();
-        let (tx, rx) = mpsc::channel();
-        std::thread::spawn(move || {
-            use std::io::Read;
-            let (mut buf, mut seen, mut told) = ([0u8; 4096], String::new(), false);
-            while let Ok(n) = stderr.read(&mut buf) {
-                if n == 0 {
-                    break;
-                }
-                seen.push_str(&String::from_utf8_lossy(&buf[..n]));
-                if !told && latest_t_s(&seen).is_some_and(|t| t >= 0.4) {
-                    told = true;
-                    let _ = tx.send(());
-                }
-            }
-        });
-        rx.recv_timeout(Duration::from_secs(60)).expect("the run gets moving");
+        let mut child = supervisor_moving(&out, 0.4);
         let run = run_of_children(child.id()).expect("the supervisor's stages name their run");
         send_signal(child.id(), Kill::Kill).expect("kill -9");
         let _ = child.wait();
