@@ -93,20 +93,6 @@ fn main() {
                 // the fit's point nearest to the stretch's middle, its signed distance from the exact edge
                 let on_fit = mid - Vector2::new(fit.x, fit.y) * fit.dot(&Vector3::new(mid.x, mid.y, 1.0));
                 let d = e.dot(&Vector3::new(on_fit.x, on_fit.y, 1.0));
-                if let Ok(dir) = std::env::var("DUMP") {
-                    use std::io::Write;
-                    let path = format!(
-                        "{dir}/k{k}-leg{leg}-{}.csv",
-                        if fit.dot(&exact[0]).abs() > fit.dot(&exact[1]).abs() { 0 } else { 1 }
-                    );
-                    let mut f = std::fs::File::create(path).unwrap();
-                    for (q, kept) in trace.points[leg].iter().flatten() {
-                        if fit.dot(&Vector3::new(q.x, q.y, 1.0)).abs() < 2.0 {
-                            writeln!(f, "{},{},{},{}", q.x, q.y, e.dot(&Vector3::new(q.x, q.y, 1.0)), u8::from(*kept))
-                                .unwrap();
-                        }
-                    }
-                }
                 width += d;
                 print!("{d:+.4} ");
             }

@@ -255,14 +255,17 @@ impl FreshnessReport {
 
 /// The largest joint's travel (rad) between consecutive rows whose newest
 /// lines measured a state older than `max_age_ns` (or are missing): each
-/// row is `(stamp_ns, joints, stamp of the newest lines' state)`.
-pub fn travel_on_stale_lines(rows: impl Iterator<Item = (u64, Vec<f64>, Option<u64>)>, max_age_ns: u64) -> f64 {
-    let mut travel: Vec<f64> = Vec::new();
-    let mut previous: Option<Vec<f64>> = None;
+/// row is `(stamp_ns, joints, stamp of the newest lines' state)`, the
+/// joints unused beyond the robot's zero.
+pub fn travel_on_stale_lines(
+    rows: impl Iterator<Item = (u64, [f64; robots::MAX_COORDS], Option<u64>)>,
+    max_age_ns: u64,
+) -> f64 {
+    let mut travel = [0.0; robots::MAX_COORDS];
+    let mut previous: Option<[f64; robots::MAX_COORDS]> = None;
     for (stamp_ns, q, lines_ns) in rows {
         let stale = lines_ns.is_none_or(|l| stamp_ns.saturating_sub(l) > max_age_ns);
         if let (true, Some(p)) = (stale, &previous) {
-            travel.resize(q.len(), 0.0);
             for (t, (a, b)) in travel.iter_mut().zip(p.iter().zip(&q)) {
                 *t += (b - a).abs();
             }
@@ -342,14 +345,19 @@ mod tests {
         // a row per ms; lines of the state at 0 ms until 10 ms, then none fresher:
         // with a 4 ms bound rows 5..=10 are stale (age > 4 ms); each row moves
         // joint 2 by 0.01 rad and joint 1 by −0.002
-        let rows = (0..=10u64).map(|k| (k * ms, vec![-0.002 * k as f64, 0.01 * k as f64], Some(0)));
+        let q = |v: &[f64]| {
+            let mut out = [0.0; robots::MAX_COORDS];
+            out[..v.len()].copy_from_slice(v);
+            out
+        };
+        let rows = (0..=10u64).map(|k| (k * ms, q(&[-0.002 * k as f64, 0.01 * k as f64]), Some(0)));
         let t = travel_on_stale_lines(rows, 4 * ms);
         assert!((t - 0.06).abs() < 1e-12, "{t}");
         // lines that follow the state: nothing stale
-        let rows = (0..=10u64).map(|k| (k * ms, vec![0.01 * k as f64], Some(k.saturating_sub(1) * ms)));
+        let rows = (0..=10u64).map(|k| (k * ms, q(&[0.01 * k as f64]), Some(k.saturating_sub(1) * ms)));
         assert_eq!(travel_on_stale_lines(rows, 4 * ms), 0.0);
         // no lines at all: every step counts
-        let rows = (0..=3u64).map(|k| (k * ms, vec![0.5 * k as f64], None));
+        let rows = (0..=3u64).map(|k| (k * ms, q(&[0.5 * k as f64]), None));
         assert!((travel_on_stale_lines(rows, 4 * ms) - 1.5).abs() < 1e-12);
     }
 

@@ -155,11 +155,8 @@ fn supervise<R: Robot>(
         placement += &format!("; camera nice {}", options.camera_nice);
     }
     let bounds = R::settings(s).supervision;
-    let joints = R::JOINTS.len();
     let travel = travel_on_stale_lines(
-        rows.iter().map(|r| {
-            (r.stamp_ns, R::joints(&r.state).0[..joints].to_vec(), r.lines.as_ref().map(|l| R::lines_stamp_ns(l)))
-        }),
+        rows.iter().map(|r| (r.stamp_ns, R::joints(&r.state).0, r.lines.as_ref().map(|l| R::lines_stamp_ns(l)))),
         bounds.max_lines_age_ns(),
     );
     let freshness = FreshnessReport::new(&bounds, &health, travel);

@@ -200,26 +200,21 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
             phased = true;
         }
         let fresh = |stamp: u64, limit: u64| ns_since(now, stamp).is_some_and(|age| age <= limit);
-        let (command, computed) = match (&lines, &state) {
+        // (command, computed by the law, held for want of fresh inputs)
+        let (command, computed, held) = match (&lines, &state) {
             (Some(l), Some(st)) if fresh(l.stamp_ns, max_lines_age) && fresh(st.stamp_ns, max_state_age) => {
                 match controller.step(&st.value, &l.value) {
-                    Some(step) => (step.command, true),
-                    None => (R::zero_command(R::lines_stamp_ns(&l.value)), false),
+                    Some(step) => (step.command, true, false),
+                    None => (R::zero_command(R::lines_stamp_ns(&l.value)), false, false),
                 }
             }
-            (Some(l), _) => {
-                node.held();
-                (R::zero_command(R::lines_stamp_ns(&l.value)), false)
-            }
-            (None, Some(st)) => {
-                node.held();
-                (R::zero_command(R::state_stamp_ns(&st.value)), false)
-            }
-            (None, None) => {
-                node.held();
-                (R::zero_command(0), false)
-            }
+            (Some(l), _) => (R::zero_command(R::lines_stamp_ns(&l.value)), false, true),
+            (None, Some(st)) => (R::zero_command(R::state_stamp_ns(&st.value)), false, true),
+            (None, None) => (R::zero_command(0), false, true),
         };
+        if held {
+            node.held();
+        }
         let issued = now_ns();
         command_tx.send(R::encode_command(&command, sequence, issued.max(R::command_stamp_ns(&command))))?;
         sequence += 1;

@@ -121,6 +121,8 @@ pub struct Estimator {
     /// Its velocity from the last two estimates (m/s); zero after a miss.
     velocity_b: Vector3<f64>,
     detector: EdgeDetector,
+    /// The base disc's silhouette: fixed, as the base and the camera are.
+    base_silhouette: Option<Silhouette>,
 }
 
 /// The Delta's edge detector: the default one with a recovery search of
@@ -152,6 +154,10 @@ impl Estimator {
     pub fn new(config: EstimatorConfig, start_b: Vector3<f64>) -> Result<Self, super::model::DeltaError> {
         let theta = config.model.ik(&start_b)?;
         let prediction_c = config.model.forearm_lines_c(&start_b, &theta, &config.camera.c_from_b)?;
+        let parts = config.parts;
+        let base_centre = Vector3::new(0.0, 0.0, parts.base_thickness_m / 2.0);
+        let base_silhouette =
+            Silhouette::disc(&config.camera, &base_centre, &Vector3::z(), parts.base_radius_m, parts.base_thickness_m);
         Ok(Self {
             config,
             prediction_c,
@@ -159,6 +165,7 @@ impl Estimator {
             platform_stamp_ns: None,
             velocity_b: Vector3::zeros(),
             detector: EdgeDetector::new(config.detector),
+            base_silhouette,
         })
     }
 
@@ -237,9 +244,7 @@ impl Estimator {
             silhouettes[i] = Silhouette::cylinder(&cam, b, c, model.geometry.forearm_radius_m);
             silhouettes[ARMS + i] = Silhouette::cylinder(&cam, a, b, parts.upper_arm_radius_m);
         }
-        let base_centre = Vector3::new(0.0, 0.0, parts.base_thickness_m / 2.0);
-        silhouettes[2 * ARMS] =
-            Silhouette::disc(&cam, &base_centre, &Vector3::z(), parts.base_radius_m, parts.base_thickness_m);
+        silhouettes[2 * ARMS] = self.base_silhouette;
         silhouettes[2 * ARMS + 1] =
             Silhouette::disc(&cam, &predicted, &Vector3::z(), parts.platform_radius_m, parts.platform_thickness_m);
         for (i, forearm) in forearms.iter_mut().enumerate() {
