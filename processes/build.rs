@@ -18,12 +18,16 @@ fn main() {
     for dir in dirs.into_iter().filter(|d| d.is_dir()) {
         if dir.join("Cargo.toml").is_file() && dir != root {
             for part in ["src", "build.rs", "Cargo.toml"].map(|p| dir.join(p)) {
+                // only what exists: a watched path that is missing makes
+                // cargo rerun this script, and rebuild everything that
+                // links this crate, on every build
                 if part.is_dir() {
                     collect(&part, &mut inputs);
+                    watched.push(part);
                 } else if part.is_file() {
                     inputs.push(part.clone());
+                    watched.push(part);
                 }
-                watched.push(part);
             }
         } else if dir.file_name().is_some_and(|n| n == "shaders") {
             collect(&dir, &mut inputs);

@@ -7,8 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
 use legservo::realtime::{
-    bench_latency_with, run_realtime, BenchOptions, LatencySection, Placement, Status, BINARIES, BIN_DIR_ENV,
+    bench_latency_with, run_realtime_with, BenchOptions, LatencySection, Placement, RealtimeOptions, Status, BINARIES,
+    BIN_DIR_ENV,
 };
+use legservo::record::Record;
 use legservo::RunError;
 use robots::registry::{self, Visit, VisitScenario};
 use robots::Robot;
@@ -27,11 +29,11 @@ pub fn ensure_stage_binaries() {
     let Some(cargo) = std::env::var_os("CARGO") else { return };
     let missing = !BINARIES.iter().all(|b| dir.join(b).is_file());
     if missing {
-        eprintln!("building the four stage processes (once): cargo build -p processes --bins");
+        eprintln!("building the four stage processes (once): cargo build -p legservo -p processes --bins");
     }
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
     let mut cmd = Process::new(cargo);
-    cmd.args(["build", "--quiet", "-p", "processes", "--bins", "--manifest-path"]).arg(&manifest);
+    cmd.args(["build", "--quiet", "-p", "legservo", "-p", "processes", "--bins", "--manifest-path"]).arg(&manifest);
     if !cfg!(debug_assertions) {
         cmd.arg("--release");
     }
@@ -49,14 +51,18 @@ fn show_status(status: &Status) {
 }
 
 /// `supervisor run SCENARIO` (real time); `s` has the command line's overrides.
-pub fn realtime_run<R: Robot>(s: &R::Scenario, out: &Path) -> Result<(), RunError> {
+pub fn realtime_run<R: Robot>(s: &R::Scenario, out: &Path, record: Option<&Record>) -> Result<(), RunError> {
     ensure_stage_binaries();
     eprintln!("{} · real time through the plant, camera, estimator and controller processes", R::settings(s).name);
-    let result = run_realtime::<R>(s, out, show_status);
+    let options = RealtimeOptions { record: record.cloned(), ..RealtimeOptions::default() };
+    let result = run_realtime_with::<R>(s, out, &options, show_status);
     eprintln!();
     let run = result?;
     println!("{}", R::report(&run.summary, "control ticks"));
     print_latency(&run.latency);
+    if let Some(r) = record {
+        println!("recording: {}", r.path.display());
+    }
     crate::cli_report::print_run_end(R::stop_reason(&run.summary), out, &realtime_tail(&run.run_name));
     if run.interrupted {
         return Err(RunError::Interrupted);
@@ -88,9 +94,11 @@ pub fn bench_latency_cmd(
     out: Option<PathBuf>,
     placement: Placement,
     camera_nice: Option<i32>,
+    record: Option<Record>,
 ) -> Result<(), RunError> {
     ensure_stage_binaries();
     let mut options = BenchOptions { placement, ..BenchOptions::default() };
+    options.realtime.record = record;
     if let Some(nice) = camera_nice {
         options.realtime.camera_nice = nice;
     }
@@ -136,7 +144,7 @@ pub fn default_run() -> Result<(), RunError> {
     impl VisitScenario for Realtime {
         type Output = Result<(), RunError>;
         fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-            realtime_run::<R>(&s, &PathBuf::from(format!("out/run-{}", R::NAME)))
+            realtime_run::<R>(&s, &PathBuf::from(format!("out/run-{}", R::NAME)), None)
         }
     }
     registry::with(registry::NAMES[0], Default(Realtime)).expect("the registry lists a robot")

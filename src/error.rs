@@ -15,6 +15,10 @@ pub enum RunError {
     Output(#[from] OutputError),
     #[error(transparent)]
     Realtime(#[from] realtime::RealtimeError),
+    #[error(transparent)]
+    Record(#[from] recording::RecordError),
+    #[error(transparent)]
+    Replay(#[from] crate::replay::ReplayError),
     /// SIGINT or SIGTERM ended the run; its outputs are written.
     #[error("interrupted: the run stopped early (its summary and trajectory are written)")]
     Interrupted,
@@ -26,7 +30,8 @@ impl RunError {
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Scenario(_) => 2,
-            Self::Setup(_) | Self::Output(_) => 1,
+            Self::Setup(_) | Self::Output(_) | Self::Record(_) => 1,
+            Self::Replay(e) => e.exit_code(),
             Self::Realtime(e) => e.exit_code(),
             // the shell's code for a process ended by SIGINT
             Self::Interrupted => 130,

@@ -33,3 +33,10 @@ pub fn run_title<R: Robot>(s: &R::Scenario, mode: &str) -> String {
     let mode = if mode == "lockstep" { String::new() } else { format!(" {mode}") };
     format!("{} {} {}{mode}", settings.name, settings.law, settings.noise.name())
 }
+
+/// A run's summary as the bytes of its `summary.json`.
+pub fn summary_json<R: Robot>(summary: &R::Summary) -> Vec<u8> {
+    let mut bytes = serde_json::to_vec_pretty(summary).unwrap_or_default();
+    bytes.push(b'\n');
+    bytes
+}

@@ -13,7 +13,9 @@ pub mod files;
 pub mod lockstep;
 pub mod parallel;
 pub mod realtime;
+pub mod record;
+pub mod replay;
 
 pub use error::RunError;
-pub use files::{run_title, write_effective_scenario, write_run};
+pub use files::{run_title, summary_json, write_effective_scenario, write_run};
 pub use robots::OutputError;

@@ -4,11 +4,15 @@
 //! latency. The stage types are the very ones the process binaries wrap,
 //! built by the same functions.
 
-use camera::CameraError;
+use camera::{CameraError, CameraStage};
 use controller::{ControlStep, ControllerStage};
+use estimator::EstimatorStage;
+use messages::FrameHeader;
 use plant::PlantStage;
 use robots::run::measure;
 use robots::{BuildError, Counts, Robot, RunOutput, RunRecord, Sample, MAX_COORDS};
+
+use crate::record::RunRecorder;
 
 /// Why a run could not be set up.
 #[derive(Debug, thiserror::Error)]
@@ -54,6 +58,47 @@ impl<R: Robot> Stages<R> {
     pub fn measure(&mut self, state: &R::State) -> Result<R::Lines, CameraError> {
         measure(&mut self.camera, state, R::state_stamp_ns(state), &mut self.estimator, &mut self.frame)
     }
+
+    /// As [`Stages::measure`] (the same calls in the same order), with the
+    /// state, the camera's output and the lines recorded as wire samples
+    /// numbered `sequence`, logged at the state's stamp.
+    fn measure_recorded(
+        &mut self,
+        state: &R::State,
+        rec: &mut Option<&mut RunRecorder<R>>,
+        sequence: u64,
+    ) -> Result<R::Lines, CameraError> {
+        let Some(rec) = rec.as_deref_mut() else { return self.measure(state) };
+        let t = R::state_stamp_ns(state);
+        rec.state(t, &R::encode_state(state, sequence));
+        let lines = match self.camera.frame_size() {
+            None => {
+                let edges = self.camera.observe(state)?;
+                rec.edges(t, &R::encode_edges(&edges, sequence, t, t));
+                self.estimator.update(&edges)
+            }
+            Some((width, height)) => {
+                let len = width as usize * height as usize;
+                self.frame.resize(len, 0);
+                self.camera.capture(state, &mut self.frame)?;
+                let header = FrameHeader {
+                    sequence,
+                    state_stamp_ns: t,
+                    render_start_ns: t,
+                    render_end_ns: t,
+                    width,
+                    height,
+                    shade_start_ns: 0,
+                };
+                rec.frame(t, &header, &self.frame);
+                let image = estimator::GreyImage::new(&self.frame, width, height)
+                    .ok_or(camera::RenderError::BufferSize { expected: len, actual: self.frame.len() })?;
+                self.estimator.update_from_image(&image, t)
+            }
+        };
+        rec.lines(t, &R::encode_lines(&lines, sequence, t, t));
+        Ok(lines)
+    }
 }
 
 /// A tick's sample of the truth and the estimate, nothing commanded yet.
@@ -94,6 +139,15 @@ pub fn tick_sample<R: Robot>(
 
 /// Runs a scenario in lockstep.
 pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<R::Summary>, SetupError> {
+    run_recorded::<R>(s, None)
+}
+
+/// Runs a scenario in lockstep, recording every sample into `rec` if given
+/// (the run's results do not depend on it).
+pub fn run_recorded<R: Robot>(
+    s: &R::Scenario,
+    mut rec: Option<&mut RunRecorder<R>>,
+) -> Result<RunOutput<R::Summary>, SetupError> {
     let mut st = Stages::<R>::build(s)?;
     let settings = R::settings(s);
     let (period_s, period_ns, ticks) = (settings.period_s, settings.period_ns(), settings.ticks());
@@ -105,7 +159,7 @@ pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<R::Summary>, SetupErro
 
     for k in 0..ticks {
         let state = st.plant.state();
-        let lines = match st.measure(&state) {
+        let lines = match st.measure_recorded(&state, &mut rec, k) {
             Ok(lines) => lines,
             Err(e) => {
                 stop_reason = Some(format!("camera at t = {:.3} s: {e}", k as f64 * period_s));
@@ -122,15 +176,14 @@ pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<R::Summary>, SetupErro
                 last_feature_error = o.feature_error;
             }
         }
-        trajectory.push(tick_sample::<R>(
-            s,
-            k as f64 * period_s,
-            &state,
-            Some(&command),
-            Some(&lines),
-            output.as_ref(),
-            saturated,
-        ));
+        let tick =
+            tick_sample::<R>(s, k as f64 * period_s, &state, Some(&command), Some(&lines), output.as_ref(), saturated);
+        if let Some(rec) = rec.as_deref_mut() {
+            let t = R::state_stamp_ns(&state);
+            rec.command(t, &R::encode_command(&command, k, t));
+            rec.tick(t, &tick);
+        }
+        trajectory.push(tick);
         last_lines = Some(lines);
         counts.ticks = k + 1;
         if let Err(e) = st.plant.step(&command, period_s, (k + 1) * period_ns) {
@@ -140,7 +193,7 @@ pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<R::Summary>, SetupErro
     }
     // the final state, after the last command: measured, nothing commanded
     let state = st.plant.state();
-    let final_lines = st.measure(&state).ok();
+    let final_lines = st.measure_recorded(&state, &mut rec, counts.ticks).ok();
     let final_feature = final_lines
         .as_ref()
         .and_then(|l| st.controller.step(&state, l))
@@ -150,7 +203,11 @@ pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<R::Summary>, SetupErro
     let lines = final_lines.or(last_lines);
     let t_end = counts.ticks as f64 * period_s;
     let last = sample::<R>(s, t_end, &state, lines.as_ref());
-    trajectory.push(Sample { feature_error: final_feature, valid: last.estimate.is_some(), ..last });
+    let last = Sample { feature_error: final_feature, valid: last.estimate.is_some(), ..last };
+    if let Some(rec) = rec {
+        rec.tick(R::state_stamp_ns(&state), &last);
+    }
+    trajectory.push(last);
     let record = RunRecord {
         mode: "lockstep",
         law: st.controller.law(),

@@ -5,12 +5,14 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use legservo::record::Record;
 use legservo::{lockstep, write_run, RunError};
 use robots::registry::{self, Visit, VisitScenario};
 use robots::Robot;
 use scenario::{Noise, ScenarioError};
 
 mod cli_realtime;
+mod cli_replay;
 mod cli_report;
 
 use cli_report::{lockstep_tail, print_run_end};
@@ -54,6 +56,33 @@ enum Command {
         #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
         target: Option<Numbers>,
         /// Output directory (created if needed). Default: out/run-<scenario name>.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Record every sample into this MCAP file (raw wire samples for
+        /// `supervisor replay`, and Foxglove channels: frames, leg lines,
+        /// transforms, joint and error series).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
+        /// Put every Nth frame into the recording's image channel (the raw
+        /// channel keeps every frame).
+        #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        record_every: u64,
+    },
+    /// Re-run the estimator and the controller on a recording's frames (or
+    /// edges) in lockstep; check that lines and commands come out bit for
+    /// bit as recorded, or, with other estimator or controller settings,
+    /// report how the lines, the pose estimate and the commands change.
+    Replay {
+        /// The recording (`supervisor run … --record FILE.mcap`).
+        recording: PathBuf,
+        /// A scenario file to replay with instead of the recorded one (same robot).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Change one key of the recorded scenario, e.g.
+        /// `--set estimator.detector.search_px=12` (TOML value; repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Where to write replay.csv (frame by frame). Default: next to the recording.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -140,6 +169,12 @@ enum BenchCommand {
         /// loop stages run under SCHED_FIFO, else 10 (it then yields to them).
         #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(i32).range(-20..=19))]
         camera_nice: Option<i32>,
+        /// Record the real-time run's samples into this MCAP file (as `run --record`).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
+        /// Put every Nth frame into the recording's image channel.
+        #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        record_every: u64,
     },
     /// Render + readback per frame (GL and Vulkan, 640×480 and 1280×1024, 4×4
     /// supersamples), detection per frame, and the estimator's accuracy over a
@@ -237,8 +272,9 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         None => cli_realtime::default_run(),
-        Some(Command::Run { scenario, lockstep, controller, noise, target, out }) => {
-            let run = RunCmd { path: &scenario, lockstep, controller, noise, target, out };
+        Some(Command::Run { scenario, lockstep, controller, noise, target, out, record, record_every }) => {
+            let record = record.map(|path| Record { path, every: record_every });
+            let run = RunCmd { path: &scenario, lockstep, controller, noise, target, out, record };
             registry::load(&scenario, run).map_err(RunError::from).and_then(|r| r)
         }
         Some(Command::Experiment { name, noise, scenario, out, jobs }) => {
@@ -248,14 +284,20 @@ fn main() -> ExitCode {
             let render = RenderCmd { path: &scenario, target, out: &out, overlay };
             registry::load(&scenario, render).map_err(RunError::from).and_then(|r| r)
         }
+        Some(Command::Replay { recording, scenario, set, out }) => {
+            cli_replay::replay_cmd(&recording, scenario.as_deref(), &set, out.as_deref())
+        }
         Some(Command::Clean) => cli_realtime::clean_cmd(),
         Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
-        Some(Command::Bench { what: BenchCommand::Latency { seconds, scenario, out, placement, camera_nice } }) => {
+        Some(Command::Bench {
+            what: BenchCommand::Latency { seconds, scenario, out, placement, camera_nice, record, record_every },
+        }) => {
             let placement = match placement {
                 PlacementArg::Same => legservo::realtime::Placement::SameCpu(0),
                 PlacementArg::Free => legservo::realtime::Placement::Free,
             };
-            cli_realtime::bench_latency_cmd(seconds, scenario, out, placement, camera_nice)
+            let record = record.map(|path| Record { path, every: record_every });
+            cli_realtime::bench_latency_cmd(seconds, scenario, out, placement, camera_nice, record)
         }
     };
     match result {
@@ -305,6 +347,7 @@ struct RunCmd<'a> {
     noise: Option<NoiseArg>,
     target: Option<Numbers>,
     out: Option<PathBuf>,
+    record: Option<Record>,
 }
 
 impl VisitScenario for RunCmd<'_> {
@@ -313,15 +356,24 @@ impl VisitScenario for RunCmd<'_> {
         apply_overrides::<R>(&mut s, self.controller.as_deref(), self.noise, self.target.as_ref())?;
         let out = self.out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", R::settings(&s).name)));
         if !self.lockstep {
-            return cli_realtime::realtime_run::<R>(&s, &out);
+            return cli_realtime::realtime_run::<R>(&s, &out, self.record.as_ref());
         }
         let _ = self.path;
         let started = Instant::now();
-        let run = lockstep::run::<R>(&s)?;
+        let mut recorder = match &self.record {
+            Some(r) => Some(r.create::<R>(&s, "lockstep")?),
+            None => None,
+        };
+        let run = lockstep::run_recorded::<R>(&s, recorder.as_mut())?;
         let wall = started.elapsed();
         write_run::<R>(&out, &run, &legservo::run_title::<R>(&s, "lockstep"))?;
         legservo::write_effective_scenario::<R>(&out, &s)?;
         println!("{}", R::report(&run.summary, "ticks"));
+        if let (Some(rec), Some(r)) = (recorder, &self.record) {
+            let t_end = run.trajectory.last().map_or(0, |x| (x.t_s * 1e9).round() as u64);
+            let messages = rec.finish(t_end, &legservo::summary_json::<R>(&run.summary))?;
+            println!("recording: {} ({messages} messages)", r.path.display());
+        }
         print_run_end(R::stop_reason(&run.summary), &out, &lockstep_tail(wall));
         Ok(())
     }

@@ -6,7 +6,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const CRATES: [&str; 12] = [
+const CRATES: [&str; 13] = [
     ".",
     "kinematics",
     "plant",
@@ -18,6 +18,7 @@ const CRATES: [&str; 12] = [
     "processes",
     "robots",
     "plot",
+    "recording",
     "shaders",
 ];
 

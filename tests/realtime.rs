@@ -17,6 +17,7 @@ use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, 
 use legservo::realtime::{
     find_binaries, run_realtime_with, PlantStop, RealtimeError, RealtimeOptions, StageName, BINARIES,
 };
+use legservo::record::{topic, Record};
 use processes::os::{send_signal, Kill};
 use robots::fivebar::schema::Scenario;
 use robots::fivebar::Fivebar;
@@ -70,9 +71,12 @@ fn a_rendered_run_converges_through_the_processes() {
         let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let (run, out) = (run_name("rend"), out_dir("rendered"));
         let s = scenario(Noise::Rendered, 3.0);
-        let result = run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| {});
+        let mcap = out.join("run.mcap");
+        let options = RealtimeOptions { record: Some(Record { path: mcap.clone(), every: 1 }), ..options(&run) };
+        let result = run_realtime_with::<Fivebar>(&s, &out, &options, |_| {});
         assert_clean(&run);
         let r = result.unwrap();
+        check_recording(&mcap, &out);
         assert_eq!(r.summary.noise, "rendered");
         assert!(r.summary.converged, "final error {} m: {:?}", r.summary.final_error_m, r.summary);
         assert!(r.latency.stages.camera.is_some_and(|p| p.count > 5), "{:?}", r.latency);
@@ -87,6 +91,30 @@ fn a_rendered_run_converges_through_the_processes() {
         assert_eq!(rejected, [0; 4], "rejected samples (plant, camera, estimator, controller)");
         assert_eq!(r.latency.rejected_by_supervisor, 0);
     });
+}
+
+/// A real-time recording: every topic, log times forward, frames of the
+/// camera's size, the summary attached; and its replay runs.
+fn check_recording(mcap: &Path, out: &Path) {
+    let rec = recording::read(&std::fs::read(mcap).unwrap()).unwrap();
+    assert!(rec.complete, "{:?}", rec.cut_off);
+    let counts = rec.counts();
+    for t in [topic::STATE, topic::FRAME, topic::LINES, topic::COMMAND, topic::HEARTBEAT, topic::IMAGE, topic::TICK] {
+        assert!(counts.get(t).is_some_and(|n| *n > 10), "{t}: {counts:?}");
+    }
+    assert!(rec.messages.windows(2).all(|w| w[0].log_time_ns <= w[1].log_time_ns));
+    let header = std::mem::size_of::<messages::FrameHeader>();
+    assert!(rec.topic(topic::FRAME).all(|m| m.data.len() == header + 1280 * 1024));
+    assert_eq!(rec.topic(topic::IMAGE).next().unwrap().schema, "foxglove.RawImage");
+    assert_eq!(rec.metadata["run"]["mode"], "realtime");
+    let summary = std::fs::read(out.join("summary.json")).unwrap();
+    assert_eq!(rec.attachments[legservo::record::SUMMARY_ATTACHMENT], summary);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_supervisor"))
+        .args(["replay", &mcap.display().to_string()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && text.contains("commands: not re-computed"), "{text}");
 }
 
 /// Starts a long run, waits until it has moved for a while, applies `act`

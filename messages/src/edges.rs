@@ -19,7 +19,7 @@ use crate::{check_count, decode_flag, DecodeError, MAX_LEGS};
 pub const EDGE_NORM_TOLERANCE: f64 = 1e-9;
 
 /// One leg's two image edges (pixel lines `ℓ_p`) and fit quality.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("legservo.LegEdgesWire.v1")]
 pub struct LegEdgesWire {
@@ -36,7 +36,7 @@ impl LegEdgesWire {
 }
 
 /// The camera's per-state output without an image (service [`Topic::Edges`](crate::Topic::Edges)).
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("legservo.EdgesSample.v2")]
 pub struct EdgesSample {

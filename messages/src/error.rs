@@ -35,6 +35,8 @@ pub enum DecodeError {
     ImageSize { width: u32, height: u32, payload_len: usize, max_side: u32 },
     #[error("stage id {value} names no stage")]
     UnknownStage { value: u32 },
+    #[error("{name} is {expected} bytes, this one has {found}")]
+    ByteLength { name: &'static str, expected: usize, found: usize },
     #[error("{topic} sample of robot id {found}, this run's robot has id {expected}")]
     WrongRobot { topic: &'static str, expected: u32, found: u32 },
 }

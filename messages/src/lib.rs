@@ -18,6 +18,8 @@
 //!   [`Sender`] / [`Receiver`] ports (send + notify, drain + newest sample).
 //! - [`pingpong`]: one-hop ping-pong round trips woken by WaitSet, in two
 //!   threads or two processes (the `pingpong` binary).
+//! - [`wire`]: the samples as bytes ([`Wire`]: each type's name and
+//!   layout in words, the schema a recording stores beside the bytes).
 //! - [`histogram`]: a fixed-memory latency histogram (p50 … p99.9, max).
 //!
 //! This crate deliberately knows nothing of robots beyond the stage types'
@@ -33,6 +35,7 @@ pub mod pingpong;
 pub mod run;
 pub mod samples;
 pub mod services;
+pub mod wire;
 
 pub use edges::{EdgesSample, LegEdgesWire};
 pub use error::{DecodeError, PortError, RunError, ServiceError};
@@ -42,6 +45,7 @@ pub use pingpong::{PingPongPayload, PingPongReport};
 pub use run::{clean_stale_runs, stale_runs, Run, RunName, TeardownReport};
 pub use samples::{CommandSample, FrameHeader, FrameInfo, Heartbeat, HeartbeatSample, StageId, StateSample};
 pub use services::{Channel, Receiver, Sender, Topic};
+pub use wire::{from_bytes, to_bytes, Wire};
 
 /// The iceoryx2 service flavour the process set uses (inter-process, not thread-safe ports).
 pub type Ipc = iceoryx2::service::ipc::Service;

@@ -20,7 +20,7 @@ use crate::{check_count, check_slots, decode_flag, DecodeError, MAX_LEGS};
 pub const PLUCKER_TOLERANCE: f64 = 1e-6;
 
 /// One leg's line and fit quality.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("legservo.LegLineWire.v1")]
 pub struct LegLineWire {
@@ -40,7 +40,7 @@ impl LegLineWire {
 }
 
 /// The estimator's output per frame (service [`Topic::Lines`](crate::Topic::Lines)).
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("legservo.LinesSample.v3")]
 pub struct LinesSample {

@@ -17,7 +17,7 @@ use iceoryx2::prelude::*;
 use crate::{check_count, check_slots, DecodeError, MAX_IMAGE_SIDE, MAX_JOINTS};
 
 /// The plant's state at one tick (service [`Topic::State`](crate::Topic::State)).
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("legservo.StateSample.v3")]
 pub struct StateSample {
@@ -86,7 +86,7 @@ impl StateSample {
 }
 
 /// The controller's joint velocities (service [`Topic::Command`](crate::Topic::Command)).
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("legservo.CommandSample.v2")]
 pub struct CommandSample {
@@ -125,7 +125,7 @@ impl CommandSample {
 
 /// User header of a frame (service [`Topic::Frame`](crate::Topic::Frame));
 /// the payload is the 8-bit grey image, row-major, `width` bytes a row.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("legservo.FrameHeader.v2")]
 pub struct FrameHeader {
@@ -257,7 +257,7 @@ pub struct Heartbeat {
 }
 
 /// Heartbeat and timing statistics of one stage (service [`Topic::Heartbeat`](crate::Topic::Heartbeat)).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("legservo.HeartbeatSample.v3")]
 pub struct HeartbeatSample {

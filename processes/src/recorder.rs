@@ -55,6 +55,18 @@ pub struct CameraTimes {
     pub shade_start_ns: Option<u64>,
 }
 
+/// A received sample's wire bytes, before any check: what a recording keeps.
+#[derive(Debug, Clone, Copy)]
+pub enum Raw<'a> {
+    State(&'a StateSample),
+    /// A frame's header and its pixels.
+    Frame(&'a FrameHeader, &'a [u8]),
+    Edges(&'a EdgesSample),
+    Lines(&'a LinesSample),
+    Command(&'a CommandSample),
+    Heartbeat(&'a HeartbeatSample),
+}
+
 /// One received, decoded sample (or a tick of the recorder's own interval).
 #[derive(Debug, Clone)]
 pub enum Event<R: Robot> {
@@ -182,10 +194,12 @@ impl<R: Robot> Recorder<R> {
     }
 
     /// Sleeps until samples arrive or `tick` passes and hands each one to
-    /// `on`, until `on` returns [`Flow::Stop`] or a signal arrives.
+    /// `tap` as received and to `on` decoded, until `on` returns
+    /// [`Flow::Stop`] or a signal arrives.
     pub fn record(
         &mut self,
         tick: Duration,
+        tap: &mut dyn FnMut(Raw<'_>),
         mut on: impl FnMut(&mut Beacon, Event<R>) -> Flow,
     ) -> Result<Ended, RecorderError> {
         let waitset = WaitSetBuilder::new().create::<Ipc>().map_err(|e| ws_err("create")(&e))?;
@@ -223,15 +237,19 @@ impl<R: Robot> Recorder<R> {
             let mut stop = false;
             let mut emit = |beacon: &mut Beacon, event: Event<R>| stop |= on(beacon, event) == Flow::Stop;
             if fired[0] {
-                self.state_rx.take_each(|w| match R::decode_state(w) {
-                    Ok(state) => emit(&mut beacon, Event::State { sequence: w.sequence, state }),
-                    Err(error) => emit(&mut beacon, Event::Rejected { topic: "state", error }),
+                self.state_rx.take_each(|w| {
+                    tap(Raw::State(w));
+                    match R::decode_state(w) {
+                        Ok(state) => emit(&mut beacon, Event::State { sequence: w.sequence, state }),
+                        Err(error) => emit(&mut beacon, Event::Rejected { topic: "state", error }),
+                    }
                 })?;
             }
             if fired[1] {
                 match &self.camera_rx {
                     CameraRx::Frames(rx) => {
                         if let Some(sample) = rx.take_newest()? {
+                            tap(Raw::Frame(sample.user_header(), sample.payload()));
                             let checked = sample.user_header().check(sample.payload().len());
                             drop(sample);
                             emit(
@@ -250,49 +268,61 @@ impl<R: Robot> Recorder<R> {
                         }
                     }
                     CameraRx::Edges(rx) => {
-                        rx.take_each(|w| match R::decode_edges(w) {
-                            Ok(_) => emit(
-                                &mut beacon,
-                                Event::Camera(CameraTimes {
-                                    sequence: w.sequence,
-                                    state_stamp_ns: w.state_stamp_ns,
-                                    start_ns: w.observe_start_ns,
-                                    end_ns: w.observe_end_ns,
-                                    shade_start_ns: None,
-                                }),
-                            ),
-                            Err(error) => emit(&mut beacon, Event::Rejected { topic: "edges", error }),
+                        rx.take_each(|w| {
+                            tap(Raw::Edges(w));
+                            match R::decode_edges(w) {
+                                Ok(_) => emit(
+                                    &mut beacon,
+                                    Event::Camera(CameraTimes {
+                                        sequence: w.sequence,
+                                        state_stamp_ns: w.state_stamp_ns,
+                                        start_ns: w.observe_start_ns,
+                                        end_ns: w.observe_end_ns,
+                                        shade_start_ns: None,
+                                    }),
+                                ),
+                                Err(error) => emit(&mut beacon, Event::Rejected { topic: "edges", error }),
+                            }
                         })?;
                     }
                 }
             }
             if fired[2] {
-                self.lines_rx.take_each(|w| match R::decode_lines(w) {
-                    Ok(lines) => emit(
-                        &mut beacon,
-                        Event::Lines {
-                            sequence: w.sequence,
-                            lines,
-                            start_ns: w.estimate_start_ns,
-                            end_ns: w.estimate_end_ns,
-                        },
-                    ),
-                    Err(error) => emit(&mut beacon, Event::Rejected { topic: "lines", error }),
+                self.lines_rx.take_each(|w| {
+                    tap(Raw::Lines(w));
+                    match R::decode_lines(w) {
+                        Ok(lines) => emit(
+                            &mut beacon,
+                            Event::Lines {
+                                sequence: w.sequence,
+                                lines,
+                                start_ns: w.estimate_start_ns,
+                                end_ns: w.estimate_end_ns,
+                            },
+                        ),
+                        Err(error) => emit(&mut beacon, Event::Rejected { topic: "lines", error }),
+                    }
                 })?;
             }
             if fired[3] {
-                self.command_rx.take_each(|w| match R::decode_command(w) {
-                    Ok(command) => {
-                        emit(&mut beacon, Event::Command { sequence: w.sequence, command, issued_ns: w.issued_ns })
+                self.command_rx.take_each(|w| {
+                    tap(Raw::Command(w));
+                    match R::decode_command(w) {
+                        Ok(command) => {
+                            emit(&mut beacon, Event::Command { sequence: w.sequence, command, issued_ns: w.issued_ns })
+                        }
+                        Err(error) => emit(&mut beacon, Event::Rejected { topic: "command", error }),
                     }
-                    Err(error) => emit(&mut beacon, Event::Rejected { topic: "command", error }),
                 })?;
             }
             if fired[4] {
-                self.beats_rx.take_each(|w| match Heartbeat::try_from(w) {
-                    Ok(h) if h.stage == StageId::Supervisor => (),
-                    Ok(h) => emit(&mut beacon, Event::Heartbeat(h)),
-                    Err(error) => emit(&mut beacon, Event::Rejected { topic: "heartbeat", error }),
+                self.beats_rx.take_each(|w| {
+                    tap(Raw::Heartbeat(w));
+                    match Heartbeat::try_from(w) {
+                        Ok(h) if h.stage == StageId::Supervisor => (),
+                        Ok(h) => emit(&mut beacon, Event::Heartbeat(h)),
+                        Err(error) => emit(&mut beacon, Event::Rejected { topic: "heartbeat", error }),
+                    }
                 })?;
             }
             if fired[5] {

@@ -24,6 +24,7 @@ pub mod registry;
 mod render;
 mod robot;
 pub mod run;
+pub mod tuning;
 
 pub use output::{write_json, OutputError};
 pub use robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};

@@ -47,6 +47,9 @@ pub struct Settings<'a> {
     pub max_joint_speed_rad_s: f64,
     /// The camera's image (rendered frames are this size).
     pub intrinsics: Intrinsics,
+    /// The calibrated camera's pose, base → camera (`None` where the
+    /// scenario's axes make none; validation refuses such a file).
+    pub c_from_b: Option<nalgebra::Isometry3<f64>>,
     /// The real-time loop's age bounds.
     pub supervision: Supervision,
 }

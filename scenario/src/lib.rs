@@ -15,10 +15,12 @@
 //! (the effective scenario of a run).
 
 mod error;
+mod estimator;
 mod model;
 pub mod validate;
 
 pub use error::ScenarioError;
+pub use estimator::{DetectorSection, EstimatorSection, Locator};
 pub use model::*;
 
 use std::path::Path;

@@ -160,6 +160,8 @@ pub struct RealtimeOptions {
     pub shutdown_timeout: Duration,
     /// Period of the [`Status`] callback.
     pub status_period: Duration,
+    /// Record every sample the supervisor receives into an MCAP file.
+    pub record: Option<crate::record::Record>,
 }
 
 impl Default for RealtimeOptions {
@@ -176,6 +178,7 @@ impl Default for RealtimeOptions {
             stop_timeout: Duration::from_secs(2),
             shutdown_timeout: Duration::from_secs(3),
             status_period: Duration::from_millis(250),
+            record: None,
         }
     }
 }
@@ -283,6 +286,8 @@ pub enum RealtimeError {
     StartupTimeout { waiting: String, waited_s: f64, logs: PathBuf },
     #[error("cannot write the results: {0}")]
     Output(#[from] robots::OutputError),
+    #[error(transparent)]
+    Record(#[from] recording::RecordError),
 }
 
 impl RealtimeError {

@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use messages::{Heartbeat, Run, RunName};
 use processes::os::now_ns;
-use processes::recorder::{dead_nodes, Beacon, Ended, Event, Flow, Recorder};
+use processes::recorder::{dead_nodes, Beacon, Ended, Event, Flow, Raw, Recorder};
 use robots::Robot;
 
 use super::latency::{
@@ -22,6 +22,8 @@ use super::output::{self, Row};
 use super::spawn::{cpus, find_binaries, log_path, stage_args, ProcessSet, Scheduling};
 use super::{Phase, PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, StageName, Status, STAGES};
 use robots::OutputError;
+
+use crate::record::RunRecorder;
 
 const TICK: Duration = Duration::from_millis(10);
 const BEACON_PERIOD_NS: u64 = 20_000_000;
@@ -45,6 +47,13 @@ pub fn run_realtime_with<R: Robot>(
             output::finish::<R>(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, run);
         out_run.interrupted = interrupted;
         output::write(out, &out_run, &crate::files::run_title::<R>(s, "realtime"))?;
+        if let (Some(rec), Some(r)) = (recorded.recording, &options.record) {
+            // the summary as written, attached
+            let json = std::fs::read(out.join("summary.json")).unwrap_or_default();
+            let end_ns = recorded.rows.last().map_or(0, |row| row.stamp_ns);
+            rec.finish(end_ns, &json)
+                .map_err(|e| OutputError::Json { path: r.path.clone(), message: e.to_string() })?;
+        }
         Ok(out_run)
     })
 }
@@ -102,6 +111,7 @@ struct Recorded<R: Robot> {
     section: LatencySection,
     ended: Ended,
     failure: Option<RealtimeError>,
+    recording: Option<RunRecorder<R>>,
 }
 
 fn supervise<R: Robot>(
@@ -127,8 +137,21 @@ fn supervise<R: Robot>(
         };
         procs.spawn(stage, binary, &args, how, &log_path(out, stage))?;
     }
+    let mut recording = match &options.record {
+        Some(r) => Some(r.create::<R>(s, "realtime")?),
+        None => None,
+    };
     let mut sup = Supervision::<R>::new(s, options, run, &mut procs, progress);
-    let ended = recorder.record(TICK, |beacon, event| sup.on_event(beacon, event));
+    let mut tap = |raw: Raw<'_>| {
+        if let Some(rec) = recording.as_mut() {
+            let now = now_ns();
+            rec.received(now, raw, |w| {
+                let state = R::decode_state(w).ok()?;
+                Some(crate::lockstep::tick_sample::<R>(s, now as f64 * 1e-9, &state, None, None, None, false))
+            });
+        }
+    };
+    let ended = recorder.record(TICK, &mut tap, |beacon, event| sup.on_event(beacon, event));
     let outcome = sup.outcome.take();
     let interrupted = sup.interrupted;
     let (rows, go_ns, health, rejected, stats) =
@@ -161,7 +184,7 @@ fn supervise<R: Robot>(
     );
     let freshness = FreshnessReport::new(&bounds, &health, travel);
     let section = LatencySection::new(&stats, placement, health, rejected, freshness);
-    Ok(Recorded { rows, go_ns: go_ns.unwrap_or(0), section, ended, failure })
+    Ok(Recorded { rows, go_ns: go_ns.unwrap_or(0), section, ended, failure, recording })
 }
 
 enum Outcome {

@@ -105,7 +105,9 @@ pub fn camera(s: &DeltaScenario) -> Result<CameraKind, BuildError> {
 
 /// The estimator's parameters: the calibrated camera and the model.
 pub fn estimator_config(s: &DeltaScenario) -> Result<EstimatorConfig, BuildError> {
-    Ok(EstimatorConfig::new(s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?, s.model_robot()))
+    let mut config = EstimatorConfig::new(s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?, s.model_robot());
+    config.detector = crate::tuning::detector(config.detector, &s.estimator);
+    Ok(config)
 }
 
 /// The estimator, its prediction the model's forearms with the platform at `at`.

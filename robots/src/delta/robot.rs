@@ -68,6 +68,7 @@ impl Robot for Delta {
             duration_s: s.run.duration_s,
             max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
             intrinsics: s.camera.intrinsics(),
+            c_from_b: s.camera.calibrated().ok().map(|c| c.c_from_b),
             supervision: Supervision::resolve(&s.supervision, Self::SUPERVISION),
         }
     }

@@ -33,6 +33,9 @@ pub struct DeltaScenario {
     /// Optional: the real-time loop's age bounds (every robot's `[supervision]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub supervision: Option<SupervisionSection>,
+    /// Optional: the edge detector's settings (every robot's `[estimator.detector]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<scenario::EstimatorSection>,
     /// The file it came from (for error messages); not a key.
     #[serde(skip)]
     pub origin: PathBuf,

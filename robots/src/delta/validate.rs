@@ -42,6 +42,7 @@ impl DeltaScenario {
         c.actuators(p.max_joint_speed_rad_s, p.actuator_lag_s, p.substeps)?;
         c.camera(&self.camera)?;
         c.supervision(&self.supervision)?;
+        c.estimator(&self.estimator)?;
         let (ctl, run) = (&self.controller, &self.run);
         c.control_and_run(&ControlRun {
             lambda_per_s: ctl.lambda_per_s,

@@ -118,7 +118,7 @@ fn estimator_config(s: &Scenario) -> Result<EstimatorConfig, BuildError> {
         camera: s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?,
         leg_radius_m: model.geometry.leg_radius_m,
         leg_length_m: model.geometry.distal_m,
-        detector: estimator::DetectorConfig::default(),
+        detector: crate::tuning::detector(estimator::DetectorConfig::default(), &s.estimator),
     })
 }
 

@@ -52,7 +52,7 @@ pub fn render_frame(s: &Scenario, at: Option<[f64; 2]>) -> Result<Frame, BuildEr
         camera: camera_model,
         leg_radius_m: model.geometry.leg_radius_m,
         leg_length_m: model.geometry.distal_m,
-        detector: estimator::DetectorConfig::default(),
+        detector: crate::tuning::detector(estimator::DetectorConfig::default(), &s.estimator),
     };
     let mut est = Estimator::new(cfg, predicted);
     let (w, h) = (camera_model.intrinsics.width_px, camera_model.intrinsics.height_px);

@@ -42,6 +42,7 @@ impl Scenario {
 
         c.camera(&self.camera)?;
         c.supervision(&self.supervision)?;
+        c.estimator(&self.estimator)?;
 
         let (ctl, run) = (&self.controller, &self.run);
         c.control_and_run(&ControlRun {

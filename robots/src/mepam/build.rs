@@ -123,9 +123,14 @@ impl EstimatorStage for Estimator {
     }
 }
 
-/// The rod detector that reads rendered frames.
-pub fn detector() -> MepamRodDetector {
-    MepamRodDetector::new(MepamDetectorConfig::default())
+/// The rod detector that reads rendered frames (the scenario's
+/// `[estimator.detector]` over its defaults).
+pub fn detector(s: &MepamScenario) -> MepamRodDetector {
+    let base = MepamDetectorConfig::default();
+    MepamRodDetector::new(MepamDetectorConfig {
+        detector: crate::tuning::detector(base.detector, &s.estimator),
+        ..base
+    })
 }
 
 /// The line-based controller with the model's lines at the target.

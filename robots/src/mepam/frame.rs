@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use crate::mepam::detect::{MepamDetectionTrace, MepamDetectorConfig, MepamRodDetector};
+use crate::mepam::detect::MepamDetectionTrace;
 use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
 use crate::mepam::model::Pose;
 use crate::mepam::scene::MepamLook;
@@ -50,7 +50,7 @@ pub fn render_mepam_frame(s: &MepamScenario, at: Option<&Pose>) -> Result<MepamF
         .map_err(|e| err("estimator")(&e))?;
     let (w, h) = (camera_model.intrinsics.width_px, camera_model.intrinsics.height_px);
     let image = GreyImage::new(&pixels, w, h).ok_or_else(|| err("camera")(&"frame size"))?;
-    let mut detector = MepamRodDetector::new(MepamDetectorConfig::default());
+    let mut detector = super::build::detector(s);
     let mut trace = MepamDetectionTrace::default();
     let estimate = estimator.update_from_image(&image, &mut detector, Some(&mut trace));
     Ok(MepamFrame { width: w, height: h, trace, estimate, truth, renderer: camera.describe(), pixels })

@@ -69,6 +69,7 @@ impl Robot for Mepam {
             duration_s: s.run.duration_s,
             max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
             intrinsics: s.camera.intrinsics(),
+            c_from_b: s.camera.calibrated().ok().map(|c| c.c_from_b),
             supervision: Supervision::resolve(&s.supervision, Self::SUPERVISION),
         }
     }
@@ -110,7 +111,7 @@ impl Robot for Mepam {
     }
 
     fn estimator(s: &MepamScenario) -> Result<Estimator, BuildError> {
-        Ok(Estimator { estimator: build::estimator(s)?, detector: build::detector() })
+        Ok(Estimator { estimator: build::estimator(s)?, detector: build::detector(s) })
     }
 
     fn controller(s: &MepamScenario) -> Result<crate::mepam::law::MepamController, BuildError> {

@@ -1,0 +1,106 @@
+//! `supervisor replay FILE.mcap [--scenario FILE] [--set KEY=VALUE]… [--out DIR]`.
+
+use std::path::{Path, PathBuf};
+
+use legservo::record::SCENARIO_ATTACHMENT;
+use legservo::replay::{replay, set_key, ReplayError};
+use legservo::RunError;
+use recording::Recording;
+use robots::registry::{self, VisitScenario};
+use robots::Robot;
+
+struct ReplayCmd<'a> {
+    path: &'a Path,
+    bytes: Vec<u8>,
+    rec: Recording,
+    changed: bool,
+    csv: PathBuf,
+}
+
+impl VisitScenario for ReplayCmd<'_> {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
+        R::validate(&s)?;
+        let settings = R::settings(&s);
+        println!(
+            "replay of {} · {} {} · {} law · {} noise",
+            self.path.display(),
+            R::NAME,
+            self.rec.metadata.get("run").and_then(|m| m.get("mode")).map_or("?", String::as_str),
+            settings.law,
+            settings.noise.name()
+        );
+        if let Some(why) = &self.rec.cut_off {
+            println!("  the recording is cut off (read up to its last complete chunk: {why})");
+        }
+        let report = replay::<R>(self.path, &self.bytes, &self.rec, &s)?;
+        if let Some(dir) = self.csv.parent().filter(|d| !d.as_os_str().is_empty()) {
+            robots::output::create_dir(dir)?;
+        }
+        std::fs::write(&self.csv, report.csv()).map_err(robots::OutputError::io(&self.csv))?;
+        println!("  {} frames re-estimated", report.frames);
+        print!("{report}");
+        println!("  frame by frame: {}", self.csv.display());
+        let realtime = report.mode == "realtime";
+        if report.bit_exact() && !realtime {
+            println!("bit-exact: the lines and commands are the recorded ones");
+        } else if report.bit_exact() {
+            println!("bit-exact: the lines re-estimated from the recorded frames are the recorded ones");
+        } else if self.changed {
+            println!("with the changed settings the replay differs from the recording (above)");
+        } else if realtime {
+            println!("the lines differ from the recorded ones: the estimator tracked frames the recording missed");
+        } else {
+            return Err(ReplayError::Mismatch {
+                path: self.path.to_path_buf(),
+                lines: report.rows.len(),
+                lines_differ: report.lines_differ(),
+                commands: report.commands(),
+                commands_differ: report.commands_differ(),
+                csv: self.csv,
+            }
+            .into());
+        }
+        Ok(())
+    }
+}
+
+pub fn replay_cmd(path: &Path, scenario: Option<&Path>, set: &[String], out: Option<&Path>) -> Result<(), RunError> {
+    let bytes = std::fs::read(path).map_err(|source| ReplayError::Read { path: path.to_path_buf(), source })?;
+    let rec = recording::visit(&bytes, |_| true)
+        .map_err(|reason| ReplayError::NotRecording { path: path.to_path_buf(), reason })?;
+    let (mut text, origin) = match scenario {
+        Some(file) => (
+            std::fs::read_to_string(file)
+                .map_err(|source| scenario::ScenarioError::Io { path: file.to_path_buf(), source })?,
+            file.to_path_buf(),
+        ),
+        None => {
+            let Some(toml) = rec.attachments.get(SCENARIO_ATTACHMENT) else {
+                return Err(ReplayError::NotRecording {
+                    path: path.to_path_buf(),
+                    reason: format!("no {SCENARIO_ATTACHMENT} attachment: not a legservo recording"),
+                }
+                .into());
+            };
+            let text = String::from_utf8(toml.clone()).map_err(|_| ReplayError::NotRecording {
+                path: path.to_path_buf(),
+                reason: format!("its {SCENARIO_ATTACHMENT} is not UTF-8"),
+            })?;
+            (text, path.to_path_buf())
+        }
+    };
+    for setting in set {
+        text = set_key(&text, setting).map_err(|reason| ReplayError::Set {
+            path: origin.clone(),
+            setting: setting.clone(),
+            reason,
+        })?;
+    }
+    let csv = match out {
+        Some(dir) => dir.join("replay.csv"),
+        None => path.with_extension("replay.csv"),
+    };
+    let cmd = ReplayCmd { path, bytes, rec, changed: scenario.is_some() || !set.is_empty(), csv };
+    registry::parse(&text, &origin, cmd).map_err(RunError::from).and_then(|r| r)
+}

@@ -1,0 +1,143 @@
+//! `--record FILE.mcap` and `supervisor replay`: a lockstep recording read
+//! back with the `mcap` reader (topics, counts, log times, image sizes,
+//! attachments), a cut-off file read up to its last chunk, and the replay
+//! bit for bit (rendered frames and exact edges, every robot), with changed
+//! settings, and refusals.
+
+mod common;
+
+use std::path::Path;
+
+use common::{json, supervisor, temp_dir, text};
+use foxglove::messages::RawImage;
+use foxglove::Decode;
+use legservo::record::{topic, SCENARIO_ATTACHMENT, SUMMARY_ATTACHMENT};
+use messages::{FrameHeader, Wire};
+
+/// `scenarios/NAME.toml` shortened to `seconds`, written into `dir`.
+fn short_scenario(dir: &Path, name: &str, seconds: f64, noise: &str) -> String {
+    let base = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml")))
+        .unwrap()
+        .replace("duration_s = 3.0", &format!("duration_s = {seconds}"))
+        .replace("noise = \"rendered\"", &format!("noise = \"{noise}\""));
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, base).unwrap();
+    path.display().to_string()
+}
+
+/// Runs `scenario` in lockstep with `--record`; the recording's path and the summary.
+fn record(dir: &Path, scenario: &str, extra: &[&str]) -> (String, serde_json::Value) {
+    let (mcap, out) = (dir.join("run.mcap"), dir.join("out"));
+    let (mcap, out) = (mcap.display().to_string(), out.display().to_string());
+    let mut args = vec!["run", scenario, "--lockstep", "--record", &mcap, "--out", &out];
+    args.extend_from_slice(extra);
+    let o = supervisor(&args);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("recording: "), "{}", text(&o));
+    (mcap, json(&Path::new(&out).join("summary.json")))
+}
+
+fn replay(args: &[&str]) -> (bool, Option<i32>, String) {
+    let mut all = vec!["replay"];
+    all.extend_from_slice(args);
+    let o = supervisor(&all);
+    (o.status.success(), o.status.code(), text(&o))
+}
+
+#[test]
+fn a_rendered_lockstep_recording_reads_back_and_replays_bit_for_bit() {
+    let dir = temp_dir("record-fivebar");
+    let scenario = short_scenario(&dir, "fivebar", 0.4, "rendered");
+    let (mcap, summary) = record(&dir, &scenario, &["--record-every", "2"]);
+    let ticks = summary["ticks"].as_u64().unwrap() as usize;
+    assert_eq!(ticks, 400);
+
+    let bytes = std::fs::read(&mcap).unwrap();
+    let rec = recording::read(&bytes).unwrap();
+    assert!(rec.complete && rec.cut_off.is_none(), "{:?}", rec.cut_off);
+    assert_eq!(rec.profile, "legservo");
+    let counts = rec.counts();
+    assert!(counts.len() >= 5, "{counts:?}");
+    // every tick's state, frame and lines, and the final state's; a command per tick
+    for (t, n) in [(topic::STATE, ticks + 1), (topic::FRAME, ticks + 1), (topic::LINES, ticks + 1)] {
+        assert_eq!(counts.get(t), Some(&n), "{t}: {counts:?}");
+    }
+    assert_eq!(counts.get(topic::COMMAND), Some(&ticks));
+    assert_eq!(counts.get(topic::TICK), Some(&(ticks + 1)));
+    assert_eq!(counts.get(topic::IMAGE), Some(&(ticks / 2 + 1)), "every second frame as an image");
+    assert!(rec.messages.windows(2).all(|w| w[0].log_time_ns <= w[1].log_time_ns), "log times go forward");
+    assert_eq!(rec.messages.last().unwrap().log_time_ns, 400_000_000, "log time is the simulated time");
+    let header_len = std::mem::size_of::<FrameHeader>();
+    for m in rec.topic(topic::FRAME) {
+        assert_eq!(m.schema, FrameHeader::NAME);
+        assert_eq!(m.data.len(), header_len + 1280 * 1024);
+    }
+    let images: Vec<_> = rec.topic(topic::IMAGE).collect();
+    assert_eq!(images[0].schema, "foxglove.RawImage");
+    let image = RawImage::decode(&images[0].data[..]).unwrap();
+    assert_eq!(
+        (image.width, image.height, image.encoding.as_str(), image.data.len()),
+        (1280, 1024, "mono8", 1280 * 1024)
+    );
+    assert!(rec.schemas[FrameHeader::NAME].starts_with(b"legservo.FrameHeader.v2"));
+    let attached = String::from_utf8(rec.attachments[SCENARIO_ATTACHMENT].clone()).unwrap();
+    assert!(attached.contains("duration_s = 0.4"), "{attached}");
+    let written = std::fs::read(dir.join("out/summary.json")).unwrap();
+    assert_eq!(rec.attachments[SUMMARY_ATTACHMENT], written, "the summary as written");
+    assert_eq!(rec.metadata["run"]["robot"], "fivebar");
+    assert_eq!(rec.metadata["run"]["mode"], "lockstep");
+
+    // the replay: bit for bit
+    let csv = dir.join("replay");
+    let (ok, _, out) = replay(&[&mcap, "--out", &csv.display().to_string()]);
+    assert!(ok, "{out}");
+    assert!(out.contains("lines:    401 of 401 identical") && out.contains("commands: 400 of 400 identical"), "{out}");
+    assert!(out.contains("bit-exact"), "{out}");
+    let rows = std::fs::read_to_string(csv.join("replay.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 402);
+
+    // another gain: the same lines (the frames are the recorded ones), other commands
+    let (ok, _, out) = replay(&[&mcap, "--set", "controller.lambda_per_s=2", "--out", &csv.display().to_string()]);
+    assert!(ok, "{out}");
+    assert!(out.contains("lines:    401 of 401 identical") && !out.contains("commands: 400 of 400"), "{out}");
+    assert!(out.contains("largest changes") && out.contains("differs"), "{out}");
+
+    // a file cut off by a crash: read and replayed up to its last chunk
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 3 / 5]).unwrap();
+    let part = recording::read(&std::fs::read(&cut).unwrap()).unwrap();
+    assert!(!part.complete && part.cut_off.is_some());
+    let n = part.topic(topic::LINES).count();
+    assert!(n > 100 && n < ticks, "{n}");
+    assert!(part.messages.windows(2).all(|w| w[0].log_time_ns <= w[1].log_time_ns));
+    let (ok, _, out) = replay(&[&cut.display().to_string(), "--out", &csv.display().to_string()]);
+    assert!(ok && out.contains("cut off") && out.contains("bit-exact"), "{out}");
+
+    // refusals: not a recording, a bad setting, a scenario of another robot
+    let junk = dir.join("junk.mcap");
+    std::fs::write(&junk, b"not an mcap file").unwrap();
+    let (ok, code, out) = replay(&[&junk.display().to_string()]);
+    assert!(!ok && code == Some(2) && out.contains("junk.mcap") && out.contains("not an MCAP file"), "{out}");
+    let (_, code, out) = replay(&[&mcap, "--set", "controller.lambda_per_s"]);
+    assert!(code == Some(2) && out.contains("KEY=VALUE"), "{out}");
+    let (_, code, out) = replay(&[&mcap, "--set", "controller.no_such_key=1"]);
+    assert!(code == Some(2) && out.contains("no_such_key"), "{out}");
+    let (_, code, out) = replay(&[&mcap, "--scenario", "scenarios/mepam.toml"]);
+    assert!(code == Some(2) && out.contains("recorded with robot \"fivebar\""), "{out}");
+}
+
+#[test]
+fn exact_edge_recordings_of_every_robot_replay_bit_for_bit() {
+    for robot in ["fivebar", "mepam", "delta"] {
+        let dir = temp_dir(&format!("edges-{robot}"));
+        let scenario = short_scenario(&dir, robot, 0.3, "thesis-rounding");
+        let (mcap, summary) = record(&dir, &scenario, &[]);
+        let ticks = summary["ticks"].as_u64().unwrap() as usize;
+        let rec = recording::read(&std::fs::read(&mcap).unwrap()).unwrap();
+        assert_eq!(rec.counts().get(topic::EDGES), Some(&(ticks + 1)), "{robot}");
+        assert_eq!(rec.counts().get(topic::FRAME), None, "{robot}");
+        let (ok, _, out) = replay(&[&mcap, "--out", &dir.display().to_string()]);
+        assert!(ok && out.contains("bit-exact"), "{robot}: {out}");
+        assert!(out.contains(&format!("commands: {ticks} of {ticks} identical")), "{robot}: {out}");
+    }
+}
