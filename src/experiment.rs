@@ -4,8 +4,11 @@
 //! stages and renderer) and reports each run as it finishes. Results come
 //! in case order and do not depend on the number of workers.
 
+use std::io::IsTerminal;
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
 
 use robots::{Robot, RunOutput};
 use scenario::Noise;
@@ -14,7 +17,9 @@ use crate::error::RunError;
 use crate::{lockstep, parallel};
 
 /// Runs experiment `name` of robot `R` on `base`; prints progress on
-/// stderr; returns the experiment's table.
+/// stderr (a line per finished run with the elapsed time and the time
+/// left; on a terminal also a bar that moves while the runs go); returns
+/// the experiment's table.
 pub fn run<R: Robot>(
     name: &str,
     base: &R::Scenario,
@@ -30,20 +35,66 @@ pub fn run<R: Robot>(
             kinematics::NoiseModel::from(noise).name(),
             parallel::workers(jobs, total)
         );
-        parallel::run_all(
+        let bar = std::io::stderr().is_terminal().then(|| progress_bar(total));
+        let mut done = 0;
+        let result = parallel::run_all(
             &cases,
             parallel::workers(jobs, total),
             |(_, s)| Ok(lockstep::run::<R>(s)?),
             |i, o: &RunOutput<R::Summary>| {
-                eprintln!(
-                    "  [{:>2}/{total}] {} {}   ({:.0} s)",
-                    i + 1,
+                done += 1;
+                let elapsed = started.elapsed().as_secs_f64();
+                let line = format!(
+                    "  [{done:>2}/{total}] {} {}   ({})",
                     cases[i].0,
                     R::progress(&o.summary),
-                    started.elapsed().as_secs_f64()
-                )
+                    timing(elapsed, done, total)
+                );
+                match &bar {
+                    Some(bar) => {
+                        bar.println(line);
+                        bar.inc(1);
+                    }
+                    None => eprintln!("{line}"),
+                }
             },
-        )
+        );
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        result
     };
     R::experiment(name, base, noise, out, &mut run_all)
+}
+
+/// "12 s, about 30 s left": the elapsed time and, from the mean time per
+/// run so far, the time left.
+fn timing(elapsed_s: f64, done: usize, total: usize) -> String {
+    let left = (elapsed_s / done.max(1) as f64) * total.saturating_sub(done) as f64;
+    if done >= total {
+        format!("{elapsed_s:.0} s")
+    } else {
+        format!("{elapsed_s:.0} s, about {left:.0} s left")
+    }
+}
+
+fn progress_bar(total: usize) -> ProgressBar {
+    let bar = ProgressBar::new(total as u64);
+    let style = ProgressStyle::with_template("  {bar:30} {pos}/{len} runs · {elapsed} · about {eta} left")
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.enable_steady_tick(Duration::from_millis(500));
+    bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::timing;
+
+    #[test]
+    fn the_time_left_comes_from_the_mean_run() {
+        assert_eq!(timing(10.0, 2, 6), "10 s, about 20 s left");
+        assert_eq!(timing(30.0, 6, 6), "30 s");
+        assert_eq!(timing(0.0, 0, 3), "0 s, about 0 s left");
+    }
 }

@@ -1,5 +1,5 @@
 //! Pinhole camera (thesis eq. 3.23, 3.5) with the pixel-centre convention of
-//! `geometry.md`: pixel column `i`, row `j` has its centre at `(u, v) = (i, j)`;
+//! `docs/frames.md`: pixel column `i`, row `j` has its centre at `(u, v) = (i, j)`;
 //! the image spans `[-0.5, W − 0.5] × [-0.5, H − 0.5]`.
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};

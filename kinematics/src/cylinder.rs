@@ -1,6 +1,6 @@
 //! A cylindrical leg of radius `R` around the axis `(u, h)` and its two image
 //! edges (thesis eqs. 3.6–3.13, with the eq. 3.13 sign erratum of
-//! `geometry.md`). All quantities are in the camera frame.
+//! `docs/frames.md`). All quantities are in the camera frame.
 
 use nalgebra::Vector3;
 

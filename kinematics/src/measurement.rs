@@ -1,4 +1,4 @@
-//! Measurement noise models that act on exact edges (`geometry.md`):
+//! Measurement noise models that act on exact edges (`docs/frames.md`):
 //! `ideal` (exact edges) and `thesis-rounding` (thesis 4.3.1: each edge is cut
 //! by the image border, the two cut points are rounded to integer pixels and
 //! the edge is refit through them). The `rendered` model lives in the camera

@@ -1,4 +1,4 @@
-//! Plücker coordinates of lines (thesis section 3.1, `geometry.md`).
+//! Plücker coordinates of lines (thesis section 3.1, `docs/frames.md`).
 
 use nalgebra::{Isometry3, Matrix3, Vector3};
 

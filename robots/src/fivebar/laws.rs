@@ -49,7 +49,7 @@ fn lines_from_features(l: &SVector<f64, 12>) -> [Line; 2] {
 }
 
 /// `g(l)`: the end-effector position from the lines (their least-squares
-/// intersection, `geometry.md`), camera frame.
+/// intersection, `docs/frames.md`), camera frame.
 pub fn intersection_point(l: &SVector<f64, 12>) -> Result<Vector3<f64>, GeometryError> {
     kinematics::plucker::closest_point(&lines_from_features(l))
 }

@@ -16,7 +16,7 @@
 //! initial pose.
 //!
 //! Noisy lines may admit no assembly at all: depth comes from a rod's
-//! apparent width (`geometry.md`), and the depth error moves the arm point
+//! apparent width (`docs/frames.md`), and the depth error moves the arm point
 //! within its plane by the full amount (the direction of depth, from the
 //! camera to the rod's nearest point, is perpendicular to the rod, so parallel
 //! to its plane). A 6 mm rod 0.5–0.6 m away is 20–25 px wide: half a pixel of

@@ -1,4 +1,4 @@
-//! Thesis reproduction `thesis-mepam` (thesis 5.6, experiments.md E4): the
+//! Thesis reproduction `thesis-mepam` (thesis 5.6): the
 //! line-based law from X0 to each of X_d1 … X_d5 with λ = 1 and λ = 10, in
 //! lockstep on the default MEPaM scene; `results.json`, `table.md` (the
 //! thesis gives no table for MEPaM: ours) and the feature-error and
@@ -31,7 +31,7 @@ pub struct MepamCase {
     pub target: [f64; 6],
 }
 
-/// Thesis 5.6 targets (`mepam.md`).
+/// Thesis 5.6 targets (`docs/mepam.md`).
 pub const MEPAM_CASES: [MepamCase; 5] = [
     MepamCase { name: "X_d1", target: [-0.051, -0.016, 0.223, -0.577, 0.022, 0.722] },
     MepamCase { name: "X_d2", target: [0.052, 0.027, 0.174, -0.888, 0.298, 0.554] },

@@ -1,4 +1,4 @@
-//! What the camera sees of MEPaM (thesis chapter 5, `mepam.md`): the scene
+//! What the camera sees of MEPaM (thesis chapter 5, `docs/mepam.md`): the scene
 //! both renderers draw, the exact edges of the three rods for the `ideal`
 //! and `thesis-rounding` noise models, and the default camera placement.
 //!

@@ -43,7 +43,7 @@ pub struct MepamScenario {
     pub origin: PathBuf,
 }
 
-/// MEPaM geometry (thesis 5.6, `mepam.md` "Layout") and elbow branches.
+/// MEPaM geometry (thesis 5.6, `docs/mepam.md` "Layout") and elbow branches.
 #[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MepamModelSection {

@@ -161,7 +161,7 @@ fn singularity_conditions_vanish_where_the_thesis_says() {
 
 #[test]
 fn targets_of_the_thesis_lie_near_the_hidden_singularity() {
-    // experiments.md: q1 − q2 within 0.4° at C_d1..C_d4 (near side), −0.12° at C_d5.
+    // the thesis experiment: q1 − q2 within 0.4° at C_d1..C_d4 (near side), −0.12° at C_d5.
     let fb = FiveBar::thesis();
     let targets = [(-0.172, 0.030), (-0.050, 0.080), (0.036, 0.082), (0.092, 0.070)];
     for (x, y) in targets {

@@ -1,5 +1,5 @@
 //! Geometric parameters of MEPaM and the frames of its driving planes
-//! (thesis 5.3.1, eqs. 5.23–5.25; `mepam.md` "Layout").
+//! (thesis 5.3.1, eqs. 5.23–5.25; `docs/mepam.md` "Layout").
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
 
