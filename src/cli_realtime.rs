@@ -61,7 +61,7 @@ pub fn realtime_run<R: Robot>(s: &R::Scenario, out: &Path, record: Option<&Recor
     println!("{}", R::report(&run.summary, "control ticks"));
     print_latency(&run.latency);
     if let Some(r) = record {
-        println!("recording: {}", r.path.display());
+        println!("recording: {}", r.describe());
     }
     crate::cli_report::print_run_end(R::stop_reason(&run.summary), out, &realtime_tail(&run.run_name));
     if run.interrupted {

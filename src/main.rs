@@ -67,6 +67,13 @@ enum Command {
         /// channel keeps every frame).
         #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
         record_every: u64,
+        /// Serve the recording's channels live on a local Foxglove WebSocket
+        /// (127.0.0.1; a build with the `live` feature).
+        #[arg(long)]
+        live: bool,
+        /// The live view's port.
+        #[arg(long, value_name = "PORT", default_value_t = recording::live::DEFAULT_PORT)]
+        live_port: u16,
     },
     /// Re-run the estimator and the controller on a recording's frames (or
     /// edges) in lockstep; check that lines and commands come out bit for
@@ -272,8 +279,21 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         None => cli_realtime::default_run(),
-        Some(Command::Run { scenario, lockstep, controller, noise, target, out, record, record_every }) => {
-            let record = record.map(|path| Record { path, every: record_every });
+        Some(Command::Run {
+            scenario,
+            lockstep,
+            controller,
+            noise,
+            target,
+            out,
+            record,
+            record_every,
+            live,
+            live_port,
+        }) => {
+            let live = live.then_some(live_port);
+            let record =
+                (record.is_some() || live.is_some()).then_some(Record { path: record, every: record_every, live });
             let run = RunCmd { path: &scenario, lockstep, controller, noise, target, out, record };
             registry::load(&scenario, run).map_err(RunError::from).and_then(|r| r)
         }
@@ -296,7 +316,7 @@ fn main() -> ExitCode {
                 PlacementArg::Same => legservo::realtime::Placement::SameCpu(0),
                 PlacementArg::Free => legservo::realtime::Placement::Free,
             };
-            let record = record.map(|path| Record { path, every: record_every });
+            let record = record.map(|path| Record { path: Some(path), every: record_every, live: None });
             cli_realtime::bench_latency_cmd(seconds, scenario, out, placement, camera_nice, record)
         }
     };
@@ -364,6 +384,9 @@ impl VisitScenario for RunCmd<'_> {
             Some(r) => Some(r.create::<R>(&s, "lockstep")?),
             None => None,
         };
+        if let Some(rec) = &recorder {
+            rec.wait_for_viewer();
+        }
         let run = lockstep::run_recorded::<R>(&s, recorder.as_mut())?;
         let wall = started.elapsed();
         write_run::<R>(&out, &run, &legservo::run_title::<R>(&s, "lockstep"))?;
@@ -372,7 +395,7 @@ impl VisitScenario for RunCmd<'_> {
         if let (Some(rec), Some(r)) = (recorder, &self.record) {
             let t_end = run.trajectory.last().map_or(0, |x| (x.t_s * 1e9).round() as u64);
             let messages = rec.finish(t_end, &legservo::summary_json::<R>(&run.summary))?;
-            println!("recording: {} ({messages} messages)", r.path.display());
+            println!("recording: {} ({messages} messages)", r.describe());
         }
         print_run_end(R::stop_reason(&run.summary), &out, &lockstep_tail(wall));
         Ok(())

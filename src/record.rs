@@ -47,22 +47,55 @@ pub mod topic {
     pub const LATENCY: &str = "/run/latency";
 }
 
-/// `--record FILE.mcap [--record-every N]`.
+/// `--record FILE.mcap [--record-every N] [--live [--live-port P]]`.
 #[derive(Debug, Clone)]
 pub struct Record {
-    pub path: std::path::PathBuf,
+    /// The MCAP file (`None`: a live view only).
+    pub path: Option<std::path::PathBuf>,
     pub every: u64,
+    /// Serve the channels on a local Foxglove WebSocket at this port.
+    pub live: Option<u16>,
 }
 
 impl Record {
+    /// Every sample into `path`.
+    pub fn file(path: std::path::PathBuf) -> Self {
+        Self { path: Some(path), every: 1, live: None }
+    }
+
+    /// What the run's outputs say about it.
+    pub fn describe(&self) -> String {
+        let file = self.path.as_ref().map(|p| p.display().to_string());
+        let live = self.live.map(|port| format!("live view on ws://127.0.0.1:{port}"));
+        file.into_iter().chain(live).collect::<Vec<_>>().join(", ")
+    }
+
     /// The recorder of a run of `s` in `mode` (`lockstep` or `realtime`).
     pub fn create<R: Robot>(&self, s: &R::Scenario, mode: &str) -> Result<RunRecorder<R>, RecordError> {
+        let label = self.path.clone().unwrap_or_else(|| "live view".into());
         let toml = R::to_toml(s).map_err(|message| RecordError::Encode {
-            path: self.path.clone(),
+            path: label,
             topic: SCENARIO_ATTACHMENT.into(),
             message,
         })?;
-        RunRecorder::create(&self.path, s, &toml, mode, self.every)
+        let live = self.live.map(recording::Live::start).transpose()?;
+        let rec = match (&self.path, live) {
+            (Some(path), live) => {
+                let rec = Recorder::create(path)?;
+                match live {
+                    Some(l) => rec.with_live(l),
+                    None => rec,
+                }
+            }
+            (None, Some(live)) => Recorder::live_only(live),
+            (None, None) => {
+                return Err(RecordError::Live { message: "neither a file nor a live view was asked for".into() })
+            }
+        };
+        if let Some(url) = rec.live_url() {
+            eprintln!("live view: {url} (Foxglove: Open connection → Foxglove WebSocket)");
+        }
+        RunRecorder::with_recorder(rec, s, &toml, mode, self.every)
     }
 }
 
@@ -147,8 +180,18 @@ impl<R: Robot> RunRecorder<R> {
         mode: &str,
         every: u64,
     ) -> Result<Self, RecordError> {
+        Self::with_recorder(Recorder::create(path)?, s, scenario_toml, mode, every)
+    }
+
+    /// As [`RunRecorder::create`], into `rec` (a file, a live view or both).
+    pub fn with_recorder(
+        mut rec: Recorder<BufWriter<File>>,
+        s: &R::Scenario,
+        scenario_toml: &str,
+        mode: &str,
+        every: u64,
+    ) -> Result<Self, RecordError> {
         let settings = R::settings(s);
-        let mut rec = Recorder::create(path)?;
         rec.attach(SCENARIO_ATTACHMENT, "application/toml", 0, scenario_toml.as_bytes())?;
         let meta = BTreeMap::from([
             ("robot".to_string(), R::NAME.to_string()),
@@ -344,6 +387,17 @@ impl<R: Robot> RunRecorder<R> {
         let value =
             Latency { state_stamp_ns, state_to_lines_ms: ms(lines_end_ns), state_to_command_ms: ms(command_ns) };
         self.with(|r| r.json(topic::LATENCY, LATENCY_SCHEMA, log_ns, &value));
+    }
+
+    /// Blocks until a viewer is connected, where the run is served live (a
+    /// lockstep run is over in seconds).
+    pub fn wait_for_viewer(&self) {
+        if let Some(rec) = &self.rec {
+            if let Some(url) = rec.live_url() {
+                eprintln!("waiting for a viewer on {url} (Ctrl-C to give up)");
+                rec.wait_for_viewer();
+            }
+        }
     }
 
     /// A sample the real-time supervisor received, logged at `now_ns`: raw

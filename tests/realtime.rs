@@ -72,7 +72,7 @@ fn a_rendered_run_converges_through_the_processes() {
         let (run, out) = (run_name("rend"), out_dir("rendered"));
         let s = scenario(Noise::Rendered, 3.0);
         let mcap = out.join("run.mcap");
-        let options = RealtimeOptions { record: Some(Record { path: mcap.clone(), every: 1 }), ..options(&run) };
+        let options = RealtimeOptions { record: Some(Record::file(mcap.clone())), ..options(&run) };
         let result = run_realtime_with::<Fivebar>(&s, &out, &options, |_| {});
         assert_clean(&run);
         let r = result.unwrap();

@@ -2,7 +2,7 @@
 
 use crate::axis::Scale;
 use crate::layout::Layout;
-use crate::render::draw_figure;
+use crate::render::{draw_figure, draw_svg};
 use crate::{PlotError, PALETTE};
 use std::path::Path;
 
@@ -192,9 +192,17 @@ impl Figure {
         Ok(draw_figure(self, &layout))
     }
 
-    /// Renders the figure and writes it to `path` as PNG.
+    /// The figure as an SVG document (the same drawing as the PNG).
+    pub fn to_svg(&self) -> Result<String, PlotError> {
+        let layout = self.layout()?;
+        Ok(draw_svg(self, &layout))
+    }
+
+    /// Renders the figure and writes it to `path` as PNG, and as SVG beside
+    /// it (`path` with the extension `svg`).
     pub fn save_png(&self, path: &Path) -> Result<(), PlotError> {
-        let image = self.render()?;
-        crate::write_png(&image, path)
+        let layout = self.layout()?;
+        crate::write_png(&draw_figure(self, &layout), path)?;
+        crate::write_svg(&draw_svg(self, &layout), &path.with_extension("svg"))
     }
 }

@@ -4,8 +4,9 @@
 //! [`Scale::Log10`]), optional fixed ranges, a list of [`Series`] (lines,
 //! dashed lines, scatter points or labelled markers) and free-text
 //! [`Annotation`]s. [`Figure::render`] rasterises it into an
-//! [`image::RgbImage`]; [`Figure::save_png`] writes it to disk and
-//! [`save_grid_png`] tiles several figures into one PNG.
+//! [`image::RgbImage`], [`Figure::to_svg`] draws it as an SVG document;
+//! [`Figure::save_png`] writes the PNG and the SVG beside it (same stem) and
+//! [`save_grid_png`] tiles several figures into one PNG (and one SVG).
 //!
 //! The chart has a white background, a black axes box, light grey grid lines
 //! at the major ticks, "nice" tick values (1, 2, 5 × 10^k on linear axes, one
@@ -15,11 +16,13 @@
 //! What this crate deliberately does **not** know or do:
 //!
 //! * nothing about robots, simulations or units: it plots `(f64, f64)` pairs;
-//! * no system fonts: all text uses the public-domain 8×8 bitmap glyphs of
-//!   the `font8x8` crate (ASCII, Latin-1 and Greek), scaled by an integer
-//!   factor, so it works identically on a bare machine;
-//! * no anti-aliasing, no colour management, no time stamps or other
-//!   metadata: the same figure always gives byte-identical PNG output.
+//! * no system fonts: the PNG's text is DejaVu Sans compiled into the
+//!   binary (the `dejavu` crate), rasterised with anti-aliasing, so it
+//!   renders identically on a bare machine; the SVG names the same family
+//!   (with generic fallbacks) for the reader's renderer; lines are
+//!   anti-aliased in the PNG and vectors in the SVG;
+//! * no colour management, no time stamps or other metadata: the same
+//!   figure always gives byte-identical PNG and SVG output.
 //!
 //! Odd data never panics: non-finite values (and values with magnitude above
 //! 1e300), as well as non-positive values on a log axis, are skipped and a
@@ -31,6 +34,8 @@ mod figure;
 mod layout;
 mod raster;
 mod render;
+mod surface;
+mod svg;
 mod text;
 
 #[cfg(test)]
@@ -121,7 +126,42 @@ pub fn save_grid_png(figures: &[Figure], columns: usize, path: &Path) -> Result<
         PlotError::EmptyGrid { .. } => PlotError::EmptyGrid { path: path.to_path_buf() },
         other => other,
     })?;
-    write_png(&image, path)
+    write_png(&image, path)?;
+    let svg = grid_svg(figures, columns)?;
+    write_svg(&svg, &path.with_extension("svg"))
+}
+
+/// The grid of [`save_grid_png`] as one SVG document: each figure's own
+/// document nested at its cell.
+pub fn grid_svg(figures: &[Figure], columns: usize) -> Result<String, PlotError> {
+    if figures.is_empty() {
+        return Err(PlotError::EmptyGrid { path: PathBuf::new() });
+    }
+    let columns = columns.clamp(1, figures.len());
+    let rows = figures.len().div_ceil(columns);
+    let layouts = figures.iter().map(Figure::layout).collect::<Result<Vec<_>, _>>()?;
+    let cell_w = layouts.iter().map(|l| l.width).max().unwrap_or(1);
+    let cell_h = layouts.iter().map(|l| l.height).max().unwrap_or(1);
+    let (w, h) = (cell_w.saturating_mul(columns as u32), cell_h.saturating_mul(rows as u32));
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n\
+         <rect width=\"{w}\" height=\"{h}\" fill=\"#ffffff\"/>\n"
+    );
+    for (i, (fig, layout)) in figures.iter().zip(&layouts).enumerate() {
+        let (x, y) = ((i % columns) as u32 * cell_w, (i / columns) as u32 * cell_h);
+        // each clip id made unique by the cell it is in
+        let doc = render::draw_svg(fig, layout)
+            .replace("id=\"clip", &format!("id=\"c{i}-clip"))
+            .replace("url(#clip", &format!("url(#c{i}-clip"));
+        out.push_str(&doc.replacen("<svg ", &format!("<svg x=\"{x}\" y=\"{y}\" "), 1));
+    }
+    out.push_str("</svg>\n");
+    Ok(out)
+}
+
+/// Writes an SVG document to `path`.
+pub fn write_svg(svg: &str, path: &Path) -> Result<(), PlotError> {
+    std::fs::write(path, svg).map_err(|source| PlotError::Io { path: path.to_path_buf(), source })
 }
 
 /// Renders the grid of [`save_grid_png`] without saving it.

@@ -1,5 +1,10 @@
 //! Pixel-level drawing on an RGB buffer with a clip rectangle: thick and
-//! dashed Bresenham lines, discs, rings and rectangles. No anti-aliasing.
+//! dashed anti-aliased lines (each pixel's coverage from its distance to the
+//! segment; the segments that continue one another are one stroke, each
+//! pixel blended once with its largest coverage, so joints do not darken),
+//! discs, rings and rectangles.
+
+use std::collections::HashMap;
 
 use image::RgbImage;
 
@@ -30,11 +35,11 @@ impl Dash {
     }
 
     /// Whether the pattern is "on" at distance `phase` into a period.
-    fn is_on_at(&self, phase: f64) -> bool {
+    pub(crate) fn is_on_at(&self, phase: f64) -> bool {
         phase % (self.on + self.off) < self.on
     }
 
-    fn advance(&mut self, d: f64) {
+    pub(crate) fn advance(&mut self, d: f64) {
         let period = self.on + self.off;
         if d.is_finite() {
             self.phase = (self.phase + d) % period;
@@ -42,21 +47,58 @@ impl Dash {
     }
 }
 
+/// The line being drawn: its pen, its last point and each touched pixel's
+/// largest coverage so far.
+struct Stroke {
+    colour: [u8; 3],
+    width: u32,
+    last: (f64, f64),
+    coverage: HashMap<(i32, i32), f32>,
+}
+
 /// An image plus the current clip rectangle.
 pub(crate) struct Canvas {
     pub img: RgbImage,
     clip: Clip,
-    /// Offsets of a filled disc used as the pen for thick lines.
-    pen: Vec<(i32, i32)>,
-    pen_width: u32,
+    stroke: Option<Stroke>,
 }
 
 impl Canvas {
     pub fn new(width: u32, height: u32) -> Self {
         let img = RgbImage::from_pixel(width, height, image::Rgb([255, 255, 255]));
-        let mut c = Canvas { img, clip: Clip { x0: 0, y0: 0, x1: 0, y1: 0 }, pen: vec![(0, 0)], pen_width: 1 };
+        let mut c = Canvas { img, clip: Clip { x0: 0, y0: 0, x1: 0, y1: 0 }, stroke: None };
         c.reset_clip();
         c
+    }
+
+    /// The finished image (the open stroke blended in).
+    pub fn finish(mut self) -> RgbImage {
+        self.flush_stroke();
+        self.img
+    }
+
+    fn flush_stroke(&mut self) {
+        let Some(stroke) = self.stroke.take() else { return };
+        for (&(x, y), &a) in &stroke.coverage {
+            self.blend(x, y, stroke.colour, a);
+        }
+    }
+
+    /// `c` over the pixel with opacity `a` (0..=1).
+    pub fn blend(&mut self, x: i32, y: i32, c: [u8; 3], a: f32) {
+        if self.stroke.is_some() {
+            self.flush_stroke();
+        }
+        let k = self.clip;
+        if !(a > 0.0) || x < k.x0 || x > k.x1 || y < k.y0 || y > k.y1 {
+            return;
+        }
+        let a = a.min(1.0);
+        let i = (y as usize * self.img.width() as usize + x as usize) * 3;
+        let buf: &mut [u8] = &mut self.img;
+        for (old, new) in buf[i..i + 3].iter_mut().zip(c) {
+            *old = (f32::from(*old) * (1.0 - a) + f32::from(new) * a).round() as u8;
+        }
     }
 
     fn full(&self) -> Clip {
@@ -65,16 +107,21 @@ impl Canvas {
 
     /// Restricts drawing to `clip` intersected with the image.
     pub fn set_clip(&mut self, clip: Clip) {
+        self.flush_stroke();
         let f = self.full();
         self.clip = Clip { x0: clip.x0.max(f.x0), y0: clip.y0.max(f.y0), x1: clip.x1.min(f.x1), y1: clip.y1.min(f.y1) };
     }
 
     pub fn reset_clip(&mut self) {
+        self.flush_stroke();
         self.clip = self.full();
     }
 
     #[inline]
     pub fn put(&mut self, x: i32, y: i32, c: [u8; 3]) {
+        if self.stroke.is_some() {
+            self.flush_stroke();
+        }
         let k = self.clip;
         if x < k.x0 || x > k.x1 || y < k.y0 || y > k.y1 {
             return;
@@ -131,51 +178,30 @@ impl Canvas {
         }
     }
 
-    fn set_pen(&mut self, width: u32) {
-        let width = width.clamp(1, 64);
-        if width == self.pen_width {
-            return;
-        }
-        self.pen_width = width;
-        self.pen.clear();
-        // Disc of diameter `width` centred on the pixel (offset for even widths).
-        let w = width as i32;
-        let lo = -(w - 1) / 2;
-        let c = f64::from(w - 1) / 2.0 + f64::from(lo);
-        let r2 = (f64::from(w) / 2.0).powi(2) + 0.25;
-        for dy in lo..lo + w {
-            for dx in lo..lo + w {
-                let (fx, fy) = (f64::from(dx) - c, f64::from(dy) - c);
-                if fx * fx + fy * fy <= r2 {
-                    self.pen.push((dx, dy));
-                }
-            }
-        }
-    }
-
-    #[inline]
-    fn stamp(&mut self, x: i32, y: i32, c: [u8; 3]) {
-        if self.pen_width == 1 {
-            self.put(x, y, c);
-            return;
-        }
-        for i in 0..self.pen.len() {
-            let (dx, dy) = self.pen[i];
-            self.put(x + dx, y + dy, c);
-        }
-    }
-
     /// Line from `(x0, y0)` to `(x1, y1)` (pixel coordinates, any magnitude)
-    /// with the given pen width, clipped first in floating point so that far
-    /// off-screen coordinates cost nothing. With `dash`, the pattern state
-    /// carries over so consecutive segments of a polyline stay in phase.
+    /// with the given pen width, round ends, anti-aliased; clipped first in
+    /// floating point so that far off-screen coordinates cost nothing. With
+    /// `dash`, the pattern state carries over so consecutive segments of a
+    /// polyline stay in phase.
     pub fn line(&mut self, p0: (f64, f64), p1: (f64, f64), width: u32, c: [u8; 3], dash: Option<&mut Dash>) {
-        self.set_pen(width);
-        let pad = f64::from(self.pen_width) + 1.0;
+        let width = width.clamp(1, 64);
+        let continues = self.stroke.as_ref().is_some_and(|s| {
+            s.colour == c && s.width == width && (s.last.0 - p0.0).abs() < 1e-9 && (s.last.1 - p0.1).abs() < 1e-9
+        });
+        if !continues {
+            self.flush_stroke();
+            self.stroke = Some(Stroke { colour: c, width, last: p0, coverage: HashMap::new() });
+        }
+        let r = f64::from(width) / 2.0;
+        let pad = r + 2.0;
         let k = self.clip;
         let bounds = (f64::from(k.x0) - pad, f64::from(k.y0) - pad, f64::from(k.x1) + pad, f64::from(k.y1) + pad);
         let total = (p1.0 - p0.0).hypot(p1.1 - p0.1);
-        let Some((t0, t1)) = clip_segment(p0, p1, bounds) else {
+        let clipped = clip_segment(p0, p1, bounds);
+        if let Some(s) = self.stroke.as_mut() {
+            s.last = p1;
+        }
+        let Some((t0, t1)) = clipped else {
             if let Some(d) = dash {
                 d.advance(total);
             }
@@ -183,40 +209,48 @@ impl Canvas {
         };
         let lerp = |t: f64| (p0.0 + (p1.0 - p0.0) * t, p0.1 + (p1.1 - p0.1) * t);
         let (a, b) = (lerp(t0), lerp(t1));
-        let (mut x, mut y) = (a.0.round() as i32, a.1.round() as i32);
-        let (xe, ye) = (b.0.round() as i32, b.1.round() as i32);
-        // Dash phase at `a`, and unit direction to measure distance along
-        // the segment, so that even sub-pixel segments keep the pattern.
-        let phase0 = dash.as_deref().map(|d| d.phase + total * t0);
-        let (ux, uy) =
-            if total > 0.0 && total.is_finite() { ((p1.0 - p0.0) / total, (p1.1 - p0.1) / total) } else { (0.0, 0.0) };
-        let dx = (xe - x).abs();
-        let dy = -(ye - y).abs();
-        let sx = if x < xe { 1 } else { -1 };
-        let sy = if y < ye { 1 } else { -1 };
-        let mut err = dx + dy;
-        loop {
-            let on = match (phase0, dash.as_deref()) {
-                (Some(ph), Some(d)) => {
-                    let along = (f64::from(x) - a.0) * ux + (f64::from(y) - a.1) * uy;
-                    d.is_on_at(ph + along.max(0.0))
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len2 = dx * dx + dy * dy;
+        let phase = dash.as_deref().map(|d| (d.phase + total * t0, *d));
+        let Some(stroke) = self.stroke.as_mut() else { return };
+        let mut cover = |x: i32, y: i32| {
+            let (px, py) = (f64::from(x), f64::from(y));
+            let t = if len2 > 0.0 { (((px - a.0) * dx + (py - a.1) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let d = (px - (a.0 + dx * t)).hypot(py - (a.1 + dy * t));
+            let cov = (r + 0.5 - d).clamp(0.0, 1.0) as f32;
+            if cov <= 0.0 {
+                return;
+            }
+            if let Some((ph, pattern)) = phase {
+                if !pattern.is_on_at(ph + t * len2.sqrt()) {
+                    return;
                 }
-                _ => true,
-            };
-            if on {
-                self.stamp(x, y, c);
             }
-            if x == xe && y == ye {
-                break;
+            let e = stroke.coverage.entry((x, y)).or_insert(0.0);
+            *e = e.max(cov);
+        };
+        // walk the longer axis; across it, the pixels within reach of the pen
+        let reach = |slope: f64| (r * (1.0 + slope * slope).sqrt() + 1.5).ceil() as i32;
+        if dx.abs() >= dy.abs() {
+            let (lo, hi) = ((a.0.min(b.0) - r - 1.0).floor() as i32, (a.0.max(b.0) + r + 1.0).ceil() as i32);
+            let slope = if dx != 0.0 { dy / dx } else { 0.0 };
+            let w = reach(slope);
+            for x in lo.max(k.x0)..=hi.min(k.x1) {
+                let t = if dx != 0.0 { ((f64::from(x) - a.0) / dx).clamp(0.0, 1.0) } else { 0.0 };
+                let yc = (a.1 + dy * t).round() as i32;
+                for y in (yc - w).max(k.y0)..=(yc + w).min(k.y1) {
+                    cover(x, y);
+                }
             }
-            let e2 = 2 * err;
-            if e2 >= dy {
-                err += dy;
-                x += sx;
-            }
-            if e2 <= dx {
-                err += dx;
-                y += sy;
+        } else {
+            let (lo, hi) = ((a.1.min(b.1) - r - 1.0).floor() as i32, (a.1.max(b.1) + r + 1.0).ceil() as i32);
+            let w = reach(dx / dy);
+            for y in lo.max(k.y0)..=hi.min(k.y1) {
+                let t = ((f64::from(y) - a.1) / dy).clamp(0.0, 1.0);
+                let xc = (a.0 + dx * t).round() as i32;
+                for x in (xc - w).max(k.x0)..=(xc + w).min(k.x1) {
+                    cover(x, y);
+                }
             }
         }
         if let Some(d) = dash {

@@ -3,7 +3,9 @@
 
 use crate::layout::{Layout, PlotRect, OUTER, TICK_LABEL_GAP};
 use crate::raster::{Canvas, Clip, Dash};
-use crate::text::{draw_text, draw_text_up, fitting_scale, text_height, text_width, truncate};
+use crate::surface::Surface;
+use crate::svg::Svg;
+use crate::text::{fitting_scale, text_height, text_width, truncate};
 use crate::{Axis, Figure, Series, Style};
 
 const BLACK: [u8; 3] = [0, 0, 0];
@@ -14,20 +16,31 @@ const LEGEND_EDGE: [u8; 3] = [90, 90, 90];
 /// Renders `fig` laid out as `layout` into a new image.
 pub(crate) fn draw_figure(fig: &Figure, layout: &Layout) -> image::RgbImage {
     let mut c = Canvas::new(layout.width, layout.height);
+    draw_on(&mut c, fig, layout);
+    c.finish()
+}
+
+/// The same drawing as an SVG document.
+pub(crate) fn draw_svg(fig: &Figure, layout: &Layout) -> String {
+    let mut s = Svg::new(layout.width, layout.height);
+    draw_on(&mut s, fig, layout);
+    s.finish()
+}
+
+fn draw_on<S: Surface>(c: &mut S, fig: &Figure, layout: &Layout) {
     let p = layout.plot;
     let inner = Clip { x0: p.left + 1, y0: p.top + 1, x1: p.right - 1, y1: p.bottom - 1 };
     c.set_clip(inner);
-    draw_grid(&mut c, layout);
+    draw_grid(c, layout);
     for s in &fig.series {
-        draw_series(&mut c, layout, s);
+        draw_series(c, layout, s);
     }
-    draw_annotations(&mut c, fig, layout);
-    draw_legend(&mut c, fig, layout);
+    draw_annotations(c, fig, layout);
+    draw_legend(c, fig, layout);
     c.reset_clip();
     c.rect_outline(p.left, p.top, p.right, p.bottom, BLACK);
-    draw_ticks(&mut c, layout);
-    draw_labels(&mut c, fig, layout);
-    c.img
+    draw_ticks(c, layout);
+    draw_labels(c, fig, layout);
 }
 
 fn tick_px(axis: &Axis, v: f64, lo_px: i32, len_px: i32) -> Option<i32> {
@@ -43,7 +56,7 @@ fn y_tick_px(l: &Layout, v: f64) -> Option<i32> {
     tick_px(&l.y, v, l.plot.bottom, -l.plot.height())
 }
 
-fn draw_grid(c: &mut Canvas, l: &Layout) {
+fn draw_grid(c: &mut impl Surface, l: &Layout) {
     let p = l.plot;
     for &v in &l.x.ticks.major {
         if let Some(x) = x_tick_px(l, v) {
@@ -57,7 +70,7 @@ fn draw_grid(c: &mut Canvas, l: &Layout) {
     }
 }
 
-fn draw_series(c: &mut Canvas, l: &Layout, s: &Series) {
+fn draw_series<S: Surface>(c: &mut S, l: &Layout, s: &Series) {
     let round = |q: (f64, f64)| (q.0.round() as i32, q.1.round() as i32);
     match s.style {
         Style::Line { width_px } | Style::Dashed { width_px } => {
@@ -65,7 +78,7 @@ fn draw_series(c: &mut Canvas, l: &Layout, s: &Series) {
             let mut dash = Dash::for_width(width_px);
             let mut prev: Option<(f64, f64)> = None;
             let mut run = 0usize;
-            let flush_single = |c: &mut Canvas, prev: Option<(f64, f64)>, run: usize| {
+            let flush_single = |c: &mut S, prev: Option<(f64, f64)>, run: usize| {
                 if let (Some(q), 1) = (prev, run) {
                     let (x, y) = round(q);
                     c.disc(x, y, width_px.max(2) / 2 + 1, s.color);
@@ -119,13 +132,13 @@ fn near(p: PlotRect, x: i32, y: i32, r: u32) -> bool {
     x + r >= p.left && x - r <= p.right && y + r >= p.top && y - r <= p.bottom
 }
 
-fn draw_marker(c: &mut Canvas, x: i32, y: i32, r: u32, color: [u8; 3]) {
+fn draw_marker(c: &mut impl Surface, x: i32, y: i32, r: u32, color: [u8; 3]) {
     let r = r.max(2);
     c.ring(x, y, r, (r / 3).max(1), color);
     c.disc(x, y, (r / 4).max(1), color);
 }
 
-fn draw_annotations(c: &mut Canvas, fig: &Figure, l: &Layout) {
+fn draw_annotations(c: &mut impl Surface, fig: &Figure, l: &Layout) {
     let sc = l.tick_scale;
     let th = text_height(sc) as i32;
     for a in &fig.annotations {
@@ -148,13 +161,13 @@ fn draw_annotations(c: &mut Canvas, fig: &Figure, l: &Layout) {
         }
         // A one-pixel white halo keeps the text legible over data.
         for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
-            draw_text(c, x + dx, y + dy, &a.text, sc, WHITE);
+            c.text(x + dx, y + dy, &a.text, sc, WHITE);
         }
-        draw_text(c, x, y, &a.text, sc, a.color);
+        c.text(x, y, &a.text, sc, a.color);
     }
 }
 
-fn legend_sample(c: &mut Canvas, s: &Series, x: i32, y_mid: i32, w: i32) {
+fn legend_sample(c: &mut impl Surface, s: &Series, x: i32, y_mid: i32, w: i32) {
     match s.style {
         Style::Line { width_px } | Style::Dashed { width_px } => {
             let mut dash = Dash::for_width(width_px);
@@ -172,7 +185,7 @@ fn legend_sample(c: &mut Canvas, s: &Series, x: i32, y_mid: i32, w: i32) {
     }
 }
 
-fn draw_legend(c: &mut Canvas, fig: &Figure, l: &Layout) {
+fn draw_legend(c: &mut impl Surface, fig: &Figure, l: &Layout) {
     let entries: Vec<&Series> = fig.series.iter().filter(|s| !s.name.is_empty()).collect();
     if entries.is_empty() {
         return;
@@ -197,7 +210,7 @@ fn draw_legend(c: &mut Canvas, fig: &Figure, l: &Layout) {
             break;
         }
         legend_sample(c, s, x0 + pad, top + th / 2, sample_w);
-        draw_text(c, x0 + pad + sample_w + pad, top, name, sc, BLACK);
+        c.text(x0 + pad + sample_w + pad, top, name, sc, BLACK);
     }
 }
 
@@ -237,7 +250,7 @@ fn legend_corner(fig: &Figure, l: &Layout, w: i32, h: i32, inset: i32) -> (i32, 
     corners[best]
 }
 
-fn draw_ticks(c: &mut Canvas, l: &Layout) {
+fn draw_ticks(c: &mut impl Surface, l: &Layout) {
     let p = l.plot;
     let (major, minor) = (6, 3);
     for (vals, len) in [(&l.x.ticks.major, major), (&l.x.ticks.minor, minor)] {
@@ -263,19 +276,19 @@ fn draw_ticks(c: &mut Canvas, l: &Layout) {
         if let Some(x) = x_tick_px(l, *v) {
             let tw = text_width(label, sc) as i32;
             let lx = (x - tw / 2).clamp(0, (w - tw).max(0));
-            draw_text(c, lx, p.bottom + TICK_LABEL_GAP, label, sc, BLACK);
+            c.text(lx, p.bottom + TICK_LABEL_GAP, label, sc, BLACK);
         }
     }
     for (v, label) in l.y.ticks.major.iter().zip(&l.y.ticks.labels) {
         if let Some(y) = y_tick_px(l, *v) {
             let tw = text_width(label, sc) as i32;
             let ly = (y - th / 2).clamp(0, (h - th).max(0));
-            draw_text(c, p.left - TICK_LABEL_GAP - tw, ly, label, sc, BLACK);
+            c.text(p.left - TICK_LABEL_GAP - tw, ly, label, sc, BLACK);
         }
     }
 }
 
-fn draw_labels(c: &mut Canvas, fig: &Figure, l: &Layout) {
+fn draw_labels(c: &mut impl Surface, fig: &Figure, l: &Layout) {
     let p = l.plot;
     let w = l.width as i32;
     let centre_x = (p.left + p.right) / 2;
@@ -285,7 +298,7 @@ fn draw_labels(c: &mut Canvas, fig: &Figure, l: &Layout) {
         let sc = fitting_scale(&fig.title, l.title_scale, max_w);
         let title = truncate(&fig.title, (max_w / text_width("W", sc)) as usize);
         let tw = text_width(&title, sc) as i32;
-        draw_text(c, place(tw), OUTER, &title, sc, BLACK);
+        c.text(place(tw), OUTER, &title, sc, BLACK);
     }
     if !fig.x_label.is_empty() {
         let max_w = (w - 2 * OUTER) as u32;
@@ -293,7 +306,7 @@ fn draw_labels(c: &mut Canvas, fig: &Figure, l: &Layout) {
         let label = truncate(&fig.x_label, (max_w / text_width("W", sc)) as usize);
         let tw = text_width(&label, sc) as i32;
         let y = p.bottom + TICK_LABEL_GAP + text_height(l.tick_scale) as i32 + 8;
-        draw_text(c, place(tw), y, &label, sc, BLACK);
+        c.text(place(tw), y, &label, sc, BLACK);
     }
     if !fig.y_label.is_empty() {
         let max_h = (l.height as i32 - 2 * OUTER) as u32;
@@ -302,6 +315,6 @@ fn draw_labels(c: &mut Canvas, fig: &Figure, l: &Layout) {
         let tw = text_width(&label, sc) as i32;
         let centre_y = (p.top + p.bottom) / 2;
         let bottom = (centre_y + tw / 2).clamp(tw.min(l.height as i32 - 1), l.height as i32 - 1);
-        draw_text_up(c, OUTER, bottom, &label, sc, BLACK);
+        c.text_up(OUTER, bottom, &label, sc, BLACK);
     }
 }

@@ -1,31 +1,54 @@
-//! Bitmap text from the `font8x8` glyph tables (ASCII, Latin-1, Greek),
-//! drawn horizontally or rotated 90° counter-clockwise, scaled by an
-//! integer factor. Characters without a glyph are drawn as `?`.
+//! Text in DejaVu Sans (the `dejavu` crate's copy, compiled into the binary,
+//! so figures render the same on a machine without fonts), rasterised with
+//! anti-aliasing by `ab_glyph`, horizontal or reading upwards. Sizes come in
+//! integer `scale` steps of a [`GLYPH_PX`]-pixel line.
+
+use std::sync::OnceLock;
+
+use ab_glyph::{point, Font, FontRef, Glyph, PxScale, ScaleFont};
 
 use crate::raster::Canvas;
-use font8x8::legacy::{BASIC_LEGACY, GREEK_LEGACY, LATIN_LEGACY};
 
-/// Size of one unscaled glyph cell in pixels (width = height).
+/// Height of one line of text per `scale` step (pixels).
 pub const GLYPH_PX: u32 = 8;
 
-/// The 8 rows of a glyph; bit `i` of a row is column `i` (left to right).
-fn glyph(c: char) -> [u8; 8] {
-    let code = c as u32;
-    let g = match code {
-        0x20..=0x7E => Some(BASIC_LEGACY[code as usize]),
-        0xA0..=0xFF => Some(LATIN_LEGACY[(code - 0xA0) as usize]),
-        0x390..=0x3C9 => Some(GREEK_LEGACY[(code - 0x390) as usize]),
-        _ => None,
-    };
-    match g {
-        Some(rows) if rows != [0; 8] || c.is_whitespace() => rows,
-        _ => BASIC_LEGACY['?' as usize],
-    }
+fn font() -> Option<&'static FontRef<'static>> {
+    static FONT: OnceLock<Option<FontRef<'static>>> = OnceLock::new();
+    FONT.get_or_init(|| FontRef::try_from_slice(dejavu::sans::regular()).ok()).as_ref()
 }
 
-/// Width in pixels of `s` drawn at `scale` (one glyph cell per char).
+/// The font's pixel size at `scale`: capitals about 6.6 px a step.
+fn px(scale: u32) -> PxScale {
+    PxScale::from(9.0 * scale.clamp(1, 16) as f32)
+}
+
+/// Where the baseline sits below a line's top, at `scale`.
+fn baseline(scale: u32) -> f32 {
+    7.0 * scale.clamp(1, 16) as f32
+}
+
+/// The glyphs of `s` laid out from `(0, baseline)`, kerned.
+fn layout(s: &str, scale: u32) -> (Vec<Glyph>, f32) {
+    let Some(f) = font() else { return (Vec::new(), 0.0) };
+    let sf = f.as_scaled(px(scale));
+    let mut caret = 0.0f32;
+    let mut prev = None;
+    let mut out = Vec::with_capacity(s.len());
+    for ch in s.chars() {
+        let id = sf.glyph_id(if ch.is_control() { ' ' } else { ch });
+        if let Some(p) = prev {
+            caret += sf.kern(p, id);
+        }
+        out.push(id.with_scale_and_position(px(scale), point(caret, baseline(scale))));
+        caret += sf.h_advance(id);
+        prev = Some(id);
+    }
+    (out, caret)
+}
+
+/// Width in pixels of `s` drawn at `scale`.
 pub fn text_width(s: &str, scale: u32) -> u32 {
-    (s.chars().count() as u32).saturating_mul(GLYPH_PX).saturating_mul(scale.max(1))
+    layout(s, scale).1.ceil() as u32
 }
 
 /// Height in pixels of one line of text at `scale`.
@@ -33,52 +56,28 @@ pub(crate) fn text_height(scale: u32) -> u32 {
     GLYPH_PX * scale.max(1)
 }
 
-/// Draws `s` with its top-left corner at `(x, y)`.
-pub(crate) fn draw_text(canvas: &mut Canvas, x: i32, y: i32, s: &str, scale: u32, color: [u8; 3]) {
-    let sc = scale.clamp(1, 16) as i32;
-    let cell = GLYPH_PX as i32 * sc;
-    for (i, ch) in s.chars().enumerate() {
-        let ox = x.saturating_add((i as i32).saturating_mul(cell));
-        for (gy, row) in glyph(ch).iter().enumerate() {
-            for gx in 0..8 {
-                if row & (1 << gx) != 0 {
-                    let px = ox + gx * sc;
-                    let py = y + gy as i32 * sc;
-                    block(canvas, px, py, sc, color);
-                }
-            }
+/// Each pixel of `s`'s glyphs with its coverage, in text space (origin at
+/// the line's top-left, `x` along the text, `y` down).
+fn each_pixel(s: &str, scale: u32, mut f: impl FnMut(i32, i32, f32)) {
+    let Some(font) = font() else { return };
+    for g in layout(s, scale).0 {
+        if let Some(outline) = font.outline_glyph(g) {
+            let b = outline.px_bounds();
+            let (ox, oy) = (b.min.x as i32, b.min.y as i32);
+            outline.draw(|x, y, c| f(ox + x as i32, oy + y as i32, c));
         }
     }
+}
+
+/// Draws `s` with its line's top-left corner at `(x, y)`.
+pub(crate) fn draw_text(canvas: &mut Canvas, x: i32, y: i32, s: &str, scale: u32, color: [u8; 3]) {
+    each_pixel(s, scale, |tx, ty, c| canvas.blend(x.saturating_add(tx), y.saturating_add(ty), color, c));
 }
 
 /// Draws `s` rotated 90° counter-clockwise (reading bottom to top) with the
 /// bottom-left corner of the rotated text block at `(x, y_bottom)`.
 pub(crate) fn draw_text_up(canvas: &mut Canvas, x: i32, y_bottom: i32, s: &str, scale: u32, color: [u8; 3]) {
-    let sc = scale.clamp(1, 16) as i32;
-    let cell = GLYPH_PX as i32 * sc;
-    for (i, ch) in s.chars().enumerate() {
-        // Top edge of this character's (rotated) cell.
-        let top = y_bottom.saturating_sub((i as i32 + 1).saturating_mul(cell)).saturating_add(1);
-        for (gy, row) in glyph(ch).iter().enumerate() {
-            for gx in 0..8 {
-                if row & (1 << gx) != 0 {
-                    // Original (gx, gy) goes to column gy, row 7 - gx.
-                    let px = x + gy as i32 * sc;
-                    let py = top + (7 - gx) * sc;
-                    block(canvas, px, py, sc, color);
-                }
-            }
-        }
-    }
-}
-
-#[inline]
-fn block(canvas: &mut Canvas, x: i32, y: i32, sc: i32, color: [u8; 3]) {
-    for dy in 0..sc {
-        for dx in 0..sc {
-            canvas.put(x + dx, y + dy, color);
-        }
-    }
+    each_pixel(s, scale, |tx, ty, c| canvas.blend(x.saturating_add(ty), y_bottom.saturating_sub(tx), color, c));
 }
 
 /// Largest scale `<= preferred` (at least 1) at which `s` fits in `max_px`.
@@ -113,38 +112,55 @@ mod tests {
     }
 
     #[test]
-    fn glyph_lookup_covers_ascii_latin_greek() {
-        assert_ne!(glyph('A'), [0; 8]);
-        assert_ne!(glyph('µ'), [0; 8]);
-        assert_ne!(glyph('θ'), [0; 8]);
-        assert_eq!(glyph(' '), [0; 8]);
-        assert_eq!(glyph('\u{2603}'), glyph('?'));
+    fn the_embedded_font_has_latin_greek_and_symbols() {
+        let f = font().expect("the embedded DejaVu Sans parses");
+        for ch in ['A', 'µ', 'θ', 'λ', '→', '×', '≤'] {
+            assert_ne!(f.glyph_id(ch).0, 0, "{ch} has a glyph");
+        }
+        // proportional: an i is narrower than a W
+        assert!(text_width("iiii", 2) * 2 < text_width("WWWW", 2));
+        assert_eq!(text_width("", 2), 0);
+    }
+
+    #[test]
+    fn text_is_anti_aliased_and_sits_in_its_line() {
+        let mut c = Canvas::new(120, 40);
+        draw_text(&mut c, 10, 10, "Hello", 2, [0, 0, 0]);
+        let img = c.finish();
+        let mut grey = 0;
+        for (x, y, p) in img.enumerate_pixels() {
+            if p.0 != [255, 255, 255] {
+                assert!((10..10 + text_width("Hello", 2) + 2).contains(&x), "x {x}");
+                assert!((10..10 + text_height(2) + 5).contains(&y), "y {y}");
+                grey += usize::from(p.0[0] > 0 && p.0[0] < 255);
+            }
+        }
+        assert!(grey > 10, "edge pixels are partly covered");
     }
 
     #[test]
     fn rotated_text_occupies_a_tall_block() {
-        let mut c = Canvas::new(40, 80);
-        draw_text_up(&mut c, 10, 70, "III", 1, [0, 0, 0]);
-        // Three glyphs stacked upwards: rows 47..=70, columns 10..=17.
-        let mut min_y = u32::MAX;
-        let mut max_x = 0;
-        for y in 0..80 {
+        let mut c = Canvas::new(40, 120);
+        draw_text_up(&mut c, 10, 110, "HHH", 1, [0, 0, 0]);
+        let (mut min_y, mut max_y, mut max_x) = (u32::MAX, 0, 0);
+        for y in 0..120 {
             for x in 0..40 {
                 if dark(&c, x, y) {
                     min_y = min_y.min(y);
+                    max_y = max_y.max(y);
                     max_x = max_x.max(x);
-                    assert!((10..18).contains(&x) && (47..=70).contains(&y));
+                    assert!((9..22).contains(&x), "x {x}");
                 }
             }
         }
-        assert!(min_y < 55, "text should extend upwards, top at {min_y}");
+        assert!(max_y <= 110 && min_y < 110 - 3 * 5, "reads upwards from the bottom: {min_y}..{max_y}");
         assert!(max_x >= 14);
     }
 
     #[test]
     fn widths_and_truncation() {
-        assert_eq!(text_width("abc", 2), 48);
-        assert_eq!(fitting_scale("abcdef", 2, 60), 1);
+        assert!(text_width("abc", 2) > text_width("abc", 1));
+        assert_eq!(fitting_scale("abcdef", 4, text_width("abcdef", 2)), 2);
         assert_eq!(truncate("abcdefgh", 5), "abc..");
         assert_eq!(truncate("abc", 5), "abc");
     }

@@ -29,9 +29,11 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
+pub mod live;
 pub mod read;
 
 pub use foxglove;
+pub use live::Live;
 pub use read::{read, visit, MessageRef, RecordedMessage, Recording};
 
 /// Message encoding of the raw channels: the `#[repr(C)]` bytes of the
@@ -61,6 +63,8 @@ pub enum RecordError {
     Encode { path: PathBuf, topic: String, message: String },
     #[error("recording {path}: topic {topic} was opened with schema {first}, now written with {now}")]
     SchemaChanged { path: PathBuf, topic: String, first: String, now: String },
+    #[error("live view: {message}")]
+    Live { message: String },
 }
 
 /// A JSON channel's schema: its name and JSON-schema text.
@@ -73,12 +77,18 @@ pub struct JsonSchema {
 struct Channel {
     id: u16,
     schema: String,
+    schema_encoding: String,
+    schema_data: Vec<u8>,
+    message_encoding: String,
     sequence: u32,
 }
 
-/// An MCAP file being written; see the crate's documentation.
+/// An MCAP file being written (and, with a [`Live`] view, served); see the
+/// crate's documentation.
 pub struct Recorder<W: Write + Seek> {
-    mcap: mcap::Writer<W>,
+    /// `None`: a live view only.
+    mcap: Option<mcap::Writer<W>>,
+    live: Option<Live>,
     path: PathBuf,
     channels: HashMap<String, Channel>,
     buf: Vec<u8>,
@@ -102,6 +112,20 @@ impl Recorder<BufWriter<File>> {
         let file = options.open(path).map_err(|source| RecordError::Create { path: path.to_path_buf(), source })?;
         Self::new(BufWriter::with_capacity(1 << 20, file), path)
     }
+
+    /// No file: every message to `live` only.
+    pub fn live_only(live: Live) -> Self {
+        Self {
+            mcap: None,
+            live: Some(live),
+            path: PathBuf::from("live view"),
+            channels: HashMap::new(),
+            buf: Vec::new(),
+            flush_every_ns: 100_000_000,
+            last_flush_ns: None,
+            messages: 0,
+        }
+    }
 }
 
 impl<W: Write + Seek> Recorder<W> {
@@ -116,7 +140,8 @@ impl<W: Write + Seek> Recorder<W> {
             .create(writer)
             .map_err(|source| RecordError::Mcap { path: path.to_path_buf(), source })?;
         Ok(Self {
-            mcap,
+            mcap: Some(mcap),
+            live: None,
             path: path.to_path_buf(),
             channels: HashMap::new(),
             buf: Vec::new(),
@@ -126,8 +151,22 @@ impl<W: Write + Seek> Recorder<W> {
         })
     }
 
-    fn err(&self) -> impl Fn(mcap::McapError) -> RecordError + '_ {
-        |source| RecordError::Mcap { path: self.path.clone(), source }
+    /// Serves every message on `live` too.
+    pub fn with_live(mut self, live: Live) -> Self {
+        self.live = Some(live);
+        self
+    }
+
+    /// The live view's address, when there is one.
+    pub fn live_url(&self) -> Option<&str> {
+        self.live.as_ref().map(Live::url)
+    }
+
+    /// Blocks until a viewer is connected to the live view, if there is one.
+    pub fn wait_for_viewer(&self) {
+        if let Some(live) = &self.live {
+            live.wait_for_viewer();
+        }
     }
 
     /// The messages written so far.
@@ -155,15 +194,32 @@ impl<W: Write + Seek> Recorder<W> {
             c.sequence += 1;
             return Ok((c.id, c.sequence));
         }
-        let path = self.path.clone();
-        let err = |source| RecordError::Mcap { path: path.clone(), source };
-        let schema_id = self.mcap.add_schema(schema.0, schema.1, schema.2).map_err(err)?;
-        let id = self.mcap.add_channel(schema_id, topic, message_encoding, metadata).map_err(err)?;
-        self.channels.insert(topic.into(), Channel { id, schema: schema.0.into(), sequence: 0 });
+        let id = match self.mcap.as_mut() {
+            Some(mcap) => {
+                let path = self.path.clone();
+                let err = |source| RecordError::Mcap { path: path.clone(), source };
+                let schema_id = mcap.add_schema(schema.0, schema.1, schema.2).map_err(err)?;
+                mcap.add_channel(schema_id, topic, message_encoding, metadata).map_err(err)?
+            }
+            None => 0,
+        };
+        let channel = Channel {
+            id,
+            schema: schema.0.into(),
+            schema_encoding: schema.1.into(),
+            schema_data: schema.2.to_vec(),
+            message_encoding: message_encoding.into(),
+            sequence: 0,
+        };
+        self.channels.insert(topic.into(), channel);
         Ok((id, 0))
     }
 
-    fn write(&mut self, channel: (u16, u32), log_ns: u64, publish_ns: u64) -> Result<(), RecordError> {
+    fn write(&mut self, topic: &str, channel: (u16, u32), log_ns: u64, publish_ns: u64) -> Result<(), RecordError> {
+        if let (Some(live), Some(c)) = (self.live.as_mut(), self.channels.get(topic)) {
+            let schema = (c.schema.as_str(), c.schema_encoding.as_str(), c.schema_data.as_slice());
+            live.log(topic, schema, &c.message_encoding, log_ns, &self.buf);
+        }
         let header = mcap::records::MessageHeader {
             channel_id: channel.0,
             sequence: channel.1,
@@ -171,7 +227,9 @@ impl<W: Write + Seek> Recorder<W> {
             publish_time: publish_ns,
         };
         let path = self.path.clone();
-        self.mcap.write_to_known_channel(&header, &self.buf).map_err(|source| RecordError::Mcap { path, source })?;
+        if let Some(mcap) = self.mcap.as_mut() {
+            mcap.write_to_known_channel(&header, &self.buf).map_err(|source| RecordError::Mcap { path, source })?;
+        }
         self.messages += 1;
         match self.last_flush_ns {
             None => self.last_flush_ns = Some(log_ns),
@@ -188,7 +246,10 @@ impl<W: Write + Seek> Recorder<W> {
     /// far survives a crash.
     pub fn flush(&mut self) -> Result<(), RecordError> {
         let path = self.path.clone();
-        self.mcap.flush().map_err(|source| RecordError::Mcap { path, source })
+        match self.mcap.as_mut() {
+            Some(mcap) => mcap.flush().map_err(|source| RecordError::Mcap { path, source }),
+            None => Ok(()),
+        }
     }
 
     /// A raw sample: `parts` concatenated (a frame's header and pixels),
@@ -209,7 +270,7 @@ impl<W: Write + Seek> Recorder<W> {
         for p in parts {
             self.buf.extend_from_slice(p);
         }
-        self.write(channel, log_ns, publish_ns)
+        self.write(topic, channel, log_ns, publish_ns)
     }
 
     /// A message in one of Foxglove's schemas (protobuf).
@@ -234,7 +295,7 @@ impl<W: Write + Seek> Recorder<W> {
         if let Err(e) = msg.encode(&mut self.buf) {
             return Err(RecordError::Encode { path: self.path.clone(), topic: topic.into(), message: e.to_string() });
         }
-        self.write(channel, log_ns, log_ns)
+        self.write(topic, channel, log_ns, log_ns)
     }
 
     /// A value as JSON under `schema`.
@@ -251,7 +312,7 @@ impl<W: Write + Seek> Recorder<W> {
         if let Err(e) = serde_json::to_writer(&mut self.buf, value) {
             return Err(RecordError::Encode { path: self.path.clone(), topic: topic.into(), message: e.to_string() });
         }
-        self.write(channel, log_ns, log_ns)
+        self.write(topic, channel, log_ns, log_ns)
     }
 
     /// An attachment (a file's contents: the scenario, the summary).
@@ -263,22 +324,33 @@ impl<W: Write + Seek> Recorder<W> {
             media_type: media_type.into(),
             data: std::borrow::Cow::Borrowed(data),
         };
-        self.mcap.attach(&attachment).map_err(self.err())?;
+        if let Some(mcap) = self.mcap.as_mut() {
+            let path = self.path.clone();
+            mcap.attach(&attachment).map_err(|source| RecordError::Mcap { path, source })?;
+        }
         self.flush()
     }
 
     /// A metadata record (string pairs).
     pub fn metadata(&mut self, name: &str, pairs: BTreeMap<String, String>) -> Result<(), RecordError> {
         let metadata = mcap::records::Metadata { name: name.into(), metadata: pairs };
-        self.mcap.write_metadata(&metadata).map_err(self.err())
+        match self.mcap.as_mut() {
+            Some(mcap) => {
+                let path = self.path.clone();
+                mcap.write_metadata(&metadata).map_err(|source| RecordError::Mcap { path, source })
+            }
+            None => Ok(()),
+        }
     }
 
     /// Writes the summary section and the footer, and flushes the file.
     pub fn finish(mut self) -> Result<u64, RecordError> {
-        self.mcap.finish().map_err(self.err())?;
         let (path, messages) = (self.path.clone(), self.messages);
-        let mut inner = self.mcap.into_inner();
-        inner.flush().map_err(|e| RecordError::Mcap { path, source: e.into() })?;
+        if let Some(mut mcap) = self.mcap.take() {
+            mcap.finish().map_err(|source| RecordError::Mcap { path: path.clone(), source })?;
+            let mut inner = mcap.into_inner();
+            inner.flush().map_err(|e| RecordError::Mcap { path, source: e.into() })?;
+        }
         Ok(messages)
     }
 }

@@ -52,7 +52,7 @@ pub fn run_realtime_with<R: Robot>(
             let json = std::fs::read(out.join("summary.json")).unwrap_or_default();
             let end_ns = recorded.rows.last().map_or(0, |row| row.stamp_ns);
             rec.finish(end_ns, &json)
-                .map_err(|e| OutputError::Json { path: r.path.clone(), message: e.to_string() })?;
+                .map_err(|e| OutputError::Json { path: r.path.clone().unwrap_or_default(), message: e.to_string() })?;
         }
         Ok(out_run)
     })
