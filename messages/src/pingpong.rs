@@ -134,7 +134,7 @@ pub enum PingPongError {
 }
 
 fn spec(label: &'static str) -> ServiceSpec {
-    ServiceSpec { label, max_publishers: 1, max_subscribers: 1 }
+    ServiceSpec { label, max_publishers: 1, max_subscribers: 1, max_buffer: 1 }
 }
 
 /// The two directions of one payload kind.

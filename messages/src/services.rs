@@ -10,7 +10,10 @@
 //!
 //! Settings, all topics: safe overflow on (a stopped or killed subscriber
 //! never blocks a publisher), subscriber buffer 1 (a slow consumer gets the
-//! newest sample, never a backlog), history 1 (a late joiner gets the last
+//! newest sample, never a backlog; only the supervisor's recording
+//! subscribers, [`Channel::recording_receiver`], hold up to
+//! [`RECORDING_BUFFER`] samples of the small topics, so a recording misses
+//! none between two of its wake-ups), history 1 (a late joiner gets the last
 //! sample once the publisher next sends), two borrowed samples per
 //! subscriber (one held by the stage while `take_newest` fetches the next). The image topic allows only [`FRAME_MAX_SUBSCRIBERS`]
 //! subscribers: its data segment grows with each. Names are
@@ -55,7 +58,14 @@ pub(crate) struct ServiceSpec {
     pub label: &'static str,
     pub max_publishers: usize,
     pub max_subscribers: usize,
+    /// The largest subscriber buffer (1 for the frames: each buffered
+    /// frame is a frame of shared memory).
+    pub max_buffer: usize,
 }
+
+/// The buffer of the supervisor's recording subscribers on every topic but
+/// the frames (samples of a few hundred bytes): a quarter second at 1 kHz.
+pub const RECORDING_BUFFER: usize = 256;
 
 impl Topic {
     pub fn label(self) -> &'static str {
@@ -71,7 +81,8 @@ impl Topic {
             Self::Command => ("command", 1, 3),
             Self::Heartbeat => ("heartbeat", 6, 2),
         };
-        ServiceSpec { label, max_publishers, max_subscribers }
+        let max_buffer = if self == Self::Frame { 1 } else { RECORDING_BUFFER };
+        ServiceSpec { label, max_publishers, max_subscribers, max_buffer }
     }
 }
 
@@ -145,7 +156,7 @@ fn configure<P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend>(
 ) -> PubSubBuilder<P, H, Ipc> {
     builder
         .enable_safe_overflow(true)
-        .subscriber_max_buffer_size(1)
+        .subscriber_max_buffer_size(spec.max_buffer)
         .history_size(1)
         .subscriber_max_borrowed_samples(2)
         .max_publishers(spec.max_publishers)
@@ -187,10 +198,20 @@ impl<P: Debug + IceoryxSend + ?Sized + 'static, H: Debug + ZeroCopySend> Channel
 
     /// A subscriber with the newest-sample settings and its listener.
     pub fn receiver(&self) -> Result<Receiver<P, H>, PortError> {
+        self.receiver_with(1)
+    }
+
+    /// A subscriber that keeps every sample up to the topic's largest
+    /// buffer between two reads (the supervisor's recorder).
+    pub fn recording_receiver(&self) -> Result<Receiver<P, H>, PortError> {
+        self.receiver_with(self.data.static_config().subscriber_max_buffer_size())
+    }
+
+    fn receiver_with(&self, buffer: usize) -> Result<Receiver<P, H>, PortError> {
         let subscriber = self
             .data
             .subscriber_builder()
-            .buffer_size(1)
+            .buffer_size(buffer.max(1))
             .history_request(1)
             .create()
             .map_err(|e| self.port_error("subscriber", e))?;

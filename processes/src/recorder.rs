@@ -163,7 +163,7 @@ impl<R: Robot> Recorder<R> {
         let camera_rx = if rendered {
             CameraRx::Frames(open_frames(&node, run)?.receiver()?)
         } else {
-            CameraRx::Edges(open::<EdgesSample>(&node, run)?.receiver()?)
+            CameraRx::Edges(open::<EdgesSample>(&node, run)?.recording_receiver()?)
         };
         let beats = open::<HeartbeatSample>(&node, run)?;
         let beat = Heartbeat {
@@ -180,11 +180,11 @@ impl<R: Robot> Recorder<R> {
             source_id: crate::SOURCE_ID,
         };
         Ok(Self {
-            state_rx: open::<StateSample>(&node, run)?.receiver()?,
+            state_rx: open::<StateSample>(&node, run)?.recording_receiver()?,
             camera_rx,
-            lines_rx: open::<LinesSample>(&node, run)?.receiver()?,
-            command_rx: open::<CommandSample>(&node, run)?.receiver()?,
-            beats_rx: beats.receiver()?,
+            lines_rx: open::<LinesSample>(&node, run)?.recording_receiver()?,
+            command_rx: open::<CommandSample>(&node, run)?.recording_receiver()?,
+            beats_rx: beats.recording_receiver()?,
             beat_tx: beats.sender()?,
             beat,
             node,

@@ -1,0 +1,255 @@
+//! Property tests on what comes from outside (proptest, seeded, 10 000 cases
+//! each): samples from other processes or from a recording (arbitrary
+//! bytes into every robot's decoders) and scenario files (mutations of each
+//! robot's default scene). Nothing may panic, and what is accepted is
+//! finite; what is refused says why (a scenario error names the file).
+
+use std::path::Path;
+
+use camera::CameraStage;
+use estimator::EstimatorStage;
+use messages::{from_bytes, CommandSample, EdgesSample, FrameHeader, LinesSample, StateSample, Wire};
+use plant::PlantStage;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use robots::registry::{self, Visit, VisitScenario};
+use robots::Robot;
+
+const CASES: u32 = 10_000;
+
+fn runner(seed: u8) -> TestRunner {
+    let config = Config { cases: CASES, failure_persistence: None, ..Config::default() };
+    TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &[seed; 32]))
+}
+
+/// Bytes of exactly `T`'s size, arbitrary, or a valid-looking sample with
+/// a few bytes changed (to reach past the first check).
+fn sample_bytes<T: Wire>(valid: T) -> impl Strategy<Value = Vec<u8>> {
+    let n = std::mem::size_of::<T>();
+    let base = messages::to_bytes(&valid).to_vec();
+    prop_oneof![
+        proptest::collection::vec(any::<u8>(), n..=n),
+        proptest::collection::vec((0..n, any::<u8>()), 1..6).prop_map(move |edits| {
+            let mut b = base.clone();
+            for (i, v) in edits {
+                b[i] = v;
+            }
+            b
+        }),
+    ]
+}
+
+fn finite(values: &[f64]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}
+
+struct Decoders;
+
+impl Visit for Decoders {
+    type Output = ();
+    fn visit<R: Robot>(self) {
+        let mut s =
+            R::parse(R::DEFAULT_SCENARIO, Path::new(R::DEFAULT_SCENARIO_PATH)).expect("the default scene parses");
+        R::set_noise(&mut s, scenario::Noise::Ideal);
+        let state = R::plant(&s).expect("the default plant builds").state();
+        let edges = R::camera(&s).expect("the camera builds").observe(&state).expect("the legs are in view");
+        let lines = R::estimator(&s).expect("the estimator builds").update(&edges);
+        let wire_state = R::encode_state(&state, 1);
+        let command = R::zero_command(R::state_stamp_ns(&state));
+        let wire_command = R::encode_command(&command, 1, 5);
+        let mut r = runner(1);
+        r.run(&sample_bytes(wire_state), |b| {
+            if let Ok(d) = R::decode_state(&from_bytes::<StateSample>(&b).expect("exact size")) {
+                prop_assert!(finite(&R::joints(&d).0) && finite(&R::joints(&d).1));
+            }
+            Ok(())
+        })
+        .unwrap_or_else(|e| panic!("{}: state: {e}", R::NAME));
+        r.run(&sample_bytes(wire_command), |b| {
+            if let Ok(c) = R::decode_command(&from_bytes::<CommandSample>(&b).expect("exact size")) {
+                prop_assert!(finite(&R::command_joints(&c)));
+            }
+            Ok(())
+        })
+        .unwrap_or_else(|e| panic!("{}: command: {e}", R::NAME));
+        r.run(&sample_bytes(R::encode_lines(&lines, 1, 2, 3)), |b| {
+            if let Ok(l) = R::decode_lines(&from_bytes::<LinesSample>(&b).expect("exact size")) {
+                if let Some(p) = R::estimated_pose(&l) {
+                    prop_assert!(finite(&p));
+                }
+            }
+            Ok(())
+        })
+        .unwrap_or_else(|e| panic!("{}: lines: {e}", R::NAME));
+        r.run(&sample_bytes(R::encode_edges(&edges, 1, 2, 3)), |b| {
+            let _ = R::decode_edges(&from_bytes::<EdgesSample>(&b).expect("exact size"));
+            Ok(())
+        })
+        .unwrap_or_else(|e| panic!("{}: edges: {e}", R::NAME));
+    }
+}
+
+#[test]
+fn every_decoder_takes_arbitrary_bytes_without_panicking() {
+    for name in registry::NAMES {
+        registry::with(name, Decoders).expect("a listed robot");
+    }
+    // a wrong length is refused by name, whatever the bytes
+    runner(2)
+        .run(&proptest::collection::vec(any::<u8>(), 0..400), |b| {
+            for err in [
+                from_bytes::<StateSample>(&b).err().map(|e| (e, StateSample::NAME, std::mem::size_of::<StateSample>())),
+                from_bytes::<FrameHeader>(&b).err().map(|e| (e, FrameHeader::NAME, std::mem::size_of::<FrameHeader>())),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                prop_assert!(b.len() != err.2 && err.0.to_string().contains(err.1));
+            }
+            Ok(())
+        })
+        .unwrap();
+}
+
+/// One edit of a scenario's text.
+#[derive(Debug, Clone)]
+enum Edit {
+    DeleteLine(usize),
+    DuplicateLine(usize),
+    /// Replace the `k`-th number with a value.
+    Number(usize, String),
+    /// Replace the `k`-th quoted string.
+    Text(usize, String),
+    Truncate(usize),
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    let number = prop_oneof![
+        any::<f64>().prop_map(|v| format!("{v:?}")),
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        Just("-inf".to_string()),
+        Just("1e308".to_string()),
+        Just("-0.0".to_string()),
+        Just("0".to_string()),
+        (-10i64..10).prop_map(|v| v.to_string()),
+        Just("\"x\"".to_string()),
+        Just("[]".to_string()),
+    ];
+    prop_oneof![
+        (0..200usize).prop_map(Edit::DeleteLine),
+        (0..200usize).prop_map(Edit::DuplicateLine),
+        (0..400usize, number).prop_map(|(k, v)| Edit::Number(k, v)),
+        (0..40usize, "[a-z+-]{0,12}").prop_map(|(k, v)| Edit::Text(k, v)),
+        (0..8000usize).prop_map(Edit::Truncate),
+    ]
+}
+
+fn apply(text: &str, e: &Edit) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    match e {
+        Edit::DeleteLine(i) if !lines.is_empty() => {
+            let i = i % lines.len();
+            lines.iter().enumerate().filter(|(k, _)| *k != i).map(|(_, l)| *l).collect::<Vec<_>>().join("\n")
+        }
+        Edit::DuplicateLine(i) if !lines.is_empty() => {
+            let i = i % lines.len();
+            let mut out: Vec<&str> = lines.clone();
+            out.insert(i, lines[i]);
+            out.join("\n")
+        }
+        Edit::Number(k, v) => {
+            let re_like: Vec<(usize, usize)> = number_spans(text);
+            match re_like.get(k % re_like.len().max(1)) {
+                Some(&(a, b)) => format!("{}{v}{}", &text[..a], &text[b..]),
+                None => text.to_string(),
+            }
+        }
+        Edit::Text(k, v) => {
+            let quotes: Vec<usize> = text.match_indices('"').map(|(i, _)| i).collect();
+            let pairs: Vec<(usize, usize)> = quotes.chunks(2).filter(|c| c.len() == 2).map(|c| (c[0], c[1])).collect();
+            match pairs.get(k % pairs.len().max(1)) {
+                Some(&(a, b)) => format!("{}\"{v}\"{}", &text[..a], &text[b + 1..]),
+                None => text.to_string(),
+            }
+        }
+        Edit::Truncate(n) => text.chars().take(*n).collect(),
+        _ => text.to_string(),
+    }
+}
+
+/// Byte spans of the numbers in `text` (outside comments).
+fn number_spans(text: &str) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let code = line.split('#').next().unwrap_or("");
+        let b = code.as_bytes();
+        let mut i = 0;
+        while i < b.len() {
+            let starts = (b[i].is_ascii_digit() || (b[i] == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit)))
+                && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
+            if starts {
+                let j = (i + 1..b.len())
+                    .find(|&j| !(b[j].is_ascii_digit() || matches!(b[j], b'.' | b'e' | b'E' | b'-' | b'+')))
+                    .unwrap_or(b.len());
+                out.push((offset + i, offset + j));
+                i = j;
+            } else {
+                i += 1;
+            }
+        }
+        offset += line.len();
+    }
+    out
+}
+
+struct Check;
+
+impl VisitScenario for Check {
+    type Output = Result<(), String>;
+    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
+        R::validate(&s).map_err(|e| e.to_string())?;
+        let settings = R::settings(&s);
+        // what validation lets through is usable
+        if !(settings.period_s > 0.0 && settings.duration_s.is_finite() && settings.max_joint_speed_rad_s > 0.0) {
+            return Err(format!("validated but unusable: {settings:?}"));
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn mutated_scenario_files_are_refused_by_name_or_usable() {
+    let origin = Path::new("mutated.toml");
+    for (i, name) in registry::NAMES.iter().enumerate() {
+        let text = registry::with(name, DefaultScene).expect("a listed robot");
+        let edits = proptest::collection::vec(edit(), 1..4);
+        let (accepted, refused) = (std::cell::Cell::new(0u32), std::cell::Cell::new(0u32));
+        runner(10 + i as u8)
+            .run(&edits, |edits| {
+                let mutated = edits.iter().fold(text.to_string(), |t, e| apply(&t, e));
+                match registry::parse(&mutated, origin, Check) {
+                    Err(e) => prop_assert!(e.to_string().contains("mutated.toml"), "{e}"),
+                    Ok(Err(e)) => prop_assert!(e.contains("mutated.toml"), "{e}"),
+                    Ok(Ok(())) => accepted.set(accepted.get() + 1),
+                }
+                refused.set(refused.get() + 1);
+                Ok(())
+            })
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        // the edits reach both sides: harmless ones (a comment, a value in
+        // range) and refused ones
+        let (a, all) = (accepted.get(), refused.get());
+        assert!(a > 100 && all - a > 1000, "{name}: {a} accepted of {all}");
+    }
+}
+
+struct DefaultScene;
+
+impl Visit for DefaultScene {
+    type Output = &'static str;
+    fn visit<R: Robot>(self) -> &'static str {
+        R::DEFAULT_SCENARIO
+    }
+}
