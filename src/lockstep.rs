@@ -93,7 +93,9 @@ impl<R: Robot> Stages<R> {
                 rec.frame(t, &header, &self.frame);
                 let image = estimator::GreyImage::new(&self.frame, width, height)
                     .ok_or(camera::RenderError::BufferSize { expected: len, actual: self.frame.len() })?;
-                self.estimator.update_from_image(&image, t)
+                let lines = self.estimator.update_from_image(&image, t);
+                rec.edge_points(self.estimator.edge_points());
+                lines
             }
         };
         rec.lines(t, &R::encode_lines(&lines, sequence, t, t));
@@ -149,6 +151,9 @@ pub fn run_recorded<R: Robot>(
     mut rec: Option<&mut RunRecorder<R>>,
 ) -> Result<RunOutput<R::Summary>, SetupError> {
     let mut st = Stages::<R>::build(s)?;
+    if rec.is_some() {
+        st.estimator.keep_edge_points(true);
+    }
     let settings = R::settings(s);
     let (period_s, period_ns, ticks) = (settings.period_s, settings.period_ns(), settings.ticks());
     let mut trajectory = Vec::with_capacity(ticks as usize + 1);

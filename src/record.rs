@@ -5,8 +5,8 @@
 //! exchange them (`messages::wire`), which `supervisor replay` reads back.
 //! Viewing channels carry the same run in Foxglove's schemas: the frames
 //! (`/camera/image`, mono8, every `--record-every`-th), the calibration
-//! beside them, the estimated leg axes over them (`/camera/legs`,
-//! `ImageAnnotations`), the legs' lines in 3-D (`/legs`, `SceneUpdate` in the
+//! beside them, the estimated leg axes and, in lockstep, the edge points
+//! the fits kept and rejected over them (`/camera/legs`, `ImageAnnotations`), the legs' lines in 3-D (`/legs`, `SceneUpdate` in the
 //! camera frame), the base → camera, true and estimated end-effector frames
 //! (`/tf`), and JSON series a plot panel reads (`/run/tick`: joints,
 //! commands, errors, feature error; `/run/latency` in real time).
@@ -166,6 +166,8 @@ pub struct RunRecorder<R: Robot> {
     show_next_lines: bool,
     intrinsics: Intrinsics,
     c_from_b: Option<Isometry3<f64>>,
+    /// The edge points of the frame whose lines come next (kept, rejected).
+    points: (Vec<Point2>, Vec<Point2>),
     _robot: std::marker::PhantomData<R>,
 }
 
@@ -212,6 +214,7 @@ impl<R: Robot> RunRecorder<R> {
             show_next_lines: false,
             intrinsics: settings.intrinsics,
             c_from_b: settings.c_from_b,
+            points: (Vec::new(), Vec::new()),
             _robot: std::marker::PhantomData,
         })
     }
@@ -283,6 +286,22 @@ impl<R: Robot> RunRecorder<R> {
         });
     }
 
+    /// The edge points the estimator's fits used in the frame just
+    /// recorded (shown with its lines; a lockstep run keeps them).
+    pub fn edge_points(&mut self, legs: &[[estimator::EdgePoints; 2]]) {
+        let (kept, rejected) = &mut self.points;
+        kept.clear();
+        rejected.clear();
+        for (p, ok) in legs.iter().flatten().flatten() {
+            let point = Point2 { x: p.x, y: p.y };
+            if *ok {
+                kept.push(point);
+            } else {
+                rejected.push(point);
+            }
+        }
+    }
+
     /// Lines: raw always; the leg axes over the image and the lines in
     /// 3-D with each shown frame (every set of exact edges).
     pub fn lines(&mut self, log_ns: u64, w: &LinesSample) {
@@ -315,6 +334,23 @@ impl<R: Robot> RunRecorder<R> {
                 lines_3d.push(Point3 { x: p.x, y: p.y, z: p.z });
             }
         }
+        let (kept, rejected) = std::mem::take(&mut self.points);
+        for (points, colour) in [(&kept, (0.0, 0.9, 0.25)), (&rejected, (1.0, 0.15, 0.15))] {
+            if !points.is_empty() {
+                axes.push(PointsAnnotation {
+                    timestamp: stamp(log_ns),
+                    r#type: points_annotation::Type::Points as i32,
+                    points: points.clone(),
+                    outline_color: Some(Color { r: colour.0, g: colour.1, b: colour.2, a: 1.0 }),
+                    fill_color: Some(Color { r: colour.0, g: colour.1, b: colour.2, a: 1.0 }),
+                    thickness: 2.0,
+                    ..Default::default()
+                });
+            }
+        }
+        self.points = (kept, rejected);
+        self.points.0.clear();
+        self.points.1.clear();
         let annotations = ImageAnnotations { timestamp: stamp(log_ns), points: axes, ..Default::default() };
         let scene = SceneUpdate {
             entities: vec![SceneEntity {

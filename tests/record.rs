@@ -9,7 +9,7 @@ mod common;
 use std::path::Path;
 
 use common::{json, supervisor, temp_dir, text};
-use foxglove::messages::RawImage;
+use foxglove::messages::{ImageAnnotations, RawImage};
 use foxglove::Decode;
 use legservo::record::{topic, SCENARIO_ATTACHMENT, SUMMARY_ATTACHMENT};
 use messages::{FrameHeader, Wire};
@@ -80,6 +80,12 @@ fn a_rendered_lockstep_recording_reads_back_and_replays_bit_for_bit() {
         (1280, 1024, "mono8", 1280 * 1024)
     );
     assert!(rec.schemas[FrameHeader::NAME].starts_with(b"legservo.FrameHeader.v2"));
+    // over each shown frame: the two legs' axes and the edge points the fits used
+    let legs = ImageAnnotations::decode(&rec.topic(topic::LEG_AXES).next().unwrap().data[..]).unwrap();
+    assert_eq!(rec.topic(topic::LEG_AXES).count(), ticks / 2 + 1);
+    let (lines, points): (Vec<_>, Vec<_>) = legs.points.iter().partition(|p| p.points.len() == 2);
+    assert_eq!(lines.len(), 2, "{legs:?}");
+    assert!(points.iter().map(|p| p.points.len()).sum::<usize>() > 500, "edge points");
     let attached = String::from_utf8(rec.attachments[SCENARIO_ATTACHMENT].clone()).unwrap();
     assert!(attached.contains("duration_s = 0.4"), "{attached}");
     let written = std::fs::read(dir.join("out/summary.json")).unwrap();

@@ -16,4 +16,15 @@ pub trait EstimatorStage: Send {
 
     /// Lines from a frame of the state stamped `state_stamp_ns`.
     fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> Self::Lines;
+
+    /// Keeps (or stops keeping) the edge points of each frame's fits, for a
+    /// recording; off by default, when it costs nothing. The lines do not
+    /// depend on it.
+    fn keep_edge_points(&mut self, _on: bool) {}
+
+    /// The last frame's edge points, per observed leg and edge: each point
+    /// with whether the robust fit kept it. Empty unless kept.
+    fn edge_points(&self) -> &[[crate::EdgePoints; 2]] {
+        &[]
+    }
 }

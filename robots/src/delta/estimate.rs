@@ -123,6 +123,8 @@ pub struct Estimator {
     detector: EdgeDetector,
     /// The base disc's silhouette: fixed, as the base and the camera are.
     base_silhouette: Option<Silhouette>,
+    /// The last frame's detection, while a recording keeps it.
+    trace: Option<Box<DetectionTrace>>,
 }
 
 /// The Delta's edge detector: the default one with a recovery search of
@@ -166,6 +168,7 @@ impl Estimator {
             velocity_b: Vector3::zeros(),
             detector: EdgeDetector::new(config.detector),
             base_silhouette,
+            trace: None,
         })
     }
 
@@ -344,6 +347,17 @@ impl EstimatorStage for Estimator {
     }
 
     fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> DeltaLines {
-        Estimator::update_from_image(self, image, state_stamp_ns, None)
+        let mut trace = self.trace.take();
+        let lines = Estimator::update_from_image(self, image, state_stamp_ns, trace.as_deref_mut());
+        self.trace = trace;
+        lines
+    }
+
+    fn keep_edge_points(&mut self, on: bool) {
+        self.trace = on.then(Box::default);
+    }
+
+    fn edge_points(&self) -> &[[estimator::EdgePoints; 2]] {
+        self.trace.as_ref().map_or(&[], |t| &t.points[..])
     }
 }

@@ -47,13 +47,15 @@ pub struct Estimator {
     config: EstimatorConfig,
     prediction_c: [Line; FIVEBAR_LEGS],
     detector: EdgeDetector,
+    /// The last frame's detection, while a recording keeps it.
+    trace: Option<Box<DetectionTrace>>,
 }
 
 impl Estimator {
     /// `initial_c`: the legs' lines at the scenario's initial configuration,
     /// in the camera frame (used to orient the first estimates).
     pub fn new(config: EstimatorConfig, initial_c: [Line; FIVEBAR_LEGS]) -> Self {
-        Self { config, prediction_c: initial_c, detector: EdgeDetector::new(config.detector) }
+        Self { config, prediction_c: initial_c, detector: EdgeDetector::new(config.detector), trace: None }
     }
 
     /// The current prediction of each leg (its last valid estimate).
@@ -164,7 +166,18 @@ impl EstimatorStage for Estimator {
     }
 
     fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> LegLines {
-        Estimator::update_from_image(self, image, state_stamp_ns, None)
+        let mut trace = self.trace.take();
+        let lines = Estimator::update_from_image(self, image, state_stamp_ns, trace.as_deref_mut());
+        self.trace = trace;
+        lines
+    }
+
+    fn keep_edge_points(&mut self, on: bool) {
+        self.trace = on.then(Box::default);
+    }
+
+    fn edge_points(&self) -> &[[estimator::EdgePoints; 2]] {
+        self.trace.as_ref().map_or(&[], |t| &t.points[..])
     }
 }
 

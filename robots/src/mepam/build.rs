@@ -91,6 +91,8 @@ pub fn estimator(s: &MepamScenario) -> Result<MepamEstimator, BuildError> {
 pub struct Estimator {
     pub estimator: MepamEstimator,
     pub detector: MepamRodDetector,
+    /// The last frame's detection, while a recording keeps it.
+    pub trace: Option<Box<crate::mepam::detect::MepamDetectionTrace>>,
 }
 
 impl Estimator {
@@ -118,8 +120,16 @@ impl EstimatorStage for Estimator {
     }
 
     fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> MepamLines {
-        let result = self.estimator.update_from_image(image, &mut self.detector, None);
+        let result = self.estimator.update_from_image(image, &mut self.detector, self.trace.as_deref_mut());
         self.lines(state_stamp_ns, result)
+    }
+
+    fn keep_edge_points(&mut self, on: bool) {
+        self.trace = on.then(Box::default);
+    }
+
+    fn edge_points(&self) -> &[[estimator::EdgePoints; 2]] {
+        self.trace.as_ref().map_or(&[], |t| &t.points[..])
     }
 }
 
