@@ -94,7 +94,7 @@ impl<R: Robot> Stages<R> {
                 let image = estimator::GreyImage::new(&self.frame, width, height)
                     .ok_or(camera::RenderError::BufferSize { expected: len, actual: self.frame.len() })?;
                 let lines = self.estimator.update_from_image(&image, t);
-                rec.edge_points(self.estimator.edge_points());
+                rec.edge_points(self.estimator.edge_points(), self.estimator.fitted_edges());
                 lines
             }
         };

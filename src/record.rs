@@ -6,7 +6,7 @@
 //! Viewing channels carry the same run in Foxglove's schemas: the frames
 //! (`/camera/image`, mono8, every `--record-every`-th), the calibration
 //! beside them, the estimated leg axes and, in lockstep, the edge points
-//! the fits kept and rejected over them (`/camera/legs`, `ImageAnnotations`), the legs' lines in 3-D (`/legs`, `SceneUpdate` in the
+//! the fits kept and rejected and the fitted edges over them (`/camera/legs`, `ImageAnnotations`), the legs' lines in 3-D (`/legs`, `SceneUpdate` in the
 //! camera frame), the base → camera, true and estimated end-effector frames
 //! (`/tf`), and JSON series a plot panel reads (`/run/tick`: joints,
 //! commands, errors, feature error; `/run/latency` in real time).
@@ -166,8 +166,10 @@ pub struct RunRecorder<R: Robot> {
     show_next_lines: bool,
     intrinsics: Intrinsics,
     c_from_b: Option<Isometry3<f64>>,
-    /// The edge points of the frame whose lines come next (kept, rejected).
+    /// The edge points of the frame whose lines come next (kept, rejected),
+    /// and its fitted edges as segments across the image.
     points: (Vec<Point2>, Vec<Point2>),
+    edges: Vec<Point2>,
     _robot: std::marker::PhantomData<R>,
 }
 
@@ -215,6 +217,7 @@ impl<R: Robot> RunRecorder<R> {
             intrinsics: settings.intrinsics,
             c_from_b: settings.c_from_b,
             points: (Vec::new(), Vec::new()),
+            edges: Vec::new(),
             _robot: std::marker::PhantomData,
         })
     }
@@ -288,7 +291,14 @@ impl<R: Robot> RunRecorder<R> {
 
     /// The edge points the estimator's fits used in the frame just
     /// recorded (shown with its lines; a lockstep run keeps them).
-    pub fn edge_points(&mut self, legs: &[[estimator::EdgePoints; 2]]) {
+    pub fn edge_points(&mut self, legs: &[[estimator::EdgePoints; 2]], fitted: &[[Option<Vector3<f64>>; 2]]) {
+        let (width, height) = (f64::from(self.intrinsics.width_px), f64::from(self.intrinsics.height_px));
+        self.edges.clear();
+        for l in fitted.iter().flatten().flatten() {
+            if let Some([a, b]) = clip_image_line(l, width, height) {
+                self.edges.extend([Point2 { x: a[0], y: a[1] }, Point2 { x: b[0], y: b[1] }]);
+            }
+        }
         let (kept, rejected) = &mut self.points;
         kept.clear();
         rejected.clear();
@@ -351,6 +361,16 @@ impl<R: Robot> RunRecorder<R> {
         self.points = (kept, rejected);
         self.points.0.clear();
         self.points.1.clear();
+        if !self.edges.is_empty() {
+            axes.push(PointsAnnotation {
+                timestamp: stamp(log_ns),
+                r#type: points_annotation::Type::LineList as i32,
+                points: std::mem::take(&mut self.edges),
+                outline_color: Some(Color { r: 1.0, g: 0.86, b: 0.0, a: 1.0 }),
+                thickness: 1.0,
+                ..Default::default()
+            });
+        }
         let annotations = ImageAnnotations { timestamp: stamp(log_ns), points: axes, ..Default::default() };
         let scene = SceneUpdate {
             entities: vec![SceneEntity {

@@ -83,9 +83,13 @@ fn a_rendered_lockstep_recording_reads_back_and_replays_bit_for_bit() {
     // over each shown frame: the two legs' axes and the edge points the fits used
     let legs = ImageAnnotations::decode(&rec.topic(topic::LEG_AXES).next().unwrap().data[..]).unwrap();
     assert_eq!(rec.topic(topic::LEG_AXES).count(), ticks / 2 + 1);
-    let (lines, points): (Vec<_>, Vec<_>) = legs.points.iter().partition(|p| p.points.len() == 2);
-    assert_eq!(lines.len(), 2, "{legs:?}");
-    assert!(points.iter().map(|p| p.points.len()).sum::<usize>() > 500, "edge points");
+    let kind =
+        |t: foxglove::messages::points_annotation::Type| legs.points.iter().filter(move |p| p.r#type == t as i32);
+    use foxglove::messages::points_annotation::Type;
+    let lines: Vec<_> = kind(Type::LineList).collect();
+    assert_eq!(lines.len(), 3, "two axes and one list of fitted edges: {legs:?}");
+    assert_eq!(lines[2].points.len(), 2 * 4, "two fitted edges per leg");
+    assert!(kind(Type::Points).map(|p| p.points.len()).sum::<usize>() > 500, "edge points");
     let attached = String::from_utf8(rec.attachments[SCENARIO_ATTACHMENT].clone()).unwrap();
     assert!(attached.contains("duration_s = 0.4"), "{attached}");
     let written = std::fs::read(dir.join("out/summary.json")).unwrap();

@@ -27,4 +27,10 @@ pub trait EstimatorStage: Send {
     fn edge_points(&self) -> &[[crate::EdgePoints; 2]] {
         &[]
     }
+
+    /// The last frame's fitted edges (pixel lines `ℓ`, `ℓᵀ (u, v, 1) = 0`),
+    /// per observed leg and edge (`None`: no fit). Empty unless kept.
+    fn fitted_edges(&self) -> &[[Option<nalgebra::Vector3<f64>>; 2]] {
+        &[]
+    }
 }

@@ -360,4 +360,8 @@ impl EstimatorStage for Estimator {
     fn edge_points(&self) -> &[[estimator::EdgePoints; 2]] {
         self.trace.as_ref().map_or(&[], |t| &t.points[..])
     }
+
+    fn fitted_edges(&self) -> &[[Option<nalgebra::Vector3<f64>>; 2]] {
+        self.trace.as_ref().map_or(&[], |t| &t.lines[..])
+    }
 }

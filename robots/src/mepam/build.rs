@@ -131,6 +131,10 @@ impl EstimatorStage for Estimator {
     fn edge_points(&self) -> &[[estimator::EdgePoints; 2]] {
         self.trace.as_ref().map_or(&[], |t| &t.points[..])
     }
+
+    fn fitted_edges(&self) -> &[[Option<nalgebra::Vector3<f64>>; 2]] {
+        self.trace.as_ref().map_or(&[], |t| &t.lines[..])
+    }
 }
 
 /// The rod detector that reads rendered frames (the scenario's
