@@ -232,8 +232,7 @@ impl<R: Robot> RunRecorder<R> {
     }
 
     fn raw<T: Wire>(&mut self, topic: &str, log_ns: u64, publish_ns: u64, sample: &T, tail: &[u8]) {
-        let text = layout::<T>();
-        self.with(|r| r.raw(topic, T::NAME, &text, log_ns, publish_ns, &[to_bytes(sample), tail]));
+        self.with(|r| r.raw(topic, T::NAME, layout::<T>, log_ns, publish_ns, &[to_bytes(sample), tail]));
     }
 
     pub fn state(&mut self, log_ns: u64, w: &StateSample) {
@@ -345,12 +344,12 @@ impl<R: Robot> RunRecorder<R> {
             }
         }
         let (kept, rejected) = std::mem::take(&mut self.points);
-        for (points, colour) in [(&kept, (0.0, 0.9, 0.25)), (&rejected, (1.0, 0.15, 0.15))] {
+        for (points, colour) in [(kept, (0.0, 0.9, 0.25)), (rejected, (1.0, 0.15, 0.15))] {
             if !points.is_empty() {
                 axes.push(PointsAnnotation {
                     timestamp: stamp(log_ns),
                     r#type: points_annotation::Type::Points as i32,
-                    points: points.clone(),
+                    points,
                     outline_color: Some(Color { r: colour.0, g: colour.1, b: colour.2, a: 1.0 }),
                     fill_color: Some(Color { r: colour.0, g: colour.1, b: colour.2, a: 1.0 }),
                     thickness: 2.0,
@@ -358,9 +357,6 @@ impl<R: Robot> RunRecorder<R> {
                 });
             }
         }
-        self.points = (kept, rejected);
-        self.points.0.clear();
-        self.points.1.clear();
         if !self.edges.is_empty() {
             axes.push(PointsAnnotation {
                 timestamp: stamp(log_ns),

@@ -13,9 +13,11 @@
 pub mod detector;
 pub mod silhouette;
 pub mod stage;
+pub mod trace;
 
 pub use detector::{DetectorConfig, EdgeDetector, EdgeFit, EdgeLocator, GreyImage, Polarity};
 pub use stage::EstimatorStage;
+pub use trace::{DetectionTrace, FittedEdge, KeptTrace};
 
 /// Edge points of one edge: (point, kept by the robust fit).
 pub type EdgePoints = Vec<(nalgebra::Vector2<f64>, bool)>;

@@ -30,7 +30,7 @@ pub trait EstimatorStage: Send {
 
     /// The last frame's fitted edges (pixel lines `ℓ`, `ℓᵀ (u, v, 1) = 0`),
     /// per observed leg and edge (`None`: no fit). Empty unless kept.
-    fn fitted_edges(&self) -> &[[Option<nalgebra::Vector3<f64>>; 2]] {
+    fn fitted_edges(&self) -> &[[crate::FittedEdge; 2]] {
         &[]
     }
 }

@@ -182,18 +182,35 @@ impl<W: Write + Seek> Recorder<W> {
         message_encoding: &str,
         metadata: &BTreeMap<String, String>,
     ) -> Result<(u16, u32), RecordError> {
-        if let Some(c) = self.channels.get_mut(topic) {
-            if c.schema != schema.0 {
-                return Err(RecordError::SchemaChanged {
-                    path: self.path.clone(),
-                    topic: topic.into(),
-                    first: c.schema.clone(),
-                    now: schema.0.into(),
-                });
-            }
-            c.sequence += 1;
-            return Ok((c.id, c.sequence));
+        match self.known_channel(topic, schema.0)? {
+            Some(c) => Ok(c),
+            None => self.add_channel(topic, schema, message_encoding, metadata),
         }
+    }
+
+    /// The id and next sequence number of `topic`'s channel, if it has one
+    /// (whose schema must be `schema_name`).
+    fn known_channel(&mut self, topic: &str, schema_name: &str) -> Result<Option<(u16, u32)>, RecordError> {
+        let Some(c) = self.channels.get_mut(topic) else { return Ok(None) };
+        if c.schema != schema_name {
+            return Err(RecordError::SchemaChanged {
+                path: self.path.clone(),
+                topic: topic.into(),
+                first: c.schema.clone(),
+                now: schema_name.into(),
+            });
+        }
+        c.sequence += 1;
+        Ok(Some((c.id, c.sequence)))
+    }
+
+    fn add_channel(
+        &mut self,
+        topic: &str,
+        schema: (&str, &str, &[u8]),
+        message_encoding: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<(u16, u32), RecordError> {
         let id = match self.mcap.as_mut() {
             Some(mcap) => {
                 let path = self.path.clone();
@@ -258,14 +275,19 @@ impl<W: Write + Seek> Recorder<W> {
         &mut self,
         topic: &str,
         type_name: &str,
-        layout: &str,
+        layout: impl FnOnce() -> String,
         log_ns: u64,
         publish_ns: u64,
         parts: &[&[u8]],
     ) -> Result<(), RecordError> {
-        let metadata = BTreeMap::from([("layout".to_string(), type_name.to_string())]);
-        let channel =
-            self.channel(topic, (type_name, RAW_SCHEMA_ENCODING, layout.as_bytes()), RAW_ENCODING, &metadata)?;
+        let channel = match self.known_channel(topic, type_name)? {
+            Some(c) => c,
+            None => {
+                let metadata = BTreeMap::from([("layout".to_string(), type_name.to_string())]);
+                let schema = (type_name, RAW_SCHEMA_ENCODING, layout().into_bytes());
+                self.add_channel(topic, (schema.0, schema.1, &schema.2), RAW_ENCODING, &metadata)?
+            }
+        };
         self.buf.clear();
         for p in parts {
             self.buf.extend_from_slice(p);

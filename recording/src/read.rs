@@ -265,7 +265,7 @@ mod tests {
             let mut r = Recorder::new(&mut cursor, Path::new("mem.mcap")).unwrap();
             r.attach("scenario.toml", "application/toml", 0, b"name = 'x'").unwrap();
             for k in 0..n {
-                r.raw("/raw/x", "test.X.v1", "u64 k", k, k, &[&k.to_le_bytes(), b"!"]).unwrap();
+                r.raw("/raw/x", "test.X.v1", || "u64 k".into(), k, k, &[&k.to_le_bytes(), b"!"]).unwrap();
                 r.json("/value", VALUE, k, &serde_json::json!({ "k": k })).unwrap();
                 let img = foxglove::messages::RawImage {
                     width: 2,
@@ -291,7 +291,7 @@ mod tests {
             r.flush_every_ns = 10;
             r.attach("scenario.toml", "application/toml", 0, b"name = 'x'").unwrap();
             for k in 0..n {
-                r.raw("/raw/x", "test.X.v1", "u64 k", k, k, &[&k.to_le_bytes(), b"!"]).unwrap();
+                r.raw("/raw/x", "test.X.v1", || "u64 k".into(), k, k, &[&k.to_le_bytes(), b"!"]).unwrap();
                 r.json("/value", VALUE, k, &serde_json::json!({ "k": k })).unwrap();
             }
             r.metadata("run", BTreeMap::from([("robot".into(), "x".into())])).unwrap();

@@ -26,7 +26,7 @@
 //! plant's true geometry, of how the parts are drawn or of transport.
 
 use estimator::silhouette::Silhouette;
-use estimator::{DetectorConfig, EdgeDetector, EdgePoints, EstimatorStage, GreyImage};
+use estimator::{DetectorConfig, EdgeDetector, EstimatorStage, GreyImage};
 use kinematics::stage::{LegEdges, LegEstimate};
 use kinematics::{axis_from_edges, edges_of_cylinder, CameraModel, Line};
 use nalgebra::{Point3, Vector2, Vector3};
@@ -100,14 +100,9 @@ impl Default for OtherParts {
     }
 }
 
-/// The edge points the detector found in the last image, for overlays.
-#[derive(Debug, Clone, Default)]
-pub struct DetectionTrace {
-    /// Per forearm and edge: (point, kept by the robust fit).
-    pub points: [[EdgePoints; 2]; ARMS],
-    /// Per forearm and edge: the fitted pixel line.
-    pub lines: [[Option<Vector3<f64>>; 2]; ARMS],
-}
+/// The edge points the detector found in the last image, for overlays
+/// (per forearm and edge).
+pub type DetectionTrace = estimator::DetectionTrace<ARMS>;
 
 /// Estimates forearm lines from edges and the platform point from the lines.
 #[derive(Debug, Clone)]
@@ -124,7 +119,7 @@ pub struct Estimator {
     /// The base disc's silhouette: fixed, as the base and the camera are.
     base_silhouette: Option<Silhouette>,
     /// The last frame's detection, while a recording keeps it.
-    trace: Option<Box<DetectionTrace>>,
+    trace: estimator::KeptTrace<ARMS>,
 }
 
 /// The Delta's edge detector: the default one with a recovery search of
@@ -168,7 +163,7 @@ impl Estimator {
             velocity_b: Vector3::zeros(),
             detector: EdgeDetector::new(config.detector),
             base_silhouette,
-            trace: None,
+            trace: Default::default(),
         })
     }
 
@@ -347,21 +342,11 @@ impl EstimatorStage for Estimator {
     }
 
     fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> DeltaLines {
-        let mut trace = self.trace.take();
-        let lines = Estimator::update_from_image(self, image, state_stamp_ns, trace.as_deref_mut());
+        let mut trace = std::mem::take(&mut self.trace);
+        let lines = Estimator::update_from_image(self, image, state_stamp_ns, trace.get_mut());
         self.trace = trace;
         lines
     }
 
-    fn keep_edge_points(&mut self, on: bool) {
-        self.trace = on.then(Box::default);
-    }
-
-    fn edge_points(&self) -> &[[estimator::EdgePoints; 2]] {
-        self.trace.as_ref().map_or(&[], |t| &t.points[..])
-    }
-
-    fn fitted_edges(&self) -> &[[Option<nalgebra::Vector3<f64>>; 2]] {
-        self.trace.as_ref().map_or(&[], |t| &t.lines[..])
-    }
+    estimator::kept_trace_methods!(trace);
 }

@@ -12,7 +12,7 @@
 //! of the robot's other geometry, of the control law or of transport.
 
 use crate::fivebar::stage::{EdgeObservation, LegLines, FIVEBAR_LEGS};
-use estimator::{DetectorConfig, EdgeDetector, EdgePoints, EstimatorStage, GreyImage};
+use estimator::{DetectorConfig, EdgeDetector, EstimatorStage, GreyImage};
 use kinematics::plucker::closest_point;
 use kinematics::stage::{LegEdges, LegEstimate};
 use kinematics::{axis_from_edges, edges_of_cylinder, CameraModel, Line};
@@ -33,13 +33,7 @@ pub struct EstimatorConfig {
 }
 
 /// The edge points the detector found in the last image, for overlays.
-#[derive(Debug, Clone, Default)]
-pub struct DetectionTrace {
-    /// Per leg and edge: (point, kept by the robust fit).
-    pub points: [[EdgePoints; 2]; FIVEBAR_LEGS],
-    /// Per leg and edge: the fitted pixel line.
-    pub lines: [[Option<nalgebra::Vector3<f64>>; 2]; FIVEBAR_LEGS],
-}
+pub type DetectionTrace = estimator::DetectionTrace<FIVEBAR_LEGS>;
 
 /// Estimates leg lines from edges, keeping each leg's direction consistent.
 #[derive(Debug, Clone)]
@@ -48,14 +42,19 @@ pub struct Estimator {
     prediction_c: [Line; FIVEBAR_LEGS],
     detector: EdgeDetector,
     /// The last frame's detection, while a recording keeps it.
-    trace: Option<Box<DetectionTrace>>,
+    trace: estimator::KeptTrace<FIVEBAR_LEGS>,
 }
 
 impl Estimator {
     /// `initial_c`: the legs' lines at the scenario's initial configuration,
     /// in the camera frame (used to orient the first estimates).
     pub fn new(config: EstimatorConfig, initial_c: [Line; FIVEBAR_LEGS]) -> Self {
-        Self { config, prediction_c: initial_c, detector: EdgeDetector::new(config.detector), trace: None }
+        Self {
+            config,
+            prediction_c: initial_c,
+            detector: EdgeDetector::new(config.detector),
+            trace: Default::default(),
+        }
     }
 
     /// The current prediction of each leg (its last valid estimate).
@@ -166,23 +165,13 @@ impl EstimatorStage for Estimator {
     }
 
     fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> LegLines {
-        let mut trace = self.trace.take();
-        let lines = Estimator::update_from_image(self, image, state_stamp_ns, trace.as_deref_mut());
+        let mut trace = std::mem::take(&mut self.trace);
+        let lines = Estimator::update_from_image(self, image, state_stamp_ns, trace.get_mut());
         self.trace = trace;
         lines
     }
 
-    fn keep_edge_points(&mut self, on: bool) {
-        self.trace = on.then(Box::default);
-    }
-
-    fn edge_points(&self) -> &[[estimator::EdgePoints; 2]] {
-        self.trace.as_ref().map_or(&[], |t| &t.points[..])
-    }
-
-    fn fitted_edges(&self) -> &[[Option<nalgebra::Vector3<f64>>; 2]] {
-        self.trace.as_ref().map_or(&[], |t| &t.lines[..])
-    }
+    estimator::kept_trace_methods!(trace);
 }
 
 #[cfg(test)]

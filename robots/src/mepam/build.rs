@@ -92,7 +92,7 @@ pub struct Estimator {
     pub estimator: MepamEstimator,
     pub detector: MepamRodDetector,
     /// The last frame's detection, while a recording keeps it.
-    pub trace: Option<Box<crate::mepam::detect::MepamDetectionTrace>>,
+    pub trace: estimator::KeptTrace<{ crate::mepam::model::ARMS }>,
 }
 
 impl Estimator {
@@ -120,21 +120,11 @@ impl EstimatorStage for Estimator {
     }
 
     fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> MepamLines {
-        let result = self.estimator.update_from_image(image, &mut self.detector, self.trace.as_deref_mut());
+        let result = self.estimator.update_from_image(image, &mut self.detector, self.trace.get_mut());
         self.lines(state_stamp_ns, result)
     }
 
-    fn keep_edge_points(&mut self, on: bool) {
-        self.trace = on.then(Box::default);
-    }
-
-    fn edge_points(&self) -> &[[estimator::EdgePoints; 2]] {
-        self.trace.as_ref().map_or(&[], |t| &t.points[..])
-    }
-
-    fn fitted_edges(&self) -> &[[Option<nalgebra::Vector3<f64>>; 2]] {
-        self.trace.as_ref().map_or(&[], |t| &t.lines[..])
-    }
+    estimator::kept_trace_methods!(trace);
 }
 
 /// The rod detector that reads rendered frames (the scenario's

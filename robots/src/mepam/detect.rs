@@ -35,7 +35,6 @@ use nalgebra::{Vector2, Vector3};
 use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator};
 use estimator::detector::{DetectorConfig, EdgeDetector, EdgeLocator, GreyImage};
 use estimator::silhouette::Silhouette;
-use estimator::EdgePoints;
 
 /// Cylinders besides the rods that can hide a rod: 6 arm links, 3 platform edges.
 const OTHER_PARTS: usize = 2 * ARMS + ARMS;
@@ -71,14 +70,8 @@ impl Default for MepamDetectorConfig {
     }
 }
 
-/// The edge points found in the last image, for overlays.
-#[derive(Debug, Clone, Default)]
-pub struct MepamDetectionTrace {
-    /// Per rod and edge: (point, kept by the robust fit).
-    pub points: [[EdgePoints; 2]; ARMS],
-    /// Per rod and edge: the fitted pixel line.
-    pub lines: [[Option<Vector3<f64>>; 2]; ARMS],
-}
+/// The edge points found in the last image, for overlays (per rod and edge).
+pub type MepamDetectionTrace = estimator::DetectionTrace<ARMS>;
 
 /// Finds the three rods' edges in an image, around the estimator's
 /// prediction. Holds the detector and its buffers.

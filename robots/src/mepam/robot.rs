@@ -111,7 +111,7 @@ impl Robot for Mepam {
     }
 
     fn estimator(s: &MepamScenario) -> Result<Estimator, BuildError> {
-        Ok(Estimator { estimator: build::estimator(s)?, detector: build::detector(s), trace: None })
+        Ok(Estimator { estimator: build::estimator(s)?, detector: build::detector(s), trace: Default::default() })
     }
 
     fn controller(s: &MepamScenario) -> Result<crate::mepam::law::MepamController, BuildError> {
