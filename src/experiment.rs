@@ -69,7 +69,7 @@ pub fn run<R: Robot>(
 
 /// "12 s, about 30 s left": the elapsed time and, from the mean time per
 /// run so far, the time left.
-fn timing(elapsed_s: f64, done: usize, total: usize) -> String {
+pub fn timing(elapsed_s: f64, done: usize, total: usize) -> String {
     let left = (elapsed_s / done.max(1) as f64) * total.saturating_sub(done) as f64;
     if done >= total {
         format!("{elapsed_s:.0} s")
@@ -78,7 +78,7 @@ fn timing(elapsed_s: f64, done: usize, total: usize) -> String {
     }
 }
 
-fn progress_bar(total: usize) -> ProgressBar {
+pub fn progress_bar(total: usize) -> ProgressBar {
     let bar = ProgressBar::new(total as u64);
     let style = ProgressStyle::with_template("  {bar:30} {pos}/{len} runs · {elapsed} · about {eta} left")
         .unwrap_or_else(|_| ProgressStyle::default_bar());

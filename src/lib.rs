@@ -1,6 +1,7 @@
 //! legservo's supervisor library, written once for every robot of
 //! `robots::registry`: the lockstep runner, the experiment runner (runs in
-//! parallel, results in case order), what a run writes (`summary.json`,
+//! parallel, results in case order), the convergence maps (`maps`, sharded
+//! and merged by `maps_out`), what a run writes (`summary.json`,
 //! `trajectory.csv`, `error.png`, the effective `scenario.toml`), the
 //! real-time supervisor and the benchmarks.
 //!
@@ -11,6 +12,8 @@ pub mod error;
 pub mod experiment;
 pub mod files;
 pub mod lockstep;
+pub mod maps;
+pub mod maps_out;
 pub mod parallel;
 pub mod realtime;
 pub mod record;

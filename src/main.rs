@@ -11,6 +11,7 @@ use robots::registry::{self, Visit, VisitScenario};
 use robots::Robot;
 use scenario::{Noise, ScenarioError};
 
+mod cli_maps;
 mod cli_realtime;
 mod cli_replay;
 mod cli_report;
@@ -120,16 +121,25 @@ enum Command {
         what: BenchCommand,
     },
     /// Run an experiment and write results.json, table.md and figures.
+    /// `convergence-map` works for every robot (the scenario's); `merge DIR…`
+    /// assembles the shards of a sharded one.
     Experiment {
-        /// Which experiment (each robot lists its own).
+        /// Which experiment (each robot lists its own; `convergence-map` and
+        /// `merge` are every robot's).
+        #[arg(index = 1)]
         name: String,
-        /// Measurement noise for every run (default: thesis-rounding). `rendered`
-        /// draws and reads a frame per 1 ms tick: on a software renderer
-        /// (llvmpipe) an experiment then takes minutes to an hour, seconds otherwise.
-        #[arg(long, value_enum, default_value = "thesis-rounding")]
-        noise: NoiseArg,
-        /// Base scenario (default: the robot's built-in default scene); each
-        /// case replaces what it varies (target, law, gain).
+        /// For `merge`: the shards' output folders.
+        #[arg(index = 2)]
+        dirs: Vec<PathBuf>,
+        /// Measurement noise for every run (default: ideal for
+        /// convergence-map, thesis-rounding otherwise). `rendered` draws and
+        /// reads a frame per 1 ms tick: on a software renderer (llvmpipe) an
+        /// experiment then takes minutes to an hour, seconds otherwise.
+        #[arg(long, value_enum)]
+        noise: Option<NoiseArg>,
+        /// Base scenario (default: the robot's built-in default scene; for
+        /// convergence-map, the five-bar's); each case replaces what it
+        /// varies (target, law, gain).
         #[arg(long)]
         scenario: Option<PathBuf>,
         /// Output directory (created if needed). Default: out/<experiment>.
@@ -139,6 +149,16 @@ enum Command {
         /// Default: one per CPU. Results do not depend on it.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
         jobs: Option<u32>,
+        /// convergence-map: the laws, comma-separated (default: all of the robot's).
+        #[arg(long, value_delimiter = ',')]
+        laws: Option<Vec<String>>,
+        /// convergence-map: targets per axis of each slice (default: the robot's, 41 for the five-bar).
+        #[arg(long)]
+        grid: Option<usize>,
+        /// Run only share I of N (`--shard 2/4`), deterministically; merge the
+        /// shards' folders with `experiment merge`.
+        #[arg(long)]
+        shard: Option<legservo::maps::Shard>,
     },
 }
 
@@ -297,8 +317,20 @@ fn main() -> ExitCode {
             let run = RunCmd { path: &scenario, lockstep, controller, noise, target, out, record };
             registry::load(&scenario, run).map_err(RunError::from).and_then(|r| r)
         }
-        Some(Command::Experiment { name, noise, scenario, out, jobs }) => {
-            experiment_cmd(&name, noise.into(), scenario, out, jobs.map(|j| j as usize))
+        Some(Command::Experiment { name, dirs, noise, scenario, out, jobs, laws, grid, shard }) => {
+            let jobs = jobs.map(|j| j as usize);
+            match name.as_str() {
+                "convergence-map" => {
+                    let noise = noise.map_or(Noise::Ideal, Noise::from);
+                    let opts = legservo::maps::MapOptions { laws, grid, noise, shard, jobs };
+                    cli_maps::map_cmd(scenario.as_deref(), opts, out)
+                }
+                "merge" => cli_maps::merge_cmd(&dirs, out),
+                _ => {
+                    let noise = noise.map_or(Noise::ThesisRounding, Noise::from);
+                    experiment_cmd(&name, noise, scenario, out, jobs)
+                }
+            }
         }
         Some(Command::Render { scenario, target, out, overlay }) => {
             let render = RenderCmd { path: &scenario, target, out: &out, overlay };

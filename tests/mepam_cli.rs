@@ -108,11 +108,7 @@ fn bad_mepam_scenario_names_file_key_and_value() {
     let base = default_scenario();
     let cases = [
         ("unknown.toml", base.replace("seed = 0", "seed = 0\nsede = 1"), "sede"),
-        (
-            "fivebar-key.toml",
-            base.replace("lambda_per_s = 10.0", "lambda_per_s = 10.0\nlaw = \"line\""),
-            "controller.law",
-        ),
+        ("fivebar-key.toml", base.replacen("law = \"line\"", "law = \"direction\"", 1), "controller.law"),
         ("range.toml", base.replace("tolerance_rad = 0.001", "tolerance_rad = -1.0"), "run.tolerance_rad"),
         ("robot.toml", base.replace("robot = \"mepam\"", "robot = \"hexapod\""), "robot"),
         (

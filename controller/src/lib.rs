@@ -1,12 +1,15 @@
 //! The controller stage, for every robot: the trait a robot's control law
 //! implements ([`ControllerStage`]: a command, or none and the caller
 //! commands zero), why a law has no answer ([`ControlError`]), and the
-//! joint-speed saturation every law shares. Each robot's laws (features,
+//! joint-speed saturation and the line-feature metric ([`metric`]) the laws
+//! share. Each robot's laws (features,
 //! interaction matrices, fixed-size pseudo-inverses) live in its `robots`
 //! module.
 
+pub mod metric;
 pub mod stage;
 
+pub use metric::{weight_moments, MOMENT_DEPTH_WEIGHT};
 pub use stage::{ControlStep, ControllerStage};
 
 use kinematics::GeometryError;

@@ -17,6 +17,7 @@
 
 pub mod delta;
 pub mod fivebar;
+pub mod maps;
 pub mod mepam;
 pub mod output;
 pub mod overlay;
@@ -26,6 +27,7 @@ mod robot;
 pub mod run;
 pub mod tuning;
 
+pub use maps::MapSlice;
 pub use output::{write_json, OutputError};
 pub use robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};
 pub use run::{Columns, Counts, RunOutput, RunRecord, Sample, MAX_COORDS};

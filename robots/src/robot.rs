@@ -237,6 +237,18 @@ pub trait Robot: Sized + Send + Sync + 'static {
         run_all: &mut RunAll<'_, Self::Scenario, Self::Summary, E>,
     ) -> Result<String, E>;
 
+    // --- convergence maps (`supervisor experiment convergence-map`)
+    /// The scenario's start in the robot's pose coordinates ([`Robot::POSE`]
+    /// order, zeros after).
+    fn start_pose(s: &Self::Scenario) -> [f64; MAX_COORDS];
+    /// The slices of target space a convergence map covers from the
+    /// scenario's start, and the grid each gets by default.
+    fn map_slices(s: &Self::Scenario) -> (Vec<crate::MapSlice>, usize);
+    /// The model's aspect at a target ([`crate::maps::aspect_id`] of its
+    /// singularity measures in the scenario's modes), `None` where the model
+    /// cannot reach it.
+    fn aspect(s: &Self::Scenario, target: &[f64; MAX_COORDS]) -> Option<u32>;
+
     // --- `supervisor bench camera`
     /// What rendering and detection cost on this robot's default scene and
     /// how accurate they are: writes `out/camera-bench.json`, returns the

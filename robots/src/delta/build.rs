@@ -26,6 +26,7 @@ pub fn law_of(s: &DeltaScenario) -> Law {
     match s.controller.law {
         DeltaLawName::Direction => Law::Direction,
         DeltaLawName::Line => Law::Line,
+        DeltaLawName::LineJoint => Law::LineJoint,
     }
 }
 

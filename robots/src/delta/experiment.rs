@@ -53,6 +53,7 @@ fn law_word(l: DeltaLawName) -> &'static str {
     match l {
         DeltaLawName::Direction => "direction",
         DeltaLawName::Line => "line",
+        DeltaLawName::LineJoint => "line-joint",
     }
 }
 

@@ -14,6 +14,15 @@
 //!   (eq. 4.34), `g(l)` the platform point of the three lines each shifted by
 //!   its platform offset, `P = −∂g/∂l` (eq. 4.32), `M_lᵀ = −P⁺` (eq. 4.33),
 //!   `τ = M_lᵀ⁺ (−λ e)`.
+//! - [`Law::LineJoint`]: the same features and error servoed through the
+//!   joints, `θ̇ = −λ L_θ⁺ e` with `L_θ = L · R_cb · J` (18×3), `L` the exact
+//!   interaction matrix of the forearm lines ([`Delta::line_interaction_c`])
+//!   and `J = ∂p/∂θ` the model's ([`Delta::forward_jacobian_at`]); the Delta
+//!   has every translation, so `S = I₃`. The error is measured in the moment
+//!   metric `W` of [`controller::metric`]: `θ̇ = −λ (W L_θ)⁺ W e`. Were `L` the
+//!   thesis's `M_lᵀ = −P⁺` and `W = I`, this would be eq. 4.36 exactly
+//!   (`(M J)⁺ = J⁻¹ M⁺` for `M` of full column rank and `J` invertible); with
+//!   the exact `L` its equilibria are where no joint motion reduces `|W e|`.
 //!
 //! # Frames
 //! The features are camera-frame lines, so both twists `τ_c` are camera-frame
@@ -61,6 +70,9 @@ macro_rules! pinv_fn {
 pinv_fn!(pinv_9x3, 9, 3);
 pinv_fn!(pinv_18x3, 18, 3);
 
+/// `L_θ = L · R_cb · J` (18×3, per radian): `l̇_c = L_θ θ̇` at `(p, θ)`.
+pub type JointLineInteraction = SMatrix<f64, 18, 3>;
+
 /// A model error as the controller's: a failed pseudo-inverse stays one, the
 /// rest become [`ControlError::Model`] (through `From<DeltaError> for
 /// GeometryError`).
@@ -78,6 +90,8 @@ pub enum Law {
     Direction,
     /// Line-based (eq. 4.36).
     Line,
+    /// Line-based through the joints (module docs).
+    LineJoint,
 }
 
 impl Law {
@@ -86,12 +100,16 @@ impl Law {
         match self {
             Self::Direction => "direction",
             Self::Line => "line",
+            Self::LineJoint => "line-joint",
         }
     }
 
+    /// Every law, in the order listed to users.
+    pub const ALL: [Law; 3] = [Law::Line, Law::Direction, Law::LineJoint];
+
     /// The law of a [`Law::name`], `None` for any other word.
     pub fn from_name(s: &str) -> Option<Self> {
-        [Self::Direction, Self::Line].into_iter().find(|l| l.name() == s)
+        Self::ALL.into_iter().find(|l| l.name() == s)
     }
 }
 
@@ -205,6 +223,58 @@ impl LineLaw {
     }
 }
 
+/// `L_θ = L · R_cb · J` at `(p, θ)` for the camera pose `c_from_b`
+/// (module docs). Errors near a Type 1 singularity (no `L`) or a Type 2
+/// singularity (no `J`).
+pub fn joint_line_interaction(
+    model: &Delta,
+    p_b: &Vector3<f64>,
+    theta: &Vector3<f64>,
+    c_from_b: &nalgebra::Isometry3<f64>,
+) -> Result<JointLineInteraction, DeltaError> {
+    let l = model.line_interaction_c(p_b, theta, c_from_b)?;
+    let j = model.forward_jacobian_at(p_b, theta)?;
+    Ok(l * c_from_b.rotation.to_rotation_matrix().into_inner() * j)
+}
+
+/// The joint-space line law at one tick: `e = l − l_d`,
+/// `θ̇ = −λ (W L_θ)⁺ W e` with the moment metric `W` of [`controller::metric`].
+#[derive(Debug, Clone)]
+pub struct JointLineLaw {
+    /// `e = l − l_d` (18), unweighted.
+    pub error: LineFeatures,
+    /// `W e`.
+    pub weighted_error: LineFeatures,
+    /// `W L_θ` at the encoders' configuration (18×3).
+    pub weighted_l_q: JointLineInteraction,
+}
+
+impl JointLineLaw {
+    /// From the measured and desired lines (camera frame) and `L_θ`, with
+    /// the default metric ([`controller::MOMENT_DEPTH_WEIGHT`]).
+    pub fn new(measured_c: &[Line; ARMS], desired_c: &[Line; ARMS], l_q: JointLineInteraction) -> Self {
+        Self::with_weight(measured_c, desired_c, l_q, controller::MOMENT_DEPTH_WEIGHT)
+    }
+
+    /// With a moment depth weight of choice (1: `W = I`).
+    pub fn with_weight(
+        measured_c: &[Line; ARMS],
+        desired_c: &[Line; ARMS],
+        l_q: JointLineInteraction,
+        weight: f64,
+    ) -> Self {
+        let error = line_features(measured_c) - line_features(desired_c);
+        let (mut weighted_error, mut weighted_l_q) = (error, l_q);
+        controller::weight_moments(desired_c, weight, &mut weighted_error, &mut weighted_l_q);
+        Self { error, weighted_error, weighted_l_q }
+    }
+
+    /// `θ̇ = −λ (W L_θ)⁺ W e` (rad/s, before saturation).
+    pub fn joint_rate(&self, lambda_per_s: f64) -> Result<Vector3<f64>, ControlError> {
+        Ok(pinv_18x3(&self.weighted_l_q)? * (-lambda_per_s * self.weighted_error))
+    }
+}
+
 /// One control tick's result.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlOutput {
@@ -260,19 +330,25 @@ impl Controller {
         let j_inv = model.inverse_jacobian_at(&p_model, &state.q).map_err(control_error)?;
         let r_cb = self.config.camera.c_from_b.rotation;
         let lambda = self.config.lambda_per_s;
-        let (tau_c, feature_error) = match self.config.law {
+        let twist_to_joints = |tau_c: Vector3<f64>| j_inv * (r_cb.inverse() * tau_c);
+        let (qdot, feature_error) = match self.config.law {
             Law::Direction => {
                 let m_c = model.direction_interaction_c(&p_model, &state.q, &r_cb).map_err(control_error)?;
                 let law = DirectionLaw::new(&measured, &self.desired.lines_c, &m_c);
-                (law.twist(lambda)?, law.error.norm())
+                (twist_to_joints(law.twist(lambda)?), law.error.norm())
             }
             Law::Line => {
                 let law = LineLaw::new(&measured, &self.desired.lines_c, &model.platform_offsets_c(&r_cb))?;
-                (law.twist(lambda)?, law.error.norm())
+                (twist_to_joints(law.twist(lambda)?), law.error.norm())
+            }
+            Law::LineJoint => {
+                let c_from_b = &self.config.camera.c_from_b;
+                let l_q = joint_line_interaction(model, &p_model, &state.q, c_from_b).map_err(control_error)?;
+                let law = JointLineLaw::new(&measured, &self.desired.lines_c, l_q);
+                (law.joint_rate(lambda)?, law.error.norm())
             }
         };
-        let tau_b = r_cb.inverse() * tau_c;
-        let (qdot, saturated) = saturate(j_inv * tau_b, self.config.max_joint_speed_rad_s);
+        let (qdot, saturated) = saturate(qdot, self.config.max_joint_speed_rad_s);
         if !qdot.iter().all(|v| v.is_finite()) {
             return Err(ControlError::PseudoInverse("non-finite joint velocity"));
         }

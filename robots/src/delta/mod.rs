@@ -21,6 +21,7 @@ pub mod experiment;
 pub mod figures;
 pub mod frame;
 pub mod law;
+pub mod map;
 pub mod model;
 mod robot;
 pub mod scene;

@@ -14,7 +14,7 @@ use super::build::{self, CameraKind};
 use super::schema::{DeltaLawName, DeltaScenario};
 use super::stage::{DeltaCommand, DeltaLines, DeltaObservation, DeltaState};
 use super::summary::{self, Summary};
-use super::{experiment, frame, wire};
+use super::{experiment, frame, map, wire};
 
 /// The Delta.
 #[derive(Debug, Clone, Copy)]
@@ -28,7 +28,7 @@ impl Robot for Delta {
     const NAME: &'static str = "delta";
     const TITLE: &'static str = "Delta";
     const ID: u32 = 3;
-    const LAWS: &'static [&'static str] = &["line", "direction"];
+    const LAWS: &'static [&'static str] = &["line", "direction", "line-joint"];
     const JOINTS: &'static [&'static str] = &["1", "2", "3"];
     const POSE: &'static [(&'static str, &'static str)] = &[("x", "m"), ("y", "m"), ("z", "m")];
     const HAS_ORIENTATION: bool = false;
@@ -85,7 +85,10 @@ impl Robot for Delta {
         s.controller.law = match law {
             "line" => DeltaLawName::Line,
             "direction" => DeltaLawName::Direction,
-            other => return Err(format!("the Delta's laws are \"line\" and \"direction\", not \"{other}\"")),
+            "line-joint" => DeltaLawName::LineJoint,
+            other => {
+                return Err(format!("the Delta's laws are \"line\", \"direction\" and \"line-joint\", not \"{other}\""))
+            }
         };
         Ok(())
     }
@@ -211,6 +214,18 @@ impl Robot for Delta {
 
     fn progress(m: &Summary) -> String {
         format!("final error {:.3e} m", m.final_error_m)
+    }
+
+    fn start_pose(s: &DeltaScenario) -> [f64; MAX_COORDS] {
+        map::start_pose(s)
+    }
+
+    fn map_slices(s: &DeltaScenario) -> (Vec<crate::MapSlice>, usize) {
+        (map::slices(s), map::GRID)
+    }
+
+    fn aspect(s: &DeltaScenario, target: &[f64; MAX_COORDS]) -> Option<u32> {
+        map::aspect(s, target)
     }
 
     fn experiments() -> &'static [Experiment] {

@@ -111,6 +111,9 @@ pub struct DeltaPlantSection {
 pub enum DeltaLawName {
     Direction,
     Line,
+    /// The line features servoed through the joints.
+    #[serde(rename = "line-joint")]
+    LineJoint,
 }
 
 /// Where the desired features come from.

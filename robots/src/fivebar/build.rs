@@ -27,6 +27,7 @@ pub fn law_of(s: &Scenario) -> Law {
     match s.controller.law {
         LawName::Direction => Law::Direction,
         LawName::Line => Law::Line,
+        LawName::LineJoint => Law::LineJoint,
     }
 }
 

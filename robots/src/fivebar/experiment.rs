@@ -46,6 +46,7 @@ fn law_word(l: LawName) -> &'static str {
     match l {
         LawName::Direction => "direction",
         LawName::Line => "line",
+        LawName::LineJoint => "line-joint",
     }
 }
 

@@ -4,14 +4,24 @@
 //! - [`Law::Direction`]: leg-direction-based (thesis 4.1.2, eq. 4.23), the
 //!   older approach, whose hidden robot has its own singularities.
 //! - [`Law::Line`]: line-based on Plücker coordinates (thesis 4.1.3, eq. 4.36).
+//! - [`Law::LineJoint`]: the same line features and error, servoed through the
+//!   joints: `q̇ = −λ L_q⁺ e` with `L_q = L · R_cb · S · J` the lines' exact
+//!   interaction matrix taken through the robot's two joints
+//!   ([`joint_line_interaction`]). Eq. 4.36 computes a 3-D twist and drops its
+//!   out-of-plane part, so with 12 features and 2 dof it can stop where
+//!   `e ≠ 0` (its twist has no in-plane part); this law stops only where no
+//!   joint motion reduces `|e|`.
 //!
-//! Both evaluate `J⁺` of the controller's geometric *model* at the measured
+//! All evaluate `J⁺` of the controller's geometric *model* at the measured
 //! joint positions (encoders); the image features alone decide where the
 //! robot ends. The controller knows the model robot and the calibrated camera
 //! pose; it knows nothing of images, of the plant's true geometry or of
 //! transport.
 
-pub use super::laws::{direction_features, intersection_point, line_features, line_jacobian_p, DirectionLaw, LineLaw};
+pub use super::laws::{
+    direction_features, intersection_point, joint_line_interaction, line_features, line_interaction_c, line_jacobian_p,
+    DirectionLaw, JointLineLaw, LineLaw,
+};
 
 use crate::fivebar::model::FiveBar;
 use crate::fivebar::stage::{JointCommand, LegLines, PlantState};
@@ -24,6 +34,7 @@ use nalgebra::{Vector2, Vector3};
 pub enum Law {
     Direction,
     Line,
+    LineJoint,
 }
 
 impl Law {
@@ -32,11 +43,15 @@ impl Law {
         match self {
             Self::Direction => "direction",
             Self::Line => "line",
+            Self::LineJoint => "line-joint",
         }
     }
 
+    /// Every law, in the order listed to users.
+    pub const ALL: [Law; 3] = [Law::Line, Law::Direction, Law::LineJoint];
+
     pub fn from_name(s: &str) -> Option<Self> {
-        [Self::Direction, Self::Line].into_iter().find(|l| l.name() == s)
+        Self::ALL.into_iter().find(|l| l.name() == s)
     }
 }
 
@@ -127,19 +142,23 @@ impl Controller {
         let j_inv = model.inverse_jacobian(&state.q, &c_model)?;
         let r_cb = self.config.camera.c_from_b.rotation;
         let lambda = self.config.lambda_per_s;
-        let (tau_c, feature_error): (Vector3<f64>, f64) = match self.config.law {
+        let twist_to_joints = |tau_c: Vector3<f64>| j_inv * (r_cb.inverse() * tau_c).xy();
+        let (qdot, feature_error): (Vector2<f64>, f64) = match self.config.law {
             Law::Direction => {
                 let m_b = model.direction_interaction_b(&state.q, &c_model)?;
                 let law = DirectionLaw::new(&measured, &self.desired.lines_c, &m_b, &r_cb);
-                (law.twist(lambda)?, law.error.norm())
+                (twist_to_joints(law.twist(lambda)?), law.error.norm())
             }
             Law::Line => {
                 let law = LineLaw::new(&measured, &self.desired.lines_c)?;
-                (law.twist(lambda)?, law.error.norm())
+                (twist_to_joints(law.twist(lambda)?), law.error.norm())
+            }
+            Law::LineJoint => {
+                let l_q = joint_line_interaction(model, &state.q, &c_model, &self.config.camera.c_from_b)?;
+                let law = JointLineLaw::new(&measured, &self.desired.lines_c, l_q);
+                (law.joint_rate(lambda)?, law.error.norm())
             }
         };
-        let tau_b = r_cb.inverse() * tau_c;
-        let qdot = j_inv * tau_b.xy();
         let (qdot, saturated) = saturate(qdot, self.config.max_joint_speed_rad_s);
         if !qdot.iter().all(|v| v.is_finite()) {
             return Err(ControlError::PseudoInverse("non-finite joint velocity"));

@@ -1,9 +1,10 @@
 //! The two laws' algebra, separate from the stage plumbing so each equation
 //! can be checked on its own.
 
+use crate::fivebar::model::{to_3d, FiveBar};
 use kinematics::plucker::closest_point_with_jacobian;
 use kinematics::{skew, GeometryError, Line};
-use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
 
 use controller::ControlError;
 
@@ -31,6 +32,7 @@ macro_rules! pinv_fn {
 pinv_fn!(pinv_3x12, 3, 12);
 pinv_fn!(pinv_12x3, 12, 3);
 pinv_fn!(pinv_6x3, 6, 3);
+pinv_fn!(pinv_12x2, 12, 2);
 
 /// Leg-direction features `s = (u1, u2)` (6).
 pub fn direction_features(lines: &[Line; 2]) -> SVector<f64, 6> {
@@ -121,5 +123,89 @@ impl DirectionLaw {
     /// Camera-frame twist `τ = Nᵀ⁺ (−λ e)`.
     pub fn twist(&self, lambda: f64) -> Result<Vector3<f64>, ControlError> {
         Ok(pinv_6x3(&self.n_t)? * (-lambda * self.error))
+    }
+}
+
+/// The exact interaction matrix of the distal lines in the camera frame:
+/// `l̇_c = L τ_c` for a camera-frame end-effector velocity `τ_c = R τ_b` whose
+/// base-frame `τ_b` lies in the robot's plane (12×3, rows ordered like
+/// [`line_features`]). With `u̇_i = M_uiᵀ τ_b` (eq. 4.14) and `h_i = C × u_i`,
+/// `ḣ_i = τ_b × u_i + C × u̇_i = (−[u_i]× + [C]× M_uiᵀ) τ_b`; the camera pose
+/// `(R, t)` gives `u_c = R u`, `h_c = R h + t × R u`, hence
+/// `u̇_c = R M_uiᵀ Rᵀ τ_c` and `ḣ_c = (R ∂ḣ_i/∂τ + [t]× R M_uiᵀ) Rᵀ τ_c`.
+/// Unlike the thesis's `M_lᵀ = −P⁺`, which is only the smallest line motion
+/// that moves `g(l)` by `τ`, this is how the lines do move.
+pub fn line_interaction_c(
+    model: &FiveBar,
+    q: &Vector2<f64>,
+    c: &Vector2<f64>,
+    c_from_b: &Isometry3<f64>,
+) -> Result<SMatrix<f64, 12, 3>, GeometryError> {
+    let m = model.direction_interaction_b(q, c)?;
+    let lines = model.distal_lines_b(q, c)?;
+    let c3 = to_3d(c);
+    let r = c_from_b.rotation.to_rotation_matrix().into_inner();
+    let t_x = skew(&c_from_b.translation.vector);
+    let mut l = SMatrix::<f64, 12, 3>::zeros();
+    for i in 0..2 {
+        let dh_b = -skew(&lines[i].u) + skew(&c3) * m[i];
+        l.fixed_view_mut::<3, 3>(3 * i, 0).copy_from(&(r * m[i] * r.transpose()));
+        l.fixed_view_mut::<3, 3>(3 * (2 + i), 0).copy_from(&((r * dh_b + t_x * r * m[i]) * r.transpose()));
+    }
+    Ok(l)
+}
+
+/// The line features' interaction matrix through the joints,
+/// `L_q = L · R_cb · S · J` (12×2): `l̇_c = L_q q̇`. `S = [I₂; 0]` keeps the
+/// in-plane twist, the only one the five-bar has, and `J = (J⁺)⁻¹ = ∂C/∂q` is
+/// the model's at `(q, C)`. Errors at a Type 1 or Type 2 singularity.
+pub fn joint_line_interaction(
+    model: &FiveBar,
+    q: &Vector2<f64>,
+    c: &Vector2<f64>,
+    c_from_b: &Isometry3<f64>,
+) -> Result<SMatrix<f64, 12, 2>, GeometryError> {
+    let j_inv = model.inverse_jacobian(q, c)?;
+    let det = j_inv.determinant();
+    let j = j_inv.try_inverse().filter(|j| j.iter().all(|v| v.is_finite()));
+    let j = j.ok_or(GeometryError::Singular { what: "J⁺ (Type 2: J = (J⁺)⁻¹ undefined)", value: det })?;
+    let r = c_from_b.rotation.to_rotation_matrix().into_inner();
+    let rs: SMatrix<f64, 3, 2> = r.fixed_columns::<2>(0).into_owned();
+    Ok(line_interaction_c(model, q, c, c_from_b)? * rs * j)
+}
+
+/// The joint-space line law: `e = l − l_d` (eq. 4.34) and
+/// `q̇ = −λ (W L_q)⁺ W e` with [`joint_line_interaction`] and the moment
+/// metric `W` of [`controller::metric`]. Its equilibria away from
+/// singularities are the stationary points of `|W e|²` over the robot's own
+/// motions (`L_qᵀ Wᵀ W e = 0`), where eq. 4.36 also stops wherever the
+/// in-plane part of its 3-D twist vanishes.
+#[derive(Debug, Clone)]
+pub struct JointLineLaw {
+    /// `e = l − l_d` (12), unweighted.
+    pub error: SVector<f64, 12>,
+    /// `W e`.
+    pub weighted_error: SVector<f64, 12>,
+    /// `W L_q` (12×2, per radian).
+    pub weighted_l_q: SMatrix<f64, 12, 2>,
+}
+
+impl JointLineLaw {
+    /// With the default metric ([`controller::MOMENT_DEPTH_WEIGHT`]).
+    pub fn new(measured: &[Line; 2], desired: &[Line; 2], l_q: SMatrix<f64, 12, 2>) -> Self {
+        Self::with_weight(measured, desired, l_q, controller::MOMENT_DEPTH_WEIGHT)
+    }
+
+    /// With a moment depth weight of choice (1: `W = I`).
+    pub fn with_weight(measured: &[Line; 2], desired: &[Line; 2], l_q: SMatrix<f64, 12, 2>, weight: f64) -> Self {
+        let error = line_features(measured) - line_features(desired);
+        let (mut weighted_error, mut weighted_l_q) = (error, l_q);
+        controller::weight_moments(desired, weight, &mut weighted_error, &mut weighted_l_q);
+        Self { error, weighted_error, weighted_l_q }
+    }
+
+    /// `q̇ = −λ (W L_q)⁺ W e` (rad/s, before saturation).
+    pub fn joint_rate(&self, lambda: f64) -> Result<Vector2<f64>, ControlError> {
+        Ok(pinv_12x2(&self.weighted_l_q)? * (-lambda * self.weighted_error))
     }
 }

@@ -22,6 +22,7 @@ pub mod figures;
 pub mod frame;
 pub mod law;
 mod laws;
+pub mod map;
 pub mod model;
 mod robot;
 pub mod scene;

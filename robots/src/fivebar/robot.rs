@@ -14,7 +14,7 @@ use crate::run::{RunAll, RunRecord, MAX_COORDS};
 
 use super::build::{self, CameraKind};
 use super::summary::{self, Summary};
-use super::{bench, experiment, frame, wire};
+use super::{bench, experiment, frame, map, wire};
 
 /// The five-bar.
 #[derive(Debug, Clone, Copy)]
@@ -28,7 +28,7 @@ impl Robot for Fivebar {
     const NAME: &'static str = "fivebar";
     const TITLE: &'static str = "five-bar";
     const ID: u32 = 1;
-    const LAWS: &'static [&'static str] = &["line", "direction"];
+    const LAWS: &'static [&'static str] = &["line", "direction", "line-joint"];
     const JOINTS: &'static [&'static str] = &["1", "2"];
     const POSE: &'static [(&'static str, &'static str)] = &[("x", "m"), ("y", "m")];
     const HAS_ORIENTATION: bool = false;
@@ -85,7 +85,12 @@ impl Robot for Fivebar {
         s.controller.law = match law {
             "line" => LawName::Line,
             "direction" => LawName::Direction,
-            other => return Err(format!("the five-bar's laws are \"line\" and \"direction\", not \"{other}\"")),
+            "line-joint" => LawName::LineJoint,
+            other => {
+                return Err(format!(
+                    "the five-bar's laws are \"line\", \"direction\" and \"line-joint\", not \"{other}\""
+                ))
+            }
         };
         Ok(())
     }
@@ -211,6 +216,18 @@ impl Robot for Fivebar {
 
     fn progress(m: &Summary) -> String {
         format!("final error {:.3e} m", m.final_error_m)
+    }
+
+    fn start_pose(s: &Scenario) -> [f64; MAX_COORDS] {
+        map::start_pose(s)
+    }
+
+    fn map_slices(s: &Scenario) -> (Vec<crate::MapSlice>, usize) {
+        (map::slices(s), map::GRID)
+    }
+
+    fn aspect(s: &Scenario, target: &[f64; MAX_COORDS]) -> Option<u32> {
+        map::aspect(s, target)
     }
 
     fn experiments() -> &'static [Experiment] {

@@ -93,6 +93,9 @@ pub struct PlantSection {
 pub enum LawName {
     Direction,
     Line,
+    /// The line features servoed through the joints.
+    #[serde(rename = "line-joint")]
+    LineJoint,
 }
 
 /// Where the desired features come from.

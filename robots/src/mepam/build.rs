@@ -5,9 +5,10 @@
 
 use crate::mepam::detect::{MepamDetectorConfig, MepamRodDetector};
 use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
-use crate::mepam::law::{MepamController, MepamControllerConfig, MepamDesired};
+use crate::mepam::law::{MepamController, MepamControllerConfig, MepamDesired, MepamLaw};
 use crate::mepam::model::Mepam;
 use crate::mepam::scene::{mepam_dome_shading, mepam_rod_edges, mepam_scene, MepamLook};
+use crate::mepam::schema::MepamLawName;
 use crate::mepam::schema::MepamScenario;
 use crate::mepam::sim::{MepamPlant, MepamPlantConfig};
 use crate::mepam::stage::{MepamLines, MepamObservation, MepamTrueState};
@@ -143,7 +144,12 @@ pub fn controller(s: &MepamScenario) -> Result<MepamController, BuildError> {
     let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
     let desired =
         MepamDesired::from_model(&model, &camera_model, &s.target()).map_err(|e| stage_err("desired features")(&e))?;
+    let law = match s.controller.law {
+        MepamLawName::Line => MepamLaw::Line,
+        MepamLawName::LineJoint => MepamLaw::LineJoint,
+    };
     let config = MepamControllerConfig {
+        law,
         lambda_per_s: s.controller.lambda_per_s,
         max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
         model,

@@ -29,6 +29,17 @@
 //! `ė = −λ Mᵀ Mᵀ⁺ e` and `d|e|²/dt = −2λ |Mᵀ Mᵀ⁺ e|² ≤ 0`: the feature error
 //! never grows (tested by finite differences and in closed loop).
 //!
+//! # Through the joints
+//! The `line-joint` law ([`MepamLaw::LineJoint`]) servoes the same error
+//! through the joints: `q̇ = −λ (W L_q)⁺ W e` with `L_q = Mᵀ J` (18 × 6),
+//! `J = (J⁺)⁻¹` at the pose estimate (MEPaM's controller has no forward
+//! kinematics from the encoders; the pose comes from the lines) and `W` the
+//! moment metric of [`controller::metric`]. MEPaM has all six pose rates, so
+//! `S = I₆`, and with `W = I`, where `Mᵀ` has full column rank,
+//! `(Mᵀ J)⁺ = J⁻¹ Mᵀ⁺`: the two laws then command the same `q̇` (tested). The
+//! metric is what sets them apart: it discounts each rod's distance from the
+//! camera, which the image sees only through the rod's width.
+//!
 //! # The leg-direction law cannot control MEPaM
 //! The rods' directions do not change when the platform moves: the direction
 //! features' interaction matrix is zero (rank 0), the direction error
@@ -111,9 +122,44 @@ impl MepamLineLaw {
     }
 }
 
+/// Which line-based law (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MepamLaw {
+    /// `q̇ = J⁺ Mᵀ⁺ (−λ e)` (eq. 4.36).
+    Line,
+    /// `q̇ = −λ (Mᵀ J)⁺ e`.
+    LineJoint,
+}
+
+impl MepamLaw {
+    /// The word used on the command line, in scenarios and in summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Line => "line",
+            Self::LineJoint => "line-joint",
+        }
+    }
+}
+
+/// The `line-joint` joint rates `q̇ = −λ (W Mᵀ J)⁺ W e` for the law's error
+/// and `Mᵀ`, `J = (J⁺)⁻¹` and the moment depth weight of `W` (1: `W = I`).
+pub fn line_joint_rate(
+    law: &MepamLineLaw,
+    j: &nalgebra::Matrix6<f64>,
+    desired_c: &[Line; ARMS],
+    weight: f64,
+    lambda_per_s: f64,
+) -> Result<Vector6<f64>, ControlError> {
+    let (mut e, mut l_q) = (law.error, law.m_t * j);
+    controller::weight_moments(desired_c, weight, &mut e, &mut l_q);
+    Ok(pinv_18x6(&l_q)? * (-lambda_per_s * e))
+}
+
 /// Static parameters of the MEPaM controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MepamControllerConfig {
+    /// Which law.
+    pub law: MepamLaw,
     /// Gain `λ` (1/s) of `ė = −λ e`.
     pub lambda_per_s: f64,
     /// Saturation: the largest joint speed commanded (rad/s); the whole `q̇`
@@ -163,7 +209,7 @@ fn line_is_finite(l: &Line) -> bool {
 pub struct MepamControlOutput {
     /// Joint velocities `q̇ = (θ̇_1a, θ̇_1b, …, θ̇_3b)` (rad/s), saturated.
     pub qdot_rad_s: Vector6<f64>,
-    /// The commanded pose rate `Ẋ = Mᵀ⁺ (−λ e)` before saturation.
+    /// The commanded pose rate before saturation (`Mᵀ⁺ (−λ e)`, or `J q̇` for `line-joint`).
     pub pose_rate: Vector6<f64>,
     /// `|l − l_d|`.
     pub feature_error: f64,
@@ -212,9 +258,21 @@ impl MepamController {
         let model = &self.config.model;
         let m_t = mepam_interaction_matrix(model, &self.config.camera, pose_estimate);
         let law = MepamLineLaw::new(measured_lines_c, &self.desired.lines_c, m_t);
-        let pose_rate = law.pose_rate(self.config.lambda_per_s)?;
         let j_inv = model.inverse_jacobian(pose_estimate)?;
-        let (qdot, saturated) = controller::saturate(j_inv * pose_rate, self.config.max_joint_speed_rad_s);
+        let (qdot, pose_rate) = match self.config.law {
+            MepamLaw::Line => {
+                let pose_rate = law.pose_rate(self.config.lambda_per_s)?;
+                (j_inv * pose_rate, pose_rate)
+            }
+            MepamLaw::LineJoint => {
+                let j = j_inv.try_inverse().filter(|j| j.iter().all(|v| v.is_finite()));
+                let j = j.ok_or(ControlError::PseudoInverse("J⁺ not invertible (parallel singularity)"))?;
+                let weight = controller::MOMENT_DEPTH_WEIGHT;
+                let qdot = line_joint_rate(&law, &j, &self.desired.lines_c, weight, self.config.lambda_per_s)?;
+                (qdot, j * qdot)
+            }
+        };
+        let (qdot, saturated) = controller::saturate(qdot, self.config.max_joint_speed_rad_s);
         if !qdot.iter().all(|v| v.is_finite()) {
             return Err(ControlError::PseudoInverse("non-finite joint velocity"));
         }
@@ -230,7 +288,7 @@ impl controller::ControllerStage for MepamController {
     type Command = crate::mepam::stage::MepamJointCommand;
 
     fn law(&self) -> &'static str {
-        "line"
+        self.config.law.name()
     }
 
     fn step(&self, _state: &Self::State, lines: &Self::Lines) -> Option<controller::ControlStep<Self::Command>> {

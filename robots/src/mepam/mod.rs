@@ -21,6 +21,7 @@ pub mod estimate;
 pub mod experiment;
 pub mod frame;
 pub mod law;
+pub mod map;
 pub mod model;
 mod robot;
 pub mod scene;

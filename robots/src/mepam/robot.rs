@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::mepam::schema::{orientation_error_rad, MepamScenario};
+use crate::mepam::schema::{orientation_error_rad, MepamLawName, MepamScenario};
 use crate::mepam::stage::{MepamJointCommand, MepamLines, MepamObservation, MepamTrueState};
 use messages::{CommandSample, DecodeError, EdgesSample, LinesSample, StateSample};
 use nalgebra::Vector6;
@@ -14,7 +14,7 @@ use crate::run::{RunAll, RunRecord, MAX_COORDS};
 
 use super::build::{self, CameraKind, Estimator};
 use super::summary::{self, Summary};
-use super::{experiment, frame, wire};
+use super::{experiment, frame, map, wire};
 
 /// MEPaM.
 #[derive(Debug, Clone, Copy)]
@@ -28,7 +28,7 @@ impl Robot for Mepam {
     const NAME: &'static str = "mepam";
     const TITLE: &'static str = "MEPaM";
     const ID: u32 = 2;
-    const LAWS: &'static [&'static str] = &["line"];
+    const LAWS: &'static [&'static str] = &["line", "line-joint"];
     const JOINTS: &'static [&'static str] = &["1a", "1b", "2a", "2b", "3a", "3b"];
     const POSE: &'static [(&'static str, &'static str)] =
         &[("x", "m"), ("y", "m"), ("z", "m"), ("phi1", "rad"), ("phi2", "rad"), ("phi3", "rad")];
@@ -64,7 +64,10 @@ impl Robot for Mepam {
             name: &s.name,
             origin: &s.origin,
             noise: s.noise(),
-            law: "line",
+            law: match s.controller.law {
+                MepamLawName::Line => "line",
+                MepamLawName::LineJoint => "line-joint",
+            },
             period_s: s.controller.period_s,
             duration_s: s.run.duration_s,
             max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
@@ -82,12 +85,16 @@ impl Robot for Mepam {
         s.measurement.noise = noise;
     }
 
-    fn set_law(_s: &mut MepamScenario, law: &str) -> Result<(), String> {
-        match law {
-            "line" => Ok(()),
-            "direction" => Err("MEPaM's rods never turn, so the leg-direction law sees nothing: use `line`".into()),
-            other => Err(format!("MEPaM's law is \"line\", not \"{other}\"")),
-        }
+    fn set_law(s: &mut MepamScenario, law: &str) -> Result<(), String> {
+        s.controller.law = match law {
+            "line" => MepamLawName::Line,
+            "line-joint" => MepamLawName::LineJoint,
+            "direction" => {
+                return Err("MEPaM's rods never turn, so the leg-direction law sees nothing: use `line`".into())
+            }
+            other => return Err(format!("MEPaM's laws are \"line\" and \"line-joint\", not \"{other}\"")),
+        };
+        Ok(())
     }
 
     fn set_target(s: &mut MepamScenario, values: &[f64]) -> Result<(), String> {
@@ -217,6 +224,18 @@ impl Robot for Mepam {
 
     fn progress(m: &Summary) -> String {
         format!("final error {:.3e} m, {:.3e} rad", m.final_error_m, m.final_orientation_error_rad)
+    }
+
+    fn start_pose(s: &MepamScenario) -> [f64; MAX_COORDS] {
+        map::start_pose(s)
+    }
+
+    fn map_slices(s: &MepamScenario) -> (Vec<crate::MapSlice>, usize) {
+        (map::slices(s), map::GRID)
+    }
+
+    fn aspect(s: &MepamScenario, target: &[f64; MAX_COORDS]) -> Option<u32> {
+        map::aspect(s, target)
     }
 
     fn experiments() -> &'static [Experiment] {

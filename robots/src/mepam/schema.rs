@@ -1,8 +1,9 @@
 //! The MEPaM scenario schema (`robot = "mepam"`, thesis chapter 5; the
 //! geometry as in [`super::model`]). Field names carry their units; the `[camera]` and
-//! `[measurement]` tables are every robot's (`scenario`). Only the line-based law exists
-//! for MEPaM (its rods never turn, so the leg-direction law sees nothing), so
-//! `[controller]` has no `law` key, and the desired lines come from the model.
+//! `[measurement]` tables are every robot's (`scenario`). MEPaM has the line-based
+//! laws only (its rods never turn, so the leg-direction law sees nothing):
+//! `controller.law` is `"line"` (the default) or `"line-joint"`, and the
+//! desired lines come from the model.
 //!
 //! Knows nothing of the stages: it turns text into validated parameters.
 
@@ -79,10 +80,25 @@ pub struct MepamPlantSection {
     pub substeps: u32,
 }
 
+/// Which line-based law.
+#[derive(Debug, Clone, Copy, Default, Deserialize, serde::Serialize, PartialEq, Eq)]
+pub enum MepamLawName {
+    /// Eq. 4.36 with the MEPaM matrices.
+    #[default]
+    #[serde(rename = "line")]
+    Line,
+    /// The line features servoed through the joints.
+    #[serde(rename = "line-joint")]
+    LineJoint,
+}
+
 /// The line-based law (thesis eq. 4.36 with the MEPaM matrices).
 #[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MepamControllerSection {
+    /// `"line"` (the default) or `"line-joint"`.
+    #[serde(default)]
+    pub law: MepamLawName,
     pub lambda_per_s: f64,
     pub period_s: f64,
     /// Saturation, keeps the direction of `q̇`.

@@ -43,7 +43,7 @@ const FIVEBAR_KEYS: [(&str, &str, &str); 11] = [
     ("model", "assembly_mode", "MEPaM keeps the assembly mode of its start pose"),
     ("plant", "start_m", "MEPaM starts at `start_position_m` and `start_rpy_rad`"),
     ("plant", "true_geometry", "the MEPaM schema has no calibration error on the robot yet"),
-    ("controller", "law", "MEPaM has the line-based law only (its rods never turn)"),
+    ("controller", "law", "MEPaM has the line-based laws only, \"line\" and \"line-joint\" (its rods never turn)"),
     ("controller", "desired", "MEPaM's desired lines come from the model at the target"),
     ("run", "target_m", "MEPaM's target is `target_position_m` and `target_rpy_rad`"),
 ];
@@ -54,10 +54,14 @@ pub(crate) fn refuse_fivebar_keys(table: &toml::Table, origin: &Path) -> Result<
     let c = Checker { origin };
     for (section, key, instead) in FIVEBAR_KEYS {
         if let Some(value) = table.get(section).and_then(|t| t.get(key)) {
+            // MEPaM's own laws are fine; the five-bar's `direction` is not
+            if (section, key) == ("controller", "law") && matches!(value.as_str(), Some("line" | "line-joint")) {
+                continue;
+            }
             return Err(c.fail(
                 &format!("{section}.{key}"),
                 value,
-                format!("is a five-bar key, not part of a MEPaM scenario: {instead}"),
+                format!("is a five-bar key or value, not part of a MEPaM scenario: {instead}"),
             ));
         }
     }

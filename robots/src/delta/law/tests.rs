@@ -102,13 +102,15 @@ fn error_vector(law: Law, lines: &[Line; ARMS], desired: &[Line; ARMS]) -> DVect
             let u = |s: &DirectionFeatures| std::array::from_fn(|i| s.fixed_rows::<3>(3 * i).into_owned());
             DVector::from_column_slice(direction_error(&u(&s), &u(&s_d)).as_slice())
         }
-        Law::Line => DVector::from_column_slice((line_features(lines) - line_features(desired)).as_slice()),
+        Law::Line | Law::LineJoint => {
+            DVector::from_column_slice((line_features(lines) - line_features(desired)).as_slice())
+        }
     }
 }
 
 #[test]
-fn both_laws_reach_the_target_within_3_s() {
-    for law in [Law::Direction, Law::Line] {
+fn every_law_reaches_the_target_within_3_s() {
+    for law in Law::ALL {
         let run = simulate(&controller(law, &target(), 2.0), &start_position_m(), 3.0);
         let at = run.reached(&target(), 1e-6);
         let end = (run.points.last().unwrap() - target()).norm();
@@ -281,4 +283,20 @@ fn through_the_hidden_singularity_direction_law_stops_at_the_mirror_line_law_arr
     let pass = line.closest_approach_m(&hidden);
     println!("line: within 1 µm of the target at {at:?} s; {:.1} µm from the singular point at best", 1e6 * pass);
     assert!(at.is_some_and(|t| t < 2.8) && pass < 1e-3, "{at:?}, {pass:e}");
+}
+
+#[test]
+fn joint_line_interaction_matches_finite_differences_of_the_lines_in_the_joints() {
+    let m = model();
+    let h = 1e-6;
+    for p0 in [start_position_m(), target(), Vector3::new(-0.08, 0.06, -0.62)] {
+        let theta = m.ik(&p0).unwrap();
+        let l_q = joint_line_interaction(&m, &p0, &theta, &cam().c_from_b).unwrap();
+        let l = |t: Vector3<f64>| line_features(&plant_at(&t).1);
+        for dq in [Vector3::x(), Vector3::y(), Vector3::z(), Vector3::new(0.5, -0.7, 0.3)] {
+            let fd = (l(theta + dq * h) - l(theta - dq * h)) / (2.0 * h);
+            let err = (fd - l_q * dq).norm();
+            assert!(err < 1e-7 * (1.0 + fd.norm()), "p = {p0:?}, dq = {dq:?}: {err:e}");
+        }
+    }
 }

@@ -131,7 +131,7 @@ fn both_laws_command_towards_the_target() {
     let model = FiveBar::thesis();
     let q = model.ik(&start).unwrap();
     let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
-    for law in [Law::Direction, Law::Line] {
+    for law in Law::ALL {
         let out = controller(law, target).step(&state, &leg_lines(lines_at(&start))).unwrap();
         assert_eq!(out.command.state_stamp_ns, 5);
         assert!(out.command.qdot.amax() <= 2.0 + 1e-12);
@@ -149,7 +149,7 @@ fn at_the_target_both_laws_command_nothing() {
     let target = Vector2::new(-0.172, 0.030);
     let q = FiveBar::thesis().ik(&target).unwrap();
     let state = PlantState { stamp_ns: 0, q, qdot: Vector2::zeros() };
-    for law in [Law::Direction, Law::Line] {
+    for law in Law::ALL {
         let out = controller(law, target).step(&state, &leg_lines(lines_at(&target))).unwrap();
         assert!(out.command.qdot.norm() < 1e-9 && out.feature_error < 1e-12, "{law:?}");
     }
@@ -167,4 +167,97 @@ fn invalid_legs_and_bad_config_are_errors() {
     assert!(matches!(Controller::new(cfg, Desired { lines_c: lines_at(&target) }), Err(ControlError::Config { .. })));
     assert_eq!(Law::from_name("line"), Some(Law::Line));
     assert_eq!(Law::from_name("direction"), Some(Law::Direction));
+}
+
+/// The model's distal lines at the joints `q` (FK in the model's assembly
+/// mode), camera frame.
+fn lines_at_joints(q: &Vector2<f64>) -> [Line; 2] {
+    let m = FiveBar::thesis();
+    m.distal_lines_b(q, &m.fk(q).unwrap()).unwrap().map(|l| l.transformed(&cam().c_from_b))
+}
+
+/// An oblique camera, so that no test relies on the default's symmetry.
+fn oblique_cam() -> CameraModel {
+    CameraModel::from_axes(
+        Intrinsics::centred(1280, 1024, 1000.0, 1000.0),
+        &Vector3::new(0.3, -0.2, 0.8),
+        &Vector3::new(0.8, 0.3, 0.1),
+        &Vector3::new(-0.3, 0.25, -0.8),
+    )
+    .unwrap()
+}
+
+#[test]
+fn joint_line_interaction_matches_finite_differences_of_the_lines_in_the_joints() {
+    let m = FiveBar::thesis();
+    let h = 1e-6;
+    for camera in [cam(), oblique_cam()] {
+        for c in [
+            Vector2::new(0.0, 0.196),
+            Vector2::new(-0.172, 0.030),
+            Vector2::new(0.193, 0.013),
+            Vector2::new(0.104, 0.036),
+        ] {
+            let q = m.ik(&c).unwrap();
+            let l = |q: Vector2<f64>| {
+                let lines = m.distal_lines_b(&q, &m.fk(&q).unwrap()).unwrap();
+                line_features(&lines.map(|l| l.transformed(&camera.c_from_b)))
+            };
+            let l_q = joint_line_interaction(&m, &q, &c, &camera.c_from_b).unwrap();
+            for dq in [Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0), Vector2::new(0.6, -0.8)] {
+                let fd = (l(q + dq * h) - l(q - dq * h)) / (2.0 * h);
+                let err = (fd - l_q * dq).norm();
+                assert!(err < 1e-7 * (1.0 + fd.norm()), "C = {c:?}, dq = {dq:?}: {err:e}");
+            }
+        }
+    }
+}
+
+/// An ideal closed loop: the exact model lines at the joints, `q += q̇ dt`.
+fn simulate_joints(law: Law, start: &Vector2<f64>, target: &Vector2<f64>, seconds: f64) -> Vector2<f64> {
+    let m = FiveBar::thesis();
+    let ctrl = controller(law, *target);
+    let mut q = m.ik(start).unwrap();
+    for _ in 0..(seconds / 1e-3).round() as usize {
+        let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+        let Ok(out) = ctrl.step(&state, &leg_lines(lines_at_joints(&q))) else { break };
+        q += out.command.qdot * 1e-3;
+    }
+    m.fk(&q).unwrap()
+}
+
+#[test]
+fn line_joint_reaches_every_thesis_target_from_c0_where_the_line_law_may_stall() {
+    let c0 = Vector2::new(0.0, 0.196);
+    let targets = [[-0.172, 0.030], [-0.050, 0.080], [0.036, 0.082], [0.092, 0.070], [0.193, 0.013], [0.104, 0.036]];
+    for t in targets.map(|t| Vector2::new(t[0], t[1])) {
+        let end = simulate_joints(Law::LineJoint, &c0, &t, 3.0);
+        assert!((end - t).norm() <= 1e-6, "target {t:?}: {:e} m", (end - t).norm());
+    }
+    // A far target where eq. 4.36 stops about 0.1 m short with e ≠ 0 (the
+    // in-plane part of its twist vanishes) while line-joint arrives.
+    let far = Vector2::new(-0.21, 0.16);
+    let line_end = simulate_joints(Law::Line, &c0, &far, 6.0);
+    let joint_end = simulate_joints(Law::LineJoint, &c0, &far, 6.0);
+    println!("far target: line {:.3e} m, line-joint {:.3e} m", (line_end - far).norm(), (joint_end - far).norm());
+    assert!((joint_end - far).norm() <= 1e-6, "line-joint: {:e} m", (joint_end - far).norm());
+    // measured: eq. 4.36 ends 0.17 m away
+    assert!((line_end - far).norm() > 0.05, "line: {:e} m", (line_end - far).norm());
+}
+
+#[test]
+fn line_joint_decreases_the_feature_error_to_first_order() {
+    // L_q is the true derivative of the lines, so with q̇ = −λ L_q⁺ e the
+    // error's rate is −λ L_q L_q⁺ e and d|e|²/dt = −2λ |L_q L_q⁺ e|² ≤ 0.
+    let m = FiveBar::thesis();
+    let target = Vector2::new(0.036, 0.082);
+    let ctrl = controller(Law::LineJoint, target);
+    let desired = line_features(&ctrl.desired().lines_c);
+    let q = m.ik(&Vector2::new(0.0, 0.196)).unwrap();
+    let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+    let out = ctrl.step(&state, &leg_lines(lines_at_joints(&q))).unwrap();
+    let h = 1e-6;
+    let e = |q: Vector2<f64>| (line_features(&lines_at_joints(&q)) - desired).norm_squared();
+    let rate = (e(q + out.command.qdot * h) - e(q - out.command.qdot * h)) / (2.0 * h);
+    assert!(rate < 0.0, "d|e|²/dt = {rate}");
 }

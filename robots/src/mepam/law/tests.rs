@@ -1,6 +1,7 @@
 use std::f64::consts::FRAC_PI_4;
 
 use super::*;
+use crate::mepam::law::line_joint_rate;
 use kinematics::Intrinsics;
 use nalgebra::Vector3;
 
@@ -46,8 +47,12 @@ fn lines_c(model: &Mepam, camera: &CameraModel, p: &Pose) -> [Line; ARMS] {
 }
 
 fn controller(target: &Pose, lambda_per_s: f64, max_joint_speed_rad_s: f64) -> MepamController {
+    controller_with(MepamLaw::Line, target, lambda_per_s, max_joint_speed_rad_s)
+}
+
+fn controller_with(law: MepamLaw, target: &Pose, lambda_per_s: f64, max_joint_speed_rad_s: f64) -> MepamController {
     let model = Mepam::thesis();
-    let config = MepamControllerConfig { lambda_per_s, max_joint_speed_rad_s, model, camera: cam() };
+    let config = MepamControllerConfig { law, lambda_per_s, max_joint_speed_rad_s, model, camera: cam() };
     MepamController::new(config, MepamDesired::from_model(&model, &cam(), target).unwrap()).unwrap()
 }
 
@@ -265,4 +270,42 @@ fn bad_lines_poses_and_config_are_errors() {
     let mut bad = lines;
     bad[0].u.x = f64::INFINITY;
     assert!(MepamDesired::from_lines(bad).is_none());
+}
+
+#[test]
+fn line_joint_interaction_matches_finite_differences_in_the_joints_and_commands_what_the_line_law_does() {
+    let model = Mepam::thesis();
+    let eps = 1e-7;
+    for x in std::iter::once(&X0).chain(TARGETS.iter()) {
+        let p = pose(x);
+        let j = model.inverse_jacobian(&p).unwrap().try_inverse().unwrap();
+        let l_q = mepam_interaction_matrix(&model, &cam(), &p) * j;
+        // a small joint motion moves the pose by J dq (to first order): the
+        // lines move by L_q dq
+        let dq = Vector6::new(0.3, -0.2, 0.1, 0.4, -0.5, 0.2);
+        let l = |v: Vector6<f64>| mepam_line_features(&lines_c(&model, &cam(), &Pose::from_vector(&v)));
+        let fd = (l(p.to_vector() + j * dq * eps) - l(p.to_vector() - j * dq * eps)) / (2.0 * eps);
+        assert!((fd - l_q * dq).norm() < 1e-7 * (1.0 + fd.norm()), "pose {x:?}");
+    }
+    // from X0 towards each target, with W = I, both laws command the same
+    // joint rates; with the default metric line-joint still decreases |e|
+    let start = pose(&X0);
+    let j = model.inverse_jacobian(&start).unwrap().try_inverse().unwrap();
+    for t in &TARGETS {
+        let target = pose(t);
+        let measured = lines_c(&model, &cam(), &start);
+        let a = controller_with(MepamLaw::Line, &target, 1.0, 100.0).step(&start, &measured).unwrap();
+        let desired = MepamDesired::from_model(&model, &cam(), &target).unwrap();
+        let law = MepamLineLaw::new(&measured, &desired.lines_c, mepam_interaction_matrix(&model, &cam(), &start));
+        let b = line_joint_rate(&law, &j, &desired.lines_c, 1.0, 1.0).unwrap();
+        assert!((a.qdot_rad_s - b).norm() < 1e-9 * a.qdot_rad_s.norm(), "target {t:?}");
+        assert!(a.qdot_rad_s.norm() > 1e-3);
+        let c = controller_with(MepamLaw::LineJoint, &target, 1.0, 100.0).step(&start, &measured).unwrap();
+        let e = |q: Vector6<f64>| {
+            let p = Pose::from_vector(&(start.to_vector() + j * q));
+            (mepam_line_features(&lines_c(&model, &cam(), &p)) - mepam_line_features(&desired.lines_c)).norm()
+        };
+        let h = 1e-6;
+        assert!(e(c.qdot_rad_s * h) < e(Vector6::zeros()), "target {t:?}: line-joint does not decrease |e|");
+    }
 }

@@ -48,7 +48,7 @@ fn five_bar_keys_are_refused_by_name() {
     for (from, to, key) in [
         ("rod_radius_m = 0.006", "rod_radius_m = 0.006\nleg_radius_m = 0.01", "model.leg_radius_m"),
         ("substeps = 1", "substeps = 1\nstart_m = [0.0, 0.196]", "plant.start_m"),
-        ("lambda_per_s = 10.0", "lambda_per_s = 10.0\nlaw = \"direction\"", "controller.law"),
+        ("law = \"line\"", "law = \"direction\"", "controller.law"),
         ("seed = 0", "seed = 0\ntarget_m = [0.0, 0.1]", "run.target_m"),
     ] {
         let m = message(&DEFAULT.replace(from, to));

@@ -1,0 +1,88 @@
+//! `supervisor experiment convergence-map` and `experiment merge`.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use legservo::maps::{self, MapOptions};
+use legservo::{maps_out, RunError};
+use robots::registry::{self, VisitScenario};
+use robots::Robot;
+
+/// Runs the map of the scenario's robot (default: the first robot's
+/// default scene) and writes it, or this shard's share of it.
+pub fn map_cmd(scenario: Option<&Path>, opts: MapOptions, out: Option<PathBuf>) -> Result<(), RunError> {
+    let out = out.unwrap_or_else(|| PathBuf::from("out/convergence-map"));
+    let cmd = MapCmd { opts, out: &out };
+    match scenario {
+        Some(path) => registry::load(path, cmd)?,
+        None => {
+            let robot = registry::NAMES[0];
+            registry::with(robot, DefaultScene(cmd)).expect("a registered robot")
+        }
+    }
+}
+
+struct MapCmd<'a> {
+    opts: MapOptions,
+    out: &'a Path,
+}
+
+struct DefaultScene<'a>(MapCmd<'a>);
+
+impl registry::Visit for DefaultScene<'_> {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self) -> Self::Output {
+        let origin = PathBuf::from(format!("{} (built in)", R::DEFAULT_SCENARIO_PATH));
+        let s = R::parse(R::DEFAULT_SCENARIO, &origin)?;
+        self.0.visit::<R>(s)
+    }
+}
+
+impl VisitScenario for MapCmd<'_> {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self, mut s: R::Scenario) -> Self::Output {
+        R::set_noise(&mut s, self.opts.noise);
+        let started = Instant::now();
+        let shard = self.opts.shard.map_or(String::new(), |sh| format!(", shard {}/{}", sh.index, sh.count));
+        eprintln!("convergence-map: {} from the scenario's start{shard}", R::TITLE);
+        let bar = std::io::stderr().is_terminal().then(|| legservo::experiment::progress_bar(0));
+        let mut last_line = Instant::now();
+        let mut progress = |done: usize, total: usize| {
+            let elapsed = started.elapsed().as_secs_f64();
+            match &bar {
+                Some(bar) => {
+                    bar.set_length(total as u64);
+                    bar.set_position(done as u64);
+                }
+                None if done == total || last_line.elapsed().as_secs_f64() >= 10.0 => {
+                    last_line = Instant::now();
+                    eprintln!("  {done}/{total} runs ({})", legservo::experiment::timing(elapsed, done, total));
+                }
+                None => {}
+            }
+        };
+        let map = maps::run::<R>(&s, &self.opts, &mut progress)?;
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        let table = maps_out::write::<R>(&map, &s, self.out)?;
+        println!("\n{table}");
+        let what = if map.shard.is_some() {
+            "map.json (merge the shards for the rest)"
+        } else {
+            "map.json, table.md and map-<law>.png/.svg"
+        };
+        println!("wrote {}/{what} ({:.1} s)", self.out.display(), started.elapsed().as_secs_f64());
+        Ok(())
+    }
+}
+
+/// Merges the shards' folders into `out` (default: out/convergence-map).
+pub fn merge_cmd(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), RunError> {
+    let out = out.unwrap_or_else(|| PathBuf::from("out/convergence-map"));
+    let table = maps_out::merge(dirs, &out)?;
+    println!("{table}");
+    println!("merged {} shards into {}/map.json, table.md and map-<law>.png/.svg", dirs.len(), out.display());
+    Ok(())
+}
