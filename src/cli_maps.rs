@@ -1,4 +1,5 @@
-//! `supervisor experiment convergence-map` and `experiment merge`.
+//! `supervisor experiment convergence-map`, `experiment merge` and the
+//! studies (`calibration`, `noise`).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -85,4 +86,55 @@ pub fn merge_cmd(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), RunError>
     println!("{table}");
     println!("merged {} shards into {}/map.json, table.md and map-<law>.png/.svg", dirs.len(), out.display());
     Ok(())
+}
+
+/// Runs a study (`calibration`, `noise`) on the scenario's robot (default:
+/// the first robot's default scene).
+pub fn study_cmd(
+    name: &str,
+    scenario: Option<&Path>,
+    laws: Option<Vec<String>>,
+    jobs: Option<usize>,
+    out: Option<PathBuf>,
+) -> Result<(), RunError> {
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/{name}")));
+    let cmd = StudyCmd { name, laws, jobs, out: &out };
+    match scenario {
+        Some(path) => registry::load(path, cmd)?,
+        None => registry::with(registry::NAMES[0], DefaultStudyScene(cmd)).expect("a registered robot"),
+    }
+}
+
+struct StudyCmd<'a> {
+    name: &'a str,
+    laws: Option<Vec<String>>,
+    jobs: Option<usize>,
+    out: &'a Path,
+}
+
+struct DefaultStudyScene<'a>(StudyCmd<'a>);
+
+impl registry::Visit for DefaultStudyScene<'_> {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self) -> Self::Output {
+        let origin = PathBuf::from(format!("{} (built in)", R::DEFAULT_SCENARIO_PATH));
+        let s = R::parse(R::DEFAULT_SCENARIO, &origin)?;
+        self.0.visit::<R>(s)
+    }
+}
+
+impl VisitScenario for StudyCmd<'_> {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
+        let started = Instant::now();
+        let table = legservo::studies::run::<R>(self.name, &s, self.laws, self.jobs, self.out)?;
+        println!("\n{table}");
+        println!(
+            "wrote {}/results.json, table.md and {}.png/.svg ({:.1} s)",
+            self.out.display(),
+            self.name,
+            started.elapsed().as_secs_f64()
+        );
+        Ok(())
+    }
 }

@@ -18,6 +18,7 @@ pub mod parallel;
 pub mod realtime;
 pub mod record;
 pub mod replay;
+pub mod studies;
 
 pub use error::RunError;
 pub use files::{run_title, summary_json, write_effective_scenario, write_run};

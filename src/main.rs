@@ -326,6 +326,7 @@ fn main() -> ExitCode {
                     cli_maps::map_cmd(scenario.as_deref(), opts, out)
                 }
                 "merge" => cli_maps::merge_cmd(&dirs, out),
+                "calibration" | "noise" => cli_maps::study_cmd(&name, scenario.as_deref(), laws, jobs, out),
                 _ => {
                     let noise = noise.map_or(Noise::ThesisRounding, Noise::from);
                     experiment_cmd(&name, noise, scenario, out, jobs)

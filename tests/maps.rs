@@ -1,6 +1,7 @@
-//! `supervisor experiment convergence-map` and `experiment merge`, end to
-//! end: classes that tell the laws apart, shards that merge into the very
-//! bytes of an unsharded map, and shards that do not belong together refused.
+//! `supervisor experiment convergence-map`, `experiment merge` and the
+//! calibration study, end to end: classes that tell the laws apart, shards
+//! that merge into the very bytes of an unsharded map, shards that do not
+//! belong together refused, and mismatches that each law sees or does not.
 
 mod common;
 use common::{json, supervisor, temp_dir, text};
@@ -71,5 +72,59 @@ fn bad_map_options_are_refused() {
         let o = supervisor(&all);
         assert!(!o.status.success(), "{all:?} succeeded");
         assert!(text(&o).contains(needle), "{all:?}: {}", text(&o));
+    }
+}
+
+#[test]
+fn calibration_study_shows_what_each_law_sees() {
+    let out = temp_dir("calibration");
+    let o = supervisor(&["experiment", "calibration", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["results.json", "table.md", "calibration.png", "calibration.svg"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let r = json(&out.join("results.json"));
+    let points = r["points"].as_array().unwrap();
+    let errors = |law: &str, kind: &str| -> Vec<f64> {
+        points
+            .iter()
+            .filter(|p| p["law"] == law && p["kind"] == kind)
+            .map(|p| p["final_error_m"].as_f64().unwrap())
+            .collect()
+    };
+    // leg directions do not change when the camera moves: the direction law
+    // ends where it ends without the mismatch, whatever its size
+    let none = errors("direction", "none")[0];
+    for e in errors("direction", "camera position") {
+        assert!((e - none).abs() < 1e-9, "direction law moved by a camera translation: {e} vs {none}");
+    }
+    // the line features' moments do: both line laws end off by about the
+    // mismatch's size, growing with it (0.1–3 mm)
+    for law in ["line", "line-joint"] {
+        let e = errors(law, "camera position");
+        assert_eq!(e.len(), 4);
+        assert!(e.windows(2).all(|w| w[1] > 2.0 * w[0]), "{law}: {e:?}");
+        assert!(e[0] > 1e-5 && e[3] < 1e-2, "{law}: {e:?}");
+    }
+}
+
+/// `line-joint` from C0 to every target of the thesis's E1 and E2 (λ = 5,
+/// 3 s): within 1 µm on ideal edges, within 0.1 mm on rendered frames
+/// (measured 0.8–17 µm; E1-Cd1 shown here, the farthest, 17 µm).
+#[test]
+fn line_joint_reaches_the_thesis_targets() {
+    let targets = ["-0.172,0.030", "-0.050,0.080", "0.036,0.082", "0.092,0.070", "0.193,0.013", "0.104,0.036"];
+    let cases = targets.iter().map(|t| (*t, "ideal", 1e-6)).chain([("-0.172,0.030", "rendered", 1e-4)]);
+    for (target, noise, tol) in cases {
+        let out = temp_dir("line-joint");
+        let target = format!("--target={target}");
+        let args =
+            ["run", "scenarios/fivebar.toml", "--lockstep", "--controller", "line-joint", "--noise", noise, &target];
+        let o = supervisor(&[&args[..], &["--out", out.to_str().unwrap()]].concat());
+        assert!(o.status.success(), "{}", text(&o));
+        let s = json(&out.join("summary.json"));
+        assert_eq!(s["controller"], "line-joint");
+        let e = s["final_error_m"].as_f64().unwrap();
+        assert!(e <= tol, "{target} {noise}: {e:e} m");
     }
 }

@@ -24,21 +24,79 @@ impl SplitMix64 {
     }
 }
 
-/// Add `N(0, sigma²)` grey levels to every pixel (Box–Muller), rounding and
-/// clamping to 8 bits. Deterministic for a given `rng` state.
+/// Add `N(0, sigma²)` grey levels to every pixel, rounding and clamping to
+/// 8 bits. Deterministic for a given `rng` state.
+///
+/// A pixel's level `v` is an integer, so `round(v + σz) = v + round(σz)`:
+/// the offset `k = round(σz)` does not depend on the pixel and is drawn from
+/// its exact distribution `P(k) = Φ((k + ½)/σ) − Φ((k − ½)/σ)` through a
+/// table of 2¹⁶ equally likely entries (each `u64` of the generator gives
+/// four pixels). The probabilities are thereby rounded to multiples of
+/// 2⁻¹⁶, and offsets rarer than that (beyond about 4.3 σ) do not occur;
+/// it costs a table look-up per pixel where sampling `z` costs a logarithm,
+/// a square root and a cosine.
 pub fn add_gaussian_noise(image: &mut [u8], sigma_grey: f64, rng: &mut SplitMix64) {
-    if !(sigma_grey > 0.0) {
+    if !(sigma_grey > 0.0) || !sigma_grey.is_finite() {
         return;
     }
-    let mut chunks = image.chunks_exact_mut(2);
-    for pair in &mut chunks {
-        let (r, theta) = ((-2.0 * rng.next_unit().ln()).sqrt(), std::f64::consts::TAU * rng.next_unit());
-        pair[0] = (f64::from(pair[0]) + sigma_grey * r * theta.cos()).round().clamp(0.0, 255.0) as u8;
-        pair[1] = (f64::from(pair[1]) + sigma_grey * r * theta.sin()).round().clamp(0.0, 255.0) as u8;
+    let table = offset_table(sigma_grey);
+    let apply = |p: &mut u8, bits: u64| {
+        let k = table[(bits & 0xFFFF) as usize];
+        *p = (i32::from(*p) + k).clamp(0, 255) as u8;
+    };
+    let mut chunks = image.chunks_exact_mut(4);
+    for quad in &mut chunks {
+        let r = rng.next_u64();
+        for (i, p) in quad.iter_mut().enumerate() {
+            apply(p, r >> (16 * i));
+        }
     }
-    for p in chunks.into_remainder() {
-        let (r, theta) = ((-2.0 * rng.next_unit().ln()).sqrt(), std::f64::consts::TAU * rng.next_unit());
-        *p = (f64::from(*p) + sigma_grey * r * theta.cos()).round().clamp(0.0, 255.0) as u8;
+    let rest = chunks.into_remainder();
+    if !rest.is_empty() {
+        let r = rng.next_u64();
+        for (i, p) in rest.iter_mut().enumerate() {
+            apply(p, r >> (16 * i));
+        }
+    }
+}
+
+/// The 2¹⁶ equally likely offsets `round(σz)`, in increasing order: entry
+/// `u` is the offset whose cumulative probability interval holds
+/// `(u + ½)/2¹⁶`.
+fn offset_table(sigma: f64) -> Vec<i32> {
+    const N: usize = 1 << 16;
+    let reach = (8.0 * sigma).ceil() as i32 + 1;
+    let mut table = Vec::with_capacity(N);
+    let mut k = -reach;
+    for u in 0..N {
+        let target = (u as f64 + 0.5) / N as f64;
+        while k < reach && normal_cdf((f64::from(k) + 0.5) / sigma) < target {
+            k += 1;
+        }
+        table.push(k);
+    }
+    table
+}
+
+/// `Φ(x)`, the standard normal distribution function, from `erfc` as
+/// `t exp(−z² + P(t))`, `t = 1/(1 + z/2)` with a Chebyshev-fitted `P`
+/// (Numerical Recipes' `erfcc`: fractional error below 1.2e-7, far below
+/// the table's 2⁻¹⁶).
+fn normal_cdf(x: f64) -> f64 {
+    let z = (x / std::f64::consts::SQRT_2).abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.26551223
+        + t * (1.00002368
+            + t * (0.37409196
+                + t * (0.09678418
+                    + t * (-0.18628806
+                        + t * (0.27886807
+                            + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
+    let erfc = t * poly.exp();
+    if x >= 0.0 {
+        1.0 - 0.5 * erfc
+    } else {
+        0.5 * erfc
     }
 }
 
@@ -58,5 +116,28 @@ mod tests {
         assert!((mean - 128.0).abs() < 0.05, "mean {mean}");
         // rounding adds 1/12 to the variance
         assert!((var - (9.0 + 1.0 / 12.0)).abs() < 0.2, "variance {var}");
+    }
+
+    #[test]
+    fn offsets_follow_the_rounded_normal_and_levels_stay_in_8_bits() {
+        assert!((normal_cdf(0.0) - 0.5).abs() < 1e-7);
+        assert!((normal_cdf(1.0) - 0.841_344_746).abs() < 1e-7);
+        assert!((normal_cdf(-2.0) - 0.022_750_132).abs() < 1e-7);
+        for sigma in [0.5, 1.0, 4.0] {
+            let table = offset_table(sigma);
+            assert!(table.windows(2).all(|w| w[0] <= w[1]));
+            // P(k = 0) = Φ(½σ⁻¹) − Φ(−½σ⁻¹), to the table's 2⁻¹⁶
+            let zero = table.iter().filter(|&&k| k == 0).count() as f64 / table.len() as f64;
+            let p0 = normal_cdf(0.5 / sigma) - normal_cdf(-0.5 / sigma);
+            assert!((zero - p0).abs() < 2.0 / 65536.0, "σ = {sigma}: {zero} vs {p0}");
+            let mean = table.iter().map(|&k| f64::from(k)).sum::<f64>() / table.len() as f64;
+            assert!(mean.abs() < 1e-3, "σ = {sigma}: mean {mean}");
+        }
+        let mut dark = vec![0u8, 1, 254, 255, 128];
+        add_gaussian_noise(&mut dark, 50.0, &mut SplitMix64::new(3));
+        let mut same = vec![0u8, 1, 254, 255, 128];
+        add_gaussian_noise(&mut same, 0.0, &mut SplitMix64::new(3));
+        assert_eq!(same, [0, 1, 254, 255, 128], "σ = 0 changes nothing");
+        assert_ne!(dark, [0, 1, 254, 255, 128]);
     }
 }

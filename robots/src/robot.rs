@@ -237,6 +237,10 @@ pub trait Robot: Sized + Send + Sync + 'static {
         run_all: &mut RunAll<'_, Self::Scenario, Self::Summary, E>,
     ) -> Result<String, E>;
 
+    /// The scenario's camera table (the calibrated camera, its true pose,
+    /// how frames are rendered): the studies vary it.
+    fn camera_mut(s: &mut Self::Scenario) -> &mut scenario::CameraSection;
+
     // --- convergence maps (`supervisor experiment convergence-map`)
     /// The scenario's start in the robot's pose coordinates ([`Robot::POSE`]
     /// order, zeros after).

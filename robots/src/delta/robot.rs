@@ -216,6 +216,10 @@ impl Robot for Delta {
         format!("final error {:.3e} m", m.final_error_m)
     }
 
+    fn camera_mut(s: &mut DeltaScenario) -> &mut scenario::CameraSection {
+        &mut s.camera
+    }
+
     fn start_pose(s: &DeltaScenario) -> [f64; MAX_COORDS] {
         map::start_pose(s)
     }

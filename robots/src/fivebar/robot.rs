@@ -218,6 +218,10 @@ impl Robot for Fivebar {
         format!("final error {:.3e} m", m.final_error_m)
     }
 
+    fn camera_mut(s: &mut Scenario) -> &mut scenario::CameraSection {
+        &mut s.camera
+    }
+
     fn start_pose(s: &Scenario) -> [f64; MAX_COORDS] {
         map::start_pose(s)
     }

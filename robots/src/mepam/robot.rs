@@ -226,6 +226,10 @@ impl Robot for Mepam {
         format!("final error {:.3e} m, {:.3e} rad", m.final_error_m, m.final_orientation_error_rad)
     }
 
+    fn camera_mut(s: &mut MepamScenario) -> &mut scenario::CameraSection {
+        &mut s.camera
+    }
+
     fn start_pose(s: &MepamScenario) -> [f64; MAX_COORDS] {
         map::start_pose(s)
     }

@@ -1,0 +1,324 @@
+//! Studies beyond the thesis, for any robot: each law under a sweep of one
+//! condition at a time, from the scenario's start to its target, every run
+//! in lockstep and reduced at once to its final error and its steady-state
+//! jitter.
+//!
+//! - `calibration`: the true camera differs from the calibrated one
+//!   (`camera.true_pose`), by its position (0.1–3 mm along a fixed
+//!   direction) or its orientation (0.05–1° about a fixed axis), ideal edges:
+//!   the only error is the mismatch.
+//! - `noise`: rendered frames with seeded Gaussian pixel noise σ ∈ {0, 0.5,
+//!   1, 2, 4} grey levels and 1, 2, 4 or 8 supersamples per pixel axis.
+//!
+//! Each writes `results.json`, `table.md` and a figure (`calibration.png`,
+//! log-log; `noise.png`), PNG and SVG.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::{Unit, UnitQuaternion, Vector3};
+use plot::{Figure, Scale, Series, PALETTE};
+use robots::{OutputError, Robot, RunOutput};
+use scenario::{Noise, PoseSection};
+use serde::Serialize;
+
+use crate::error::RunError;
+use crate::{lockstep, parallel};
+
+/// The studies, by the name `supervisor experiment` takes.
+pub const STUDIES: [&str; 2] = ["calibration", "noise"];
+
+/// Camera position mismatches (m), along [`POSITION_DIRECTION`].
+pub const POSITION_SIZES_M: [f64; 4] = [1e-4, 3e-4, 1e-3, 3e-3];
+/// Camera orientation mismatches (degrees), about [`ROTATION_AXIS`].
+pub const ORIENTATION_SIZES_DEG: [f64; 4] = [0.05, 0.1, 0.3, 1.0];
+/// Pixel noise σ (grey levels) of the noise study.
+pub const NOISE_SIGMAS: [f64; 5] = [0.0, 0.5, 1.0, 2.0, 4.0];
+/// Supersamples per pixel axis of the noise study.
+pub const SUPERSAMPLING: [u32; 4] = [1, 2, 4, 8];
+/// The camera's true position is off along `(1, 1, 1)/√3` (base frame).
+pub const POSITION_DIRECTION: [f64; 3] = [1.0, 1.0, 1.0];
+/// The camera's true axes are turned about `(1, −1, 1)/√3` (base frame).
+pub const ROTATION_AXIS: [f64; 3] = [1.0, -1.0, 1.0];
+/// The jitter is taken over the run's last this many seconds (or its last
+/// fifth, if shorter).
+pub const JITTER_WINDOW_S: f64 = 0.5;
+
+/// One run of a study.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyPoint {
+    /// What was varied (`camera position`, `camera orientation`, `pixel
+    /// noise, 4×4 supersamples`).
+    pub kind: String,
+    /// Its size, in `unit`.
+    pub size: f64,
+    pub unit: String,
+    pub law: String,
+    pub final_error_m: Option<f64>,
+    /// RMS distance of the position from its mean over the run's end (m).
+    pub jitter_m: Option<f64>,
+    pub converged: bool,
+    /// Why the run stopped early, or why it could not run.
+    pub stop_reason: Option<String>,
+}
+
+/// `results.json` of a study.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyResults {
+    pub experiment: String,
+    pub robot: String,
+    pub noise: String,
+    pub laws: Vec<String>,
+    pub points: Vec<StudyPoint>,
+}
+
+/// The cases of study `name` on `base`: (kind, size, unit, law, scenario).
+fn cases<R: Robot>(
+    name: &str,
+    base: &R::Scenario,
+    laws: &[String],
+) -> Result<Vec<(StudyPoint, R::Scenario)>, RunError> {
+    let mut out = Vec::new();
+    let point = |kind: &str, size: f64, unit: &str, law: &str| StudyPoint {
+        kind: kind.into(),
+        size,
+        unit: unit.into(),
+        law: law.into(),
+        final_error_m: None,
+        jitter_m: None,
+        converged: false,
+        stop_reason: None,
+    };
+    for law in laws {
+        let mut s = base.clone();
+        R::set_law(&mut s, law).map_err(|reason| bad("--laws", law, reason))?;
+        match name {
+            "calibration" => {
+                R::set_noise(&mut s, Noise::Ideal);
+                out.push((point("none", 0.0, "", law), s.clone()));
+                let pose = R::camera_mut(&mut s).pose;
+                let dir = Vector3::from(POSITION_DIRECTION).normalize();
+                for size in POSITION_SIZES_M {
+                    let mut c = s.clone();
+                    let mut truth = pose;
+                    truth.position_b_m = (Vector3::from(pose.position_b_m) + dir * size).into();
+                    R::camera_mut(&mut c).true_pose = Some(truth);
+                    out.push((point("camera position", size, "m", law), c));
+                }
+                for deg in ORIENTATION_SIZES_DEG {
+                    let mut c = s.clone();
+                    R::camera_mut(&mut c).true_pose = Some(turned(&pose, deg));
+                    out.push((point("camera orientation", deg, "deg", law), c));
+                }
+            }
+            "noise" => {
+                R::set_noise(&mut s, Noise::Rendered);
+                for ss in SUPERSAMPLING {
+                    for sigma in NOISE_SIGMAS {
+                        let mut c = s.clone();
+                        let cam = R::camera_mut(&mut c);
+                        cam.render.samples_per_axis = ss;
+                        cam.render.noise_sigma_grey = sigma;
+                        out.push((point(&format!("{ss}×{ss} supersamples"), sigma, "grey levels", law), c));
+                    }
+                }
+            }
+            other => return Err(bad("experiment", other, format!("the studies are {}", STUDIES.join(", ")))),
+        }
+    }
+    Ok(out)
+}
+
+/// The pose's axes turned by `deg` about [`ROTATION_AXIS`].
+fn turned(pose: &PoseSection, deg: f64) -> PoseSection {
+    let q = UnitQuaternion::from_axis_angle(&Unit::new_normalize(Vector3::from(ROTATION_AXIS)), deg.to_radians());
+    let mut t = *pose;
+    t.x_axis_b = (q * Vector3::from(pose.x_axis_b)).into();
+    t.z_axis_b = (q * Vector3::from(pose.z_axis_b)).into();
+    t
+}
+
+fn bad(key: &str, value: &str, reason: String) -> RunError {
+    RunError::Scenario(scenario::ScenarioError::Invalid {
+        path: "(command line)".into(),
+        key: key.into(),
+        value: format!("\"{value}\""),
+        reason,
+    })
+}
+
+/// Runs study `name` of robot `R` on `base` (every law unless `laws`),
+/// writes its outputs into `out` and returns its table.
+pub fn run<R: Robot>(
+    name: &str,
+    base: &R::Scenario,
+    laws: Option<Vec<String>>,
+    jobs: Option<usize>,
+    out: &Path,
+) -> Result<String, RunError> {
+    let laws: Vec<String> = laws.unwrap_or_else(|| R::LAWS.iter().map(|l| l.to_string()).collect());
+    let cases = cases::<R>(name, base, &laws)?;
+    let total = cases.len();
+    eprintln!("{name}: {}, {total} runs in lockstep, {} at a time", R::TITLE, parallel::workers(jobs, total));
+    let started = std::time::Instant::now();
+    let mut done = 0;
+    let points = parallel::run_all(
+        &cases,
+        parallel::workers(jobs, total),
+        |(p, s)| {
+            Ok(reduce::<R>(p.clone(), R::validate(s).map_err(RunError::from).and_then(|_| Ok(lockstep::run::<R>(s)?))))
+        },
+        |_, p: &StudyPoint| {
+            done += 1;
+            let e = p.final_error_m.map_or("–".into(), |e| format!("{e:.2e} m"));
+            let t = crate::experiment::timing(started.elapsed().as_secs_f64(), done, total);
+            eprintln!("  [{done:>3}/{total}] {:<10} {} {} {}: {e}   ({t})", p.law, p.kind, p.size, p.unit);
+        },
+    )?;
+    let mut noise_s = base.clone();
+    R::set_noise(&mut noise_s, if name == "noise" { Noise::Rendered } else { Noise::Ideal });
+    let results = StudyResults {
+        experiment: name.into(),
+        robot: R::NAME.into(),
+        noise: R::settings(&noise_s).noise.name().into(),
+        laws,
+        points,
+    };
+    write(&results, out)
+}
+
+/// A run's final error, jitter and stop.
+fn reduce<R: Robot>(mut p: StudyPoint, outcome: Result<RunOutput<R::Summary>, RunError>) -> StudyPoint {
+    match outcome {
+        Err(e) => p.stop_reason = Some(e.to_string()),
+        Ok(o) => {
+            p.final_error_m = Some(R::final_error_m(&o.summary));
+            p.converged = R::converged(&o.summary);
+            p.stop_reason = R::stop_reason(&o.summary).map(String::from);
+            p.jitter_m = jitter::<R>(&o.trajectory);
+        }
+    }
+    p
+}
+
+/// RMS distance of the position (the pose's coordinates in metres) from its
+/// mean over the run's last [`JITTER_WINDOW_S`] or fifth.
+fn jitter<R: Robot>(traj: &[robots::Sample]) -> Option<f64> {
+    let (first, last) = (traj.first()?, traj.last()?);
+    let window = JITTER_WINDOW_S.min(0.2 * (last.t_s - first.t_s));
+    let tail: Vec<&robots::Sample> = traj.iter().filter(|s| s.t_s >= last.t_s - window).collect();
+    let axes: Vec<usize> = R::POSE.iter().enumerate().filter(|(_, (_, u))| *u == "m").map(|(k, _)| k).collect();
+    if tail.is_empty() || axes.is_empty() {
+        return None;
+    }
+    let n = tail.len() as f64;
+    let mean: Vec<f64> = axes.iter().map(|&a| tail.iter().map(|s| s.pose[a]).sum::<f64>() / n).collect();
+    let ms =
+        tail.iter().map(|s| axes.iter().zip(&mean).map(|(&a, m)| (s.pose[a] - m).powi(2)).sum::<f64>()).sum::<f64>()
+            / n;
+    Some(ms.sqrt())
+}
+
+/// `results.json`, `table.md` and the figure; returns the table.
+pub fn write(r: &StudyResults, out: &Path) -> Result<String, RunError> {
+    robots::output::create_dir(out)?;
+    robots::write_json(&out.join("results.json"), r)?;
+    let table = table(r);
+    let path = out.join("table.md");
+    std::fs::write(&path, &table).map_err(OutputError::io(&path))?;
+    let path = out.join(format!("{}.png", r.experiment));
+    plot::save_grid_png(&figures(r), 2, &path).map_err(OutputError::plot(&path))?;
+    Ok(table)
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or("–".into(), |v| format!("{v:.2e}"))
+}
+
+fn table(r: &StudyResults) -> String {
+    let mut t = format!(
+        "# {} study: {} ({} edges), from the scenario's start to its target\n\n",
+        r.experiment, r.robot, r.noise
+    );
+    t.push_str(
+        "| kind | size | law | final error (m) | jitter (m) | converged | stop |\n|---|---:|---|---:|---:|---|---|\n",
+    );
+    for p in &r.points {
+        let _ = writeln!(
+            t,
+            "| {} | {} {} | {} | {} | {} | {} | {} |",
+            p.kind,
+            p.size,
+            p.unit,
+            p.law,
+            fmt(p.final_error_m),
+            fmt(p.jitter_m),
+            if p.converged { "yes" } else { "no" },
+            p.stop_reason.as_deref().unwrap_or("")
+        );
+    }
+    t
+}
+
+/// What a panel draws of a run.
+type Quantity = fn(&StudyPoint) -> Option<f64>;
+
+/// One panel per kind: final error (and, for noise, jitter) against size,
+/// one curve per law.
+fn figures(r: &StudyResults) -> Vec<Figure> {
+    let mut kinds: Vec<&str> = Vec::new();
+    for p in &r.points {
+        if p.kind != "none" && !kinds.contains(&p.kind.as_str()) {
+            kinds.push(&p.kind);
+        }
+    }
+    let log_x = r.experiment == "calibration";
+    let mut figs = Vec::new();
+    for kind in kinds {
+        let unit = r.points.iter().find(|p| p.kind == kind).map_or("", |p| p.unit.as_str());
+        let value_sets: &[(&str, Quantity)] = if log_x {
+            &[("final error (m)", |p| p.final_error_m)]
+        } else {
+            &[("final error (m)", |p| p.final_error_m), ("jitter (m)", |p| p.jitter_m)]
+        };
+        for (label, value) in value_sets {
+            let mut fig =
+                Figure::new(&format!("{} {}: {kind}", r.robot, r.experiment), &format!("{kind} ({unit})"), label)
+                    .with_y_scale(Scale::Log10);
+            if log_x {
+                fig = fig.with_x_scale(Scale::Log10);
+            }
+            for (i, law) in r.laws.iter().enumerate() {
+                let pts: Vec<(f64, f64)> = r
+                    .points
+                    .iter()
+                    .filter(|p| p.kind == kind && &p.law == law)
+                    .filter_map(|p| value(p).filter(|v| *v > 0.0).map(|v| (p.size, v)))
+                    .collect();
+                if !pts.is_empty() {
+                    fig = fig.with_series(Series::line(law, pts, PALETTE[i % PALETTE.len()]));
+                }
+            }
+            figs.push(fig);
+        }
+    }
+    figs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_turned_camera_keeps_orthonormal_axes_turned_by_the_angle() {
+        let pose =
+            PoseSection { position_b_m: [0.0, 0.15, 1.0], x_axis_b: [1.0, 0.0, 0.0], z_axis_b: [0.0, 0.0, -1.0] };
+        let t = turned(&pose, 1.0);
+        let (x, z) = (Vector3::from(t.x_axis_b), Vector3::from(t.z_axis_b));
+        assert!((x.norm() - 1.0).abs() < 1e-15 && (z.norm() - 1.0).abs() < 1e-15 && x.dot(&z).abs() < 1e-15);
+        let angle = x.angle(&Vector3::from(pose.x_axis_b)).to_degrees();
+        // the x axis is not on the rotation axis, so it turns by at most 1°
+        assert!(angle > 0.5 && angle <= 1.0 + 1e-12, "{angle}");
+        assert_eq!(t.position_b_m, pose.position_b_m);
+    }
+}
