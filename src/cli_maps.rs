@@ -29,9 +29,10 @@ struct MapCmd<'a> {
     out: &'a Path,
 }
 
-struct DefaultScene<'a>(MapCmd<'a>);
+/// A command on the first robot's built-in default scene.
+struct DefaultScene<V>(V);
 
-impl registry::Visit for DefaultScene<'_> {
+impl<V: VisitScenario<Output = Result<(), RunError>>> registry::Visit for DefaultScene<V> {
     type Output = Result<(), RunError>;
     fn visit<R: Robot>(self) -> Self::Output {
         let origin = PathBuf::from(format!("{} (built in)", R::DEFAULT_SCENARIO_PATH));
@@ -101,7 +102,7 @@ pub fn study_cmd(
     let cmd = StudyCmd { name, laws, jobs, out: &out };
     match scenario {
         Some(path) => registry::load(path, cmd)?,
-        None => registry::with(registry::NAMES[0], DefaultStudyScene(cmd)).expect("a registered robot"),
+        None => registry::with(registry::NAMES[0], DefaultScene(cmd)).expect("a registered robot"),
     }
 }
 
@@ -110,17 +111,6 @@ struct StudyCmd<'a> {
     laws: Option<Vec<String>>,
     jobs: Option<usize>,
     out: &'a Path,
-}
-
-struct DefaultStudyScene<'a>(StudyCmd<'a>);
-
-impl registry::Visit for DefaultStudyScene<'_> {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self) -> Self::Output {
-        let origin = PathBuf::from(format!("{} (built in)", R::DEFAULT_SCENARIO_PATH));
-        let s = R::parse(R::DEFAULT_SCENARIO, &origin)?;
-        self.0.visit::<R>(s)
-    }
 }
 
 impl VisitScenario for StudyCmd<'_> {
