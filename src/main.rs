@@ -138,7 +138,7 @@ enum Command {
         #[arg(long, value_enum)]
         noise: Option<NoiseArg>,
         /// Base scenario (default: the robot's built-in default scene; for
-        /// convergence-map, the five-bar's); each case replaces what it
+        /// convergence-map and the studies, the first robot's); each case replaces what it
         /// varies (target, law, gain).
         #[arg(long)]
         scenario: Option<PathBuf>,
@@ -152,7 +152,7 @@ enum Command {
         /// convergence-map: the laws, comma-separated (default: all of the robot's).
         #[arg(long, value_delimiter = ',')]
         laws: Option<Vec<String>>,
-        /// convergence-map: targets per axis of each slice (default: the robot's, 41 for the five-bar).
+        /// convergence-map: targets per axis of each slice (default: the robot's).
         #[arg(long)]
         grid: Option<usize>,
         /// Run only share I of N (`--shard 2/4`), deterministically; merge the
