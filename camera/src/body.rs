@@ -11,7 +11,7 @@ use kinematics::{CameraModel, NoiseModel};
 
 use crate::error::CameraError;
 use crate::gpu::FrameTiming;
-use crate::noise::SplitMix64;
+use crate::noise::PixelNoise;
 use crate::rendering::{RenderConfig, Renderer};
 use crate::scene::{Scene, Shading};
 use crate::stage::CameraStage;
@@ -33,7 +33,7 @@ pub trait Body: Send {
 /// How a [`Camera`] measures.
 enum View {
     Edges(NoiseModel),
-    Rendered { renderer: Box<Renderer>, shading: Shading, noise_sigma_grey: f64, rng: SplitMix64 },
+    Rendered { renderer: Box<Renderer>, shading: Shading, noise: PixelNoise },
 }
 
 /// A robot's camera: its body seen from the true camera pose.
@@ -58,8 +58,7 @@ impl<B: Body> Camera<B> {
         let view = View::Rendered {
             renderer,
             shading: config.shading,
-            noise_sigma_grey: config.noise_sigma_grey,
-            rng: SplitMix64::new(config.seed),
+            noise: PixelNoise::new(config.noise_sigma_grey, config.seed),
         };
         Ok(Self { body, camera, view })
     }
@@ -91,11 +90,11 @@ impl<B: Body> Camera<B> {
     }
 
     fn capture_with(&mut self, state: &B::State, out: &mut [u8], over_background: bool) -> Result<(), CameraError> {
-        let View::Rendered { renderer, shading, noise_sigma_grey, rng } = &mut self.view else {
+        let View::Rendered { renderer, shading, noise } = &mut self.view else {
             return Err(CameraError::NeedsRenderer("an exact-edge camera"));
         };
         let scene = self.body.scene(state, &self.camera, *shading)?;
-        renderer.capture(&scene, out, over_background, *noise_sigma_grey, rng)
+        renderer.capture(&scene, out, over_background, noise)
     }
 }
 

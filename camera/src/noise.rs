@@ -39,7 +39,35 @@ pub fn add_gaussian_noise(image: &mut [u8], sigma_grey: f64, rng: &mut SplitMix6
     if !(sigma_grey > 0.0) || !sigma_grey.is_finite() {
         return;
     }
-    let table = offset_table(sigma_grey);
+    apply_offsets(image, &offset_table(sigma_grey), rng);
+}
+
+/// A camera's seeded pixel noise: its σ, its offset table (built once) and
+/// its generator; [`PixelNoise::apply`] is [`add_gaussian_noise`] without
+/// rebuilding the table for every frame.
+#[derive(Debug, Clone)]
+pub struct PixelNoise {
+    table: Option<Vec<i32>>,
+    rng: SplitMix64,
+}
+
+impl PixelNoise {
+    /// No noise where `sigma_grey` is not positive and finite.
+    pub fn new(sigma_grey: f64, seed: u64) -> Self {
+        let on = sigma_grey > 0.0 && sigma_grey.is_finite();
+        Self { table: on.then(|| offset_table(sigma_grey)), rng: SplitMix64::new(seed) }
+    }
+
+    /// Adds the next frame's noise to `image`.
+    pub fn apply(&mut self, image: &mut [u8]) {
+        if let Some(table) = &self.table {
+            apply_offsets(image, table, &mut self.rng);
+        }
+    }
+}
+
+/// Adds a table offset, chosen by 16 bits of `rng`, to every pixel.
+fn apply_offsets(image: &mut [u8], table: &[i32], rng: &mut SplitMix64) {
     let apply = |p: &mut u8, bits: u64| {
         let k = table[(bits & 0xFFFF) as usize];
         *p = (i32::from(*p) + k).clamp(0, 255) as u8;
@@ -139,5 +167,14 @@ mod tests {
         add_gaussian_noise(&mut same, 0.0, &mut SplitMix64::new(3));
         assert_eq!(same, [0, 1, 254, 255, 128], "σ = 0 changes nothing");
         assert_ne!(dark, [0, 1, 254, 255, 128]);
+        // a camera's noise gives the same frames as the function
+        let mut noise = PixelNoise::new(3.0, 7);
+        let (mut a, mut b) = (vec![100u8; 1001], vec![100u8; 1001]);
+        let mut rng = SplitMix64::new(7);
+        for _ in 0..2 {
+            noise.apply(&mut a);
+            add_gaussian_noise(&mut b, 3.0, &mut rng);
+            assert_eq!(a, b);
+        }
     }
 }

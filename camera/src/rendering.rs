@@ -3,7 +3,7 @@
 
 use crate::error::{CameraError, RenderError};
 use crate::gpu::GpuRenderer;
-use crate::noise::{add_gaussian_noise, SplitMix64};
+use crate::noise::PixelNoise;
 use crate::scene::{Scene, Shading};
 
 /// Which renderer draws the frames.
@@ -92,15 +92,14 @@ impl Renderer {
         scene: &Scene,
         out: &mut [u8],
         over_background: bool,
-        noise_sigma_grey: f64,
-        rng: &mut SplitMix64,
+        noise: &mut PixelNoise,
     ) -> Result<(), CameraError> {
         if over_background {
             self.render_over_background(scene, out)?;
         } else {
             self.render_into(scene, out)?;
         }
-        add_gaussian_noise(out, noise_sigma_grey, rng);
+        noise.apply(out);
         Ok(())
     }
 
