@@ -3,10 +3,13 @@
 //! in lockstep and reduced at once to its final error and its steady-state
 //! jitter.
 //!
-//! - `calibration`: the true camera differs from the calibrated one
-//!   (`camera.true_pose`), by its position (0.1–3 mm along a fixed
-//!   direction) or its orientation (0.05–1° about a fixed axis), ideal edges:
-//!   the only error is the mismatch.
+//! - `calibration`: the truth differs from the model in one way at a time,
+//!   ideal edges, so the only error is the mismatch: the robot's link
+//!   lengths or base points (0.1–3 mm) or its legs' radius (1–10 %)
+//!   (`plant.true_geometry`, each robot saying what these are for it); the
+//!   camera's position (0.1–3 mm along a fixed direction) or orientation
+//!   (0.05–1° about a fixed axis) (`camera.true_pose`); its focal lengths
+//!   (0.1–3 %) or principal point (0.3–10 px) (`camera.true_intrinsics`).
 //! - `noise`: rendered frames with seeded Gaussian pixel noise σ ∈ {0, 0.5,
 //!   1, 2, 4} grey levels and 1, 2, 4 or 8 supersamples per pixel axis.
 //!
@@ -18,7 +21,7 @@ use std::path::Path;
 
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 use plot::{Figure, Scale, Series, PALETTE};
-use robots::{OutputError, Robot, RunOutput};
+use robots::{GeometryMismatch, OutputError, Robot, RunOutput};
 use scenario::{Noise, PoseSection};
 use serde::Serialize;
 
@@ -30,6 +33,12 @@ pub const STUDIES: [&str; 2] = ["calibration", "noise"];
 
 /// Camera position mismatches (m), along [`POSITION_DIRECTION`].
 pub const POSITION_SIZES_M: [f64; 4] = [1e-4, 3e-4, 1e-3, 3e-3];
+/// Leg radius mismatches (%).
+pub const RADIUS_SIZES_PCT: [f64; 3] = [1.0, 3.0, 10.0];
+/// Focal length mismatches (%, both `fx` and `fy`).
+pub const FOCAL_SIZES_PCT: [f64; 4] = [0.1, 0.3, 1.0, 3.0];
+/// Principal point mismatches (px, along `(1, 1)/√2` in the image).
+pub const PRINCIPAL_POINT_SIZES_PX: [f64; 4] = [0.3, 1.0, 3.0, 10.0];
 /// Camera orientation mismatches (degrees), about [`ROTATION_AXIS`].
 pub const ORIENTATION_SIZES_DEG: [f64; 4] = [0.05, 0.1, 0.3, 1.0];
 /// Pixel noise σ (grey levels) of the noise study.
@@ -96,6 +105,22 @@ fn cases<R: Robot>(
             "calibration" => {
                 R::set_noise(&mut s, Noise::Ideal);
                 out.push((point("none", 0.0, "", law), s.clone()));
+                for size in POSITION_SIZES_M {
+                    out.push((
+                        point("link lengths", size, "m", law),
+                        R::mismatched(&s, GeometryMismatch::LinkLengths(size)),
+                    ));
+                }
+                for size in POSITION_SIZES_M {
+                    out.push((
+                        point("base points", size, "m", law),
+                        R::mismatched(&s, GeometryMismatch::BasePoints(size)),
+                    ));
+                }
+                for pct in RADIUS_SIZES_PCT {
+                    let c = R::mismatched(&s, GeometryMismatch::LegRadius(pct / 100.0));
+                    out.push((point("leg radius", pct, "%", law), c));
+                }
                 let pose = R::camera_mut(&mut s).pose;
                 let dir = Vector3::from(POSITION_DIRECTION).normalize();
                 for size in POSITION_SIZES_M {
@@ -109,6 +134,23 @@ fn cases<R: Robot>(
                     let mut c = s.clone();
                     R::camera_mut(&mut c).true_pose = Some(turned(&pose, deg));
                     out.push((point("camera orientation", deg, "deg", law), c));
+                }
+                let calibrated = R::camera_mut(&mut s).section_intrinsics();
+                for pct in FOCAL_SIZES_PCT {
+                    let mut c = s.clone();
+                    let mut truth = calibrated;
+                    truth.fx_px *= 1.0 + pct / 100.0;
+                    truth.fy_px *= 1.0 + pct / 100.0;
+                    R::camera_mut(&mut c).true_intrinsics = Some(truth);
+                    out.push((point("focal length", pct, "%", law), c));
+                }
+                for px in PRINCIPAL_POINT_SIZES_PX {
+                    let mut c = s.clone();
+                    let mut truth = calibrated;
+                    let d = px / std::f64::consts::SQRT_2;
+                    truth.principal_point_px = [truth.principal_point_px[0] + d, truth.principal_point_px[1] + d];
+                    R::camera_mut(&mut c).true_intrinsics = Some(truth);
+                    out.push((point("principal point", px, "px", law), c));
                 }
             }
             "noise" => {

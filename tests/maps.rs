@@ -106,6 +106,33 @@ fn calibration_study_shows_what_each_law_sees() {
         assert!(e.windows(2).all(|w| w[1] > 2.0 * w[0]), "{law}: {e:?}");
         assert!(e[0] > 1e-5 && e[3] < 1e-2, "{law}: {e:?}");
     }
+    // eq. 4.36 servos the lines' intersection, which the robot's own lengths
+    // and base points do not move (measured ≤ 11 µm at 3 mm); the direction
+    // law matches the model's directions, which the true robot shows
+    // elsewhere (≥ 4.6 mm at 0.1 mm)
+    for kind in ["link lengths", "base points"] {
+        let (line, direction) = (errors("line", kind), errors("direction", kind));
+        assert_eq!(line.len(), 4, "{kind}");
+        assert!(line.iter().all(|e| *e < 1e-4), "line, {kind}: {line:?}");
+        assert!(direction.iter().all(|e| *e > 1e-3), "direction, {kind}: {direction:?}");
+    }
+    // a leg's apparent width gives its depth: the radius moves eq. 4.36 by
+    // about its share of the depth times the target's distance from the
+    // optical axis (1 %: 0.77 mm); a direction sees neither the radius nor,
+    // on a plane facing the camera, the principal point
+    let radius = errors("line", "leg radius");
+    assert!(radius.len() == 3 && radius[0] > 3e-4 && radius[0] < 2e-3, "{radius:?}");
+    for kind in ["leg radius", "principal point", "focal length"] {
+        for e in errors("direction", kind) {
+            assert!((e - none).abs() < 1e-9, "direction law moved by the {kind}: {e} vs {none}");
+        }
+    }
+    // a principal point off by d px shears the rays by d/f: both line laws
+    // end about d/f × 1 m off (0.3 px: 0.25–0.30 mm)
+    for law in ["line", "line-joint"] {
+        let e = errors(law, "principal point");
+        assert!(e.len() == 4 && e[0] > 1e-4 && e[0] < 5e-4, "{law}: {e:?}");
+    }
 }
 
 /// `line-joint` from C0 to every target of the thesis's E1 and E2 (λ = 5,

@@ -19,6 +19,7 @@ pub mod delta;
 pub mod fivebar;
 pub mod maps;
 pub mod mepam;
+pub mod mismatch;
 pub mod output;
 pub mod overlay;
 pub mod registry;
@@ -28,6 +29,7 @@ pub mod run;
 pub mod tuning;
 
 pub use maps::MapSlice;
+pub use mismatch::GeometryMismatch;
 pub use output::{write_json, OutputError};
 pub use robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};
 pub use run::{Columns, Counts, RunOutput, RunRecord, Sample, MAX_COORDS};

@@ -240,6 +240,9 @@ pub trait Robot: Sized + Send + Sync + 'static {
     /// The scenario's camera table (the calibrated camera, its true pose,
     /// how frames are rendered): the studies vary it.
     fn camera_mut(s: &mut Self::Scenario) -> &mut scenario::CameraSection;
+    /// The scenario with a true robot (`plant.true_geometry`) that differs
+    /// from its model by `m` alone.
+    fn mismatched(s: &Self::Scenario, m: crate::GeometryMismatch) -> Self::Scenario;
 
     // --- convergence maps (`supervisor experiment convergence-map`)
     /// The scenario's start in the robot's pose coordinates ([`Robot::POSE`]

@@ -41,8 +41,24 @@ pub struct CameraSection {
     pub pose: PoseSection,
     /// The true pose, if it differs from the calibrated one.
     pub true_pose: Option<PoseSection>,
+    /// The true intrinsics, if they differ from the calibrated ones above
+    /// (the image size is the same).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub true_intrinsics: Option<IntrinsicsSection>,
     /// How frames are rendered (`rendered` noise).
     pub render: RenderSection,
+}
+
+/// `[camera.true_intrinsics]`: the camera's true focal lengths, skew and
+/// principal point, where a study makes them differ from the calibrated
+/// ones.
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IntrinsicsSection {
+    pub fx_px: f64,
+    pub fy_px: f64,
+    pub skew_px: f64,
+    pub principal_point_px: [f64; 2],
 }
 
 /// Rendering of the camera's frames.
@@ -108,20 +124,42 @@ impl CameraSection {
     }
 
     /// The true camera (what renders the frames): the calibrated one unless
-    /// `true_pose` is set.
+    /// `true_pose` or `true_intrinsics` is set.
     pub fn actual(&self) -> Result<CameraModel, GeometryError> {
-        self.true_pose.as_ref().unwrap_or(&self.pose).camera(self.intrinsics())
+        self.true_pose.as_ref().unwrap_or(&self.pose).camera(self.true_intrinsics())
     }
 
+    /// The calibrated intrinsics.
     pub fn intrinsics(&self) -> Intrinsics {
+        self.section_intrinsics().intrinsics(self.width_px, self.height_px)
+    }
+
+    /// The true intrinsics: `true_intrinsics`, or the calibrated ones.
+    pub fn true_intrinsics(&self) -> Intrinsics {
+        self.true_intrinsics.unwrap_or_else(|| self.section_intrinsics()).intrinsics(self.width_px, self.height_px)
+    }
+
+    /// The calibrated intrinsics as a section (to edit into `true_intrinsics`).
+    pub fn section_intrinsics(&self) -> IntrinsicsSection {
+        IntrinsicsSection {
+            fx_px: self.fx_px,
+            fy_px: self.fy_px,
+            skew_px: self.skew_px,
+            principal_point_px: self.principal_point_px,
+        }
+    }
+}
+
+impl IntrinsicsSection {
+    pub fn intrinsics(&self, width_px: u32, height_px: u32) -> Intrinsics {
         Intrinsics {
             fx: self.fx_px,
             fy: self.fy_px,
             skew: self.skew_px,
             u0: self.principal_point_px[0],
             v0: self.principal_point_px[1],
-            width_px: self.width_px,
-            height_px: self.height_px,
+            width_px,
+            height_px,
         }
     }
 }

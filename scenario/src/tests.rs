@@ -68,6 +68,20 @@ fn a_true_camera_pose_is_kept_apart_from_the_calibrated_one() {
 }
 
 #[test]
+fn true_intrinsics_render_while_the_calibrated_ones_estimate() {
+    let table = "\n[camera.true_intrinsics]\nfx_px = 1010.0\nfy_px = 1010.0\nskew_px = 0.0\nprincipal_point_px = [642.5, 511.5]\n";
+    let text = CAMERA.replace("[measurement]\nnoise = \"thesis-rounding\"\n", "")
+        + table
+        + "\n[measurement]\nnoise = \"ideal\"\n";
+    let d = checked(&text).unwrap();
+    let (truth, calibrated) = (d.camera.actual().unwrap().intrinsics, d.camera.calibrated().unwrap().intrinsics);
+    assert_eq!((truth.fx, truth.u0, truth.width_px), (1010.0, 642.5, calibrated.width_px));
+    assert_eq!((calibrated.fx, calibrated.u0), (d.camera.fx_px, d.camera.principal_point_px[0]));
+    let e = checked(&text.replace("fx_px = 1010.0", "fx_px = -3.0")).unwrap_err().to_string();
+    assert!(e.contains("camera.true_intrinsics.fx_px") && e.contains("-3"), "{e}");
+}
+
+#[test]
 fn an_unknown_key_is_named_with_the_file() {
     let e = doc(&CAMERA.replace("fx_px = 1000.0", "fx_px = 1000.0\nfocal = 3.0")).unwrap_err().to_string();
     assert!(e.contains("scenarios/test.toml") && e.contains("focal"), "{e}");

@@ -5,7 +5,7 @@ use std::fmt::Display;
 use std::path::Path;
 
 use crate::error::ScenarioError;
-use crate::model::{CameraSection, PoseSection, SupervisionSection};
+use crate::model::{CameraSection, IntrinsicsSection, PoseSection, SupervisionSection};
 
 /// Builds the errors of one file (shared by every robot's schema).
 pub struct Checker<'a> {
@@ -86,6 +86,14 @@ impl Checker<'_> {
         self.range("run.tolerance_m", c.tolerance_m, 0.0, 10.0, false)
     }
 
+    /// Focal lengths, skew and principal point under `prefix`.
+    pub fn intrinsics(&self, prefix: &str, i: &IntrinsicsSection) -> Result<(), ScenarioError> {
+        self.range(&format!("{prefix}.fx_px"), i.fx_px, 0.0, 1e6, false)?;
+        self.range(&format!("{prefix}.fy_px"), i.fy_px, 0.0, 1e6, false)?;
+        self.range(&format!("{prefix}.skew_px"), i.skew_px, -1e6, 1e6, true)?;
+        self.finite(&format!("{prefix}.principal_point_px"), &i.principal_point_px)
+    }
+
     pub fn pose(&self, prefix: &str, p: &PoseSection) -> Result<(), ScenarioError> {
         self.finite(&format!("{prefix}.position_b_m"), &p.position_b_m)?;
         self.finite(&format!("{prefix}.x_axis_b"), &p.x_axis_b)?;
@@ -118,10 +126,10 @@ impl Checker<'_> {
                 return Err(c.fail(key, v, "must be in [16, 16384]"));
             }
         }
-        c.range("camera.fx_px", cam.fx_px, 0.0, 1e6, false)?;
-        c.range("camera.fy_px", cam.fy_px, 0.0, 1e6, false)?;
-        c.range("camera.skew_px", cam.skew_px, -1e6, 1e6, true)?;
-        c.finite("camera.principal_point_px", &cam.principal_point_px)?;
+        c.intrinsics("camera", &cam.section_intrinsics())?;
+        if let Some(t) = &cam.true_intrinsics {
+            c.intrinsics("camera.true_intrinsics", t)?;
+        }
         c.pose("camera.pose", &cam.pose)?;
         if !(1..=16).contains(&cam.render.samples_per_axis) {
             return Err(c.fail("camera.render.samples_per_axis", cam.render.samples_per_axis, "must be in [1, 16]"));

@@ -220,6 +220,25 @@ impl Robot for Delta {
         &mut s.camera
     }
 
+    /// Link lengths: the upper arms and forearms; base points: the actuated
+    /// joints, moved out from the base centre (the Delta's base points lie on
+    /// one circle: `base_radius_m`); leg radius: the forearms'.
+    fn mismatched(s: &DeltaScenario, m: crate::GeometryMismatch) -> DeltaScenario {
+        use crate::GeometryMismatch::*;
+        let mut out = s.clone();
+        let mut g = s.model.geometry_section();
+        match m {
+            LinkLengths(d) => {
+                g.upper_arm_m += d;
+                g.forearm_m += d;
+            }
+            BasePoints(d) => g.base_radius_m += d,
+            LegRadius(f) => g.forearm_radius_m *= 1.0 + f,
+        }
+        out.plant.true_geometry = Some(g);
+        out
+    }
+
     fn start_pose(s: &DeltaScenario) -> [f64; MAX_COORDS] {
         map::start_pose(s)
     }

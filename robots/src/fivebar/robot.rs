@@ -222,6 +222,33 @@ impl Robot for Fivebar {
         &mut s.camera
     }
 
+    fn mismatched(s: &Scenario, m: crate::GeometryMismatch) -> Scenario {
+        use crate::GeometryMismatch::*;
+        let mut out = s.clone();
+        let r = &s.model;
+        let mut g = crate::fivebar::schema::GeometrySection {
+            base_m: r.base_m,
+            proximal_m: r.proximal_m,
+            distal_m: r.distal_m,
+            leg_radius_m: r.leg_radius_m,
+        };
+        match m {
+            LinkLengths(d) => {
+                g.proximal_m = g.proximal_m.map(|l| l + d);
+                g.distal_m = g.distal_m.map(|l| l + d);
+            }
+            BasePoints(d) => {
+                for (i, p) in g.base_m.iter_mut().enumerate() {
+                    let [dx, dy] = crate::mismatch::base_point_direction(i, 2);
+                    *p = [p[0] + d * dx, p[1] + d * dy];
+                }
+            }
+            LegRadius(f) => g.leg_radius_m *= 1.0 + f,
+        }
+        out.plant.true_geometry = Some(g);
+        out
+    }
+
     fn start_pose(s: &Scenario) -> [f64; MAX_COORDS] {
         map::start_pose(s)
     }

@@ -230,6 +230,29 @@ impl Robot for Mepam {
         &mut s.camera
     }
 
+    /// Link lengths: both arm links and the rods; base points: the arms'
+    /// base joints (`sun_m`, in each driving plane) moved along
+    /// `(1, 1)/√2`; leg radius: the rods'.
+    fn mismatched(s: &MepamScenario, m: crate::GeometryMismatch) -> MepamScenario {
+        use crate::GeometryMismatch::*;
+        let mut out = s.clone();
+        let mut g = s.model;
+        match m {
+            LinkLengths(d) => {
+                g.link_a_m += d;
+                g.link_b_m += d;
+                g.rod_length_m += d;
+            }
+            BasePoints(d) => {
+                let [dx, dy] = crate::mismatch::base_point_direction(0, 1);
+                g.sun_m = [g.sun_m[0] + d * dx, g.sun_m[1] + d * dy];
+            }
+            LegRadius(f) => g.rod_radius_m *= 1.0 + f,
+        }
+        out.plant.true_geometry = Some(g);
+        out
+    }
+
     fn start_pose(s: &MepamScenario) -> [f64; MAX_COORDS] {
         map::start_pose(s)
     }

@@ -78,6 +78,10 @@ pub struct MepamPlantSection {
     pub actuator_lag_s: f64,
     /// Integration substeps per control period.
     pub substeps: u32,
+    /// The true robot's geometry and elbows, if they differ from the model
+    /// (calibration error): a table with `[model]`'s keys.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub true_geometry: Option<MepamModelSection>,
 }
 
 /// Which line-based law.
@@ -166,8 +170,11 @@ impl MepamScenario {
     }
 
     /// The true robot (plant and camera).
+    /// The true robot (plant and camera): the model unless
+    /// `plant.true_geometry` is set.
     pub fn true_robot(&self) -> Mepam {
-        self.model_robot()
+        let g = self.plant.true_geometry.as_ref().unwrap_or(&self.model);
+        Mepam { geometry: g.geometry(), elbows: g.elbows() }
     }
 
     /// The calibrated camera. Valid after `validate`.

@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use crate::mepam::model::{Pose, ARMS};
+use crate::mepam::model::{Mepam, Pose, ARMS};
 
-use crate::mepam::schema::{MepamScenario, MAX_ANGLE_RAD};
+use crate::mepam::schema::{MepamModelSection, MepamScenario, MAX_ANGLE_RAD};
 use scenario::validate::{Checker, ControlRun};
 use scenario::ScenarioError;
 
@@ -34,7 +34,7 @@ impl MepamScenario {
 }
 
 /// Keys of the five-bar schema, with what a MEPaM scenario says instead.
-const FIVEBAR_KEYS: [(&str, &str, &str); 11] = [
+const FIVEBAR_KEYS: [(&str, &str, &str); 10] = [
     ("model", "base_m", "MEPaM's base is `plane_radius_m`, `azimuths_deg` and `sun_m`"),
     ("model", "proximal_m", "MEPaM's arm links are `link_a_m` and `link_b_m`"),
     ("model", "distal_m", "MEPaM's observed legs are rods: `rod_length_m`"),
@@ -42,7 +42,6 @@ const FIVEBAR_KEYS: [(&str, &str, &str); 11] = [
     ("model", "working_mode", "MEPaM's arms have `elbows`"),
     ("model", "assembly_mode", "MEPaM keeps the assembly mode of its start pose"),
     ("plant", "start_m", "MEPaM starts at `start_position_m` and `start_rpy_rad`"),
-    ("plant", "true_geometry", "the MEPaM schema has no calibration error on the robot yet"),
     ("controller", "law", "MEPaM has the line-based laws only, \"line\" and \"line-joint\" (its rods never turn)"),
     ("controller", "desired", "MEPaM's desired lines come from the model at the target"),
     ("run", "target_m", "MEPaM's target is `target_position_m` and `target_rpy_rad`"),
@@ -73,31 +72,10 @@ impl MepamScenario {
     pub fn validate(&self) -> Result<(), ScenarioError> {
         let c = Checker { origin: &self.origin };
         c.names(&self.name, &self.robot, "mepam")?;
-        let m = &self.model;
-        c.range("model.plane_radius_m", m.plane_radius_m, 0.0, 10.0, false)?;
-        c.finite("model.azimuths_deg", &m.azimuths_deg)?;
-        for i in 0..ARMS {
-            let j = (i + 1) % ARMS;
-            let apart = (m.azimuths_deg[i] - m.azimuths_deg[j]).rem_euclid(360.0);
-            if !(apart > 1e-6 && apart < 360.0 - 1e-6) {
-                let value = format!("{:?}", m.azimuths_deg);
-                return Err(c.fail("model.azimuths_deg", value, "the three driving planes must differ"));
-            }
+        check_model(&c, "model", &self.model)?;
+        if let Some(g) = &self.plant.true_geometry {
+            check_model(&c, "plant.true_geometry", g)?;
         }
-        c.finite("model.sun_m", &m.sun_m)?;
-        c.range("model.link_a_m", m.link_a_m, 0.0, 10.0, false)?;
-        c.range("model.link_b_m", m.link_b_m, 0.0, 10.0, false)?;
-        for (i, v) in m.platform_vertices_m.iter().enumerate() {
-            c.finite(&format!("model.platform_vertices_m[{i}]"), v)?;
-        }
-        let v = self.model.geometry().vertices_e_m;
-        let area_m2 = (v[1] - v[0]).cross(&(v[2] - v[0])).norm() / 2.0;
-        if !(area_m2 > 1e-8) {
-            let value = format!("{:?}", m.platform_vertices_m);
-            return Err(c.fail("model.platform_vertices_m", value, "the platform's vertices must not be collinear"));
-        }
-        c.range("model.rod_radius_m", m.rod_radius_m, 0.0, 1.0, false)?;
-        c.range("model.rod_length_m", m.rod_length_m, 0.0, 100.0, false)?;
 
         let p = &self.plant;
         c.finite("plant.start_position_m", &p.start_position_m)?;
@@ -121,9 +99,13 @@ impl MepamScenario {
 
         let camera = self.camera_model().map_err(|e| c.fail("camera.pose", "", e.to_string()))?;
         self.true_camera().map_err(|e| c.fail("camera.true_pose", "", e.to_string()))?;
-        self.reachable(&c, "plant.start_position_m", &self.start(), &self.start_vector(), "the start")?;
-        self.reachable(&c, "run.target_position_m", &self.target(), &self.target_vector(), "the target")?;
         let model = self.model_robot();
+        reachable(&c, &model, "plant.start_position_m", &self.start(), &self.start_vector(), "the start")?;
+        reachable(&c, &model, "run.target_position_m", &self.target(), &self.target_vector(), "the target")?;
+        if self.plant.true_geometry.is_some() {
+            let what = "the start, by the true robot,";
+            reachable(&c, &self.true_robot(), "plant.true_geometry", &self.start(), &self.start_vector(), what)?;
+        }
         model.inverse_jacobian(&self.target()).map_err(|e| {
             c.fail(
                 "run.target_position_m",
@@ -152,21 +134,52 @@ impl MepamScenario {
         }
         Ok(())
     }
+}
 
-    /// `Err` naming `key` unless the model can take the platform to `pose`
-    /// (every arm reaches, every vertex on its rod).
-    fn reachable(
-        &self,
-        c: &Checker<'_>,
-        key: &str,
-        pose: &Pose,
-        x: &[f64; 6],
-        what: &str,
-    ) -> Result<(), ScenarioError> {
-        let model = self.model_robot();
-        let fail =
-            |e: kinematics::GeometryError| c.fail(key, format!("{x:?}"), format!("{what} is not reachable: {e}"));
-        let ik = model.ik_full(pose).map_err(fail)?;
-        model.check_slides(&ik.slides_m).map_err(fail)
+/// `Err` naming `key` unless `robot` can take the platform to `pose`
+/// (every arm reaches, every vertex on its rod).
+fn reachable(
+    c: &Checker<'_>,
+    robot: &Mepam,
+    key: &str,
+    pose: &Pose,
+    x: &[f64; 6],
+    what: &str,
+) -> Result<(), ScenarioError> {
+    let fail = |e: kinematics::GeometryError| c.fail(key, format!("{x:?}"), format!("{what} is not reachable: {e}"));
+    let ik = robot.ik_full(pose).map_err(fail)?;
+    robot.check_slides(&ik.slides_m).map_err(fail)
+}
+
+/// The checks of a MEPaM geometry table (`[model]` or `[plant.true_geometry]`).
+fn check_model(c: &Checker<'_>, prefix: &str, m: &MepamModelSection) -> Result<(), ScenarioError> {
+    c.range(&format!("{prefix}.plane_radius_m"), m.plane_radius_m, 0.0, 10.0, false)?;
+    c.finite(&format!("{prefix}.azimuths_deg"), &m.azimuths_deg)?;
+    for i in 0..ARMS {
+        let j = (i + 1) % ARMS;
+        let apart = (m.azimuths_deg[i] - m.azimuths_deg[j]).rem_euclid(360.0);
+        if !(apart > 1e-6 && apart < 360.0 - 1e-6) {
+            let value = format!("{:?}", m.azimuths_deg);
+            return Err(c.fail(&format!("{prefix}.azimuths_deg"), value, "the three driving planes must differ"));
+        }
     }
+    c.finite(&format!("{prefix}.sun_m"), &m.sun_m)?;
+    c.range(&format!("{prefix}.link_a_m"), m.link_a_m, 0.0, 10.0, false)?;
+    c.range(&format!("{prefix}.link_b_m"), m.link_b_m, 0.0, 10.0, false)?;
+    for (i, v) in m.platform_vertices_m.iter().enumerate() {
+        c.finite(&format!("{prefix}.platform_vertices_m[{i}]"), v)?;
+    }
+    let v = m.geometry().vertices_e_m;
+    let area_m2 = (v[1] - v[0]).cross(&(v[2] - v[0])).norm() / 2.0;
+    if !(area_m2 > 1e-8) {
+        let value = format!("{:?}", m.platform_vertices_m);
+        return Err(c.fail(
+            &format!("{prefix}.platform_vertices_m"),
+            value,
+            "the platform's vertices must not be collinear",
+        ));
+    }
+    c.range(&format!("{prefix}.rod_radius_m"), m.rod_radius_m, 0.0, 1.0, false)?;
+    c.range(&format!("{prefix}.rod_length_m"), m.rod_length_m, 0.0, 100.0, false)?;
+    Ok(())
 }

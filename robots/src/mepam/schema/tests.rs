@@ -118,3 +118,24 @@ fn orientation_error_is_the_angle_between_the_rotations() {
     b.rpy_rad.x = a.rpy_rad.x + 1e-11; // and of 1e-11 rad, not rounded to zero
     assert!((orientation_error_rad(&a, &b) / 1e-11 - 1.0).abs() < 1e-3, "{}", orientation_error_rad(&a, &b));
 }
+
+#[test]
+fn a_true_geometry_drives_the_true_robot_and_is_checked_by_its_keys() {
+    use crate::Robot;
+    let s = parse(DEFAULT).unwrap();
+    assert!(s.plant.true_geometry.is_none());
+    let off = crate::mepam::Mepam::mismatched(&s, crate::GeometryMismatch::LinkLengths(0.001));
+    off.validate().unwrap();
+    let (t, m) = (off.true_robot().geometry, off.model_robot().geometry);
+    assert!((t.arms[0].link_a_m - m.arms[0].link_a_m - 0.001).abs() < 1e-15);
+    assert!((t.rod_length_m - m.rod_length_m - 0.001).abs() < 1e-15);
+    // written out and read back, the table keeps `[model]`'s keys
+    let text = crate::mepam::Mepam::to_toml(&off).unwrap();
+    assert!(text.contains("[plant.true_geometry]"), "{text}");
+    assert_eq!(parse(&text).unwrap().plant.true_geometry, off.plant.true_geometry);
+    let bad = text.replacen("rod_radius_m = 0.006", "rod_radius_m = 0.006", 1);
+    let at = bad.rfind("rod_radius_m = 0.006").unwrap();
+    let bad = format!("{}rod_radius_m = -0.5{}", &bad[..at], &bad[at + "rod_radius_m = 0.006".len()..]);
+    let m = message(&bad);
+    assert!(m.contains("plant.true_geometry.rod_radius_m") && m.contains("-0.5"), "{m}");
+}
