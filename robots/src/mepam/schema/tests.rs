@@ -133,9 +133,9 @@ fn a_true_geometry_drives_the_true_robot_and_is_checked_by_its_keys() {
     let text = crate::mepam::Mepam::to_toml(&off).unwrap();
     assert!(text.contains("[plant.true_geometry]"), "{text}");
     assert_eq!(parse(&text).unwrap().plant.true_geometry, off.plant.true_geometry);
-    let bad = text.replacen("rod_radius_m = 0.006", "rod_radius_m = 0.006", 1);
-    let at = bad.rfind("rod_radius_m = 0.006").unwrap();
-    let bad = format!("{}rod_radius_m = -0.5{}", &bad[..at], &bad[at + "rod_radius_m = 0.006".len()..]);
+    // the last rod radius in the file is the true geometry's
+    let at = text.rfind("rod_radius_m = 0.006").unwrap();
+    let bad = format!("{}rod_radius_m = -0.5{}", &text[..at], &text[at + "rod_radius_m = 0.006".len()..]);
     let m = message(&bad);
     assert!(m.contains("plant.true_geometry.rod_radius_m") && m.contains("-0.5"), "{m}");
 }
