@@ -5,10 +5,12 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use legservo::maps::{self, MapOptions};
-use legservo::{maps_out, RunError};
+use legservo::maps::{self, MapOptions, Shard};
+use legservo::shards::{self, Shards, Source};
+use legservo::{maps_out, studies, RunError};
 use robots::registry::{self, VisitScenario};
 use robots::Robot;
+use scenario::Noise;
 
 /// Runs the map of the scenario's robot (default: the first robot's
 /// default scene) and writes it, or this shard's share of it.
@@ -80,8 +82,21 @@ impl VisitScenario for MapCmd<'_> {
     }
 }
 
-/// Merges the shards' folders into `out` (default: out/convergence-map).
+/// Merges the shards' folders into `out`: a map's (default
+/// out/convergence-map), or an experiment's or a study's (those have a
+/// `shard.json`; default out/NAME).
 pub fn merge_cmd(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), RunError> {
+    if let Some(first) = dirs.first() {
+        if shards::read_manifest(first)?.is_some() {
+            let stored = Shards::check(dirs)?;
+            let name = stored.manifest.experiment.clone();
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/{name}")));
+            let table = registry::load(&stored.scenario_path(), MergeRuns { stored: &stored, out: &out })??;
+            println!("{table}");
+            println!("merged {} shards of {name} into {}", dirs.len(), out.display());
+            return Ok(());
+        }
+    }
     let out = out.unwrap_or_else(|| PathBuf::from("out/convergence-map"));
     let table = maps_out::merge(dirs, &out)?;
     println!("{table}");
@@ -89,17 +104,38 @@ pub fn merge_cmd(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), RunError>
     Ok(())
 }
 
+/// An experiment's or a study's runs, taken from its shards.
+struct MergeRuns<'a> {
+    stored: &'a Shards,
+    out: &'a Path,
+}
+
+impl VisitScenario for MergeRuns<'_> {
+    type Output = Result<String, RunError>;
+    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
+        let m = &self.stored.manifest;
+        let source = Source::Merge(self.stored);
+        if studies::STUDIES.contains(&m.experiment.as_str()) {
+            studies::run::<R>(&m.experiment, &s, m.laws.clone(), None, source, self.out)
+        } else {
+            let noise = m.noise.unwrap_or(Noise::ThesisRounding);
+            legservo::experiment::run::<R>(&m.experiment, &s, noise, self.out, None, source)
+        }
+    }
+}
+
 /// Runs a study (`calibration`, `noise`) on the scenario's robot (default:
-/// the first robot's default scene).
+/// the first robot's default scene), or its shard's share.
 pub fn study_cmd(
     name: &str,
     scenario: Option<&Path>,
     laws: Option<Vec<String>>,
     jobs: Option<usize>,
+    shard: Option<Shard>,
     out: Option<PathBuf>,
 ) -> Result<(), RunError> {
     let out = out.unwrap_or_else(|| PathBuf::from(format!("out/{name}")));
-    let cmd = StudyCmd { name, laws, jobs, out: &out };
+    let cmd = StudyCmd { name, laws, jobs, shard, out: &out };
     match scenario {
         Some(path) => registry::load(path, cmd)?,
         None => registry::with(registry::NAMES[0], DefaultScene(cmd)).expect("a registered robot"),
@@ -110,6 +146,7 @@ struct StudyCmd<'a> {
     name: &'a str,
     laws: Option<Vec<String>>,
     jobs: Option<usize>,
+    shard: Option<Shard>,
     out: &'a Path,
 }
 
@@ -117,8 +154,12 @@ impl VisitScenario for StudyCmd<'_> {
     type Output = Result<(), RunError>;
     fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
         let started = Instant::now();
-        let table = legservo::studies::run::<R>(self.name, &s, self.laws, self.jobs, self.out)?;
+        let source = self.shard.map_or(Source::Run, Source::Shard);
+        let table = studies::run::<R>(self.name, &s, self.laws, self.jobs, source, self.out)?;
         println!("\n{table}");
+        if self.shard.is_some() {
+            return Ok(());
+        }
         println!(
             "wrote {}/results.json, table.md and {}.png/.svg ({:.1} s)",
             self.out.display(),

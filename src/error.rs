@@ -22,6 +22,9 @@ pub enum RunError {
     /// SIGINT or SIGTERM ended the run; its outputs are written.
     #[error("interrupted: the run stopped early (its summary and trajectory are written)")]
     Interrupted,
+    /// A run of a shard that had failed, as the shard stored it.
+    #[error("{0}")]
+    Stored(String),
 }
 
 impl RunError {
@@ -30,7 +33,7 @@ impl RunError {
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Scenario(_) => 2,
-            Self::Setup(_) | Self::Output(_) | Self::Record(_) => 1,
+            Self::Setup(_) | Self::Output(_) | Self::Record(_) | Self::Stored(_) => 1,
             Self::Replay(e) => e.exit_code(),
             Self::Realtime(e) => e.exit_code(),
             // the shell's code for a process ended by SIGINT

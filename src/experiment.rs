@@ -14,19 +14,57 @@ use robots::{Robot, RunOutput};
 use scenario::Noise;
 
 use crate::error::RunError;
+use crate::shards::{self, Source};
 use crate::{lockstep, parallel};
 
 /// Runs experiment `name` of robot `R` on `base`; prints progress on
 /// stderr (a line per finished run with the elapsed time and the time
 /// left; on a terminal also a bar that moves while the runs go); returns
 /// the experiment's table.
+///
+/// With `Source::Shard` it runs only the shard's share and stores it (the
+/// returned text says where); with `Source::Merge` it runs nothing and
+/// takes every run from the shards.
 pub fn run<R: Robot>(
     name: &str,
     base: &R::Scenario,
     noise: Noise,
     out: &Path,
     jobs: Option<usize>,
+    source: Source<'_>,
 ) -> Result<String, RunError> {
+    match source {
+        Source::Run => {}
+        Source::Shard(shard) => {
+            let mut written = None;
+            let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<R::Summary>>, RunError> {
+                let manifest = shards::Manifest {
+                    experiment: name.into(),
+                    robot: R::NAME.into(),
+                    noise: Some(noise),
+                    laws: None,
+                    shard: [0, 0],
+                    labels: Vec::new(),
+                };
+                let one = |s: &R::Scenario| Ok(lockstep::run::<R>(s)?);
+                written = Some(shards::run_shard::<R>(manifest, base, &cases, shard, jobs, false, out, one)?);
+                // the experiment's own summing up waits for the merge
+                Err(RunError::Stored("shard written".into()))
+            };
+            let result = R::experiment(name, base, noise, out, &mut run_all);
+            return match (written, result) {
+                (Some(message), _) => Ok(message),
+                (None, Err(e)) => Err(e),
+                (None, Ok(_)) => Err(RunError::Stored(format!("{name} ran no cases to shard"))),
+            };
+        }
+        Source::Merge(stored) => {
+            let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<R::Summary>>, RunError> {
+                stored.runs::<R>(&cases)?.into_iter().collect()
+            };
+            return R::experiment(name, base, noise, out, &mut run_all);
+        }
+    }
     let started = Instant::now();
     let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<R::Summary>>, RunError> {
         let total = cases.len();

@@ -18,6 +18,7 @@ pub mod parallel;
 pub mod realtime;
 pub mod record;
 pub mod replay;
+pub mod shards;
 pub mod studies;
 
 pub use error::RunError;

@@ -222,5 +222,6 @@ pub fn run_recorded<R: Robot>(
         stop_reason: stop_reason.as_deref(),
     };
     let summary = R::summary(s, &record);
-    Ok(RunOutput { summary, trajectory })
+    let facts = robots::run::RunFacts::of(&record);
+    Ok(RunOutput { summary, trajectory, facts })
 }

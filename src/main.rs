@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use legservo::record::Record;
+use legservo::shards::Source;
 use legservo::{lockstep, write_run, RunError};
 use robots::registry::{self, Visit, VisitScenario};
 use robots::Robot;
@@ -155,8 +156,9 @@ enum Command {
         /// convergence-map: targets per axis of each slice (default: the robot's).
         #[arg(long)]
         grid: Option<usize>,
-        /// Run only share I of N (`--shard 2/4`), deterministically; merge the
-        /// shards' folders with `experiment merge`.
+        /// Run only share I of N (`--shard 2/4`) of any experiment, study or
+        /// map, deterministically; merge the shards' folders with
+        /// `experiment merge`.
         #[arg(long)]
         shard: Option<legservo::maps::Shard>,
     },
@@ -326,10 +328,10 @@ fn main() -> ExitCode {
                     cli_maps::map_cmd(scenario.as_deref(), opts, out)
                 }
                 "merge" => cli_maps::merge_cmd(&dirs, out),
-                "calibration" | "noise" => cli_maps::study_cmd(&name, scenario.as_deref(), laws, jobs, out),
+                "calibration" | "noise" => cli_maps::study_cmd(&name, scenario.as_deref(), laws, jobs, shard, out),
                 _ => {
                     let noise = noise.map_or(Noise::ThesisRounding, Noise::from);
-                    experiment_cmd(&name, noise, scenario, out, jobs)
+                    experiment_cmd(&name, noise, scenario, out, jobs, shard)
                 }
             }
         }
@@ -477,6 +479,7 @@ struct ExperimentCmd<'a> {
     scenario: Option<PathBuf>,
     out: Option<PathBuf>,
     jobs: Option<usize>,
+    shard: Option<legservo::maps::Shard>,
 }
 
 impl Visit for ExperimentCmd<'_> {
@@ -501,8 +504,12 @@ impl Visit for ExperimentCmd<'_> {
         };
         let out = self.out.unwrap_or_else(|| PathBuf::from(format!("out/{}", self.name)));
         let started = Instant::now();
-        let table = legservo::experiment::run::<R>(self.name, &base, self.noise, &out, self.jobs)?;
+        let source = self.shard.map_or(Source::Run, Source::Shard);
+        let table = legservo::experiment::run::<R>(self.name, &base, self.noise, &out, self.jobs, source)?;
         println!("\n{table}");
+        if self.shard.is_some() {
+            return Ok(());
+        }
         println!(
             "wrote {}/results.json, table.md and the figures ({:.2} s)",
             out.display(),
@@ -518,6 +525,7 @@ fn experiment_cmd(
     scenario: Option<PathBuf>,
     out: Option<PathBuf>,
     jobs: Option<usize>,
+    shard: Option<legservo::maps::Shard>,
 ) -> Result<(), RunError> {
     let Some(robot) = registry::NAMES.iter().find(|r| registry::with(r, Offers(name)) == Some(true)) else {
         let mut cat = Catalogue { laws: Vec::new(), experiments: Vec::new(), targets: Vec::new() };
@@ -531,7 +539,7 @@ fn experiment_cmd(
             reason: format!("no robot offers it; the experiments are:\n  {}", cat.experiments.join("\n  ")),
         }));
     };
-    registry::with(robot, ExperimentCmd { name, noise, scenario, out, jobs }).expect("a registered robot")
+    registry::with(robot, ExperimentCmd { name, noise, scenario, out, jobs, shard }).expect("a registered robot")
 }
 
 fn bench_camera_cmd(frames: usize, out: Option<PathBuf>) -> Result<(), RunError> {

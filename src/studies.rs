@@ -26,6 +26,7 @@ use scenario::{Noise, PoseSection};
 use serde::Serialize;
 
 use crate::error::RunError;
+use crate::shards::{self, Source};
 use crate::{lockstep, parallel};
 
 /// The studies, by the name `supervisor experiment` takes.
@@ -196,27 +197,33 @@ pub fn run<R: Robot>(
     base: &R::Scenario,
     laws: Option<Vec<String>>,
     jobs: Option<usize>,
+    source: Source<'_>,
     out: &Path,
 ) -> Result<String, RunError> {
     let laws: Vec<String> = laws.unwrap_or_else(|| R::LAWS.iter().map(|l| l.to_string()).collect());
     let cases = cases::<R>(name, base, &laws)?;
-    let total = cases.len();
-    eprintln!("{name}: {}, {total} runs in lockstep, {} at a time", R::TITLE, parallel::workers(jobs, total));
-    let started = std::time::Instant::now();
-    let mut done = 0;
-    let points = parallel::run_all(
-        &cases,
-        parallel::workers(jobs, total),
-        |(p, s)| {
-            Ok(reduce::<R>(p.clone(), R::validate(s).map_err(RunError::from).and_then(|_| Ok(lockstep::run::<R>(s)?))))
-        },
-        |_, p: &StudyPoint| {
-            done += 1;
-            let e = p.final_error_m.map_or("–".into(), |e| format!("{e:.2e} m"));
-            let t = crate::experiment::timing(started.elapsed().as_secs_f64(), done, total);
-            eprintln!("  [{done:>3}/{total}] {:<10} {} {} {}: {e}   ({t})", p.law, p.kind, p.size, p.unit);
-        },
-    )?;
+    let one = |s: &R::Scenario| R::validate(s).map_err(RunError::from).and_then(|_| Ok(lockstep::run::<R>(s)?));
+    let labelled = || -> Vec<(String, R::Scenario)> {
+        cases.iter().map(|(p, s)| (format!("{} {} {} {}", p.law, p.kind, p.size, p.unit), s.clone())).collect()
+    };
+    let points = match source {
+        Source::Run => run_here::<R>(name, &cases, jobs, one)?,
+        Source::Shard(shard) => {
+            let manifest = shards::Manifest {
+                experiment: name.into(),
+                robot: R::NAME.into(),
+                noise: None,
+                laws: Some(laws),
+                shard: [0, 0],
+                labels: Vec::new(),
+            };
+            return shards::run_shard::<R>(manifest, base, &labelled(), shard, jobs, true, out, one);
+        }
+        Source::Merge(stored) => {
+            let outcomes = stored.runs::<R>(&labelled())?;
+            cases.iter().zip(outcomes).map(|((p, _), o)| reduce::<R>(p.clone(), o)).collect()
+        }
+    };
     let mut noise_s = base.clone();
     R::set_noise(&mut noise_s, if name == "noise" { Noise::Rendered } else { Noise::Ideal });
     let results = StudyResults {
@@ -227,6 +234,30 @@ pub fn run<R: Robot>(
         points,
     };
     write(&results, out)
+}
+
+/// Every case of a study, run here in parallel and reduced.
+fn run_here<R: Robot>(
+    name: &str,
+    cases: &[(StudyPoint, R::Scenario)],
+    jobs: Option<usize>,
+    one: impl Fn(&R::Scenario) -> Result<RunOutput<R::Summary>, RunError> + Sync,
+) -> Result<Vec<StudyPoint>, RunError> {
+    let total = cases.len();
+    eprintln!("{name}: {}, {total} runs in lockstep, {} at a time", R::TITLE, parallel::workers(jobs, total));
+    let started = std::time::Instant::now();
+    let mut done = 0;
+    parallel::run_all(
+        cases,
+        parallel::workers(jobs, total),
+        |(p, s)| Ok(reduce::<R>(p.clone(), one(s))),
+        |_, p: &StudyPoint| {
+            done += 1;
+            let e = p.final_error_m.map_or("–".into(), |e| format!("{e:.2e} m"));
+            let t = crate::experiment::timing(started.elapsed().as_secs_f64(), done, total);
+            eprintln!("  [{done:>3}/{total}] {:<10} {} {} {}: {e}   ({t})", p.law, p.kind, p.size, p.unit);
+        },
+    )
 }
 
 /// A run's final error, jitter and stop.

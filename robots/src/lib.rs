@@ -26,10 +26,11 @@ pub mod registry;
 mod render;
 mod robot;
 pub mod run;
+pub mod runfile;
 pub mod tuning;
 
 pub use maps::MapSlice;
 pub use mismatch::GeometryMismatch;
 pub use output::{write_json, OutputError};
 pub use robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};
-pub use run::{Columns, Counts, RunOutput, RunRecord, Sample, MAX_COORDS};
+pub use run::{Columns, Counts, RunFacts, RunOutput, RunRecord, Sample, MAX_COORDS};

@@ -60,6 +60,43 @@ pub struct RunRecord<'a> {
 pub struct RunOutput<S> {
     pub summary: S,
     pub trajectory: Vec<Sample>,
+    /// What the summary was made from besides the scenario and the
+    /// trajectory (a stored run is summarised again from them).
+    pub facts: RunFacts,
+}
+
+/// The owned parts of a [`RunRecord`] other than its trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFacts {
+    pub mode: String,
+    pub law: String,
+    pub counts: Counts,
+    pub feature_error_final: f64,
+    pub stop_reason: Option<String>,
+}
+
+impl RunFacts {
+    pub fn of(record: &RunRecord<'_>) -> Self {
+        Self {
+            mode: record.mode.into(),
+            law: record.law.into(),
+            counts: record.counts,
+            feature_error_final: record.feature_error_final,
+            stop_reason: record.stop_reason.map(String::from),
+        }
+    }
+
+    /// The record of these facts and `trajectory`.
+    pub fn record<'a>(&'a self, trajectory: &'a [Sample]) -> RunRecord<'a> {
+        RunRecord {
+            mode: &self.mode,
+            law: &self.law,
+            trajectory,
+            counts: self.counts,
+            feature_error_final: self.feature_error_final,
+            stop_reason: self.stop_reason.as_deref(),
+        }
+    }
 }
 
 /// What a robot's trajectory columns are called.
