@@ -17,6 +17,7 @@ pub mod maps_out;
 pub mod parallel;
 pub mod realtime;
 pub mod record;
+mod record_scene;
 pub mod replay;
 pub mod shards;
 pub mod studies;

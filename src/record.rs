@@ -17,6 +17,8 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
+use crate::record_scene::clip_image_line;
+use estimator::EstimatorStage;
 use foxglove::messages::{
     line_primitive, points_annotation, CameraCalibration, Color, FrameTransform, FrameTransforms, ImageAnnotations,
     LinePrimitive, Point2, Point3, PointsAnnotation, Quaternion, RawImage, SceneEntity, SceneUpdate, Timestamp,
@@ -170,7 +172,14 @@ pub struct RunRecorder<R: Robot> {
     /// and its fitted edges as segments across the image.
     points: (Vec<Point2>, Vec<Point2>),
     edges: Vec<Point2>,
-    _robot: std::marker::PhantomData<R>,
+    /// The scenario (the true robot and camera draw `/legs`' cylinders).
+    scenario: R::Scenario,
+    /// The newest state recorded.
+    state: Option<StateSample>,
+    /// In real time, with rendered frames: the robot's estimator run here on
+    /// each shown frame, for the edge points its fits use (they do not
+    /// cross the wire).
+    detector: Option<R::Estimator>,
 }
 
 impl<R: Robot> RunRecorder<R> {
@@ -218,7 +227,15 @@ impl<R: Robot> RunRecorder<R> {
             c_from_b: settings.c_from_b,
             points: (Vec::new(), Vec::new()),
             edges: Vec::new(),
-            _robot: std::marker::PhantomData,
+            scenario: s.clone(),
+            state: None,
+            detector: (mode == "realtime" && settings.noise == kinematics::NoiseModel::Rendered)
+                .then(|| R::estimator(s).ok())
+                .flatten()
+                .map(|mut e| {
+                    e.keep_edge_points(true);
+                    e
+                }),
         })
     }
 
@@ -237,11 +254,37 @@ impl<R: Robot> RunRecorder<R> {
 
     pub fn state(&mut self, log_ns: u64, w: &StateSample) {
         self.raw(topic::STATE, log_ns, w.stamp_ns, w, &[]);
+        self.state = Some(*w);
     }
 
     pub fn edges(&mut self, log_ns: u64, w: &EdgesSample) {
         self.raw(topic::EDGES, log_ns, w.observe_end_ns, w, &[]);
         self.show_next_lines = true;
+        // exact edges: shown as the fitted ones are
+        let (width, height) = (f64::from(self.intrinsics.width_px), f64::from(self.intrinsics.height_px));
+        self.edges.clear();
+        for leg in w.legs.iter().take(w.leg_count as usize).filter(|l| l.present == 1) {
+            for e in &leg.edges_px {
+                if let Some([a, b]) = clip_image_line(&Vector3::from(*e), width, height) {
+                    self.edges.extend([Point2 { x: a[0], y: a[1] }, Point2 { x: b[0], y: b[1] }]);
+                }
+            }
+        }
+    }
+
+    /// A real-time frame: recorded, and where it is shown, its edge points
+    /// found again by this recorder's own estimator.
+    fn frame_detected(&mut self, log_ns: u64, header: &FrameHeader, pixels: &[u8]) {
+        self.frame(log_ns, header, pixels);
+        if !self.show_next_lines {
+            return;
+        }
+        let Some(mut detector) = self.detector.take() else { return };
+        if let Some(image) = estimator::GreyImage::new(pixels, header.width, header.height) {
+            detector.update_from_image(&image, header.state_stamp_ns);
+            self.edge_points(detector.edge_points(), detector.fitted_edges());
+        }
+        self.detector = Some(detector);
     }
 
     pub fn heartbeat(&mut self, log_ns: u64, w: &HeartbeatSample) {
@@ -368,21 +411,31 @@ impl<R: Robot> RunRecorder<R> {
             });
         }
         let annotations = ImageAnnotations { timestamp: stamp(log_ns), points: axes, ..Default::default() };
+        // the robot as the camera saw it at the newest state
+        let cylinders = self
+            .state
+            .as_ref()
+            .and_then(|w| R::decode_state(w).ok())
+            .and_then(|state| R::cylinders(&self.scenario, &state))
+            .unwrap_or_default();
         let scene = SceneUpdate {
-            entities: vec![SceneEntity {
-                timestamp: stamp(log_ns),
-                frame_id: "camera".into(),
-                id: "leg-lines".into(),
-                lines: vec![LinePrimitive {
-                    r#type: line_primitive::Type::LineList as i32,
-                    thickness: 2.0,
-                    scale_invariant: true,
-                    points: lines_3d,
-                    color: Some(Color { r: 0.1, g: 0.9, b: 0.3, a: 1.0 }),
+            entities: vec![
+                crate::record_scene::robot_entity(stamp(log_ns), &cylinders),
+                SceneEntity {
+                    timestamp: stamp(log_ns),
+                    frame_id: "camera".into(),
+                    id: "leg-lines".into(),
+                    lines: vec![LinePrimitive {
+                        r#type: line_primitive::Type::LineList as i32,
+                        thickness: 2.0,
+                        scale_invariant: true,
+                        points: lines_3d,
+                        color: Some(Color { r: 0.1, g: 0.9, b: 0.3, a: 1.0 }),
+                        ..Default::default()
+                    }],
                     ..Default::default()
-                }],
-                ..Default::default()
-            }],
+                },
+            ],
             ..Default::default()
         };
         self.with(|r| {
@@ -463,7 +516,7 @@ impl<R: Robot> RunRecorder<R> {
                     self.tick(now_ns, &tick);
                 }
             }
-            Raw::Frame(header, pixels) => self.frame(now_ns, header, pixels),
+            Raw::Frame(header, pixels) => self.frame_detected(now_ns, header, pixels),
             Raw::Edges(w) => self.edges(now_ns, w),
             Raw::Lines(w) => {
                 self.lines(now_ns, w);
@@ -515,53 +568,5 @@ fn transform(log_ns: u64, parent: &str, child: &str, parent_from_child: &Isometr
         child_frame_id: child.into(),
         translation: Some(FgVector3 { x: t.x, y: t.y, z: t.z }),
         rotation: Some(Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }),
-    }
-}
-
-/// The two points where the pixel line `l` (`lᵀ (u, v, 1) = 0`) crosses the
-/// image rectangle, if it does.
-fn clip_image_line(l: &Vector3<f64>, width: f64, height: f64) -> Option<[[f64; 2]; 2]> {
-    let (x0, y0, x1, y1) = (-0.5, -0.5, width - 0.5, height - 0.5);
-    let mut hits: Vec<[f64; 2]> = Vec::with_capacity(4);
-    if l.y.abs() > 1e-12 {
-        for x in [x0, x1] {
-            let y = -(l.x * x + l.z) / l.y;
-            if (y0..=y1).contains(&y) {
-                hits.push([x, y]);
-            }
-        }
-    }
-    if l.x.abs() > 1e-12 {
-        for y in [y0, y1] {
-            let x = -(l.y * y + l.z) / l.x;
-            if (x0..=x1).contains(&x) {
-                hits.push([x, y]);
-            }
-        }
-    }
-    let first = *hits.first()?;
-    let far = hits.iter().copied().max_by(|a, b| {
-        let d = |p: &[f64; 2]| (p[0] - first[0]).hypot(p[1] - first[1]);
-        d(a).total_cmp(&d(b))
-    })?;
-    ((far[0] - first[0]).hypot(far[1] - first[1]) > 0.5).then_some([first, far])
-}
-
-#[cfg(test)]
-mod tests {
-    use super::clip_image_line;
-    use nalgebra::Vector3;
-
-    #[test]
-    fn an_image_line_is_clipped_to_the_rectangle() {
-        // v = 100 across a 640 × 480 image
-        let [a, b] = clip_image_line(&Vector3::new(0.0, 1.0, -100.0), 640.0, 480.0).unwrap();
-        assert_eq!((a, b), ([-0.5, 100.0], [639.5, 100.0]));
-        // the diagonal u = v
-        let [a, b] = clip_image_line(&Vector3::new(1.0, -1.0, 0.0), 640.0, 480.0).unwrap();
-        assert!((a[0] - a[1]).abs() < 1e-12 && (b[0] - b[1]).abs() < 1e-12);
-        assert!((b[1] - 479.5).abs() < 1e-12 || (a[1] - 479.5).abs() < 1e-12);
-        // a line that misses the image
-        assert!(clip_image_line(&Vector3::new(0.0, 1.0, 1000.0), 640.0, 480.0).is_none());
     }
 }

@@ -107,6 +107,23 @@ fn check_recording(mcap: &Path, out: &Path) {
     assert!(rec.topic(topic::FRAME).all(|m| m.data.len() == header + 1280 * 1024));
     assert_eq!(rec.topic(topic::IMAGE).next().unwrap().schema, "foxglove.RawImage");
     assert_eq!(rec.metadata["run"]["mode"], "realtime");
+    // over the shown frames: the leg axes and, found again from the recorded
+    // frame (rendered) or from the edges sample (exact), the fitted edges
+    // and the edge points; in 3-D the robot's cylinders
+    use foxglove::messages::points_annotation::Type;
+    use foxglove::Decode;
+    let last = rec.topic(topic::LEG_AXES).last().expect("leg annotations");
+    let legs = foxglove::messages::ImageAnnotations::decode(&last.data[..]).unwrap();
+    let lists = legs.points.iter().filter(|p| p.r#type == Type::LineList as i32).count();
+    assert!(lists >= 3, "two axes and the fitted edges: {legs:?}");
+    if rec.topic(topic::EDGES).next().is_none() {
+        let points: usize =
+            legs.points.iter().filter(|p| p.r#type == Type::Points as i32).map(|p| p.points.len()).sum();
+        assert!(points > 100, "edge points of a rendered frame: {points}");
+    }
+    let scene = rec.topic(topic::LEGS_3D).last().expect("a 3-D view");
+    let scene = foxglove::messages::SceneUpdate::decode(&scene.data[..]).unwrap();
+    assert!(scene.entities.iter().any(|e| e.id == "robot" && e.cylinders.len() >= 4), "{scene:?}");
     let summary = std::fs::read(out.join("summary.json")).unwrap();
     assert_eq!(rec.attachments[legservo::record::SUMMARY_ATTACHMENT], summary);
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_supervisor"))

@@ -90,6 +90,14 @@ fn a_rendered_lockstep_recording_reads_back_and_replays_bit_for_bit() {
     assert_eq!(lines.len(), 3, "two axes and one list of fitted edges: {legs:?}");
     assert_eq!(lines[2].points.len(), 2 * 4, "two fitted edges per leg");
     assert!(kind(Type::Points).map(|p| p.points.len()).sum::<usize>() > 500, "edge points");
+    // in 3-D: the robot's cylinders as the camera drew them (four links, two
+    // base joints), and the estimated lines
+    let scene = foxglove::messages::SceneUpdate::decode(&rec.topic(topic::LEGS_3D).next().unwrap().data[..]).unwrap();
+    let robot = scene.entities.iter().find(|e| e.id == "robot").expect("a robot entity");
+    assert!(robot.cylinders.len() >= 4, "{robot:?}");
+    let distal = robot.cylinders.iter().filter(|c| (c.size.unwrap().x - 0.02).abs() < 1e-12).count();
+    assert!(distal >= 2, "the distal legs, 1 cm in radius: {robot:?}");
+    assert!(scene.entities.iter().any(|e| e.id == "leg-lines" && e.lines[0].points.len() == 4));
     let attached = String::from_utf8(rec.attachments[SCENARIO_ATTACHMENT].clone()).unwrap();
     assert!(attached.contains("duration_s = 0.4"), "{attached}");
     let written = std::fs::read(dir.join("out/summary.json")).unwrap();

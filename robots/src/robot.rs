@@ -115,6 +115,17 @@ pub struct Truth {
     pub orientation_error_rad: Option<f64>,
 }
 
+/// The cylinders `body` draws at `state`, seen from `camera` (the shared
+/// body of every robot's [`Robot::cylinders`]).
+pub fn body_cylinders<B: camera::Body>(
+    body: &B,
+    state: &B::State,
+    camera: Result<kinematics::CameraModel, kinematics::GeometryError>,
+) -> Option<Vec<camera::Cylinder>> {
+    let scene = body.scene(state, &camera.ok()?, camera::Shading::default()).ok()?;
+    Some(scene.cylinders().to_vec())
+}
+
 /// An experiment a robot offers (`supervisor experiment NAME`).
 #[derive(Debug, Clone, Copy)]
 pub struct Experiment {
@@ -240,6 +251,10 @@ pub trait Robot: Sized + Send + Sync + 'static {
     /// The scenario's camera table (the calibrated camera, its true pose,
     /// how frames are rendered): the studies vary it.
     fn camera_mut(s: &mut Self::Scenario) -> &mut scenario::CameraSection;
+    /// The robot as the camera draws it at `state`: its cylinders in the
+    /// true camera's frame (a recording's 3-D view); `None` where the true
+    /// robot cannot be placed.
+    fn cylinders(s: &Self::Scenario, state: &Self::State) -> Option<Vec<camera::Cylinder>>;
     /// The scenario with a true robot (`plant.true_geometry`) that differs
     /// from its model by `m` alone.
     fn mismatched(s: &Self::Scenario, m: crate::GeometryMismatch) -> Self::Scenario;

@@ -220,6 +220,10 @@ impl Robot for Delta {
         &mut s.camera
     }
 
+    fn cylinders(s: &DeltaScenario, state: &DeltaState) -> Option<Vec<camera::Cylinder>> {
+        crate::robot::body_cylinders(&super::build::body(s), state, s.true_camera())
+    }
+
     /// Link lengths: the upper arms and forearms; base points: the actuated
     /// joints, moved out from the base centre (the Delta's base points lie on
     /// one circle: `base_radius_m`); leg radius: the forearms'.

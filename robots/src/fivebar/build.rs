@@ -89,6 +89,11 @@ impl camera::Body for Body {
     }
 }
 
+/// What the camera sees: the true robot.
+pub fn body(s: &Scenario) -> Body {
+    Body { robot: s.true_robot(), look: FivebarLook::default() }
+}
+
 /// The five-bar's camera stage.
 pub type CameraKind = camera::Camera<Body>;
 
@@ -96,7 +101,7 @@ pub type CameraKind = camera::Camera<Body>;
 /// a noise model or rendered frames.
 pub fn camera(s: &Scenario) -> Result<CameraKind, BuildError> {
     let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
-    let body = Body { robot: s.true_robot(), look: FivebarLook::default() };
+    let body = body(s);
     match s.noise() {
         NoiseModel::Rendered => camera::Camera::rendered(body, true_camera, render_config(s)),
         noise => camera::Camera::edges(body, true_camera, noise),

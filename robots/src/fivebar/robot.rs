@@ -222,6 +222,10 @@ impl Robot for Fivebar {
         &mut s.camera
     }
 
+    fn cylinders(s: &Scenario, state: &PlantState) -> Option<Vec<camera::Cylinder>> {
+        crate::robot::body_cylinders(&super::build::body(s), state, s.true_camera())
+    }
+
     fn mismatched(s: &Scenario, m: crate::GeometryMismatch) -> Scenario {
         use crate::GeometryMismatch::*;
         let mut out = s.clone();

@@ -68,11 +68,16 @@ impl camera::Body for Body {
 /// MEPaM's camera stage.
 pub type CameraKind = camera::Camera<Body>;
 
+/// What the camera sees: the true robot.
+pub fn body(s: &MepamScenario) -> Body {
+    Body { robot: s.true_robot(), look: MepamLook::default() }
+}
+
 /// The camera: sees the true robot from the true pose, the rods' exact
 /// edges through a noise model or rendered frames.
 pub fn camera(s: &MepamScenario) -> Result<CameraKind, BuildError> {
     let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
-    let body = Body { robot: s.true_robot(), look: MepamLook::default() };
+    let body = body(s);
     match s.noise() {
         NoiseModel::Rendered => camera::Camera::rendered(body, true_camera, render_config(s)),
         noise => camera::Camera::edges(body, true_camera, noise),

@@ -230,6 +230,10 @@ impl Robot for Mepam {
         &mut s.camera
     }
 
+    fn cylinders(s: &MepamScenario, state: &MepamTrueState) -> Option<Vec<camera::Cylinder>> {
+        crate::robot::body_cylinders(&super::build::body(s), state, s.true_camera())
+    }
+
     /// Link lengths: both arm links and the rods; base points: the arms'
     /// base joints (`sun_m`, in each driving plane) moved along
     /// `(1, 1)/√2`; leg radius: the rods'.
