@@ -12,8 +12,9 @@
 //! never blocks a publisher), subscriber buffer 1 (a slow consumer gets the
 //! newest sample, never a backlog; only the supervisor's recording
 //! subscribers, [`Channel::recording_receiver`], hold up to
-//! [`RECORDING_BUFFER`] samples of the small topics, so a recording misses
-//! none between two of its wake-ups), history 1 (a late joiner gets the last
+//! [`RECORDING_BUFFER`] samples of the small topics and
+//! [`FRAME_RECORDING_BUFFER`] frames, so a recording misses none between
+//! two of its wake-ups), history 1 (a late joiner gets the last
 //! sample once the publisher next sends), two borrowed samples per
 //! subscriber (one held by the stage while `take_newest` fetches the next). The image topic allows only [`FRAME_MAX_SUBSCRIBERS`]
 //! subscribers: its data segment grows with each. Names are
@@ -58,10 +59,16 @@ pub(crate) struct ServiceSpec {
     pub label: &'static str,
     pub max_publishers: usize,
     pub max_subscribers: usize,
-    /// The largest subscriber buffer (1 for the frames: each buffered
-    /// frame is a frame of shared memory).
+    /// The largest subscriber buffer ([`FRAME_RECORDING_BUFFER`] for the
+    /// frames: each buffered frame is a frame of shared memory).
     pub max_buffer: usize,
 }
+
+/// The frames the supervisor's recording subscriber holds between two of
+/// its reads (the stages' subscribers hold one): at a few hundred frames a
+/// second, a recording misses none while the supervisor is busy for up to
+/// about 10 ms.
+pub const FRAME_RECORDING_BUFFER: usize = 4;
 
 /// The buffer of the supervisor's recording subscribers on every topic but
 /// the frames (samples of a few hundred bytes): a quarter second at 1 kHz.
@@ -81,7 +88,7 @@ impl Topic {
             Self::Command => ("command", 1, 3),
             Self::Heartbeat => ("heartbeat", 6, 2),
         };
-        let max_buffer = if self == Self::Frame { 1 } else { RECORDING_BUFFER };
+        let max_buffer = if self == Self::Frame { FRAME_RECORDING_BUFFER } else { RECORDING_BUFFER };
         ServiceSpec { label, max_publishers, max_subscribers, max_buffer }
     }
 }
@@ -355,5 +362,19 @@ impl<H: Debug + ZeroCopySend> Receiver<[u8], H> {
             newest = Some(s);
         }
         Ok(newest)
+    }
+
+    /// Drains the notifications, then hands every pending sample (header
+    /// and payload) to `each`, in the order received; returns how many.
+    pub fn take_each_slice(&self, mut each: impl FnMut(&H, &[u8])) -> Result<usize, PortError> {
+        self.drain_events()?;
+        let mut count = 0;
+        while let Some(s) =
+            self.subscriber.receive().map_err(|source| PortError::Receive { topic: self.label, source })?
+        {
+            each(s.user_header(), s.payload());
+            count += 1;
+        }
+        Ok(count)
     }
 }

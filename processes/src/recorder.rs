@@ -161,7 +161,7 @@ impl<R: Robot> Recorder<R> {
     pub fn open(run: &Run, rendered: bool) -> Result<Self, RecorderError> {
         let node = run.node("supervisor")?;
         let camera_rx = if rendered {
-            CameraRx::Frames(open_frames(&node, run)?.receiver()?)
+            CameraRx::Frames(open_frames(&node, run)?.recording_receiver()?)
         } else {
             CameraRx::Edges(open::<EdgesSample>(&node, run)?.recording_receiver()?)
         };
@@ -248,10 +248,9 @@ impl<R: Robot> Recorder<R> {
             if fired[1] {
                 match &self.camera_rx {
                     CameraRx::Frames(rx) => {
-                        if let Some(sample) = rx.take_newest()? {
-                            tap(Raw::Frame(sample.user_header(), sample.payload()));
-                            let checked = sample.user_header().check(sample.payload().len());
-                            drop(sample);
+                        rx.take_each_slice(|header, payload| {
+                            tap(Raw::Frame(header, payload));
+                            let checked = header.check(payload.len());
                             emit(
                                 &mut beacon,
                                 match checked {
@@ -265,7 +264,7 @@ impl<R: Robot> Recorder<R> {
                                     Err(error) => Event::Rejected { topic: "frame", error },
                                 },
                             );
-                        }
+                        })?;
                     }
                     CameraRx::Edges(rx) => {
                         rx.take_each(|w| {
