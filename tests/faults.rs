@@ -201,6 +201,15 @@ fn a_killed_supervisor_s_run_is_cleaned_up_after() {
         let run = run_of_children(child.id()).expect("the supervisor's stages name their run");
         send_signal(child.id(), Kill::Kill).expect("kill -9");
         let _ = child.wait();
+        // the trajectory written as the run went is there, up to about the
+        // last 100 ms before the kill (the run had reached t = 0.4 s)
+        let csv = std::fs::read_to_string(out.join("trajectory.csv")).expect("the live trajectory.csv");
+        let last_t: f64 = csv.lines().last().and_then(|l| l.split(',').next()?.parse().ok()).expect("rows");
+        assert!(
+            csv.lines().count() > 100 && last_t >= 0.25,
+            "{} rows, the last at t = {last_t} s",
+            csv.lines().count()
+        );
         // the stages notice their parent is gone and stop
         let t0 = std::time::Instant::now();
         while !stage_pids(&run, None).is_empty() && t0.elapsed() < Duration::from_secs(10) {

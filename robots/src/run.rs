@@ -120,7 +120,15 @@ pub fn write_trajectory(path: &Path, columns: &Columns, trajectory: &[Sample]) -
     let io = OutputError::io(path);
     let file = std::fs::File::create(path).map_err(&io)?;
     let mut w = std::io::BufWriter::new(file);
-    let (nj, np) = (columns.joints.len(), columns.pose.len());
+    write_trajectory_header(&mut w, columns).map_err(&io)?;
+    for s in trajectory {
+        write_trajectory_row(&mut w, columns, s).map_err(&io)?;
+    }
+    w.flush().map_err(&io)
+}
+
+/// The header line of `trajectory.csv`.
+pub fn write_trajectory_header(w: &mut impl Write, columns: &Columns) -> std::io::Result<()> {
     let mut header = vec!["t_s".to_string()];
     header.extend(columns.joints.iter().map(|j| format!("q{j}_rad")));
     header.extend(columns.joints.iter().map(|j| format!("qdot{j}_cmd_rad_s")));
@@ -131,26 +139,28 @@ pub fn write_trajectory(path: &Path, columns: &Columns, trajectory: &[Sample]) -
         header.push("orientation_error_rad".into());
     }
     header.extend(["feature_error", "saturated", "valid"].map(String::from));
-    writeln!(w, "{}", header.join(",")).map_err(&io)?;
-    for s in trajectory {
-        let est = s.estimate.unwrap_or([f64::NAN; MAX_COORDS]);
-        write!(w, "{:.6}", s.t_s).map_err(&io)?;
-        for v in &s.q[..nj] {
-            write!(w, ",{v:.12}").map_err(&io)?;
-        }
-        for v in &s.qdot_cmd[..nj] {
-            write!(w, ",{v:.9}").map_err(&io)?;
-        }
-        for v in s.pose[..np].iter().chain(&est[..np]) {
-            write!(w, ",{v:.12}").map_err(&io)?;
-        }
-        write!(w, ",{:.6e}", s.error_m).map_err(&io)?;
-        if columns.orientation {
-            write!(w, ",{:.6e}", s.orientation_error_rad).map_err(&io)?;
-        }
-        writeln!(w, ",{:.6e},{},{}", s.feature_error, u8::from(s.saturated), u8::from(s.valid)).map_err(&io)?;
+    writeln!(w, "{}", header.join(","))
+}
+
+/// One row of `trajectory.csv`.
+pub fn write_trajectory_row(w: &mut impl Write, columns: &Columns, s: &Sample) -> std::io::Result<()> {
+    let (nj, np) = (columns.joints.len(), columns.pose.len());
+    let est = s.estimate.unwrap_or([f64::NAN; MAX_COORDS]);
+    write!(w, "{:.6}", s.t_s)?;
+    for v in &s.q[..nj] {
+        write!(w, ",{v:.12}")?;
     }
-    w.flush().map_err(&io)
+    for v in &s.qdot_cmd[..nj] {
+        write!(w, ",{v:.9}")?;
+    }
+    for v in s.pose[..np].iter().chain(&est[..np]) {
+        write!(w, ",{v:.12}")?;
+    }
+    write!(w, ",{:.6e}", s.error_m)?;
+    if columns.orientation {
+        write!(w, ",{:.6e}", s.orientation_error_rad)?;
+    }
+    writeln!(w, ",{:.6e},{},{}", s.feature_error, u8::from(s.saturated), u8::from(s.valid))
 }
 
 /// One quantity (log scale) against time, one series per run (`dashed`: as

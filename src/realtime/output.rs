@@ -61,18 +61,14 @@ pub(crate) fn finish<R: Robot>(
     stop_reason: Option<String>,
     run: &Run,
 ) -> RealtimeOutput<R> {
-    let max_speed = R::settings(s).max_joint_speed_rad_s;
     let mut counts = Counts::default();
     let trajectory: Vec<Sample> = rows
         .iter()
         .map(|r| {
-            let step = r.lines.as_ref().and_then(|l| controller.step(&r.state, l));
-            let commanded = r.command.as_ref().map_or([0.0; robots::MAX_COORDS], R::command_joints);
-            let saturated = commanded.iter().fold(0.0_f64, |m, v| m.max(v.abs())) >= max_speed * (1.0 - 1e-9);
-            counts.saturated += u64::from(saturated);
-            counts.invalid += u64::from(step.is_none());
-            let t_s = r.stamp_ns.saturating_sub(go_ns) as f64 * 1e-9;
-            tick_sample::<R>(s, t_s, &r.state, r.command.as_ref(), r.lines.as_ref(), step.as_ref(), saturated)
+            let (sample, invalid) = row_sample::<R>(s, controller, r, go_ns);
+            counts.saturated += u64::from(sample.saturated);
+            counts.invalid += u64::from(invalid);
+            sample
         })
         .collect();
     counts.ticks = trajectory.len() as u64;
@@ -89,6 +85,58 @@ pub(crate) fn finish<R: Robot>(
     };
     let summary = R::summary(s, &record);
     RealtimeOutput { summary, latency, trajectory, run_name: run.name().as_str().to_string(), interrupted: false }
+}
+
+/// A row as a trajectory sample, and whether the law had no command for it
+/// (an invalid tick).
+fn row_sample<R: Robot>(s: &R::Scenario, controller: &R::Controller, r: &Row<R>, go_ns: u64) -> (Sample, bool) {
+    let max_speed = R::settings(s).max_joint_speed_rad_s;
+    let step = r.lines.as_ref().and_then(|l| controller.step(&r.state, l));
+    let commanded = r.command.as_ref().map_or([0.0; robots::MAX_COORDS], R::command_joints);
+    let saturated = commanded.iter().fold(0.0_f64, |m, v| m.max(v.abs())) >= max_speed * (1.0 - 1e-9);
+    let t_s = r.stamp_ns.saturating_sub(go_ns) as f64 * 1e-9;
+    let sample = tick_sample::<R>(s, t_s, &r.state, r.command.as_ref(), r.lines.as_ref(), step.as_ref(), saturated);
+    (sample, step.is_none())
+}
+
+/// How often the live `trajectory.csv` gets the rows since the last time.
+pub const LIVE_TRAJECTORY_PERIOD_NS: u64 = 100_000_000;
+
+/// `trajectory.csv` written while the run goes, every
+/// [`LIVE_TRAJECTORY_PERIOD_NS`], so a supervisor that dies loses at most
+/// the last 100 ms of it; the file written at the end replaces it with the
+/// same rows and the last ones.
+pub(crate) struct LiveTrajectory<R: Robot> {
+    controller: R::Controller,
+    w: std::io::BufWriter<std::fs::File>,
+    written: usize,
+    last_ns: u64,
+}
+
+impl<R: Robot> LiveTrajectory<R> {
+    pub fn create(s: &R::Scenario, out: &Path) -> Result<Self, OutputError> {
+        let path = out.join("trajectory.csv");
+        let controller = R::controller(s)
+            .map_err(|e| OutputError::Io { path: path.clone(), source: std::io::Error::other(e.to_string()) })?;
+        let file = std::fs::File::create(&path).map_err(OutputError::io(&path))?;
+        let mut w = std::io::BufWriter::new(file);
+        robots::run::write_trajectory_header(&mut w, &R::COLUMNS).map_err(OutputError::io(&path))?;
+        Ok(Self { controller, w, written: 0, last_ns: 0 })
+    }
+
+    /// Writes the rows not yet written, if the period has passed at `now_ns`.
+    pub fn append(&mut self, s: &R::Scenario, rows: &[Row<R>], go_ns: u64, now_ns: u64) -> std::io::Result<()> {
+        if now_ns < self.last_ns + LIVE_TRAJECTORY_PERIOD_NS || self.written >= rows.len() {
+            return Ok(());
+        }
+        self.last_ns = now_ns;
+        for r in &rows[self.written..] {
+            let (sample, _) = row_sample::<R>(s, &self.controller, r, go_ns);
+            robots::run::write_trajectory_row(&mut self.w, &R::COLUMNS, &sample)?;
+        }
+        self.written = rows.len();
+        std::io::Write::flush(&mut self.w)
+    }
 }
 
 /// Writes `summary.json`, `trajectory.csv` and `error.png` into `out`.

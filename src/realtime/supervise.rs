@@ -142,6 +142,7 @@ fn supervise<R: Robot>(
         None => None,
     };
     let mut sup = Supervision::<R>::new(s, options, run, &mut procs, progress);
+    sup.live = Some(output::LiveTrajectory::create(s, out)?);
     let mut tap = |raw: Raw<'_>| {
         if let Some(rec) = recording.as_mut() {
             let now = now_ns();
@@ -234,6 +235,8 @@ struct Supervision<'a, R: Robot> {
     commands_seen: u64,
     frames_seen: u64,
     interrupted: bool,
+    /// `trajectory.csv` as the run goes (`None` once writing it failed).
+    live: Option<output::LiveTrajectory<R>>,
 }
 
 impl<'a, R: Robot> Supervision<'a, R> {
@@ -272,6 +275,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
             commands_seen: 0,
             frames_seen: 0,
             interrupted: false,
+            live: None,
         }
     }
 
@@ -362,6 +366,12 @@ impl<'a, R: Robot> Supervision<'a, R> {
     }
 
     fn on_tick(&mut self, beacon: &mut Beacon, now: u64) -> Flow {
+        if let (Some(live), Some(go)) = (self.live.as_mut(), self.go_ns) {
+            if let Err(e) = live.append(self.s, &self.rows, go, now) {
+                eprintln!("warning: trajectory.csv is no longer written as the run goes: {e}");
+                self.live = None;
+            }
+        }
         // Ctrl-C reaches the stages too (one process group): their exits are
         // then the interrupt's doing, not failures.
         if processes::os::termination_requested() {
