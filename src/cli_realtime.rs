@@ -109,6 +109,41 @@ pub fn bench_latency_cmd(
     }
 }
 
+/// `bench soak`: the real-time soak of the scenario (default: the first
+/// robot's default scene).
+pub fn bench_soak_cmd(minutes: f64, scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), RunError> {
+    ensure_stage_binaries();
+    if !(minutes > 0.0 && minutes.is_finite()) {
+        return Err(RunError::Scenario(scenario::ScenarioError::Invalid {
+            path: PathBuf::from("(command line)"),
+            key: "--minutes".into(),
+            value: minutes.to_string(),
+            reason: "must be a positive number of minutes".into(),
+        }));
+    }
+    let soak = Soak { minutes, out: out.unwrap_or_else(|| PathBuf::from("out/soak")) };
+    match scenario {
+        Some(path) => registry::load(&path, soak)?,
+        None => registry::with(registry::NAMES[0], Default(soak)).expect("the registry lists a robot"),
+    }
+}
+
+struct Soak {
+    minutes: f64,
+    out: PathBuf,
+}
+
+impl VisitScenario for Soak {
+    type Output = Result<(), RunError>;
+    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
+        let options = legservo::realtime::RealtimeOptions::default();
+        let report = legservo::realtime::soak::<R>(&s, self.minutes, &self.out, &options, |line| eprintln!("{line}"))?;
+        println!("{report}");
+        println!("wrote {}/soak.json", self.out.display());
+        Ok(())
+    }
+}
+
 struct Bench {
     seconds: f64,
     out: PathBuf,

@@ -172,6 +172,20 @@ enum PlacementArg {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// The scene in real time, run after run for N minutes, cycling
+    /// through targets: the supervisor's memory growth and, minute by
+    /// minute, the runs, latency p50/p99 and faults. Writes DIR/soak.json.
+    Soak {
+        /// Minutes of running.
+        #[arg(long, default_value_t = 1.0)]
+        minutes: f64,
+        /// Scenario file (default: the first robot's default scene, built in).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Output directory. Default: out/soak.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// A scene in real time through the four processes for N seconds, and
     /// in the same run the same pipeline in lockstep (function calls, no
     /// IPC) and a raw iceoryx2 one-hop ping-pong with the same payloads:
@@ -344,6 +358,9 @@ fn main() -> ExitCode {
         }
         Some(Command::Clean) => cli_realtime::clean_cmd(),
         Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
+        Some(Command::Bench { what: BenchCommand::Soak { minutes, scenario, out } }) => {
+            cli_realtime::bench_soak_cmd(minutes, scenario, out)
+        }
         Some(Command::Bench {
             what: BenchCommand::Latency { seconds, scenario, out, placement, camera_nice, record, record_every },
         }) => {

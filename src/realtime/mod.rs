@@ -26,6 +26,7 @@
 mod bench;
 mod latency;
 mod output;
+mod soak;
 mod spawn;
 mod supervise;
 
@@ -38,6 +39,7 @@ use robots::Robot;
 pub use bench::{bench_latency, bench_latency_with, BenchOptions, LatencyReport};
 pub use latency::{HealthByStage, LatencySection, Pct, StageHealth, StageLatencies};
 pub use output::RealtimeOutput;
+pub use soak::{rss_kb, soak, SoakMinute, SoakReport};
 pub use spawn::{find_binaries, BINARIES, BIN_DIR_ENV};
 pub use supervise::run_realtime_with;
 
@@ -264,6 +266,8 @@ impl std::fmt::Display for PlantStop {
 pub enum RealtimeError {
     #[error(transparent)]
     Scenario(#[from] scenario::ScenarioError),
+    #[error("the soak cannot set its target: {reason}")]
+    Soak { reason: String },
     #[error("cannot build the supervisor's model: {0}")]
     Setup(#[from] robots::BuildError),
     #[error("cannot find this executable: {source}")]
