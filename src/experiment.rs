@@ -105,16 +105,7 @@ pub fn run<R: Robot>(
     R::experiment(name, base, noise, out, &mut run_all)
 }
 
-/// "12 s, about 30 s left": the elapsed time and, from the mean time per
-/// run so far, the time left.
-pub fn timing(elapsed_s: f64, done: usize, total: usize) -> String {
-    let left = (elapsed_s / done.max(1) as f64) * total.saturating_sub(done) as f64;
-    if done >= total {
-        format!("{elapsed_s:.0} s")
-    } else {
-        format!("{elapsed_s:.0} s, about {left:.0} s left")
-    }
-}
+pub use crate::parallel::timing;
 
 pub fn progress_bar(total: usize) -> ProgressBar {
     let bar = ProgressBar::new(total as u64);

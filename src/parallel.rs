@@ -69,6 +69,17 @@ pub fn run_all<J: Sync, T: Send>(
     Ok(out)
 }
 
+/// "12 s, about 30 s left": the elapsed time and, from the mean time per
+/// run so far, the time left.
+pub fn timing(elapsed_s: f64, done: usize, total: usize) -> String {
+    let left = (elapsed_s / done.max(1) as f64) * total.saturating_sub(done) as f64;
+    if done >= total {
+        format!("{elapsed_s:.0} s")
+    } else {
+        format!("{elapsed_s:.0} s, about {left:.0} s left")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

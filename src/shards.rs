@@ -105,7 +105,7 @@ pub fn run_shard<R: Robot>(
         },
         |i, _| {
             done += 1;
-            let t = crate::experiment::timing(started.elapsed().as_secs_f64(), done, total);
+            let t = crate::parallel::timing(started.elapsed().as_secs_f64(), done, total);
             eprintln!("  [{done:>3}/{total}] {}   ({t})", cases[owned[i]].0);
         },
     )?;
