@@ -51,10 +51,15 @@ fn show_status(status: &Status) {
 }
 
 /// `supervisor run SCENARIO` (real time); `s` has the command line's overrides.
-pub fn realtime_run<R: Robot>(s: &R::Scenario, out: &Path, record: Option<&Record>) -> Result<(), RunError> {
+pub fn realtime_run<R: Robot>(
+    s: &R::Scenario,
+    out: &Path,
+    record: Option<&Record>,
+    restarts: Option<u32>,
+) -> Result<(), RunError> {
     ensure_stage_binaries();
     eprintln!("{} · real time through the plant, camera, estimator and controller processes", R::settings(s).name);
-    let options = RealtimeOptions { record: record.cloned(), ..RealtimeOptions::default() };
+    let options = RealtimeOptions { record: record.cloned(), restarts, ..RealtimeOptions::default() };
     let result = run_realtime_with::<R>(s, out, &options, show_status);
     eprintln!();
     let run = result?;
@@ -84,6 +89,17 @@ fn print_latency(l: &LatencySection) {
         "  rates        control {:.0} Hz, frames {:.1} Hz, missed deadlines {} ({})",
         l.control_rate_hz, l.frame_rate_hz, l.missed_deadlines, l.placement
     );
+    for f in &l.faults {
+        let back = match (f.restarted, f.recovery_ms) {
+            (true, Some(ms)) => format!("restarted, moving again {ms:.0} ms later"),
+            (true, None) => "restarted, did not come back".to_string(),
+            (false, _) => "not restarted".to_string(),
+        };
+        println!(
+            "  fault        {} at {:.2} s: {} (silent {:.0} ms); {back}; {:.1e} rad on stale lines",
+            f.stage, f.detected_s, f.reason, f.silent_ms, f.travel_on_stale_lines_rad
+        );
+    }
 }
 
 /// `supervisor bench latency` on the given scenario (default: the first
@@ -179,7 +195,7 @@ pub fn default_run() -> Result<(), RunError> {
     impl VisitScenario for Realtime {
         type Output = Result<(), RunError>;
         fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-            realtime_run::<R>(&s, &PathBuf::from(format!("out/run-{}", R::NAME)), None)
+            realtime_run::<R>(&s, &PathBuf::from(format!("out/run-{}", R::NAME)), None, None)
         }
     }
     registry::with(registry::NAMES[0], Default(Realtime)).expect("the registry lists a robot")

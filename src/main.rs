@@ -76,6 +76,10 @@ enum Command {
         /// The live view's port.
         #[arg(long, value_name = "PORT", default_value_t = recording::live::DEFAULT_PORT)]
         live_port: u16,
+        /// Restart a stage that dies, stops or hangs, up to N times in the
+        /// run (3 without N; overrides supervision.restarts). Real time only.
+        #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "3", conflicts_with = "lockstep")]
+        restart: Option<u32>,
     },
     /// Re-run the estimator and the controller on a recording's frames (or
     /// edges) in lockstep; check that lines and commands come out bit for
@@ -326,11 +330,12 @@ fn main() -> ExitCode {
             record_every,
             live,
             live_port,
+            restart,
         }) => {
             let live = live.then_some(live_port);
             let record =
                 (record.is_some() || live.is_some()).then_some(Record { path: record, every: record_every, live });
-            let run = RunCmd { path: &scenario, lockstep, controller, noise, target, out, record };
+            let run = RunCmd { path: &scenario, lockstep, controller, noise, target, out, record, restart };
             registry::load(&scenario, run).map_err(RunError::from).and_then(|r| r)
         }
         Some(Command::Experiment { name, dirs, noise, scenario, out, jobs, laws, grid, shard }) => {
@@ -420,6 +425,7 @@ struct RunCmd<'a> {
     target: Option<Numbers>,
     out: Option<PathBuf>,
     record: Option<Record>,
+    restart: Option<u32>,
 }
 
 impl VisitScenario for RunCmd<'_> {
@@ -428,7 +434,7 @@ impl VisitScenario for RunCmd<'_> {
         apply_overrides::<R>(&mut s, self.controller.as_deref(), self.noise, self.target.as_ref())?;
         let out = self.out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", R::settings(&s).name)));
         if !self.lockstep {
-            return cli_realtime::realtime_run::<R>(&s, &out, self.record.as_ref());
+            return cli_realtime::realtime_run::<R>(&s, &out, self.record.as_ref(), self.restart);
         }
         let _ = self.path;
         let started = Instant::now();

@@ -70,11 +70,11 @@ fn a_killed_camera_or_estimator_stops_the_robot_at_once() {
     });
 }
 
-/// A camera that hangs (SIGSTOP) is noticed only when its heartbeat is
-/// missed (1 s here); meanwhile the controller's lines grow old and it
-/// holds the robot still after `max_lines_age_ms`.
+/// A camera that is stopped (SIGSTOP) is seen stopped on the supervisor's
+/// next tick: the run fails naming it, the plant is ordered to hold, and
+/// nothing moves on stale lines.
 #[test]
-fn a_hung_camera_leaves_the_robot_still_on_stale_lines() {
+fn a_stopped_camera_is_seen_at_once_and_leaves_the_robot_still() {
     with_timeout(Duration::from_secs(120), || {
         let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let summary = disturb_at_0_6_s(StageName::Camera, Kill::Stop, |result| {
@@ -82,11 +82,33 @@ fn a_hung_camera_leaves_the_robot_still_on_stale_lines() {
         });
         let sup = &summary["latency"]["supervision"];
         let travel = sup["travel_on_stale_lines_rad"].as_f64().expect("travel_on_stale_lines_rad");
-        let held = sup["controller_held_ticks"].as_u64().expect("controller_held_ticks");
-        eprintln!("stopped the camera: {travel:.2e} rad on stale lines, the controller held {held} ticks");
+        let fault = &summary["latency"]["faults"][0];
+        eprintln!("stopped the camera: {travel:.2e} rad on stale lines; {fault}");
         assert!(travel <= 0.01, "{travel} rad of joint travel on stale lines");
-        // ~1 s of 1 kHz ticks without fresh lines, less the first 30 ms
-        assert!(held > 500, "the controller held {held} ticks");
+        assert_eq!(fault["kind"], "stopped", "{fault}");
+        assert_eq!(fault["restarted"], false, "{fault}");
+        assert!(fault["travel_after_detection_rad"].as_f64().is_some_and(|t| t <= 0.01), "{fault}");
+    });
+}
+
+/// A stage silent for `supervision.hang_timeout_ms` has hung: with a bound
+/// below every stage's period, the first check after the start finds one.
+#[test]
+fn a_stage_silent_for_the_hang_timeout_ends_the_run_as_hung() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, out) = (run_name("hang"), out_dir("hang"));
+        let mut s = default_scene();
+        s.supervision = Some(scenario::SupervisionSection { hang_timeout_ms: Some(0.001), ..Default::default() });
+        let result = run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| ());
+        assert_clean(&run);
+        assert!(
+            matches!(&result, Err(RealtimeError::StageFailed { reason, .. }) if reason.contains("hung")),
+            "{result:?}"
+        );
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(summary["latency"]["faults"][0]["kind"], "hung", "{}", summary["latency"]);
     });
 }
 

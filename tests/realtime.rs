@@ -173,7 +173,7 @@ fn a_hung_stage_is_named_and_the_plant_stops() {
                 reason,
                 ..
             }) => {
-                assert!(reason.contains("heartbeat"), "{reason}")
+                assert!(reason.contains("stopped (SIGSTOP)"), "{reason}")
             }
             other => panic!("stopping the estimator: {other:?}"),
         }

@@ -17,6 +17,12 @@ pub trait EstimatorStage: Send {
     /// Lines from a frame of the state stamped `state_stamp_ns`.
     fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> Self::Lines;
 
+    /// Takes up tracking from `lines`, an estimate this robot's estimator
+    /// published: its valid lines (and pose) become the predictions the
+    /// next frame is searched around. This is how a restarted estimator
+    /// process finds the legs where they are, not where the run started.
+    fn resume(&mut self, lines: &Self::Lines);
+
     /// Keeps (or stops keeping) the edge points of each frame's fits, for a
     /// recording; off by default, when it costs nothing. The lines do not
     /// depend on it.

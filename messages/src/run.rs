@@ -148,6 +148,22 @@ impl Run {
         Ok(out)
     }
 
+    /// Removes the stale resources of the run's dead nodes (a stage process
+    /// that died without cleaning up): their ports' places in the services
+    /// become free for the process that replaces them. Returns how many
+    /// nodes were cleaned; live nodes are left alone.
+    pub fn remove_dead_nodes(&self) -> Result<usize, RunError> {
+        let mut dead = Vec::new();
+        Node::<Ipc>::list(&self.config, |state| {
+            if let NodeState::Dead(view) = state {
+                dead.push(view);
+            }
+            CallbackProgression::Continue
+        })
+        .map_err(|source| RunError::NodeList { run: self.name.0.clone(), root: self.root.clone(), source })?;
+        Ok(dead.into_iter().filter_map(|view| view.blocking_remove_stale_resources(CLEANUP_WAIT).ok()).count())
+    }
+
     /// Removes the run's resources: first the stale resources of dead nodes
     /// (through iceoryx2, so services they shared are updated), then the root
     /// directory, then `/dev/shm/<prefix>*`. Refuses while a node of the run

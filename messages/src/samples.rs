@@ -254,12 +254,15 @@ pub struct Heartbeat {
     /// What the sender was built from (a hash of its sources; the
     /// supervisor refuses a stage whose id differs from its own).
     pub source_id: u64,
+    /// The supervisor's order to hold the robot still now (a stage sends
+    /// `false`): the plant commands zero velocity from its next tick.
+    pub hold: bool,
 }
 
 /// Heartbeat and timing statistics of one stage (service [`Topic::Heartbeat`](crate::Topic::Heartbeat)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
-#[type_name("legservo.HeartbeatSample.v3")]
+#[type_name("legservo.HeartbeatSample.v4")]
 pub struct HeartbeatSample {
     /// A [`StageId`] as number.
     pub stage: u32,
@@ -273,6 +276,10 @@ pub struct HeartbeatSample {
     pub rejected_samples: u64,
     pub held_ticks: u64,
     pub source_id: u64,
+    /// 1: hold still now (the supervisor's order); 0 otherwise.
+    pub hold: u32,
+    /// Always 0.
+    pub reserved: u32,
 }
 
 impl From<&Heartbeat> for HeartbeatSample {
@@ -289,6 +296,8 @@ impl From<&Heartbeat> for HeartbeatSample {
             rejected_samples: h.rejected_samples,
             held_ticks: h.held_ticks,
             source_id: h.source_id,
+            hold: u32::from(h.hold),
+            reserved: 0,
         }
     }
 }
@@ -305,6 +314,9 @@ impl TryFrom<&HeartbeatSample> for Heartbeat {
                 end_ns: s.max_work_ns,
             });
         }
+        if s.hold > 1 {
+            return Err(DecodeError::BadFlag { field: "heartbeat.hold", value: s.hold });
+        }
         Ok(Self {
             stage: StageId::try_from(s.stage)?,
             pid: s.pid,
@@ -317,6 +329,7 @@ impl TryFrom<&HeartbeatSample> for Heartbeat {
             rejected_samples: s.rejected_samples,
             held_ticks: s.held_ticks,
             source_id: s.source_id,
+            hold: s.hold == 1,
         })
     }
 }
@@ -325,7 +338,7 @@ impl TryFrom<&HeartbeatSample> for Heartbeat {
 const _: () = assert!(core::mem::size_of::<StateSample>() == 4 * 8 + 3 * MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<CommandSample>() == 4 * 8 + MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<FrameHeader>() == 5 * 8 + 2 * 4);
-const _: () = assert!(core::mem::size_of::<HeartbeatSample>() == 2 * 4 + 9 * 8);
+const _: () = assert!(core::mem::size_of::<HeartbeatSample>() == 2 * 4 + 9 * 8 + 2 * 4);
 
 /// `values` followed by zeros up to [`MAX_JOINTS`] (callers pass at most that many).
 fn pad(values: &[f64]) -> [f64; MAX_JOINTS] {
@@ -420,9 +433,15 @@ mod tests {
             rejected_samples: 0,
             held_ticks: 8,
             source_id: 7,
+            hold: false,
         };
         let mut s = HeartbeatSample::from(&h);
         assert_eq!(Heartbeat::try_from(&s), Ok(h));
+        s.hold = 1;
+        assert_eq!(Heartbeat::try_from(&s), Ok(Heartbeat { hold: true, ..h }));
+        s.hold = 2;
+        assert_eq!(Heartbeat::try_from(&s), Err(DecodeError::BadFlag { field: "heartbeat.hold", value: 2 }));
+        s.hold = 0;
         s.stage = 99;
         assert_eq!(Heartbeat::try_from(&s), Err(DecodeError::UnknownStage { value: 99 }));
     }

@@ -98,10 +98,10 @@ impl Wire for LinesSample {
 }
 
 impl Wire for HeartbeatSample {
-    const NAME: &'static str = "legservo.HeartbeatSample.v3";
+    const NAME: &'static str = "legservo.HeartbeatSample.v4";
     const FIELDS: &'static str = "u32 stage\nu32 pid\nu64 sequence\nu64 stamp_ns\nu64 cycles\nu64 last_work_ns\n\
                                   u64 max_work_ns\nu64 missed_deadlines\nu64 rejected_samples\nu64 held_ticks\n\
-                                  u64 source_id";
+                                  u64 source_id\nu32 hold\nu32 reserved";
 }
 
 #[cfg(test)]

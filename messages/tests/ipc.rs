@@ -86,6 +86,7 @@ fn each_sample_type_round_trips_through_iceoryx2() {
             rejected_samples: 2,
             held_ticks: 5,
             source_id: 7,
+            hold: false,
         };
         tx.send(HeartbeatSample::from(&beat)).unwrap();
         let got = rx.take_newest().unwrap().expect("a heartbeat");
@@ -216,6 +217,7 @@ fn take_each_gets_the_newest_sample_of_every_publisher() {
             rejected_samples: 0,
             held_ticks: 0,
             source_id: 7,
+            hold: false,
         };
         let stages = [StageId::Plant, StageId::Camera, StageId::Supervisor];
         for (tx, stage) in senders.iter().zip(stages) {

@@ -65,6 +65,43 @@ pub fn send_signal(pid: u32, signal: Kill) -> Result<(), String> {
     Process::from_pid(ProcessId::new(pid)).send_signal(signal).map_err(|e| format!("{e:?}"))
 }
 
+/// What `/proc/<pid>/stat` says of a process beyond "it exists".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Condition {
+    Running,
+    /// Stopped (SIGSTOP, SIGTSTP or a tracer's stop): it does nothing until continued.
+    Stopped,
+    /// Exiting or a zombie: killed or crashed, its teardown under way
+    /// (the kernel unmaps its memory before `waitpid` reports it, which
+    /// for a renderer takes milliseconds).
+    Exiting,
+}
+
+/// The condition of process `pid`; `None` when it is gone (reaped) or its
+/// `/proc/<pid>/stat` cannot be read.
+pub fn condition(pid: u32) -> Option<Condition> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    condition_in_stat(&stat)
+}
+
+/// The kernel's `PF_EXITING` task flag.
+const PF_EXITING: u64 = 0x4;
+
+/// The state (field 3) and flags (field 9) of a `/proc/<pid>/stat` line,
+/// read after the command's parenthesised name (which may itself hold
+/// spaces and parentheses).
+fn condition_in_stat(stat: &str) -> Option<Condition> {
+    let mut fields = stat[stat.rfind(')')? + 1..].split_whitespace();
+    let state = fields.next()?;
+    let flags: u64 = fields.nth(5)?.parse().ok()?;
+    Some(match state {
+        "Z" | "X" | "x" => Condition::Exiting,
+        _ if flags & PF_EXITING != 0 => Condition::Exiting,
+        "T" | "t" => Condition::Stopped,
+        _ => Condition::Running,
+    })
+}
+
 /// Whether SIGTERM or SIGINT has reached this process since it started
 /// (iceoryx2's handler, installed with the first node, records them).
 pub fn termination_requested() -> bool {
@@ -126,4 +163,42 @@ pub fn spawn_pinned<T: Send + 'static>(
     }
     let thread = builder.spawn(run).map_err(|e| format!("cannot start a thread on CPU {cpu:?}: {e:?}"))?;
     Ok(Pinned { rx, thread: Some(thread) })
+}
+
+#[cfg(test)]
+mod stat_tests {
+    use super::*;
+
+    #[test]
+    fn the_state_and_flags_are_read_after_the_name_whatever_the_name_holds() {
+        let line = |name: &str, state: &str, flags: u64| format!("42 ({name}) {state} 1 42 42 0 -1 {flags} 9 0");
+        assert_eq!(condition_in_stat(&line("legservo-plant", "S", 0x40_0000)), Some(Condition::Running));
+        assert_eq!(condition_in_stat(&line("a) T (b", "T", 0)), Some(Condition::Stopped));
+        assert_eq!(condition_in_stat(&line("x", "t", 0)), Some(Condition::Stopped));
+        assert_eq!(condition_in_stat(&line("x", "R", 0x40_0044)), Some(Condition::Exiting));
+        assert_eq!(condition_in_stat(&line("x", "Z", 0)), Some(Condition::Exiting));
+        assert_eq!(condition_in_stat("garbage"), None);
+        assert_eq!(condition_in_stat("42 (x) S 1"), None);
+    }
+
+    #[test]
+    fn this_process_runs_and_a_child_is_seen_stopped_then_exiting() {
+        assert_eq!(condition(std::process::id()), Some(Condition::Running));
+        let mut child = std::process::Command::new("sleep").arg("30").spawn().expect("sleep starts");
+        let seen = |want: Condition| {
+            (0..200).any(|_| {
+                let now = condition(child.id()) == Some(want);
+                if !now {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                now
+            })
+        };
+        send_signal(child.id(), Kill::Stop).expect("SIGSTOP");
+        assert!(seen(Condition::Stopped), "a SIGSTOPped child reads as stopped");
+        send_signal(child.id(), Kill::Kill).expect("SIGKILL");
+        assert!(seen(Condition::Exiting), "a killed child not yet reaped reads as exiting");
+        let _ = child.wait();
+        assert_eq!(condition(child.id()), None, "a reaped child is gone");
+    }
 }

@@ -120,8 +120,11 @@ pub struct Beacon<'a> {
 }
 
 impl Beacon<'_> {
-    pub fn send(&mut self, now_ns: u64) -> Result<(), messages::PortError> {
+    /// Sends the supervisor's heartbeat stamped `now_ns`: while fresh and
+    /// without `hold`, the plant may move; with `hold` it holds at once.
+    pub fn send(&mut self, now_ns: u64, hold: bool) -> Result<(), messages::PortError> {
         self.beat.stamp_ns = now_ns;
+        self.beat.hold = hold;
         self.beat.sequence += 1;
         self.tx.send(HeartbeatSample::from(&*self.beat)).map(drop)
     }
@@ -178,6 +181,7 @@ impl<R: Robot> Recorder<R> {
             rejected_samples: 0,
             held_ticks: 0,
             source_id: crate::SOURCE_ID,
+            hold: false,
         };
         Ok(Self {
             state_rx: open::<StateSample>(&node, run)?.recording_receiver()?,

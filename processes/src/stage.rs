@@ -34,6 +34,11 @@ pub struct StageArgs {
     /// Heartbeat period (ms).
     #[arg(long, default_value_t = 50)]
     pub heartbeat_ms: u64,
+    /// The sequence number of this stage's first output sample. A stage
+    /// restarted in a run starts past its predecessor's last one, so that
+    /// every receiver takes its samples as new.
+    #[arg(long, default_value_t = 0)]
+    pub first_sequence: u64,
 }
 
 /// A stage's work for one robot type (the registry picks it from the
@@ -147,6 +152,7 @@ impl StageNode {
             rejected_samples: 0,
             held_ticks: 0,
             source_id: crate::SOURCE_ID,
+            hold: false,
         };
         let period_ns = args.heartbeat_ms.max(1) * 1_000_000;
         Ok(Self { heartbeat_tx, beat, period_ns, next_beat_ns: 0, parent: ParentWatch::new(), node, run })

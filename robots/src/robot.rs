@@ -65,7 +65,15 @@ pub struct Supervision {
     pub max_state_age_s: f64,
     /// The plant's newest command (s since it was issued).
     pub command_timeout_s: f64,
+    /// A stage silent (no output, no heartbeat) this long has hung (s).
+    pub hang_timeout_s: f64,
+    /// Restarts of failed stages allowed in one run.
+    pub restarts: u32,
 }
+
+/// `supervision.hang_timeout_ms`'s default (s): well above the longest
+/// frame of a rendered scene on a loaded llvmpipe machine.
+pub const DEFAULT_HANG_TIMEOUT_S: f64 = 1.0;
 
 impl Supervision {
     /// `section`'s bounds, the missing ones from `defaults`.
@@ -76,6 +84,8 @@ impl Supervision {
             max_lines_age_s: ms(s.max_lines_age_ms, defaults.max_lines_age_s),
             max_state_age_s: ms(s.max_state_age_ms, defaults.max_state_age_s),
             command_timeout_s: ms(s.command_timeout_ms, defaults.command_timeout_s),
+            hang_timeout_s: ms(s.hang_timeout_ms, defaults.hang_timeout_s),
+            restarts: s.restarts.unwrap_or(defaults.restarts),
         }
     }
 
@@ -89,6 +99,10 @@ impl Supervision {
 
     pub fn command_timeout_ns(&self) -> u64 {
         (self.command_timeout_s * 1e9).round() as u64
+    }
+
+    pub fn hang_timeout_ns(&self) -> u64 {
+        (self.hang_timeout_s * 1e9).round() as u64
     }
 }
 

@@ -182,4 +182,13 @@ pub struct SupervisionSection {
     /// means zero velocity.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub command_timeout_ms: Option<f64>,
+    /// A stage that has sent neither output nor heartbeat for this long
+    /// (ms) has hung (default 1000). A dead stage (its process exited) and
+    /// a stopped one (SIGSTOP) are seen at once, whatever this says.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hang_timeout_ms: Option<f64>,
+    /// How many times a dead, stopped or hung stage is restarted in one
+    /// run before the run fails (default 0: the first fault ends the run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub restarts: Option<u32>,
 }

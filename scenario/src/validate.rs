@@ -145,6 +145,9 @@ impl Checker<'_> {
 /// The longest age bound `[supervision]` accepts (ms).
 pub const MAX_AGE_BOUND_MS: f64 = 10_000.0;
 
+/// The most restarts `supervision.restarts` accepts in one run.
+pub const MAX_RESTARTS: u32 = 1000;
+
 impl Checker<'_> {
     /// `[supervision]`: each bound given is in (0, 10 s].
     pub fn supervision(&self, s: &Option<SupervisionSection>) -> Result<(), ScenarioError> {
@@ -153,10 +156,14 @@ impl Checker<'_> {
             ("supervision.max_lines_age_ms", s.max_lines_age_ms),
             ("supervision.max_state_age_ms", s.max_state_age_ms),
             ("supervision.command_timeout_ms", s.command_timeout_ms),
+            ("supervision.hang_timeout_ms", s.hang_timeout_ms),
         ] {
             if let Some(v) = v {
                 self.range(key, v, 0.0, MAX_AGE_BOUND_MS, false)?;
             }
+        }
+        if let Some(n) = s.restarts {
+            self.range("supervision.restarts", f64::from(n), 0.0, f64::from(MAX_RESTARTS), true)?;
         }
         Ok(())
     }

@@ -38,25 +38,55 @@ impl Pct {
     }
 }
 
-/// First and last (sequence, stamp) of a stream: its average rate.
+/// A jump of a stream's sequence numbers this large is a restarted sender
+/// (a restart jumps by [`super::RESTART_SEQUENCE_GAP`]; the recorder's
+/// buffers are far smaller, so no gap of missed samples is this large).
+const RESTART_JUMP: u64 = super::RESTART_SEQUENCE_GAP / 2;
+
+/// First and last (sequence, stamp) of a stream: its average rate. A
+/// restarted sender starts a new segment (its sequence numbers jump).
 #[derive(Debug, Clone, Copy, Default)]
 struct Rate {
     first: Option<(u64, u64)>,
     last: Option<(u64, u64)>,
+    /// Samples and time of the segments before the current one.
+    done: (u64, u64),
 }
 
 impl Rate {
     fn record(&mut self, sequence: u64, stamp_ns: u64) {
+        if let Some((last, _)) = self.last {
+            if sequence <= last {
+                return; // a replaced sender's late sample
+            }
+            if sequence - last > RESTART_JUMP {
+                self.restart();
+            }
+        }
         if self.first.is_none() {
             self.first = Some((sequence, stamp_ns));
         }
         self.last = Some((sequence, stamp_ns));
     }
 
+    /// The sender was replaced: what follows is a new segment.
+    fn restart(&mut self) {
+        if let (Some((s0, t0)), Some((s1, t1))) = (self.first.take(), self.last.take()) {
+            self.done.0 += s1.saturating_sub(s0);
+            self.done.1 += t1.saturating_sub(t0);
+        }
+    }
+
     fn hz(&self) -> f64 {
-        match (self.first, self.last) {
-            (Some((s0, t0)), Some((s1, t1))) if t1 > t0 && s1 > s0 => (s1 - s0) as f64 / ((t1 - t0) as f64 * 1e-9),
-            _ => f64::NAN,
+        let (mut samples, mut ns) = self.done;
+        if let (Some((s0, t0)), Some((s1, t1))) = (self.first, self.last) {
+            samples += s1.saturating_sub(s0);
+            ns += t1.saturating_sub(t0);
+        }
+        if samples > 0 && ns > 0 {
+            samples as f64 / (ns as f64 * 1e-9)
+        } else {
+            f64::NAN
         }
     }
 }
@@ -152,7 +182,7 @@ impl LatencyStats {
             if sequence == seq + 1 {
                 let d = issued_ns.abs_diff(issued);
                 self.control_jitter.record_ns(d.abs_diff(self.period_ns));
-            } else if sequence > seq + 1 {
+            } else if sequence > seq + 1 && sequence - seq <= RESTART_JUMP {
                 self.commands_unseen += sequence - seq - 1;
             }
         }
@@ -238,10 +268,20 @@ pub struct FreshnessReport {
     /// supervisor had were of a state older than `max_lines_age_ms`: motion
     /// without a fresh measurement.
     pub travel_on_stale_lines_rad: f64,
+    /// A stage silent this long has hung (ms).
+    pub hang_timeout_ms: f64,
+    /// Restarts the run allowed, and those it used.
+    pub restarts_allowed: u32,
+    pub restarts_used: u32,
 }
 
 impl FreshnessReport {
-    pub fn new(bounds: &robots::Supervision, health: &HealthByStage, travel_on_stale_lines_rad: f64) -> Self {
+    pub fn new(
+        bounds: &robots::Supervision,
+        health: &HealthByStage,
+        travel_on_stale_lines_rad: f64,
+        restarts_used: u32,
+    ) -> Self {
         Self {
             max_lines_age_ms: bounds.max_lines_age_s * 1e3,
             max_state_age_ms: bounds.max_state_age_s * 1e3,
@@ -249,30 +289,11 @@ impl FreshnessReport {
             controller_held_ticks: health.controller.held_ticks,
             plant_held_ticks: health.plant.held_ticks,
             travel_on_stale_lines_rad,
+            hang_timeout_ms: bounds.hang_timeout_s * 1e3,
+            restarts_allowed: bounds.restarts,
+            restarts_used,
         }
     }
-}
-
-/// The largest joint's travel (rad) between consecutive rows whose newest
-/// lines measured a state older than `max_age_ns` (or are missing): each
-/// row is `(stamp_ns, joints, stamp of the newest lines' state)`, the
-/// joints unused beyond the robot's zero.
-pub fn travel_on_stale_lines(
-    rows: impl Iterator<Item = (u64, [f64; robots::MAX_COORDS], Option<u64>)>,
-    max_age_ns: u64,
-) -> f64 {
-    let mut travel = [0.0; robots::MAX_COORDS];
-    let mut previous: Option<[f64; robots::MAX_COORDS]> = None;
-    for (stamp_ns, q, lines_ns) in rows {
-        let stale = lines_ns.is_none_or(|l| stamp_ns.saturating_sub(l) > max_age_ns);
-        if let (true, Some(p)) = (stale, &previous) {
-            for (t, (a, b)) in travel.iter_mut().zip(p.iter().zip(&q)) {
-                *t += (b - a).abs();
-            }
-        }
-        previous = Some(q);
-    }
-    travel.into_iter().fold(0.0, f64::max)
 }
 
 /// The `latency` section of a real-time `summary.json`.
@@ -294,6 +315,8 @@ pub struct LatencySection {
     pub clock_order_violations: u64,
     pub commands_unseen_by_supervisor: u64,
     pub supervision: FreshnessReport,
+    /// Every fault the supervisor saw, in order.
+    pub faults: Vec<super::faults::FaultReport>,
 }
 
 impl LatencySection {
@@ -303,6 +326,7 @@ impl LatencySection {
         health: HealthByStage,
         rejected: u64,
         supervision: FreshnessReport,
+        faults: Vec<super::faults::FaultReport>,
     ) -> Self {
         let stages = StageLatencies {
             plant_to_camera: Pct::of(&stats.plant_to_camera),
@@ -331,6 +355,7 @@ impl LatencySection {
             clock_order_violations: stats.clock_order_violations,
             commands_unseen_by_supervisor: stats.commands_unseen,
             supervision,
+            faults,
         }
     }
 }
@@ -338,28 +363,6 @@ impl LatencySection {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn travel_counts_only_the_motion_on_stale_lines() {
-        let ms = 1_000_000u64;
-        // a row per ms; lines of the state at 0 ms until 10 ms, then none fresher:
-        // with a 4 ms bound rows 5..=10 are stale (age > 4 ms); each row moves
-        // joint 2 by 0.01 rad and joint 1 by −0.002
-        let q = |v: &[f64]| {
-            let mut out = [0.0; robots::MAX_COORDS];
-            out[..v.len()].copy_from_slice(v);
-            out
-        };
-        let rows = (0..=10u64).map(|k| (k * ms, q(&[-0.002 * k as f64, 0.01 * k as f64]), Some(0)));
-        let t = travel_on_stale_lines(rows, 4 * ms);
-        assert!((t - 0.06).abs() < 1e-12, "{t}");
-        // lines that follow the state: nothing stale
-        let rows = (0..=10u64).map(|k| (k * ms, q(&[0.01 * k as f64]), Some(k.saturating_sub(1) * ms)));
-        assert_eq!(travel_on_stale_lines(rows, 4 * ms), 0.0);
-        // no lines at all: every step counts
-        let rows = (0..=3u64).map(|k| (k * ms, q(&[0.5 * k as f64]), None));
-        assert!((travel_on_stale_lines(rows, 4 * ms) - 1.5).abs() < 1e-12);
-    }
 
     fn camera(sequence: u64, origin: u64, start: u64, end: u64) -> CameraTimes {
         CameraTimes { sequence, state_stamp_ns: origin, start_ns: start, end_ns: end, shade_start_ns: None }
@@ -408,5 +411,22 @@ mod tests {
         s.command(4, 0, 14_000_250);
         assert_eq!(s.commands_unseen, 2);
         assert_eq!((s.control_jitter.count(), s.control_jitter.max_ns()), (1, Some(250)));
+    }
+
+    #[test]
+    fn a_restarted_sender_s_jump_is_neither_unseen_commands_nor_rate() {
+        let ms = 1_000_000u64;
+        let mut s = LatencyStats::new(ms);
+        // 1 kHz for 100 ms, a 500 ms outage, a restart past the gap, 1 kHz for 100 ms
+        for k in 0..=100 {
+            s.command(k, 0, k * ms);
+        }
+        let restart = 100 + super::super::RESTART_SEQUENCE_GAP;
+        s.command(99, 0, 600 * ms); // the old process's late sample: ignored by the rate
+        for k in 0..=100 {
+            s.command(restart + k, 0, (600 + k) * ms);
+        }
+        assert_eq!(s.commands_unseen, 0);
+        assert!((s.control_rate_hz() - 1000.0).abs() < 1e-9, "{}", s.control_rate_hz());
     }
 }

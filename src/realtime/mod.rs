@@ -24,6 +24,7 @@
 //! iceoryx2: only `messages` and `processes` do.
 
 mod bench;
+mod faults;
 mod latency;
 mod output;
 mod soak;
@@ -37,11 +38,17 @@ use messages::StageId;
 use robots::Robot;
 
 pub use bench::{bench_latency, bench_latency_with, BenchOptions, LatencyReport};
+pub use faults::{FaultKind, FaultReport};
 pub use latency::{HealthByStage, LatencySection, Pct, StageHealth, StageLatencies};
 pub use output::RealtimeOutput;
 pub use soak::{rss_kb, soak, SoakMinute, SoakReport};
 pub use spawn::{find_binaries, BINARIES, BIN_DIR_ENV};
 pub use supervise::run_realtime_with;
+
+/// How far past the newest sequence number the supervisor saw a restarted
+/// stage's output starts (its predecessor's samples still queued for a
+/// receiver are far fewer: the largest buffer holds 256).
+const RESTART_SEQUENCE_GAP: u64 = 4096;
 
 /// A stage process.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -154,8 +161,9 @@ pub struct RealtimeOptions {
     pub bin_dir: Option<PathBuf>,
     /// How long all four may take to report work after starting.
     pub startup_timeout: Duration,
-    /// A running stage silent for longer than this has hung.
-    pub heartbeat_timeout: Duration,
+    /// Restarts of failed stages allowed in the run (`--restart`); `None`:
+    /// the scenario's `supervision.restarts`.
+    pub restarts: Option<u32>,
     /// How long a failed run waits to see the plant stopped.
     pub stop_timeout: Duration,
     /// How long stages get to exit after SIGTERM before SIGKILL.
@@ -176,7 +184,7 @@ impl Default for RealtimeOptions {
             fifo_priority,
             bin_dir: None,
             startup_timeout: Duration::from_secs(60),
-            heartbeat_timeout: Duration::from_secs(2),
+            restarts: None,
             stop_timeout: Duration::from_secs(2),
             shutdown_timeout: Duration::from_secs(3),
             status_period: Duration::from_millis(250),
@@ -193,6 +201,10 @@ pub enum Phase {
         ready: usize,
     },
     Running,
+    /// A stage failed and is being restarted; the plant holds.
+    Recovering {
+        stage: StageName,
+    },
     /// A stage failed or the run ended: waiting for the plant to hold.
     Stopping,
 }
@@ -220,6 +232,9 @@ impl std::fmt::Display for Status {
         let us = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.0}"));
         match self.phase {
             Phase::Starting { ready } => write!(f, "starting: {ready}/4 stages ready"),
+            Phase::Recovering { stage } => {
+                write!(f, "t {:5.2} s  holding: restarting the {stage}  error {:.3e} m", self.t_s, self.error_m)
+            }
             Phase::Running | Phase::Stopping => write!(
                 f,
                 "{}t {:5.2}/{:.2} s  error {:.3e} m  control {:4.0} Hz  frames {:4.0} Hz  e2e p50 {} µs p99 {} µs{}",

@@ -8,12 +8,11 @@
 //!
 //! Knows process handling only: nothing of samples or iceoryx2.
 
-use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-use processes::os::{send_signal, Kill};
+use processes::os::{condition, send_signal, Condition, Kill};
 
 use super::{Placement, RealtimeError, StageName};
 
@@ -93,7 +92,10 @@ impl ProcessSet {
     ) -> Result<u32, RealtimeError> {
         let Scheduling { cpu, fifo, nice } = how;
         let io = |source| RealtimeError::Spawn { stage: name.as_str(), source };
-        let out = File::create(log).map_err(io)?;
+        // a restarted stage's log goes on after its predecessor's
+        let restart = self.stages.iter().any(|s| s.name == name);
+        let out = std::fs::OpenOptions::new().create(true).write(true).append(restart).truncate(!restart).open(log);
+        let out = out.map_err(io)?;
         let err = out.try_clone().map_err(io)?;
         let mut argv: Vec<std::ffi::OsString> = Vec::new();
         if let Some(cpu) = cpu {
@@ -110,8 +112,37 @@ impl ProcessSet {
         command.args(&argv[1..]);
         let child = command.args(args).stdin(Stdio::null()).stdout(out).stderr(err).spawn().map_err(io)?;
         let pid = child.id();
-        self.stages.push(Stage { name, child, exit: None });
+        match self.stages.iter_mut().find(|s| s.name == name) {
+            // the one replaced has been reaped (see `kill`)
+            Some(s) => *s = Stage { name, child, exit: None },
+            None => self.stages.push(Stage { name, child, exit: None }),
+        }
         Ok(pid)
+    }
+
+    /// The pid of `name`'s current process.
+    pub fn pid(&self, name: StageName) -> Option<u32> {
+        self.stages.iter().find(|s| s.name == name).map(|s| s.child.id())
+    }
+
+    /// The first stage not yet reaped whose process is stopped (SIGSTOP)
+    /// or exiting (killed, its teardown under way), read from `/proc`.
+    pub fn unwell(&self) -> Option<(StageName, Condition)> {
+        self.stages.iter().filter(|s| s.exit.is_none()).find_map(|s| match condition(s.child.id()) {
+            Some(c @ (Condition::Stopped | Condition::Exiting)) => Some((s.name, c)),
+            _ => None,
+        })
+    }
+
+    /// SIGKILL to `name`'s process (stopped or not) and its reaping; a
+    /// process that has already exited is only reaped.
+    pub fn kill(&mut self, name: StageName) {
+        if let Some(s) = self.stages.iter_mut().find(|s| s.name == name) {
+            if s.exit.is_none() {
+                let _ = s.child.kill();
+                s.exit = s.child.wait().ok();
+            }
+        }
     }
 
     /// The first stage that has exited since the last call, with its status.

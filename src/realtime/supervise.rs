@@ -1,31 +1,36 @@
 //! The supervisor's run: set-up, the state machine fed by the recorder's
-//! events (starting → running → stopping), failure detection, shutdown and
-//! teardown.
+//! events (starting → running → stopping, or recovering and running
+//! again), fault detection, restarts, shutdown and teardown.
 //!
-//! Failure detection, on every recorder tick (10 ms): a stage process that
-//! exited (`waitpid`), a running stage whose last heartbeat is older than
-//! the heartbeat timeout (hung, or starved), and, four times a second, a
-//! node of the run that iceoryx2 lists as dead.
+//! Fault detection, on every recorder tick (5 ms): a stage process that
+//! exited (`waitpid`) or is stopped (SIGSTOP, read in `/proc`), a running
+//! stage that has sent neither output nor heartbeat for the hang timeout,
+//! and, four times a second, a node of the run that iceoryx2 lists as
+//! dead. On a fault the supervisor's heartbeat orders the plant to hold at
+//! once; with restarts left the stage is restarted (see `restart`), else
+//! the run ends.
 
 use std::path::Path;
 use std::time::Duration;
 
 use messages::{Heartbeat, Run, RunName};
-use processes::os::now_ns;
+use processes::os::{now_ns, Condition};
 use processes::recorder::{dead_nodes, Beacon, Ended, Event, Flow, Raw, Recorder};
 use robots::Robot;
 
-use super::latency::{
-    travel_on_stale_lines, FreshnessReport, HealthByStage, LatencySection, LatencyStats, StageHealth,
-};
+use super::faults::{self, travel_on_stale_lines, Fault, FaultKind};
+use super::latency::{FreshnessReport, LatencySection, LatencyStats, StageHealth};
 use super::output::{self, Row};
-use super::spawn::{cpus, find_binaries, log_path, stage_args, ProcessSet, Scheduling};
-use super::{Phase, PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, StageName, Status, STAGES};
+use super::spawn::{find_binaries, log_path, stage_args, ProcessSet};
+use super::{PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, StageName, Status, STAGES};
 use robots::OutputError;
 
 use crate::record::RunRecorder;
 
-const TICK: Duration = Duration::from_millis(10);
+mod restart;
+mod status;
+
+const TICK: Duration = Duration::from_millis(5);
 const BEACON_PERIOD_NS: u64 = 20_000_000;
 const NODE_CHECK_PERIOD_NS: u64 = 250_000_000;
 /// A state with every joint slower than this counts as holding still (rad/s).
@@ -126,22 +131,15 @@ fn supervise<R: Robot>(
     let mut procs = ProcessSet::default();
     let rendered = R::settings(s).noise == kinematics::NoiseModel::Rendered;
     let mut recorder = Recorder::<R>::open(run, rendered)?;
-    let args = stage_args(scenario_path, run.name().as_str());
-    for ((stage, binary), cpu) in STAGES.into_iter().zip(binaries).zip(cpus(&options.placement)) {
-        // the loop's own stages; the camera (a renderer that may fill every CPU) is not
-        let in_loop = stage != StageName::Camera;
-        let how = Scheduling {
-            cpu,
-            fifo: options.fifo_priority.filter(|_| in_loop),
-            nice: if stage == StageName::Camera { options.camera_nice } else { 0 },
-        };
-        procs.spawn(stage, binary, &args, how, &log_path(out, stage))?;
+    let launch = restart::Launch::new(binaries, stage_args(scenario_path, run.name().as_str()), options, out);
+    for stage in STAGES {
+        launch.start(&mut procs, stage, &[])?;
     }
     let mut recording = match &options.record {
         Some(r) => Some(r.create::<R>(s, "realtime")?),
         None => None,
     };
-    let mut sup = Supervision::<R>::new(s, options, run, &mut procs, progress);
+    let mut sup = Supervision::<R>::new(s, options, run, &mut procs, &launch, progress);
     sup.live = Some(output::LiveTrajectory::create(s, out)?);
     let mut tap = |raw: Raw<'_>| {
         if let Some(rec) = recording.as_mut() {
@@ -155,8 +153,9 @@ fn supervise<R: Robot>(
     let ended = recorder.record(TICK, &mut tap, |beacon, event| sup.on_event(beacon, event));
     let outcome = sup.outcome.take();
     let interrupted = sup.interrupted;
-    let (rows, go_ns, health, rejected, stats) =
-        (std::mem::take(&mut sup.rows), sup.go_ns, sup.health(), sup.rejected, sup.stats);
+    let (rows, go_ns, health, rejected) = (std::mem::take(&mut sup.rows), sup.go_ns, sup.health(), sup.rejected);
+    let (fault_log, restarts_used) = (std::mem::take(&mut sup.faults), sup.restarts_used);
+    let stats = sup.stats;
     procs.shutdown(options.shutdown_timeout);
     drop(recorder);
     let ended = if interrupted { Ended::Signal } else { ended? };
@@ -178,14 +177,25 @@ fn supervise<R: Robot>(
     if options.camera_nice != 0 {
         placement += &format!("; camera nice {}", options.camera_nice);
     }
-    let bounds = R::settings(s).supervision;
-    let travel = travel_on_stale_lines(
-        rows.iter().map(|r| (r.stamp_ns, R::joints(&r.state).0, r.lines.as_ref().map(|l| R::lines_stamp_ns(l)))),
-        bounds.max_lines_age_ns(),
-    );
-    let freshness = FreshnessReport::new(&bounds, &health, travel);
-    let section = LatencySection::new(&stats, placement, health, rejected, freshness);
+    let bounds = supervision_bounds::<R>(s, options);
+    let travel_rows: Vec<faults::TravelRow> = rows
+        .iter()
+        .map(|r| (r.stamp_ns, R::joints(&r.state).0, r.lines.as_ref().map(|l| R::lines_stamp_ns(l))))
+        .collect();
+    let travel = travel_on_stale_lines(travel_rows.iter().copied(), bounds.max_lines_age_ns());
+    let freshness = FreshnessReport::new(&bounds, &health, travel, restarts_used);
+    let fault_reports = faults::reports(&fault_log, &travel_rows, go_ns.unwrap_or(0), bounds.max_lines_age_ns());
+    let section = LatencySection::new(&stats, placement, health, rejected, freshness, fault_reports);
     Ok(Recorded { rows, go_ns: go_ns.unwrap_or(0), section, ended, failure, recording })
+}
+
+/// The scenario's `[supervision]` bounds, with the command line's restarts.
+fn supervision_bounds<R: Robot>(s: &R::Scenario, options: &RealtimeOptions) -> robots::Supervision {
+    let mut bounds = R::settings(s).supervision;
+    if let Some(n) = options.restarts {
+        bounds.restarts = n;
+    }
+    bounds
 }
 
 enum Outcome {
@@ -203,26 +213,36 @@ fn stale_binary(pid: u32, source_id: u64) -> String {
     )
 }
 
-/// The newest heartbeat of a stage and when it arrived.
-#[derive(Clone, Copy)]
-struct Beat {
-    received_ns: u64,
-    beat: Heartbeat,
-}
-
 struct Supervision<'a, R: Robot> {
     s: &'a R::Scenario,
     options: &'a RealtimeOptions,
+    bounds: robots::Supervision,
     run: &'a Run,
     procs: &'a mut ProcessSet,
+    launch: &'a restart::Launch,
     progress: &'a mut dyn FnMut(&Status),
     start_ns: u64,
     go_ns: Option<u64>,
-    /// Set when a stage failed: (when, which, why).
+    /// Set when a stage failed for good: (when, which, why).
     failing: Option<(u64, StageName, String)>,
+    /// The stage being restarted.
+    recovering: Option<restart::Recovery>,
     outcome: Option<Outcome>,
-    beats: [Option<Beat>; 4],
+    /// Per stage: the newest heartbeat of its current process.
+    beats: [Option<Heartbeat>; 4],
     at_go: [Option<Heartbeat>; 4],
+    /// Per stage: the counts of the processes restarts replaced.
+    carried: [StageHealth; 4],
+    /// Per stage: when its newest output or heartbeat arrived.
+    life_ns: [u64; 4],
+    /// Per stage: the sequence number of its newest output.
+    out_seq: [u64; 4],
+    faults: Vec<Fault>,
+    restarts_used: u32,
+    /// Time spent recovering: the run's end moves by it.
+    outage_ns: u64,
+    /// The beacon is to go out with the next event (a hold order, or the end of one).
+    beacon_due: bool,
     rows: Vec<Row<R>>,
     command: Option<R::Command>,
     lines: Option<R::Lines>,
@@ -245,6 +265,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
         options: &'a RealtimeOptions,
         run: &'a Run,
         procs: &'a mut ProcessSet,
+        launch: &'a restart::Launch,
         progress: &'a mut dyn FnMut(&Status),
     ) -> Self {
         let start_ns = now_ns();
@@ -254,15 +275,25 @@ impl<'a, R: Robot> Supervision<'a, R> {
         Self {
             s,
             options,
+            bounds: supervision_bounds::<R>(s, options),
             run,
             procs,
+            launch,
             progress,
             start_ns,
             go_ns: None,
             failing: None,
+            recovering: None,
             outcome: None,
             beats: [None; 4],
             at_go: [None; 4],
+            carried: [StageHealth::default(); 4],
+            life_ns: [start_ns; 4],
+            out_seq: [0; 4],
+            faults: Vec::new(),
+            restarts_used: 0,
+            outage_ns: 0,
+            beacon_due: false,
             rows: Vec::with_capacity(capacity),
             command: None,
             lines: None,
@@ -283,22 +314,45 @@ impl<'a, R: Robot> Supervision<'a, R> {
         self.go_ns.is_some() && self.failing.is_none()
     }
 
+    /// `stage`'s output or heartbeat arrived now.
+    fn alive(&mut self, stage: StageName, sequence: Option<u64>) {
+        let i = stage.index();
+        self.life_ns[i] = now_ns();
+        if let Some(seq) = sequence {
+            self.out_seq[i] = self.out_seq[i].max(seq);
+        }
+    }
+
     fn on_event(&mut self, beacon: &mut Beacon, event: Event<R>) -> Flow {
+        let flow = self.handle(beacon, event);
+        if std::mem::take(&mut self.beacon_due) {
+            self.send_beacon(beacon, now_ns());
+        }
+        flow
+    }
+
+    fn handle(&mut self, beacon: &mut Beacon, event: Event<R>) -> Flow {
         match event {
-            Event::State { sequence, state } => return self.on_state(sequence, state),
+            Event::State { sequence, state } => {
+                self.alive(StageName::Plant, Some(sequence));
+                return self.on_state(sequence, state);
+            }
             Event::Camera(t) => {
+                self.alive(StageName::Camera, Some(t.sequence));
                 self.frames_seen += 1;
                 if self.running() {
                     self.stats.camera(t);
                 }
             }
-            Event::Lines { lines, start_ns, end_ns, .. } => {
+            Event::Lines { lines, start_ns, end_ns, sequence } => {
+                self.alive(StageName::Estimator, Some(sequence));
                 if self.running() {
                     self.stats.lines(R::lines_stamp_ns(&lines), start_ns, end_ns);
                 }
                 self.lines = Some(lines);
             }
             Event::Command { sequence, command, issued_ns } => {
+                self.alive(StageName::Controller, Some(sequence));
                 self.commands_seen += 1;
                 if self.running() {
                     self.stats.command(sequence, R::command_stamp_ns(&command), issued_ns);
@@ -306,11 +360,14 @@ impl<'a, R: Robot> Supervision<'a, R> {
                 self.command = Some(command);
             }
             Event::Heartbeat(h) => {
-                if let Some(stage) = StageName::of(h.stage) {
+                // a replaced process's last heartbeats are not the stage's
+                if let Some(stage) = StageName::of(h.stage).filter(|&st| self.procs.pid(st) == Some(h.pid)) {
                     if h.source_id != processes::SOURCE_ID {
-                        return self.fail(now_ns(), stage, stale_binary(h.pid, h.source_id));
+                        let reason = stale_binary(h.pid, h.source_id);
+                        return self.fault(beacon, now_ns(), stage, FaultKind::StaleBinary, reason);
                     }
-                    self.beats[stage.index()] = Some(Beat { received_ns: now_ns(), beat: h });
+                    self.alive(stage, None);
+                    self.beats[stage.index()] = Some(h);
                 }
             }
             Event::Rejected { .. } => self.rejected += 1,
@@ -351,10 +408,52 @@ impl<'a, R: Robot> Supervision<'a, R> {
         Flow::Stop
     }
 
+    /// `stage` failed (`kind`, `reason`): the plant is ordered to hold;
+    /// the stage is restarted while restarts are left and none is under
+    /// way, else the run fails.
+    fn fault(&mut self, beacon: &mut Beacon, now: u64, stage: StageName, kind: FaultKind, reason: String) -> Flow {
+        if self.failing.is_some() || self.outcome.is_some() {
+            return Flow::Continue;
+        }
+        let restart = kind.restartable()
+            && self.go_ns.is_some()
+            && self.recovering.is_none()
+            && self.restarts_used < self.bounds.restarts;
+        let last_life_ns = self.life_ns[stage.index()];
+        let detected_ns = now;
+        let fault = Fault {
+            stage,
+            kind,
+            reason: reason.clone(),
+            detected_ns,
+            last_life_ns,
+            restarted: restart,
+            recovered_ns: None,
+        };
+        self.faults.push(fault);
+        if restart {
+            // the hold order first: the restart waits for the old process's teardown
+            let fault = self.faults.len() - 1;
+            self.recovering = Some(restart::Recovery { stage, since_ns: now, pid: 0, fault });
+            self.send_beacon(beacon, now);
+            return self.restart(now, stage);
+        }
+        let reason = match self.recovering.take() {
+            Some(r) if r.stage != stage => format!("{reason}, while the {} was being restarted", r.stage),
+            Some(_) => format!("{reason}, after its restart"),
+            None => reason,
+        };
+        let flow = self.fail(now, stage, reason);
+        self.send_beacon(beacon, now);
+        flow
+    }
+
     fn fail(&mut self, now: u64, stage: StageName, reason: String) -> Flow {
         if self.failing.is_some() || self.outcome.is_some() {
             return Flow::Continue;
         }
+        self.beacon_due = true;
+        self.recovering = None;
         self.failing = Some((now, stage, reason));
         if self.go_ns.is_none() {
             return self.fail_done(stage, PlantStop::NeverMoved);
@@ -385,8 +484,20 @@ impl<'a, R: Robot> Supervision<'a, R> {
                     return self.fail_done(failed, PlantStop::PlantDead);
                 }
             }
-            if self.fail(now, stage, format!("its process exited ({status})")) == Flow::Stop {
+            let reason = format!("its process exited ({status})");
+            if self.fault(beacon, now, stage, FaultKind::Exited, reason) == Flow::Stop {
                 return Flow::Stop;
+            }
+        }
+        if self.failing.is_none() {
+            if let Some((stage, condition)) = self.procs.unwell() {
+                let (kind, reason) = match condition {
+                    Condition::Stopped => (FaultKind::Stopped, "its process is stopped (SIGSTOP)"),
+                    _ => (FaultKind::Exited, "its process is exiting (killed or crashed)"),
+                };
+                if self.fault(beacon, now, stage, kind, reason.to_string()) == Flow::Stop {
+                    return Flow::Stop;
+                }
             }
         }
         if let Some((since, stage, _)) = &self.failing {
@@ -394,15 +505,23 @@ impl<'a, R: Robot> Supervision<'a, R> {
                 let stage = *stage;
                 return self.fail_done(stage, PlantStop::NotObserved);
             }
+            self.beacon_if_due(beacon, now);
             self.report(now);
             return Flow::Continue;
         }
+        if self.recovering.is_some() {
+            let flow = self.recovery_tick(now);
+            self.beacon_if_due(beacon, now);
+            self.report(now);
+            return flow;
+        }
         match self.go_ns {
             None => {
-                let ready = self.beats.map(|b| b.is_some_and(|b| b.beat.cycles > 0));
+                let ready = self.beats.map(|b| b.is_some_and(|b| b.cycles > 0));
                 if ready.iter().all(|&r| r) {
                     self.go_ns = Some(now);
-                    self.at_go = self.beats.map(|b| b.map(|b| b.beat));
+                    self.at_go = self.beats;
+                    self.life_ns = [now; 4];
                     self.send_beacon(beacon, now);
                 } else if now.saturating_sub(self.start_ns) > self.options.startup_timeout.as_nanos() as u64 {
                     let waiting: Vec<&str> =
@@ -412,29 +531,12 @@ impl<'a, R: Robot> Supervision<'a, R> {
                 }
             }
             Some(go) => {
-                if now.saturating_sub(self.last_beacon_ns) >= BEACON_PERIOD_NS {
-                    self.send_beacon(beacon, now);
+                self.beacon_if_due(beacon, now);
+                if let Some(flow) = self.check_stages(beacon, now) {
+                    return flow;
                 }
-                let limit = self.options.heartbeat_timeout.as_nanos() as u64;
-                for stage in STAGES {
-                    let silent = self.beats[stage.index()].map_or(u64::MAX, |b| now.saturating_sub(b.received_ns));
-                    if silent > limit {
-                        let reason = format!("no heartbeat for {:.1} s (hung or starved)", silent as f64 * 1e-9);
-                        return self.fail(now, stage, reason);
-                    }
-                }
-                if now.saturating_sub(self.last_node_check_ns) >= NODE_CHECK_PERIOD_NS {
-                    self.last_node_check_ns = now;
-                    if let Ok(dead) = dead_nodes(self.run) {
-                        if let Some((stage, d)) =
-                            dead.iter().find_map(|d| StageName::from_node(&d.name).map(|s| (s, d)))
-                        {
-                            let reason = format!("iceoryx2 lists its node (pid {}) as dead", d.pid);
-                            return self.fail(now, stage, reason);
-                        }
-                    }
-                }
-                if now.saturating_sub(go) as f64 * 1e-9 >= R::settings(self.s).duration_s {
+                if now.saturating_sub(go).saturating_sub(self.outage_ns) as f64 * 1e-9 >= R::settings(self.s).duration_s
+                {
                     self.outcome = Some(Outcome::Finished);
                     return Flow::Stop;
                 }
@@ -444,60 +546,41 @@ impl<'a, R: Robot> Supervision<'a, R> {
         Flow::Continue
     }
 
-    fn send_beacon(&mut self, beacon: &mut Beacon, now: u64) {
-        // A beacon that cannot be sent only makes the plant hold: safe.
-        let _ = beacon.send(now);
-        self.last_beacon_ns = now;
-    }
-
-    /// Calls the status callback once per status period.
-    fn report(&mut self, now: u64) {
-        let (t0, commands0, frames0) = self.last_status;
-        let dt = now.saturating_sub(t0) as f64 * 1e-9;
-        if dt < self.options.status_period.as_secs_f64() {
-            return;
-        }
-        let ready = self.beats.iter().filter(|b| b.is_some_and(|b| b.beat.cycles > 0)).count();
-        let phase = match (self.go_ns, &self.failing) {
-            (None, None) => Phase::Starting { ready },
-            (_, Some(_)) => Phase::Stopping,
-            (Some(_), None) => Phase::Running,
-        };
-        let error_m = self.last_state.map_or(f64::NAN, |(_, st)| R::truth(self.s, &st).error_m);
-        let status = Status {
-            phase,
-            t_s: self.go_ns.map_or(0.0, |go| now.saturating_sub(go) as f64 * 1e-9),
-            duration_s: R::settings(self.s).duration_s,
-            error_m,
-            control_rate_hz: (self.commands_seen - commands0) as f64 / dt,
-            frame_rate_hz: (self.frames_seen - frames0) as f64 / dt,
-            e2e_p50_us: self.stats.end_to_end.quantile_ns(0.5).map(|n| n as f64 * 1e-3),
-            e2e_p99_us: self.stats.end_to_end.quantile_ns(0.99).map(|n| n as f64 * 1e-3),
-            rejected: self.rejected + self.beats.iter().flatten().map(|b| b.beat.rejected_samples).sum::<u64>(),
-        };
-        self.last_status = (now, self.commands_seen, self.frames_seen);
-        (self.progress)(&status);
-    }
-
-    /// Each stage's counts since the motion started.
-    fn health(&self) -> HealthByStage {
-        let h = |stage: StageName| {
-            let i = stage.index();
-            let (Some(b), base) = (self.beats[i], self.at_go[i]) else { return StageHealth::default() };
-            let base = |f: fn(&Heartbeat) -> u64| base.as_ref().map_or(0, f);
-            StageHealth {
-                cycles: b.beat.cycles.saturating_sub(base(|h| h.cycles)),
-                missed_deadlines: b.beat.missed_deadlines.saturating_sub(base(|h| h.missed_deadlines)),
-                rejected_samples: b.beat.rejected_samples.saturating_sub(base(|h| h.rejected_samples)),
-                held_ticks: b.beat.held_ticks.saturating_sub(base(|h| h.held_ticks)),
-                max_work_us: b.beat.max_work_ns as f64 * 1e-3,
+    /// A running stage silent for the hang timeout, or listed dead.
+    fn check_stages(&mut self, beacon: &mut Beacon, now: u64) -> Option<Flow> {
+        let limit = self.bounds.hang_timeout_ns();
+        for stage in STAGES {
+            let silent = now.saturating_sub(self.life_ns[stage.index()]);
+            if silent > limit {
+                let reason = format!("neither output nor heartbeat for {:.0} ms (hung)", silent as f64 * 1e-6);
+                return Some(self.fault(beacon, now, stage, FaultKind::Hung, reason));
             }
-        };
-        HealthByStage {
-            plant: h(StageName::Plant),
-            camera: h(StageName::Camera),
-            estimator: h(StageName::Estimator),
-            controller: h(StageName::Controller),
         }
+        if now.saturating_sub(self.last_node_check_ns) >= NODE_CHECK_PERIOD_NS {
+            self.last_node_check_ns = now;
+            if let Ok(dead) = dead_nodes(self.run) {
+                if let Some((stage, d)) = dead.iter().find_map(|d| StageName::from_node(&d.name).map(|s| (s, d))) {
+                    let reason = format!("iceoryx2 lists its node (pid {}) as dead", d.pid);
+                    return Some(self.fault(beacon, now, stage, FaultKind::ListedDead, reason));
+                }
+            }
+        }
+        None
+    }
+
+    fn beacon_if_due(&mut self, beacon: &mut Beacon, now: u64) {
+        if now.saturating_sub(self.last_beacon_ns) >= BEACON_PERIOD_NS {
+            self.send_beacon(beacon, now);
+        }
+    }
+
+    /// The supervisor's heartbeat: it lets the plant move while the run is
+    /// running and orders it to hold while a stage has failed or is being
+    /// restarted.
+    fn send_beacon(&mut self, beacon: &mut Beacon, now: u64) {
+        let hold = self.failing.is_some() || self.recovering.is_some() || self.outcome.is_some();
+        // A beacon that cannot be sent only makes the plant hold: safe.
+        let _ = beacon.send(now, hold);
+        self.last_beacon_ns = now;
     }
 }

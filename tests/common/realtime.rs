@@ -91,9 +91,9 @@ pub fn assert_killed<T: std::fmt::Debug>(victim: StageName, result: Result<T, Re
     }
 }
 
-/// Runs robot `R`'s scenario `s` in real time as run `run` into `out`
-/// (heartbeat timeout 1 s), and once the motion has gone on for `after_s`
-/// applies `act` to `victim`'s process (its pid); returns the run's result.
+/// Runs robot `R`'s scenario `s` in real time as run `run` into `out`, and
+/// once the motion has gone on for `after_s` applies `act` to `victim`'s
+/// process (its pid); returns the run's result.
 #[allow(dead_code)] // not every test binary disturbs a run
 pub fn disturb<R: robots::Robot>(
     s: R::Scenario,
@@ -104,7 +104,7 @@ pub fn disturb<R: robots::Robot>(
     act: impl FnOnce(u32),
 ) -> Result<(), RealtimeError> {
     let (moving_tx, moving_rx) = mpsc::channel();
-    let options = RealtimeOptions { heartbeat_timeout: Duration::from_secs(1), ..options(run) };
+    let options = options(run);
     let out = out.to_path_buf();
     let handle = std::thread::spawn(move || {
         let mut told = false;

@@ -73,7 +73,8 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
         .map_err(|e| StageError::waitset("attach the heartbeat")(&e))?;
     eprintln!("{NAME}: ready (run {}, pid {}, {})", cli.stage.run, std::process::id(), camera.describe());
 
-    let (mut last_state_seq, mut last_start_ns, mut last_end_ns, mut sequence) = (None::<u64>, 0u64, 0u64, 0u64);
+    let (mut last_state_seq, mut last_start_ns, mut last_end_ns) = (None::<u64>, 0u64, 0u64);
+    let mut sequence = cli.stage.first_sequence;
     // a state stamped this long before the last measurement ended still counts
     // as fresh (its stamp precedes its publication by the plant's own work)
     let stale_slack_ns = min_period_ns / 10;

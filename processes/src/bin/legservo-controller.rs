@@ -166,7 +166,7 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
 
     let mut lines: Option<Newest<R::Lines>> = None;
     let mut state: Option<Newest<R::State>> = None;
-    let mut sequence = 0u64;
+    let mut sequence = cli.stage.first_sequence;
     loop {
         let (flow, missed) = ticker.wait(&waitset, |_| ())?;
         if flow == Flow::Stop {

@@ -4,6 +4,7 @@
 //! publishes the leg lines with their fit quality and the stamps of its
 //! work. A frame whose header does not match its payload or the calibrated
 //! camera's size, or whose sequence does not advance, is counted and dropped.
+//! `--resume FILE` starts its tracking from an estimate it published (a restart).
 
 use std::process::ExitCode;
 
@@ -22,6 +23,11 @@ const NAME: &str = "legservo-estimator";
 struct Cli {
     #[command(flatten)]
     stage: StageArgs,
+    /// Take up tracking from the estimate in this file (the bytes of a
+    /// `LinesSample` this robot's estimator published): how the supervisor
+    /// restarts a dead estimator where the legs are.
+    #[arg(long)]
+    resume: Option<std::path::PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -111,6 +117,13 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
     let (k, noise) = (settings.intrinsics, settings.noise);
     let mut work =
         Estimating::<R> { estimator: R::estimator(s)?, width: k.width_px, height: k.height_px, last_sequence: None };
+    if let Some(path) = &cli.resume {
+        let bad = |message: String| StageError::Stage { what: "the estimate to resume from", message };
+        let bytes = std::fs::read(path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        let wire = messages::from_bytes::<LinesSample>(&bytes).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        let lines = R::decode_lines(&wire).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        work.estimator.resume(&lines);
+    }
     let mut node = StageNode::open(StageId::Estimator, &cli.stage)?;
     let input = match noise {
         kinematics::NoiseModel::Rendered => Input::Frames(open_frames(node.node(), node.run())?.receiver()?),
@@ -126,7 +139,7 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
         .map_err(|e| StageError::waitset("attach the heartbeat")(&e))?;
     eprintln!("{NAME}: ready (run {}, pid {})", cli.stage.run, std::process::id());
 
-    let mut sequence = 0;
+    let mut sequence = cli.stage.first_sequence;
     loop {
         let mut woken = false;
         let flow = wait(&waitset, MAX_SLEEP, |id| woken |= id.has_event_from(&new_input) || id.has_event_from(&beat))?;

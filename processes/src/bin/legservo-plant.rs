@@ -9,7 +9,9 @@
 //! as none (zero velocity); the plant holds still until the supervisor's
 //! heartbeat arrives and again as soon as it is older than
 //! `--supervisor-timeout-ms` (the supervisor starts the motion once all four
-//! stages are ready, and stops it by falling silent).
+//! stages are ready, and stops it by falling silent), and from the tick
+//! after a supervisor heartbeat that orders it to hold (a stage failed).
+//! `--resume FILE` starts it at a state it published (a restart).
 
 use std::process::ExitCode;
 
@@ -41,6 +43,11 @@ struct Cli {
     /// Longest time integrated in one tick (ms); a longer gap is a missed deadline.
     #[arg(long, default_value_t = 20.0)]
     max_step_ms: f64,
+    /// Start from the state in this file (the bytes of a `StateSample` this
+    /// robot's plant published) instead of the scenario's start: how the
+    /// supervisor restarts a dead plant where the robot stands.
+    #[arg(long)]
+    resume: Option<std::path::PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -66,8 +73,20 @@ impl StageMain for Cli {
     }
 }
 
+/// The state saved in `path` (a `StateSample`'s bytes), decoded for robot `R`.
+fn saved_state<R: Robot>(path: &std::path::Path) -> Result<R::State, StageError> {
+    let bad = |message: String| StageError::Stage { what: "the state to resume from", message };
+    let bytes = std::fs::read(path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+    let wire = messages::from_bytes::<StateSample>(&bytes).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+    R::decode_state(&wire).map_err(|e| bad(format!("{}: {e}", path.display())))
+}
+
 fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
     let mut plant = R::plant(s)?;
+    if let Some(path) = &cli.resume {
+        let state = saved_state::<R>(path)?;
+        plant.resume(&state).map_err(|e| StageError::Stage { what: "resume", message: e.to_string() })?;
+    }
     let mut node = StageNode::open(StageId::Plant, &cli.stage)?;
     let state_tx = open::<StateSample>(node.node(), node.run())?.sender()?;
     let command_rx = open::<CommandSample>(node.node(), node.run())?.receiver()?;
@@ -89,10 +108,11 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
     plant
         .step(&R::zero_command(0), 0.0, last_ns)
         .map_err(|e| StageError::Stage { what: "plant", message: e.to_string() })?;
-    let mut sequence = 0;
+    let mut sequence = cli.stage.first_sequence;
     state_tx.send(R::encode_state(&plant.state(), sequence))?;
     let mut held: Option<Held<R::Command>> = None;
-    let mut supervisor_ns: Option<u64> = None;
+    // the newest supervisor heartbeat: (stamp, its order to hold)
+    let mut supervisor: Option<(u64, bool)> = None;
     let mut refusals = 0u64;
     eprintln!("{NAME}: ready (run {}, pid {}, period {} µs)", cli.stage.run, std::process::id(), period_ns / 1000);
 
@@ -124,7 +144,9 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
         let mut rejected = 0;
         beats_rx.take_each(|b| match Heartbeat::try_from(b) {
             Ok(h) if h.stage == StageId::Supervisor && h.stamp_ns <= now + period_ns => {
-                supervisor_ns = Some(supervisor_ns.map_or(h.stamp_ns, |t| t.max(h.stamp_ns)))
+                if supervisor.is_none_or(|(t, _)| h.stamp_ns >= t) {
+                    supervisor = Some((h.stamp_ns, h.hold));
+                }
             }
             Ok(_) => (),
             Err(_) => rejected += 1,
@@ -133,7 +155,7 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
             node.rejected();
         }
         let fresh = |stamp: u64, limit: u64| ns_since(now, stamp).is_some_and(|age| age <= limit);
-        let moving = supervisor_ns.is_some_and(|t| fresh(t, supervisor_timeout));
+        let moving = supervisor.is_some_and(|(t, hold)| !hold && fresh(t, supervisor_timeout));
         let command = match held {
             Some(h) if moving && fresh(h.issued_ns, command_timeout) => h.command,
             _ => {

@@ -348,5 +348,45 @@ impl EstimatorStage for Estimator {
         lines
     }
 
+    fn resume(&mut self, lines: &DeltaLines) {
+        for (prediction, leg) in self.prediction_c.iter_mut().zip(&lines.forearms) {
+            if leg.valid {
+                *prediction = leg.line_c;
+            }
+        }
+        if let Some(p) = lines.platform_b {
+            (self.platform_b, self.platform_stamp_ns) = (p, Some(lines.state_stamp_ns));
+        }
+        self.velocity_b = Vector3::zeros();
+    }
+
     estimator::kept_trace_methods!(trace);
+}
+
+#[cfg(test)]
+mod resume_tests {
+    use super::*;
+    use crate::delta::schema::DeltaScenario;
+    use crate::Robot;
+
+    #[test]
+    fn resume_takes_the_valid_forearms_and_the_platform_point() {
+        let s =
+            DeltaScenario::parse(crate::delta::Delta::DEFAULT_SCENARIO, std::path::Path::new("delta.toml")).unwrap();
+        let (model, camera) = (s.model_robot(), s.camera_model().unwrap());
+        let (start, there) = (Vector3::new(0.0, 0.0, -0.6), Vector3::new(0.1, -0.05, -0.7));
+        let mut est = Estimator::new(EstimatorConfig::new(camera, model), start).unwrap();
+        let lines_at = |p: &Vector3<f64>| model.forearm_lines_c(p, &model.ik(p).unwrap(), &camera.c_from_b).unwrap();
+        let (at_start, at_there) = (lines_at(&start), lines_at(&there));
+        let leg = |line_c, valid| LegEstimate { line_c, valid, residual_px: 0.0, points: 20 };
+        let lines = DeltaLines {
+            state_stamp_ns: 5_000_000,
+            forearms: [leg(at_there[0], true), leg(at_there[1], false), leg(at_there[2], true)],
+            platform_b: Some(there),
+        };
+        EstimatorStage::resume(&mut est, &lines);
+        assert_eq!(est.prediction(), &[at_there[0], at_start[1], at_there[2]]);
+        // at rest where the estimate was, whenever the next frame comes
+        assert_eq!(est.predicted_platform_b(6_000_000), there);
+    }
 }

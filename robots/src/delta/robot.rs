@@ -36,8 +36,13 @@ impl Robot for Delta {
     const DEFAULT_SCENARIO_PATH: &'static str = "scenarios/delta.toml";
     /// Rendered frames of the default scene come every 40–65 ms on the
     /// software renderer: lines older than 250 ms mean a stage has stopped.
-    const SUPERVISION: Supervision =
-        Supervision { max_lines_age_s: 0.250, max_state_age_s: 0.020, command_timeout_s: 0.005 };
+    const SUPERVISION: Supervision = Supervision {
+        max_lines_age_s: 0.250,
+        max_state_age_s: 0.020,
+        command_timeout_s: 0.005,
+        hang_timeout_s: crate::robot::DEFAULT_HANG_TIMEOUT_S,
+        restarts: 0,
+    };
 
     type Scenario = DeltaScenario;
     type State = DeltaState;

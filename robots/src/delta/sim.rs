@@ -120,6 +120,16 @@ impl plant::PlantStage for Plant {
     fn step(&mut self, command: &DeltaCommand, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
         Plant::step(self, command, dt_s, stamp_ns)
     }
+
+    fn resume(&mut self, state: &DeltaState) -> Result<(), PlantError> {
+        let q = state.q;
+        self.config
+            .robot
+            .fk(&q, self.config.assembly)
+            .map_err(|e| PlantError::NotAssemblable { q: q.into(), source: e.into() })?;
+        (self.q, self.qdot, self.stamp_ns) = (q, Vector3::zeros(), state.stamp_ns);
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -137,6 +147,23 @@ mod tests {
             substeps: 1,
         };
         Plant::new(config, q0).unwrap()
+    }
+
+    #[test]
+    fn resume_takes_a_published_state_at_rest_and_refuses_an_unassemblable_one() {
+        let mut moved = plant();
+        let c = DeltaCommand { state_stamp_ns: 0, qdot: Vector3::new(0.3, -0.1, 0.2) };
+        for k in 1..=50 {
+            moved.step(&c, 1e-3, k * 1_000_000).unwrap();
+        }
+        let mut fresh = plant();
+        plant::PlantStage::resume(&mut fresh, &moved.state()).unwrap();
+        assert_eq!((fresh.state().q, fresh.state().stamp_ns), (moved.state().q, moved.state().stamp_ns));
+        assert_eq!(fresh.state().qdot, Vector3::zeros());
+        assert_eq!(fresh.platform(), moved.platform());
+        let bad = DeltaState { q: Vector3::new(f64::NAN, 0.0, 0.0), ..moved.state() };
+        assert!(plant::PlantStage::resume(&mut fresh, &bad).is_err());
+        assert_eq!(fresh.state().q, moved.state().q, "a refused state changes nothing");
     }
 
     #[test]

@@ -171,6 +171,14 @@ impl EstimatorStage for Estimator {
         lines
     }
 
+    fn resume(&mut self, lines: &LegLines) {
+        for (prediction, leg) in self.prediction_c.iter_mut().zip(&lines.legs) {
+            if leg.valid {
+                *prediction = leg.line_c;
+            }
+        }
+    }
+
     estimator::kept_trace_methods!(trace);
 }
 
@@ -214,6 +222,21 @@ mod tests {
             truth_c,
         );
         (est, obs, truth_c)
+    }
+
+    #[test]
+    fn resume_takes_the_published_valid_lines_as_the_predictions() {
+        let (_, _, there) = setup(Vector2::new(0.036, 0.082), NoiseModel::Ideal);
+        let (mut est, _, start) = setup(Vector2::new(0.0, 0.196), NoiseModel::Ideal);
+        let estimate = |line_c, valid| LegEstimate { line_c, valid, residual_px: 0.0, points: 20 };
+        // leg 1 measured there, leg 2 not: only leg 1's prediction moves
+        let lines = LegLines {
+            state_stamp_ns: 7,
+            legs: [estimate(there[0], true), estimate(there[1], false)],
+            end_effector_b: None,
+        };
+        EstimatorStage::resume(&mut est, &lines);
+        assert_eq!(est.prediction(), &[there[0], start[1]]);
     }
 
     #[test]

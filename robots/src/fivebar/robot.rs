@@ -36,8 +36,13 @@ impl Robot for Fivebar {
     const DEFAULT_SCENARIO_PATH: &'static str = "scenarios/fivebar.toml";
     /// Frames come every 3–4 ms (exact edges faster): lines older than 30 ms
     /// mean a stage has stopped.
-    const SUPERVISION: Supervision =
-        Supervision { max_lines_age_s: 0.030, max_state_age_s: 0.020, command_timeout_s: 0.005 };
+    const SUPERVISION: Supervision = Supervision {
+        max_lines_age_s: 0.030,
+        max_state_age_s: 0.020,
+        command_timeout_s: 0.005,
+        hang_timeout_s: crate::robot::DEFAULT_HANG_TIMEOUT_S,
+        restarts: 0,
+    };
 
     type Scenario = Scenario;
     type State = PlantState;

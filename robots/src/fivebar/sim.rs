@@ -116,6 +116,13 @@ impl plant::PlantStage for Plant {
     fn step(&mut self, command: &JointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
         Plant::step(self, command, dt_s, stamp_ns)
     }
+
+    fn resume(&mut self, state: &PlantState) -> Result<(), PlantError> {
+        let q = state.q;
+        self.config.robot.fk(&q).map_err(|source| PlantError::NotAssemblable { q1: q[0], q2: q[1], source })?;
+        (self.q, self.qdot, self.stamp_ns) = (q, Vector2::zeros(), state.stamp_ns);
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -128,6 +135,25 @@ mod tests {
 
     fn c0_q() -> Vector2<f64> {
         FiveBar::thesis().ik(&Vector2::new(0.0, 0.196)).unwrap()
+    }
+
+    #[test]
+    fn resume_takes_a_published_state_at_rest_and_refuses_an_unassemblable_one() {
+        let mut moved = Plant::new(config(), c0_q()).unwrap();
+        let cmd = JointCommand { state_stamp_ns: 0, qdot: Vector2::new(0.3, -0.2) };
+        for k in 1..=50 {
+            moved.step(&cmd, 0.001, k * 1_000_000).unwrap();
+        }
+        let mut fresh = Plant::new(config(), c0_q()).unwrap();
+        plant::PlantStage::resume(&mut fresh, &moved.state()).unwrap();
+        assert_eq!((fresh.state().q, fresh.state().stamp_ns), (moved.state().q, moved.state().stamp_ns));
+        assert_eq!(fresh.state().qdot, Vector2::zeros());
+        assert_eq!(fresh.end_effector(), moved.end_effector());
+        // B1 straight up, B2 straight down: 0.81 m apart, the distal legs reach 0.70
+        let apart =
+            PlantState { q: Vector2::new(std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2), ..moved.state() };
+        assert!(matches!(plant::PlantStage::resume(&mut fresh, &apart), Err(PlantError::NotAssemblable { .. })));
+        assert_eq!(fresh.state().q, moved.state().q, "a refused state changes nothing");
     }
 
     #[test]

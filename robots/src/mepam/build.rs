@@ -130,6 +130,10 @@ impl EstimatorStage for Estimator {
         self.lines(state_stamp_ns, result)
     }
 
+    fn resume(&mut self, lines: &MepamLines) {
+        self.estimator.resume(&lines.lines_c, lines.pose.as_ref());
+    }
+
     estimator::kept_trace_methods!(trace);
 }
 

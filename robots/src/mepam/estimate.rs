@@ -181,6 +181,20 @@ impl MepamEstimator {
         &self.config
     }
 
+    /// Takes up tracking from a published estimate: its rods' lines become
+    /// the predictions, and its pose (where it had one) the assembly mode's
+    /// reference. Non-finite values are left out.
+    pub fn resume(&mut self, lines_c: &[Line; ARMS], pose: Option<&Pose>) {
+        for (prediction, line) in self.prediction_c.iter_mut().zip(lines_c) {
+            if line.u.iter().chain(line.h.iter()).all(|v| v.is_finite()) {
+                *prediction = *line;
+            }
+        }
+        if let Some(p) = pose.filter(|p| p.is_finite()) {
+            self.pose = *p;
+        }
+    }
+
     /// The current prediction of each rod (its last estimate).
     pub fn prediction(&self) -> &[Line; ARMS] {
         &self.prediction_c

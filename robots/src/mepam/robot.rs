@@ -37,8 +37,13 @@ impl Robot for Mepam {
     const DEFAULT_SCENARIO_PATH: &'static str = "scenarios/mepam.toml";
     /// Rendered frames come about every 13 ms (79 frames/s on the software
     /// renderer): lines older than 100 ms mean a stage has stopped.
-    const SUPERVISION: Supervision =
-        Supervision { max_lines_age_s: 0.100, max_state_age_s: 0.020, command_timeout_s: 0.005 };
+    const SUPERVISION: Supervision = Supervision {
+        max_lines_age_s: 0.100,
+        max_state_age_s: 0.020,
+        command_timeout_s: 0.005,
+        hang_timeout_s: crate::robot::DEFAULT_HANG_TIMEOUT_S,
+        restarts: 0,
+    };
 
     type Scenario = MepamScenario;
     type State = MepamTrueState;

@@ -162,6 +162,16 @@ impl plant::PlantStage for MepamPlant {
     fn step(&mut self, command: &MepamJointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), MepamPlantError> {
         MepamPlant::step(self, command, dt_s, stamp_ns)
     }
+
+    /// The joints and the true pose of `s`, checked: the platform tracked
+    /// from that pose at those joints must stay where the state says.
+    fn resume(&mut self, s: &Self::State) -> Result<(), MepamPlantError> {
+        let q = s.state.q;
+        let pose =
+            self.track(&q, &s.true_pose).map_err(|source| MepamPlantError::NotAssemblable { q: q.into(), source })?;
+        (self.q, self.qdot, self.pose, self.stamp_ns) = (q, Vector6::zeros(), pose, s.state.stamp_ns);
+        Ok(())
+    }
 }
 
 #[cfg(test)]

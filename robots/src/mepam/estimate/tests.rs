@@ -244,3 +244,19 @@ fn bad_configuration_and_start_are_errors() {
     let good = MepamEstimatorConfig::new(cam(), Mepam::thesis());
     assert!(matches!(MepamEstimator::new(good, &nan), Err(MepamEstimateError::Assembly { .. })));
 }
+
+#[test]
+fn resume_takes_a_published_estimate_s_lines_and_pose() {
+    let (start, there) = (pose(&X0), pose(&TARGETS[0]));
+    let mut est = estimator(cam(), &start);
+    let mut lines = true_lines_c(&cam(), &there);
+    lines[2].u.x = f64::NAN; // a rod whose line is no line is left as predicted
+    est.resume(&lines, Some(&there));
+    let expected_third = true_lines_c(&cam(), &start)[2];
+    for (i, (p, l)) in est.prediction().iter().zip(&lines).enumerate() {
+        assert_eq!(p, if i == 2 { &expected_third } else { l }, "rod {}", i + 1);
+    }
+    // from there, the exact edges of there give back its pose at once
+    let out = est.update(&edges(&cam(), &there, NoiseModel::Ideal)).unwrap();
+    assert!((out.fk.pose.position_m - there.position_m).norm() < 1e-9, "{:?}", out.fk.pose);
+}

@@ -121,3 +121,24 @@ fn non_finite_command_is_refused_and_zeroes_velocity() {
     assert_eq!(p.state().q, q0);
     assert_eq!(p.state().qdot, Vector6::zeros());
 }
+
+#[test]
+fn resume_takes_a_published_state_with_its_pose_at_rest() {
+    use plant::PlantStage;
+    let mut moved = MepamPlant::new(config(), &x0()).unwrap();
+    let v = Vector6::new(0.1, -0.2, 0.05, 0.1, -0.1, 0.2);
+    for k in 1..=100 {
+        moved.step(&command(v), 0.001, k * 1_000_000).unwrap();
+    }
+    let mut fresh = MepamPlant::new(config(), &x0()).unwrap();
+    PlantStage::resume(&mut fresh, &PlantStage::state(&moved)).unwrap();
+    assert_eq!(fresh.state().q, moved.state().q);
+    assert_eq!(fresh.state().qdot, Vector6::zeros());
+    let (a, b) = (fresh.pose(), moved.pose());
+    assert!((a.position_m - b.position_m).norm() < 1e-12 && (a.rpy_rad - b.rpy_rad).norm() < 1e-12, "{a:?} vs {b:?}");
+    // joints no platform can reach: refused, nothing changes
+    let mut far = PlantStage::state(&moved);
+    far.state.q = Vector6::repeat(5.0);
+    assert!(PlantStage::resume(&mut fresh, &far).is_err());
+    assert_eq!(fresh.state().q, moved.state().q);
+}
