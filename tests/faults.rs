@@ -122,7 +122,15 @@ fn a_normal_run_never_holds_for_stale_inputs() {
         let (run, out) = (run_name("fresh"), out_dir("fresh"));
         let mut s = default_scene();
         s.run.duration_s = 2.0;
-        run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| ()).expect("the run converges");
+        // while it moves, no file of the run is open to other users
+        let mut open_to_others: Option<Vec<String>> = None;
+        run_realtime_with::<Fivebar>(&s, &out, &options(&run), |st| {
+            if open_to_others.is_none() && st.phase == legservo::realtime::Phase::Running {
+                open_to_others = Some(files_open_to_others(&run));
+            }
+        })
+        .expect("the run converges");
+        assert_eq!(open_to_others, Some(Vec::new()), "files of the running run that other users may open");
         assert_clean(&run);
         let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
         let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -131,6 +139,27 @@ fn a_normal_run_never_holds_for_stale_inputs() {
         assert!(sup["plant_held_ticks"].as_u64().is_some(), "{sup}");
         assert!((sup["max_lines_age_ms"].as_f64().unwrap() - 30.0).abs() < 1e-9, "{sup}");
     });
+}
+
+/// The run's root directory if other users may enter or list it, and its
+/// shared-memory files that they may read or write (what is inside the
+/// root is out of their reach when the root is not).
+fn files_open_to_others(run: &str) -> Vec<String> {
+    use std::os::unix::fs::PermissionsExt;
+    let mode = |p: &Path| std::fs::metadata(p).map(|m| m.permissions().mode()).unwrap_or(0);
+    let root = PathBuf::from(format!("/tmp/lsv-{run}"));
+    let mut open = Vec::new();
+    if mode(&root) & 0o077 != 0 {
+        open.push(format!("{} ({:o})", root.display(), mode(&root) & 0o777));
+    }
+    for entry in std::fs::read_dir("/dev/shm").unwrap().flatten() {
+        let path = entry.path();
+        let ours = entry.file_name().to_string_lossy().starts_with(&format!("lsv_{run}_"));
+        if ours && mode(&path) & 0o066 != 0 {
+            open.push(format!("{} ({:o})", path.display(), mode(&path) & 0o777));
+        }
+    }
+    open
 }
 
 /// Starts `supervisor run scenarios/fivebar.toml --out OUT` (real time) and

@@ -66,6 +66,13 @@ pub enum RunError {
     },
     #[error("run {run:?} still has {alive} live node(s) (pids {pids:?}); stop them before teardown")]
     NodesAlive { run: String, alive: usize, pids: Vec<u32> },
+    #[error("run {run:?}: cannot take other users' access off {path}: {source}")]
+    Restrict {
+        run: String,
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("run {run:?}: removing {path} failed: {source}")]
     Remove {
         run: String,

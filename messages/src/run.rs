@@ -148,6 +148,31 @@ impl Run {
         Ok(out)
     }
 
+    /// Takes every group and other permission off the run's files: its
+    /// root directory becomes 0700 (iceoryx2 makes it 0750; what is inside
+    /// is then out of other users' reach) and its shared-memory files lose
+    /// their group and other bits (iceoryx2 creates its node counter,
+    /// `*.global_mgmt`, readable and writable by everyone, whatever the
+    /// configuration says). Call it once the first node of the run exists;
+    /// every process of the run is one user's. Returns the files changed.
+    pub fn restrict_access(&self) -> Result<usize, RunError> {
+        use std::os::unix::fs::PermissionsExt;
+        let chmod = |path: &StdPath, keep: u32| -> Result<bool, RunError> {
+            let io = |source| RunError::Restrict { run: self.name.0.clone(), path: path.to_path_buf(), source };
+            let mode = std::fs::metadata(path).map_err(io)?.permissions().mode();
+            if mode & 0o077 == 0 {
+                return Ok(false);
+            }
+            std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode & keep)).map_err(io)?;
+            Ok(true)
+        };
+        let mut changed = usize::from(self.root.exists() && chmod(&self.root, 0o700)?);
+        for file in self.shm_files()? {
+            changed += usize::from(chmod(&file, 0o700)?);
+        }
+        Ok(changed)
+    }
+
     /// Removes the stale resources of the run's dead nodes (a stage process
     /// that died without cleaning up): their ports' places in the services
     /// become free for the process that replaces them. Returns how many

@@ -131,6 +131,8 @@ fn supervise<R: Robot>(
     let mut procs = ProcessSet::default();
     let rendered = R::settings(s).noise == kinematics::NoiseModel::Rendered;
     let mut recorder = Recorder::<R>::open(run, rendered)?;
+    // its node made the run's root and node counter: other users keep out
+    run.restrict_access()?;
     let launch = restart::Launch::new(binaries, stage_args(scenario_path, run.name().as_str()), options, out);
     for stage in STAGES {
         launch.start(&mut procs, stage, &[])?;
