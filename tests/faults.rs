@@ -141,6 +141,33 @@ fn a_normal_run_never_holds_for_stale_inputs() {
     });
 }
 
+/// A camera at 50 frames/s (`camera.frame_rate_hz`) is slow, not failed:
+/// no fault, nothing moves on stale lines, the frames come at the rate
+/// asked, and the run converges.
+#[test]
+fn a_camera_slowed_to_50_frames_per_second_is_no_fault() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, out) = (run_name("slow"), out_dir("slow"));
+        let mut s = default_scene();
+        s.run.duration_s = 3.0;
+        s.camera.frame_rate_hz = Some(50.0);
+        s.validate().unwrap();
+        run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| ()).expect("the run converges");
+        assert_clean(&run);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        let l = &summary["latency"];
+        let rate = l["frame_rate_hz"].as_f64().unwrap();
+        let travel = l["supervision"]["travel_on_stale_lines_rad"].as_f64().unwrap();
+        eprintln!("50 fps camera: {rate:.1} frames/s, {travel:.1e} rad on stale lines, {}", summary["final_error_m"]);
+        assert_eq!(l["faults"], serde_json::json!([]), "{l}");
+        assert!((45.0..=50.5).contains(&rate), "{rate} frames/s");
+        assert!(travel <= 0.01, "{travel} rad on stale lines");
+        assert_eq!(summary["converged"], true, "{summary}");
+    });
+}
+
 /// The run's root directory if other users may enter or list it, and its
 /// shared-memory files that they may read or write (what is inside the
 /// root is out of their reach when the root is not).

@@ -51,6 +51,11 @@ pub enum Topic {
     Lines,
     Command,
     Heartbeat,
+    /// The supervisor's own heartbeat, which lets the plant move or orders
+    /// it to hold: one publisher, so no other process can send it (nor
+    /// crowd it out of the plant's buffer, as a flood of the shared
+    /// heartbeat topic could).
+    Beacon,
 }
 
 /// What a service admits: fixed per topic.
@@ -87,6 +92,7 @@ impl Topic {
             Self::Lines => ("lines", 1, 3),
             Self::Command => ("command", 1, 3),
             Self::Heartbeat => ("heartbeat", 6, 2),
+            Self::Beacon => ("beacon", 1, 2),
         };
         let max_buffer = if self == Self::Frame { FRAME_RECORDING_BUFFER } else { RECORDING_BUFFER };
         ServiceSpec { label, max_publishers, max_subscribers, max_buffer }
@@ -125,6 +131,11 @@ pub struct Channel<P: Debug + IceoryxSend + ?Sized + 'static, H: Debug + ZeroCop
 /// Opens (or creates) the topic of sample type `T` in `run`.
 pub fn open<T: TopicSample>(node: &Node<Ipc>, run: &Run) -> Result<Channel<T>, ServiceError> {
     open_fixed::<T>(node, run, T::TOPIC.spec())
+}
+
+/// Opens (or creates) the supervisor's beacon topic ([`Topic::Beacon`]).
+pub fn open_beacon(node: &Node<Ipc>, run: &Run) -> Result<Channel<HeartbeatSample>, ServiceError> {
+    open_fixed::<HeartbeatSample>(node, run, Topic::Beacon.spec())
 }
 
 /// Opens (or creates) the image topic: `[u8]` payload with a [`FrameHeader`].

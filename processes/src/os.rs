@@ -120,6 +120,11 @@ impl ParentWatch {
         Self { parent: std::os::unix::process::parent_id() }
     }
 
+    /// The pid of the process that started this one.
+    pub fn pid(&self) -> u32 {
+        self.parent
+    }
+
     /// The original parent's pid, while it is still the parent.
     pub fn lost(&self) -> Option<u32> {
         (std::os::unix::process::parent_id() != self.parent).then_some(self.parent)

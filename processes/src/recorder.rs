@@ -15,7 +15,7 @@ use std::time::Duration;
 use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
-use messages::services::{open, open_frames, Receiver, Sender};
+use messages::services::{open, open_beacon, open_frames, Receiver, Sender};
 use messages::{
     CommandSample, DecodeError, EdgesSample, FrameHeader, Heartbeat, HeartbeatSample, Ipc, LinesSample, Run, StageId,
     StateSample,
@@ -189,7 +189,7 @@ impl<R: Robot> Recorder<R> {
             lines_rx: open::<LinesSample>(&node, run)?.recording_receiver()?,
             command_rx: open::<CommandSample>(&node, run)?.recording_receiver()?,
             beats_rx: beats.recording_receiver()?,
-            beat_tx: beats.sender()?,
+            beat_tx: open_beacon(&node, run)?.sender()?,
             beat,
             node,
             run: run.clone(),

@@ -196,6 +196,11 @@ impl StageNode {
         self.beat.cycles
     }
 
+    /// The pid of the process that started this stage: its supervisor.
+    pub fn supervisor_pid(&self) -> u32 {
+        self.parent.pid()
+    }
+
     /// Sends the heartbeat when due (the first one at once); fails when the supervisor is gone.
     pub fn beat_if_due(&mut self, now_ns: u64) -> Result<(), StageError> {
         if now_ns < self.next_beat_ns {
@@ -212,6 +217,15 @@ impl StageNode {
         self.next_beat_ns = now_ns + self.period_ns;
         Ok(())
     }
+}
+
+/// The supervisor's order in heartbeat `h` as `(stamp_ns, hold)`, if it is
+/// one to take: a supervisor heartbeat sent by `supervisor_pid` (the process
+/// that started this stage; another sender of supervisor heartbeats is an
+/// impostor) and stamped no later than `latest_ns`.
+pub fn supervisor_order(h: &Heartbeat, supervisor_pid: u32, latest_ns: u64) -> Option<(u64, bool)> {
+    (h.stage == StageId::Supervisor && h.pid == supervisor_pid && h.stamp_ns <= latest_ns)
+        .then_some((h.stamp_ns, h.hold))
 }
 
 /// The node name of a stage (also how a supervisor finds it in node listings).
@@ -354,6 +368,29 @@ mod tests {
         assert_eq!(t.next_ns, 12_300);
         t.rephase(10_300, 12_300);
         assert_eq!(t.next_ns, 13_300, "a tick at exactly now is past");
+    }
+
+    #[test]
+    fn only_the_supervisor_s_own_heartbeats_are_orders() {
+        let beat = Heartbeat {
+            stage: StageId::Supervisor,
+            pid: 100,
+            sequence: 1,
+            stamp_ns: 5_000,
+            cycles: 0,
+            last_work_ns: 0,
+            max_work_ns: 0,
+            missed_deadlines: 0,
+            rejected_samples: 0,
+            held_ticks: 0,
+            source_id: 0,
+            hold: true,
+        };
+        assert_eq!(supervisor_order(&beat, 100, 6_000), Some((5_000, true)));
+        assert_eq!(supervisor_order(&beat, 101, 6_000), None, "another process's supervisor heartbeat");
+        assert_eq!(supervisor_order(&beat, 100, 4_000), None, "stamped in the future");
+        let stage = Heartbeat { stage: StageId::Camera, ..beat };
+        assert_eq!(supervisor_order(&stage, 100, 6_000), None, "a stage's heartbeat");
     }
 
     #[test]

@@ -52,6 +52,8 @@ pub struct Settings<'a> {
     pub c_from_b: Option<nalgebra::Isometry3<f64>>,
     /// The real-time loop's age bounds.
     pub supervision: Supervision,
+    /// The camera's frame rate in real time (frames/s; `None`: as fast as it renders).
+    pub frame_rate_hz: Option<f64>,
 }
 
 /// How old the real-time loop's inputs may be before it holds the robot

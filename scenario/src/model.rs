@@ -47,6 +47,12 @@ pub struct CameraSection {
     pub true_intrinsics: Option<IntrinsicsSection>,
     /// How frames are rendered (`rendered` noise).
     pub render: RenderSection,
+    /// The camera's frame rate in real time (frames/s), e.g. an industrial
+    /// camera's 50; left out, it draws each fresh plant state as fast as it
+    /// can, at most one frame per control period. Lockstep measures at every
+    /// control tick whatever this says.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_rate_hz: Option<f64>,
 }
 
 /// `[camera.true_intrinsics]`: the camera's true focal lengths, skew and

@@ -135,6 +135,9 @@ impl Checker<'_> {
             return Err(c.fail("camera.render.samples_per_axis", cam.render.samples_per_axis, "must be in [1, 16]"));
         }
         c.range("camera.render.noise_sigma_grey", cam.render.noise_sigma_grey, 0.0, 128.0, true)?;
+        if let Some(f) = cam.frame_rate_hz {
+            c.range("camera.frame_rate_hz", f, 0.0, 100_000.0, false)?;
+        }
         if let Some(p) = &cam.true_pose {
             c.pose("camera.true_pose", p)?;
         }

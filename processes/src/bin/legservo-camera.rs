@@ -1,5 +1,6 @@
 //! `legservo-camera`: the camera as a process. Woken by each new plant
 //! state; at most one measurement per control period (`controller.period_s`),
+//! or at `camera.frame_rate_hz` where the scenario gives one,
 //! always of a fresh state: states that arrive while it works are skipped,
 //! and so is the newest one when it came in during the last measurement
 //! (drawing it would add its age, up to a plant period, to the frame's
@@ -64,6 +65,9 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
         }
     };
     let min_period_ns = period_ns::<R>(s);
+    // a camera with a frame rate takes its frames on a fixed grid of that period
+    let frame_period_ns = R::settings(s).frame_rate_hz.map(|f| ((1e9 / f).round() as u64).max(min_period_ns));
+    let mut frame_due_ns = 0u64;
     let waitset = waitset()?;
     let new_state = waitset
         .attach_notification(state_rx.listener())
@@ -109,10 +113,19 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
             node.rejected(); // stamped in the future
             continue;
         }
-        // At most one measurement per period; a quarter period of slack, so
-        // a state that arrives a little early through tick jitter still counts.
-        if start < last_start_ns + min_period_ns * 3 / 4 {
-            continue;
+        match frame_period_ns {
+            // the first state at or after the frame's time; a frame that came
+            // late moves the grid rather than crowding the next one
+            Some(p) => {
+                if start < frame_due_ns {
+                    continue;
+                }
+                frame_due_ns = if start - frame_due_ns < p { frame_due_ns + p } else { start + p };
+            }
+            // At most one measurement per period; a quarter period of slack, so
+            // a state that arrives a little early through tick jitter still counts.
+            None if start < last_start_ns + min_period_ns * 3 / 4 => continue,
+            None => {}
         }
         last_start_ns = start;
         match measure::<R>(&mut camera, &output, &state, sequence, start) {

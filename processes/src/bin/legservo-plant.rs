@@ -11,17 +11,20 @@
 //! `--supervisor-timeout-ms` (the supervisor starts the motion once all four
 //! stages are ready, and stops it by falling silent), and from the tick
 //! after a supervisor heartbeat that orders it to hold (a stage failed).
+//! It reads them on the supervisor's own beacon topic (one publisher), and
+//! only from the process that started it.
 //! `--resume FILE` starts it at a state it published (a restart).
 
 use std::process::ExitCode;
 
 use clap::Parser;
-use messages::services::open;
-use messages::{CommandSample, Heartbeat, HeartbeatSample, StageId, StateSample};
+use messages::services::{open, open_beacon};
+use messages::{CommandSample, Heartbeat, StageId, StateSample};
 use plant::PlantStage;
 use processes::os::now_ns;
 use processes::stage::{
-    exit_with, ns_since, period_ns, waitset, Flow, StageArgs, StageError, StageMain, StageNode, Ticker,
+    exit_with, ns_since, period_ns, supervisor_order, waitset, Flow, StageArgs, StageError, StageMain, StageNode,
+    Ticker,
 };
 use robots::Robot;
 
@@ -90,7 +93,7 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
     let mut node = StageNode::open(StageId::Plant, &cli.stage)?;
     let state_tx = open::<StateSample>(node.node(), node.run())?.sender()?;
     let command_rx = open::<CommandSample>(node.node(), node.run())?.receiver()?;
-    let beats_rx = open::<HeartbeatSample>(node.node(), node.run())?.receiver()?;
+    let beats_rx = open_beacon(node.node(), node.run())?.receiver()?;
 
     let period_ns = period_ns::<R>(s);
     let waitset = waitset()?;
@@ -142,13 +145,15 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
             }
         }
         let mut rejected = 0;
+        let supervisor_pid = node.supervisor_pid();
         beats_rx.take_each(|b| match Heartbeat::try_from(b) {
-            Ok(h) if h.stage == StageId::Supervisor && h.stamp_ns <= now + period_ns => {
-                if supervisor.is_none_or(|(t, _)| h.stamp_ns >= t) {
-                    supervisor = Some((h.stamp_ns, h.hold));
+            Ok(h) => {
+                if let Some((t, hold)) = supervisor_order(&h, supervisor_pid, now + period_ns) {
+                    if supervisor.is_none_or(|(last, _)| t >= last) {
+                        supervisor = Some((t, hold));
+                    }
                 }
             }
-            Ok(_) => (),
             Err(_) => rejected += 1,
         })?;
         for _ in 0..rejected {

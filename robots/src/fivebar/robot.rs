@@ -75,6 +75,7 @@ impl Robot for Fivebar {
             intrinsics: s.camera.intrinsics(),
             c_from_b: s.camera.calibrated().ok().map(|c| c.c_from_b),
             supervision: Supervision::resolve(&s.supervision, Self::SUPERVISION),
+            frame_rate_hz: s.camera.frame_rate_hz,
         }
     }
 

@@ -79,6 +79,7 @@ impl Robot for Mepam {
             intrinsics: s.camera.intrinsics(),
             c_from_b: s.camera.calibrated().ok().map(|c| c.c_from_b),
             supervision: Supervision::resolve(&s.supervision, Self::SUPERVISION),
+            frame_rate_hz: s.camera.frame_rate_hz,
         }
     }
 
