@@ -1,7 +1,8 @@
 //! Restarts (`--restart`): each stage of the default scene killed (SIGKILL)
 //! or stopped (SIGSTOP) at a seeded random moment of the motion, and
 //! restarted by the supervisor. Every case must be detected within 20 ms
-//! of the injection at p99 (each within 100 ms), move the robot at most
+//! of the injection at p99 (each within 100 ms), hold the plant within two
+//! control periods of the detection (at the median), move the robot at most
 //! 0.01 rad on stale lines, converge to 0.1 mm in the end and leave no
 //! process or file of the run behind.
 //!
@@ -49,6 +50,7 @@ struct Case {
     at_s: f64,
     detection_ms: f64,
     recovery_ms: f64,
+    held_after_ms: f64,
     travel_rad: f64,
     final_error_m: f64,
 }
@@ -97,13 +99,20 @@ fn inject(victim: StageName, signal: Kill, at_s: f64, tag: &str) -> Case {
         at_s,
         detection_ms: detected_ns.saturating_sub(injected_ns) as f64 * 1e-6,
         recovery_ms: ms("recovery_ms"),
+        held_after_ms: ms("held_after_ms"),
         travel_rad: ms("travel_on_stale_lines_rad"),
         final_error_m: summary["final_error_m"].as_f64().expect("final_error_m"),
     };
     eprintln!(
-        "{tag}: {:?} at {:.2} s: detected {:.1} ms later, moving again after {:.0} ms, {:.1e} rad on stale lines, \
-         final error {:.2e} m",
-        case.signal, case.at_s, case.detection_ms, case.recovery_ms, case.travel_rad, case.final_error_m
+        "{tag}: {:?} at {:.2} s: detected {:.1} ms later, held {:.1} ms after that, moving again after {:.0} ms, \
+         {:.1e} rad on stale lines, final error {:.2e} m",
+        case.signal,
+        case.at_s,
+        case.detection_ms,
+        case.held_after_ms,
+        case.recovery_ms,
+        case.travel_rad,
+        case.final_error_m
     );
     case
 }
@@ -144,5 +153,14 @@ fn every_stage_killed_or_stopped_anywhere_in_the_motion_is_restarted_and_the_run
             assert!(c.detection_ms <= 100.0, "{what}: detected {} ms after the injection", c.detection_ms);
         }
         assert!(p99 <= 20.0, "detection p99 {p99} ms: {detection:?}");
+        // the plant holds within two control periods (2 ms) of another
+        // stage's detected fault (a dead plant moves nothing: its own faults
+        // end with the restarted plant's first state)
+        let mut held: Vec<f64> =
+            cases.iter().filter(|c| c.victim != StageName::Plant).map(|c| c.held_after_ms).collect();
+        held.sort_by(f64::total_cmp);
+        eprintln!("held after the detection: p50 {:.1} ms, max {:.1} ms", held[held.len() / 2], held[held.len() - 1]);
+        assert!(held[held.len() / 2] <= 2.0, "held after the detection, p50: {held:?}");
+        assert!(held[held.len() - 1] <= 20.0, "held after the detection, max: {held:?}");
     });
 }

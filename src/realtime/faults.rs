@@ -68,6 +68,11 @@ pub struct FaultReport {
     /// The largest joint's travel (rad) from the detection to the recovery
     /// (or the run's end), while the supervisor held the robot still.
     pub travel_after_detection_rad: f64,
+    /// Detection → the first plant state with every joint at rest (ms):
+    /// how soon the hold order took (for a fault of the plant itself, which
+    /// moves nothing while dead or stopped: its restarted process's first
+    /// state); `None` if none came.
+    pub held_after_ms: Option<f64>,
 }
 
 /// A row of the trajectory as the fault report reads it: `(stamp_ns,
@@ -75,8 +80,15 @@ pub struct FaultReport {
 pub(crate) type TravelRow = (u64, [f64; robots::MAX_COORDS], Option<u64>);
 
 /// The reports of `faults` over `rows` (the recorded trajectory, in stamp
-/// order) of a run whose motion started at `go_ns`.
-pub(crate) fn reports(faults: &[Fault], rows: &[TravelRow], go_ns: u64, max_lines_age_ns: u64) -> Vec<FaultReport> {
+/// order; `still_ns`: the stamps of its rows with every joint at rest) of a
+/// run whose motion started at `go_ns`.
+pub(crate) fn reports(
+    faults: &[Fault],
+    rows: &[TravelRow],
+    still_ns: &[u64],
+    go_ns: u64,
+    max_lines_age_ns: u64,
+) -> Vec<FaultReport> {
     let end_ns = rows.last().map_or(0, |r| r.0);
     faults
         .iter()
@@ -94,6 +106,10 @@ pub(crate) fn reports(faults: &[Fault], rows: &[TravelRow], go_ns: u64, max_line
                 recovery_ms: f.recovered_ns.map(|r| r.saturating_sub(f.detected_ns) as f64 * 1e-6),
                 travel_on_stale_lines_rad: travel_on_stale_lines(window(f.last_life_ns), max_lines_age_ns),
                 travel_after_detection_rad: travel(window(f.detected_ns)),
+                held_after_ms: still_ns
+                    .iter()
+                    .find(|&&t| t >= f.detected_ns)
+                    .map(|t| t.saturating_sub(f.detected_ns) as f64 * 1e-6),
             }
         })
         .collect()
@@ -185,7 +201,8 @@ mod tests {
             restarted: true,
             recovered_ns: Some(20 * MS),
         };
-        let r = &reports(&[fault], &rows, 2 * MS, 5 * MS)[0];
+        let r = &reports(&[fault], &rows, &[11 * MS, 21 * MS, 22 * MS], 2 * MS, 5 * MS)[0];
+        assert_eq!(r.held_after_ms, Some(9.0), "the first still row after the detection");
         assert_eq!((r.stage.as_str(), r.kind, r.restarted), ("camera", FaultKind::Exited, true));
         assert!((r.detected_s - 0.010).abs() < 1e-12 && (r.silent_ms - 2.0).abs() < 1e-9);
         assert_eq!(r.recovery_ms, Some(8.0));
@@ -207,7 +224,8 @@ mod tests {
             restarted: false,
             recovered_ns: None,
         };
-        let r = &reports(&[fault], &rows, 0, 5 * MS)[0];
+        let r = &reports(&[fault], &rows, &[], 0, 5 * MS)[0];
+        assert_eq!(r.held_after_ms, None);
         assert_eq!((r.recovery_ms, r.travel_on_stale_lines_rad, r.travel_after_detection_rad), (None, 0.0, 0.0));
         assert!(!FaultKind::StaleBinary.restartable() && FaultKind::Hung.restartable());
     }

@@ -186,7 +186,13 @@ fn supervise<R: Robot>(
         .collect();
     let travel = travel_on_stale_lines(travel_rows.iter().copied(), bounds.max_lines_age_ns());
     let freshness = FreshnessReport::new(&bounds, &health, travel, restarts_used);
-    let fault_reports = faults::reports(&fault_log, &travel_rows, go_ns.unwrap_or(0), bounds.max_lines_age_ns());
+    let still_ns: Vec<u64> = rows
+        .iter()
+        .filter(|r| R::joints(&r.state).1.iter().all(|v| v.abs() <= STOPPED_RAD_S))
+        .map(|r| r.stamp_ns)
+        .collect();
+    let fault_reports =
+        faults::reports(&fault_log, &travel_rows, &still_ns, go_ns.unwrap_or(0), bounds.max_lines_age_ns());
     let section = LatencySection::new(&stats, placement, health, rejected, freshness, fault_reports);
     Ok(Recorded { rows, go_ns: go_ns.unwrap_or(0), section, ended, failure, recording })
 }
