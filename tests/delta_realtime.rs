@@ -10,8 +10,8 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use common::realtime::{assert_clean, options, out_dir, run_name, with_timeout, SERIAL};
-use legservo::realtime::run_realtime_with;
+use common::realtime::{assert_clean, options, out_dir, restarted_mid_motion, run_name, with_timeout, SERIAL};
+use legservo::realtime::{run_realtime_with, StageName};
 use robots::delta::{Delta, DeltaScenario};
 use scenario::Noise;
 
@@ -49,6 +49,20 @@ fn the_delta_converges_through_the_processes_with_both_laws() {
             assert!(r.latency.end_to_end_us.is_some_and(|p| p.count > 10), "{:?}", r.latency);
             let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
             assert!(csv.starts_with("t_s,q1_rad,q2_rad,q3_rad,"));
+        }
+    });
+}
+
+/// The Delta's plant, camera and estimator each killed 0.4 s into the
+/// motion of its default (rendered) scene and restarted: the plant from
+/// the last state, the estimator's tracking from the last lines.
+#[test]
+fn the_delta_s_stages_restart_mid_motion_and_the_run_converges() {
+    with_timeout(Duration::from_secs(240), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        for victim in [StageName::Plant, StageName::Camera, StageName::Estimator] {
+            let s = DeltaScenario::load(&scenario_path()).expect("the default scene loads");
+            restarted_mid_motion::<Delta>(s, &format!("drestart-{victim}"), victim, 0.4);
         }
     });
 }

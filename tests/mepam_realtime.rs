@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use camera::CameraStage;
-use common::realtime::{assert_clean, assert_killed, disturb, options, out_dir, run_name, with_timeout, SERIAL};
+use common::realtime::{
+    assert_clean, assert_killed, disturb, options, out_dir, restarted_mid_motion, run_name, with_timeout, SERIAL,
+};
 use legservo::realtime::{run_realtime_with, StageName};
 use processes::os::{send_signal, Kill};
 use robots::mepam::experiment::MEPAM_CASES;
@@ -103,4 +105,18 @@ fn the_processes_build_mepam_stages_as_lockstep_does() {
         assert_eq!(controller.desired().lines_c, lock.controller.desired().lines_c);
         assert_eq!(Mepam::camera(&s).unwrap().describe(), lock.camera.describe());
     }
+}
+
+/// MEPaM's plant, camera and estimator each killed 0.3 s into the motion
+/// of its default (rendered) scene and restarted: the plant from the last
+/// state with its true pose, the estimator from the last lines and pose.
+#[test]
+fn mepam_s_stages_restart_mid_motion_and_the_run_converges() {
+    with_timeout(Duration::from_secs(240), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        for victim in [StageName::Plant, StageName::Camera, StageName::Estimator] {
+            let s = MepamScenario::load(&scenario_path()).expect("the default scene loads");
+            restarted_mid_motion::<Mepam>(s, &format!("mrestart-{victim}"), victim, 0.3);
+        }
+    });
 }

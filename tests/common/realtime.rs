@@ -103,8 +103,21 @@ pub fn disturb<R: robots::Robot>(
     victim: StageName,
     act: impl FnOnce(u32),
 ) -> Result<(), RealtimeError> {
+    disturb_with::<R>(s, out, after_s, victim, options(run), act)
+}
+
+/// [`disturb`] with the run's options given.
+#[allow(dead_code)]
+pub fn disturb_with<R: robots::Robot>(
+    s: R::Scenario,
+    out: &Path,
+    after_s: f64,
+    victim: StageName,
+    options: RealtimeOptions,
+    act: impl FnOnce(u32),
+) -> Result<(), RealtimeError> {
+    let run = options.run_name.clone().expect("a named run");
     let (moving_tx, moving_rx) = mpsc::channel();
-    let options = options(run);
     let out = out.to_path_buf();
     let handle = std::thread::spawn(move || {
         let mut told = false;
@@ -118,8 +131,39 @@ pub fn disturb<R: robots::Robot>(
     });
     moving_rx.recv().expect("the run starts moving");
     let binary = format!("legservo-{}", victim.as_str());
-    let pids = stage_pids(run, Some(&binary));
+    let pids = stage_pids(&run, Some(&binary));
     assert_eq!(pids.len(), 1, "one {binary} of run {run}");
     act(pids[0]);
     handle.join().expect("the supervisor does not panic")
+}
+
+/// Robot `R`'s scenario `s` in real time with one restart allowed, its
+/// `victim` killed (SIGKILL) once the motion has gone on for `after_s`:
+/// the run must go on and end well, with the fault restarted and nothing
+/// of the run left. Returns its `summary.json`.
+#[allow(dead_code)]
+pub fn restarted_mid_motion<R: robots::Robot>(
+    s: R::Scenario,
+    tag: &str,
+    victim: StageName,
+    after_s: f64,
+) -> serde_json::Value {
+    let (run, out) = (run_name("restart"), out_dir(tag));
+    let options = RealtimeOptions { restarts: Some(1), ..options(&run) };
+    let result = disturb_with::<R>(s, &out, after_s, victim, options, |pid| {
+        processes::os::send_signal(pid, processes::os::Kill::Kill).expect("SIGKILL")
+    });
+    assert_clean(&run);
+    result.unwrap_or_else(|e| panic!("{tag}: the run fails: {e}"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary.json")).unwrap();
+    let faults = &summary["latency"]["faults"];
+    eprintln!("{tag}: {faults}; final error {}", summary["final_error_m"]);
+    assert_eq!(faults.as_array().map(Vec::len), Some(1), "{tag}: {faults}");
+    assert_eq!(faults[0]["stage"], victim.as_str(), "{faults}");
+    assert_eq!(faults[0]["restarted"], true, "{faults}");
+    assert!(faults[0]["recovery_ms"].as_f64().is_some(), "{faults}");
+    assert!(faults[0]["travel_on_stale_lines_rad"].as_f64().is_some_and(|t| t <= 0.01), "{faults}");
+    assert_eq!(summary["converged"], true, "{tag}: {summary}");
+    summary
 }
