@@ -14,11 +14,10 @@
 mod common;
 
 use std::path::Path;
-use std::sync::mpsc;
 use std::time::Duration;
 
-use common::realtime::{assert_clean, options, out_dir, run_name, stage_pids, with_timeout, SERIAL};
-use legservo::realtime::{run_realtime_with, Phase, RealtimeOptions, StageName, STAGES};
+use common::realtime::{assert_clean, disturb_with, options, out_dir, run_name, with_timeout, SERIAL};
+use legservo::realtime::{RealtimeOptions, StageName, STAGES};
 use processes::os::{now_ns, send_signal, Kill};
 use robots::fivebar::schema::Scenario;
 use robots::fivebar::Fivebar;
@@ -59,28 +58,12 @@ struct Case {
 /// motion has gone on for `at_s`.
 fn inject(victim: StageName, signal: Kill, at_s: f64, tag: &str) -> Case {
     let (run, out) = (run_name("restart"), out_dir(tag));
-    let (moving_tx, moving_rx) = mpsc::channel();
     let options = RealtimeOptions { restarts: Some(1), ..options(&run) };
-    let handle = {
-        let out = out.clone();
-        std::thread::spawn(move || {
-            let mut told = false;
-            run_realtime_with::<Fivebar>(&default_scene(), &out, &options, |st| {
-                if !told && st.phase == Phase::Running && st.t_s >= at_s {
-                    told = true;
-                    let _ = moving_tx.send(());
-                }
-            })
-            .map(drop)
-        })
-    };
-    moving_rx.recv().expect("the run starts moving");
-    let binary = format!("legservo-{}", victim.as_str());
-    let pids = stage_pids(&run, Some(&binary));
-    assert_eq!(pids.len(), 1, "one {binary} of run {run}");
-    let injected_ns = now_ns();
-    send_signal(pids[0], signal).expect("the signal is sent");
-    let result = handle.join().expect("the supervisor does not panic");
+    let mut injected_ns = 0;
+    let result = disturb_with::<Fivebar>(default_scene(), &out, at_s, victim, options, |pid| {
+        injected_ns = now_ns();
+        send_signal(pid, signal).expect("the signal is sent")
+    });
     assert_clean(&run);
     result.unwrap_or_else(|e| panic!("{tag}: the run fails: {e}"));
     let summary: serde_json::Value =

@@ -451,9 +451,8 @@ impl<'a, R: Robot> Supervision<'a, R> {
             Some(_) => format!("{reason}, after its restart"),
             None => reason,
         };
-        let flow = self.fail(now, stage, reason);
-        self.send_beacon(beacon, now);
-        flow
+        // its hold order goes out at the end of this event (`beacon_due`)
+        self.fail(now, stage, reason)
     }
 
     fn fail(&mut self, now: u64, stage: StageName, reason: String) -> Flow {
