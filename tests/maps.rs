@@ -155,3 +155,17 @@ fn line_joint_reaches_the_thesis_targets() {
         assert!(e <= tol, "{target} {noise}: {e:e} m");
     }
 }
+
+/// The default 41 × 41 five-bar map: `line-joint` converges from C0 on at
+/// least 99 % of the reachable targets in C0's aspect (measured: all 403).
+#[test]
+fn line_joint_converges_on_the_default_five_bar_map() {
+    let out = temp_dir("map-default");
+    let o = supervisor(&["experiment", "convergence-map", "--laws", "line-joint", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let m = json(&out.join("map.json"));
+    let inside: Vec<_> = m["points"].as_array().unwrap().iter().filter(|p| p["in_start_aspect"] == true).collect();
+    let ok = inside.iter().filter(|p| p["class"] == "converged").count();
+    assert!(inside.len() > 400, "{} targets in C0's aspect", inside.len());
+    assert!(ok * 100 >= inside.len() * 99, "line-joint converged on {ok}/{}", inside.len());
+}

@@ -1,7 +1,8 @@
 //! The controller stage, for every robot: the trait a robot's control law
 //! implements ([`ControllerStage`]: a command, or none and the caller
 //! commands zero), why a law has no answer ([`ControlError`]), and the
-//! joint-speed saturation and the line-feature metric ([`metric`]) the laws
+//! joint-speed saturation, `line-joint`'s sub-goal distance and the
+//! line-feature metric ([`metric`]) the laws
 //! share. Each robot's laws (features,
 //! interaction matrices, fixed-size pseudo-inverses) live in its `robots`
 //! module.
@@ -40,6 +41,24 @@ pub fn check_gains(lambda_per_s: f64, max_joint_speed_rad_s: f64) -> Result<(), 
     Ok(())
 }
 
+/// `line-joint`'s sub-goal: with `to_target` the joint-space step to the
+/// target's joints, the fraction of it to aim at, `δ / max_i |Δq_i|` with
+/// `δ = q̇_max / λ`, while some joint is further than `δ` (the distance from
+/// which the saturation binds anyway); `None` within `δ`, where the law
+/// servoes on the target's own features. Aiming a saturation distance ahead
+/// keeps the linearisation valid over the step, so far targets are reached
+/// along the segment rather than left in a local minimum of the feature
+/// error.
+pub fn sub_goal_fraction<const N: usize>(
+    to_target: &SVector<f64, N>,
+    lambda_per_s: f64,
+    max_joint_speed_rad_s: f64,
+) -> Option<f64> {
+    let delta = max_joint_speed_rad_s / lambda_per_s;
+    let far = to_target.amax();
+    (far > delta).then(|| delta / far)
+}
+
 /// Scale `q̇` so no joint exceeds `max`; the direction of `q̇` is kept.
 pub fn saturate<const N: usize>(qdot: SVector<f64, N>, max: f64) -> (SVector<f64, N>, bool) {
     let peak = qdot.amax();
@@ -54,6 +73,16 @@ pub fn saturate<const N: usize>(qdot: SVector<f64, N>, max: f64) -> (SVector<f64
 mod tests {
     use super::*;
     use nalgebra::{Vector2, Vector6};
+
+    #[test]
+    fn sub_goals_lie_a_saturation_distance_ahead() {
+        // δ = 2 / 5 = 0.4 rad
+        let f = sub_goal_fraction(&Vector2::new(1.6, -0.8), 5.0, 2.0).unwrap();
+        assert!((f - 0.25).abs() < 1e-15);
+        assert!(((Vector2::new(1.6, -0.8) * f).amax() - 0.4).abs() < 1e-15);
+        assert_eq!(sub_goal_fraction(&Vector2::new(0.4, -0.39), 5.0, 2.0), None);
+        assert_eq!(sub_goal_fraction(&Vector2::new(f64::NAN, 0.0), 5.0, 2.0), None);
+    }
 
     #[test]
     fn saturation_scales_the_whole_command_and_keeps_its_direction() {

@@ -46,7 +46,7 @@ use super::model::laws::{
 use super::model::{AssemblyMode, Delta, DeltaError, ARMS};
 use super::stage::{DeltaCommand, DeltaLines, DeltaState};
 use controller::{saturate, ControlError, ControlStep, ControllerStage};
-use kinematics::{CameraModel, GeometryError, Line};
+use kinematics::{wrap_angle, CameraModel, GeometryError, Line};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Moore–Penrose pseudo-inverse through the SVD, for the fixed sizes used
@@ -144,6 +144,9 @@ pub struct Desired {
     /// The three forearms' lines at the target, camera frame, directed from
     /// the elbow `B_i` towards the attachment `C_i`.
     pub lines_c: [Line; ARMS],
+    /// The model's joints at the target when it is a point (not taught by
+    /// showing): `line-joint` steers its sub-goals towards them.
+    pub joints: Option<Vector3<f64>>,
 }
 
 impl Desired {
@@ -153,13 +156,13 @@ impl Desired {
     /// the model cannot reach the target.
     pub fn from_model(model: &Delta, camera: &CameraModel, target_p_b: &Vector3<f64>) -> Result<Self, GeometryError> {
         let theta = model.ik(target_p_b)?;
-        Ok(Self { lines_c: model.forearm_lines_c(target_p_b, &theta, &camera.c_from_b)? })
+        Ok(Self { lines_c: model.forearm_lines_c(target_p_b, &theta, &camera.c_from_b)?, joints: Some(theta) })
     }
 
     /// From the lines estimated in an image taken at the target ("teach by
     /// showing"); `None` unless all three forearms are valid.
     pub fn from_lines(lines: &DeltaLines) -> Option<Self> {
-        lines.all_valid().then(|| Self { lines_c: lines.forearms.map(|f| f.line_c) })
+        lines.all_valid().then(|| Self { lines_c: lines.forearms.map(|f| f.line_c), joints: None })
     }
 }
 
@@ -312,6 +315,20 @@ impl Controller {
         &self.desired
     }
 
+    /// `line-joint`'s sub-goal ([`controller::sub_goal_fraction`]): the
+    /// model's forearm lines a saturation distance along the joint-space
+    /// segment to the target's joints. `None` (servo on the target's own
+    /// lines) within that distance, for a taught target, or where the model
+    /// cannot assemble the sub-goal (below the elbows, as the law's model).
+    fn sub_goal(&self, q: &Vector3<f64>) -> Option<[Line; ARMS]> {
+        let dq = (self.desired.joints? - q).map(wrap_angle);
+        let (lambda, max) = (self.config.lambda_per_s, self.config.max_joint_speed_rad_s);
+        let q_goal = q + dq * controller::sub_goal_fraction(&dq, lambda, max)?;
+        let model = &self.config.model;
+        let p_goal = model.fk(&q_goal, AssemblyMode::Below).ok()?;
+        model.forearm_lines_c(&p_goal, &q_goal, &self.config.camera.c_from_b).ok()
+    }
+
     /// The law's joint velocities `θ̇ = J⁺ R⁻¹ τ_c` (module docs) for the
     /// newest forearm lines and joint positions. Errors when a forearm is
     /// not valid ([`ControlError::LegInvalid`], 1-based), when the model has
@@ -344,8 +361,9 @@ impl Controller {
             Law::LineJoint => {
                 let c_from_b = &self.config.camera.c_from_b;
                 let l_q = joint_line_interaction(model, &p_model, &state.q, c_from_b).map_err(control_error)?;
-                let law = JointLineLaw::new(&measured, &self.desired.lines_c, l_q);
-                (law.joint_rate(lambda)?, law.error.norm())
+                let goal = self.sub_goal(&state.q).unwrap_or(self.desired.lines_c);
+                let law = JointLineLaw::new(&measured, &goal, l_q);
+                (law.joint_rate(lambda)?, (line_features(&measured) - line_features(&self.desired.lines_c)).norm())
             }
         };
         let (qdot, saturated) = saturate(qdot, self.config.max_joint_speed_rad_s);

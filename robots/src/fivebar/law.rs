@@ -26,7 +26,7 @@ pub use super::laws::{
 use crate::fivebar::model::FiveBar;
 use crate::fivebar::stage::{JointCommand, LegLines, PlantState};
 use controller::{saturate, ControlError, ControlStep, ControllerStage};
-use kinematics::{CameraModel, GeometryError, Line};
+use kinematics::{wrap_angle, CameraModel, GeometryError, Line};
 use nalgebra::{Vector2, Vector3};
 
 /// Which control law.
@@ -80,6 +80,9 @@ impl ControllerConfig {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Desired {
     pub lines_c: [Line; 2],
+    /// The model's joints at the target, when the target is a pose (not
+    /// taught by showing): `line-joint` steers its sub-goals towards them.
+    pub joints: Option<Vector2<f64>>,
 }
 
 impl Desired {
@@ -87,13 +90,13 @@ impl Desired {
     pub fn from_model(model: &FiveBar, camera: &CameraModel, target: &Vector2<f64>) -> Result<Self, GeometryError> {
         let q = model.ik(target)?;
         let lines_b = model.distal_lines_b(&q, target)?;
-        Ok(Self { lines_c: lines_b.map(|l| l.transformed(&camera.c_from_b)) })
+        Ok(Self { lines_c: lines_b.map(|l| l.transformed(&camera.c_from_b)), joints: Some(q) })
     }
 
     /// From the lines estimated in an image taken at the target ("teach by
     /// showing").
     pub fn from_lines(lines: &LegLines) -> Option<Self> {
-        lines.all_valid().then(|| Self { lines_c: [lines.legs[0].line_c, lines.legs[1].line_c] })
+        lines.all_valid().then(|| Self { lines_c: [lines.legs[0].line_c, lines.legs[1].line_c], joints: None })
     }
 }
 
@@ -128,6 +131,21 @@ impl Controller {
         &self.desired
     }
 
+    /// `line-joint`'s sub-goal ([`controller::sub_goal_fraction`]): the
+    /// model's lines a saturation distance along the joint-space segment to
+    /// the target's joints. `None` (servo on the target's own lines) within
+    /// that distance, for a taught target, or where the model cannot
+    /// assemble the sub-goal.
+    fn sub_goal(&self, q: &Vector2<f64>) -> Option<[Line; 2]> {
+        let dq = (self.desired.joints? - q).map(wrap_angle);
+        let (lambda, max) = (self.config.lambda_per_s, self.config.max_joint_speed_rad_s);
+        let q_goal = q + dq * controller::sub_goal_fraction(&dq, lambda, max)?;
+        let model = &self.config.model;
+        let c_goal = model.fk(&q_goal).ok()?;
+        let lines_b = model.distal_lines_b(&q_goal, &c_goal).ok()?;
+        Some(lines_b.map(|l| l.transformed(&self.config.camera.c_from_b)))
+    }
+
     /// The law's joint velocities for the newest lines and joint positions.
     /// On error the caller must command zero velocity.
     pub fn step(&self, state: &PlantState, lines: &LegLines) -> Result<ControlOutput, ControlError> {
@@ -155,8 +173,10 @@ impl Controller {
             }
             Law::LineJoint => {
                 let l_q = joint_line_interaction(model, &state.q, &c_model, &self.config.camera.c_from_b)?;
-                let law = JointLineLaw::new(&measured, &self.desired.lines_c, l_q);
-                (law.joint_rate(lambda)?, law.error.norm())
+                let goal = self.sub_goal(&state.q).unwrap_or(self.desired.lines_c);
+                let law = JointLineLaw::new(&measured, &goal, l_q);
+                let to_target = line_features(&measured) - line_features(&self.desired.lines_c);
+                (law.joint_rate(lambda)?, to_target.norm())
             }
         };
         let (qdot, saturated) = saturate(qdot, self.config.max_joint_speed_rad_s);

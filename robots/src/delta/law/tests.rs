@@ -300,3 +300,23 @@ fn joint_line_interaction_matches_finite_differences_of_the_lines_in_the_joints(
         }
     }
 }
+
+#[test]
+fn line_joint_aims_a_saturation_distance_ahead_and_servoes_on_the_target_within_it() {
+    // δ = q̇_max / λ = 2 / 5 = 0.4 rad
+    let ctrl = controller(Law::LineJoint, &target(), 2.0);
+    let taught = Controller::new(*ctrl.config(), Desired { lines_c: ctrl.desired().lines_c, joints: None }).unwrap();
+    let theta_t = model().ik(&target()).unwrap();
+    let at = |theta: Vector3<f64>| (state(theta), delta_lines(plant_at(&theta).1));
+    for dq in [[0.39, -0.2, 0.1], [0.0, 0.0, -0.39]] {
+        let (s, l) = at(theta_t + Vector3::new(dq[0], dq[1], dq[2]));
+        assert_eq!(ctrl.step(&s, &l).unwrap(), taught.step(&s, &l).unwrap(), "dq = {dq:?}");
+    }
+    let (s, l) = at(theta_t + Vector3::new(0.7, -0.2, 0.1));
+    let (near, plain) = (ctrl.step(&s, &l).unwrap(), taught.step(&s, &l).unwrap());
+    assert_ne!(near.command.qdot, plain.command.qdot);
+    assert_eq!(near.feature_error, plain.feature_error, "the error reported is the target's");
+    // and the run still arrives
+    let run = simulate(&ctrl, &start_position_m(), 3.0);
+    assert!(run.reached(&target(), 1e-6).is_some(), "closest {:e} m", run.closest_approach_m(&target()));
+}

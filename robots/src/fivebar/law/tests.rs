@@ -164,7 +164,10 @@ fn invalid_legs_and_bad_config_are_errors() {
     assert!(matches!(controller(Law::Line, target).step(&state, &lines), Err(ControlError::LegInvalid { leg: 2 })));
     let mut cfg = *controller(Law::Line, target).config();
     cfg.lambda_per_s = -1.0;
-    assert!(matches!(Controller::new(cfg, Desired { lines_c: lines_at(&target) }), Err(ControlError::Config { .. })));
+    assert!(matches!(
+        Controller::new(cfg, Desired { lines_c: lines_at(&target), joints: None }),
+        Err(ControlError::Config { .. })
+    ));
     assert_eq!(Law::from_name("line"), Some(Law::Line));
     assert_eq!(Law::from_name("direction"), Some(Law::Direction));
 }
@@ -243,6 +246,59 @@ fn line_joint_reaches_every_thesis_target_from_c0_where_the_line_law_may_stall()
     assert!((joint_end - far).norm() <= 1e-6, "line-joint: {:e} m", (joint_end - far).norm());
     // measured: eq. 4.36 ends 0.17 m away
     assert!((line_end - far).norm() > 0.05, "line: {:e} m", (line_end - far).norm());
+}
+
+#[test]
+fn line_joint_sub_goals_lead_out_of_the_feature_errors_local_minimum() {
+    // Just below A1 and A2, next to the holes of the workspace: servoing on
+    // the target's own lines from C0 heads round the other side of the base
+    // and settles 0.37–0.49 m away, where both legs' directions match the
+    // target's (measured); the sub-goals along the joint-space segment lead
+    // straight there.
+    let c0 = Vector2::new(0.0, 0.196);
+    for t in [[-0.2622375, -0.0587375], [-0.28096875, -0.0587375], [0.24350625, -0.0587375]] {
+        let t = Vector2::new(t[0], t[1]);
+        let end = simulate_joints(Law::LineJoint, &c0, &t, 3.0);
+        assert!((end - t).norm() <= 1e-6, "target {t:?}: {:e} m", (end - t).norm());
+    }
+    let t = Vector2::new(-0.2622375, -0.0587375);
+    let m = FiveBar::thesis();
+    let mut ctrl = controller(Law::LineJoint, t);
+    let lines = ctrl.desired().lines_c;
+    ctrl = Controller::new(*ctrl.config(), Desired { lines_c: lines, joints: None }).unwrap();
+    let mut q = m.ik(&c0).unwrap();
+    for _ in 0..3000 {
+        let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+        q += ctrl.step(&state, &leg_lines(lines_at_joints(&q))).unwrap().command.qdot * 1e-3;
+    }
+    let stuck = (m.fk(&q).unwrap() - t).norm();
+    assert!(stuck > 0.3, "on the target's lines alone: {stuck:e} m");
+}
+
+#[test]
+fn line_joint_servoes_on_the_targets_own_lines_within_the_saturation_distance() {
+    // δ = q̇_max / λ = 0.4 rad: closer than δ in every joint the command is
+    // the plain law's on the target's lines, also for a taught target.
+    let m = FiveBar::thesis();
+    let t = Vector2::new(0.036, 0.082);
+    let q_t = m.ik(&t).unwrap();
+    let ctrl = controller(Law::LineJoint, t);
+    let taught = Controller::new(*ctrl.config(), Desired { lines_c: ctrl.desired().lines_c, joints: None }).unwrap();
+    for dq in [[-0.39, 0.2], [0.1, 0.39], [0.0, 0.0]] {
+        let q = q_t + Vector2::new(dq[0], dq[1]);
+        let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+        let lines = leg_lines(lines_at_joints(&q));
+        assert_eq!(ctrl.step(&state, &lines).unwrap(), taught.step(&state, &lines).unwrap(), "dq = {dq:?}");
+    }
+    // further away it steers (and reports the error to the target itself)
+    let ctrl = controller(Law::LineJoint, Vector2::new(-0.2622375, -0.0587375));
+    let taught = Controller::new(*ctrl.config(), Desired { lines_c: ctrl.desired().lines_c, joints: None }).unwrap();
+    let q = m.ik(&Vector2::new(0.0, 0.196)).unwrap();
+    let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+    let lines = leg_lines(lines_at_joints(&q));
+    let (near, plain) = (ctrl.step(&state, &lines).unwrap(), taught.step(&state, &lines).unwrap());
+    assert_ne!(near.command.qdot, plain.command.qdot);
+    assert_eq!(near.feature_error, plain.feature_error);
 }
 
 #[test]
