@@ -65,6 +65,9 @@ pub struct StudyPoint {
     pub unit: String,
     pub law: String,
     pub final_error_m: Option<f64>,
+    /// The final orientation error (rad), for a robot whose pose has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub final_orientation_error_rad: Option<f64>,
     /// RMS distance of the position from its mean over the run's end (m).
     pub jitter_m: Option<f64>,
     pub converged: bool,
@@ -95,6 +98,7 @@ fn cases<R: Robot>(
         unit: unit.into(),
         law: law.into(),
         final_error_m: None,
+        final_orientation_error_rad: None,
         jitter_m: None,
         converged: false,
         stop_reason: None,
@@ -269,6 +273,8 @@ fn reduce<R: Robot>(mut p: StudyPoint, outcome: Result<RunOutput<R::Summary>, Ru
             p.converged = R::converged(&o.summary);
             p.stop_reason = R::stop_reason(&o.summary).map(String::from);
             p.jitter_m = jitter::<R>(&o.trajectory);
+            p.final_orientation_error_rad =
+                o.trajectory.last().map(|s| s.orientation_error_rad).filter(|_| R::HAS_ORIENTATION);
         }
     }
     p
@@ -313,13 +319,17 @@ fn table(r: &StudyResults) -> String {
         "# {} study: {} ({} edges), from the scenario's start to its target\n\n",
         r.experiment, r.robot, r.noise
     );
-    t.push_str(
-        "| kind | size | law | final error (m) | jitter (m) | converged | stop |\n|---|---:|---|---:|---:|---|---|\n",
+    let oriented = r.points.iter().any(|p| p.final_orientation_error_rad.is_some());
+    let (head, rule) = if oriented { (" orientation error (rad) |", "---:|") } else { ("", "") };
+    let _ = writeln!(
+        t,
+        "| kind | size | law | final error (m) |{head} jitter (m) | converged | stop |\n|---|---:|---|---:|{rule}---:|---|---|"
     );
     for p in &r.points {
+        let orientation = if oriented { format!(" {} |", fmt(p.final_orientation_error_rad)) } else { String::new() };
         let _ = writeln!(
             t,
-            "| {} | {} {} | {} | {} | {} | {} | {} |",
+            "| {} | {} {} | {} | {} |{orientation} {} | {} | {} |",
             p.kind,
             p.size,
             p.unit,
@@ -336,8 +346,9 @@ fn table(r: &StudyResults) -> String {
 /// What a panel draws of a run.
 type Quantity = fn(&StudyPoint) -> Option<f64>;
 
-/// One panel per kind: final error (and, for noise, jitter) against size,
-/// one curve per law.
+/// Calibration: one panel per kind, final error against the mismatch's
+/// size (log-log), one curve per law. Noise: two panels, final error and
+/// jitter against σ, one curve per law and supersampling.
 fn figures(r: &StudyResults) -> Vec<Figure> {
     let mut kinds: Vec<&str> = Vec::new();
     for p in &r.points {
@@ -345,37 +356,51 @@ fn figures(r: &StudyResults) -> Vec<Figure> {
             kinds.push(&p.kind);
         }
     }
-    let log_x = r.experiment == "calibration";
-    let mut figs = Vec::new();
-    for kind in kinds {
-        let unit = r.points.iter().find(|p| p.kind == kind).map_or("", |p| p.unit.as_str());
-        let value_sets: &[(&str, Quantity)] = if log_x {
-            &[("final error (m)", |p| p.final_error_m)]
-        } else {
-            &[("final error (m)", |p| p.final_error_m), ("jitter (m)", |p| p.jitter_m)]
-        };
-        for (label, value) in value_sets {
-            let mut fig =
-                Figure::new(&format!("{} {}: {kind}", r.robot, r.experiment), &format!("{kind} ({unit})"), label)
-                    .with_y_scale(Scale::Log10);
-            if log_x {
-                fig = fig.with_x_scale(Scale::Log10);
-            }
+    let curve = |kind: &str, law: &str, value: Quantity| -> Vec<(f64, f64)> {
+        let of_curve = r.points.iter().filter(|p| p.kind == kind && p.law == law);
+        of_curve.filter_map(|p| value(p).filter(|v| *v > 0.0).map(|v| (p.size, v))).collect()
+    };
+    let title = |what: &str| format!("{} {}: {what}", r.robot, r.experiment);
+    if r.experiment != "calibration" {
+        let value_sets: [(&str, Quantity); 2] =
+            [("final error (m)", |p| p.final_error_m), ("jitter (m)", |p| p.jitter_m)];
+        let unit = r.points.first().map_or("", |p| p.unit.as_str());
+        return value_sets
+            .iter()
+            .map(|(label, value)| {
+                let x_label = format!("pixel noise σ ({unit})");
+                let mut fig = Figure::new(&title(label), &x_label, label).with_y_scale(Scale::Log10);
+                for (k, kind) in kinds.iter().enumerate() {
+                    for (i, law) in r.laws.iter().enumerate() {
+                        let pts = curve(kind, law, *value);
+                        let name = if r.laws.len() == 1 { kind.to_string() } else { format!("{law}, {kind}") };
+                        let colour = PALETTE[(k * r.laws.len() + i) % PALETTE.len()];
+                        if !pts.is_empty() {
+                            fig = fig.with_series(Series::line(&name, pts, colour));
+                        }
+                    }
+                }
+                fig
+            })
+            .collect();
+    }
+    kinds
+        .iter()
+        .map(|kind| {
+            let unit = r.points.iter().find(|p| p.kind == *kind).map_or("", |p| p.unit.as_str());
+            let label = "final error (m)";
+            let mut fig = Figure::new(&title(kind), &format!("{kind} ({unit})"), label)
+                .with_y_scale(Scale::Log10)
+                .with_x_scale(Scale::Log10);
             for (i, law) in r.laws.iter().enumerate() {
-                let pts: Vec<(f64, f64)> = r
-                    .points
-                    .iter()
-                    .filter(|p| p.kind == kind && &p.law == law)
-                    .filter_map(|p| value(p).filter(|v| *v > 0.0).map(|v| (p.size, v)))
-                    .collect();
+                let pts = curve(kind, law, |p| p.final_error_m);
                 if !pts.is_empty() {
                     fig = fig.with_series(Series::line(law, pts, PALETTE[i % PALETTE.len()]));
                 }
             }
-            figs.push(fig);
-        }
-    }
-    figs
+            fig
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -393,5 +418,47 @@ mod tests {
         // the x axis is not on the rotation axis, so it turns by at most 1°
         assert!(angle > 0.5 && angle <= 1.0 + 1e-12, "{angle}");
         assert_eq!(t.position_b_m, pose.position_b_m);
+    }
+
+    fn point(kind: &str, size: f64, law: &str, error: f64) -> StudyPoint {
+        StudyPoint {
+            kind: kind.into(),
+            size,
+            unit: "grey levels".into(),
+            law: law.into(),
+            final_error_m: Some(error),
+            final_orientation_error_rad: None,
+            jitter_m: Some(error / 10.0),
+            converged: true,
+            stop_reason: None,
+        }
+    }
+
+    #[test]
+    fn the_noise_figure_has_a_curve_per_law_and_supersampling_against_sigma() {
+        let laws = ["line", "line-joint"];
+        let mut points = Vec::new();
+        for kind in ["1×1 supersamples", "2×2 supersamples", "4×4 supersamples"] {
+            for sigma in NOISE_SIGMAS {
+                points.extend(laws.iter().map(|law| point(kind, sigma, law, 1e-5 * (1.0 + sigma))));
+            }
+        }
+        let r = StudyResults {
+            experiment: "noise".into(),
+            robot: "fivebar".into(),
+            noise: "rendered".into(),
+            laws: laws.map(String::from).to_vec(),
+            points,
+        };
+        let figs = figures(&r);
+        assert_eq!(figs.len(), 2, "final error and jitter");
+        for (fig, scale) in figs.iter().zip([1.0, 0.1]) {
+            assert_eq!(fig.series.len(), 6);
+            assert_eq!(fig.series[5].name, "line-joint, 4×4 supersamples");
+            let xs: Vec<f64> = fig.series[0].points.iter().map(|p| p.0).collect();
+            assert_eq!(xs, NOISE_SIGMAS.to_vec());
+            assert!((fig.series[0].points[4].1 - 5e-5 * scale).abs() < 1e-18);
+        }
+        assert!(figs[0].x_label.contains('σ'));
     }
 }
