@@ -79,9 +79,33 @@ pub enum Condition {
 
 /// The condition of process `pid`; `None` when it is gone (reaped) or its
 /// `/proc/<pid>/stat` cannot be read.
+///
+/// Called for every child on each supervisor tick, so it allocates
+/// nothing: the path and the line live on the stack (a `stat` line is a few
+/// hundred bytes).
 pub fn condition(pid: u32) -> Option<Condition> {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    condition_in_stat(&stat)
+    use std::io::{Read, Write};
+    use std::os::unix::ffi::OsStrExt;
+    let mut path = [0u8; 32];
+    let len = {
+        let mut w = &mut path[..];
+        write!(w, "/proc/{pid}/stat").ok()?;
+        32 - w.len()
+    };
+    let mut file = std::fs::File::open(std::ffi::OsStr::from_bytes(&path[..len])).ok()?;
+    let mut line = [0u8; 1024];
+    let mut filled = 0;
+    while filled < line.len() {
+        match file.read(&mut line[filled..]) {
+            Ok(0) => break,
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) => return None,
+        }
+    }
+    // the name may hold any bytes; what follows its closing parenthesis is ASCII
+    let after_name = line[..filled].iter().rposition(|&b| b == b')')?;
+    condition_in_stat(std::str::from_utf8(&line[after_name..filled]).ok()?)
 }
 
 /// The kernel's `PF_EXITING` task flag.
