@@ -169,3 +169,25 @@ fn line_joint_converges_on_the_default_five_bar_map() {
     assert!(inside.len() > 400, "{} targets in C0's aspect", inside.len());
     assert!(ok * 100 >= inside.len() * 99, "line-joint converged on {ok}/{}", inside.len());
 }
+
+/// `controller.sub_goals = false`: `line-joint` as written, on the target's
+/// lines from the first tick, misses the six targets below A1 and A2 of the
+/// same map (measured: 397/403) and says so in its map.
+#[test]
+fn line_joint_without_sub_goals_is_the_law_as_written() {
+    let dir = temp_dir("map-plain");
+    let base = std::fs::read_to_string("scenarios/fivebar.toml").unwrap();
+    let plain = base.replace("desired = \"model\"", "desired = \"model\"\nsub_goals = false");
+    assert_ne!(plain, base);
+    let scenario = dir.join("plain.toml");
+    std::fs::write(&scenario, plain).unwrap();
+    let out = dir.join("map");
+    let args = ["experiment", "convergence-map", "--laws", "line-joint", "--scenario", scenario.to_str().unwrap()];
+    let o = supervisor(&[&args[..], &["--out", out.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    let m = json(&out.join("map.json"));
+    let inside: Vec<_> = m["points"].as_array().unwrap().iter().filter(|p| p["in_start_aspect"] == true).collect();
+    let missed: Vec<_> = inside.iter().filter(|p| p["class"] != "converged").map(|p| &p["target"]).collect();
+    assert!(!missed.is_empty() && missed.len() < 20, "missed {missed:?}");
+    assert!(missed.iter().all(|t| t[1].as_f64().unwrap() < 0.0), "the misses lie below the base: {missed:?}");
+}

@@ -127,7 +127,7 @@ pub fn controller(s: &DeltaScenario) -> Result<Controller, BuildError> {
     let model = s.model_robot();
     let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
     let target = s.target();
-    let desired = match s.controller.desired {
+    let mut desired = match s.controller.desired {
         DeltaDesired::Model => {
             Desired::from_model(&model, &camera_model, &target).map_err(|e| stage_err("desired features")(&e))?
         }
@@ -141,6 +141,9 @@ pub fn controller(s: &DeltaScenario) -> Result<Controller, BuildError> {
             Desired::from_lines(&lines).ok_or_else(|| teach(&"a forearm is not visible at the target"))?
         }
     };
+    if s.controller.sub_goals == Some(false) {
+        desired.joints = None; // the plain law: no sub-goals
+    }
     let config = ControllerConfig {
         law: law_of(s),
         lambda_per_s: s.controller.lambda_per_s,

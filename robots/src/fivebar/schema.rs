@@ -116,6 +116,12 @@ pub struct ControllerSection {
     pub period_s: f64,
     pub max_joint_speed_rad_s: f64,
     pub desired: DesiredSource,
+    /// Optional, `line-joint` only (default `true`): aim at sub-goals along
+    /// the joint-space segment while far from the target's joints; `false`
+    /// servoes on the target's lines from the first tick (the law as
+    /// written).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sub_goals: Option<bool>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
