@@ -59,6 +59,20 @@ pub fn sub_goal_fraction<const N: usize>(
     (far > delta).then(|| delta / far)
 }
 
+/// `line-joint`'s sub-goal for revolute joints at `q` and a target's joints
+/// `target`: the point [`sub_goal_fraction`] along the segment between them
+/// (each joint's difference wrapped to (−π, π]); `None` within the
+/// saturation distance.
+pub fn sub_goal_joints<const N: usize>(
+    q: &SVector<f64, N>,
+    target: &SVector<f64, N>,
+    lambda_per_s: f64,
+    max_joint_speed_rad_s: f64,
+) -> Option<SVector<f64, N>> {
+    let dq = (target - q).map(kinematics::wrap_angle);
+    Some(q + dq * sub_goal_fraction(&dq, lambda_per_s, max_joint_speed_rad_s)?)
+}
+
 /// Scale `q̇` so no joint exceeds `max`; the direction of `q̇` is kept.
 pub fn saturate<const N: usize>(qdot: SVector<f64, N>, max: f64) -> (SVector<f64, N>, bool) {
     let peak = qdot.amax();

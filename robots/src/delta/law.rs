@@ -46,7 +46,7 @@ use super::model::laws::{
 use super::model::{AssemblyMode, Delta, DeltaError, ARMS};
 use super::stage::{DeltaCommand, DeltaLines, DeltaState};
 use controller::{saturate, ControlError, ControlStep, ControllerStage};
-use kinematics::{wrap_angle, CameraModel, GeometryError, Line};
+use kinematics::{CameraModel, GeometryError, Line};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Moore–Penrose pseudo-inverse through the SVD, for the fixed sizes used
@@ -315,15 +315,14 @@ impl Controller {
         &self.desired
     }
 
-    /// `line-joint`'s sub-goal ([`controller::sub_goal_fraction`]): the
+    /// `line-joint`'s sub-goal ([`controller::sub_goal_joints`]): the
     /// model's forearm lines a saturation distance along the joint-space
     /// segment to the target's joints. `None` (servo on the target's own
     /// lines) within that distance, for a taught target, or where the model
     /// cannot assemble the sub-goal (below the elbows, as the law's model).
     fn sub_goal(&self, q: &Vector3<f64>) -> Option<[Line; ARMS]> {
-        let dq = (self.desired.joints? - q).map(wrap_angle);
         let (lambda, max) = (self.config.lambda_per_s, self.config.max_joint_speed_rad_s);
-        let q_goal = q + dq * controller::sub_goal_fraction(&dq, lambda, max)?;
+        let q_goal = controller::sub_goal_joints(q, &self.desired.joints?, lambda, max)?;
         let model = &self.config.model;
         let p_goal = model.fk(&q_goal, AssemblyMode::Below).ok()?;
         model.forearm_lines_c(&p_goal, &q_goal, &self.config.camera.c_from_b).ok()

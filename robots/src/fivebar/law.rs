@@ -26,7 +26,7 @@ pub use super::laws::{
 use crate::fivebar::model::FiveBar;
 use crate::fivebar::stage::{JointCommand, LegLines, PlantState};
 use controller::{saturate, ControlError, ControlStep, ControllerStage};
-use kinematics::{wrap_angle, CameraModel, GeometryError, Line};
+use kinematics::{CameraModel, GeometryError, Line};
 use nalgebra::{Vector2, Vector3};
 
 /// Which control law.
@@ -131,15 +131,14 @@ impl Controller {
         &self.desired
     }
 
-    /// `line-joint`'s sub-goal ([`controller::sub_goal_fraction`]): the
+    /// `line-joint`'s sub-goal ([`controller::sub_goal_joints`]): the
     /// model's lines a saturation distance along the joint-space segment to
     /// the target's joints. `None` (servo on the target's own lines) within
     /// that distance, for a taught target, or where the model cannot
     /// assemble the sub-goal.
     fn sub_goal(&self, q: &Vector2<f64>) -> Option<[Line; 2]> {
-        let dq = (self.desired.joints? - q).map(wrap_angle);
         let (lambda, max) = (self.config.lambda_per_s, self.config.max_joint_speed_rad_s);
-        let q_goal = q + dq * controller::sub_goal_fraction(&dq, lambda, max)?;
+        let q_goal = controller::sub_goal_joints(q, &self.desired.joints?, lambda, max)?;
         let model = &self.config.model;
         let c_goal = model.fk(&q_goal).ok()?;
         let lines_b = model.distal_lines_b(&q_goal, &c_goal).ok()?;
