@@ -53,7 +53,8 @@ fn main() -> std::process::ExitCode {
         }
     };
     options.realtime.fifo_priority = std::env::var("LEGSERVO_FIFO").ok().and_then(|v| v.parse().ok());
-    let scene = match Fivebar::parse(Fivebar::DEFAULT_SCENARIO, std::path::Path::new(Fivebar::DEFAULT_SCENARIO_PATH)) {
+    let scene = match Fivebar::parse(Fivebar::DEFAULT_SCENARIO, std::path::Path::new(&Fivebar::default_scenario_path()))
+    {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");

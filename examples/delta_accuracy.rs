@@ -96,7 +96,7 @@ fn main() {
                 width += d;
                 print!("{d:+.4} ");
             }
-            let est = lines.forearms[leg];
+            let est = lines.legs[leg];
             // each axis' point nearest to a viewing ray (its distance along the ray)
             let depth_of = |l: &Line, ray: &Vector3<f64>| {
                 let q = l.u.cross(&l.h);
@@ -116,7 +116,7 @@ fn main() {
             };
             print!("w {width:+.4} d {depth:+.3} end {depth_end:+.3} |");
         }
-        match lines.platform_b {
+        match lines.point_b {
             Some(q) => {
                 sum2 += (q - p).norm_squared();
                 mean += (q - p) / steps as f64;

@@ -25,7 +25,7 @@ use robots::fivebar::build::Body;
 use robots::fivebar::estimate::{DetectionTrace, Estimator, EstimatorConfig};
 use robots::fivebar::model::FiveBar;
 use robots::fivebar::scene::FivebarLook;
-use robots::fivebar::stage::PlantState;
+use robots::stage::JointState;
 
 #[derive(Default)]
 struct Stats {
@@ -127,7 +127,7 @@ fn main() {
         match cached.as_ref().and_then(|f| std::fs::read(f).ok()) {
             Some(frame) if frame.len() == img.len() => img.copy_from_slice(&frame),
             _ => {
-                camera.capture(&PlantState { stamp_ns: 0, q, qdot: Vector2::zeros() }, &mut img).unwrap();
+                camera.capture(&JointState::new(0, q, Vector2::zeros()), &mut img).unwrap();
                 if let Some(f) = &cached {
                     std::fs::write(f, &img).unwrap();
                 }
@@ -196,7 +196,7 @@ fn main() {
                     st.depth_pct.push((d - d0).abs() / d0 * 100.0);
                 }
             }
-            let ee = lines.end_effector_b.map_or(f64::NAN, |p| (p.xy() - c).norm() * 1e3);
+            let ee = lines.point_b.map_or(f64::NAN, |p| (p.xy() - c).norm() * 1e3);
             st.ee_mm.push(ee);
             if verbose {
                 println!("  {name:5} ({x},{y}) end-effector error {ee:.3} mm");

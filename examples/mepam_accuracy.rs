@@ -14,7 +14,7 @@ use robots::mepam::estimate::{MepamEstimator, MepamEstimatorConfig};
 use robots::mepam::model::{Mepam, Pose};
 use robots::mepam::scene::mepam_default_camera;
 use robots::mepam::scene::{mepam_dome_shading, MepamLook};
-use robots::mepam::stage::{MepamPlantState, MepamTrueState};
+use robots::stage::JointState;
 
 const POSES: [(&str, [f64; 6]); 6] = [
     ("X0", [0.0, 0.0, 0.180, -FRAC_PI_4, 0.0, 0.0]),
@@ -56,9 +56,9 @@ fn main() {
     );
     let k = cam.intrinsics;
     let mut frame = vec![0u8; camera.frame_len().unwrap_or(0)];
-    let at = |pose: &robots::mepam::model::Pose| MepamTrueState {
-        state: MepamPlantState { stamp_ns: 0, q: nalgebra::Vector6::zeros(), qdot: nalgebra::Vector6::zeros() },
-        true_pose: *pose,
+    let at = |pose: &robots::mepam::model::Pose| JointState {
+        true_pose: Some(pose.to_array()),
+        ..JointState::new(0, nalgebra::Vector6::zeros(), nalgebra::Vector6::zeros())
     };
     let mut det_cfg = MepamDetectorConfig { clearance_px, ..Default::default() };
     if arg(6).as_deref() == Some("level") {

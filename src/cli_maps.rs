@@ -8,7 +8,7 @@ use std::time::Instant;
 use legservo::maps::{self, MapOptions, Shard};
 use legservo::shards::{self, Shards, Source};
 use legservo::{maps_out, studies, RunError};
-use robots::registry::{self, VisitScenario};
+use robots::registry::Scene;
 use robots::Robot;
 use scenario::Noise;
 
@@ -17,13 +17,7 @@ use scenario::Noise;
 pub fn map_cmd(scenario: Option<&Path>, opts: MapOptions, out: Option<PathBuf>) -> Result<(), RunError> {
     let out = out.unwrap_or_else(|| PathBuf::from("out/convergence-map"));
     let cmd = MapCmd { opts, out: &out };
-    match scenario {
-        Some(path) => registry::load(path, cmd)?,
-        None => {
-            let robot = registry::NAMES[0];
-            registry::with(robot, DefaultScene(cmd)).expect("a registered robot")
-        }
-    }
+    robots::with_scenario!(Scene::read_or_default(scenario)?, R, s => map_for::<R>(cmd, s))?
 }
 
 struct MapCmd<'a> {
@@ -31,55 +25,40 @@ struct MapCmd<'a> {
     out: &'a Path,
 }
 
-/// A command on the first robot's built-in default scene.
-struct DefaultScene<V>(V);
-
-impl<V: VisitScenario<Output = Result<(), RunError>>> registry::Visit for DefaultScene<V> {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self) -> Self::Output {
-        let origin = PathBuf::from(format!("{} (built in)", R::DEFAULT_SCENARIO_PATH));
-        let s = R::parse(R::DEFAULT_SCENARIO, &origin)?;
-        self.0.visit::<R>(s)
-    }
-}
-
-impl VisitScenario for MapCmd<'_> {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self, mut s: R::Scenario) -> Self::Output {
-        R::set_noise(&mut s, self.opts.noise);
-        let started = Instant::now();
-        let shard = self.opts.shard.map_or(String::new(), |sh| format!(", shard {}/{}", sh.index, sh.count));
-        eprintln!("convergence-map: {} from the scenario's start{shard}", R::TITLE);
-        let bar = std::io::stderr().is_terminal().then(|| legservo::experiment::progress_bar(0));
-        let mut last_line = Instant::now();
-        let mut progress = |done: usize, total: usize| {
-            let elapsed = started.elapsed().as_secs_f64();
-            match &bar {
-                Some(bar) => {
-                    bar.set_length(total as u64);
-                    bar.set_position(done as u64);
-                }
-                None if done == total || last_line.elapsed().as_secs_f64() >= 10.0 => {
-                    last_line = Instant::now();
-                    eprintln!("  {done}/{total} runs ({})", legservo::experiment::timing(elapsed, done, total));
-                }
-                None => {}
+fn map_for<R: Robot>(cmd: MapCmd<'_>, mut s: R::Scenario) -> Result<(), RunError> {
+    R::set_noise(&mut s, cmd.opts.noise);
+    let started = Instant::now();
+    let shard = cmd.opts.shard.map_or(String::new(), |sh| format!(", shard {}/{}", sh.index, sh.count));
+    eprintln!("convergence-map: {} from the scenario's start{shard}", R::TITLE);
+    let bar = std::io::stderr().is_terminal().then(|| legservo::experiment::progress_bar(0));
+    let mut last_line = Instant::now();
+    let mut progress = |done: usize, total: usize| {
+        let elapsed = started.elapsed().as_secs_f64();
+        match &bar {
+            Some(bar) => {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
             }
-        };
-        let map = maps::run::<R>(&s, &self.opts, &mut progress)?;
-        if let Some(bar) = bar {
-            bar.finish_and_clear();
+            None if done == total || last_line.elapsed().as_secs_f64() >= 10.0 => {
+                last_line = Instant::now();
+                eprintln!("  {done}/{total} runs ({})", legservo::experiment::timing(elapsed, done, total));
+            }
+            None => {}
         }
-        let table = maps_out::write::<R>(&map, &s, self.out)?;
-        println!("\n{table}");
-        let what = if map.shard.is_some() {
-            "map.json (merge the shards for the rest)"
-        } else {
-            "map.json, table.md and map-<law>.png/.svg"
-        };
-        println!("wrote {}/{what} ({:.1} s)", self.out.display(), started.elapsed().as_secs_f64());
-        Ok(())
+    };
+    let map = maps::run::<R>(&s, &cmd.opts, &mut progress)?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
     }
+    let table = maps_out::write::<R>(&map, &s, cmd.out)?;
+    println!("\n{table}");
+    let what = if map.shard.is_some() {
+        "map.json (merge the shards for the rest)"
+    } else {
+        "map.json, table.md and map-<law>.png/.svg"
+    };
+    println!("wrote {}/{what} ({:.1} s)", cmd.out.display(), started.elapsed().as_secs_f64());
+    Ok(())
 }
 
 /// Merges the shards' folders into `out`: a map's (default
@@ -91,7 +70,9 @@ pub fn merge_cmd(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), RunError>
             let stored = Shards::check(dirs)?;
             let name = stored.manifest.experiment.clone();
             let out = out.unwrap_or_else(|| PathBuf::from(format!("out/{name}")));
-            let table = registry::load(&stored.scenario_path(), MergeRuns { stored: &stored, out: &out })??;
+            let cmd = MergeRuns { stored: &stored, out: &out };
+            let table =
+                robots::with_scenario!(Scene::read(&stored.scenario_path())?, R, s => merge_runs_for::<R>(cmd, s))??;
             println!("{table}");
             println!("merged {} shards of {name} into {}", dirs.len(), out.display());
             return Ok(());
@@ -110,17 +91,14 @@ struct MergeRuns<'a> {
     out: &'a Path,
 }
 
-impl VisitScenario for MergeRuns<'_> {
-    type Output = Result<String, RunError>;
-    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-        let m = &self.stored.manifest;
-        let source = Source::Merge(self.stored);
-        if studies::STUDIES.contains(&m.experiment.as_str()) {
-            studies::run::<R>(&m.experiment, &s, m.laws.clone(), None, source, self.out)
-        } else {
-            let noise = m.noise.unwrap_or(Noise::ThesisRounding);
-            legservo::experiment::run::<R>(&m.experiment, &s, noise, self.out, None, source)
-        }
+fn merge_runs_for<R: Robot>(cmd: MergeRuns<'_>, s: R::Scenario) -> Result<String, RunError> {
+    let m = &cmd.stored.manifest;
+    let source = Source::Merge(cmd.stored);
+    if studies::STUDIES.contains(&m.experiment.as_str()) {
+        studies::run::<R>(&m.experiment, &s, m.laws.clone(), None, source, cmd.out)
+    } else {
+        let noise = m.noise.unwrap_or(Noise::ThesisRounding);
+        legservo::experiment::run::<R>(&m.experiment, &s, noise, cmd.out, None, source)
     }
 }
 
@@ -136,10 +114,7 @@ pub fn study_cmd(
 ) -> Result<(), RunError> {
     let out = out.unwrap_or_else(|| PathBuf::from(format!("out/{name}")));
     let cmd = StudyCmd { name, laws, jobs, shard, out: &out };
-    match scenario {
-        Some(path) => registry::load(path, cmd)?,
-        None => registry::with(registry::NAMES[0], DefaultScene(cmd)).expect("a registered robot"),
-    }
+    robots::with_scenario!(Scene::read_or_default(scenario)?, R, s => study_for::<R>(cmd, s))?
 }
 
 struct StudyCmd<'a> {
@@ -150,22 +125,19 @@ struct StudyCmd<'a> {
     out: &'a Path,
 }
 
-impl VisitScenario for StudyCmd<'_> {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-        let started = Instant::now();
-        let source = self.shard.map_or(Source::Run, Source::Shard);
-        let table = studies::run::<R>(self.name, &s, self.laws, self.jobs, source, self.out)?;
-        println!("\n{table}");
-        if self.shard.is_some() {
-            return Ok(());
-        }
-        println!(
-            "wrote {}/results.json, table.md and {}.png/.svg ({:.1} s)",
-            self.out.display(),
-            self.name,
-            started.elapsed().as_secs_f64()
-        );
-        Ok(())
+fn study_for<R: Robot>(cmd: StudyCmd<'_>, s: R::Scenario) -> Result<(), RunError> {
+    let started = Instant::now();
+    let source = cmd.shard.map_or(Source::Run, Source::Shard);
+    let table = studies::run::<R>(cmd.name, &s, cmd.laws, cmd.jobs, source, cmd.out)?;
+    println!("\n{table}");
+    if cmd.shard.is_some() {
+        return Ok(());
     }
+    println!(
+        "wrote {}/results.json, table.md and {}.png/.svg ({:.1} s)",
+        cmd.out.display(),
+        cmd.name,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
 }

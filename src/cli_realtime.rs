@@ -12,7 +12,7 @@ use legservo::realtime::{
 };
 use legservo::record::Record;
 use legservo::RunError;
-use robots::registry::{self, Visit, VisitScenario};
+use robots::registry::{self, Scene};
 use robots::Robot;
 
 /// Make sure the four stage binaries sit next to this executable and are
@@ -119,10 +119,7 @@ pub fn bench_latency_cmd(
         options.realtime.camera_nice = nice;
     }
     let bench = Bench { seconds, out: out.unwrap_or_else(|| PathBuf::from("out/bench")), options };
-    match scenario {
-        Some(path) => registry::load(&path, bench)?,
-        None => registry::with(registry::NAMES[0], Default(bench)).expect("the registry lists a robot"),
-    }
+    robots::with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => bench_for::<R>(bench, s))?
 }
 
 /// `bench soak`: the real-time soak of the scenario (default: the first
@@ -138,10 +135,7 @@ pub fn bench_soak_cmd(minutes: f64, scenario: Option<PathBuf>, out: Option<PathB
         }));
     }
     let soak = Soak { minutes, out: out.unwrap_or_else(|| PathBuf::from("out/soak")) };
-    match scenario {
-        Some(path) => registry::load(&path, soak)?,
-        None => registry::with(registry::NAMES[0], Default(soak)).expect("the registry lists a robot"),
-    }
+    robots::with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => soak_for::<R>(soak, s))?
 }
 
 struct Soak {
@@ -149,15 +143,12 @@ struct Soak {
     out: PathBuf,
 }
 
-impl VisitScenario for Soak {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-        let options = legservo::realtime::RealtimeOptions::default();
-        let report = legservo::realtime::soak::<R>(&s, self.minutes, &self.out, &options, |line| eprintln!("{line}"))?;
-        println!("{report}");
-        println!("wrote {}/soak.json", self.out.display());
-        Ok(())
-    }
+fn soak_for<R: Robot>(cmd: Soak, s: R::Scenario) -> Result<(), RunError> {
+    let options = legservo::realtime::RealtimeOptions::default();
+    let report = legservo::realtime::soak::<R>(&s, cmd.minutes, &cmd.out, &options, |line| eprintln!("{line}"))?;
+    println!("{report}");
+    println!("wrote {}/soak.json", cmd.out.display());
+    Ok(())
 }
 
 struct Bench {
@@ -166,39 +157,19 @@ struct Bench {
     options: BenchOptions,
 }
 
-impl VisitScenario for Bench {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-        let report = bench_latency_with::<R>(s, self.seconds, &self.out, &self.options, |_| {})?;
-        println!("{report}");
-        println!("wrote {}/latency.json", self.out.display());
-        Ok(())
-    }
-}
-
-/// A visit with the robot's built-in default scene.
-struct Default<V>(V);
-
-impl<V: VisitScenario<Output = Result<(), RunError>>> Visit for Default<V> {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self) -> Self::Output {
-        let origin = PathBuf::from(format!("{} (built in)", R::DEFAULT_SCENARIO_PATH));
-        let s = R::parse(R::DEFAULT_SCENARIO, &origin)?;
-        self.0.visit::<R>(s)
-    }
+fn bench_for<R: Robot>(cmd: Bench, s: R::Scenario) -> Result<(), RunError> {
+    let report = bench_latency_with::<R>(s, cmd.seconds, &cmd.out, &cmd.options, |_| {})?;
+    println!("{report}");
+    println!("wrote {}/latency.json", cmd.out.display());
+    Ok(())
 }
 
 /// `supervisor` with no command: the first robot's default scene
 /// (line-based, rendered) through the four processes in real time.
 pub fn default_run() -> Result<(), RunError> {
-    struct Realtime;
-    impl VisitScenario for Realtime {
-        type Output = Result<(), RunError>;
-        fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-            realtime_run::<R>(&s, &PathBuf::from(format!("out/run-{}", R::NAME)), None, None)
-        }
-    }
-    registry::with(registry::NAMES[0], Default(Realtime)).expect("the registry lists a robot")
+    robots::with_scenario!(Scene::built_in(registry::DEFAULT), R, s => {
+        realtime_run::<R>(&s, &PathBuf::from(format!("out/run-{}", R::NAME)), None, None)
+    })?
 }
 
 /// `supervisor clean`: the stale runs' files removed, a line each.

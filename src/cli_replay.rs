@@ -6,7 +6,7 @@ use legservo::record::SCENARIO_ATTACHMENT;
 use legservo::replay::{replay, set_key, ReplayError};
 use legservo::RunError;
 use recording::Recording;
-use robots::registry::{self, VisitScenario};
+use robots::registry::{self, Scene};
 use robots::Robot;
 
 struct ReplayCmd<'a> {
@@ -17,52 +17,49 @@ struct ReplayCmd<'a> {
     csv: PathBuf,
 }
 
-impl VisitScenario for ReplayCmd<'_> {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-        R::validate(&s)?;
-        let settings = R::settings(&s);
-        println!(
-            "replay of {} · {} {} · {} law · {} noise",
-            self.path.display(),
-            R::NAME,
-            self.rec.metadata.get("run").and_then(|m| m.get("mode")).map_or("?", String::as_str),
-            settings.law,
-            settings.noise.name()
-        );
-        if let Some(why) = &self.rec.cut_off {
-            println!("  the recording is cut off (read up to its last complete chunk: {why})");
-        }
-        let report = replay::<R>(self.path, &self.bytes, &self.rec, &s)?;
-        if let Some(dir) = self.csv.parent().filter(|d| !d.as_os_str().is_empty()) {
-            robots::output::create_dir(dir)?;
-        }
-        std::fs::write(&self.csv, report.csv()).map_err(robots::OutputError::io(&self.csv))?;
-        println!("  {} frames re-estimated", report.frames);
-        print!("{report}");
-        println!("  frame by frame: {}", self.csv.display());
-        let realtime = report.mode == "realtime";
-        if report.bit_exact() && !realtime {
-            println!("bit-exact: the lines and commands are the recorded ones");
-        } else if report.bit_exact() {
-            println!("bit-exact: the lines re-estimated from the recorded frames are the recorded ones");
-        } else if self.changed {
-            println!("with the changed settings the replay differs from the recording (above)");
-        } else if realtime {
-            println!("the lines differ from the recorded ones: the estimator tracked frames the recording missed");
-        } else {
-            return Err(ReplayError::Mismatch {
-                path: self.path.to_path_buf(),
-                lines: report.rows.len(),
-                lines_differ: report.lines_differ(),
-                commands: report.commands(),
-                commands_differ: report.commands_differ(),
-                csv: self.csv,
-            }
-            .into());
-        }
-        Ok(())
+fn replay_for<R: Robot>(cmd: ReplayCmd<'_>, s: R::Scenario) -> Result<(), RunError> {
+    R::validate(&s)?;
+    let settings = R::settings(&s);
+    println!(
+        "replay of {} · {} {} · {} law · {} noise",
+        cmd.path.display(),
+        R::NAME,
+        cmd.rec.metadata.get("run").and_then(|m| m.get("mode")).map_or("?", String::as_str),
+        settings.law,
+        settings.noise.name()
+    );
+    if let Some(why) = &cmd.rec.cut_off {
+        println!("  the recording is cut off (read up to its last complete chunk: {why})");
     }
+    let report = replay::<R>(cmd.path, &cmd.bytes, &cmd.rec, &s)?;
+    if let Some(dir) = cmd.csv.parent().filter(|d| !d.as_os_str().is_empty()) {
+        robots::output::create_dir(dir)?;
+    }
+    std::fs::write(&cmd.csv, report.csv()).map_err(robots::OutputError::io(&cmd.csv))?;
+    println!("  {} frames re-estimated", report.frames);
+    print!("{report}");
+    println!("  frame by frame: {}", cmd.csv.display());
+    let realtime = report.mode == "realtime";
+    if report.bit_exact() && !realtime {
+        println!("bit-exact: the lines and commands are the recorded ones");
+    } else if report.bit_exact() {
+        println!("bit-exact: the lines re-estimated from the recorded frames are the recorded ones");
+    } else if cmd.changed {
+        println!("with the changed settings the replay differs from the recording (above)");
+    } else if realtime {
+        println!("the lines differ from the recorded ones: the estimator tracked frames the recording missed");
+    } else {
+        return Err(ReplayError::Mismatch {
+            path: cmd.path.to_path_buf(),
+            lines: report.rows.len(),
+            lines_differ: report.lines_differ(),
+            commands: report.commands(),
+            commands_differ: report.commands_differ(),
+            csv: cmd.csv,
+        }
+        .into());
+    }
+    Ok(())
 }
 
 pub fn replay_cmd(path: &Path, scenario: Option<&Path>, set: &[String], out: Option<&Path>) -> Result<(), RunError> {
@@ -102,5 +99,6 @@ pub fn replay_cmd(path: &Path, scenario: Option<&Path>, set: &[String], out: Opt
         None => path.with_extension("replay.csv"),
     };
     let cmd = ReplayCmd { path, bytes, rec, changed: scenario.is_some() || !set.is_empty(), csv };
-    registry::parse(&text, &origin, cmd).map_err(RunError::from).and_then(|r| r)
+    let scene = Scene { kind: registry::robot_of(&text, &origin)?, text, origin };
+    robots::with_scenario!(scene, R, s => replay_for::<R>(cmd, s))?
 }

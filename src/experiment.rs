@@ -37,7 +37,7 @@ pub fn run<R: Robot>(
         Source::Run => {}
         Source::Shard(shard) => {
             let mut written = None;
-            let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<R::Summary>>, RunError> {
+            let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<robots::Summary>>, RunError> {
                 let manifest = shards::Manifest {
                     experiment: name.into(),
                     robot: R::NAME.into(),
@@ -59,14 +59,14 @@ pub fn run<R: Robot>(
             };
         }
         Source::Merge(stored) => {
-            let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<R::Summary>>, RunError> {
+            let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<robots::Summary>>, RunError> {
                 stored.runs::<R>(&cases)?.into_iter().collect()
             };
             return R::experiment(name, base, noise, out, &mut run_all);
         }
     }
     let started = Instant::now();
-    let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<R::Summary>>, RunError> {
+    let mut run_all = |cases: Vec<(String, R::Scenario)>| -> Result<Vec<RunOutput<robots::Summary>>, RunError> {
         let total = cases.len();
         eprintln!(
             "{name}: {total} runs in lockstep, noise {}, {} at a time",
@@ -79,7 +79,7 @@ pub fn run<R: Robot>(
             &cases,
             parallel::workers(jobs, total),
             |(_, s)| Ok(lockstep::run::<R>(s)?),
-            |i, o: &RunOutput<R::Summary>| {
+            |i, o: &RunOutput<robots::Summary>| {
                 done += 1;
                 let elapsed = started.elapsed().as_secs_f64();
                 let line = format!(

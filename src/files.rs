@@ -6,7 +6,11 @@ use std::path::Path;
 use robots::{OutputError, Robot};
 
 /// Writes `summary.json`, `trajectory.csv` and `error.png` of one run into `out`.
-pub fn write_run<R: Robot>(out: &Path, run: &robots::RunOutput<R::Summary>, title: &str) -> Result<(), OutputError> {
+pub fn write_run<R: Robot>(
+    out: &Path,
+    run: &robots::RunOutput<robots::Summary>,
+    title: &str,
+) -> Result<(), OutputError> {
     robots::output::create_dir(out)?;
     robots::write_json(&out.join("summary.json"), &run.summary)?;
     robots::run::write_trajectory(&out.join("trajectory.csv"), &R::COLUMNS, &run.trajectory)?;
@@ -35,7 +39,7 @@ pub fn run_title<R: Robot>(s: &R::Scenario, mode: &str) -> String {
 }
 
 /// A run's summary as the bytes of its `summary.json`.
-pub fn summary_json<R: Robot>(summary: &R::Summary) -> Vec<u8> {
+pub fn summary_json<R: Robot>(summary: &robots::Summary) -> Vec<u8> {
     let mut bytes = serde_json::to_vec_pretty(summary).unwrap_or_default();
     bytes.push(b'\n');
     bytes

@@ -55,7 +55,7 @@ impl<R: Robot> Stages<R> {
     }
 
     /// One frame of the plant's current state, turned into lines.
-    pub fn measure(&mut self, state: &R::State) -> Result<R::Lines, CameraError> {
+    pub fn measure(&mut self, state: &robots::State<R>) -> Result<robots::Lines<R>, CameraError> {
         measure(&mut self.camera, state, R::state_stamp_ns(state), &mut self.estimator, &mut self.frame)
     }
 
@@ -64,10 +64,10 @@ impl<R: Robot> Stages<R> {
     /// numbered `sequence`, logged at the state's stamp.
     fn measure_recorded(
         &mut self,
-        state: &R::State,
+        state: &robots::State<R>,
         rec: &mut Option<&mut RunRecorder<R>>,
         sequence: u64,
-    ) -> Result<R::Lines, CameraError> {
+    ) -> Result<robots::Lines<R>, CameraError> {
         let Some(rec) = rec.as_deref_mut() else { return self.measure(state) };
         let t = R::state_stamp_ns(state);
         rec.state(t, &R::encode_state(state, sequence));
@@ -104,7 +104,7 @@ impl<R: Robot> Stages<R> {
 }
 
 /// A tick's sample of the truth and the estimate, nothing commanded yet.
-fn sample<R: Robot>(s: &R::Scenario, t_s: f64, state: &R::State, lines: Option<&R::Lines>) -> Sample {
+fn sample<R: Robot>(s: &R::Scenario, t_s: f64, state: &robots::State<R>, lines: Option<&robots::Lines<R>>) -> Sample {
     let truth = R::truth(s, state);
     Sample {
         t_s,
@@ -124,10 +124,10 @@ fn sample<R: Robot>(s: &R::Scenario, t_s: f64, state: &R::State, lines: Option<&
 pub fn tick_sample<R: Robot>(
     s: &R::Scenario,
     t_s: f64,
-    state: &R::State,
-    command: Option<&R::Command>,
-    lines: Option<&R::Lines>,
-    step: Option<&ControlStep<R::Command>>,
+    state: &robots::State<R>,
+    command: Option<&robots::Command<R>>,
+    lines: Option<&robots::Lines<R>>,
+    step: Option<&ControlStep<robots::Command<R>>>,
     saturated: bool,
 ) -> Sample {
     Sample {
@@ -140,7 +140,7 @@ pub fn tick_sample<R: Robot>(
 }
 
 /// Runs a scenario in lockstep.
-pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<R::Summary>, SetupError> {
+pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<robots::Summary>, SetupError> {
     run_recorded::<R>(s, None)
 }
 
@@ -149,7 +149,7 @@ pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<R::Summary>, SetupErro
 pub fn run_recorded<R: Robot>(
     s: &R::Scenario,
     mut rec: Option<&mut RunRecorder<R>>,
-) -> Result<RunOutput<R::Summary>, SetupError> {
+) -> Result<RunOutput<robots::Summary>, SetupError> {
     let mut st = Stages::<R>::build(s)?;
     if rec.is_some() {
         st.estimator.keep_edge_points(true);
@@ -160,7 +160,7 @@ pub fn run_recorded<R: Robot>(
     let mut stop_reason: Option<String> = None;
     let mut counts = Counts::default();
     let mut last_feature_error = f64::NAN;
-    let mut last_lines: Option<R::Lines> = None;
+    let mut last_lines: Option<robots::Lines<R>> = None;
 
     for k in 0..ticks {
         let state = st.plant.state();

@@ -8,8 +8,9 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use legservo::record::Record;
 use legservo::shards::Source;
 use legservo::{lockstep, write_run, RunError};
-use robots::registry::{self, Visit, VisitScenario};
+use robots::registry::{self, Kind, Scene};
 use robots::Robot;
+use robots::{with_robot, with_scenario};
 use scenario::{Noise, ScenarioError};
 
 mod cli_maps;
@@ -276,9 +277,17 @@ struct Catalogue {
     targets: Vec<String>,
 }
 
-impl Visit for &mut Catalogue {
-    type Output = ();
-    fn visit<R: Robot>(self) {
+impl Catalogue {
+    /// Every robot's.
+    fn of_all() -> Self {
+        let mut cat = Catalogue { laws: Vec::new(), experiments: Vec::new(), targets: Vec::new() };
+        for kind in Kind::ALL {
+            with_robot!(kind, R => cat.add::<R>());
+        }
+        cat
+    }
+
+    fn add<R: Robot>(&mut self) {
         self.laws.push(format!("{}: {}", R::TITLE, R::LAWS.join(", ")));
         for e in R::experiments() {
             self.experiments.push(format!("`{}` ({}): {}", e.name, R::TITLE, e.about));
@@ -290,10 +299,7 @@ impl Visit for &mut Catalogue {
 
 /// The command line, its help completed from the registry.
 fn command() -> clap::Command {
-    let mut cat = Catalogue { laws: Vec::new(), experiments: Vec::new(), targets: Vec::new() };
-    for name in registry::NAMES {
-        registry::with(name, &mut cat);
-    }
+    let cat = Catalogue::of_all();
     let robots = registry::known();
     let target_help = format!("Target, base frame, comma-separated; {}", cat.targets.join("; "));
     Cli::command()
@@ -336,7 +342,9 @@ fn main() -> ExitCode {
             let record =
                 (record.is_some() || live.is_some()).then_some(Record { path: record, every: record_every, live });
             let run = RunCmd { path: &scenario, lockstep, controller, noise, target, out, record, restart };
-            registry::load(&scenario, run).map_err(RunError::from).and_then(|r| r)
+            Scene::read(&scenario)
+                .map_err(RunError::from)
+                .and_then(|scene| with_scenario!(scene, R, s => run_for::<R>(run, s))?)
         }
         Some(Command::Experiment { name, dirs, noise, scenario, out, jobs, laws, grid, shard }) => {
             let jobs = jobs.map(|j| j as usize);
@@ -356,7 +364,9 @@ fn main() -> ExitCode {
         }
         Some(Command::Render { scenario, target, out, overlay }) => {
             let render = RenderCmd { path: &scenario, target, out: &out, overlay };
-            registry::load(&scenario, render).map_err(RunError::from).and_then(|r| r)
+            Scene::read(&scenario)
+                .map_err(RunError::from)
+                .and_then(|scene| with_scenario!(scene, R, s => render_for::<R>(render, s))?)
         }
         Some(Command::Replay { recording, scenario, set, out }) => {
             cli_replay::replay_cmd(&recording, scenario.as_deref(), &set, out.as_deref())
@@ -428,36 +438,33 @@ struct RunCmd<'a> {
     restart: Option<u32>,
 }
 
-impl VisitScenario for RunCmd<'_> {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self, mut s: R::Scenario) -> Self::Output {
-        apply_overrides::<R>(&mut s, self.controller.as_deref(), self.noise, self.target.as_ref())?;
-        let out = self.out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", R::settings(&s).name)));
-        if !self.lockstep {
-            return cli_realtime::realtime_run::<R>(&s, &out, self.record.as_ref(), self.restart);
-        }
-        let _ = self.path;
-        let started = Instant::now();
-        let mut recorder = match &self.record {
-            Some(r) => Some(r.create::<R>(&s, "lockstep")?),
-            None => None,
-        };
-        if let Some(rec) = &recorder {
-            rec.wait_for_viewer();
-        }
-        let run = lockstep::run_recorded::<R>(&s, recorder.as_mut())?;
-        let wall = started.elapsed();
-        write_run::<R>(&out, &run, &legservo::run_title::<R>(&s, "lockstep"))?;
-        legservo::write_effective_scenario::<R>(&out, &s)?;
-        println!("{}", R::report(&run.summary, "ticks"));
-        if let (Some(rec), Some(r)) = (recorder, &self.record) {
-            let t_end = run.trajectory.last().map_or(0, |x| (x.t_s * 1e9).round() as u64);
-            let messages = rec.finish(t_end, &legservo::summary_json::<R>(&run.summary))?;
-            println!("recording: {} ({messages} messages)", r.describe());
-        }
-        print_run_end(R::stop_reason(&run.summary), &out, &lockstep_tail(wall));
-        Ok(())
+fn run_for<R: Robot>(cmd: RunCmd<'_>, mut s: R::Scenario) -> Result<(), RunError> {
+    apply_overrides::<R>(&mut s, cmd.controller.as_deref(), cmd.noise, cmd.target.as_ref())?;
+    let out = cmd.out.unwrap_or_else(|| PathBuf::from(format!("out/run-{}", R::settings(&s).name)));
+    if !cmd.lockstep {
+        return cli_realtime::realtime_run::<R>(&s, &out, cmd.record.as_ref(), cmd.restart);
     }
+    let _ = cmd.path;
+    let started = Instant::now();
+    let mut recorder = match &cmd.record {
+        Some(r) => Some(r.create::<R>(&s, "lockstep")?),
+        None => None,
+    };
+    if let Some(rec) = &recorder {
+        rec.wait_for_viewer();
+    }
+    let run = lockstep::run_recorded::<R>(&s, recorder.as_mut())?;
+    let wall = started.elapsed();
+    write_run::<R>(&out, &run, &legservo::run_title::<R>(&s, "lockstep"))?;
+    legservo::write_effective_scenario::<R>(&out, &s)?;
+    println!("{}", R::report(&run.summary, "ticks"));
+    if let (Some(rec), Some(r)) = (recorder, &cmd.record) {
+        let t_end = run.trajectory.last().map_or(0, |x| (x.t_s * 1e9).round() as u64);
+        let messages = rec.finish(t_end, &legservo::summary_json::<R>(&run.summary))?;
+        println!("recording: {} ({messages} messages)", r.describe());
+    }
+    print_run_end(R::stop_reason(&run.summary), &out, &lockstep_tail(wall));
+    Ok(())
 }
 
 /// `supervisor render SCENARIO`, once the robot is known.
@@ -468,35 +475,29 @@ struct RenderCmd<'a> {
     overlay: bool,
 }
 
-impl VisitScenario for RenderCmd<'_> {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self, mut s: R::Scenario) -> Self::Output {
-        let _ = self.path;
-        apply_overrides::<R>(&mut s, None, None, self.target.as_ref())?;
-        if let Some(dir) = self.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            robots::output::create_dir(dir)?;
-        }
-        let text = R::render(&s, self.target.is_some(), self.out, self.overlay).map_err(|e| match e {
-            robots::RenderFailure::Build(b) => RunError::from(b),
-            robots::RenderFailure::Output(o) => RunError::Output(o),
-        })?;
-        println!("{text}");
-        Ok(())
+fn render_for<R: Robot>(cmd: RenderCmd<'_>, mut s: R::Scenario) -> Result<(), RunError> {
+    let _ = cmd.path;
+    apply_overrides::<R>(&mut s, None, None, cmd.target.as_ref())?;
+    if let Some(dir) = cmd.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        robots::output::create_dir(dir)?;
     }
-}
-
-/// Finds which robot offers experiment `name`.
-struct Offers<'a>(&'a str);
-
-impl Visit for Offers<'_> {
-    type Output = bool;
-    fn visit<R: Robot>(self) -> bool {
-        R::experiments().iter().any(|e| e.name == self.0)
-    }
+    let text = R::render(&s, cmd.target.is_some(), cmd.out, cmd.overlay).map_err(|e| match e {
+        robots::RenderFailure::Build(b) => RunError::from(b),
+        robots::RenderFailure::Output(o) => RunError::Output(o),
+        robots::RenderFailure::Unsupported(robot) => RunError::Scenario(ScenarioError::Invalid {
+            path: cmd.path.to_path_buf(),
+            key: "robot".into(),
+            value: format!("\"{}\"", R::NAME),
+            reason: format!("the {robot} offers no `render`"),
+        }),
+    })?;
+    println!("{text}");
+    Ok(())
 }
 
 /// `supervisor experiment NAME` for the robot that offers it.
 struct ExperimentCmd<'a> {
+    kind: Kind,
     name: &'a str,
     noise: Noise,
     scenario: Option<PathBuf>,
@@ -505,41 +506,40 @@ struct ExperimentCmd<'a> {
     shard: Option<legservo::maps::Shard>,
 }
 
-impl Visit for ExperimentCmd<'_> {
-    type Output = Result<(), RunError>;
-    fn visit<R: Robot>(self) -> Self::Output {
-        let base = match &self.scenario {
-            Some(p) => {
-                let text =
-                    std::fs::read_to_string(p).map_err(|source| ScenarioError::Io { path: p.clone(), source })?;
-                let robot = registry::robot_of(&text, p)?;
-                if robot != R::NAME {
-                    return Err(RunError::Scenario(ScenarioError::Invalid {
-                        path: p.clone(),
-                        key: "robot".into(),
-                        value: format!("\"{robot}\""),
-                        reason: format!("{} needs a {} scenario (robot = \"{}\")", self.name, R::TITLE, R::NAME),
-                    }));
-                }
-                R::parse(&text, p)?
+fn experiment_for<R: Robot>(cmd: ExperimentCmd<'_>) -> Result<(), RunError> {
+    let base = match &cmd.scenario {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|source| ScenarioError::Io { path: p.clone(), source })?;
+            let robot = registry::robot_of(&text, p)?;
+            if robot.name() != R::NAME {
+                return Err(RunError::Scenario(ScenarioError::Invalid {
+                    path: p.clone(),
+                    key: "robot".into(),
+                    value: format!("\"{}\"", robot.name()),
+                    reason: format!("{} needs a {} scenario (robot = \"{}\")", cmd.name, R::TITLE, R::NAME),
+                }));
             }
-            None => R::parse(R::DEFAULT_SCENARIO, Path::new(&format!("{} (built in)", R::DEFAULT_SCENARIO_PATH)))?,
-        };
-        let out = self.out.unwrap_or_else(|| PathBuf::from(format!("out/{}", self.name)));
-        let started = Instant::now();
-        let source = self.shard.map_or(Source::Run, Source::Shard);
-        let table = legservo::experiment::run::<R>(self.name, &base, self.noise, &out, self.jobs, source)?;
-        println!("\n{table}");
-        if self.shard.is_some() {
-            return Ok(());
+            R::parse(&text, p)?
         }
-        println!(
-            "wrote {}/results.json, table.md and the figures ({:.2} s)",
-            out.display(),
-            started.elapsed().as_secs_f64()
-        );
-        Ok(())
+        None => {
+            let scene = Scene::built_in(cmd.kind);
+            R::parse(&scene.text, &scene.origin)?
+        }
+    };
+    let out = cmd.out.unwrap_or_else(|| PathBuf::from(format!("out/{}", cmd.name)));
+    let started = Instant::now();
+    let source = cmd.shard.map_or(Source::Run, Source::Shard);
+    let table = legservo::experiment::run::<R>(cmd.name, &base, cmd.noise, &out, cmd.jobs, source)?;
+    println!("\n{table}");
+    if cmd.shard.is_some() {
+        return Ok(());
     }
+    println!(
+        "wrote {}/results.json, table.md and the figures ({:.2} s)",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 fn experiment_cmd(
@@ -550,11 +550,9 @@ fn experiment_cmd(
     jobs: Option<usize>,
     shard: Option<legservo::maps::Shard>,
 ) -> Result<(), RunError> {
-    let Some(robot) = registry::NAMES.iter().find(|r| registry::with(r, Offers(name)) == Some(true)) else {
-        let mut cat = Catalogue { laws: Vec::new(), experiments: Vec::new(), targets: Vec::new() };
-        for r in registry::NAMES {
-            registry::with(r, &mut cat);
-        }
+    let offers = |kind: Kind| with_robot!(kind, R => R::experiments().iter().any(|e| e.name == name));
+    let Some(kind) = Kind::ALL.into_iter().find(|k| offers(*k)) else {
+        let cat = Catalogue::of_all();
         return Err(RunError::Scenario(ScenarioError::Invalid {
             path: PathBuf::from("(command line)"),
             key: "experiment".into(),
@@ -562,7 +560,8 @@ fn experiment_cmd(
             reason: format!("no robot offers it; the experiments are:\n  {}", cat.experiments.join("\n  ")),
         }));
     };
-    registry::with(robot, ExperimentCmd { name, noise, scenario, out, jobs, shard }).expect("a registered robot")
+    let cmd = ExperimentCmd { kind, name, noise, scenario, out, jobs, shard };
+    with_robot!(kind, R => experiment_for::<R>(cmd))
 }
 
 fn bench_camera_cmd(frames: usize, out: Option<PathBuf>) -> Result<(), RunError> {
@@ -570,25 +569,22 @@ fn bench_camera_cmd(frames: usize, out: Option<PathBuf>) -> Result<(), RunError>
         frames: usize,
         out: PathBuf,
     }
-    impl Visit for BenchCamera {
-        type Output = Result<(), RunError>;
-        fn visit<R: Robot>(self) -> Self::Output {
-            robots::output::create_dir(&self.out)?;
-            let Some(table) = R::camera_bench(self.frames, &self.out, &mut |what| eprintln!("  {what} ...")) else {
-                return Err(RunError::Scenario(ScenarioError::Invalid {
-                    path: PathBuf::from("(command line)"),
-                    key: "bench camera".into(),
-                    value: R::NAME.into(),
-                    reason: format!("{} offers no camera benchmark", R::TITLE),
-                }));
-            };
-            println!("{}", table?);
-            println!("wrote {}/camera-bench.json", self.out.display());
-            Ok(())
-        }
+    fn bench_camera<R: Robot>(cmd: BenchCamera) -> Result<(), RunError> {
+        robots::output::create_dir(&cmd.out)?;
+        let Some(table) = R::camera_bench(cmd.frames, &cmd.out, &mut |what| eprintln!("  {what} ...")) else {
+            return Err(RunError::Scenario(ScenarioError::Invalid {
+                path: PathBuf::from("(command line)"),
+                key: "bench camera".into(),
+                value: R::NAME.into(),
+                reason: format!("{} offers no camera benchmark", R::TITLE),
+            }));
+        };
+        println!("{}", table?);
+        println!("wrote {}/camera-bench.json", cmd.out.display());
+        Ok(())
     }
     let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
-    registry::with(registry::NAMES[0], BenchCamera { frames, out }).expect("the registry lists a robot")
+    with_robot!(registry::DEFAULT, R => bench_camera::<R>(BenchCamera { frames, out }))
 }
 
 #[cfg(test)]

@@ -331,7 +331,7 @@ pub fn sort_points(map: &mut Map) {
 }
 
 /// A run's class, final position error and final feature error.
-fn classify<R: Robot>(outcome: &Result<RunOutput<R::Summary>, RunError>) -> (Class, Option<f64>, Option<f64>) {
+fn classify<R: Robot>(outcome: &Result<RunOutput<robots::Summary>, RunError>) -> (Class, Option<f64>, Option<f64>) {
     let Ok(o) = outcome else { return (Class::Stopped, None, None) };
     let error = R::final_error_m(&o.summary);
     let feature = o.trajectory.last().map(|s| s.feature_error);

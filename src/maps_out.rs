@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use plot::{Figure, Series, Style};
-use robots::registry::{self, VisitScenario};
+use robots::registry;
 use robots::{MapSlice, OutputError, Robot, MAX_COORDS};
 use scenario::ScenarioError;
 
@@ -218,17 +218,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, RunError> {
     whole.shard = None;
     maps::sort_points(&mut whole);
     let scenario = first.join("scenario.toml");
-    registry::load(&scenario, WriteMerged { map: &whole, out })?
-}
-
-struct WriteMerged<'a> {
-    map: &'a Map,
-    out: &'a Path,
-}
-
-impl VisitScenario for WriteMerged<'_> {
-    type Output = Result<String, RunError>;
-    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-        Ok(write::<R>(self.map, &s, self.out)?)
-    }
+    let (kind, text) = registry::read(&scenario)?;
+    robots::with_robot!(kind, R => Ok(write::<R>(&whole, &R::parse(&text, &scenario)?, out)?))
 }

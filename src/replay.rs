@@ -217,8 +217,8 @@ struct Replayer<'a, R: Robot> {
     /// its frame was recorded, and commands are not re-computed.
     strict: bool,
     report: Report,
-    state: Option<R::State>,
-    lines: Option<R::Lines>,
+    state: Option<robots::State<R>>,
+    lines: Option<robots::Lines<R>>,
     /// The state stamp of the last frame (or edge set) re-estimated.
     frame_stamp_ns: Option<u64>,
 }

@@ -71,7 +71,7 @@ pub fn run_shard<R: Robot>(
     jobs: Option<usize>,
     keep_errors: bool,
     out: &Path,
-    run: impl Fn(&R::Scenario) -> Result<RunOutput<R::Summary>, RunError> + Sync,
+    run: impl Fn(&R::Scenario) -> Result<RunOutput<robots::Summary>, RunError> + Sync,
 ) -> Result<String, RunError> {
     let runs_dir = out.join("runs");
     robots::output::create_dir(&runs_dir)?;
@@ -192,7 +192,10 @@ impl Shards {
     /// The stored runs for `cases`, which must be the shards' cases: each
     /// summarised again from its scenario; a run stored as an error comes
     /// back as that error.
-    pub fn runs<R: Robot>(&self, cases: &[(String, R::Scenario)]) -> Result<Vec<RunOutcome<R::Summary>>, RunError> {
+    pub fn runs<R: Robot>(
+        &self,
+        cases: &[(String, R::Scenario)],
+    ) -> Result<Vec<RunOutcome<robots::Summary>>, RunError> {
         let labels: Vec<&String> = cases.iter().map(|(l, _)| l).collect();
         if labels.len() != self.manifest.labels.len() || labels.iter().zip(&self.manifest.labels).any(|(a, b)| *a != b)
         {

@@ -110,21 +110,20 @@ fn cases<R: Robot>(
             "calibration" => {
                 R::set_noise(&mut s, Noise::Ideal);
                 out.push((point("none", 0.0, "", law), s.clone()));
+                // the geometry's cases, for a robot that offers them
+                let mut mismatch = |p: StudyPoint, m: GeometryMismatch| {
+                    if let Some(c) = R::mismatched(&s, m) {
+                        out.push((p, c));
+                    }
+                };
                 for size in POSITION_SIZES_M {
-                    out.push((
-                        point("link lengths", size, "m", law),
-                        R::mismatched(&s, GeometryMismatch::LinkLengths(size)),
-                    ));
+                    mismatch(point("link lengths", size, "m", law), GeometryMismatch::LinkLengths(size));
                 }
                 for size in POSITION_SIZES_M {
-                    out.push((
-                        point("base points", size, "m", law),
-                        R::mismatched(&s, GeometryMismatch::BasePoints(size)),
-                    ));
+                    mismatch(point("base points", size, "m", law), GeometryMismatch::BasePoints(size));
                 }
                 for pct in RADIUS_SIZES_PCT {
-                    let c = R::mismatched(&s, GeometryMismatch::LegRadius(pct / 100.0));
-                    out.push((point("leg radius", pct, "%", law), c));
+                    mismatch(point("leg radius", pct, "%", law), GeometryMismatch::LegRadius(pct / 100.0));
                 }
                 let pose = R::camera_mut(&mut s).pose;
                 let dir = Vector3::from(POSITION_DIRECTION).normalize();
@@ -245,7 +244,7 @@ fn run_here<R: Robot>(
     name: &str,
     cases: &[(StudyPoint, R::Scenario)],
     jobs: Option<usize>,
-    one: impl Fn(&R::Scenario) -> Result<RunOutput<R::Summary>, RunError> + Sync,
+    one: impl Fn(&R::Scenario) -> Result<RunOutput<robots::Summary>, RunError> + Sync,
 ) -> Result<Vec<StudyPoint>, RunError> {
     let total = cases.len();
     eprintln!("{name}: {}, {total} runs in lockstep, {} at a time", R::TITLE, parallel::workers(jobs, total));
@@ -265,7 +264,7 @@ fn run_here<R: Robot>(
 }
 
 /// A run's final error, jitter and stop.
-fn reduce<R: Robot>(mut p: StudyPoint, outcome: Result<RunOutput<R::Summary>, RunError>) -> StudyPoint {
+fn reduce<R: Robot>(mut p: StudyPoint, outcome: Result<RunOutput<robots::Summary>, RunError>) -> StudyPoint {
     match outcome {
         Err(e) => p.stop_reason = Some(e.to_string()),
         Ok(o) => {

@@ -44,7 +44,7 @@ fn the_delta_converges_through_the_processes_with_both_laws() {
             // off after 3 s; real time loses the start-up and a few ticks
             assert!(m.final_error_m < 1e-4, "{law:?}: {m:?}");
             assert!(m.converged && m.invalid_ticks == 0, "{m:?}");
-            let est = m.final_position_estimated.expect("the estimator's final platform point");
+            let est = m.final_position_estimated.clone().expect("the estimator's final platform point");
             assert!((0..3).all(|i| (est[i] - m.final_position[i]).abs() < 1e-6), "{m:?}");
             assert!(r.latency.end_to_end_us.is_some_and(|p| p.count > 10), "{:?}", r.latency);
             let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();

@@ -13,8 +13,8 @@ use nalgebra::{Vector2, Vector3};
 use plant::PlantStage;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use robots::registry::{self, Visit};
 use robots::Robot;
+use robots::{with_robot, Kind};
 
 const CASES: u32 = 10_000;
 
@@ -168,48 +168,43 @@ fn the_edge_detector_takes_any_frame_and_any_predicted_line() {
 
 /// Every robot's estimator on adversarial frames of its camera's size (one
 /// estimator through all of them: each frame follows garbage).
-struct Estimators;
-
-impl Visit for Estimators {
-    type Output = usize;
-    fn visit<R: Robot>(self) -> usize {
-        let mut s = R::parse(R::DEFAULT_SCENARIO, Path::new(R::DEFAULT_SCENARIO_PATH)).expect("the default scene");
-        R::set_noise(&mut s, scenario::Noise::Rendered);
-        let state = R::plant(&s).expect("the plant").state();
-        let mut camera = R::camera(&s).expect("the camera");
-        let (w, h) = camera.frame_size().expect("a rendering camera");
-        let mut base = vec![0u8; (w * h) as usize];
-        camera.capture(&state, &mut base).expect("a reference frame");
-        let estimator = RefCell::new(R::estimator(&s).expect("the estimator"));
-        let pixels = RefCell::new(Vec::new());
-        let valid = Cell::new(0usize);
-        let cases = CASES / registry::NAMES.len() as u32 + 1;
-        runner(22, cases)
-            .run(&frames(), |frame| {
-                let (mut estimator, mut pixels) = (estimator.borrow_mut(), pixels.borrow_mut());
-                let (fw, fh) = draw(&frame, &base, w, h, &mut pixels);
-                let image = GreyImage::new(&pixels, fw, fh).expect("a frame of its own size");
-                let lines = estimator.update_from_image(&image, 7);
-                let wire = R::encode_lines(&lines, 1, 0, 0);
-                for leg in &wire.legs[..wire.leg_count as usize] {
-                    if leg.valid == 1 {
-                        valid.set(valid.get() + 1);
-                        let finite = leg.u.iter().chain(&leg.h).all(|v| v.is_finite());
-                        prop_assert!(finite, "{} on {frame:?}: {leg:?}", R::NAME);
-                    }
+fn estimators<R: Robot>() -> usize {
+    let mut s = R::parse(R::DEFAULT_SCENARIO, Path::new(&R::default_scenario_path())).expect("the default scene");
+    R::set_noise(&mut s, scenario::Noise::Rendered);
+    let state = R::plant(&s).expect("the plant").state();
+    let mut camera = R::camera(&s).expect("the camera");
+    let (w, h) = camera.frame_size().expect("a rendering camera");
+    let mut base = vec![0u8; (w * h) as usize];
+    camera.capture(&state, &mut base).expect("a reference frame");
+    let estimator = RefCell::new(R::estimator(&s).expect("the estimator"));
+    let pixels = RefCell::new(Vec::new());
+    let valid = Cell::new(0usize);
+    let cases = CASES / Kind::ALL.len() as u32 + 1;
+    runner(22, cases)
+        .run(&frames(), |frame| {
+            let (mut estimator, mut pixels) = (estimator.borrow_mut(), pixels.borrow_mut());
+            let (fw, fh) = draw(&frame, &base, w, h, &mut pixels);
+            let image = GreyImage::new(&pixels, fw, fh).expect("a frame of its own size");
+            let lines = estimator.update_from_image(&image, 7);
+            let wire = R::encode_lines(&lines, 1, 0, 0);
+            for leg in &wire.legs[..wire.leg_count as usize] {
+                if leg.valid == 1 {
+                    valid.set(valid.get() + 1);
+                    let finite = leg.u.iter().chain(&leg.h).all(|v| v.is_finite());
+                    prop_assert!(finite, "{} on {frame:?}: {leg:?}", R::NAME);
                 }
-                prop_assert!(R::decode_lines(&wire).is_ok(), "{}: its own lines refused", R::NAME);
-                Ok(())
-            })
-            .unwrap();
-        valid.get()
-    }
+            }
+            prop_assert!(R::decode_lines(&wire).is_ok(), "{}: its own lines refused", R::NAME);
+            Ok(())
+        })
+        .unwrap();
+    valid.get()
 }
 
 #[test]
 fn every_estimator_takes_adversarial_frames() {
-    for robot in registry::NAMES {
-        let valid = registry::with(robot, Estimators).expect("a registered robot");
+    for kind in Kind::ALL {
+        let (robot, valid) = with_robot!(kind, R => (R::NAME, estimators::<R>()));
         // blots and bars leave most frames readable: the checks see lines
         assert!(valid > 100, "{robot}: only {valid} valid legs");
     }

@@ -296,7 +296,7 @@ mod delta {
                 out.push((((da + db) / 2.0).abs(), ((da - db) / 2.0).abs()));
             }
         }
-        (out, (lines.platform_b.unwrap() - p).norm())
+        (out, (lines.point_b.unwrap() - p).norm())
     }
 }
 

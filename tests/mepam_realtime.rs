@@ -56,10 +56,10 @@ fn mepam_converges_through_the_processes_to_a_target_given_on_the_command_line()
         // Measured: 3.0e-10 m and 3.9e-9 rad after 2 s with λ = 10 from a
         // start 5.9 cm away; the bounds leave four orders of magnitude.
         assert!(m.final_error_m < 1e-5 && m.final_error_m < start_error_m * 1e-3, "{m:?}");
-        assert!(m.final_orientation_error_rad < 1e-4, "{m:?}");
+        assert!(m.final_orientation_error_rad.is_some_and(|e| e < 1e-4), "{m:?}");
         assert!(m.converged, "{m:?}");
         assert_eq!(m.invalid_ticks, 0, "ideal edges always give an estimate");
-        let estimated = m.final_position_estimated.expect("the estimator's final pose");
+        let estimated = m.final_position_estimated.clone().expect("the estimator's final pose");
         assert!((0..6).all(|i| (estimated[i] - m.final_position[i]).abs() < 1e-6), "{m:?}");
         assert!(r.trajectory.len() > 100 && r.trajectory.windows(2).all(|w| w[1].t_s >= w[0].t_s));
         assert!(r.latency.end_to_end_us.is_some_and(|p| p.count > 10 && p.p50 > 0.0), "{:?}", r.latency);

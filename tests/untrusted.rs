@@ -12,7 +12,8 @@ use messages::{from_bytes, CommandSample, EdgesSample, FrameHeader, LinesSample,
 use plant::PlantStage;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use robots::registry::{self, Visit, VisitScenario};
+use robots::registry::{self, Kind};
+use robots::with_robot;
 use robots::Robot;
 
 const CASES: u32 = 10_000;
@@ -43,56 +44,51 @@ fn finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
 
-struct Decoders;
-
-impl Visit for Decoders {
-    type Output = ();
-    fn visit<R: Robot>(self) {
-        let mut s =
-            R::parse(R::DEFAULT_SCENARIO, Path::new(R::DEFAULT_SCENARIO_PATH)).expect("the default scene parses");
-        R::set_noise(&mut s, scenario::Noise::Ideal);
-        let state = R::plant(&s).expect("the default plant builds").state();
-        let edges = R::camera(&s).expect("the camera builds").observe(&state).expect("the legs are in view");
-        let lines = R::estimator(&s).expect("the estimator builds").update(&edges);
-        let wire_state = R::encode_state(&state, 1);
-        let command = R::zero_command(R::state_stamp_ns(&state));
-        let wire_command = R::encode_command(&command, 1, 5);
-        let mut r = runner(1);
-        r.run(&sample_bytes(wire_state), |b| {
-            if let Ok(d) = R::decode_state(&from_bytes::<StateSample>(&b).expect("exact size")) {
-                prop_assert!(finite(&R::joints(&d).0) && finite(&R::joints(&d).1));
+fn decoders<R: Robot>() {
+    let mut s =
+        R::parse(R::DEFAULT_SCENARIO, Path::new(&R::default_scenario_path())).expect("the default scene parses");
+    R::set_noise(&mut s, scenario::Noise::Ideal);
+    let state = R::plant(&s).expect("the default plant builds").state();
+    let edges = R::camera(&s).expect("the camera builds").observe(&state).expect("the legs are in view");
+    let lines = R::estimator(&s).expect("the estimator builds").update(&edges);
+    let wire_state = R::encode_state(&state, 1);
+    let command = R::zero_command(R::state_stamp_ns(&state));
+    let wire_command = R::encode_command(&command, 1, 5);
+    let mut r = runner(1);
+    r.run(&sample_bytes(wire_state), |b| {
+        if let Ok(d) = R::decode_state(&from_bytes::<StateSample>(&b).expect("exact size")) {
+            prop_assert!(finite(&R::joints(&d).0) && finite(&R::joints(&d).1));
+        }
+        Ok(())
+    })
+    .unwrap_or_else(|e| panic!("{}: state: {e}", R::NAME));
+    r.run(&sample_bytes(wire_command), |b| {
+        if let Ok(c) = R::decode_command(&from_bytes::<CommandSample>(&b).expect("exact size")) {
+            prop_assert!(finite(&R::command_joints(&c)));
+        }
+        Ok(())
+    })
+    .unwrap_or_else(|e| panic!("{}: command: {e}", R::NAME));
+    r.run(&sample_bytes(R::encode_lines(&lines, 1, 2, 3)), |b| {
+        if let Ok(l) = R::decode_lines(&from_bytes::<LinesSample>(&b).expect("exact size")) {
+            if let Some(p) = R::estimated_pose(&l) {
+                prop_assert!(finite(&p));
             }
-            Ok(())
-        })
-        .unwrap_or_else(|e| panic!("{}: state: {e}", R::NAME));
-        r.run(&sample_bytes(wire_command), |b| {
-            if let Ok(c) = R::decode_command(&from_bytes::<CommandSample>(&b).expect("exact size")) {
-                prop_assert!(finite(&R::command_joints(&c)));
-            }
-            Ok(())
-        })
-        .unwrap_or_else(|e| panic!("{}: command: {e}", R::NAME));
-        r.run(&sample_bytes(R::encode_lines(&lines, 1, 2, 3)), |b| {
-            if let Ok(l) = R::decode_lines(&from_bytes::<LinesSample>(&b).expect("exact size")) {
-                if let Some(p) = R::estimated_pose(&l) {
-                    prop_assert!(finite(&p));
-                }
-            }
-            Ok(())
-        })
-        .unwrap_or_else(|e| panic!("{}: lines: {e}", R::NAME));
-        r.run(&sample_bytes(R::encode_edges(&edges, 1, 2, 3)), |b| {
-            let _ = R::decode_edges(&from_bytes::<EdgesSample>(&b).expect("exact size"));
-            Ok(())
-        })
-        .unwrap_or_else(|e| panic!("{}: edges: {e}", R::NAME));
-    }
+        }
+        Ok(())
+    })
+    .unwrap_or_else(|e| panic!("{}: lines: {e}", R::NAME));
+    r.run(&sample_bytes(R::encode_edges(&edges, 1, 2, 3)), |b| {
+        let _ = R::decode_edges(&from_bytes::<EdgesSample>(&b).expect("exact size"));
+        Ok(())
+    })
+    .unwrap_or_else(|e| panic!("{}: edges: {e}", R::NAME));
 }
 
 #[test]
 fn every_decoder_takes_arbitrary_bytes_without_panicking() {
-    for name in registry::NAMES {
-        registry::with(name, Decoders).expect("a listed robot");
+    for kind in Kind::ALL {
+        with_robot!(kind, R => decoders::<R>());
     }
     // a wrong length is refused by name, whatever the bytes
     runner(2)
@@ -204,32 +200,31 @@ fn number_spans(text: &str) -> Vec<(usize, usize)> {
     out
 }
 
-struct Check;
-
-impl VisitScenario for Check {
-    type Output = Result<(), String>;
-    fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-        R::validate(&s).map_err(|e| e.to_string())?;
-        let settings = R::settings(&s);
-        // what validation lets through is usable
-        if !(settings.period_s > 0.0 && settings.duration_s.is_finite() && settings.max_joint_speed_rad_s > 0.0) {
-            return Err(format!("validated but unusable: {settings:?}"));
-        }
-        Ok(())
+fn check<R: Robot>(s: R::Scenario) -> Result<(), String> {
+    R::validate(&s).map_err(|e| e.to_string())?;
+    let settings = R::settings(&s);
+    // what validation lets through is usable
+    if !(settings.period_s > 0.0 && settings.duration_s.is_finite() && settings.max_joint_speed_rad_s > 0.0) {
+        return Err(format!("validated but unusable: {settings:?}"));
     }
+    Ok(())
 }
 
 #[test]
 fn mutated_scenario_files_are_refused_by_name_or_usable() {
     let origin = Path::new("mutated.toml");
-    for (i, name) in registry::NAMES.iter().enumerate() {
-        let text = registry::with(name, DefaultScene).expect("a listed robot");
+    for (i, kind) in Kind::ALL.into_iter().enumerate() {
+        let (name, text) = with_robot!(kind, R => (R::NAME, R::DEFAULT_SCENARIO));
         let edits = proptest::collection::vec(edit(), 1..4);
         let (accepted, refused) = (std::cell::Cell::new(0u32), std::cell::Cell::new(0u32));
         runner(10 + i as u8)
             .run(&edits, |edits| {
                 let mutated = edits.iter().fold(text.to_string(), |t, e| apply(&t, e));
-                match registry::parse(&mutated, origin, Check) {
+                let parsed = registry::robot_of(&mutated, origin).and_then(|kind| {
+                    let scene = registry::Scene { kind, text: mutated.clone(), origin: origin.to_path_buf() };
+                    robots::with_scenario!(scene, R, s => check::<R>(s))
+                });
+                match parsed {
                     Err(e) => prop_assert!(e.to_string().contains("mutated.toml"), "{e}"),
                     Ok(Err(e)) => prop_assert!(e.contains("mutated.toml"), "{e}"),
                     Ok(Ok(())) => accepted.set(accepted.get() + 1),
@@ -242,14 +237,5 @@ fn mutated_scenario_files_are_refused_by_name_or_usable() {
         // range) and refused ones
         let (a, all) = (accepted.get(), refused.get());
         assert!(a > 100 && all - a > 1000, "{name}: {a} accepted of {all}");
-    }
-}
-
-struct DefaultScene;
-
-impl Visit for DefaultScene {
-    type Output = &'static str;
-    fn visit<R: Robot>(self) -> &'static str {
-        R::DEFAULT_SCENARIO
     }
 }

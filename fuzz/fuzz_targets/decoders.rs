@@ -7,16 +7,12 @@
 
 use libfuzzer_sys::fuzz_target;
 use messages::{from_bytes, CommandSample, EdgesSample, LinesSample, StateSample};
-use robots::registry::{self, Visit};
+use robots::{with_robot, Kind};
 use robots::Robot;
 
-struct Decode<'a>(&'a [u8]);
-
-impl Visit for Decode<'_> {
-    type Output = ();
-    fn visit<R: Robot>(self) {
+fn decode<R: Robot>(data: &[u8]) {
         // a short input is padded with itself, so every type gets tried
-        let bytes: Vec<u8> = self.0.iter().copied().cycle().take(1 << 16).collect();
+        let bytes: Vec<u8> = data.iter().copied().cycle().take(1 << 16).collect();
         let take = |n: usize| &bytes[..n.min(bytes.len())];
         if let Ok(w) = from_bytes::<StateSample>(take(std::mem::size_of::<StateSample>())) {
             let _ = R::decode_state(&w);
@@ -30,14 +26,13 @@ impl Visit for Decode<'_> {
         if let Ok(w) = from_bytes::<CommandSample>(take(std::mem::size_of::<CommandSample>())) {
             let _ = R::decode_command(&w);
         }
-    }
 }
 
 fuzz_target!(|data: &[u8]| {
     if data.is_empty() {
         return;
     }
-    for robot in registry::NAMES {
-        registry::with(robot, Decode(data));
+    for kind in Kind::ALL {
+        with_robot!(kind, R => decode::<R>(data));
     }
 });

@@ -72,18 +72,18 @@ pub enum Raw<'a> {
 pub enum Event<R: Robot> {
     State {
         sequence: u64,
-        state: R::State,
+        state: robots::State<R>,
     },
     Camera(CameraTimes),
     Lines {
         sequence: u64,
-        lines: R::Lines,
+        lines: robots::Lines<R>,
         start_ns: u64,
         end_ns: u64,
     },
     Command {
         sequence: u64,
-        command: R::Command,
+        command: robots::Command<R>,
         issued_ns: u64,
     },
     Heartbeat(Heartbeat),

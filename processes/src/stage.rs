@@ -18,7 +18,6 @@ use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use messages::services::{open, Sender};
 use messages::{Heartbeat, HeartbeatSample, Ipc, Run, RunName, StageId};
-use robots::registry::VisitScenario;
 use robots::{BuildError, Robot};
 
 /// The command line every stage takes.
@@ -47,20 +46,12 @@ pub trait StageMain {
     fn run<R: Robot>(&self, scenario: R::Scenario) -> Result<(), StageError>;
 }
 
-struct Dispatch<'a, M>(&'a M);
-
-impl<M: StageMain> VisitScenario for Dispatch<'_, M> {
-    type Output = Result<(), StageError>;
-    fn visit<R: Robot>(self, scenario: R::Scenario) -> Self::Output {
-        self.0.run::<R>(scenario)
-    }
-}
-
 impl StageArgs {
     /// Loads the scenario file (whichever robot its `robot` key names,
     /// validated) and runs `stage` for that robot.
     pub fn run<M: StageMain>(&self, stage: &M) -> Result<(), StageError> {
-        robots::registry::load(&self.scenario, Dispatch(stage))?
+        let (kind, text) = robots::registry::read(&self.scenario)?;
+        robots::with_robot!(kind, R => stage.run::<R>(R::parse(&text, &self.scenario)?))
     }
 }
 

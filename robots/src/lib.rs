@@ -27,10 +27,17 @@ mod render;
 mod robot;
 pub mod run;
 pub mod runfile;
+pub mod settings;
+pub mod stage;
+pub mod summary;
 pub mod tuning;
 
 pub use maps::MapSlice;
 pub use mismatch::GeometryMismatch;
 pub use output::{write_json, OutputError};
-pub use robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};
+pub use registry::Kind;
+pub use robot::{Build, BuildError, Command, Common, Edges, Experiment, Lines, RenderFailure, Robot, State, Truth};
 pub use run::{Columns, Counts, RunFacts, RunOutput, RunRecord, Sample, MAX_COORDS};
+pub use settings::{Settings, Supervision, DEFAULT_HANG_TIMEOUT_S};
+pub use stage::{JointCommand, JointState, Monitor, Sizes, Vocabulary};
+pub use summary::Summary;

@@ -2,52 +2,76 @@
 //! scenario's `robot` key, a wire id, the CLI's help) asks here; each
 //! binary resolves the robot once and runs the code monomorphised for it.
 //!
-//! Adding a robot: its module, and one line in [`with`] and [`NAMES`].
+//! Adding a robot: its module, a variant of [`Kind`] and its arm in
+//! [`with_robot!`].
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use scenario::ScenarioError;
 
-use crate::delta::Delta;
-use crate::fivebar::Fivebar;
-use crate::mepam::Mepam;
 use crate::robot::Robot;
 
-/// The robots, by their scenario `robot` key; the first is the default.
-pub const NAMES: &[&str] = &[Fivebar::NAME, Mepam::NAME, Delta::NAME];
-
-/// Something to do with a robot type.
-pub trait Visit {
-    type Output;
-    fn visit<R: Robot>(self) -> Self::Output;
+/// The robots legservo drives, one variant each; [`with_robot!`] is the one
+/// place that turns a variant into its type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Kind {
+    Fivebar,
+    Mepam,
+    Delta,
 }
 
-/// Something to do with a robot type and one of its scenarios.
-pub trait VisitScenario {
-    type Output;
-    fn visit<R: Robot>(self, scenario: R::Scenario) -> Self::Output;
+/// Runs `$body` with `$R` the type of robot kind `$kind`, monomorphised
+/// once per robot: `with_robot!(kind, R => run::<R>(&args))`.
+#[macro_export]
+macro_rules! with_robot {
+    ($kind:expr, $R:ident => $body:expr) => {
+        match $kind {
+            $crate::registry::Kind::Fivebar => {
+                type $R = $crate::fivebar::Fivebar;
+                $body
+            }
+            $crate::registry::Kind::Mepam => {
+                type $R = $crate::mepam::Mepam;
+                $body
+            }
+            $crate::registry::Kind::Delta => {
+                type $R = $crate::delta::Delta;
+                $body
+            }
+        }
+    };
 }
 
-/// Runs `v` with the robot named `name`, or `None` for an unknown name.
-pub fn with<V: Visit>(name: &str, v: V) -> Option<V::Output> {
-    if name == Fivebar::NAME {
-        Some(v.visit::<Fivebar>())
-    } else if name == Mepam::NAME {
-        Some(v.visit::<Mepam>())
-    } else if name == Delta::NAME {
-        Some(v.visit::<Delta>())
-    } else {
-        None
+impl Kind {
+    /// Every robot; the first is the default.
+    pub const ALL: [Kind; 3] = [Kind::Fivebar, Kind::Mepam, Kind::Delta];
+
+    /// Its scenario `robot` key.
+    pub fn name(self) -> &'static str {
+        with_robot!(self, R => R::NAME)
+    }
+
+    /// The robot whose `robot` key is `name`.
+    pub fn named(name: &str) -> Option<Kind> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The robot whose wire id is `id`.
+    pub fn with_id(id: u32) -> Option<Kind> {
+        Self::ALL.into_iter().find(|k| with_robot!(*k, R => R::ID) == id)
     }
 }
 
+/// The default robot (the first).
+pub const DEFAULT: Kind = Kind::ALL[0];
+
 /// The robots' names as a message lists them: `"fivebar", "mepam", "delta"`.
 pub fn known() -> String {
-    NAMES.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")
+    Kind::ALL.iter().map(|k| format!("\"{}\"", k.name())).collect::<Vec<_>>().join(", ")
 }
 
-/// The `robot` key of scenario text, checked against the registry.
-pub fn robot_of(text: &str, origin: &Path) -> Result<&'static str, ScenarioError> {
+/// The robot scenario text names in its `robot` key, checked against the registry.
+pub fn robot_of(text: &str, origin: &Path) -> Result<Kind, ScenarioError> {
     let table: toml::Table = toml::from_str(text).map_err(|e: toml::de::Error| ScenarioError::Parse {
         path: origin.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
@@ -60,70 +84,91 @@ pub fn robot_of(text: &str, origin: &Path) -> Result<&'static str, ScenarioError
     };
     match table.get("robot") {
         None => Err(invalid("(missing)".into(), format!("every scenario names its robot: one of {}", known()))),
-        Some(toml::Value::String(r)) => NAMES
-            .iter()
-            .find(|n| *n == r)
-            .copied()
-            .ok_or_else(|| invalid(format!("\"{r}\""), format!("unknown robot (known: {})", known()))),
+        Some(toml::Value::String(r)) => {
+            Kind::named(r).ok_or_else(|| invalid(format!("\"{r}\""), format!("unknown robot (known: {})", known())))
+        }
         Some(v) => Err(invalid(v.to_string(), format!("unknown robot (known: {})", known()))),
     }
 }
 
-/// Parses scenario text of whichever robot it names and runs `v` with it.
-pub fn parse<V: VisitScenario>(text: &str, origin: &Path, v: V) -> Result<V::Output, ScenarioError> {
-    struct Parse<'a, V> {
-        text: &'a str,
-        origin: &'a Path,
-        v: V,
-    }
-    impl<V: VisitScenario> Visit for Parse<'_, V> {
-        type Output = Result<V::Output, ScenarioError>;
-        fn visit<R: Robot>(self) -> Self::Output {
-            Ok(self.v.visit::<R>(R::parse(self.text, self.origin)?))
-        }
-    }
-    let name = robot_of(text, origin)?;
-    with(name, Parse { text, origin, v }).expect("robot_of returns a registered name")
+/// A scenario's text, where it came from and the robot it names: parse
+/// it with that robot's schema through [`with_scenario!`].
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub kind: Kind,
+    pub text: String,
+    pub origin: PathBuf,
 }
 
-/// Reads a scenario file of whichever robot it names and runs `v` with it.
-pub fn load<V: VisitScenario>(path: &Path, v: V) -> Result<V::Output, ScenarioError> {
+impl Scene {
+    /// The scenario file at `path`.
+    pub fn read(path: &Path) -> Result<Self, ScenarioError> {
+        let (kind, text) = read(path)?;
+        Ok(Self { kind, text, origin: path.to_path_buf() })
+    }
+
+    /// The file at `path`, or without one the default robot's built-in scene.
+    pub fn read_or_default(path: Option<&Path>) -> Result<Self, ScenarioError> {
+        path.map_or_else(|| Ok(Self::built_in(DEFAULT)), Self::read)
+    }
+
+    /// `kind`'s default scene, built into the binary.
+    pub fn built_in(kind: Kind) -> Self {
+        with_robot!(kind, R => Self {
+            kind,
+            text: R::DEFAULT_SCENARIO.to_string(),
+            origin: PathBuf::from(format!("{} (built in)", R::default_scenario_path())),
+        })
+    }
+}
+
+/// Parses `$scene` with its robot's schema and runs `$body` with `$R` the
+/// robot's type and `$s` the scenario: `Result<body, ScenarioError>`.
+#[macro_export]
+macro_rules! with_scenario {
+    ($scene:expr, $R:ident, $s:ident => $body:expr) => {{
+        let scene: &$crate::registry::Scene = &$scene;
+        $crate::with_robot!(scene.kind, $R => {
+            match <$R as $crate::Robot>::parse(&scene.text, &scene.origin) {
+                Ok($s) => Ok($body),
+                Err(e) => Err(e),
+            }
+        })
+    }};
+}
+
+/// A scenario file's text and the robot it names: parse it with that
+/// robot's schema inside [`with_robot!`] (`R::parse(&text, path)`).
+pub fn read(path: &Path) -> Result<(Kind, String), ScenarioError> {
     let text =
         std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: path.to_path_buf(), source })?;
-    parse(&text, path, v)
+    Ok((robot_of(&text, path)?, text))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    struct Name;
-    impl Visit for Name {
-        type Output = (&'static str, u32);
-        fn visit<R: Robot>(self) -> Self::Output {
-            (R::NAME, R::ID)
-        }
+    /// What parsing text with the robot it names gives: the robot's name
+    /// and the scenario's.
+    fn seen(text: &str, origin: &Path) -> Result<(&'static str, String), ScenarioError> {
+        let kind = robot_of(text, origin)?;
+        with_robot!(kind, R => R::parse(text, origin).map(|s| (R::NAME, R::settings(&s).name.to_string())))
     }
 
     #[test]
-    fn every_name_resolves_to_its_robot_and_the_ids_differ() {
+    fn every_kind_resolves_to_its_robot_and_the_ids_differ() {
         let mut ids = Vec::new();
-        for name in NAMES {
-            let (n, id) = with(name, Name).unwrap();
-            assert_eq!(n, *name);
-            assert!(!ids.contains(&id), "{name}: id {id} used twice");
+        for kind in Kind::ALL {
+            let (n, id) = with_robot!(kind, R => (R::NAME, R::ID));
+            assert_eq!(n, kind.name());
+            assert_eq!(Kind::named(n), Some(kind));
+            assert_eq!(Kind::with_id(id), Some(kind));
+            assert!(!ids.contains(&id), "{n}: id {id} used twice");
             ids.push(id);
         }
-        assert!(with("delta-wing", Name).is_none());
-    }
-
-    /// What the visit saw: the robot's name and the scenario's name.
-    struct Seen;
-    impl VisitScenario for Seen {
-        type Output = (&'static str, String);
-        fn visit<R: Robot>(self, s: R::Scenario) -> Self::Output {
-            (R::NAME, R::settings(&s).name.to_string())
-        }
+        assert!(Kind::named("delta-wing").is_none());
+        assert_eq!(DEFAULT, Kind::Fivebar);
     }
 
     #[test]
@@ -131,31 +176,31 @@ mod tests {
         let p = Path::new("x.toml");
         let five = crate::fivebar::Fivebar::DEFAULT_SCENARIO;
         let six = crate::mepam::Mepam::DEFAULT_SCENARIO;
-        assert_eq!(parse(five, p, Seen).unwrap().0, "fivebar");
-        assert_eq!(parse(six, p, Seen).unwrap().0, "mepam");
-        assert_eq!(parse(crate::delta::Delta::DEFAULT_SCENARIO, p, Seen).unwrap().0, "delta");
-        let m = parse(&six.replace("robot = \"mepam\"", "robot = \"quattro\""), p, Seen).unwrap_err().to_string();
+        assert_eq!(seen(five, p).unwrap().0, "fivebar");
+        assert_eq!(seen(six, p).unwrap().0, "mepam");
+        assert_eq!(seen(crate::delta::Delta::DEFAULT_SCENARIO, p).unwrap().0, "delta");
+        let m = seen(&six.replace("robot = \"mepam\"", "robot = \"quattro\""), p).unwrap_err().to_string();
         assert!(
             m.contains("x.toml") && m.contains("`robot`") && m.contains("quattro") && m.contains("unknown robot"),
             "{m}"
         );
         // a MEPaM file that says it is a Delta is read, and refused, by the Delta's schema
-        let e = parse(&six.replace("robot = \"mepam\"", "robot = \"delta\""), p, Seen).unwrap_err();
+        let e = seen(&six.replace("robot = \"mepam\"", "robot = \"delta\""), p).unwrap_err();
         assert!(matches!(e, ScenarioError::Parse { .. }) && e.to_string().contains("x.toml"), "{e}");
-        let m = parse("robot = 3\n", p, Seen).unwrap_err().to_string();
+        let m = seen("robot = 3\n", p).unwrap_err().to_string();
         assert!(m.contains("`robot`") && m.contains('3'), "{m}");
-        assert!(parse("robot = [", p, Seen).unwrap_err().to_string().contains("x.toml"));
-        let m = load(Path::new("/nonexistent/m.toml"), Seen).unwrap_err().to_string();
+        assert!(seen("robot = [", p).unwrap_err().to_string().contains("x.toml"));
+        let m = read(Path::new("/nonexistent/m.toml")).unwrap_err().to_string();
         assert!(m.contains("/nonexistent/m.toml"), "{m}");
         // a five-bar key in a MEPaM file is refused by the MEPaM schema, by name
-        let m = parse(&six.replace("seed = 0", "seed = 0\ntarget_m = [0.0, 0.1]"), p, Seen).unwrap_err().to_string();
+        let m = seen(&six.replace("seed = 0", "seed = 0\ntarget_m = [0.0, 0.1]"), p).unwrap_err().to_string();
         assert!(m.contains("target_m"), "{m}");
     }
 
     #[test]
     fn the_robot_key_is_read_first_and_unknown_ones_are_named() {
         let p = Path::new("x.toml");
-        assert_eq!(robot_of("robot = \"mepam\"\n[other]\nk = 1", p).unwrap(), "mepam");
+        assert_eq!(robot_of("robot = \"mepam\"\n[other]\nk = 1", p).unwrap(), Kind::Mepam);
         let e = robot_of("robot = \"hexapod\"", p).unwrap_err().to_string();
         assert!(e.contains("robot") && e.contains("hexapod") && e.contains("\"fivebar\", \"mepam\", \"delta\""), "{e}");
         let e = robot_of("name = \"x\"", p).unwrap_err().to_string();

@@ -6,13 +6,15 @@ use std::path::Path;
 use camera::CameraStage;
 use controller::ControllerStage;
 use estimator::EstimatorStage;
-use kinematics::{Intrinsics, NoiseModel};
 use messages::{CommandSample, DecodeError, EdgesSample, LinesSample, StateSample};
 use plant::PlantStage;
-use scenario::{Noise, ScenarioError, SupervisionSection};
+use scenario::{CameraSection, MeasurementSection, Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::run::{Columns, RunAll, RunRecord, MAX_COORDS};
+use crate::run::{Columns, RunAll, RunRecord, Sample, MAX_COORDS};
+use crate::settings::{Settings, Supervision};
+use crate::stage::{Monitor, Vocabulary};
+use crate::summary::{Shape, Summary};
 
 /// Why a stage could not be built from a validated scenario.
 #[derive(Debug, thiserror::Error)]
@@ -27,96 +29,6 @@ impl BuildError {
     /// A stage error naming what was being built.
     pub fn stage(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> Self {
         move |e| Self::Stage { what, message: e.to_string() }
-    }
-}
-
-/// The settings every robot's scenario has, whatever its schema.
-#[derive(Debug, Clone, Copy)]
-pub struct Settings<'a> {
-    /// The scenario's `name` (output folders, titles).
-    pub name: &'a str,
-    /// The file it came from, for messages.
-    pub origin: &'a Path,
-    pub noise: NoiseModel,
-    /// The control law's name.
-    pub law: &'static str,
-    /// The control period (s), also the lockstep tick.
-    pub period_s: f64,
-    pub duration_s: f64,
-    /// The controller's joint-speed limit (rad/s): a command at it is saturated.
-    pub max_joint_speed_rad_s: f64,
-    /// The camera's image (rendered frames are this size).
-    pub intrinsics: Intrinsics,
-    /// The calibrated camera's pose, base → camera (`None` where the
-    /// scenario's axes make none; validation refuses such a file).
-    pub c_from_b: Option<nalgebra::Isometry3<f64>>,
-    /// The real-time loop's age bounds.
-    pub supervision: Supervision,
-    /// The camera's frame rate in real time (frames/s; `None`: as fast as it renders).
-    pub frame_rate_hz: Option<f64>,
-}
-
-/// How old the real-time loop's inputs may be before it holds the robot
-/// still: the scenario's `[supervision]`, each key left out from the
-/// robot's [`Robot::SUPERVISION`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Supervision {
-    /// The controller's newest lines (s since they were finished).
-    pub max_lines_age_s: f64,
-    /// The controller's newest plant state (s since its stamp).
-    pub max_state_age_s: f64,
-    /// The plant's newest command (s since it was issued).
-    pub command_timeout_s: f64,
-    /// A stage silent (no output, no heartbeat) this long has hung (s).
-    pub hang_timeout_s: f64,
-    /// Restarts of failed stages allowed in one run.
-    pub restarts: u32,
-}
-
-/// `supervision.hang_timeout_ms`'s default (s): well above the longest
-/// frame of a rendered scene on a loaded llvmpipe machine.
-pub const DEFAULT_HANG_TIMEOUT_S: f64 = 1.0;
-
-impl Supervision {
-    /// `section`'s bounds, the missing ones from `defaults`.
-    pub fn resolve(section: &Option<SupervisionSection>, defaults: Self) -> Self {
-        let s = section.unwrap_or_default();
-        let ms = |v: Option<f64>, default_s: f64| v.map_or(default_s, |v| v * 1e-3);
-        Self {
-            max_lines_age_s: ms(s.max_lines_age_ms, defaults.max_lines_age_s),
-            max_state_age_s: ms(s.max_state_age_ms, defaults.max_state_age_s),
-            command_timeout_s: ms(s.command_timeout_ms, defaults.command_timeout_s),
-            hang_timeout_s: ms(s.hang_timeout_ms, defaults.hang_timeout_s),
-            restarts: s.restarts.unwrap_or(defaults.restarts),
-        }
-    }
-
-    pub fn max_lines_age_ns(&self) -> u64 {
-        (self.max_lines_age_s * 1e9).round() as u64
-    }
-
-    pub fn max_state_age_ns(&self) -> u64 {
-        (self.max_state_age_s * 1e9).round() as u64
-    }
-
-    pub fn command_timeout_ns(&self) -> u64 {
-        (self.command_timeout_s * 1e9).round() as u64
-    }
-
-    pub fn hang_timeout_ns(&self) -> u64 {
-        (self.hang_timeout_s * 1e9).round() as u64
-    }
-}
-
-impl Settings<'_> {
-    /// Lockstep ticks in the run (`duration / period`, rounded).
-    pub fn ticks(&self) -> u64 {
-        (self.duration_s / self.period_s).round() as u64
-    }
-
-    /// The period in nanoseconds.
-    pub fn period_ns(&self) -> u64 {
-        (self.period_s * 1e9).round() as u64
     }
 }
 
@@ -150,11 +62,43 @@ pub struct Experiment {
     pub about: &'static str,
 }
 
-/// A robot legservo can drive: its scenario, stages, wire, truth and outputs.
+/// The sections every robot's scenario has, whatever its schema, for the
+/// generic overrides (`--noise`, `--duration`, the studies' cameras).
+pub struct Common<'a> {
+    pub origin: &'a mut std::path::PathBuf,
+    pub camera: &'a mut CameraSection,
+    pub measurement: &'a mut MeasurementSection,
+    /// The run's duration (s).
+    pub duration_s: &'a mut f64,
+}
+
+/// How a stage is built from its robot's validated scenario: each stage on
+/// its own exactly as lockstep builds all four (a process builds only its
+/// own; the camera process alone sets up a renderer).
+pub trait Build<S>: Sized {
+    fn build(s: &S) -> Result<Self, BuildError>;
+}
+
+/// The stage value types of robot `R` (see [`crate::stage`]).
+pub type State<R> = <<R as Robot>::Sizes as Vocabulary>::State;
+pub type Edges<R> = <<R as Robot>::Sizes as Vocabulary>::Edges;
+pub type Lines<R> = <<R as Robot>::Sizes as Vocabulary>::Lines;
+pub type Command<R> = <<R as Robot>::Sizes as Vocabulary>::Command;
+
+/// A robot legservo can drive.
+///
+/// The items without a default are what only the robot can say: its name
+/// and sizes, its scenario, its four stages, the truth of a state. The
+/// rest has a generic default: the stage values' stamps and wire codecs
+/// (its [`Robot::Sizes`]), `summary.json` and what `run` prints, the
+/// overrides of the common sections; and the optional capabilities
+/// (experiments, convergence maps, mismatch studies, `render`, `bench
+/// camera`), which a robot overrides where it offers them.
 ///
 /// Every item is resolved at compile time; a binary picks the robot once
-/// ([`crate::registry::with`]) and everything after is monomorphised.
+/// ([`crate::registry::Kind`]) and everything after is monomorphised.
 pub trait Robot: Sized + Send + Sync + 'static {
+    // --- who it is
     /// The scenario's `robot` key.
     const NAME: &'static str;
     /// As prose ("five-bar").
@@ -168,126 +112,248 @@ pub trait Robot: Sized + Send + Sync + 'static {
     /// The pose coordinates: name and unit (`x`, `m`), as `trajectory.csv`
     /// and `--target` write them.
     const POSE: &'static [(&'static str, &'static str)];
-    /// Whether the pose has an orientation (an orientation error is reported).
-    const HAS_ORIENTATION: bool;
-    /// The default scene's text, built into the binary.
+    /// The default scene's text, built into the binary
+    /// (`scenarios/<NAME>.toml`).
     const DEFAULT_SCENARIO: &'static str;
-    /// Where that scene lives in the repository.
-    const DEFAULT_SCENARIO_PATH: &'static str;
-    /// The real-time loop's default age bounds: a few frame periods of the
-    /// robot's default scene, which normal runs never reach.
-    const SUPERVISION: Supervision;
-    /// The trajectory's columns.
-    const COLUMNS: Columns = Columns { joints: Self::JOINTS, pose: Self::POSE, orientation: Self::HAS_ORIENTATION };
 
-    type Scenario: Clone + std::fmt::Debug + Send + Sync;
-    type State: Copy + std::fmt::Debug + Send + 'static;
-    type Edges: Copy + Send + 'static;
-    type Lines: Copy + std::fmt::Debug + Send + 'static;
-    type Command: Copy + std::fmt::Debug + Send + 'static;
-    type Plant: PlantStage<State = Self::State, Command = Self::Command>;
-    type Camera: CameraStage<State = Self::State, Edges = Self::Edges>;
-    type Estimator: EstimatorStage<Edges = Self::Edges, Lines = Self::Lines>;
-    type Controller: ControllerStage<State = Self::State, Lines = Self::Lines, Command = Self::Command>;
-    /// `summary.json` (field order fixed: equal runs give equal bytes).
-    type Summary: serde::Serialize + Clone + std::fmt::Debug + Send + Sync;
+    /// Its stage values' sizes: `crate::stage::Sizes<JOINTS, LEGS>`.
+    type Sizes: Vocabulary;
+    /// Its scenario: a `serde` schema with the common sections ([`Common`]).
+    type Scenario: Clone + std::fmt::Debug + Send + Sync + serde::Serialize + serde::de::DeserializeOwned;
+    type Plant: PlantStage<State = State<Self>, Command = Command<Self>> + Build<Self::Scenario>;
+    type Camera: CameraStage<State = State<Self>, Edges = Edges<Self>> + Build<Self::Scenario>;
+    type Estimator: EstimatorStage<Edges = Edges<Self>, Lines = Lines<Self>> + Build<Self::Scenario>;
+    type Controller: ControllerStage<State = State<Self>, Lines = Lines<Self>, Command = Command<Self>>
+        + Build<Self::Scenario>;
 
-    // --- the scenario
-    /// Parses and validates scenario text; `origin` names it in errors.
-    fn parse(text: &str, origin: &Path) -> Result<Self::Scenario, ScenarioError>;
-    /// The scenario as TOML that [`Robot::parse`] reads back equal.
-    fn to_toml(s: &Self::Scenario) -> Result<String, String>;
+    // --- its scenario
     fn settings(s: &Self::Scenario) -> Settings<'_>;
+    /// The common sections, for the generic overrides.
+    fn common(s: &mut Self::Scenario) -> Common<'_>;
+    /// Checks every value (called after parsing and again after overrides).
     fn validate(s: &Self::Scenario) -> Result<(), ScenarioError>;
-    fn set_noise(s: &mut Self::Scenario, noise: Noise);
     /// Sets the control law by name; `Err` says why not (unknown or unfit).
     fn set_law(s: &mut Self::Scenario, law: &str) -> Result<(), String>;
     /// Sets the target from `--target`'s numbers (in [`Robot::POSE`] order).
     fn set_target(s: &mut Self::Scenario, values: &[f64]) -> Result<(), String>;
+    /// The true pose of a plant state and its errors from the scenario's target.
+    fn truth(s: &Self::Scenario, state: &State<Self>) -> Truth;
+
+    // --- defaults a robot may override
+    /// Whether the pose has an orientation (an orientation error is reported).
+    const HAS_ORIENTATION: bool = false;
+    /// Whether its states carry the simulation's true pose (a robot whose
+    /// joints do not fix it).
+    const TRUE_POSE: bool = false;
+    /// What its lines carry for monitoring.
+    const MONITOR: Monitor = Monitor::Point;
+    /// The real-time loop's default age bounds: a few frame periods of the
+    /// robot's default scene, which normal runs never reach.
+    const SUPERVISION: Supervision = Supervision::DEFAULT;
+    /// The trajectory's columns.
+    const COLUMNS: Columns = Columns { joints: Self::JOINTS, pose: Self::POSE, orientation: Self::HAS_ORIENTATION };
+
+    /// Where the default scene lives in the repository.
+    fn default_scenario_path() -> String {
+        format!("scenarios/{}.toml", Self::NAME)
+    }
+
+    /// Parses and validates scenario text; `origin` names it in errors.
+    fn parse(text: &str, origin: &Path) -> Result<Self::Scenario, ScenarioError> {
+        let mut s: Self::Scenario = scenario::from_toml(text, origin)?;
+        *Self::common(&mut s).origin = origin.to_path_buf();
+        Self::validate(&s)?;
+        Ok(s)
+    }
+
+    /// The scenario as TOML that [`Robot::parse`] reads back equal.
+    fn to_toml(s: &Self::Scenario) -> Result<String, String> {
+        toml::to_string(s).map_err(|e| e.to_string())
+    }
+
+    fn set_noise(s: &mut Self::Scenario, noise: Noise) {
+        Self::common(s).measurement.noise = noise;
+    }
+
     /// Sets the run's duration (s).
-    fn set_duration(s: &mut Self::Scenario, seconds: f64);
+    fn set_duration(s: &mut Self::Scenario, seconds: f64) {
+        *Self::common(s).duration_s = seconds;
+    }
+
+    /// The scenario's camera table (the calibrated camera, its true pose,
+    /// how frames are rendered): the studies vary it.
+    fn camera_mut(s: &mut Self::Scenario) -> &mut CameraSection {
+        Self::common(s).camera
+    }
 
     // --- the stages, each built on its own exactly as lockstep builds all four
-    fn plant(s: &Self::Scenario) -> Result<Self::Plant, BuildError>;
-    fn camera(s: &Self::Scenario) -> Result<Self::Camera, BuildError>;
-    fn estimator(s: &Self::Scenario) -> Result<Self::Estimator, BuildError>;
-    fn controller(s: &Self::Scenario) -> Result<Self::Controller, BuildError>;
+    fn plant(s: &Self::Scenario) -> Result<Self::Plant, BuildError> {
+        Self::Plant::build(s)
+    }
+    fn camera(s: &Self::Scenario) -> Result<Self::Camera, BuildError> {
+        Self::Camera::build(s)
+    }
+    fn estimator(s: &Self::Scenario) -> Result<Self::Estimator, BuildError> {
+        Self::Estimator::build(s)
+    }
+    fn controller(s: &Self::Scenario) -> Result<Self::Controller, BuildError> {
+        Self::Controller::build(s)
+    }
 
-    // --- the stage values
-    fn state_stamp_ns(state: &Self::State) -> u64;
+    // --- the stage values, through the vocabulary
+    fn state_stamp_ns(state: &State<Self>) -> u64 {
+        Self::Sizes::state_stamp_ns(state)
+    }
     /// Joint positions and applied velocities (the first `JOINTS.len()`).
-    fn joints(state: &Self::State) -> ([f64; MAX_COORDS], [f64; MAX_COORDS]);
-    fn lines_stamp_ns(lines: &Self::Lines) -> u64;
+    fn joints(state: &State<Self>) -> ([f64; MAX_COORDS], [f64; MAX_COORDS]) {
+        (padded(Self::Sizes::q(state)), padded(Self::Sizes::qdot(state)))
+    }
+    fn lines_stamp_ns(lines: &Lines<Self>) -> u64 {
+        Self::Sizes::lines_stamp_ns(lines)
+    }
     /// Whether every observed leg was measured.
-    fn lines_valid(lines: &Self::Lines) -> bool;
-    /// The pose the lines give (for monitoring), in [`Robot::POSE`] order.
-    fn estimated_pose(lines: &Self::Lines) -> Option<[f64; MAX_COORDS]>;
-    fn command_stamp_ns(command: &Self::Command) -> u64;
-    fn command_joints(command: &Self::Command) -> [f64; MAX_COORDS];
+    fn lines_valid(lines: &Lines<Self>) -> bool {
+        Self::Sizes::lines_valid(lines)
+    }
+    /// The pose the lines give (for monitoring), in [`Robot::POSE`] order:
+    /// their pose, or the first coordinates of their point.
+    fn estimated_pose(lines: &Lines<Self>) -> Option<[f64; MAX_COORDS]> {
+        if let Some(p) = Self::Sizes::pose(lines) {
+            return Some(p);
+        }
+        let p = Self::Sizes::point_b(lines)?;
+        Some(std::array::from_fn(|i| if i < Self::POSE.len().min(3) { p[i] } else { 0.0 }))
+    }
+    fn command_stamp_ns(command: &Command<Self>) -> u64 {
+        Self::Sizes::command_stamp_ns(command)
+    }
+    fn command_joints(command: &Command<Self>) -> [f64; MAX_COORDS] {
+        padded(Self::Sizes::command_qdot(command))
+    }
     /// Zero joint velocity, for the state stamped `state_stamp_ns`.
-    fn zero_command(state_stamp_ns: u64) -> Self::Command;
-    /// The true pose of a plant state and its errors from the scenario's target.
-    fn truth(s: &Self::Scenario, state: &Self::State) -> Truth;
+    fn zero_command(state_stamp_ns: u64) -> Command<Self> {
+        Self::Sizes::zero_command(state_stamp_ns)
+    }
 
     // --- the wire: each sample carries [`Robot::ID`], checked on decoding
-    fn encode_state(state: &Self::State, sequence: u64) -> StateSample;
-    fn decode_state(w: &StateSample) -> Result<Self::State, DecodeError>;
-    fn encode_edges(edges: &Self::Edges, sequence: u64, start_ns: u64, end_ns: u64) -> EdgesSample;
-    fn decode_edges(w: &EdgesSample) -> Result<Self::Edges, DecodeError>;
-    fn encode_lines(lines: &Self::Lines, sequence: u64, start_ns: u64, end_ns: u64) -> LinesSample;
-    fn decode_lines(w: &LinesSample) -> Result<Self::Lines, DecodeError>;
-    fn encode_command(command: &Self::Command, sequence: u64, issued_ns: u64) -> CommandSample;
-    fn decode_command(w: &CommandSample) -> Result<Self::Command, DecodeError>;
+    fn encode_state(state: &State<Self>, sequence: u64) -> StateSample {
+        Self::Sizes::encode_state(state, sequence, Self::ID)
+    }
+    fn decode_state(w: &StateSample) -> Result<State<Self>, DecodeError> {
+        Self::Sizes::decode_state(w, Self::ID, Self::TRUE_POSE)
+    }
+    fn encode_edges(edges: &Edges<Self>, sequence: u64, start_ns: u64, end_ns: u64) -> EdgesSample {
+        Self::Sizes::encode_edges(edges, sequence, start_ns, end_ns, Self::ID)
+    }
+    fn decode_edges(w: &EdgesSample) -> Result<Edges<Self>, DecodeError> {
+        Self::Sizes::decode_edges(w, Self::ID)
+    }
+    fn encode_lines(lines: &Lines<Self>, sequence: u64, start_ns: u64, end_ns: u64) -> LinesSample {
+        Self::Sizes::encode_lines(lines, sequence, start_ns, end_ns, Self::ID)
+    }
+    fn decode_lines(w: &LinesSample) -> Result<Lines<Self>, DecodeError> {
+        Self::Sizes::decode_lines(w, Self::ID, Self::MONITOR)
+    }
+    fn encode_command(command: &Command<Self>, sequence: u64, issued_ns: u64) -> CommandSample {
+        Self::Sizes::encode_command(command, sequence, issued_ns, Self::ID)
+    }
+    fn decode_command(w: &CommandSample) -> Result<Command<Self>, DecodeError> {
+        Self::Sizes::decode_command(w, Self::ID)
+    }
 
     // --- what a run reports
-    fn summary(s: &Self::Scenario, record: &RunRecord<'_>) -> Self::Summary;
+    /// The robot's own numbers about a run's final sample, written into
+    /// `summary.json` after `final_q_rad` (name, value).
+    fn summary_fields(s: &Self::Scenario, last: &Sample) -> Vec<(&'static str, f64)> {
+        let _ = (s, last);
+        Vec::new()
+    }
+    fn summary(s: &Self::Scenario, record: &RunRecord<'_>) -> Summary {
+        let shape = Shape {
+            robot: Self::NAME,
+            pose: Self::POSE.len(),
+            joints: Self::JOINTS.len(),
+            orientation: Self::HAS_ORIENTATION,
+        };
+        Summary::new(shape, &Self::settings(s), record, |last| Self::summary_fields(s, last))
+    }
     /// The lines `supervisor run` prints about the result (`ticks`: what its ticks are called).
-    fn report(summary: &Self::Summary, ticks: &str) -> String;
-    fn stop_reason(summary: &Self::Summary) -> Option<&str>;
+    fn report(summary: &Summary, ticks: &str) -> String {
+        summary.report(Self::POSE, ticks)
+    }
+    fn stop_reason(summary: &Summary) -> Option<&str> {
+        summary.stop_reason.as_deref()
+    }
     /// The final position error (m).
-    fn final_error_m(summary: &Self::Summary) -> f64;
+    fn final_error_m(summary: &Summary) -> f64 {
+        summary.final_error_m
+    }
     /// Whether the run ended within its tolerances.
-    fn converged(summary: &Self::Summary) -> bool;
+    fn converged(summary: &Summary) -> bool {
+        summary.converged
+    }
     /// One line of an experiment's progress about a finished run.
-    fn progress(summary: &Self::Summary) -> String;
+    fn progress(summary: &Summary) -> String {
+        summary.progress()
+    }
 
-    // --- experiments
-    fn experiments() -> &'static [Experiment];
-    /// Runs experiment `name` on `base`, every run through `run_all` (the
-    /// lockstep runner, in parallel), writing its files into `out`; returns
-    /// the table it prints.
+    // --- optional capabilities
+    /// The experiments it offers (`supervisor experiment NAME`).
+    fn experiments() -> &'static [Experiment] {
+        &[]
+    }
+    /// Runs experiment `name` (one of [`Robot::experiments`]) on `base`,
+    /// every run through `run_all` (the lockstep runner, in parallel),
+    /// writing its files into `out`; returns the table it prints.
     fn experiment<E: From<OutputError> + From<ScenarioError>>(
         name: &str,
         base: &Self::Scenario,
         noise: Noise,
         out: &Path,
-        run_all: &mut RunAll<'_, Self::Scenario, Self::Summary, E>,
-    ) -> Result<String, E>;
-
-    /// The scenario's camera table (the calibrated camera, its true pose,
-    /// how frames are rendered): the studies vary it.
-    fn camera_mut(s: &mut Self::Scenario) -> &mut scenario::CameraSection;
+        run_all: &mut RunAll<'_, Self::Scenario, Summary, E>,
+    ) -> Result<String, E> {
+        let _ = (base, noise, out, run_all);
+        Err(ScenarioError::Invalid {
+            path: "experiment".into(),
+            key: "experiment".into(),
+            value: name.to_string(),
+            reason: format!("the {} offers no experiments", Self::TITLE),
+        }
+        .into())
+    }
     /// The robot as the camera draws it at `state`: its cylinders in the
     /// true camera's frame (a recording's 3-D view); `None` where the true
-    /// robot cannot be placed.
-    fn cylinders(s: &Self::Scenario, state: &Self::State) -> Option<Vec<camera::Cylinder>>;
+    /// robot cannot be placed or the robot offers no such view.
+    fn cylinders(s: &Self::Scenario, state: &State<Self>) -> Option<Vec<camera::Cylinder>> {
+        let _ = (s, state);
+        None
+    }
     /// The scenario with a true robot (`plant.true_geometry`) that differs
-    /// from its model by `m` alone.
-    fn mismatched(s: &Self::Scenario, m: crate::GeometryMismatch) -> Self::Scenario;
-
-    // --- convergence maps (`supervisor experiment convergence-map`)
+    /// from its model by `m` alone; `None` where the robot offers no such
+    /// study.
+    fn mismatched(s: &Self::Scenario, m: crate::GeometryMismatch) -> Option<Self::Scenario> {
+        let _ = (s, m);
+        None
+    }
     /// The scenario's start in the robot's pose coordinates ([`Robot::POSE`]
     /// order, zeros after).
-    fn start_pose(s: &Self::Scenario) -> [f64; MAX_COORDS];
+    fn start_pose(s: &Self::Scenario) -> [f64; MAX_COORDS] {
+        Self::settings(s).start
+    }
     /// The slices of target space a convergence map covers from the
-    /// scenario's start, and the grid each gets by default.
-    fn map_slices(s: &Self::Scenario) -> (Vec<crate::MapSlice>, usize);
+    /// scenario's start, and the grid each gets by default (none: the robot
+    /// offers no maps).
+    fn map_slices(s: &Self::Scenario) -> (Vec<crate::MapSlice>, usize) {
+        let _ = s;
+        (Vec::new(), 0)
+    }
     /// The model's aspect at a target ([`crate::maps::aspect_id`] of its
     /// singularity measures in the scenario's modes), `None` where the model
     /// cannot reach it.
-    fn aspect(s: &Self::Scenario, target: &[f64; MAX_COORDS]) -> Option<u32>;
-
-    // --- `supervisor bench camera`
+    fn aspect(s: &Self::Scenario, target: &[f64; MAX_COORDS]) -> Option<u32> {
+        let _ = (s, target);
+        None
+    }
     /// What rendering and detection cost on this robot's default scene and
     /// how accurate they are: writes `out/camera-bench.json`, returns the
     /// table; `None` when the robot offers no such benchmark.
@@ -295,12 +361,18 @@ pub trait Robot: Sized + Send + Sync + 'static {
         let _ = (frames, out, progress);
         None
     }
-
-    // --- `supervisor render`
     /// Renders one frame at the scenario's start (`at_target`: at its
     /// target), runs the estimator on it, writes it (grey, or with what the
     /// estimator saw) to `out`; returns the lines to print.
-    fn render(s: &Self::Scenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure>;
+    fn render(s: &Self::Scenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure> {
+        let _ = (s, at_target, out, overlay);
+        Err(RenderFailure::Unsupported(Self::TITLE))
+    }
+}
+
+/// The first entries of `v`, zeros after.
+fn padded(v: &[f64]) -> [f64; MAX_COORDS] {
+    std::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
 }
 
 /// Why `supervisor render` failed.
@@ -310,4 +382,6 @@ pub enum RenderFailure {
     Build(#[from] BuildError),
     #[error(transparent)]
     Output(#[from] OutputError),
+    #[error("the {0} offers no `render`")]
+    Unsupported(&'static str),
 }

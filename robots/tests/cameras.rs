@@ -8,10 +8,9 @@ use kinematics::{CameraModel, Intrinsics, NoiseModel};
 use nalgebra::{Vector2, Vector3, Vector6};
 use robots::fivebar::model::FiveBar;
 use robots::fivebar::scene::FivebarLook;
-use robots::fivebar::stage::PlantState;
 use robots::mepam::model::{Mepam, Pose};
 use robots::mepam::scene::{mepam_default_camera, mepam_dome_shading, MepamLook};
-use robots::mepam::stage::{MepamPlantState, MepamTrueState};
+use robots::stage::JointState;
 use robots::{fivebar, mepam};
 
 fn fivebar_camera() -> CameraModel {
@@ -35,7 +34,7 @@ fn the_five_bar_s_legs_are_seen_at_c0_and_the_edges_bracket_each_leg() {
     assert_eq!(cam.frame_size(), None);
     let c = Vector2::new(0.0, 0.196);
     let q = robot.ik(&c).unwrap();
-    let obs = cam.observe(&PlantState { stamp_ns: 7, q, qdot: Vector2::zeros() }).unwrap();
+    let obs = cam.observe(&JointState::new(7, q, Vector2::zeros())).unwrap();
     assert_eq!(obs.state_stamp_ns, 7);
     let [b1, _] = robot.elbows(&q);
     let mid = (b1 + c) / 2.0;
@@ -46,7 +45,7 @@ fn the_five_bar_s_legs_are_seen_at_c0_and_the_edges_bracket_each_leg() {
         assert!(d < -9.0 && d > -11.0, "signed distance {d}");
     }
     // an unassemblable state is the camera's error, not a panic
-    let bad = PlantState { stamp_ns: 8, q: Vector2::new(std::f64::consts::PI, 0.0), qdot: Vector2::zeros() };
+    let bad = JointState::new(8, Vector2::new(std::f64::consts::PI, 0.0), Vector2::zeros());
     assert!(matches!(cam.observe(&bad), Err(CameraError::Robot(_))));
 }
 
@@ -57,8 +56,7 @@ fn rendered_noise_needs_the_renderer_and_an_edge_camera_draws_nothing() {
         Err(CameraError::NeedsRenderer("rendered"))
     ));
     let mut cam = Camera::edges(fivebar_body(), fivebar_camera(), NoiseModel::ThesisRounding).unwrap();
-    let state =
-        PlantState { stamp_ns: 0, q: FiveBar::thesis().ik(&Vector2::new(0.0, 0.196)).unwrap(), qdot: Vector2::zeros() };
+    let state = JointState::new(0, FiveBar::thesis().ik(&Vector2::new(0.0, 0.196)).unwrap(), Vector2::zeros());
     assert!(matches!(cam.capture(&state, &mut [0u8; 4]), Err(CameraError::NeedsRenderer(_))));
     assert!(cam.describe().contains("thesis-rounding"));
 }
@@ -81,11 +79,8 @@ fn mepam_cpu(samples_per_axis: u32, noise_sigma_grey: f64, seed: u64) -> Camera<
     .unwrap()
 }
 
-fn at(pose: Pose) -> MepamTrueState {
-    MepamTrueState {
-        state: MepamPlantState { stamp_ns: 0, q: Vector6::zeros(), qdot: Vector6::zeros() },
-        true_pose: pose,
-    }
+fn at(pose: Pose) -> JointState<6> {
+    JointState { true_pose: Some(pose.to_array()), ..JointState::new(0, Vector6::zeros(), Vector6::zeros()) }
 }
 
 #[test]

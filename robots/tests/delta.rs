@@ -9,9 +9,9 @@ use camera::CameraStage;
 use estimator::EstimatorStage;
 use nalgebra::Vector3;
 use robots::delta::model::{working_box_m, Delta as Model};
-use robots::delta::stage::DeltaState;
 use robots::delta::{build, Delta, DeltaScenario};
 use robots::mepam::Mepam;
+use robots::stage::JointState;
 use robots::Robot;
 
 fn default() -> DeltaScenario {
@@ -78,12 +78,12 @@ fn box_grid(n: usize) -> Vec<Vector3<f64>> {
 fn estimated(s: &DeltaScenario, p: &Vector3<f64>) -> (Vector3<f64>, [kinematics::Line; 3]) {
     let mut camera = build::camera(s).unwrap();
     let mut est = build::estimator_at(s, p).unwrap();
-    let state = DeltaState { stamp_ns: 7, q: s.true_robot().ik(p).unwrap(), qdot: Vector3::zeros() };
+    let state = JointState::new(7, s.true_robot().ik(p).unwrap(), Vector3::zeros());
     let obs = camera.observe(&state).unwrap();
     let lines = EstimatorStage::update(&mut est, &obs);
     assert!(lines.all_valid(), "every forearm seen at {p:?}");
     let _ = &mut camera;
-    (lines.platform_b.expect("a platform point"), lines.forearms.map(|f| f.line_c))
+    (lines.point_b.expect("a platform point"), lines.legs.map(|f| f.line_c))
 }
 
 #[test]
@@ -138,20 +138,20 @@ fn the_estimator_looks_ahead_at_the_platform_s_velocity() {
     let robot = s.true_robot();
     let mut est = build::estimator_at(&s, &s.start()).unwrap();
     let at = |p: Vector3<f64>, stamp_ns: u64| {
-        let state = DeltaState { stamp_ns, q: robot.ik(&p).unwrap(), qdot: Vector3::zeros() };
+        let state = JointState::new(stamp_ns, robot.ik(&p).unwrap(), Vector3::zeros());
         camera.observe(&state).unwrap()
     };
     let v = Vector3::new(0.2, -0.1, 0.05); // m/s
     let p0 = s.start();
     for k in 0..3u64 {
         let lines = EstimatorStage::update(&mut est, &at(p0 + v * (0.03 * k as f64), 30_000_000 * k));
-        assert!(lines.platform_b.is_some());
+        assert!(lines.point_b.is_some());
     }
     let ahead = est.predicted_platform_b(90_000_000);
     assert!((ahead - (p0 + v * 0.09)).norm() < 1e-9, "{ahead:?}");
     // a frame without the forearms: the prediction stops where the last estimate was
     let mut lost = at(p0 + v * 0.09, 90_000_000);
-    lost.forearms[1] = None;
-    assert!(EstimatorStage::update(&mut est, &lost).platform_b.is_none());
+    lost.legs[1] = None;
+    assert!(EstimatorStage::update(&mut est, &lost).point_b.is_none());
     assert!((est.predicted_platform_b(120_000_000) - (p0 + v * 0.06)).norm() < 1e-9);
 }

@@ -8,35 +8,30 @@ use std::path::Path;
 use messages::DecodeError;
 use robots::fivebar::Fivebar;
 use robots::mepam::Mepam;
-use robots::registry::{self, Visit};
 use robots::Robot;
+use robots::{with_robot, Kind};
 
-struct RoundTrip;
-
-impl Visit for RoundTrip {
-    type Output = ();
-    fn visit<R: Robot>(self) {
-        let origin = Path::new(R::DEFAULT_SCENARIO_PATH);
-        let s = R::parse(R::DEFAULT_SCENARIO, origin).expect("the default scene parses");
-        let text = R::to_toml(&s).expect("it serialises");
-        let back = R::parse(&text, origin).unwrap_or_else(|e| panic!("{}: {e}\n{text}", R::NAME));
-        assert_eq!(format!("{back:?}"), format!("{s:?}"), "{}: the scenario changed on its way through TOML", R::NAME);
-        // an override survives the trip too
-        let mut changed = s.clone();
-        R::set_noise(&mut changed, scenario::Noise::Ideal);
-        R::set_duration(&mut changed, 1.25);
-        let back = R::parse(&R::to_toml(&changed).unwrap(), origin).unwrap();
-        assert_eq!(R::settings(&back).duration_s, 1.25);
-        assert_eq!(R::settings(&back).noise, kinematics::NoiseModel::Ideal);
-        assert_eq!(R::COLUMNS.joints.len(), R::JOINTS.len());
-        assert!(!R::LAWS.is_empty() && !R::experiments().is_empty(), "{}", R::NAME);
-    }
+fn round_trip<R: Robot>() {
+    let origin = &std::path::PathBuf::from(R::default_scenario_path());
+    let s = R::parse(R::DEFAULT_SCENARIO, origin).expect("the default scene parses");
+    let text = R::to_toml(&s).expect("it serialises");
+    let back = R::parse(&text, origin).unwrap_or_else(|e| panic!("{}: {e}\n{text}", R::NAME));
+    assert_eq!(format!("{back:?}"), format!("{s:?}"), "{}: the scenario changed on its way through TOML", R::NAME);
+    // an override survives the trip too
+    let mut changed = s.clone();
+    R::set_noise(&mut changed, scenario::Noise::Ideal);
+    R::set_duration(&mut changed, 1.25);
+    let back = R::parse(&R::to_toml(&changed).unwrap(), origin).unwrap();
+    assert_eq!(R::settings(&back).duration_s, 1.25);
+    assert_eq!(R::settings(&back).noise, kinematics::NoiseModel::Ideal);
+    assert_eq!(R::COLUMNS.joints.len(), R::JOINTS.len());
+    assert!(!R::LAWS.is_empty() && !R::experiments().is_empty(), "{}", R::NAME);
 }
 
 #[test]
 fn every_robot_s_default_scene_survives_its_own_toml() {
-    for name in registry::NAMES {
-        registry::with(name, RoundTrip).unwrap();
+    for kind in Kind::ALL {
+        with_robot!(kind, R => round_trip::<R>());
     }
 }
 

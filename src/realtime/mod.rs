@@ -354,6 +354,6 @@ pub fn run_realtime<R: Robot>(
     s: &R::Scenario,
     out: &Path,
     progress: impl FnMut(&Status),
-) -> Result<RealtimeOutput<R>, RealtimeError> {
+) -> Result<RealtimeOutput, RealtimeError> {
     run_realtime_with::<R>(s, out, &RealtimeOptions::default(), progress)
 }

@@ -22,16 +22,16 @@ use robots::OutputError;
 /// One recorded plant state.
 pub(crate) struct Row<R: Robot> {
     pub stamp_ns: u64,
-    pub state: R::State,
+    pub state: robots::State<R>,
     /// The newest command the supervisor had seen.
-    pub command: Option<R::Command>,
-    pub lines: Option<R::Lines>,
+    pub command: Option<robots::Command<R>>,
+    pub lines: Option<robots::Lines<R>>,
 }
 
 /// A finished real-time run.
 #[derive(Debug, Clone)]
-pub struct RealtimeOutput<R: Robot> {
-    pub summary: R::Summary,
+pub struct RealtimeOutput {
+    pub summary: robots::Summary,
     pub latency: LatencySection,
     pub trajectory: Vec<Sample>,
     /// The iceoryx2 run name (its files were under `/dev/shm/lsv_<name>_*` and `/tmp/lsv-<name>/`).
@@ -60,7 +60,7 @@ pub(crate) fn finish<R: Robot>(
     latency: LatencySection,
     stop_reason: Option<String>,
     run: &Run,
-) -> RealtimeOutput<R> {
+) -> RealtimeOutput {
     let mut counts = Counts::default();
     let trajectory: Vec<Sample> = rows
         .iter()
@@ -140,7 +140,7 @@ impl<R: Robot> LiveTrajectory<R> {
 }
 
 /// Writes `summary.json`, `trajectory.csv` and `error.png` into `out`.
-pub(crate) fn write<R: Robot>(out: &Path, run: &RealtimeOutput<R>, title: &str) -> Result<(), OutputError> {
+pub(crate) fn write<R: Robot>(out: &Path, run: &RealtimeOutput, title: &str) -> Result<(), OutputError> {
     let json = RealtimeSummaryJson { summary: &run.summary, run_name: &run.run_name, latency: &run.latency };
     robots::write_json(&out.join("summary.json"), &json)?;
     robots::run::write_trajectory(&out.join("trajectory.csv"), &R::COLUMNS, &run.trajectory)?;

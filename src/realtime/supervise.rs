@@ -42,7 +42,7 @@ pub fn run_realtime_with<R: Robot>(
     out: &Path,
     options: &RealtimeOptions,
     progress: impl FnMut(&Status),
-) -> Result<RealtimeOutput<R>, RealtimeError> {
+) -> Result<RealtimeOutput, RealtimeError> {
     let controller = R::controller(s)?;
     std::fs::create_dir_all(out).map_err(|source| OutputError::Io { path: out.to_path_buf(), source })?;
     let scenario_path = crate::files::write_effective_scenario::<R>(out, s)?;
@@ -51,7 +51,7 @@ pub fn run_realtime_with<R: Robot>(
         let mut out_run =
             output::finish::<R>(s, &controller, &recorded.rows, recorded.go_ns, recorded.section, stop_reason, run);
         out_run.interrupted = interrupted;
-        output::write(out, &out_run, &crate::files::run_title::<R>(s, "realtime"))?;
+        output::write::<R>(out, &out_run, &crate::files::run_title::<R>(s, "realtime"))?;
         if let (Some(rec), Some(r)) = (recorded.recording, &options.record) {
             // the summary as written, attached
             let json = std::fs::read(out.join("summary.json")).unwrap_or_default();
@@ -252,9 +252,9 @@ struct Supervision<'a, R: Robot> {
     /// The beacon is to go out with the next event (a hold order, or the end of one).
     beacon_due: bool,
     rows: Vec<Row<R>>,
-    command: Option<R::Command>,
-    lines: Option<R::Lines>,
-    last_state: Option<(u64, R::State)>,
+    command: Option<robots::Command<R>>,
+    lines: Option<robots::Lines<R>>,
+    last_state: Option<(u64, robots::State<R>)>,
     stats: LatencyStats,
     rejected: u64,
     last_beacon_ns: u64,
@@ -384,7 +384,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
         Flow::Continue
     }
 
-    fn on_state(&mut self, sequence: u64, state: R::State) -> Flow {
+    fn on_state(&mut self, sequence: u64, state: robots::State<R>) -> Flow {
         if self.last_state.is_some_and(|(seq, _)| sequence <= seq) {
             self.rejected += 1;
             return Flow::Continue;

@@ -156,7 +156,7 @@ impl From<messages::PortError> for MeasureError {
 fn measure<R: Robot>(
     camera: &mut R::Camera,
     output: &Output,
-    state: &R::State,
+    state: &robots::State<R>,
     sequence: u64,
     start: u64,
 ) -> Result<(), MeasureError> {

@@ -164,8 +164,8 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
     let max_state_age = cli.max_state_age_ms.map_or(bounds.max_state_age_ns(), ms_ns);
     eprintln!("{NAME}: ready (run {}, pid {}, {} law)", cli.stage.run, std::process::id(), controller.law());
 
-    let mut lines: Option<Newest<R::Lines>> = None;
-    let mut state: Option<Newest<R::State>> = None;
+    let mut lines: Option<Newest<robots::Lines<R>>> = None;
+    let mut state: Option<Newest<robots::State<R>>> = None;
     let mut sequence = cli.stage.first_sequence;
     loop {
         let (flow, missed) = ticker.wait(&waitset, |_| ())?;

@@ -80,7 +80,7 @@ impl<R: Robot> Estimating<R> {
         new
     }
 
-    fn next(&mut self, input: &Input) -> Result<Outcome<R::Lines>, StageError> {
+    fn next(&mut self, input: &Input) -> Result<Outcome<robots::Lines<R>>, StageError> {
         match input {
             Input::Frames(rx) => {
                 let Some(sample) = rx.take_newest()? else { return Ok(Outcome::Nothing) };

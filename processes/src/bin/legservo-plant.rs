@@ -77,7 +77,7 @@ impl StageMain for Cli {
 }
 
 /// The state saved in `path` (a `StateSample`'s bytes), decoded for robot `R`.
-fn saved_state<R: Robot>(path: &std::path::Path) -> Result<R::State, StageError> {
+fn saved_state<R: Robot>(path: &std::path::Path) -> Result<robots::State<R>, StageError> {
     let bad = |message: String| StageError::Stage { what: "the state to resume from", message };
     let bytes = std::fs::read(path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
     let wire = messages::from_bytes::<StateSample>(&bytes).map_err(|e| bad(format!("{}: {e}", path.display())))?;
@@ -113,7 +113,7 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
         .map_err(|e| StageError::Stage { what: "plant", message: e.to_string() })?;
     let mut sequence = cli.stage.first_sequence;
     state_tx.send(R::encode_state(&plant.state(), sequence))?;
-    let mut held: Option<Held<R::Command>> = None;
+    let mut held: Option<Held<robots::Command<R>>> = None;
     // the newest supervisor heartbeat: (stamp, its order to hold)
     let mut supervisor: Option<(u64, bool)> = None;
     let mut refusals = 0u64;

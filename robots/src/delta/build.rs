@@ -14,8 +14,8 @@ use super::model::{AssemblyMode, Delta};
 use super::scene::{delta_dome_shading, delta_scene, forearm_edges, DeltaLook};
 use super::schema::{DeltaDesired, DeltaLawName, DeltaScenario};
 use super::sim::{Plant, PlantConfig};
-use super::stage::{DeltaObservation, DeltaState};
-use crate::robot::BuildError;
+use crate::robot::{Build, BuildError};
+use crate::stage::{Edges, JointState};
 
 fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildError {
     BuildError::stage(what)
@@ -59,29 +59,24 @@ pub struct Body {
 }
 
 impl Body {
-    fn platform(&self, state: &DeltaState) -> Result<Vector3<f64>, CameraError> {
+    fn platform(&self, state: &JointState<3>) -> Result<Vector3<f64>, CameraError> {
         self.robot.fk(&state.q, self.assembly).map_err(|e| CameraError::Robot(e.into()))
     }
 }
 
 impl camera::Body for Body {
-    type State = DeltaState;
-    type Edges = DeltaObservation;
+    type State = JointState<3>;
+    type Edges = Edges<3>;
 
-    fn scene(&self, state: &DeltaState, camera: &CameraModel, shading: Shading) -> Result<Scene, CameraError> {
+    fn scene(&self, state: &JointState<3>, camera: &CameraModel, shading: Shading) -> Result<Scene, CameraError> {
         let p = self.platform(state)?;
         delta_scene(&self.robot, &p, &state.q, camera, &self.look, shading).map_err(|e| CameraError::Robot(e.into()))
     }
 
-    fn edges(
-        &self,
-        state: &DeltaState,
-        camera: &CameraModel,
-        noise: NoiseModel,
-    ) -> Result<DeltaObservation, CameraError> {
+    fn edges(&self, state: &JointState<3>, camera: &CameraModel, noise: NoiseModel) -> Result<Edges<3>, CameraError> {
         let p = self.platform(state)?;
         let forearms = forearm_edges(&self.robot, &p, &state.q, camera, noise)?;
-        Ok(DeltaObservation { state_stamp_ns: state.stamp_ns, forearms })
+        Ok(Edges { state_stamp_ns: state.stamp_ns, legs: forearms })
     }
 }
 
@@ -134,7 +129,7 @@ pub fn controller(s: &DeltaScenario) -> Result<Controller, BuildError> {
         DeltaDesired::Image => {
             let teach = |e: &dyn std::fmt::Display| BuildError::TeachByShowing { message: e.to_string() };
             let q_t = s.true_robot().ik(&target).map_err(|e| teach(&e))?;
-            let state = DeltaState { stamp_ns: 0, q: q_t, qdot: Vector3::zeros() };
+            let state = JointState::new(0, q_t, Vector3::zeros());
             let mut teacher = estimator_at(s, &target)?;
             let lines = crate::run::measure(&mut camera(s)?, &state, 0, &mut teacher, &mut Vec::new())
                 .map_err(|e| stage_err("camera at the target")(&e))?;
@@ -152,4 +147,27 @@ pub fn controller(s: &DeltaScenario) -> Result<Controller, BuildError> {
         camera: camera_model,
     };
     Controller::new(config, desired).map_err(|e| stage_err("controller")(&e))
+}
+impl Build<DeltaScenario> for Plant {
+    fn build(s: &DeltaScenario) -> Result<Self, BuildError> {
+        plant(s)
+    }
+}
+
+impl Build<DeltaScenario> for CameraKind {
+    fn build(s: &DeltaScenario) -> Result<Self, BuildError> {
+        camera(s)
+    }
+}
+
+impl Build<DeltaScenario> for Estimator {
+    fn build(s: &DeltaScenario) -> Result<Self, BuildError> {
+        estimator(s)
+    }
+}
+
+impl Build<DeltaScenario> for Controller {
+    fn build(s: &DeltaScenario) -> Result<Self, BuildError> {
+        controller(s)
+    }
 }

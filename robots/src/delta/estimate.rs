@@ -33,7 +33,7 @@ use nalgebra::{Point3, Vector2, Vector3};
 
 use super::model::laws::{line_features, platform_point_from_lines};
 use super::model::{Delta, ARMS};
-use super::stage::{DeltaLines, DeltaObservation};
+use crate::stage::{Edges, Lines};
 
 /// Static parameters of the estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,7 +111,7 @@ pub struct Estimator {
     /// Each forearm's last valid line (camera frame).
     prediction_c: [Line; ARMS],
     /// The last platform point (base frame) and the state stamp it is of.
-    platform_b: Vector3<f64>,
+    point_b: Vector3<f64>,
     platform_stamp_ns: Option<u64>,
     /// Its velocity from the last two estimates (m/s); zero after a miss.
     velocity_b: Vector3<f64>,
@@ -158,7 +158,7 @@ impl Estimator {
         Ok(Self {
             config,
             prediction_c,
-            platform_b: start_b,
+            point_b: start_b,
             platform_stamp_ns: None,
             velocity_b: Vector3::zeros(),
             detector: EdgeDetector::new(config.detector),
@@ -174,12 +174,12 @@ impl Estimator {
             Some(t) if state_stamp_ns > t => {
                 let dt = (state_stamp_ns - t) as f64 * 1e-9;
                 if dt <= MAX_EXTRAPOLATION_S {
-                    self.platform_b + self.velocity_b * dt
+                    self.point_b + self.velocity_b * dt
                 } else {
-                    self.platform_b
+                    self.point_b
                 }
             }
-            _ => self.platform_b,
+            _ => self.point_b,
         }
     }
 
@@ -207,7 +207,7 @@ impl Estimator {
         image: &GreyImage<'_>,
         state_stamp_ns: u64,
         mut trace: Option<&mut DetectionTrace>,
-    ) -> DeltaLines {
+    ) -> Lines<3> {
         let obs = self.detect(image, state_stamp_ns, &mut trace);
         self.update(&obs)
     }
@@ -218,7 +218,7 @@ impl Estimator {
         image: &GreyImage<'_>,
         state_stamp_ns: u64,
         trace: &mut Option<&mut DetectionTrace>,
-    ) -> DeltaObservation {
+    ) -> Edges<3> {
         let cam = self.config.camera;
         let k = cam.intrinsics;
         let mut forearms = [None; ARMS];
@@ -231,8 +231,8 @@ impl Estimator {
             ))
         };
         let predicted = self.predicted_platform_b(state_stamp_ns);
-        let Ok((segments, lines_c)) = seen_at(&predicted).or_else(|_| seen_at(&self.platform_b)) else {
-            return DeltaObservation { state_stamp_ns, forearms };
+        let Ok((segments, lines_c)) = seen_at(&predicted).or_else(|_| seen_at(&self.point_b)) else {
+            return Edges { state_stamp_ns, legs: forearms };
         };
         let to_c = |p: &Vector3<f64>| cam.c_from_b.transform_point(&Point3::from(*p)).coords;
         let parts = self.config.parts;
@@ -285,27 +285,27 @@ impl Estimator {
                 *forearm = Some(LegEdges { edges_px: [a.line_px, b.line_px], residual_px: residual, points });
             }
         }
-        DeltaObservation { state_stamp_ns, forearms }
+        Edges { state_stamp_ns, legs: forearms }
     }
 
     /// Estimate the three forearms from one observation. A forearm without
     /// edges, or whose edges give no axis, is reported invalid with its
     /// prediction as line; the platform point needs all three.
-    pub fn update(&mut self, obs: &DeltaObservation) -> DeltaLines {
+    pub fn update(&mut self, obs: &Edges<3>) -> Lines<3> {
         let mut forearms =
             self.prediction_c.map(|line_c| LegEstimate { line_c, valid: false, residual_px: f64::NAN, points: 0 });
         for (i, leg) in forearms.iter_mut().enumerate() {
-            let Some(edges) = &obs.forearms[i] else { continue };
+            let Some(edges) = &obs.legs[i] else { continue };
             if let Some(line) = self.forearm_line(&edges.edges_px, &self.prediction_c[i]) {
                 *leg = LegEstimate { line_c: line, valid: true, residual_px: edges.residual_px, points: edges.points };
             }
         }
-        let mut platform_b = None;
+        let mut point_b = None;
         if forearms.iter().all(|l| l.valid) {
             let cam = &self.config.camera;
             let offsets_c = self.config.model.platform_offsets_c(&cam.c_from_b.rotation);
             let l = line_features(&forearms.map(|f| f.line_c));
-            platform_b = platform_point_from_lines(&l, &offsets_c)
+            point_b = platform_point_from_lines(&l, &offsets_c)
                 .ok()
                 .map(|p_c| cam.b_from_c().transform_point(&Point3::from(p_c)).coords)
                 .filter(|p| p.iter().all(|v| v.is_finite()));
@@ -315,47 +315,45 @@ impl Estimator {
                 *prediction = leg.line_c;
             }
         }
-        match platform_b {
+        match point_b {
             Some(p) => {
                 let velocity = match self.platform_stamp_ns {
-                    Some(t) if obs.state_stamp_ns > t => {
-                        (p - self.platform_b) / ((obs.state_stamp_ns - t) as f64 * 1e-9)
-                    }
+                    Some(t) if obs.state_stamp_ns > t => (p - self.point_b) / ((obs.state_stamp_ns - t) as f64 * 1e-9),
                     _ => Vector3::zeros(),
                 };
                 self.velocity_b = if velocity.norm() <= MAX_SPEED_M_S { velocity } else { Vector3::zeros() };
-                self.platform_b = p;
+                self.point_b = p;
                 self.platform_stamp_ns = Some(obs.state_stamp_ns);
             }
             None => self.velocity_b = Vector3::zeros(),
         }
-        DeltaLines { state_stamp_ns: obs.state_stamp_ns, forearms, platform_b }
+        Lines { state_stamp_ns: obs.state_stamp_ns, legs: forearms, point_b, pose: None }
     }
 }
 
 impl EstimatorStage for Estimator {
-    type Edges = DeltaObservation;
-    type Lines = DeltaLines;
+    type Edges = Edges<3>;
+    type Lines = Lines<3>;
 
-    fn update(&mut self, edges: &DeltaObservation) -> DeltaLines {
+    fn update(&mut self, edges: &Edges<3>) -> Lines<3> {
         Estimator::update(self, edges)
     }
 
-    fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> DeltaLines {
+    fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> Lines<3> {
         let mut trace = std::mem::take(&mut self.trace);
         let lines = Estimator::update_from_image(self, image, state_stamp_ns, trace.get_mut());
         self.trace = trace;
         lines
     }
 
-    fn resume(&mut self, lines: &DeltaLines) {
-        for (prediction, leg) in self.prediction_c.iter_mut().zip(&lines.forearms) {
+    fn resume(&mut self, lines: &Lines<3>) {
+        for (prediction, leg) in self.prediction_c.iter_mut().zip(&lines.legs) {
             if leg.valid {
                 *prediction = leg.line_c;
             }
         }
-        if let Some(p) = lines.platform_b {
-            (self.platform_b, self.platform_stamp_ns) = (p, Some(lines.state_stamp_ns));
+        if let Some(p) = lines.point_b {
+            (self.point_b, self.platform_stamp_ns) = (p, Some(lines.state_stamp_ns));
         }
         self.velocity_b = Vector3::zeros();
     }
@@ -379,10 +377,11 @@ mod resume_tests {
         let lines_at = |p: &Vector3<f64>| model.forearm_lines_c(p, &model.ik(p).unwrap(), &camera.c_from_b).unwrap();
         let (at_start, at_there) = (lines_at(&start), lines_at(&there));
         let leg = |line_c, valid| LegEstimate { line_c, valid, residual_px: 0.0, points: 20 };
-        let lines = DeltaLines {
+        let lines = Lines {
             state_stamp_ns: 5_000_000,
-            forearms: [leg(at_there[0], true), leg(at_there[1], false), leg(at_there[2], true)],
-            platform_b: Some(there),
+            legs: [leg(at_there[0], true), leg(at_there[1], false), leg(at_there[2], true)],
+            point_b: Some(there),
+            pose: None,
         };
         EstimatorStage::resume(&mut est, &lines);
         assert_eq!(est.prediction(), &[at_there[0], at_start[1], at_there[2]]);

@@ -20,10 +20,10 @@ use serde::Serialize;
 
 use super::figures::{write_singularity_map, Mark, HIDDEN_LEVELS};
 use super::schema::{DeltaLawName, DeltaScenario};
-use super::summary::Summary;
 use crate::output::{create_dir, write_json, OutputError};
 use crate::robot::Experiment;
 use crate::run::{error_figure, RunAll, RunOutput, Sample};
+use crate::summary::Summary;
 
 /// The experiment as `supervisor experiment` lists it.
 pub const DELTA: Experiment = Experiment {
@@ -126,7 +126,8 @@ pub fn delta<E: From<OutputError> + From<ScenarioError>>(
     // where a leg-direction run ended away from its target
     for (ci, law, o) in &outputs {
         if *law == DeltaLawName::Direction && !o.summary.converged {
-            marks.push((format!("{} dir. end", DELTA_CASES[*ci].name), o.summary.final_position));
+            let f = &o.summary.final_position;
+            marks.push((format!("{} dir. end", DELTA_CASES[*ci].name), [f[0], f[1], f[2]]));
         }
     }
     let [_, vertical] = write_singularity_map(&out.join("singularities.png"), &base.model_robot(), -0.536, &marks)?;
@@ -196,7 +197,7 @@ pub fn delta_table(
             continue;
         };
         let p = case.target;
-        let f = d.final_position;
+        let f = &d.final_position;
         let _ = writeln!(
             t,
             "| {} | ({:.3}, {:.3}, {:.3}) | ({:.4}, {:.4}, {:.4}) | {:.2e} | {:.3} | {} | {:.2e} | {} | {} |",
@@ -208,7 +209,7 @@ pub fn delta_table(
             f[1],
             f[2],
             d.final_error_m,
-            d.final_hidden_robot_measure,
+            d.fields.get("final_hidden_robot_measure").unwrap_or(f64::NAN),
             settled(ci, DeltaLawName::Direction),
             l.final_error_m,
             settled(ci, DeltaLawName::Line),

@@ -10,9 +10,9 @@ use nalgebra::Vector3;
 use super::build::{body, estimator_at, render_config};
 use super::estimate::DetectionTrace;
 use super::schema::DeltaScenario;
-use super::stage::{DeltaLines, DeltaState};
 use crate::overlay::write_edges_overlay_png;
 use crate::robot::{BuildError, RenderFailure};
+use crate::stage::{JointState, Lines};
 
 /// A rendered frame and what the estimator made of it.
 pub struct Frame {
@@ -20,7 +20,7 @@ pub struct Frame {
     pub height: u32,
     pub pixels: Vec<u8>,
     pub trace: DetectionTrace,
-    pub lines: DeltaLines,
+    pub lines: Lines<3>,
     /// The true platform point (base frame).
     pub truth: Vector3<f64>,
     pub renderer: String,
@@ -35,7 +35,7 @@ pub fn render_frame(s: &DeltaScenario, at: Option<[f64; 3]>) -> Result<Frame, Bu
     let true_camera = s.true_camera().map_err(|e| err("camera.true_pose")(&e))?;
     let mut camera = Camera::rendered(body(s), true_camera, render_config(s)).map_err(|e| err("camera")(&e))?;
     let mut pixels = vec![0u8; camera.frame_len().unwrap_or(0)];
-    let state = DeltaState { stamp_ns: 0, q, qdot: Vector3::zeros() };
+    let state = JointState::new(0, q, Vector3::zeros());
     camera.capture(&state, &mut pixels).map_err(|e| err("camera")(&e))?;
     let mut est = estimator_at(s, &p)?;
     let k = s.camera.intrinsics();
@@ -65,14 +65,14 @@ pub fn render_cmd(s: &DeltaScenario, at_target: bool, out: &Path, overlay: bool)
     let mut text = format!("{} · {}×{} · {}\n", s.name, frame.width, frame.height, frame.renderer);
     let t = frame.truth;
     text += &format!("  platform at  ({:.4}, {:.4}, {:.4}) m\n", t.x, t.y, t.z);
-    for (i, leg) in frame.lines.forearms.iter().enumerate() {
+    for (i, leg) in frame.lines.legs.iter().enumerate() {
         if leg.valid {
             text += &format!("  forearm {}    {} edge points, residual {:.3} px\n", i + 1, leg.points, leg.residual_px);
         } else {
             text += &format!("  forearm {}    not found\n", i + 1);
         }
     }
-    text += &match frame.lines.platform_b {
+    text += &match frame.lines.point_b {
         Some(p) => {
             format!("  estimate     ({:.6}, {:.6}, {:.6}) m, error {:.3} mm\n", p.x, p.y, p.z, (p - t).norm() * 1e3)
         }

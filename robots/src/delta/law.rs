@@ -44,7 +44,7 @@ use super::model::laws::{
     LineFeatures, LineInteraction, LinePointJacobian, PINV_RELATIVE_EPS,
 };
 use super::model::{AssemblyMode, Delta, DeltaError, ARMS};
-use super::stage::{DeltaCommand, DeltaLines, DeltaState};
+use crate::stage::{JointCommand, JointState, Lines};
 use controller::{saturate, ControlError, ControlStep, ControllerStage};
 use kinematics::{CameraModel, GeometryError, Line};
 use nalgebra::{Matrix3, SMatrix, Vector3};
@@ -161,8 +161,8 @@ impl Desired {
 
     /// From the lines estimated in an image taken at the target ("teach by
     /// showing"); `None` unless all three forearms are valid.
-    pub fn from_lines(lines: &DeltaLines) -> Option<Self> {
-        lines.all_valid().then(|| Self { lines_c: lines.forearms.map(|f| f.line_c), joints: None })
+    pub fn from_lines(lines: &Lines<3>) -> Option<Self> {
+        lines.all_valid().then(|| Self { lines_c: lines.legs.map(|f| f.line_c), joints: None })
     }
 }
 
@@ -283,7 +283,7 @@ impl JointLineLaw {
 pub struct ControlOutput {
     /// The joint velocities `θ̇` (rad/s, saturated) and the stamp of the
     /// state the lines derive from.
-    pub command: DeltaCommand,
+    pub command: JointCommand<3>,
     /// Norm of the law's own feature error (`|u × u_d|` stacked, or
     /// `|l − l_d|`).
     pub feature_error: f64,
@@ -334,13 +334,13 @@ impl Controller {
     /// no answer at the encoders' configuration (no forward kinematics, a
     /// Type 1 singularity: [`ControlError::Model`]) or when the command is
     /// not finite. On error the caller must command zero velocity.
-    pub fn step(&self, state: &DeltaState, lines: &DeltaLines) -> Result<ControlOutput, ControlError> {
-        for (i, forearm) in lines.forearms.iter().enumerate() {
+    pub fn step(&self, state: &JointState<3>, lines: &Lines<3>) -> Result<ControlOutput, ControlError> {
+        for (i, forearm) in lines.legs.iter().enumerate() {
             if !forearm.valid {
                 return Err(ControlError::LegInvalid { leg: i + 1 });
             }
         }
-        let measured = lines.forearms.map(|f| f.line_c);
+        let measured = lines.legs.map(|f| f.line_c);
         let model = &self.config.model;
         let p_model = model.fk(&state.q, AssemblyMode::Below).map_err(control_error)?;
         let j_inv = model.inverse_jacobian_at(&p_model, &state.q).map_err(control_error)?;
@@ -370,7 +370,7 @@ impl Controller {
             return Err(ControlError::PseudoInverse("non-finite joint velocity"));
         }
         Ok(ControlOutput {
-            command: DeltaCommand { state_stamp_ns: lines.state_stamp_ns, qdot },
+            command: JointCommand { state_stamp_ns: lines.state_stamp_ns, qdot },
             feature_error,
             saturated,
         })
@@ -378,15 +378,15 @@ impl Controller {
 }
 
 impl ControllerStage for Controller {
-    type State = DeltaState;
-    type Lines = DeltaLines;
-    type Command = DeltaCommand;
+    type State = JointState<3>;
+    type Lines = Lines<3>;
+    type Command = JointCommand<3>;
 
     fn law(&self) -> &'static str {
         self.config.law.name()
     }
 
-    fn step(&self, state: &DeltaState, lines: &DeltaLines) -> Option<ControlStep<DeltaCommand>> {
+    fn step(&self, state: &JointState<3>, lines: &Lines<3>) -> Option<ControlStep<JointCommand<3>>> {
         Controller::step(self, state, lines).ok().map(|o| ControlStep {
             command: o.command,
             feature_error: o.feature_error,

@@ -5,13 +5,11 @@
 //!
 //! - [`model`]: geometry, IK (a working mode per arm), FK (both assembly
 //!   modes), `J⁺`, Type 1 / Type 2 measures, the laws' matrices.
-//! - [`stage`]: its stage values; [`wire`]: them on the wire.
 //! - [`schema`]: its scenario (read and checked in `validate`).
 //! - [`sim`]: the plant; [`scene`]: what the camera draws and the
 //!   forearms' exact edges; [`estimate`]: forearm edges → lines → platform
 //!   point; [`law`]: both laws.
 //! - [`build`]: each stage from a validated scenario.
-//! - [`summary`]: its `summary.json` (with the hidden robot's measure).
 //! - [`experiment`]: `delta` and [`figures`], its singularity map.
 //! - [`frame`]: `supervisor render`.
 
@@ -27,12 +25,8 @@ mod robot;
 pub mod scene;
 pub mod schema;
 pub mod sim;
-pub mod stage;
-pub mod summary;
 mod validate;
-pub mod wire;
 
 pub use build::CameraKind;
 pub use robot::Delta;
 pub use schema::DeltaScenario;
-pub use summary::Summary;

@@ -1,20 +1,21 @@
-//! The Delta as a [`Robot`]: its stages, wire, truth and outputs.
+//! The Delta as a [`Robot`].
 
 use std::path::Path;
 
-use messages::{CommandSample, DecodeError, EdgesSample, LinesSample, StateSample};
 use nalgebra::Vector3;
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{BuildError, Experiment, RenderFailure, Robot, Settings, Supervision, Truth};
-use crate::run::{RunAll, RunRecord, MAX_COORDS};
+use crate::robot::{Common, Experiment, RenderFailure, Robot, Truth};
+use crate::run::{RunAll, Sample, MAX_COORDS};
+use crate::settings::{Settings, Supervision};
+use crate::stage::{JointState, Monitor, Sizes};
+use crate::summary::Summary;
 
 use super::build::{self, CameraKind};
+use super::model::ARMS;
 use super::schema::{DeltaLawName, DeltaScenario};
-use super::stage::{DeltaCommand, DeltaLines, DeltaObservation, DeltaState};
-use super::summary::{self, Summary};
-use super::{experiment, frame, map, wire};
+use super::{experiment, frame, map};
 
 /// The Delta.
 #[derive(Debug, Clone, Copy)]
@@ -24,6 +25,12 @@ fn three(v: &Vector3<f64>) -> [f64; MAX_COORDS] {
     [v[0], v[1], v[2], 0.0, 0.0, 0.0]
 }
 
+/// The hidden-robot measure of `model` at `p` (NaN where it has none).
+pub fn hidden_robot_measure(model: &super::model::Delta, p: &[f64; 3]) -> f64 {
+    let p = Vector3::from(*p);
+    model.ik(&p).and_then(|theta| model.hidden_robot_measure(&p, &theta)).map_or(f64::NAN, |m| m.normalised)
+}
+
 impl Robot for Delta {
     const NAME: &'static str = "delta";
     const TITLE: &'static str = "Delta";
@@ -31,37 +38,19 @@ impl Robot for Delta {
     const LAWS: &'static [&'static str] = &["line", "direction", "line-joint"];
     const JOINTS: &'static [&'static str] = &["1", "2", "3"];
     const POSE: &'static [(&'static str, &'static str)] = &[("x", "m"), ("y", "m"), ("z", "m")];
-    const HAS_ORIENTATION: bool = false;
     const DEFAULT_SCENARIO: &'static str = include_str!("../../../scenarios/delta.toml");
-    const DEFAULT_SCENARIO_PATH: &'static str = "scenarios/delta.toml";
+    /// The platform point is sent exactly when all three forearms are measured.
+    const MONITOR: Monitor = Monitor::PointWhenValid;
     /// Rendered frames of the default scene come every 40–65 ms on the
     /// software renderer: lines older than 250 ms mean a stage has stopped.
-    const SUPERVISION: Supervision = Supervision {
-        max_lines_age_s: 0.250,
-        max_state_age_s: 0.020,
-        command_timeout_s: 0.005,
-        hang_timeout_s: crate::robot::DEFAULT_HANG_TIMEOUT_S,
-        restarts: 0,
-    };
+    const SUPERVISION: Supervision = Supervision { max_lines_age_s: 0.250, ..Supervision::DEFAULT };
 
+    type Sizes = Sizes<ARMS, ARMS>;
     type Scenario = DeltaScenario;
-    type State = DeltaState;
-    type Edges = DeltaObservation;
-    type Lines = DeltaLines;
-    type Command = DeltaCommand;
     type Plant = super::sim::Plant;
     type Camera = CameraKind;
     type Estimator = super::estimate::Estimator;
     type Controller = super::law::Controller;
-    type Summary = Summary;
-
-    fn parse(text: &str, origin: &Path) -> Result<DeltaScenario, ScenarioError> {
-        DeltaScenario::parse(text, origin)
-    }
-
-    fn to_toml(s: &DeltaScenario) -> Result<String, String> {
-        toml::to_string(s).map_err(|e| e.to_string())
-    }
 
     fn settings(s: &DeltaScenario) -> Settings<'_> {
         Settings {
@@ -76,15 +65,25 @@ impl Robot for Delta {
             c_from_b: s.camera.calibrated().ok().map(|c| c.c_from_b),
             supervision: Supervision::resolve(&s.supervision, Self::SUPERVISION),
             frame_rate_hz: s.camera.frame_rate_hz,
+            lambda_per_s: s.controller.lambda_per_s,
+            tolerance_m: s.run.tolerance_m,
+            tolerance_rad: None,
+            start: three(&Vector3::from(s.plant.start_m)),
+            target: three(&Vector3::from(s.run.target_m)),
+        }
+    }
+
+    fn common(s: &mut DeltaScenario) -> Common<'_> {
+        Common {
+            origin: &mut s.origin,
+            camera: &mut s.camera,
+            measurement: &mut s.measurement,
+            duration_s: &mut s.run.duration_s,
         }
     }
 
     fn validate(s: &DeltaScenario) -> Result<(), ScenarioError> {
         s.validate()
-    }
-
-    fn set_noise(s: &mut DeltaScenario, noise: Noise) {
-        s.measurement.noise = noise;
     }
 
     fn set_law(s: &mut DeltaScenario, law: &str) -> Result<(), String> {
@@ -105,135 +104,26 @@ impl Robot for Delta {
         Ok(())
     }
 
-    fn set_duration(s: &mut DeltaScenario, seconds: f64) {
-        s.run.duration_s = seconds;
-    }
-
-    fn plant(s: &DeltaScenario) -> Result<super::sim::Plant, BuildError> {
-        build::plant(s)
-    }
-
-    fn camera(s: &DeltaScenario) -> Result<CameraKind, BuildError> {
-        build::camera(s)
-    }
-
-    fn estimator(s: &DeltaScenario) -> Result<super::estimate::Estimator, BuildError> {
-        build::estimator(s)
-    }
-
-    fn controller(s: &DeltaScenario) -> Result<super::law::Controller, BuildError> {
-        build::controller(s)
-    }
-
-    fn state_stamp_ns(state: &DeltaState) -> u64 {
-        state.stamp_ns
-    }
-
-    fn joints(state: &DeltaState) -> ([f64; MAX_COORDS], [f64; MAX_COORDS]) {
-        (three(&state.q), three(&state.qdot))
-    }
-
-    fn lines_stamp_ns(lines: &DeltaLines) -> u64 {
-        lines.state_stamp_ns
-    }
-
-    fn lines_valid(lines: &DeltaLines) -> bool {
-        lines.all_valid()
-    }
-
-    fn estimated_pose(lines: &DeltaLines) -> Option<[f64; MAX_COORDS]> {
-        lines.platform_b.as_ref().map(three)
-    }
-
-    fn command_stamp_ns(command: &DeltaCommand) -> u64 {
-        command.state_stamp_ns
-    }
-
-    fn command_joints(command: &DeltaCommand) -> [f64; MAX_COORDS] {
-        three(&command.qdot)
-    }
-
-    fn zero_command(state_stamp_ns: u64) -> DeltaCommand {
-        DeltaCommand::zero(state_stamp_ns)
-    }
-
-    fn truth(s: &DeltaScenario, state: &DeltaState) -> Truth {
+    fn truth(s: &DeltaScenario, state: &JointState<3>) -> Truth {
         let p = s.true_robot().fk(&state.q, s.assembly()).unwrap_or(Vector3::repeat(f64::NAN));
         Truth { pose: three(&p), error_m: (p - s.target()).norm(), orientation_error_rad: None }
     }
 
-    fn encode_state(state: &DeltaState, sequence: u64) -> StateSample {
-        wire::encode_state(state, sequence).with_robot(Self::ID)
+    /// `l_b σ_min(Nᵀ)` of the model at the final point: how far the
+    /// leg-direction law's hidden robot is from its singularity (0 on it).
+    fn summary_fields(s: &DeltaScenario, last: &Sample) -> Vec<(&'static str, f64)> {
+        let p = [last.pose[0], last.pose[1], last.pose[2]];
+        vec![("final_hidden_robot_measure", hidden_robot_measure(&s.model_robot(), &p))]
     }
 
-    fn decode_state(w: &StateSample) -> Result<DeltaState, DecodeError> {
-        w.check_robot(Self::ID)?;
-        wire::decode_state(w)
-    }
-
-    fn encode_edges(edges: &DeltaObservation, sequence: u64, start_ns: u64, end_ns: u64) -> EdgesSample {
-        wire::encode_edges(edges, sequence, start_ns, end_ns).with_robot(Self::ID)
-    }
-
-    fn decode_edges(w: &EdgesSample) -> Result<DeltaObservation, DecodeError> {
-        w.check_robot(Self::ID)?;
-        wire::decode_edges(w)
-    }
-
-    fn encode_lines(lines: &DeltaLines, sequence: u64, start_ns: u64, end_ns: u64) -> LinesSample {
-        wire::encode_lines(lines, sequence, start_ns, end_ns).with_robot(Self::ID)
-    }
-
-    fn decode_lines(w: &LinesSample) -> Result<DeltaLines, DecodeError> {
-        w.check_robot(Self::ID)?;
-        wire::decode_lines(w)
-    }
-
-    fn encode_command(command: &DeltaCommand, sequence: u64, issued_ns: u64) -> CommandSample {
-        wire::encode_command(command, sequence, issued_ns).with_robot(Self::ID)
-    }
-
-    fn decode_command(w: &CommandSample) -> Result<DeltaCommand, DecodeError> {
-        w.check_robot(Self::ID)?;
-        wire::decode_command(w)
-    }
-
-    fn summary(s: &DeltaScenario, record: &RunRecord<'_>) -> Summary {
-        Summary::new(s, record)
-    }
-
-    fn report(m: &Summary, ticks: &str) -> String {
-        summary::report(m, ticks)
-    }
-
-    fn stop_reason(m: &Summary) -> Option<&str> {
-        m.stop_reason.as_deref()
-    }
-
-    fn final_error_m(m: &Summary) -> f64 {
-        m.final_error_m
-    }
-
-    fn converged(m: &Summary) -> bool {
-        m.converged
-    }
-
-    fn progress(m: &Summary) -> String {
-        format!("final error {:.3e} m", m.final_error_m)
-    }
-
-    fn camera_mut(s: &mut DeltaScenario) -> &mut scenario::CameraSection {
-        &mut s.camera
-    }
-
-    fn cylinders(s: &DeltaScenario, state: &DeltaState) -> Option<Vec<camera::Cylinder>> {
+    fn cylinders(s: &DeltaScenario, state: &JointState<3>) -> Option<Vec<camera::Cylinder>> {
         crate::robot::body_cylinders(&super::build::body(s), state, s.true_camera())
     }
 
     /// Link lengths: the upper arms and forearms; base points: the actuated
     /// joints, moved out from the base centre (the Delta's base points lie on
     /// one circle: `base_radius_m`); leg radius: the forearms'.
-    fn mismatched(s: &DeltaScenario, m: crate::GeometryMismatch) -> DeltaScenario {
+    fn mismatched(s: &DeltaScenario, m: crate::GeometryMismatch) -> Option<DeltaScenario> {
         use crate::GeometryMismatch::*;
         let mut out = s.clone();
         let mut g = s.model.geometry_section();
@@ -246,11 +136,7 @@ impl Robot for Delta {
             LegRadius(f) => g.forearm_radius_m *= 1.0 + f,
         }
         out.plant.true_geometry = Some(g);
-        out
-    }
-
-    fn start_pose(s: &DeltaScenario) -> [f64; MAX_COORDS] {
-        map::start_pose(s)
+        Some(out)
     }
 
     fn map_slices(s: &DeltaScenario) -> (Vec<crate::MapSlice>, usize) {

@@ -8,7 +8,7 @@ use kinematics::GeometryError;
 use nalgebra::Vector3;
 
 use super::model::{AssemblyMode, Delta};
-use super::stage::{DeltaCommand, DeltaState};
+use crate::stage::{JointCommand, JointState};
 
 /// Why the plant refused a step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -72,8 +72,8 @@ impl Plant {
     }
 
     /// The state to publish.
-    pub fn state(&self) -> DeltaState {
-        DeltaState { stamp_ns: self.stamp_ns, q: self.q, qdot: self.qdot }
+    pub fn state(&self) -> JointState<3> {
+        JointState::new(self.stamp_ns, self.q, self.qdot)
     }
 
     /// Ground truth: the platform point in the plant's assembly mode.
@@ -89,7 +89,7 @@ impl Plant {
     /// Advance by `dt_s` holding `command` (zero-order hold). A step that would
     /// leave the assemblable set is refused: the joints stay where they were
     /// and their velocity is zero.
-    pub fn step(&mut self, command: &DeltaCommand, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
+    pub fn step(&mut self, command: &JointCommand<3>, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
         let cmd = command.qdot;
         if !cmd.iter().all(|v| v.is_finite()) {
             self.qdot = Vector3::zeros();
@@ -109,19 +109,19 @@ impl Plant {
 }
 
 impl plant::PlantStage for Plant {
-    type State = DeltaState;
-    type Command = DeltaCommand;
+    type State = JointState<3>;
+    type Command = JointCommand<3>;
     type Error = PlantError;
 
-    fn state(&self) -> DeltaState {
+    fn state(&self) -> JointState<3> {
         Plant::state(self)
     }
 
-    fn step(&mut self, command: &DeltaCommand, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
+    fn step(&mut self, command: &JointCommand<3>, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
         Plant::step(self, command, dt_s, stamp_ns)
     }
 
-    fn resume(&mut self, state: &DeltaState) -> Result<(), PlantError> {
+    fn resume(&mut self, state: &JointState<3>) -> Result<(), PlantError> {
         let q = state.q;
         self.config
             .robot
@@ -152,7 +152,7 @@ mod tests {
     #[test]
     fn resume_takes_a_published_state_at_rest_and_refuses_an_unassemblable_one() {
         let mut moved = plant();
-        let c = DeltaCommand { state_stamp_ns: 0, qdot: Vector3::new(0.3, -0.1, 0.2) };
+        let c = JointCommand { state_stamp_ns: 0, qdot: Vector3::new(0.3, -0.1, 0.2) };
         for k in 1..=50 {
             moved.step(&c, 1e-3, k * 1_000_000).unwrap();
         }
@@ -161,7 +161,7 @@ mod tests {
         assert_eq!((fresh.state().q, fresh.state().stamp_ns), (moved.state().q, moved.state().stamp_ns));
         assert_eq!(fresh.state().qdot, Vector3::zeros());
         assert_eq!(fresh.platform(), moved.platform());
-        let bad = DeltaState { q: Vector3::new(f64::NAN, 0.0, 0.0), ..moved.state() };
+        let bad = JointState { q: Vector3::new(f64::NAN, 0.0, 0.0), ..moved.state() };
         assert!(plant::PlantStage::resume(&mut fresh, &bad).is_err());
         assert_eq!(fresh.state().q, moved.state().q, "a refused state changes nothing");
     }
@@ -171,7 +171,7 @@ mod tests {
         let mut p = plant();
         let start = p.platform();
         assert!((start - Vector3::new(0.0, 0.0, -0.6)).norm() < 1e-12);
-        let c = DeltaCommand { state_stamp_ns: 0, qdot: Vector3::new(0.1, 0.1, 0.1) };
+        let c = JointCommand { state_stamp_ns: 0, qdot: Vector3::new(0.1, 0.1, 0.1) };
         for k in 1..=100 {
             p.step(&c, 1e-3, k * 1_000_000).unwrap();
         }
@@ -187,10 +187,10 @@ mod tests {
     fn commands_are_clamped_and_garbage_is_refused_without_moving() {
         let mut p = plant();
         let q0 = p.state().q;
-        p.step(&DeltaCommand { state_stamp_ns: 0, qdot: Vector3::new(50.0, 0.0, -50.0) }, 1e-3, 1).unwrap();
+        p.step(&JointCommand { state_stamp_ns: 0, qdot: Vector3::new(50.0, 0.0, -50.0) }, 1e-3, 1).unwrap();
         assert_eq!(p.state().qdot, Vector3::new(2.0, 0.0, -2.0));
         let q1 = p.state().q;
-        let e = p.step(&DeltaCommand { state_stamp_ns: 0, qdot: Vector3::new(f64::NAN, 0.0, 0.0) }, 1e-3, 2);
+        let e = p.step(&JointCommand { state_stamp_ns: 0, qdot: Vector3::new(f64::NAN, 0.0, 0.0) }, 1e-3, 2);
         assert!(matches!(e, Err(PlantError::NonFiniteCommand { .. })));
         assert_eq!((p.state().q, p.state().qdot), (q1, Vector3::zeros()));
         assert!((q1 - q0).norm() > 0.0);
@@ -201,7 +201,7 @@ mod tests {
         let mut p = plant();
         let q = p.state().q;
         // θ + (−3, −1, 0) rad: the forearms' sphere centres spread wider than l_b
-        let e = p.step(&DeltaCommand { state_stamp_ns: 0, qdot: Vector3::new(-2.0, -2.0 / 3.0, 0.0) }, 1.5, 1);
+        let e = p.step(&JointCommand { state_stamp_ns: 0, qdot: Vector3::new(-2.0, -2.0 / 3.0, 0.0) }, 1.5, 1);
         assert!(matches!(e, Err(PlantError::NotAssemblable { .. })), "{e:?}");
         assert_eq!(p.state().q, q);
     }

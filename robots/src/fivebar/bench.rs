@@ -263,7 +263,7 @@ fn accumulate(
     cam: &CameraModel,
     truth: &[Line; 2],
     trace: &DetectionTrace,
-    lines: &crate::fivebar::stage::LegLines,
+    lines: &crate::stage::Lines<2>,
     c: &Vector2<f64>,
 ) {
     for (leg, t) in truth.iter().enumerate() {
@@ -285,7 +285,7 @@ fn accumulate(
             acc.2.push(((d_est - t.h.norm()) / t.h.norm()).abs() * 100.0);
         }
     }
-    if let Some(p) = lines.end_effector_b {
+    if let Some(p) = lines.point_b {
         let cos = truth[0].u.normalize().dot(&truth[1].u.normalize()).abs().min(1.0);
         acc.3.push(EndEffectorSample {
             c_m: [c.x, c.y],

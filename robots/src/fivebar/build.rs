@@ -10,13 +10,13 @@ use super::scene::{fivebar_scene, FivebarLook};
 use super::sim::{Plant, PlantConfig};
 use crate::fivebar::model::FiveBar;
 use crate::fivebar::schema::{DesiredSource, LawName, Scenario};
-use crate::fivebar::stage::{EdgeObservation, PlantState};
+use crate::stage::{Edges, JointState};
 use camera::{CameraError, RenderConfig, Scene, Shading};
 use kinematics::stage::LegEdges;
 use kinematics::{edges_of_cylinder, CameraModel, Line, NoiseModel};
 use nalgebra::Vector2;
 
-use crate::robot::BuildError;
+use crate::robot::{Build, BuildError};
 
 fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildError {
     BuildError::stage(what)
@@ -58,20 +58,15 @@ pub struct Body {
 }
 
 impl camera::Body for Body {
-    type State = PlantState;
-    type Edges = EdgeObservation;
+    type State = JointState<2>;
+    type Edges = Edges<2>;
 
-    fn scene(&self, state: &PlantState, camera: &CameraModel, shading: Shading) -> Result<Scene, CameraError> {
+    fn scene(&self, state: &JointState<2>, camera: &CameraModel, shading: Shading) -> Result<Scene, CameraError> {
         let c = self.robot.fk(&state.q).map_err(CameraError::Robot)?;
         Ok(fivebar_scene(&self.robot, &state.q, &c, camera, &self.look, shading))
     }
 
-    fn edges(
-        &self,
-        state: &PlantState,
-        camera: &CameraModel,
-        noise: NoiseModel,
-    ) -> Result<EdgeObservation, CameraError> {
+    fn edges(&self, state: &JointState<2>, camera: &CameraModel, noise: NoiseModel) -> Result<Edges<2>, CameraError> {
         let c = self.robot.fk(&state.q).map_err(CameraError::Robot)?;
         let lines_b = self.robot.distal_lines_b(&state.q, &c).map_err(CameraError::Robot)?;
         let mut legs = [None; 2];
@@ -85,7 +80,7 @@ impl camera::Body for Body {
                 _ => None,
             };
         }
-        Ok(EdgeObservation { state_stamp_ns: state.stamp_ns, legs })
+        Ok(Edges { state_stamp_ns: state.stamp_ns, legs })
     }
 }
 
@@ -146,7 +141,7 @@ pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
         DesiredSource::Image => {
             let teach = |e: &dyn std::fmt::Display| BuildError::TeachByShowing { message: e.to_string() };
             let q_t = s.true_robot().ik(&target).map_err(|e| teach(&e))?;
-            let state = PlantState { stamp_ns: 0, q: q_t, qdot: Vector2::zeros() };
+            let state = JointState::new(0, q_t, Vector2::zeros());
             let mut teacher = Estimator::new(estimator_config(s)?, model_lines_c(s, &target)?);
             let lines = crate::run::measure(&mut camera(s)?, &state, 0, &mut teacher, &mut Vec::new())
                 .map_err(|e| teach(&e))?;
@@ -166,6 +161,30 @@ pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
     Controller::new(config, desired).map_err(|e| stage_err("controller")(&e))
 }
 
+impl Build<Scenario> for Plant {
+    fn build(s: &Scenario) -> Result<Self, BuildError> {
+        plant(s)
+    }
+}
+
+impl Build<Scenario> for CameraKind {
+    fn build(s: &Scenario) -> Result<Self, BuildError> {
+        camera(s)
+    }
+}
+
+impl Build<Scenario> for Estimator {
+    fn build(s: &Scenario) -> Result<Self, BuildError> {
+        estimator(s)
+    }
+}
+
+impl Build<Scenario> for Controller {
+    fn build(s: &Scenario) -> Result<Self, BuildError> {
+        controller(s)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -181,7 +200,7 @@ mod tests {
         let mut cam = camera(&s).unwrap();
         let mut est = estimator(&s).unwrap();
         // joints the robot cannot be assembled at: the camera cannot draw them
-        let state = PlantState { stamp_ns: 5, q: Vector2::new(std::f64::consts::PI, 0.0), qdot: Vector2::zeros() };
+        let state = JointState::new(5, Vector2::new(std::f64::consts::PI, 0.0), Vector2::zeros());
         let err = crate::run::measure(&mut cam, &state, 5, &mut est, &mut Vec::new()).unwrap_err();
         assert!(matches!(err, CameraError::Robot(_)), "{err:?}");
         assert!(err.to_string().contains("cannot be assembled"), "{err}");

@@ -11,7 +11,8 @@
 //! It knows the *calibrated* camera and the legs' radius and length, nothing
 //! of the robot's other geometry, of the control law or of transport.
 
-use crate::fivebar::stage::{EdgeObservation, LegLines, FIVEBAR_LEGS};
+use super::model::LEGS;
+use crate::stage::{Edges, Lines};
 use estimator::{DetectorConfig, EdgeDetector, EstimatorStage, GreyImage};
 use kinematics::plucker::closest_point;
 use kinematics::stage::{LegEdges, LegEstimate};
@@ -27,28 +28,28 @@ pub struct EstimatorConfig {
     pub leg_radius_m: f64,
     /// Length of each observed leg's axis, back from the legs' common end
     /// point (the end effector): where along the predicted edges to look.
-    pub leg_length_m: [f64; FIVEBAR_LEGS],
+    pub leg_length_m: [f64; LEGS],
     /// The image-space edge detector (rendered images only).
     pub detector: DetectorConfig,
 }
 
 /// The edge points the detector found in the last image, for overlays.
-pub type DetectionTrace = estimator::DetectionTrace<FIVEBAR_LEGS>;
+pub type DetectionTrace = estimator::DetectionTrace<LEGS>;
 
 /// Estimates leg lines from edges, keeping each leg's direction consistent.
 #[derive(Debug, Clone)]
 pub struct Estimator {
     config: EstimatorConfig,
-    prediction_c: [Line; FIVEBAR_LEGS],
+    prediction_c: [Line; LEGS],
     detector: EdgeDetector,
     /// The last frame's detection, while a recording keeps it.
-    trace: estimator::KeptTrace<FIVEBAR_LEGS>,
+    trace: estimator::KeptTrace<LEGS>,
 }
 
 impl Estimator {
     /// `initial_c`: the legs' lines at the scenario's initial configuration,
     /// in the camera frame (used to orient the first estimates).
-    pub fn new(config: EstimatorConfig, initial_c: [Line; FIVEBAR_LEGS]) -> Self {
+    pub fn new(config: EstimatorConfig, initial_c: [Line; LEGS]) -> Self {
         Self {
             config,
             prediction_c: initial_c,
@@ -58,7 +59,7 @@ impl Estimator {
     }
 
     /// The current prediction of each leg (its last valid estimate).
-    pub fn prediction(&self) -> &[Line; FIVEBAR_LEGS] {
+    pub fn prediction(&self) -> &[Line; LEGS] {
         &self.prediction_c
     }
 
@@ -81,7 +82,7 @@ impl Estimator {
         image: &GreyImage<'_>,
         state_stamp_ns: u64,
         mut trace: Option<&mut DetectionTrace>,
-    ) -> LegLines {
+    ) -> Lines<2> {
         let obs = self.detect(image, state_stamp_ns, &mut trace);
         self.update(&obs)
     }
@@ -92,10 +93,10 @@ impl Estimator {
         image: &GreyImage<'_>,
         state_stamp_ns: u64,
         trace: &mut Option<&mut DetectionTrace>,
-    ) -> EdgeObservation {
+    ) -> Edges<2> {
         let cam = self.config.camera;
         let k = cam.intrinsics;
-        let mut legs = [None; FIVEBAR_LEGS];
+        let mut legs = [None; LEGS];
         let end_c = closest_point(&self.prediction_c).ok();
         for (i, leg) in legs.iter_mut().enumerate() {
             let pred = self.prediction_c[i];
@@ -128,14 +129,14 @@ impl Estimator {
                 *leg = Some(LegEdges { edges_px: [a.line_px, b.line_px], residual_px: residual, points });
             }
         }
-        EdgeObservation { state_stamp_ns, legs }
+        Edges { state_stamp_ns, legs }
     }
 
     /// Estimate both legs from one observation. A leg without edges, or whose
     /// edges give no axis, is reported invalid with its prediction as line.
-    pub fn update(&mut self, obs: &EdgeObservation) -> LegLines {
-        let mut legs = [LegEstimate { line_c: self.prediction_c[0], valid: false, residual_px: f64::NAN, points: 0 };
-            FIVEBAR_LEGS];
+    pub fn update(&mut self, obs: &Edges<2>) -> Lines<2> {
+        let mut legs =
+            [LegEstimate { line_c: self.prediction_c[0], valid: false, residual_px: f64::NAN, points: 0 }; LEGS];
         for (i, leg) in legs.iter_mut().enumerate() {
             leg.line_c = self.prediction_c[i];
             let Some(edges) = &obs.legs[i] else { continue };
@@ -144,7 +145,7 @@ impl Estimator {
                 self.prediction_c[i] = line;
             }
         }
-        let end_effector_b = if legs.iter().all(|l| l.valid) {
+        let point_b = if legs.iter().all(|l| l.valid) {
             let lines = [legs[0].line_c, legs[1].line_c];
             closest_point(&lines)
                 .ok()
@@ -152,26 +153,26 @@ impl Estimator {
         } else {
             None
         };
-        LegLines { state_stamp_ns: obs.state_stamp_ns, legs, end_effector_b }
+        Lines { state_stamp_ns: obs.state_stamp_ns, legs, point_b, pose: None }
     }
 }
 
 impl EstimatorStage for Estimator {
-    type Edges = EdgeObservation;
-    type Lines = LegLines;
+    type Edges = Edges<2>;
+    type Lines = Lines<2>;
 
-    fn update(&mut self, edges: &EdgeObservation) -> LegLines {
+    fn update(&mut self, edges: &Edges<2>) -> Lines<2> {
         Estimator::update(self, edges)
     }
 
-    fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> LegLines {
+    fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> Lines<2> {
         let mut trace = std::mem::take(&mut self.trace);
         let lines = Estimator::update_from_image(self, image, state_stamp_ns, trace.get_mut());
         self.trace = trace;
         lines
     }
 
-    fn resume(&mut self, lines: &LegLines) {
+    fn resume(&mut self, lines: &Lines<2>) {
         for (prediction, leg) in self.prediction_c.iter_mut().zip(&lines.legs) {
             if leg.valid {
                 *prediction = leg.line_c;
@@ -200,7 +201,7 @@ mod tests {
         .unwrap()
     }
 
-    fn setup(c: Vector2<f64>, noise: NoiseModel) -> (Estimator, EdgeObservation, [Line; 2]) {
+    fn setup(c: Vector2<f64>, noise: NoiseModel) -> (Estimator, Edges<2>, [Line; 2]) {
         let robot = FiveBar::thesis();
         let q = robot.ik(&c).unwrap();
         let truth_b = robot.distal_lines_b(&q, &c).unwrap();
@@ -211,7 +212,7 @@ mod tests {
             let m = |n| kinematics::measurement::measure_edge(n, &cam().intrinsics, noise).unwrap();
             m(&n1).zip(m(&n2)).map(|(a, b)| LegEdges { edges_px: [a, b], residual_px: 0.0, points: 0 })
         };
-        let obs = EdgeObservation { state_stamp_ns: 42, legs: truth_c.map(|l| edges(&l)) };
+        let obs = Edges { state_stamp_ns: 42, legs: truth_c.map(|l| edges(&l)) };
         let est = Estimator::new(
             EstimatorConfig {
                 camera: cam(),
@@ -230,10 +231,11 @@ mod tests {
         let (mut est, _, start) = setup(Vector2::new(0.0, 0.196), NoiseModel::Ideal);
         let estimate = |line_c, valid| LegEstimate { line_c, valid, residual_px: 0.0, points: 20 };
         // leg 1 measured there, leg 2 not: only leg 1's prediction moves
-        let lines = LegLines {
+        let lines = Lines {
             state_stamp_ns: 7,
             legs: [estimate(there[0], true), estimate(there[1], false)],
-            end_effector_b: None,
+            point_b: None,
+            pose: None,
         };
         EstimatorStage::resume(&mut est, &lines);
         assert_eq!(est.prediction(), &[there[0], start[1]]);
@@ -249,7 +251,7 @@ mod tests {
             assert!(leg.valid);
             assert!((leg.line_c.u - t.u).norm() < 1e-9 && (leg.line_c.h - t.h).norm() < 1e-9);
         }
-        let p = out.end_effector_b.unwrap();
+        let p = out.point_b.unwrap();
         assert!((p - Vector3::new(c.x, c.y, 0.0)).norm() < 1e-9);
     }
 
@@ -257,7 +259,7 @@ mod tests {
     fn rounding_noise_moves_the_end_effector_by_millimetres_not_more() {
         let c = Vector2::new(0.036, 0.082);
         let (mut est, obs, _) = setup(c, NoiseModel::ThesisRounding);
-        let p = est.update(&obs).end_effector_b.unwrap();
+        let p = est.update(&obs).point_b.unwrap();
         let err = (p.xy() - c).norm();
         assert!(err > 1e-6 && err < 5e-3, "rounding error {err} m");
     }
@@ -279,7 +281,7 @@ mod tests {
         obs.legs[0] = None;
         let out = est.update(&obs);
         assert!(!out.legs[0].valid && out.legs[1].valid);
-        assert!(out.end_effector_b.is_none() && !out.all_valid());
+        assert!(out.point_b.is_none() && !out.all_valid());
         // garbage edges (NaN) from an untrusted source are rejected too
         obs.legs[0] = Some(LegEdges { edges_px: [Vector3::new(f64::NAN, 0.0, 1.0); 2], residual_px: 0.0, points: 0 });
         assert!(!est.update(&obs).legs[0].valid);

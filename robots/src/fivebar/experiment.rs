@@ -10,10 +10,10 @@ use scenario::{Noise, ScenarioError};
 use serde::Serialize;
 
 use super::figures::write_singularity_figure;
-use super::summary::Summary;
 use crate::output::{create_dir, write_json, OutputError};
 use crate::robot::Experiment;
 use crate::run::{error_figure, feature_figure, RunAll, RunOutput, Sample};
+use crate::summary::Summary;
 
 /// The experiment as `supervisor experiment` lists it.
 pub const THESIS_FIVEBAR: Experiment = Experiment {

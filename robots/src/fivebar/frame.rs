@@ -6,7 +6,7 @@ use std::path::Path;
 use super::estimate::{DetectionTrace, Estimator, EstimatorConfig};
 use super::scene::FivebarLook;
 use crate::fivebar::schema::Scenario;
-use crate::fivebar::stage::{LegLines, PlantState};
+use crate::stage::{JointState, Lines};
 use camera::{Camera, CameraStage};
 use estimator::GreyImage;
 use nalgebra::Vector2;
@@ -22,7 +22,7 @@ pub struct Frame {
     pub height: u32,
     pub pixels: Vec<u8>,
     pub trace: DetectionTrace,
-    pub lines: LegLines,
+    pub lines: Lines<2>,
     /// The true end-effector position (base frame).
     pub truth: Vector2<f64>,
     pub renderer: String,
@@ -41,7 +41,7 @@ pub fn render_frame(s: &Scenario, at: Option<[f64; 2]>) -> Result<Frame, BuildEr
     let body = Body { robot: true_robot, look: FivebarLook::default() };
     let mut camera = Camera::rendered(body, true_camera, render_config(s)).map_err(|e| err("camera")(&e))?;
     let mut pixels = vec![0u8; camera.frame_len().unwrap_or(0)];
-    let state = PlantState { stamp_ns: 0, q, qdot: Vector2::zeros() };
+    let state = JointState::new(0, q, Vector2::zeros());
     camera.capture(&state, &mut pixels).map_err(|e| err("camera")(&e))?;
     let q_model = model.ik(&c).map_err(|e| err("model")(&e))?;
     let predicted = model
@@ -91,7 +91,7 @@ pub fn render_cmd(s: &Scenario, at_target: bool, out: &Path, overlay: bool) -> R
             text += &format!("  leg {}        not found\n", i + 1);
         }
     }
-    text += &match frame.lines.end_effector_b {
+    text += &match frame.lines.point_b {
         Some(p) => {
             format!("  estimate     ({:.6}, {:.6}) m, error {:.3} mm\n", p.x, p.y, (p.xy() - frame.truth).norm() * 1e3)
         }

@@ -24,7 +24,7 @@ pub use super::laws::{
 };
 
 use crate::fivebar::model::FiveBar;
-use crate::fivebar::stage::{JointCommand, LegLines, PlantState};
+use crate::stage::{JointCommand, JointState, Lines};
 use controller::{saturate, ControlError, ControlStep, ControllerStage};
 use kinematics::{CameraModel, GeometryError, Line};
 use nalgebra::{Vector2, Vector3};
@@ -95,7 +95,7 @@ impl Desired {
 
     /// From the lines estimated in an image taken at the target ("teach by
     /// showing").
-    pub fn from_lines(lines: &LegLines) -> Option<Self> {
+    pub fn from_lines(lines: &Lines<2>) -> Option<Self> {
         lines.all_valid().then(|| Self { lines_c: [lines.legs[0].line_c, lines.legs[1].line_c], joints: None })
     }
 }
@@ -103,7 +103,7 @@ impl Desired {
 /// One control tick's result.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlOutput {
-    pub command: JointCommand,
+    pub command: JointCommand<2>,
     /// Norm of the law's own feature error (`|u × u_d|` stacked, or `|l − l_d|`).
     pub feature_error: f64,
     /// Whether the command was scaled down by the saturation.
@@ -147,7 +147,7 @@ impl Controller {
 
     /// The law's joint velocities for the newest lines and joint positions.
     /// On error the caller must command zero velocity.
-    pub fn step(&self, state: &PlantState, lines: &LegLines) -> Result<ControlOutput, ControlError> {
+    pub fn step(&self, state: &JointState<2>, lines: &Lines<2>) -> Result<ControlOutput, ControlError> {
         for (i, leg) in lines.legs.iter().enumerate() {
             if !leg.valid {
                 return Err(ControlError::LegInvalid { leg: i + 1 });
@@ -191,15 +191,15 @@ impl Controller {
 }
 
 impl ControllerStage for Controller {
-    type State = PlantState;
-    type Lines = LegLines;
-    type Command = JointCommand;
+    type State = JointState<2>;
+    type Lines = Lines<2>;
+    type Command = JointCommand<2>;
 
     fn law(&self) -> &'static str {
         self.config.law.name()
     }
 
-    fn step(&self, state: &PlantState, lines: &LegLines) -> Option<ControlStep<JointCommand>> {
+    fn step(&self, state: &JointState<2>, lines: &Lines<2>) -> Option<ControlStep<JointCommand<2>>> {
         Controller::step(self, state, lines).ok().map(|o| ControlStep {
             command: o.command,
             feature_error: o.feature_error,

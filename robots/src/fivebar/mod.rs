@@ -4,11 +4,9 @@
 //!
 //! - [`model`]: geometry, IK/FK in both assembly modes, `J⁺`, singularity
 //!   measures, the legs' lines.
-//! - [`stage`]: its stage values; [`wire`]: them on the wire.
 //! - [`schema`]: its scenario (read and checked in `validate`).
 //! - [`build`]: each stage from a validated scenario (the lockstep runner
 //!   and every stage process build them the same way).
-//! - [`summary`]: its `summary.json`.
 //! - [`experiment`]: `thesis-fivebar` (E1, E2, E3) and [`figures`], its
 //!   singularity map.
 //! - [`frame`]: `supervisor render`.
@@ -28,13 +26,9 @@ mod robot;
 pub mod scene;
 pub mod schema;
 pub mod sim;
-pub mod stage;
-pub mod summary;
 mod validate;
-pub mod wire;
 
 pub use build::CameraKind;
 pub use model::{AssemblyMode, FiveBar, FiveBarGeometry, RootSign, WorkingMode};
 pub use robot::Fivebar;
 pub use schema::Scenario;
-pub use summary::Summary;

@@ -9,6 +9,9 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use kinematics::{wrap_angle, GeometryError, Line};
 
+/// The five-bar's joints and observed legs (its two distal links).
+pub const LEGS: usize = 2;
+
 /// Sign of the square root in the inverse kinematics (eq. 4.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RootSign {

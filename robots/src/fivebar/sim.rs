@@ -5,7 +5,7 @@
 //! controller's model (so a scenario can set a calibration error).
 
 use crate::fivebar::model::FiveBar;
-use crate::fivebar::stage::{JointCommand, PlantState};
+use crate::stage::{JointCommand, JointState};
 use kinematics::GeometryError;
 use nalgebra::Vector2;
 
@@ -68,8 +68,8 @@ impl Plant {
     }
 
     /// The state to publish.
-    pub fn state(&self) -> PlantState {
-        PlantState { stamp_ns: self.stamp_ns, q: self.q, qdot: self.qdot }
+    pub fn state(&self) -> JointState<2> {
+        JointState::new(self.stamp_ns, self.q, self.qdot)
     }
 
     /// Ground truth: the end-effector position in the plant's assembly mode.
@@ -85,7 +85,7 @@ impl Plant {
     /// Advance by `dt_s` holding `command` (zero-order hold). A step that would
     /// leave the assemblable set is refused: the joints stay where they were
     /// and their velocity is zero.
-    pub fn step(&mut self, command: &JointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
+    pub fn step(&mut self, command: &JointCommand<2>, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
         let cmd = command.qdot;
         if !cmd.iter().all(|v| v.is_finite()) {
             self.qdot = Vector2::zeros();
@@ -105,19 +105,19 @@ impl Plant {
 }
 
 impl plant::PlantStage for Plant {
-    type State = PlantState;
-    type Command = JointCommand;
+    type State = JointState<2>;
+    type Command = JointCommand<2>;
     type Error = PlantError;
 
-    fn state(&self) -> PlantState {
+    fn state(&self) -> JointState<2> {
         Plant::state(self)
     }
 
-    fn step(&mut self, command: &JointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
+    fn step(&mut self, command: &JointCommand<2>, dt_s: f64, stamp_ns: u64) -> Result<(), PlantError> {
         Plant::step(self, command, dt_s, stamp_ns)
     }
 
-    fn resume(&mut self, state: &PlantState) -> Result<(), PlantError> {
+    fn resume(&mut self, state: &JointState<2>) -> Result<(), PlantError> {
         let q = state.q;
         self.config.robot.fk(&q).map_err(|source| PlantError::NotAssemblable { q1: q[0], q2: q[1], source })?;
         (self.q, self.qdot, self.stamp_ns) = (q, Vector2::zeros(), state.stamp_ns);
@@ -151,7 +151,7 @@ mod tests {
         assert_eq!(fresh.end_effector(), moved.end_effector());
         // B1 straight up, B2 straight down: 0.81 m apart, the distal legs reach 0.70
         let apart =
-            PlantState { q: Vector2::new(std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2), ..moved.state() };
+            JointState { q: Vector2::new(std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2), ..moved.state() };
         assert!(matches!(plant::PlantStage::resume(&mut fresh, &apart), Err(PlantError::NotAssemblable { .. })));
         assert_eq!(fresh.state().q, moved.state().q, "a refused state changes nothing");
     }

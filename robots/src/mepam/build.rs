@@ -6,17 +6,19 @@
 use crate::mepam::detect::{MepamDetectorConfig, MepamRodDetector};
 use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator, MepamEstimatorConfig};
 use crate::mepam::law::{MepamController, MepamControllerConfig, MepamDesired, MepamLaw};
-use crate::mepam::model::Mepam;
+use crate::mepam::model::Pose;
+use crate::mepam::model::{Mepam, ARMS};
 use crate::mepam::scene::{mepam_dome_shading, mepam_rod_edges, mepam_scene, MepamLook};
 use crate::mepam::schema::MepamLawName;
 use crate::mepam::schema::MepamScenario;
 use crate::mepam::sim::{MepamPlant, MepamPlantConfig};
-use crate::mepam::stage::{MepamLines, MepamObservation, MepamTrueState};
+use crate::stage::{Edges, JointState, Lines};
 use camera::{CameraError, RenderConfig, Scene, Shading};
 use estimator::{EstimatorStage, GreyImage};
+use kinematics::stage::LegEstimate;
 use kinematics::{CameraModel, NoiseModel};
 
-use crate::robot::BuildError;
+use crate::robot::{Build, BuildError};
 
 fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildError {
     BuildError::stage(what)
@@ -47,22 +49,30 @@ pub struct Body {
 }
 
 impl camera::Body for Body {
-    type State = MepamTrueState;
-    type Edges = MepamObservation;
+    type State = JointState<6>;
+    type Edges = Edges<ARMS>;
 
-    fn scene(&self, state: &MepamTrueState, camera: &CameraModel, shading: Shading) -> Result<Scene, CameraError> {
-        mepam_scene(&self.robot, &state.true_pose, camera, &self.look, shading).map_err(CameraError::Robot)
+    fn scene(&self, state: &JointState<6>, camera: &CameraModel, shading: Shading) -> Result<Scene, CameraError> {
+        mepam_scene(&self.robot, &true_pose(state)?, camera, &self.look, shading).map_err(CameraError::Robot)
     }
 
     fn edges(
         &self,
-        state: &MepamTrueState,
+        state: &JointState<6>,
         camera: &CameraModel,
         noise: NoiseModel,
-    ) -> Result<MepamObservation, CameraError> {
-        let rods = mepam_rod_edges(&self.robot, &state.true_pose, camera, noise)?;
-        Ok(MepamObservation { state_stamp_ns: state.state.stamp_ns, rods })
+    ) -> Result<Edges<ARMS>, CameraError> {
+        let legs = mepam_rod_edges(&self.robot, &true_pose(state)?, camera, noise)?;
+        Ok(Edges { state_stamp_ns: state.stamp_ns, legs })
     }
+}
+
+/// The platform pose the plant tracks, which the camera draws.
+fn true_pose(state: &JointState<6>) -> Result<Pose, CameraError> {
+    state
+        .true_pose
+        .map(Pose::from_array)
+        .ok_or(CameraError::Robot(kinematics::GeometryError::NotFinite { what: "the state's true pose" }))
 }
 
 /// MEPaM's camera stage.
@@ -98,40 +108,44 @@ pub struct Estimator {
     pub estimator: MepamEstimator,
     pub detector: MepamRodDetector,
     /// The last frame's detection, while a recording keeps it.
-    pub trace: estimator::KeptTrace<{ crate::mepam::model::ARMS }>,
+    pub trace: estimator::KeptTrace<ARMS>,
 }
 
 impl Estimator {
     /// An estimate as the lines topic carries it: the rods' lines and pose,
     /// or the prediction without a pose when the estimate failed.
-    fn lines(&self, state_stamp_ns: u64, result: Result<MepamEstimate, MepamEstimateError>) -> MepamLines {
-        match result {
-            Ok(e) => {
-                MepamLines { state_stamp_ns, lines_c: e.lines_c, pose: Some(e.fk.pose), residual_px: e.residual_px }
-            }
-            Err(_) => {
-                MepamLines { state_stamp_ns, lines_c: *self.estimator.prediction(), pose: None, residual_px: f64::NAN }
-            }
+    fn lines(&self, state_stamp_ns: u64, result: Result<MepamEstimate, MepamEstimateError>) -> Lines<ARMS> {
+        let (lines_c, pose, residual_px) = match result {
+            Ok(e) => (e.lines_c, Some(e.fk.pose), e.residual_px),
+            Err(_) => (*self.estimator.prediction(), None, f64::NAN),
+        };
+        let valid = pose.is_some();
+        Lines {
+            state_stamp_ns,
+            legs: lines_c.map(|line_c| LegEstimate { line_c, valid, residual_px, points: 0 }),
+            point_b: pose.map(|p| p.position_m),
+            pose: pose.map(|p| p.to_array()),
         }
     }
 }
 
 impl EstimatorStage for Estimator {
-    type Edges = MepamObservation;
-    type Lines = MepamLines;
+    type Edges = Edges<ARMS>;
+    type Lines = Lines<ARMS>;
 
-    fn update(&mut self, edges: &MepamObservation) -> MepamLines {
-        let result = self.estimator.update(&edges.rods);
+    fn update(&mut self, edges: &Edges<ARMS>) -> Lines<ARMS> {
+        let result = self.estimator.update(&edges.legs);
         self.lines(edges.state_stamp_ns, result)
     }
 
-    fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> MepamLines {
+    fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> Lines<ARMS> {
         let result = self.estimator.update_from_image(image, &mut self.detector, self.trace.get_mut());
         self.lines(state_stamp_ns, result)
     }
 
-    fn resume(&mut self, lines: &MepamLines) {
-        self.estimator.resume(&lines.lines_c, lines.pose.as_ref());
+    fn resume(&mut self, lines: &Lines<ARMS>) {
+        let pose = lines.pose.map(Pose::from_array);
+        self.estimator.resume(&lines.legs.map(|l| l.line_c), pose.as_ref());
     }
 
     estimator::kept_trace_methods!(trace);
@@ -165,4 +179,27 @@ pub fn controller(s: &MepamScenario) -> Result<MepamController, BuildError> {
         camera: camera_model,
     };
     MepamController::new(config, desired).map_err(|e| stage_err("controller")(&e))
+}
+impl Build<MepamScenario> for MepamPlant {
+    fn build(s: &MepamScenario) -> Result<Self, BuildError> {
+        plant(s)
+    }
+}
+
+impl Build<MepamScenario> for CameraKind {
+    fn build(s: &MepamScenario) -> Result<Self, BuildError> {
+        camera(s)
+    }
+}
+
+impl Build<MepamScenario> for Estimator {
+    fn build(s: &MepamScenario) -> Result<Self, BuildError> {
+        Ok(Estimator { estimator: estimator(s)?, detector: detector(s), trace: Default::default() })
+    }
+}
+
+impl Build<MepamScenario> for MepamController {
+    fn build(s: &MepamScenario) -> Result<Self, BuildError> {
+        controller(s)
+    }
 }

@@ -12,10 +12,10 @@ use kinematics::NoiseModel;
 use scenario::{Noise, ScenarioError};
 use serde::Serialize;
 
-use super::summary::Summary;
 use crate::output::{create_dir, write_json, OutputError};
 use crate::robot::Experiment;
 use crate::run::{time_figure, RunAll, RunOutput, Sample};
+use crate::summary::Summary;
 
 /// The experiment as `supervisor experiment` lists it.
 pub const THESIS_MEPAM: Experiment = Experiment {
@@ -180,7 +180,7 @@ pub fn mepam_table(results: &MepamResults, outputs: &[(usize, f64, RunOutput<Sum
             p[4],
             p[5],
             s.final_error_m,
-            s.final_orientation_error_rad,
+            s.final_orientation_error_rad.unwrap_or(f64::NAN),
             s.feature_error_final,
             feature_rises,
             largest,

@@ -8,7 +8,7 @@ use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator, 
 use crate::mepam::model::Pose;
 use crate::mepam::scene::MepamLook;
 use crate::mepam::schema::MepamScenario;
-use crate::mepam::stage::{MepamPlantState, MepamTrueState};
+use crate::stage::JointState;
 use camera::{Camera, CameraStage};
 use estimator::GreyImage;
 use nalgebra::Vector6;
@@ -41,10 +41,8 @@ pub fn render_mepam_frame(s: &MepamScenario, at: Option<&Pose>) -> Result<MepamF
     let body = Body { robot: s.true_robot(), look: MepamLook::default() };
     let mut camera = Camera::rendered(body, true_camera, render_config(s)).map_err(|e| err("camera")(&e))?;
     let mut pixels = vec![0u8; camera.frame_len().unwrap_or(0)];
-    let state = MepamTrueState {
-        state: MepamPlantState { stamp_ns: 0, q: Vector6::zeros(), qdot: Vector6::zeros() },
-        true_pose: truth,
-    };
+    let state =
+        JointState { true_pose: Some(truth.to_array()), ..JointState::new(0, Vector6::zeros(), Vector6::zeros()) };
     camera.capture(&state, &mut pixels).map_err(|e| err("camera")(&e))?;
     let mut estimator = MepamEstimator::new(MepamEstimatorConfig::new(camera_model, s.model_robot()), &truth)
         .map_err(|e| err("estimator")(&e))?;

@@ -283,22 +283,19 @@ impl MepamController {
 /// As a stage, MEPaM's law reads the estimated pose and the rods' lines,
 /// not the encoders: no pose, no command.
 impl controller::ControllerStage for MepamController {
-    type State = crate::mepam::stage::MepamTrueState;
-    type Lines = crate::mepam::stage::MepamLines;
-    type Command = crate::mepam::stage::MepamJointCommand;
+    type State = crate::stage::JointState<6>;
+    type Lines = crate::stage::Lines<ARMS>;
+    type Command = crate::stage::JointCommand<6>;
 
     fn law(&self) -> &'static str {
         self.config.law.name()
     }
 
     fn step(&self, _state: &Self::State, lines: &Self::Lines) -> Option<controller::ControlStep<Self::Command>> {
-        let pose = lines.pose?;
-        let out = MepamController::step(self, &pose, &lines.lines_c).ok()?;
+        let pose = Pose::from_array(lines.pose?);
+        let out = MepamController::step(self, &pose, &lines.legs.map(|l| l.line_c)).ok()?;
         Some(controller::ControlStep {
-            command: crate::mepam::stage::MepamJointCommand {
-                state_stamp_ns: lines.state_stamp_ns,
-                qdot: out.qdot_rad_s,
-            },
+            command: crate::stage::JointCommand { state_stamp_ns: lines.state_stamp_ns, qdot: out.qdot_rad_s },
             feature_error: out.feature_error,
             saturated: out.saturated,
         })

@@ -3,15 +3,12 @@
 //! line-based law on the rods' Plücker lines.
 //!
 //! - [`model`]: geometry, IK, FK in every assembly mode, `J⁺`, the poses.
-//! - [`stage`]: its stage values; [`wire`]: them on the wire.
 //! - [`sim`]: the plant (tracks its assembly mode); [`scene`]: what the
 //!   camera draws and the rods' exact edges; [`estimate`] and [`detect`]:
 //!   rod edges → lines → pose, and the rods found in a frame; [`law`]: the
 //!   line-based law.
 //! - [`schema`], [`validate`]: its scenario.
 //! - [`build`]: each stage from a validated scenario.
-//! - [`summary`]: its `summary.json` (the five-bar's fields with the
-//!   orientation error and tolerance).
 //! - [`experiment`]: `thesis-mepam` (thesis 5.6).
 //! - [`frame`]: `supervisor render`.
 
@@ -27,11 +24,7 @@ mod robot;
 pub mod scene;
 pub mod schema;
 pub mod sim;
-pub mod stage;
-pub mod summary;
 pub mod validate;
-pub mod wire;
 
 pub use build::{CameraKind, Estimator};
 pub use robot::Mepam;
-pub use summary::Summary;

@@ -20,7 +20,7 @@ use crate::mepam::model::{Mepam, Pose, ARMS};
 use kinematics::GeometryError;
 use nalgebra::Vector6;
 
-pub use crate::mepam::stage::{MepamJointCommand, MepamPlantState};
+use crate::stage::{JointCommand, JointState};
 
 /// Why the MEPaM plant refused a step or a start.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -88,9 +88,9 @@ impl MepamPlant {
         Ok(Self { config, q: ik.q, qdot: Vector6::zeros(), pose: *start, stamp_ns: 0 })
     }
 
-    /// The state to publish.
-    pub fn state(&self) -> MepamPlantState {
-        MepamPlantState { stamp_ns: self.stamp_ns, q: self.q, qdot: self.qdot }
+    /// The state to publish: the joints with the true pose the plant tracks.
+    pub fn state(&self) -> JointState<6> {
+        JointState { true_pose: Some(self.pose.to_array()), ..JointState::new(self.stamp_ns, self.q, self.qdot) }
     }
 
     /// Ground truth: the platform pose, in the assembly mode the plant started in.
@@ -123,7 +123,7 @@ impl MepamPlant {
     /// would leave the assemblable set (or push a platform vertex off its
     /// rod) is refused: the joints and the pose stay where they were and the
     /// velocity is zero.
-    pub fn step(&mut self, command: &MepamJointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), MepamPlantError> {
+    pub fn step(&mut self, command: &JointCommand<6>, dt_s: f64, stamp_ns: u64) -> Result<(), MepamPlantError> {
         let cmd = command.qdot;
         self.stamp_ns = stamp_ns;
         if !cmd.iter().all(|v| v.is_finite()) {
@@ -151,25 +151,26 @@ impl MepamPlant {
 /// As a stage, MEPaM's plant publishes its joints with the true pose it
 /// tracks (the simulated camera draws that pose).
 impl plant::PlantStage for MepamPlant {
-    type State = crate::mepam::stage::MepamTrueState;
-    type Command = MepamJointCommand;
+    type State = JointState<6>;
+    type Command = JointCommand<6>;
     type Error = MepamPlantError;
 
     fn state(&self) -> Self::State {
-        crate::mepam::stage::MepamTrueState { state: MepamPlant::state(self), true_pose: self.pose }
+        MepamPlant::state(self)
     }
 
-    fn step(&mut self, command: &MepamJointCommand, dt_s: f64, stamp_ns: u64) -> Result<(), MepamPlantError> {
+    fn step(&mut self, command: &JointCommand<6>, dt_s: f64, stamp_ns: u64) -> Result<(), MepamPlantError> {
         MepamPlant::step(self, command, dt_s, stamp_ns)
     }
 
     /// The joints and the true pose of `s`, checked: the platform tracked
     /// from that pose at those joints must stay where the state says.
     fn resume(&mut self, s: &Self::State) -> Result<(), MepamPlantError> {
-        let q = s.state.q;
-        let pose =
-            self.track(&q, &s.true_pose).map_err(|source| MepamPlantError::NotAssemblable { q: q.into(), source })?;
-        (self.q, self.qdot, self.pose, self.stamp_ns) = (q, Vector6::zeros(), pose, s.state.stamp_ns);
+        let q = s.q;
+        let refused = |source| MepamPlantError::NotAssemblable { q: q.into(), source };
+        let from = s.true_pose.map(Pose::from_array).ok_or(refused(GeometryError::NotFinite { what: "true pose" }))?;
+        let pose = self.track(&q, &from).map_err(refused)?;
+        (self.q, self.qdot, self.pose, self.stamp_ns) = (q, Vector6::zeros(), pose, s.stamp_ns);
         Ok(())
     }
 }

@@ -46,13 +46,13 @@ fn plant_at(theta: &Vector3<f64>) -> (Vector3<f64>, [Line; ARMS]) {
     (p, m.forearm_lines_c(&p, theta, &cam().c_from_b).unwrap())
 }
 
-fn delta_lines(lines: [Line; ARMS]) -> DeltaLines {
+fn delta_lines(lines: [Line; ARMS]) -> Lines<3> {
     let est = |line_c| LegEstimate { line_c, valid: true, residual_px: 0.0, points: 0 };
-    DeltaLines { state_stamp_ns: 5, forearms: lines.map(est), platform_b: None }
+    Lines { state_stamp_ns: 5, legs: lines.map(est), point_b: None, pose: None }
 }
 
-fn state(theta: Vector3<f64>) -> DeltaState {
-    DeltaState { stamp_ns: 5, q: theta, qdot: Vector3::zeros() }
+fn state(theta: Vector3<f64>) -> JointState<3> {
+    JointState::new(5, theta, Vector3::zeros())
 }
 
 fn controller(law: Law, target: &Vector3<f64>, max_joint_speed_rad_s: f64) -> Controller {
@@ -175,7 +175,7 @@ fn at_the_target_both_laws_command_nothing() {
 fn invalid_forearms_bad_joints_and_bad_config_are_errors() {
     let theta = model().ik(&start_position_m()).unwrap();
     let mut lines = delta_lines(plant_at(&theta).1);
-    lines.forearms[1].valid = false;
+    lines.legs[1].valid = false;
     for law in [Law::Direction, Law::Line] {
         let ctrl = controller(law, &target(), 2.0);
         assert_eq!(ctrl.step(&state(theta), &lines), Err(ControlError::LegInvalid { leg: 2 }));

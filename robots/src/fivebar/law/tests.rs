@@ -20,9 +20,9 @@ fn lines_at(c: &Vector2<f64>) -> [Line; 2] {
     m.distal_lines_b(&q, c).unwrap().map(|l| l.transformed(&cam().c_from_b))
 }
 
-fn leg_lines(lines: [Line; 2]) -> LegLines {
+fn leg_lines(lines: [Line; 2]) -> Lines<2> {
     let est = |line_c| LegEstimate { line_c, valid: true, residual_px: 0.0, points: 0 };
-    LegLines { state_stamp_ns: 5, legs: [est(lines[0]), est(lines[1])], end_effector_b: None }
+    Lines { state_stamp_ns: 5, legs: [est(lines[0]), est(lines[1])], point_b: None, pose: None }
 }
 
 fn controller(law: Law, target: Vector2<f64>) -> Controller {
@@ -130,7 +130,7 @@ fn both_laws_command_towards_the_target() {
     let target = Vector2::new(0.036, 0.082);
     let model = FiveBar::thesis();
     let q = model.ik(&start).unwrap();
-    let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+    let state = JointState::new(5, q, Vector2::zeros());
     for law in Law::ALL {
         let out = controller(law, target).step(&state, &leg_lines(lines_at(&start))).unwrap();
         assert_eq!(out.command.state_stamp_ns, 5);
@@ -148,7 +148,7 @@ fn both_laws_command_towards_the_target() {
 fn at_the_target_both_laws_command_nothing() {
     let target = Vector2::new(-0.172, 0.030);
     let q = FiveBar::thesis().ik(&target).unwrap();
-    let state = PlantState { stamp_ns: 0, q, qdot: Vector2::zeros() };
+    let state = JointState::new(0, q, Vector2::zeros());
     for law in Law::ALL {
         let out = controller(law, target).step(&state, &leg_lines(lines_at(&target))).unwrap();
         assert!(out.command.qdot.norm() < 1e-9 && out.feature_error < 1e-12, "{law:?}");
@@ -160,7 +160,7 @@ fn invalid_legs_and_bad_config_are_errors() {
     let target = Vector2::new(0.0, 0.1);
     let mut lines = leg_lines(lines_at(&target));
     lines.legs[1].valid = false;
-    let state = PlantState { stamp_ns: 0, q: FiveBar::thesis().ik(&target).unwrap(), qdot: Vector2::zeros() };
+    let state = JointState::new(0, FiveBar::thesis().ik(&target).unwrap(), Vector2::zeros());
     assert!(matches!(controller(Law::Line, target).step(&state, &lines), Err(ControlError::LegInvalid { leg: 2 })));
     let mut cfg = *controller(Law::Line, target).config();
     cfg.lambda_per_s = -1.0;
@@ -222,7 +222,7 @@ fn simulate_joints(law: Law, start: &Vector2<f64>, target: &Vector2<f64>, second
     let ctrl = controller(law, *target);
     let mut q = m.ik(start).unwrap();
     for _ in 0..(seconds / 1e-3).round() as usize {
-        let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+        let state = JointState::new(5, q, Vector2::zeros());
         let Ok(out) = ctrl.step(&state, &leg_lines(lines_at_joints(&q))) else { break };
         q += out.command.qdot * 1e-3;
     }
@@ -268,7 +268,7 @@ fn line_joint_sub_goals_lead_out_of_the_feature_errors_local_minimum() {
     ctrl = Controller::new(*ctrl.config(), Desired { lines_c: lines, joints: None }).unwrap();
     let mut q = m.ik(&c0).unwrap();
     for _ in 0..3000 {
-        let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+        let state = JointState::new(5, q, Vector2::zeros());
         q += ctrl.step(&state, &leg_lines(lines_at_joints(&q))).unwrap().command.qdot * 1e-3;
     }
     let stuck = (m.fk(&q).unwrap() - t).norm();
@@ -286,7 +286,7 @@ fn line_joint_servoes_on_the_targets_own_lines_within_the_saturation_distance() 
     let taught = Controller::new(*ctrl.config(), Desired { lines_c: ctrl.desired().lines_c, joints: None }).unwrap();
     for dq in [[-0.39, 0.2], [0.1, 0.39], [0.0, 0.0]] {
         let q = q_t + Vector2::new(dq[0], dq[1]);
-        let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+        let state = JointState::new(5, q, Vector2::zeros());
         let lines = leg_lines(lines_at_joints(&q));
         assert_eq!(ctrl.step(&state, &lines).unwrap(), taught.step(&state, &lines).unwrap(), "dq = {dq:?}");
     }
@@ -294,7 +294,7 @@ fn line_joint_servoes_on_the_targets_own_lines_within_the_saturation_distance() 
     let ctrl = controller(Law::LineJoint, Vector2::new(-0.2622375, -0.0587375));
     let taught = Controller::new(*ctrl.config(), Desired { lines_c: ctrl.desired().lines_c, joints: None }).unwrap();
     let q = m.ik(&Vector2::new(0.0, 0.196)).unwrap();
-    let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+    let state = JointState::new(5, q, Vector2::zeros());
     let lines = leg_lines(lines_at_joints(&q));
     let (near, plain) = (ctrl.step(&state, &lines).unwrap(), taught.step(&state, &lines).unwrap());
     assert_ne!(near.command.qdot, plain.command.qdot);
@@ -310,7 +310,7 @@ fn line_joint_decreases_the_feature_error_to_first_order() {
     let ctrl = controller(Law::LineJoint, target);
     let desired = line_features(&ctrl.desired().lines_c);
     let q = m.ik(&Vector2::new(0.0, 0.196)).unwrap();
-    let state = PlantState { stamp_ns: 5, q, qdot: Vector2::zeros() };
+    let state = JointState::new(5, q, Vector2::zeros());
     let out = ctrl.step(&state, &leg_lines(lines_at_joints(&q))).unwrap();
     let h = 1e-6;
     let e = |q: Vector2<f64>| (line_features(&lines_at_joints(&q)) - desired).norm_squared();

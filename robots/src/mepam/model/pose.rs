@@ -25,6 +25,16 @@ impl Pose {
         Self::new(v[0], v[1], v[2], v[3], v[4], v[5])
     }
 
+    /// From the six pose numbers a stage value carries.
+    pub fn from_array(v: [f64; 6]) -> Self {
+        Self::new(v[0], v[1], v[2], v[3], v[4], v[5])
+    }
+
+    /// The six pose numbers a stage value carries.
+    pub fn to_array(&self) -> [f64; 6] {
+        self.to_vector().into()
+    }
+
     /// The pose vector `(x, y, z, φ1, φ2, φ3)`, the `X` of eqs. 5.19–5.34.
     pub fn to_vector(&self) -> Vector6<f64> {
         let (p, a) = (&self.position_m, &self.rpy_rad);

@@ -124,7 +124,7 @@ fn a_true_geometry_drives_the_true_robot_and_is_checked_by_its_keys() {
     use crate::Robot;
     let s = parse(DEFAULT).unwrap();
     assert!(s.plant.true_geometry.is_none());
-    let off = crate::mepam::Mepam::mismatched(&s, crate::GeometryMismatch::LinkLengths(0.001));
+    let off = crate::mepam::Mepam::mismatched(&s, crate::GeometryMismatch::LinkLengths(0.001)).unwrap();
     off.validate().unwrap();
     let (t, m) = (off.true_robot().geometry, off.model_robot().geometry);
     assert!((t.arms[0].link_a_m - m.arms[0].link_a_m - 0.001).abs() < 1e-15);

@@ -11,8 +11,8 @@ fn x0() -> Pose {
     Pose::new(0.0, 0.0, 0.180, -FRAC_PI_4, 0.0, 0.0)
 }
 
-fn command(qdot: Vector6<f64>) -> MepamJointCommand {
-    MepamJointCommand { state_stamp_ns: 0, qdot }
+fn command(qdot: Vector6<f64>) -> JointCommand<6> {
+    JointCommand { state_stamp_ns: 0, qdot }
 }
 
 #[test]
@@ -138,7 +138,7 @@ fn resume_takes_a_published_state_with_its_pose_at_rest() {
     assert!((a.position_m - b.position_m).norm() < 1e-12 && (a.rpy_rad - b.rpy_rad).norm() < 1e-12, "{a:?} vs {b:?}");
     // joints no platform can reach: refused, nothing changes
     let mut far = PlantStage::state(&moved);
-    far.state.q = Vector6::repeat(5.0);
+    far.q = Vector6::repeat(5.0);
     assert!(PlantStage::resume(&mut fresh, &far).is_err());
     assert_eq!(fresh.state().q, moved.state().q);
 }
