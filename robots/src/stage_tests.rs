@@ -135,8 +135,8 @@ fn the_vocabulary_reads_the_values() {
 fn wrong_robot<const J: usize, const L: usize>(r: Robot) {
     let other = r.id % 3 + 1;
     let refused = |topic| Some(DecodeError::WrongRobot { topic, expected: other, found: r.id });
-    let s = Sizes::<J, L>::encode_state(&state::<J>(None), 0, r.id);
-    assert_eq!(Sizes::<J, L>::decode_state(&s, other, false).err(), refused("state"));
+    let s = Sizes::<J, L>::encode_state(&state::<J>(r.true_pose.then_some(POSE)), 0, r.id);
+    assert_eq!(Sizes::<J, L>::decode_state(&s, other, r.true_pose).err(), refused("state"));
     let e = Sizes::<J, L>::encode_edges(&edges::<L>(), 0, 10, 20, r.id);
     assert_eq!(Sizes::<J, L>::decode_edges(&e, other).err(), refused("edges"));
     let l = Sizes::<J, L>::encode_lines(&lines::<L>(r, true), 0, 10, 20, r.id);
@@ -206,8 +206,8 @@ fn nan_refused<const J: usize, const L: usize>(r: Robot) {
     non_finite(Sizes::<J, L>::decode_command(&c, id), "command.qdot", J - 1);
 
     let mut e = Sizes::<J, L>::encode_edges(&edges::<L>(), 0, 10, 20, id);
-    e.legs[L - 1].edges_px[1][2] = nan;
-    non_finite_leg(Sizes::<J, L>::decode_edges(&e, id), L - 1, "edges_px[1]", 2);
+    e.legs[0].edges_px[1][2] = nan;
+    non_finite_leg(Sizes::<J, L>::decode_edges(&e, id), 0, "edges_px[1]", 2);
 
     let good = Sizes::<J, L>::encode_lines(&lines::<L>(r, true), 0, 10, 20, id);
     let (mut u, mut h, mut point, mut pose) = (good, good, good, good);
