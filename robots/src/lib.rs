@@ -15,8 +15,10 @@
 //! This crate knows the robots; it does not know processes, iceoryx2's
 //! services or the supervisor (it uses only `messages`' sample layouts).
 
+mod build;
 pub mod delta;
 pub mod fivebar;
+pub mod integrate;
 pub mod maps;
 pub mod mepam;
 pub mod mismatch;

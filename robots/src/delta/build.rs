@@ -13,13 +13,10 @@ use super::law::{Controller, ControllerConfig, Desired, Law};
 use super::model::{AssemblyMode, Delta};
 use super::scene::{delta_dome_shading, delta_scene, forearm_edges, DeltaLook};
 use super::schema::{DeltaDesired, DeltaLawName, DeltaScenario};
-use super::sim::{Plant, PlantConfig};
-use crate::robot::{Build, BuildError};
+use super::sim::{Assembled, Plant};
+use crate::build::{actuators, builds, shown, stage_err, teach_err};
+use crate::robot::BuildError;
 use crate::stage::{Edges, JointState};
-
-fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildError {
-    BuildError::stage(what)
-}
 
 /// The scenario's control law as the controller's type.
 pub fn law_of(s: &DeltaScenario) -> Law {
@@ -38,15 +35,9 @@ pub fn render_config(s: &DeltaScenario) -> RenderConfig {
 /// The plant at the scenario's start, holding the true robot.
 pub fn plant(s: &DeltaScenario) -> Result<Plant, BuildError> {
     let true_robot = s.true_robot();
-    let q0 = true_robot.ik(&s.start()).map_err(|e| stage_err("plant start")(&e))?;
-    let config = PlantConfig {
-        robot: true_robot,
-        assembly: s.assembly(),
-        max_joint_speed_rad_s: s.plant.max_joint_speed_rad_s,
-        actuator_lag_s: s.plant.actuator_lag_s,
-        substeps: s.plant.substeps,
-    };
-    Plant::new(config, q0).map_err(|e| stage_err("plant")(&e))
+    let q0 = true_robot.ik(&s.start()).map_err(stage_err("plant start"))?;
+    let assembled = Assembled { robot: true_robot, mode: s.assembly() };
+    Plant::new(assembled, actuators!(s.plant), q0).map_err(stage_err("plant"))
 }
 
 /// What the camera sees of the Delta: its arms, base and platform, and the
@@ -91,24 +82,19 @@ pub fn body(s: &DeltaScenario) -> Body {
 /// The camera: sees the true robot from the true pose, exact edges through
 /// a noise model or rendered frames.
 pub fn camera(s: &DeltaScenario) -> Result<CameraKind, BuildError> {
-    let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
-    match s.noise() {
-        NoiseModel::Rendered => camera::Camera::rendered(body(s), true_camera, render_config(s)),
-        noise => camera::Camera::edges(body(s), true_camera, noise),
-    }
-    .map_err(|e| stage_err("camera")(&e))
+    crate::render::camera(body(s), s.true_camera(), s.noise(), render_config(s))
 }
 
 /// The estimator's parameters: the calibrated camera and the model.
 pub fn estimator_config(s: &DeltaScenario) -> Result<EstimatorConfig, BuildError> {
-    let mut config = EstimatorConfig::new(s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?, s.model_robot());
+    let mut config = EstimatorConfig::new(s.camera_model().map_err(stage_err("camera.pose"))?, s.model_robot());
     config.detector = crate::tuning::detector(config.detector, &s.estimator);
     Ok(config)
 }
 
 /// The estimator, its prediction the model's forearms with the platform at `at`.
 pub fn estimator_at(s: &DeltaScenario, at: &Vector3<f64>) -> Result<Estimator, BuildError> {
-    Estimator::new(estimator_config(s)?, *at).map_err(|e| stage_err("estimator")(&e))
+    Estimator::new(estimator_config(s)?, *at).map_err(stage_err("estimator"))
 }
 
 /// The estimator, its prediction at the scenario's start.
@@ -120,20 +106,17 @@ pub fn estimator(s: &DeltaScenario) -> Result<Estimator, BuildError> {
 /// (`desired = "image"`) builds a camera and measures once at the target.
 pub fn controller(s: &DeltaScenario) -> Result<Controller, BuildError> {
     let model = s.model_robot();
-    let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
+    let camera_model = s.camera_model().map_err(stage_err("camera.pose"))?;
     let target = s.target();
     let mut desired = match s.controller.desired {
         DeltaDesired::Model => {
-            Desired::from_model(&model, &camera_model, &target).map_err(|e| stage_err("desired features")(&e))?
+            Desired::from_model(&model, &camera_model, &target).map_err(stage_err("desired features"))?
         }
         DeltaDesired::Image => {
-            let teach = |e: &dyn std::fmt::Display| BuildError::TeachByShowing { message: e.to_string() };
-            let q_t = s.true_robot().ik(&target).map_err(|e| teach(&e))?;
-            let state = JointState::new(0, q_t, Vector3::zeros());
+            let q_t = s.true_robot().ik(&target).map_err(teach_err)?;
             let mut teacher = estimator_at(s, &target)?;
-            let lines = crate::run::measure(&mut camera(s)?, &state, 0, &mut teacher, &mut Vec::new())
-                .map_err(|e| stage_err("camera at the target")(&e))?;
-            Desired::from_lines(&lines).ok_or_else(|| teach(&"a forearm is not visible at the target"))?
+            let lines = shown(&mut camera(s)?, q_t, &mut teacher).map_err(stage_err("camera at the target"))?;
+            Desired::from_lines(&lines).ok_or_else(|| teach_err("a forearm is not visible at the target"))?
         }
     };
     if s.controller.sub_goals == Some(false) {
@@ -146,28 +129,7 @@ pub fn controller(s: &DeltaScenario) -> Result<Controller, BuildError> {
         model,
         camera: camera_model,
     };
-    Controller::new(config, desired).map_err(|e| stage_err("controller")(&e))
-}
-impl Build<DeltaScenario> for Plant {
-    fn build(s: &DeltaScenario) -> Result<Self, BuildError> {
-        plant(s)
-    }
+    Controller::new(config, desired).map_err(stage_err("controller"))
 }
 
-impl Build<DeltaScenario> for CameraKind {
-    fn build(s: &DeltaScenario) -> Result<Self, BuildError> {
-        camera(s)
-    }
-}
-
-impl Build<DeltaScenario> for Estimator {
-    fn build(s: &DeltaScenario) -> Result<Self, BuildError> {
-        estimator(s)
-    }
-}
-
-impl Build<DeltaScenario> for Controller {
-    fn build(s: &DeltaScenario) -> Result<Self, BuildError> {
-        controller(s)
-    }
-}
+builds!(DeltaScenario { Plant => plant, CameraKind => camera, Estimator => estimator, Controller => controller });

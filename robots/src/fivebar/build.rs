@@ -7,7 +7,7 @@
 use super::estimate::{Estimator, EstimatorConfig};
 use super::law::{Controller, ControllerConfig, Desired, Law};
 use super::scene::{fivebar_scene, FivebarLook};
-use super::sim::{Plant, PlantConfig};
+use super::sim::Plant;
 use crate::fivebar::model::FiveBar;
 use crate::fivebar::schema::{DesiredSource, LawName, Scenario};
 use crate::stage::{Edges, JointState};
@@ -16,11 +16,8 @@ use kinematics::stage::LegEdges;
 use kinematics::{edges_of_cylinder, CameraModel, Line, NoiseModel};
 use nalgebra::Vector2;
 
-use crate::robot::{Build, BuildError};
-
-fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildError {
-    BuildError::stage(what)
-}
+use crate::build::{actuators, builds, shown, stage_err, teach_err};
+use crate::robot::BuildError;
 
 /// The scenario's control law as the controller's type.
 pub fn law_of(s: &Scenario) -> Law {
@@ -39,14 +36,8 @@ pub fn render_config(s: &Scenario) -> RenderConfig {
 /// The plant at the scenario's start, holding the true robot.
 pub fn plant(s: &Scenario) -> Result<Plant, BuildError> {
     let true_robot = s.true_robot();
-    let q0 = true_robot.ik(&s.start()).map_err(|e| stage_err("plant start")(&e))?;
-    let config = PlantConfig {
-        robot: true_robot,
-        max_joint_speed_rad_s: s.plant.max_joint_speed_rad_s,
-        actuator_lag_s: s.plant.actuator_lag_s,
-        substeps: s.plant.substeps,
-    };
-    Plant::new(config, q0).map_err(|e| stage_err("plant")(&e))
+    let q0 = true_robot.ik(&s.start()).map_err(stage_err("plant start"))?;
+    Plant::new(true_robot, actuators!(s.plant), q0).map_err(stage_err("plant"))
 }
 
 /// What the camera sees of the five-bar: its four links and two base
@@ -95,28 +86,22 @@ pub type CameraKind = camera::Camera<Body>;
 /// The camera: sees the true robot from the true pose, exact edges through
 /// a noise model or rendered frames.
 pub fn camera(s: &Scenario) -> Result<CameraKind, BuildError> {
-    let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
-    let body = body(s);
-    match s.noise() {
-        NoiseModel::Rendered => camera::Camera::rendered(body, true_camera, render_config(s)),
-        noise => camera::Camera::edges(body, true_camera, noise),
-    }
-    .map_err(|e| stage_err("camera")(&e))
+    crate::render::camera(body(s), s.true_camera(), s.noise(), render_config(s))
 }
 
 /// The model's leg lines (camera frame) with the end effector at `c`.
 fn model_lines_c(s: &Scenario, c: &Vector2<f64>) -> Result<[Line; 2], BuildError> {
     let model = s.model_robot();
-    let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
-    let q = model.ik(c).map_err(|e| stage_err("model")(&e))?;
-    let lines = model.distal_lines_b(&q, c).map_err(|e| stage_err("model")(&e))?;
+    let camera_model = s.camera_model().map_err(stage_err("camera.pose"))?;
+    let q = model.ik(c).map_err(stage_err("model"))?;
+    let lines = model.distal_lines_b(&q, c).map_err(stage_err("model"))?;
     Ok(lines.map(|l| l.transformed(&camera_model.c_from_b)))
 }
 
 fn estimator_config(s: &Scenario) -> Result<EstimatorConfig, BuildError> {
     let model = s.model_robot();
     Ok(EstimatorConfig {
-        camera: s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?,
+        camera: s.camera_model().map_err(stage_err("camera.pose"))?,
         leg_radius_m: model.geometry.leg_radius_m,
         leg_length_m: model.geometry.distal_m,
         detector: crate::tuning::detector(estimator::DetectorConfig::default(), &s.estimator),
@@ -132,20 +117,17 @@ pub fn estimator(s: &Scenario) -> Result<Estimator, BuildError> {
 /// (`desired = "image"`) builds a camera and measures once at the target.
 pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
     let model = s.model_robot();
-    let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
+    let camera_model = s.camera_model().map_err(stage_err("camera.pose"))?;
     let target = s.target();
     let mut desired = match s.controller.desired {
         DesiredSource::Model => {
-            Desired::from_model(&model, &camera_model, &target).map_err(|e| stage_err("desired features")(&e))?
+            Desired::from_model(&model, &camera_model, &target).map_err(stage_err("desired features"))?
         }
         DesiredSource::Image => {
-            let teach = |e: &dyn std::fmt::Display| BuildError::TeachByShowing { message: e.to_string() };
-            let q_t = s.true_robot().ik(&target).map_err(|e| teach(&e))?;
-            let state = JointState::new(0, q_t, Vector2::zeros());
+            let q_t = s.true_robot().ik(&target).map_err(teach_err)?;
             let mut teacher = Estimator::new(estimator_config(s)?, model_lines_c(s, &target)?);
-            let lines = crate::run::measure(&mut camera(s)?, &state, 0, &mut teacher, &mut Vec::new())
-                .map_err(|e| teach(&e))?;
-            Desired::from_lines(&lines).ok_or_else(|| teach(&"a leg is not visible at the target"))?
+            let lines = shown(&mut camera(s)?, q_t, &mut teacher).map_err(teach_err)?;
+            Desired::from_lines(&lines).ok_or_else(|| teach_err("a leg is not visible at the target"))?
         }
     };
     if s.controller.sub_goals == Some(false) {
@@ -158,32 +140,10 @@ pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
         model,
         camera: camera_model,
     };
-    Controller::new(config, desired).map_err(|e| stage_err("controller")(&e))
+    Controller::new(config, desired).map_err(stage_err("controller"))
 }
 
-impl Build<Scenario> for Plant {
-    fn build(s: &Scenario) -> Result<Self, BuildError> {
-        plant(s)
-    }
-}
-
-impl Build<Scenario> for CameraKind {
-    fn build(s: &Scenario) -> Result<Self, BuildError> {
-        camera(s)
-    }
-}
-
-impl Build<Scenario> for Estimator {
-    fn build(s: &Scenario) -> Result<Self, BuildError> {
-        estimator(s)
-    }
-}
-
-impl Build<Scenario> for Controller {
-    fn build(s: &Scenario) -> Result<Self, BuildError> {
-        controller(s)
-    }
-}
+builds!(Scenario { Plant => plant, CameraKind => camera, Estimator => estimator, Controller => controller });
 
 #[cfg(test)]
 mod tests {

@@ -11,18 +11,15 @@ use crate::mepam::model::{Mepam, ARMS};
 use crate::mepam::scene::{mepam_dome_shading, mepam_rod_edges, mepam_scene, MepamLook};
 use crate::mepam::schema::MepamLawName;
 use crate::mepam::schema::MepamScenario;
-use crate::mepam::sim::{MepamPlant, MepamPlantConfig};
+use crate::mepam::sim::MepamPlant;
 use crate::stage::{Edges, JointState, Lines};
 use camera::{CameraError, RenderConfig, Scene, Shading};
 use estimator::{EstimatorStage, GreyImage};
 use kinematics::stage::LegEstimate;
 use kinematics::{CameraModel, NoiseModel};
 
-use crate::robot::{Build, BuildError};
-
-fn stage_err(what: &'static str) -> impl Fn(&dyn std::fmt::Display) -> BuildError {
-    BuildError::stage(what)
-}
+use crate::build::{actuators, builds, stage_err};
+use crate::robot::BuildError;
 
 /// The render settings of a MEPaM scenario, under its dome light.
 pub fn render_config(s: &MepamScenario) -> RenderConfig {
@@ -31,13 +28,7 @@ pub fn render_config(s: &MepamScenario) -> RenderConfig {
 
 /// The plant at the scenario's start pose, holding the true robot.
 pub fn plant(s: &MepamScenario) -> Result<MepamPlant, BuildError> {
-    let config = MepamPlantConfig {
-        robot: s.true_robot(),
-        max_joint_speed_rad_s: s.plant.max_joint_speed_rad_s,
-        actuator_lag_s: s.plant.actuator_lag_s,
-        substeps: s.plant.substeps,
-    };
-    MepamPlant::new(config, &s.start()).map_err(|e| stage_err("plant")(&e))
+    MepamPlant::at_pose(s.true_robot(), actuators!(s.plant), &s.start()).map_err(stage_err("plant"))
 }
 
 /// What the camera sees of MEPaM: its rods, arm links and platform edges,
@@ -86,20 +77,14 @@ pub fn body(s: &MepamScenario) -> Body {
 /// The camera: sees the true robot from the true pose, the rods' exact
 /// edges through a noise model or rendered frames.
 pub fn camera(s: &MepamScenario) -> Result<CameraKind, BuildError> {
-    let true_camera = s.true_camera().map_err(|e| stage_err("camera.true_pose")(&e))?;
-    let body = body(s);
-    match s.noise() {
-        NoiseModel::Rendered => camera::Camera::rendered(body, true_camera, render_config(s)),
-        noise => camera::Camera::edges(body, true_camera, noise),
-    }
-    .map_err(|e| stage_err("camera")(&e))
+    crate::render::camera(body(s), s.true_camera(), s.noise(), render_config(s))
 }
 
 /// The estimator, its prediction at the model's start pose.
 pub fn estimator(s: &MepamScenario) -> Result<MepamEstimator, BuildError> {
-    let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
+    let camera_model = s.camera_model().map_err(stage_err("camera.pose"))?;
     MepamEstimator::new(MepamEstimatorConfig::new(camera_model, s.model_robot()), &s.start())
-        .map_err(|e| stage_err("estimator")(&e))
+        .map_err(stage_err("estimator"))
 }
 
 /// MEPaM's estimator stage: the rods' lines and the pose they give, with
@@ -164,9 +149,9 @@ pub fn detector(s: &MepamScenario) -> MepamRodDetector {
 /// The line-based controller with the model's lines at the target.
 pub fn controller(s: &MepamScenario) -> Result<MepamController, BuildError> {
     let model = s.model_robot();
-    let camera_model = s.camera_model().map_err(|e| stage_err("camera.pose")(&e))?;
+    let camera_model = s.camera_model().map_err(stage_err("camera.pose"))?;
     let desired =
-        MepamDesired::from_model(&model, &camera_model, &s.target()).map_err(|e| stage_err("desired features")(&e))?;
+        MepamDesired::from_model(&model, &camera_model, &s.target()).map_err(stage_err("desired features"))?;
     let law = match s.controller.law {
         MepamLawName::Line => MepamLaw::Line,
         MepamLawName::LineJoint => MepamLaw::LineJoint,
@@ -178,28 +163,17 @@ pub fn controller(s: &MepamScenario) -> Result<MepamController, BuildError> {
         model,
         camera: camera_model,
     };
-    MepamController::new(config, desired).map_err(|e| stage_err("controller")(&e))
-}
-impl Build<MepamScenario> for MepamPlant {
-    fn build(s: &MepamScenario) -> Result<Self, BuildError> {
-        plant(s)
-    }
+    MepamController::new(config, desired).map_err(stage_err("controller"))
 }
 
-impl Build<MepamScenario> for CameraKind {
-    fn build(s: &MepamScenario) -> Result<Self, BuildError> {
-        camera(s)
-    }
+/// MEPaM's estimator stage with its rod detector.
+fn estimator_stage(s: &MepamScenario) -> Result<Estimator, BuildError> {
+    Ok(Estimator { estimator: estimator(s)?, detector: detector(s), trace: Default::default() })
 }
 
-impl Build<MepamScenario> for Estimator {
-    fn build(s: &MepamScenario) -> Result<Self, BuildError> {
-        Ok(Estimator { estimator: estimator(s)?, detector: detector(s), trace: Default::default() })
-    }
-}
-
-impl Build<MepamScenario> for MepamController {
-    fn build(s: &MepamScenario) -> Result<Self, BuildError> {
-        controller(s)
-    }
-}
+builds!(MepamScenario {
+    MepamPlant => plant,
+    CameraKind => camera,
+    Estimator => estimator_stage,
+    MepamController => controller,
+});

@@ -1,9 +1,14 @@
 use std::f64::consts::FRAC_PI_4;
 
-use super::*;
+use plant::{Actuators, PlantStage};
 
-fn config() -> MepamPlantConfig {
-    MepamPlantConfig { robot: Mepam::thesis(), max_joint_speed_rad_s: 2.0, actuator_lag_s: 0.0, substeps: 1 }
+use super::*;
+use crate::stage::JointCommand;
+
+const ACTUATORS: Actuators = Actuators { max_joint_speed_rad_s: 2.0, actuator_lag_s: 0.0, substeps: 1 };
+
+fn plant(actuators: Actuators) -> MepamPlant {
+    MepamPlant::at_pose(Mepam::thesis(), actuators, &x0()).unwrap()
 }
 
 /// Thesis 5.6 start pose X0.
@@ -17,20 +22,20 @@ fn command(qdot: Vector6<f64>) -> JointCommand<6> {
 
 #[test]
 fn starts_at_the_inverse_kinematics_of_the_start_pose() {
-    let p = MepamPlant::new(config(), &x0()).unwrap();
+    let p = plant(ACTUATORS);
     assert_eq!(p.state().q, Mepam::thesis().ik(&x0()).unwrap());
     assert_eq!(p.state().qdot, Vector6::zeros());
     assert_eq!(p.pose(), &x0());
+    assert_eq!(p.state().true_pose, Some(x0().to_array()));
     let far = Pose::new(0.0, 0.0, 0.9, 0.0, 0.0, 0.0);
-    assert!(matches!(MepamPlant::new(config(), &far), Err(MepamPlantError::Start { .. })));
-    let mut bad = config();
-    bad.substeps = 0;
-    assert!(matches!(MepamPlant::new(bad, &x0()), Err(MepamPlantError::Config { what: "substeps", .. })));
+    let e = MepamPlant::at_pose(Mepam::thesis(), ACTUATORS, &far).unwrap_err();
+    assert!(matches!(e.refusal, Refusal::Start { .. }), "{e:?}");
+    assert!(e.to_string().starts_with("the start pose is not reachable by the plant's robot: "), "{e}");
 }
 
 #[test]
 fn integrates_a_constant_velocity_exactly_and_tracks_the_pose() {
-    let mut p = MepamPlant::new(config(), &x0()).unwrap();
+    let mut p = plant(ACTUATORS);
     let q0 = p.state().q;
     let v = Vector6::new(0.1, -0.2, 0.05, 0.1, -0.1, 0.2);
     for k in 1..=100 {
@@ -39,24 +44,15 @@ fn integrates_a_constant_velocity_exactly_and_tracks_the_pose() {
     assert!((p.state().q - (q0 + v * 0.1)).norm() < 1e-13);
     assert_eq!(p.state().stamp_ns, 100_000_000);
     // the tracked pose is the one whose inverse kinematics gives the joints
-    let q_of_pose = p.robot().ik(p.pose()).unwrap();
+    let q_of_pose = p.assembly().ik(p.pose()).unwrap();
     assert!((q_of_pose - p.state().q).norm() < 1e-9, "{}", q_of_pose - p.state().q);
 }
 
 #[test]
-fn speed_limit_clamps_each_joint() {
-    let mut p = MepamPlant::new(config(), &x0()).unwrap();
-    p.step(&command(Vector6::new(5.0, -0.5, -7.0, 0.0, 0.0, 1.0)), 0.001, 1).unwrap();
-    assert_eq!(p.state().qdot, Vector6::new(2.0, -0.5, -2.0, 0.0, 0.0, 1.0));
-}
-
-#[test]
 fn actuator_lag_approaches_the_command_and_substeps_agree() {
-    let mut cfg = config();
-    cfg.actuator_lag_s = 0.02;
-    let mut a = MepamPlant::new(cfg, &x0()).unwrap();
-    cfg.substeps = 10;
-    let mut b = MepamPlant::new(cfg, &x0()).unwrap();
+    let lagged = Actuators { actuator_lag_s: 0.02, ..ACTUATORS };
+    let mut a = plant(lagged);
+    let mut b = plant(Actuators { substeps: 10, ..lagged });
     let cmd = command(Vector6::new(0.5, 0.0, 0.0, 0.0, 0.0, 0.0));
     for k in 0..20 {
         a.step(&cmd, 0.001, k).unwrap();
@@ -82,7 +78,7 @@ fn keeps_its_assembly_mode_when_its_partner_is_near() {
         .find(|s| s.normal_up() && (s.pose.to_vector() - x_d1.to_vector()).norm() > 1e-3)
         .expect("X_d1 has an upright partner mode");
     assert!((partner.pose.rpy_rad - x_d1.rpy_rad).norm() > 0.1);
-    let mut p = MepamPlant::new(config(), &x0()).unwrap();
+    let mut p = plant(ACTUATORS);
     let v = robot.ik(&x_d1).unwrap() - p.state().q;
     assert!(v.amax() < 2.0);
     let mut previous = *p.pose();
@@ -97,7 +93,7 @@ fn keeps_its_assembly_mode_when_its_partner_is_near() {
 
 #[test]
 fn refuses_a_step_that_cannot_be_assembled() {
-    let mut p = MepamPlant::new(config(), &x0()).unwrap();
+    let mut p = plant(ACTUATORS);
     // open arm 1 (its two links apart) until the platform cannot follow
     let cmd = command(Vector6::new(-2.0, 2.0, 0.0, 0.0, 0.0, 0.0));
     let mut refused = None;
@@ -107,30 +103,28 @@ fn refuses_a_step_that_cannot_be_assembled() {
             break;
         }
     }
-    assert!(matches!(refused, Some(MepamPlantError::NotAssemblable { .. })), "{refused:?}");
+    let e = refused.expect("refused");
+    assert!(matches!(e.refusal, Refusal::NotAssemblable { .. }), "{e:?}");
+    assert!(e.to_string().starts_with("the platform cannot be assembled there; stopped at q = ["), "{e}");
     assert_eq!(p.state().qdot, Vector6::zeros());
-    assert!((p.robot().ik(p.pose()).unwrap() - p.state().q).norm() < 1e-9);
+    assert!((p.assembly().ik(p.pose()).unwrap() - p.state().q).norm() < 1e-9);
 }
 
 #[test]
-fn non_finite_command_is_refused_and_zeroes_velocity() {
-    let mut p = MepamPlant::new(config(), &x0()).unwrap();
-    let q0 = p.state().q;
-    let err = p.step(&command(Vector6::new(f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0)), 0.001, 1);
-    assert!(matches!(err, Err(MepamPlantError::NonFiniteCommand { .. })));
-    assert_eq!(p.state().q, q0);
-    assert_eq!(p.state().qdot, Vector6::zeros());
+fn a_non_finite_command_reads_as_mepam_s() {
+    let e = plant(ACTUATORS).step(&command(Vector6::new(f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0)), 0.001, 1);
+    let words = "command contains a non-finite joint velocity: q̇ = [NaN, 0.0, 0.0, 0.0, 0.0, 0.0] rad/s";
+    assert_eq!(e.unwrap_err().to_string(), words);
 }
 
 #[test]
 fn resume_takes_a_published_state_with_its_pose_at_rest() {
-    use plant::PlantStage;
-    let mut moved = MepamPlant::new(config(), &x0()).unwrap();
+    let mut moved = plant(ACTUATORS);
     let v = Vector6::new(0.1, -0.2, 0.05, 0.1, -0.1, 0.2);
     for k in 1..=100 {
         moved.step(&command(v), 0.001, k * 1_000_000).unwrap();
     }
-    let mut fresh = MepamPlant::new(config(), &x0()).unwrap();
+    let mut fresh = plant(ACTUATORS);
     PlantStage::resume(&mut fresh, &PlantStage::state(&moved)).unwrap();
     assert_eq!(fresh.state().q, moved.state().q);
     assert_eq!(fresh.state().qdot, Vector6::zeros());
