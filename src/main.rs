@@ -224,14 +224,18 @@ enum BenchCommand {
         #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
         record_every: u64,
     },
-    /// Render + readback per frame (GL and Vulkan, 640×480 and 1280×1024, 4×4
-    /// supersamples), detection per frame, and the estimator's accuracy over a
-    /// sweep of configurations (the first robot's default scene). Writes
-    /// DIR/camera-bench.json.
+    /// Render + readback per frame (GL and Vulkan, 640×480 and the scene's
+    /// size, its supersamples), reading a frame (detection and estimate), and
+    /// the estimator's accuracy against the exact edges at the robot's bench
+    /// poses (a sweep of its workspace where it names one, else from the
+    /// scene's start to its target). Writes DIR/camera-bench.json.
     Camera {
         /// Timed frames per backend and size.
         #[arg(long, default_value_t = 200)]
         frames: usize,
+        /// Scenario file (default: the first robot's default scene, built in).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
         /// Output directory. Default: out/bench.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -372,7 +376,9 @@ fn main() -> ExitCode {
             cli_replay::replay_cmd(&recording, scenario.as_deref(), &set, out.as_deref())
         }
         Some(Command::Clean) => cli_realtime::clean_cmd(),
-        Some(Command::Bench { what: BenchCommand::Camera { frames, out } }) => bench_camera_cmd(frames, out),
+        Some(Command::Bench { what: BenchCommand::Camera { frames, scenario, out } }) => {
+            bench_camera_cmd(frames, scenario, out)
+        }
         Some(Command::Bench { what: BenchCommand::Soak { minutes, scenario, out } }) => {
             cli_realtime::bench_soak_cmd(minutes, scenario, out)
         }
@@ -475,13 +481,12 @@ struct RenderCmd<'a> {
     overlay: bool,
 }
 
-fn render_for<R: Robot>(cmd: RenderCmd<'_>, mut s: R::Scenario) -> Result<(), RunError> {
-    let _ = cmd.path;
+fn render_for<R: robots::Frames>(cmd: RenderCmd<'_>, mut s: R::Scenario) -> Result<(), RunError> {
     apply_overrides::<R>(&mut s, None, None, cmd.target.as_ref())?;
     if let Some(dir) = cmd.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         robots::output::create_dir(dir)?;
     }
-    let text = R::render(&s, cmd.target.is_some(), cmd.out, cmd.overlay).map_err(|e| match e {
+    let text = robots::frame::render::<R>(&s, cmd.target.is_some(), cmd.out, cmd.overlay).map_err(|e| match e {
         robots::RenderFailure::Build(b) => RunError::from(b),
         robots::RenderFailure::Output(o) => RunError::Output(o),
         robots::RenderFailure::Unsupported(robot) => RunError::Scenario(ScenarioError::Invalid {
@@ -564,27 +569,17 @@ fn experiment_cmd(
     with_robot!(kind, R => experiment_for::<R>(cmd))
 }
 
-fn bench_camera_cmd(frames: usize, out: Option<PathBuf>) -> Result<(), RunError> {
-    struct BenchCamera {
-        frames: usize,
-        out: PathBuf,
-    }
-    fn bench_camera<R: Robot>(cmd: BenchCamera) -> Result<(), RunError> {
-        robots::output::create_dir(&cmd.out)?;
-        let Some(table) = R::camera_bench(cmd.frames, &cmd.out, &mut |what| eprintln!("  {what} ...")) else {
-            return Err(RunError::Scenario(ScenarioError::Invalid {
-                path: PathBuf::from("(command line)"),
-                key: "bench camera".into(),
-                value: R::NAME.into(),
-                reason: format!("{} offers no camera benchmark", R::TITLE),
-            }));
-        };
-        println!("{}", table?);
-        println!("wrote {}/camera-bench.json", cmd.out.display());
+fn bench_camera_cmd(frames: usize, scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), RunError> {
+    fn bench_camera<R: robots::Frames>(frames: usize, out: &Path, s: R::Scenario) -> Result<(), RunError> {
+        robots::output::create_dir(out)?;
+        let bench = robots::bench::camera_bench::<R>(&s, frames, &mut |what| eprintln!("  {what} ..."))?;
+        robots::write_json(&out.join("camera-bench.json"), &bench)?;
+        println!("{}", robots::bench::camera_table(&bench));
+        println!("wrote {}/camera-bench.json", out.display());
         Ok(())
     }
     let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
-    with_robot!(registry::DEFAULT, R => bench_camera::<R>(BenchCamera { frames, out }))
+    with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => bench_camera::<R>(frames, &out, s))?
 }
 
 #[cfg(test)]

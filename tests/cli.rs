@@ -207,6 +207,81 @@ fn camera_benchmark_writes_its_report() {
 }
 
 #[test]
+fn the_camera_benchmark_measures_any_robot_s_scene() {
+    let out = temp_dir("bench-camera-mepam");
+    let o = supervisor(&[
+        "bench",
+        "camera",
+        "--scenario",
+        "scenarios/mepam.toml",
+        "--frames",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let b = json(&out.join("camera-bench.json"));
+    assert_eq!(b["scenario"], "mepam");
+    assert_eq!(b["legs"]["count"], 3);
+    let acc = &b["accuracy"];
+    // eleven poses from the start to the target, every one read
+    assert_eq!(acc["configurations"], 11);
+    assert_eq!(acc["end_effector_error_mm"]["n"], 11);
+    assert!(acc["edge_offset_px"]["max"].as_f64().unwrap() < 0.05, "{acc}");
+    assert!(acc["end_effector_error_mm"]["max"].as_f64().unwrap() < 0.1, "{acc}");
+    assert!(text(&o).contains("detection of all 3 rods (6 edges)"), "{}", text(&o));
+}
+
+#[test]
+fn render_draws_and_reads_a_frame_of_every_robot() {
+    let out = temp_dir("render");
+    let cases: [(&str, &[&str], &[&str]); 3] = [
+        (
+            "fivebar",
+            &["--target=0.036,0.082"],
+            &[
+                "fivebar · 1280×1024 · ",
+                "  robot at     (0.0360, 0.0820) m\n",
+                "  leg 2        ",
+                "  estimate     (0.03",
+            ],
+        ),
+        (
+            "mepam",
+            &[],
+            &[
+                "  platform at  (0.0000, 0.0000, 0.1800) m, (-0.7854, 0.0000, 0.0000) rad\n",
+                "  rod 3        ",
+                "path)\n",
+            ],
+        ),
+        ("delta", &[], &["delta · 1600×1280 · ", "  platform at  (0.0000, 0.0000, -0.6000) m\n", "  forearm 3    "]),
+    ];
+    for (robot, args, lines) in cases {
+        for overlay in [false, true] {
+            let png = out.join(format!("{robot}-{overlay}.png"));
+            let scenario = format!("scenarios/{robot}.toml");
+            let mut a = vec!["render", &scenario, "--out", png.to_str().unwrap()];
+            a.extend(args);
+            if overlay {
+                a.push("--overlay");
+            }
+            let o = supervisor(&a);
+            assert!(o.status.success(), "{}", text(&o));
+            for line in lines {
+                assert!(text(&o).contains(line), "{robot}: no {line:?} in\n{}", text(&o));
+            }
+            assert!(text(&o).contains(&format!("  wrote        {}", png.display())));
+            assert!(!text(&o).contains("not found") && !text(&o).contains("none"), "{}", text(&o));
+            // a PNG: grey (colour type 0), or RGB (2) with the overlay
+            let bytes = std::fs::read(&png).unwrap();
+            assert_eq!(&bytes[1..4], b"PNG");
+            assert_eq!(bytes[25], if overlay { 2 } else { 0 }, "{robot}");
+        }
+    }
+}
+
+#[test]
 fn the_help_lists_every_robot_s_laws_experiments_and_targets_from_the_registry() {
     let o = supervisor(&["experiment", "--help"]);
     assert!(o.status.success(), "{}", text(&o));

@@ -5,18 +5,21 @@
 //! stages (each implementing its stage crate's trait: `plant::PlantStage`,
 //! `camera::CameraStage`, `estimator::EstimatorStage`,
 //! `controller::ControllerStage`), how its stage values cross the wire, what
-//! a tick shows of the truth, its `summary.json`, its experiments and its
-//! `render` command. Everything downstream (the lockstep runner, the stage
-//! processes, the real-time supervisor, the outputs and the CLI) is written
-//! once, generic over `R: Robot`; each binary resolves the robot once at
-//! start-up through [`registry::with`] and is monomorphised from there (no
-//! `dyn` in a tick, no allocation per tick).
+//! a tick shows of the truth, its `summary.json` and its experiments; and
+//! [`Frames`], where its start is for `render` and `bench camera`.
+//! Everything downstream (the lockstep runner, the stage processes, the
+//! real-time supervisor, the outputs and the CLI) is written once, generic
+//! over `R: Robot`; each binary resolves the robot once at start-up through
+//! [`registry::with`] and is monomorphised from there (no `dyn` in a tick,
+//! no allocation per tick).
 //!
 //! This crate knows the robots; it does not know processes, iceoryx2's
 //! services or the supervisor (it uses only `messages`' sample layouts).
 
+pub mod bench;
 pub mod delta;
 pub mod fivebar;
+pub mod frame;
 pub mod maps;
 pub mod mepam;
 pub mod mismatch;
@@ -32,6 +35,7 @@ pub mod stage;
 pub mod summary;
 pub mod tuning;
 
+pub use frame::Frames;
 pub use maps::MapSlice;
 pub use mismatch::GeometryMismatch;
 pub use output::{write_json, OutputError};

@@ -92,8 +92,9 @@ pub type Command<R> = <<R as Robot>::Sizes as Vocabulary>::Command;
 /// rest has a generic default: the stage values' stamps and wire codecs
 /// (its [`Robot::Sizes`]), `summary.json` and what `run` prints, the
 /// overrides of the common sections; and the optional capabilities
-/// (experiments, convergence maps, mismatch studies, `render`, `bench
-/// camera`), which a robot overrides where it offers them.
+/// (experiments, convergence maps, mismatch studies), which a robot
+/// overrides where it offers them. `render` and `bench camera` are generic
+/// over [`crate::frame::Frames`], where a robot says where its start is.
 ///
 /// Every item is resolved at compile time; a binary picks the robot once
 /// ([`crate::registry::Kind`]) and everything after is monomorphised.
@@ -353,20 +354,6 @@ pub trait Robot: Sized + Send + Sync + 'static {
     fn aspect(s: &Self::Scenario, target: &[f64; MAX_COORDS]) -> Option<u32> {
         let _ = (s, target);
         None
-    }
-    /// What rendering and detection cost on this robot's default scene and
-    /// how accurate they are: writes `out/camera-bench.json`, returns the
-    /// table; `None` when the robot offers no such benchmark.
-    fn camera_bench(frames: usize, out: &Path, progress: &mut dyn FnMut(&str)) -> Option<Result<String, OutputError>> {
-        let _ = (frames, out, progress);
-        None
-    }
-    /// Renders one frame at the scenario's start (`at_target`: at its
-    /// target), runs the estimator on it, writes it (grey, or with what the
-    /// estimator saw) to `out`; returns the lines to print.
-    fn render(s: &Self::Scenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure> {
-        let _ = (s, at_target, out, overlay);
-        Err(RenderFailure::Unsupported(Self::TITLE))
     }
 }
 

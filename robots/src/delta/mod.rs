@@ -11,7 +11,7 @@
 //!   point; [`law`]: both laws.
 //! - [`build`]: each stage from a validated scenario.
 //! - [`experiment`]: `delta` and [`figures`], its singularity map.
-//! - [`frame`]: `supervisor render`.
+//! - [`frame`]: what `supervisor render` and `bench camera` need of it.
 
 pub mod build;
 pub mod estimate;

@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{Common, Experiment, RenderFailure, Robot, Truth};
+use crate::robot::{Common, Experiment, Robot, Truth};
 use crate::run::{RunAll, Sample, MAX_COORDS};
 use crate::settings::{Settings, Supervision};
 use crate::stage::{JointState, Monitor, Sizes};
@@ -15,7 +15,7 @@ use crate::summary::Summary;
 use super::build::{self, CameraKind};
 use super::model::ARMS;
 use super::schema::{DeltaLawName, DeltaScenario};
-use super::{experiment, frame, map};
+use super::{experiment, map};
 
 /// The Delta.
 #[derive(Debug, Clone, Copy)]
@@ -159,9 +159,5 @@ impl Robot for Delta {
         run_all: &mut RunAll<'_, DeltaScenario, Summary, E>,
     ) -> Result<String, E> {
         experiment::delta(base, noise, out, run_all)
-    }
-
-    fn render(s: &DeltaScenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure> {
-        frame::render_cmd(s, at_target, out, overlay)
     }
 }

@@ -1,102 +1,59 @@
-//! One rendered frame, its detection, and an overlay a person can read
-//! (`supervisor render`).
+//! What `supervisor render` and `supervisor bench camera` need of the
+//! five-bar ([`crate::frame`]): where its start is, and the configurations
+//! the camera is benchmarked at.
 
-use std::path::Path;
-
-use super::estimate::{DetectionTrace, Estimator, EstimatorConfig};
-use super::scene::FivebarLook;
-use crate::fivebar::schema::Scenario;
-use crate::stage::{JointState, Lines};
-use camera::{Camera, CameraStage};
-use estimator::GreyImage;
 use nalgebra::Vector2;
 
-use super::build::{render_config, Body};
-use crate::output::OutputError;
-use crate::overlay::write_edges_overlay_png;
-use crate::robot::{BuildError, RenderFailure};
+use super::model::FiveBar;
+use super::robot::Fivebar;
+use super::schema::Scenario;
+use crate::frame::Frames;
+use crate::run::MAX_COORDS;
 
-/// A rendered frame and what the estimator made of it.
-pub struct Frame {
-    pub width: u32,
-    pub height: u32,
-    pub pixels: Vec<u8>,
-    pub trace: DetectionTrace,
-    pub lines: Lines<2>,
-    /// The true end-effector position (base frame).
-    pub truth: Vector2<f64>,
-    pub renderer: String,
-}
-
-/// Render the scenario's robot at `at` (end-effector position; the start when
-/// `None`) and run the estimator on it, predictions from the model there.
-pub fn render_frame(s: &Scenario, at: Option<[f64; 2]>) -> Result<Frame, BuildError> {
-    let err = BuildError::stage;
-    let c = at.map_or(s.start(), Vector2::from);
-    let true_robot = s.true_robot();
-    let model = s.model_robot();
-    let q = true_robot.ik(&c).map_err(|e| err("render target")(&e))?;
-    let true_camera = s.true_camera().map_err(|e| err("camera.true_pose")(&e))?;
-    let camera_model = s.camera_model().map_err(|e| err("camera.pose")(&e))?;
-    let body = Body { robot: true_robot, look: FivebarLook::default() };
-    let mut camera = Camera::rendered(body, true_camera, render_config(s)).map_err(|e| err("camera")(&e))?;
-    let mut pixels = vec![0u8; camera.frame_len().unwrap_or(0)];
-    let state = JointState::new(0, q, Vector2::zeros());
-    camera.capture(&state, &mut pixels).map_err(|e| err("camera")(&e))?;
-    let q_model = model.ik(&c).map_err(|e| err("model")(&e))?;
-    let predicted = model
-        .distal_lines_b(&q_model, &c)
-        .map_err(|e| err("model")(&e))?
-        .map(|l| l.transformed(&camera_model.c_from_b));
-    let cfg = EstimatorConfig {
-        camera: camera_model,
-        leg_radius_m: model.geometry.leg_radius_m,
-        leg_length_m: model.geometry.distal_m,
-        detector: crate::tuning::detector(estimator::DetectorConfig::default(), &s.estimator),
-    };
-    let mut est = Estimator::new(cfg, predicted);
-    let (w, h) = (camera_model.intrinsics.width_px, camera_model.intrinsics.height_px);
-    let image = GreyImage::new(&pixels, w, h).ok_or_else(|| err("camera")(&"frame size"))?;
-    let mut trace = DetectionTrace::default();
-    let lines = est.update_from_image(&image, 0, Some(&mut trace));
-    Ok(Frame { width: w, height: h, trace, lines, truth: c, renderer: camera.describe(), pixels })
-}
-
-/// Write the grey frame as PNG.
-pub fn write_grey_png(path: &Path, frame: &Frame) -> Result<(), OutputError> {
-    crate::overlay::write_grey_png(path, frame.width, frame.height, &frame.pixels)
-}
-
-/// Write a colour PNG with the detected edge points (green: kept, red:
-/// rejected by the robust fit) and the fitted edge lines (yellow) over the frame.
-pub fn write_overlay_png(path: &Path, frame: &Frame) -> Result<(), OutputError> {
-    write_edges_overlay_png(path, frame.width, frame.height, &frame.pixels, &frame.trace.points, &frame.trace.lines)
-}
-
-/// `supervisor render` on a five-bar scenario: the frame at the start (or
-/// at the target), written grey or with the overlay; the lines to print.
-pub fn render_cmd(s: &Scenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure> {
-    let frame = render_frame(s, at_target.then_some(s.run.target_m))?;
-    if overlay {
-        write_overlay_png(out, &frame)?;
-    } else {
-        write_grey_png(out, &frame)?;
+impl Frames for Fivebar {
+    fn start_at(s: &Scenario, pose: &[f64; MAX_COORDS]) -> Scenario {
+        let mut s = s.clone();
+        s.plant.start_m = [pose[0], pose[1]];
+        s
     }
-    let mut text = format!("{} · {}×{} · {}\n", s.name, frame.width, frame.height, frame.renderer);
-    text += &format!("  robot at     ({:.4}, {:.4}) m\n", frame.truth.x, frame.truth.y);
-    for (i, leg) in frame.lines.legs.iter().enumerate() {
-        if leg.valid {
-            text += &format!("  leg {}        {} edge points, residual {:.3} px\n", i + 1, leg.points, leg.residual_px);
-        } else {
-            text += &format!("  leg {}        not found\n", i + 1);
+
+    /// 40 end-effector positions over the workspace, in the model's working
+    /// and assembly modes.
+    fn bench_poses(s: &Scenario) -> Vec<[f64; MAX_COORDS]> {
+        sweep(&s.model_robot(), 40).iter().map(|c| [c.x, c.y, 0.0, 0.0, 0.0, 0.0]).collect()
+    }
+}
+
+/// `count` positions of a deterministic low-discrepancy walk over
+/// x ∈ [−0.2, 0.2], y ∈ [0.0, 0.3] that `robot` reaches away from its
+/// singularities.
+fn sweep(robot: &FiveBar, count: usize) -> Vec<Vector2<f64>> {
+    let mut out = Vec::new();
+    let mut k = 0u32;
+    while out.len() < count && k < 10_000 {
+        let (fx, fy) = ((f64::from(k) * 0.618_034).fract(), (f64::from(k) * 0.414_214).fract());
+        let c = Vector2::new(-0.2 + 0.4 * fx, 0.3 * fy);
+        k += 1;
+        let Ok(q) = robot.ik(&c) else { continue };
+        if robot.fk(&q).is_ok_and(|b| (b - c).norm() < 1e-9) && robot.inverse_jacobian(&q, &c).is_ok() {
+            out.push(c);
         }
     }
-    text += &match frame.lines.point_b {
-        Some(p) => {
-            format!("  estimate     ({:.6}, {:.6}) m, error {:.3} mm\n", p.x, p.y, (p.xy() - frame.truth).norm() * 1e3)
-        }
-        None => "  estimate     none (a leg is missing)\n".to_string(),
-    };
-    text += &format!("  wrote        {}", out.display());
-    Ok(text)
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sweep_covers_the_workspace_where_the_robot_reaches() {
+        let robot = FiveBar::thesis();
+        let c = sweep(&robot, 40);
+        assert_eq!(c.len(), 40);
+        assert!(c.iter().all(|c| (-0.2..=0.2).contains(&c.x) && (0.0..=0.3).contains(&c.y)));
+        assert!(c.iter().any(|c| c.x < -0.1) && c.iter().any(|c| c.x > 0.1));
+        // deterministic: a shorter sweep is its start
+        assert_eq!(sweep(&robot, 16)[..], c[..16]);
+    }
 }

@@ -9,10 +9,8 @@
 //!   and every stage process build them the same way).
 //! - [`experiment`]: `thesis-fivebar` (E1, E2, E3) and [`figures`], its
 //!   singularity map.
-//! - [`frame`]: `supervisor render`.
-//! - [`bench`]: `supervisor bench camera` (render and detection cost, accuracy).
+//! - [`frame`]: what `supervisor render` and `bench camera` need of it.
 
-pub mod bench;
 pub mod build;
 pub mod estimate;
 pub mod experiment;

@@ -7,7 +7,7 @@ use nalgebra::Vector2;
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{Common, Experiment, RenderFailure, Robot, Truth};
+use crate::robot::{Common, Experiment, Robot, Truth};
 use crate::run::{RunAll, Sample, MAX_COORDS};
 use crate::settings::{Settings, Supervision};
 use crate::stage::{JointState, Sizes};
@@ -15,7 +15,7 @@ use crate::summary::Summary;
 
 use super::build::{self, CameraKind};
 use super::model::LEGS;
-use super::{bench, experiment, frame, map};
+use super::{experiment, map};
 
 /// The five-bar.
 #[derive(Debug, Clone, Copy)]
@@ -160,14 +160,5 @@ impl Robot for Fivebar {
         run_all: &mut RunAll<'_, Self::Scenario, Summary, E>,
     ) -> Result<String, E> {
         experiment::thesis_fivebar(base, noise, out, run_all)
-    }
-
-    fn camera_bench(frames: usize, out: &Path, progress: &mut dyn FnMut(&str)) -> Option<Result<String, OutputError>> {
-        let b = bench::camera_bench(frames, progress);
-        Some(crate::write_json(&out.join("camera-bench.json"), &b).map(|()| bench::camera_table(&b)))
-    }
-
-    fn render(s: &Scenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure> {
-        frame::render_cmd(s, at_target, out, overlay)
     }
 }

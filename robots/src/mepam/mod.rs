@@ -10,7 +10,7 @@
 //! - [`schema`], [`validate`]: its scenario.
 //! - [`build`]: each stage from a validated scenario.
 //! - [`experiment`]: `thesis-mepam` (thesis 5.6).
-//! - [`frame`]: `supervisor render`.
+//! - [`frame`]: what `supervisor render` and `bench camera` need of it.
 
 pub mod build;
 pub mod detect;

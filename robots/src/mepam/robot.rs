@@ -6,7 +6,7 @@ use crate::mepam::schema::{orientation_error_rad, MepamLawName, MepamScenario};
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{Common, Experiment, RenderFailure, Robot, Truth};
+use crate::robot::{Common, Experiment, Robot, Truth};
 use crate::run::{RunAll, MAX_COORDS};
 use crate::settings::Settings;
 use crate::stage::{JointState, Monitor, Sizes};
@@ -14,7 +14,7 @@ use crate::summary::Summary;
 
 use super::build::{CameraKind, Estimator};
 use super::model::{Pose, ARMS};
-use super::{experiment, frame, map};
+use super::{experiment, map};
 
 /// MEPaM.
 #[derive(Debug, Clone, Copy)]
@@ -161,9 +161,5 @@ impl Robot for Mepam {
         run_all: &mut RunAll<'_, Self::Scenario, Summary, E>,
     ) -> Result<String, E> {
         experiment::thesis_mepam(base, noise, out, run_all)
-    }
-
-    fn render(s: &MepamScenario, at_target: bool, out: &Path, overlay: bool) -> Result<String, RenderFailure> {
-        frame::render_cmd(s, at_target, out, overlay)
     }
 }
