@@ -227,20 +227,19 @@ pub fn camera_bench<R: Frames>(
                     continue;
                 }
                 let Some(image) = GreyImage::new(&buf, k.width_px, k.height_px) else { continue };
-                let (Ok(mut est), Ok(mut truth)) = (R::estimator(&p.scenario), R::estimator(&p.scenario)) else {
-                    continue;
-                };
+                let build = || R::estimator(&p.scenario);
+                let (Ok(mut timed), Ok(mut est), Ok(mut truth)) = (build(), build(), build()) else { continue };
+                // the readings straight after the frame, as the loop reads it
+                for _ in 0..READINGS {
+                    let t = Instant::now();
+                    let lines = timed.update_from_image(&image, 0);
+                    detection.push(t.elapsed().as_secs_f64() * 1e6);
+                    std::hint::black_box(lines);
+                }
                 let truth = EstimatorStage::update(&mut truth, &exact);
                 est.keep_edge_points(true);
                 let lines = est.update_from_image(&image, 0);
                 acc.add::<R>(&exact, &truth, &lines, est.edge_points(), est.fitted_edges(), &p.pose);
-                est.keep_edge_points(false);
-                for _ in 0..READINGS {
-                    let t = Instant::now();
-                    let lines = est.update_from_image(&image, 0);
-                    detection.push(t.elapsed().as_secs_f64() * 1e6);
-                    std::hint::black_box(lines);
-                }
             }
         }
         Err(e) => notes.push(format!("detection and accuracy skipped: {e}")),
