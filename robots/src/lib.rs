@@ -16,6 +16,7 @@
 //! services or the supervisor (it uses only `messages`' sample layouts).
 
 pub mod delta;
+pub mod experiments;
 pub mod fivebar;
 pub mod maps;
 pub mod mepam;

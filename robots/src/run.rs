@@ -12,6 +12,13 @@ use crate::output::OutputError;
 /// (MEPaM's six joints and six pose coordinates).
 pub const MAX_COORDS: usize = 6;
 
+/// `coords` (a robot's joints or pose coordinates) first, zeros after.
+pub fn padded(coords: &[f64]) -> [f64; MAX_COORDS] {
+    let mut p = [0.0; MAX_COORDS];
+    p[..coords.len()].copy_from_slice(coords);
+    p
+}
+
 /// One tick of a run. Arrays hold the robot's joints ([`Robot::JOINTS`])
 /// and pose coordinates ([`Robot::POSE`]) first, zeros after.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -231,5 +238,14 @@ where
                 .ok_or(camera::RenderError::BufferSize { expected: w as usize * h as usize, actual: frame.len() })?;
             Ok(estimator.update_from_image(&image, state_stamp_ns))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn coordinates_are_padded_with_zeros() {
+        assert_eq!(super::padded(&[1.0, 2.0]), [1.0, 2.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(super::padded(&[1.0; 6]), [1.0; 6]);
     }
 }

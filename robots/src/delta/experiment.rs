@@ -16,13 +16,13 @@ use std::path::Path;
 
 use kinematics::NoiseModel;
 use scenario::{Noise, ScenarioError};
-use serde::Serialize;
 
 use super::figures::{write_singularity_map, Mark, HIDDEN_LEVELS};
 use super::schema::{DeltaLawName, DeltaScenario};
-use crate::output::{create_dir, write_json, OutputError};
+use crate::experiments::{self, leg_direction_and_line, run_cases, table_head, Law, Runs};
+use crate::output::OutputError;
 use crate::robot::Experiment;
-use crate::run::{error_figure, RunAll, RunOutput, Sample};
+use crate::run::{error_figure, RunAll, Sample};
 use crate::summary::Summary;
 
 /// The experiment as `supervisor experiment` lists it.
@@ -39,6 +39,12 @@ pub struct Case {
     pub about: &'static str,
 }
 
+impl experiments::Case for Case {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+}
+
 pub const DELTA_CASES: [Case; 5] = [
     Case { name: "T1", target: [0.12, 0.10, -0.52], about: "high, +x +y" },
     Case { name: "T2", target: [-0.15, 0.08, -0.72], about: "low, -x +y" },
@@ -47,29 +53,7 @@ pub const DELTA_CASES: [Case; 5] = [
     Case { name: "T5", target: [0.0, 0.0, -0.50], about: "above p0: across the hidden singular point" },
 ];
 
-const LAWS: [DeltaLawName; 2] = [DeltaLawName::Direction, DeltaLawName::Line];
-
-fn law_word(l: DeltaLawName) -> &'static str {
-    match l {
-        DeltaLawName::Direction => "direction",
-        DeltaLawName::Line => "line",
-        DeltaLawName::LineJoint => "line-joint",
-    }
-}
-
-/// A run of the experiment: its summary with the case name.
-#[derive(Debug, Clone, Serialize)]
-pub struct CaseRun {
-    pub case: String,
-    #[serde(flatten)]
-    pub summary: Summary,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct Results {
-    pub experiment: String,
-    pub runs: Vec<CaseRun>,
-}
+const LAWS: [Law<DeltaLawName>; 2] = leg_direction_and_line(DeltaLawName::Direction, DeltaLawName::Line);
 
 /// Runs every case with both laws on `base` (its target and law replaced per
 /// case), every run through `run_all`; writes `results.json`, `table.md`,
@@ -80,66 +64,39 @@ pub fn delta<E: From<OutputError> + From<ScenarioError>>(
     out: &Path,
     run_all: &mut RunAll<'_, DeltaScenario, Summary, E>,
 ) -> Result<String, E> {
-    create_dir(out)?;
-    let mut keys = Vec::with_capacity(DELTA_CASES.len() * LAWS.len());
-    let mut cases = Vec::with_capacity(keys.capacity());
-    for (ci, case) in DELTA_CASES.iter().enumerate() {
-        for law in LAWS {
-            let mut s = base.clone();
-            s.run.target_m = case.target;
-            s.controller.law = law;
-            s.measurement.noise = noise;
-            s.validate()?;
-            keys.push((ci, law));
-            cases.push((format!("{:<3} {:<9}", case.name, law_word(law)), s));
-        }
-    }
-    let outputs: Vec<(usize, DeltaLawName, RunOutput<Summary>)> =
-        keys.into_iter().zip(run_all(cases)?).map(|((ci, law), o)| (ci, law, o)).collect();
-    let runs = outputs
-        .iter()
-        .map(|(ci, _, o)| CaseRun { case: DELTA_CASES[*ci].name.to_string(), summary: o.summary.clone() })
-        .collect();
-    let results = Results { experiment: "delta".to_string(), runs };
-    write_json(&out.join("results.json"), &results)?;
+    let runs = run_cases(out, &DELTA_CASES, &LAWS, run_all, |case, law| {
+        let mut s = base.clone();
+        s.run.target_m = case.target;
+        s.controller.law = law.law;
+        s.measurement.noise = noise;
+        s.validate()?;
+        Ok((format!("{:<3} {:<9}", case.name, law.word), s))
+    })?;
+    runs.write_results(out, "delta", |_| ())?;
 
-    let mut figs = Vec::new();
-    for (ci, case) in DELTA_CASES.iter().enumerate() {
-        let runs: Vec<(&str, &[Sample])> = outputs
-            .iter()
-            .filter(|(c, _, _)| *c == ci)
-            .map(|(_, law, o)| {
-                (if *law == DeltaLawName::Line { "line-based" } else { "leg-direction" }, o.trajectory.as_slice())
-            })
-            .collect();
-        let t = case.target;
-        let fig = error_figure(&format!("{}: p_d = ({}, {}, {})", case.name, t[0], t[1], t[2]), &runs);
-        let path = out.join(format!("{}.png", case.name.to_lowercase()));
-        fig.save_png(&path).map_err(OutputError::plot(&path))?;
-        figs.push(fig);
-    }
-    let grid = out.join("errors.png");
-    plot::save_grid_png(&figs, 2, &grid).map_err(OutputError::plot(&grid))?;
+    runs.write_case_figures(
+        out,
+        "errors.png",
+        |law| law.label.into(),
+        |case, runs| {
+            let t = case.target;
+            Ok(vec![error_figure(&format!("{}: p_d = ({}, {}, {})", case.name, t[0], t[1], t[2]), runs)])
+        },
+    )?;
 
     let mut marks: Vec<Mark> = vec![("p0".to_string(), base.plant.start_m)];
     marks.extend(DELTA_CASES.iter().map(|c| (c.name.to_string(), c.target)));
     // where a leg-direction run ended away from its target
-    for (ci, law, o) in &outputs {
-        if *law == DeltaLawName::Direction && !o.summary.converged {
-            let f = &o.summary.final_position;
-            marks.push((format!("{} dir. end", DELTA_CASES[*ci].name), [f[0], f[1], f[2]]));
+    for r in &runs.runs {
+        if r.variant == LAWS[0] && !r.output.summary.converged {
+            let f = &r.output.summary.final_position;
+            marks.push((format!("{} dir. end", DELTA_CASES[r.case].name), [f[0], f[1], f[2]]));
         }
     }
     let [_, vertical] = write_singularity_map(&out.join("singularities.png"), &base.model_robot(), -0.536, &marks)?;
 
-    let settle: Vec<(usize, DeltaLawName, Option<f64>)> = outputs
-        .iter()
-        .map(|(ci, law, o)| (*ci, *law, settle_time_s(&o.trajectory, settled_m(NoiseModel::from(noise)))))
-        .collect();
-    let table = delta_table(&results, &settle, NoiseModel::from(noise), vertical.hidden_min.0);
-    let path = out.join("table.md");
-    std::fs::write(&path, &table).map_err(OutputError::io(&path))?;
-    Ok(table)
+    let table = delta_table(&runs, NoiseModel::from(noise), vertical.hidden_min.0);
+    Ok(experiments::write_table(out, table)?)
 }
 
 /// The error a run must stay under to count as settled in the table (m):
@@ -163,39 +120,26 @@ pub fn settle_time_s(trajectory: &[Sample], limit_m: f64) -> Option<f64> {
     }
 }
 
-fn find<'a>(results: &'a Results, case: &str, law: &str) -> Option<&'a Summary> {
-    results.runs.iter().find(|r| r.case == case && r.summary.controller == law).map(|r| &r.summary)
-}
-
 /// The experiment's table: final errors of both laws per target.
-pub fn delta_table(
-    results: &Results,
-    settle: &[(usize, DeltaLawName, Option<f64>)],
-    noise: NoiseModel,
-    hidden_min: f64,
-) -> String {
-    let settled = |ci: usize, law: DeltaLawName| {
-        settle
-            .iter()
-            .find(|(c, l, _)| *c == ci && *l == law)
-            .and_then(|(_, _, t)| *t)
+pub fn delta_table(runs: &Runs<'_, Case, Law<DeltaLawName>>, noise: NoiseModel, hidden_min: f64) -> String {
+    let settled = |ci: usize, law: Law<DeltaLawName>| {
+        runs.find(ci, law)
+            .and_then(|o| settle_time_s(&o.trajectory, settled_m(noise)))
             .map_or("never".to_string(), |t| format!("{t:.3}"))
     };
-    let mut t = String::new();
-    let _ = writeln!(t, "# delta, noise `{}`, lockstep\n", noise.name());
-    let _ = writeln!(
-        t,
+    let about = format!(
         "Final platform error |p(t_f) - p_d| (m). e1: leg-direction law, e2: line-based law. \
          h: the hidden robot's measure l_b s_min(N^T) where the leg-direction run ended (0 on its singularity). \
-         t1, t2: from when each error stays within {:e} m.\n",
+         t1, t2: from when each error stays within {:e} m.",
         settled_m(noise)
     );
-    let _ = writeln!(t, "| case | p_d (m) | p_f leg-direction | e1 | h | t1 (s) | e2 | t2 (s) | about |");
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|");
-    for (ci, case) in DELTA_CASES.iter().enumerate() {
-        let (Some(d), Some(l)) = (find(results, case.name, "direction"), find(results, case.name, "line")) else {
+    let columns = "case | p_d (m) | p_f leg-direction | e1 | h | t1 (s) | e2 | t2 (s) | about";
+    let mut t = table_head("delta", noise, &about, columns);
+    for (ci, case) in runs.cases.iter().enumerate() {
+        let (Some(d), Some(l)) = (runs.find(ci, LAWS[0]), runs.find(ci, LAWS[1])) else {
             continue;
         };
+        let (d, l) = (&d.summary, &l.summary);
         let p = case.target;
         let f = &d.final_position;
         let _ = writeln!(
@@ -210,9 +154,9 @@ pub fn delta_table(
             f[2],
             d.final_error_m,
             d.fields.get("final_hidden_robot_measure").unwrap_or(f64::NAN),
-            settled(ci, DeltaLawName::Direction),
+            settled(ci, LAWS[0]),
             l.final_error_m,
-            settled(ci, DeltaLawName::Line),
+            settled(ci, LAWS[1]),
             case.about
         );
     }

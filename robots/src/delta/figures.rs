@@ -13,9 +13,10 @@
 use std::path::Path;
 
 use nalgebra::Vector3;
-use plot::{Annotation, Figure, Series, PALETTE};
+use plot::{Figure, Series, PALETTE};
 
 use super::model::{working_box_m, Delta};
+use crate::experiments::{dots_figure, save_grid, sign_changes, with_marks, Grid};
 use crate::output::OutputError;
 
 /// Levels of the hidden robot's measure `l_b σ_min(Nᵀ)` drawn on the map.
@@ -50,42 +51,34 @@ pub fn slice_loci(
     n: usize,
     point: impl Fn(f64, f64) -> Vector3<f64>,
 ) -> SliceLoci {
-    let coord = |r: (f64, f64), k: usize| r.0 + (r.1 - r.0) * k as f64 / (n - 1) as f64;
-    let grid: Vec<Vec<_>> = (0..n)
-        .map(|i| (0..n).map(|j| measures(robot, &point(coord(a_range, i), coord(b_range, j)))).collect())
-        .collect();
+    let grid = Grid::scan(a_range, b_range, n, |a, b| measures(robot, &point(a, b)));
     let mut out = SliceLoci { hidden_min: (f64::INFINITY, (0.0, 0.0)), ..SliceLoci::default() };
-    for i in 0..n {
-        for j in 0..n {
-            let Some((t1, t2, hidden)) = grid[i][j] else { continue };
-            let ab = (coord(a_range, i), coord(b_range, j));
-            if (i + j) % 4 == 0 {
-                out.reachable.push(ab);
+    grid.for_each(|ij, ab, &(t1, t2, hidden), neighbours| {
+        if ij % 4 == 0 {
+            out.reachable.push(ab);
+        }
+        for (level, points) in HIDDEN_LEVELS.iter().zip(out.hidden.iter_mut()) {
+            if hidden < *level {
+                points.push(ab);
             }
-            for (level, points) in HIDDEN_LEVELS.iter().zip(out.hidden.iter_mut()) {
-                if hidden < *level {
-                    points.push(ab);
-                }
-            }
-            if hidden < out.hidden_min.0 {
-                out.hidden_min = (hidden, ab);
-            }
-            let neighbours = [(i + 1 < n).then(|| grid[i + 1][j]), (j + 1 < n).then(|| grid[i][j + 1])];
-            for nb in neighbours.into_iter().flatten() {
-                match nb {
-                    None => out.type1.push(ab),
-                    Some((u1, u2, _)) => {
-                        if (0..3).any(|k| t1[k].signum() != u1[k].signum()) {
-                            out.type1.push(ab);
-                        }
-                        if t2.signum() != u2.signum() {
-                            out.type2.push(ab);
-                        }
+        }
+        if hidden < out.hidden_min.0 {
+            out.hidden_min = (hidden, ab);
+        }
+        for nb in neighbours {
+            match nb {
+                None => out.type1.push(ab),
+                Some((u1, u2, _)) => {
+                    if (0..3).any(|k| sign_changes(t1[k], u1[k])) {
+                        out.type1.push(ab);
+                    }
+                    if sign_changes(t2, *u2) {
+                        out.type2.push(ab);
                     }
                 }
             }
         }
-    }
+    });
     out
 }
 
@@ -99,28 +92,20 @@ fn slice_figure(
     outline: Vec<(f64, f64)>,
     marks: &[(String, (f64, f64))],
 ) -> Figure {
-    let dot = |name: &str, pts: &[(f64, f64)], color: [u8; 3]| {
-        Series::points(name, pts.to_vec(), color).with_style(plot::Style::Points { radius_px: 1 })
-    };
-    let mut fig = Figure::new(title, axes.0, axes.1)
-        .with_size(900, 900)
-        .with_equal_aspect(true)
-        .with_series(dot("reachable (elbows out)", &loci.reachable, [225, 225, 225]))
-        .with_series(dot("Type 1 (an arm stretched/folded)", &loci.type1, PALETTE[0]))
-        .with_series(dot("Type 2 (forearms coplanar)", &loci.type2, PALETTE[1]))
-        .with_series(dot(
-            &format!("hidden robot l_b s_min(N^T) < {}", HIDDEN_LEVELS[1]),
-            &loci.hidden[1],
-            [250, 190, 120],
-        ))
-        .with_series(dot(&format!("hidden robot l_b s_min(N^T) < {}", HIDDEN_LEVELS[0]), &loci.hidden[0], PALETTE[3]))
-        .with_series(Series::dashed("working box", outline, [90, 90, 90]));
-    let pts: Vec<(f64, f64)> = marks.iter().map(|(_, p)| *p).collect();
-    fig = fig.with_series(Series::markers("start and targets", pts, PALETTE[2]));
-    for (name, p) in marks {
-        fig = fig.with_annotation(Annotation::new(p.0, p.1, name, [0, 0, 0]));
-    }
-    fig
+    let fig = dots_figure(
+        title,
+        axes,
+        900,
+        &[
+            ("reachable (elbows out)", &loci.reachable, [225, 225, 225]),
+            ("Type 1 (an arm stretched/folded)", &loci.type1, PALETTE[0]),
+            ("Type 2 (forearms coplanar)", &loci.type2, PALETTE[1]),
+            (&format!("hidden robot l_b s_min(N^T) < {}", HIDDEN_LEVELS[1]), &loci.hidden[1], [250, 190, 120]),
+            (&format!("hidden robot l_b s_min(N^T) < {}", HIDDEN_LEVELS[0]), &loci.hidden[0], PALETTE[3]),
+        ],
+    )
+    .with_series(Series::dashed("working box", outline, [90, 90, 90]));
+    with_marks(fig, "start and targets", marks)
 }
 
 /// The map: a horizontal slice at `z = z_slice` and the vertical slice
@@ -154,7 +139,7 @@ pub fn write_singularity_map(
             &on(|p| (p[0], p[2])),
         ),
     ];
-    plot::save_grid_png(&figs, 2, path).map_err(OutputError::plot(path))?;
+    save_grid(&figs, 2, path)?;
     Ok([horizontal, vertical])
 }
 

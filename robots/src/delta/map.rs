@@ -10,15 +10,13 @@ use nalgebra::Vector3;
 use crate::delta::model::AssemblyMode;
 use crate::delta::schema::DeltaScenario;
 use crate::maps::{aspect_id, bounding_box, MapSlice};
-use crate::run::MAX_COORDS;
+use crate::run::{padded, MAX_COORDS};
 
 /// The map's default grid.
 pub const GRID: usize = 25;
 
 pub fn start_pose(s: &DeltaScenario) -> [f64; MAX_COORDS] {
-    let mut p = [0.0; MAX_COORDS];
-    p[..3].copy_from_slice(&s.plant.start_m);
-    p
+    padded(&s.plant.start_m)
 }
 
 pub fn slices(s: &DeltaScenario) -> Vec<MapSlice> {

@@ -7,12 +7,12 @@ use std::path::Path;
 use crate::fivebar::schema::{LawName, Scenario};
 use kinematics::NoiseModel;
 use scenario::{Noise, ScenarioError};
-use serde::Serialize;
 
 use super::figures::write_singularity_figure;
-use crate::output::{create_dir, write_json, OutputError};
+use crate::experiments::{self, leg_direction_and_line, run_cases, save_grid, table_head, Law, Runs};
+use crate::output::OutputError;
 use crate::robot::Experiment;
-use crate::run::{error_figure, feature_figure, RunAll, RunOutput, Sample};
+use crate::run::{error_figure, feature_figure, RunAll};
 use crate::summary::Summary;
 
 /// The experiment as `supervisor experiment` lists it.
@@ -30,6 +30,12 @@ pub struct Case {
     pub thesis_errors_m: Option<(f64, f64)>,
 }
 
+impl experiments::Case for Case {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+}
+
 /// E1 targets (thesis Table 4.3.1) and E2 (thesis Fig. 4.12).
 pub const FIVEBAR_CASES: [Case; 6] = [
     Case { name: "E1-Cd1", target: [-0.172, 0.030], thesis_errors_m: Some((0.0184, 0.0013)) },
@@ -40,29 +46,7 @@ pub const FIVEBAR_CASES: [Case; 6] = [
     Case { name: "E2", target: [0.104, 0.036], thesis_errors_m: None },
 ];
 
-const LAWS: [LawName; 2] = [LawName::Direction, LawName::Line];
-
-fn law_word(l: LawName) -> &'static str {
-    match l {
-        LawName::Direction => "direction",
-        LawName::Line => "line",
-        LawName::LineJoint => "line-joint",
-    }
-}
-
-/// A run of an experiment: its summary with the case name.
-#[derive(Debug, Clone, Serialize)]
-pub struct CaseRun {
-    pub case: String,
-    #[serde(flatten)]
-    pub summary: Summary,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct Results {
-    pub experiment: String,
-    pub runs: Vec<CaseRun>,
-}
+const LAWS: [Law<LawName>; 2] = leg_direction_and_line(LawName::Direction, LawName::Line);
 
 /// Runs E1 + E2 with both laws on `base` (its target and law are replaced
 /// per case), every run through `run_all`, writes `results.json`,
@@ -73,52 +57,31 @@ pub fn thesis_fivebar<E: From<OutputError> + From<ScenarioError>>(
     out: &Path,
     run_all: &mut RunAll<'_, Scenario, Summary, E>,
 ) -> Result<String, E> {
-    create_dir(out)?;
-    let mut keys = Vec::with_capacity(FIVEBAR_CASES.len() * LAWS.len());
-    let mut cases = Vec::with_capacity(keys.capacity());
-    for (ci, case) in FIVEBAR_CASES.iter().enumerate() {
-        for law in LAWS {
-            let mut s = base.clone();
-            s.run.target_m = case.target;
-            s.controller.law = law;
-            s.measurement.noise = noise;
-            s.validate()?;
-            keys.push((ci, law));
-            cases.push((format!("{:<7} {:<9}", case.name, law_word(law)), s));
-        }
-    }
-    let outputs: Vec<(usize, LawName, RunOutput<Summary>)> =
-        keys.into_iter().zip(run_all(cases)?).map(|((ci, law), o)| (ci, law, o)).collect();
-    let runs = outputs
-        .iter()
-        .map(|(ci, _, o)| CaseRun { case: FIVEBAR_CASES[*ci].name.to_string(), summary: o.summary.clone() })
-        .collect();
-    let results = Results { experiment: "thesis-fivebar".to_string(), runs };
-    write_json(&out.join("results.json"), &results)?;
+    let runs = run_cases(out, &FIVEBAR_CASES, &LAWS, run_all, |case, law| {
+        let mut s = base.clone();
+        s.run.target_m = case.target;
+        s.controller.law = law.law;
+        s.measurement.noise = noise;
+        s.validate()?;
+        Ok((format!("{:<7} {:<9}", case.name, law.word), s))
+    })?;
+    runs.write_results(out, "thesis-fivebar", |_| ())?;
 
     // Figures: error against time per case (thesis Figs. 4.7–4.12).
-    let mut figs = Vec::new();
-    for (ci, case) in FIVEBAR_CASES.iter().enumerate() {
-        let runs: Vec<(&str, &[Sample])> = outputs
-            .iter()
-            .filter(|(c, _, _)| *c == ci)
-            .map(|(_, law, o)| {
-                (if *law == LawName::Line { "line-based" } else { "leg-direction" }, o.trajectory.as_slice())
-            })
-            .collect();
-        let title = format!("{}: C_d = ({}, {})", case.name, case.target[0], case.target[1]);
-        let fig = error_figure(&title, &runs);
-        let path = out.join(format!("{}.png", case.name.to_lowercase()));
-        fig.save_png(&path).map_err(OutputError::plot(&path))?;
-        if case.name == "E2" {
-            let feat = feature_figure("E2: feature error (each law's own)", &runs);
-            let path = out.join("e2-features.png");
-            plot::save_grid_png(&[fig.clone(), feat], 1, &path).map_err(OutputError::plot(&path))?;
-        }
-        figs.push(fig);
-    }
-    let grid = out.join("errors.png");
-    plot::save_grid_png(&figs, 2, &grid).map_err(OutputError::plot(&grid))?;
+    runs.write_case_figures(
+        out,
+        "errors.png",
+        |law| law.label.into(),
+        |case, runs| {
+            let title = format!("{}: C_d = ({}, {})", case.name, case.target[0], case.target[1]);
+            let fig = error_figure(&title, runs);
+            if case.name == "E2" {
+                let feat = feature_figure("E2: feature error (each law's own)", runs);
+                save_grid(&[fig.clone(), feat], 1, &out.join("e2-features.png"))?;
+            }
+            Ok(vec![fig])
+        },
+    )?;
 
     // E3: singularity loci with the targets (thesis Fig. 4.6).
     let targets: Vec<(String, (f64, f64))> = FIVEBAR_CASES
@@ -132,30 +95,22 @@ pub fn thesis_fivebar<E: From<OutputError> + From<ScenarioError>>(
         &targets,
     )?;
 
-    let table = fivebar_table(&results, NoiseModel::from(noise));
-    let path = out.join("table.md");
-    std::fs::write(&path, &table).map_err(OutputError::io(&path))?;
-    Ok(table)
-}
-
-fn find<'a>(results: &'a Results, case: &str, law: &str) -> Option<&'a Summary> {
-    results.runs.iter().find(|r| r.case == case && r.summary.controller == law).map(|r| &r.summary)
+    Ok(experiments::write_table(out, fivebar_table(&runs, NoiseModel::from(noise)))?)
 }
 
 /// The thesis Table 4.3.1 with our numbers beside the thesis's.
-pub fn fivebar_table(results: &Results, noise: NoiseModel) -> String {
-    let mut t = String::new();
-    let _ = writeln!(t, "# thesis-fivebar, noise `{}`, lockstep\n", noise.name());
-    let _ = writeln!(t, "Final position error |C(t_f) - C_d| at t_f = 3 s (m). e1: leg-direction (eq. 4.23), e2: line-based (eq. 4.36).\n");
-    let _ = writeln!(
-        t,
-        "| case | C_d (m) | C_f1 leg-direction | C_f2 line-based | e1 | e2 | e1/e2 | thesis e1 | thesis e2 |"
+pub fn fivebar_table(runs: &Runs<'_, Case, Law<LawName>>, noise: NoiseModel) -> String {
+    let mut t = table_head(
+        "thesis-fivebar",
+        noise,
+        "Final position error |C(t_f) - C_d| at t_f = 3 s (m). e1: leg-direction (eq. 4.23), e2: line-based (eq. 4.36).",
+        "case | C_d (m) | C_f1 leg-direction | C_f2 line-based | e1 | e2 | e1/e2 | thesis e1 | thesis e2",
     );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|");
-    for case in &FIVEBAR_CASES {
-        let (Some(d), Some(l)) = (find(results, case.name, "direction"), find(results, case.name, "line")) else {
+    for (ci, case) in runs.cases.iter().enumerate() {
+        let (Some(d), Some(l)) = (runs.find(ci, LAWS[0]), runs.find(ci, LAWS[1])) else {
             continue;
         };
+        let (d, l) = (&d.summary, &l.summary);
         let (te1, te2) =
             case.thesis_errors_m.map_or(("-".into(), "-".into()), |(a, b)| (format!("{a:.4}"), format!("{b:.4}")));
         let _ = writeln!(

@@ -6,8 +6,9 @@ use std::path::Path;
 
 use crate::fivebar::model::FiveBar;
 use nalgebra::Vector2;
-use plot::{Annotation, Figure, Series, PALETTE};
+use plot::{Series, PALETTE};
 
+use crate::experiments::{dots_figure, save_figure, sign_changes, with_marks, Grid};
 use crate::output::OutputError;
 
 /// Sign changes of the singularity measures over a grid of the workspace
@@ -21,41 +22,34 @@ pub struct SingularityLoci {
 
 /// Grid scan of `[x0, x1] × [y0, y1]` with `n × n` points.
 pub fn singularity_loci(robot: &FiveBar, x: (f64, f64), y: (f64, f64), n: usize) -> SingularityLoci {
-    let at = |i: usize, j: usize| {
-        let c =
-            Vector2::new(x.0 + (x.1 - x.0) * i as f64 / (n - 1) as f64, y.0 + (y.1 - y.0) * j as f64 / (n - 1) as f64);
-        robot.ik(&c).ok().map(|q| (c, robot.singularities(&q, &c)))
-    };
-    let grid: Vec<Vec<_>> = (0..n).map(|i| (0..n).map(|j| at(i, j)).collect()).collect();
+    let grid = Grid::scan(x, y, n, |x, y| {
+        let c = Vector2::new(x, y);
+        robot.ik(&c).ok().map(|q| robot.singularities(&q, &c))
+    });
     let mut out = SingularityLoci { type1: vec![], type2: vec![], hidden_type2: vec![], workspace: vec![] };
-    for i in 0..n {
-        for j in 0..n {
-            let Some((c, s)) = grid[i][j] else { continue };
-            let p = (c.x, c.y);
-            if (i + j) % 6 == 0 {
-                out.workspace.push(p);
-            }
-            let neighbours = [(i + 1 < n).then(|| grid[i + 1][j]), (j + 1 < n).then(|| grid[i][j + 1])];
-            for nb in neighbours.into_iter().flatten() {
-                match nb {
-                    // the edge of the workspace is where a leg stretches or folds (Type 1)
-                    None => out.type1.push(p),
-                    Some((_, t)) => {
-                        if s.type1[0].signum() != t.type1[0].signum() || s.type1[1].signum() != t.type1[1].signum() {
-                            out.type1.push(p);
-                        }
-                        if s.type2.signum() != t.type2.signum() {
-                            out.type2.push(p);
-                        }
-                        // q1 − q2 crosses 0 (mod π), not the ±π wrap of sin
-                        if s.hidden_type2.signum() != t.hidden_type2.signum() {
-                            out.hidden_type2.push(p);
-                        }
+    grid.for_each(|ij, p, s, neighbours| {
+        if ij % 6 == 0 {
+            out.workspace.push(p);
+        }
+        for nb in neighbours {
+            match nb {
+                // the edge of the workspace is where a leg stretches or folds (Type 1)
+                None => out.type1.push(p),
+                Some(t) => {
+                    if sign_changes(s.type1[0], t.type1[0]) || sign_changes(s.type1[1], t.type1[1]) {
+                        out.type1.push(p);
+                    }
+                    if sign_changes(s.type2, t.type2) {
+                        out.type2.push(p);
+                    }
+                    // q1 − q2 crosses 0 (mod π), not the ±π wrap of sin
+                    if sign_changes(s.hidden_type2, t.hidden_type2) {
+                        out.hidden_type2.push(p);
                     }
                 }
             }
         }
-    }
+    });
     out
 }
 
@@ -67,32 +61,19 @@ pub fn write_singularity_figure(
     targets: &[(String, (f64, f64))],
 ) -> Result<SingularityLoci, OutputError> {
     let loci = singularity_loci(robot, (-0.65, 0.65), (-0.70, 0.70), 560);
-    let mut fig = Figure::new("Singularity loci (thesis Fig. 4.6)", "x (m)", "y (m)")
-        .with_size(1000, 1000)
-        .with_equal_aspect(true)
-        .with_series(
-            Series::points("workspace (working mode + -)", loci.workspace.clone(), [225, 225, 225])
-                .with_style(plot::Style::Points { radius_px: 1 }),
-        )
-        .with_series(
-            Series::points("Type 1 (leg stretched/folded)", loci.type1.clone(), PALETTE[0])
-                .with_style(plot::Style::Points { radius_px: 1 }),
-        )
-        .with_series(
-            Series::points("Type 2 (B1, B2, C aligned)", loci.type2.clone(), PALETTE[1])
-                .with_style(plot::Style::Points { radius_px: 1 }),
-        )
-        .with_series(
-            Series::points("hidden robot Type 2 (q1 = q2 mod pi)", loci.hidden_type2.clone(), PALETTE[3])
-                .with_style(plot::Style::Points { radius_px: 1 }),
-        )
-        .with_series(Series::markers("start C0", vec![start], [0, 0, 0]));
-    let pts: Vec<(f64, f64)> = targets.iter().map(|(_, p)| *p).collect();
-    fig = fig.with_series(Series::markers("targets", pts, PALETTE[2]));
-    for (name, p) in targets {
-        fig = fig.with_annotation(Annotation::new(p.0, p.1, name, [0, 0, 0]));
-    }
-    fig.save_png(path).map_err(OutputError::plot(path))?;
+    let fig = dots_figure(
+        "Singularity loci (thesis Fig. 4.6)",
+        ("x (m)", "y (m)"),
+        1000,
+        &[
+            ("workspace (working mode + -)", &loci.workspace, [225, 225, 225]),
+            ("Type 1 (leg stretched/folded)", &loci.type1, PALETTE[0]),
+            ("Type 2 (B1, B2, C aligned)", &loci.type2, PALETTE[1]),
+            ("hidden robot Type 2 (q1 = q2 mod pi)", &loci.hidden_type2, PALETTE[3]),
+        ],
+    )
+    .with_series(Series::markers("start C0", vec![start], [0, 0, 0]));
+    save_figure(&with_marks(fig, "targets", targets), path)?;
     Ok(loci)
 }
 

@@ -7,15 +7,13 @@ use nalgebra::Vector2;
 
 use crate::fivebar::schema::Scenario;
 use crate::maps::{aspect_id, bounding_box, MapSlice};
-use crate::run::MAX_COORDS;
+use crate::run::{padded, MAX_COORDS};
 
 /// The map's default grid.
 pub const GRID: usize = 41;
 
 pub fn start_pose(s: &Scenario) -> [f64; MAX_COORDS] {
-    let mut p = [0.0; MAX_COORDS];
-    p[..2].copy_from_slice(&s.plant.start_m);
-    p
+    padded(&s.plant.start_m)
 }
 
 pub fn slices(s: &Scenario) -> Vec<MapSlice> {

@@ -12,9 +12,10 @@ use kinematics::NoiseModel;
 use scenario::{Noise, ScenarioError};
 use serde::Serialize;
 
-use crate::output::{create_dir, write_json, OutputError};
+use crate::experiments::{self, run_cases, table_head, Runs};
+use crate::output::OutputError;
 use crate::robot::Experiment;
-use crate::run::{time_figure, RunAll, RunOutput, Sample};
+use crate::run::{time_figure, RunAll};
 use crate::summary::Summary;
 
 /// The experiment as `supervisor experiment` lists it.
@@ -31,6 +32,12 @@ pub struct MepamCase {
     pub target: [f64; 6],
 }
 
+impl experiments::Case for MepamCase {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+}
+
 /// Thesis 5.6 targets (`docs/mepam.md`).
 pub const MEPAM_CASES: [MepamCase; 5] = [
     MepamCase { name: "X_d1", target: [-0.051, -0.016, 0.223, -0.577, 0.022, 0.722] },
@@ -43,19 +50,10 @@ pub const MEPAM_CASES: [MepamCase; 5] = [
 /// The gains of the thesis runs (1/s).
 pub const MEPAM_LAMBDAS: [f64; 2] = [1.0, 10.0];
 
-/// A run of the experiment: its summary with the case and the gain.
-#[derive(Debug, Clone, Serialize)]
-pub struct MepamCaseRun {
-    pub case: String,
+/// What `results.json` says of a run besides its case and summary.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Gain {
     pub lambda: f64,
-    #[serde(flatten)]
-    pub summary: Summary,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct MepamResults {
-    pub experiment: String,
-    pub runs: Vec<MepamCaseRun>,
 }
 
 /// How often a series rose from one tick to the next, and its largest
@@ -82,97 +80,62 @@ pub fn thesis_mepam<E: From<OutputError> + From<ScenarioError>>(
     out: &Path,
     run_all: &mut RunAll<'_, MepamScenario, Summary, E>,
 ) -> Result<String, E> {
-    create_dir(out)?;
-    let mut keys = Vec::with_capacity(MEPAM_CASES.len() * MEPAM_LAMBDAS.len());
-    let mut cases = Vec::with_capacity(keys.capacity());
-    for (ci, case) in MEPAM_CASES.iter().enumerate() {
-        for lambda in MEPAM_LAMBDAS {
-            let mut s = base.clone();
-            s.set_target(case.target);
-            s.controller.lambda_per_s = lambda;
-            s.measurement.noise = noise;
-            s.validate()?;
-            keys.push((ci, lambda));
-            cases.push((format!("{} lambda = {lambda:<4}", case.name), s));
-        }
-    }
-    let outputs: Vec<(usize, f64, RunOutput<Summary>)> =
-        keys.into_iter().zip(run_all(cases)?).map(|((ci, lambda), o)| (ci, lambda, o)).collect();
-    let runs = outputs
-        .iter()
-        .map(|(ci, lambda, o)| MepamCaseRun {
-            case: MEPAM_CASES[*ci].name.to_string(),
-            lambda: *lambda,
-            summary: o.summary.clone(),
-        })
-        .collect();
-    let results = MepamResults { experiment: "thesis-mepam".to_string(), runs };
-    write_json(&out.join("results.json"), &results)?;
+    let runs = run_cases(out, &MEPAM_CASES, &MEPAM_LAMBDAS, run_all, |case, lambda| {
+        let mut s = base.clone();
+        s.set_target(case.target);
+        s.controller.lambda_per_s = lambda;
+        s.measurement.noise = noise;
+        s.validate()?;
+        Ok((format!("{} lambda = {lambda:<4}", case.name), s))
+    })?;
+    runs.write_results(out, "thesis-mepam", |lambda| Gain { lambda })?;
 
     // per target: feature error, position error, orientation error against time
-    let mut feature_figs = Vec::new();
-    for (ci, case) in MEPAM_CASES.iter().enumerate() {
-        let names: Vec<String> =
-            outputs.iter().filter(|(c, _, _)| *c == ci).map(|(_, lambda, _)| format!("lambda = {lambda}")).collect();
-        let runs: Vec<(&str, &[Sample])> = outputs
-            .iter()
-            .filter(|(c, _, _)| *c == ci)
-            .zip(&names)
-            .map(|((_, _, o), name)| (name.as_str(), o.trajectory.as_slice()))
-            .collect();
-        let title = |what: &str| format!("{} {what}", case.name);
-        let figs = [
-            time_figure(&title("feature error"), "feature error |e|", &runs, false, |s| s.feature_error),
-            time_figure(&title("position error"), "position error (m)", &runs, false, |s| s.error_m),
-            time_figure(&title("orientation error"), "orientation error (rad)", &runs, false, |s| {
-                s.orientation_error_rad
-            }),
-        ];
-        let path = out.join(format!("{}.png", case.name.to_lowercase()));
-        plot::save_grid_png(&figs, 1, &path).map_err(OutputError::plot(&path))?;
-        let [feature, ..] = figs;
-        feature_figs.push(feature);
-    }
-    let grid = out.join("features.png");
-    plot::save_grid_png(&feature_figs, 2, &grid).map_err(OutputError::plot(&grid))?;
+    runs.write_case_figures(
+        out,
+        "features.png",
+        |lambda| format!("lambda = {lambda}"),
+        |case, runs| {
+            let title = |what: &str| format!("{} {what}", case.name);
+            Ok(vec![
+                time_figure(&title("feature error"), "feature error |e|", runs, false, |s| s.feature_error),
+                time_figure(&title("position error"), "position error (m)", runs, false, |s| s.error_m),
+                time_figure(&title("orientation error"), "orientation error (rad)", runs, false, |s| {
+                    s.orientation_error_rad
+                }),
+            ])
+        },
+    )?;
 
-    let table = mepam_table(&results, &outputs, NoiseModel::from(noise));
-    let path = out.join("table.md");
-    std::fs::write(&path, &table).map_err(OutputError::io(&path))?;
-    Ok(table)
+    Ok(experiments::write_table(out, mepam_table(&runs, NoiseModel::from(noise)))?)
 }
 
 /// Our table of the MEPaM runs: final pose and errors per target and gain.
-pub fn mepam_table(results: &MepamResults, outputs: &[(usize, f64, RunOutput<Summary>)], noise: NoiseModel) -> String {
-    let mut t = String::new();
-    let _ = writeln!(t, "# thesis-mepam, noise `{}`, lockstep\n", noise.name());
-    let _ = writeln!(
-        t,
+pub fn mepam_table(runs: &Runs<'_, MepamCase, f64>, noise: NoiseModel) -> String {
+    let mut t = table_head(
+        "thesis-mepam",
+        noise,
         "Line-based law (thesis 5.3.3-5.3.4) from X0 = (0, 0, 0.180, -pi/4, 0, 0), 3 s. Position error |p(t_f) - p_d| (m), \
          orientation error = angle of R_d^T R(t_f) (rad), feature error |l - l_d|. The thesis gives no table for MEPaM, \
          only the error curves (Figs. 5.8-5.12). Rises: the ticks (of 3000) at which |e|, or the position or \
          orientation error, grew from the tick before, and |e|'s largest such rise relative to its value then \
          (0: decreasing monotonically; where a lambda = 10 run has reached its floor, round-off without noise, the \
-         measurement's otherwise, the errors rise and fall there).\n"
+         measurement's otherwise, the errors rise and fall there).",
+        "case | lambda (1/s) | final pose (x, y, z m; phi1, phi2, phi3 rad) | position error (m) | orientation error (rad) \
+         | feature error | rises of abs(e) | largest | rises of position, orientation error | converged",
     );
-    let _ = writeln!(
-        t,
-        "| case | lambda (1/s) | final pose (x, y, z m; phi1, phi2, phi3 rad) | position error (m) | orientation error (rad) \
-         | feature error | rises of abs(e) | largest | rises of position, orientation error | converged |"
-    );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|");
-    for (run, (_, _, output)) in results.runs.iter().zip(outputs) {
-        let s = &run.summary;
+    for run in &runs.runs {
+        let s = &run.output.summary;
         let p = &s.final_position;
-        let traj = &output.trajectory;
+        let traj = &run.output.trajectory;
         let (feature_rises, largest) = rises(traj.iter().map(|x| x.feature_error));
         let (position_rises, _) = rises(traj.iter().map(|x| x.error_m));
         let (orientation_rises, _) = rises(traj.iter().map(|x| x.orientation_error_rad));
         let _ = writeln!(
             t,
             "| {} | {} | ({:.5}, {:.5}, {:.5}; {:.5}, {:.5}, {:.5}) | {:.2e} | {:.2e} | {:.2e} | {} | {:.1e} | {}, {} | {} |",
-            run.case,
-            run.lambda,
+            runs.cases[run.case].name,
+            run.variant,
             p[0],
             p[1],
             p[2],

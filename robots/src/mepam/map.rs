@@ -7,7 +7,7 @@
 use crate::maps::{aspect_id, bounding_box, MapSlice};
 use crate::mepam::model::Pose;
 use crate::mepam::schema::MepamScenario;
-use crate::run::MAX_COORDS;
+use crate::run::{padded, MAX_COORDS};
 
 /// The map's default grid: MEPaM's runs estimate a pose per tick.
 pub const GRID: usize = 15;
@@ -16,9 +16,7 @@ pub const GRID: usize = 15;
 const SPAN_M: f64 = 0.4;
 
 pub fn start_pose(s: &MepamScenario) -> [f64; MAX_COORDS] {
-    let mut p = [0.0; MAX_COORDS];
-    p.copy_from_slice(s.start().to_vector().as_slice());
-    p
+    padded(s.start().to_vector().as_slice())
 }
 
 pub fn slices(s: &MepamScenario) -> Vec<MapSlice> {
