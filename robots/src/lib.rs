@@ -19,6 +19,7 @@
 pub mod bench;
 mod build;
 pub mod delta;
+pub mod experiments;
 pub mod fivebar;
 pub mod frame;
 pub mod integrate;
