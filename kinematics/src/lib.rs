@@ -15,6 +15,7 @@ pub mod cylinder;
 pub mod error;
 pub mod measurement;
 pub mod plucker;
+pub mod poly;
 pub mod stage;
 
 pub use camera::{CameraModel, Intrinsics};

@@ -56,7 +56,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use super::poly::{resultant_monic_quadratics, BiPoly, Poly};
+use kinematics::poly::{resultant_monic_quadratics, BiPoly, Poly};
 use super::{ensure_finite, ArmPoints, Mepam, Pose, ARMS};
 use kinematics::GeometryError;
 
@@ -191,7 +191,7 @@ impl SlideSystem {
 
     /// Every real solution (scaled slides), sorted by `l_1`.
     fn all_solutions(&self) -> Result<Vec<Vector3<f64>>, GeometryError> {
-        let roots = super::poly::real_root_candidates(&self.elimination_polynomial().0, 1e-4)?;
+        let roots = kinematics::poly::real_root_candidates(&self.elimination_polynomial().0, 1e-4)?;
         let (beta, gamma) = Self::f12_in_l2(&self.coef[0]);
         let f31 = self.coef[2];
         let mut out: Vec<Vector3<f64>> = Vec::new();

@@ -37,7 +37,6 @@ pub mod fk;
 pub mod geometry;
 pub mod ik;
 pub mod jacobian;
-mod poly;
 pub mod pose;
 
 pub use fk::FkSolution;

@@ -1,17 +1,17 @@
 //! Small dense polynomials, resultants of monic quadratics and the real
 //! roots of a univariate polynomial (companion matrix, balancing, Schur), for
-//! the dialytic elimination of the forward kinematics (`fk.rs`).
+//! the dialytic elimination of a forward kinematics.
 
 use nalgebra::{DMatrix, Schur};
 
-use kinematics::GeometryError;
+use crate::GeometryError;
 
 /// `Σ c_k x^k`, ascending coefficients.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Poly(pub(crate) Vec<f64>);
+pub struct Poly(pub Vec<f64>);
 
 impl Poly {
-    pub(crate) fn new(c: &[f64]) -> Self {
+    pub fn new(c: &[f64]) -> Self {
         Self(c.to_vec())
     }
 
@@ -19,17 +19,17 @@ impl Poly {
         self.0.get(k).copied().unwrap_or(0.0)
     }
 
-    pub(crate) fn plus(&self, o: &Self) -> Self {
+    pub fn plus(&self, o: &Self) -> Self {
         let n = self.0.len().max(o.0.len());
         Self((0..n).map(|k| self.coef(k) + o.coef(k)).collect())
     }
 
-    pub(crate) fn minus(&self, o: &Self) -> Self {
+    pub fn minus(&self, o: &Self) -> Self {
         let n = self.0.len().max(o.0.len());
         Self((0..n).map(|k| self.coef(k) - o.coef(k)).collect())
     }
 
-    pub(crate) fn times(&self, o: &Self) -> Self {
+    pub fn times(&self, o: &Self) -> Self {
         if self.0.is_empty() || o.0.is_empty() {
             return Self(Vec::new());
         }
@@ -43,18 +43,18 @@ impl Poly {
     }
 
     /// Horner evaluation.
-    pub(crate) fn eval(&self, x: f64) -> f64 {
+    pub fn eval(&self, x: f64) -> f64 {
         self.0.iter().rev().fold(0.0, |acc, c| acc * x + c)
     }
 }
 
 /// `Σ c_k(x) y^k`: a polynomial in `y` with coefficients polynomial in `x`.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct BiPoly(pub(crate) Vec<Poly>);
+pub struct BiPoly(pub Vec<Poly>);
 
 impl BiPoly {
     /// `c_0(x) + c_1(x) y + …` from the coefficient polynomials.
-    pub(crate) fn in_y(coefs: &[Poly]) -> Self {
+    pub fn in_y(coefs: &[Poly]) -> Self {
         Self(coefs.to_vec())
     }
 
@@ -62,17 +62,17 @@ impl BiPoly {
         self.0.get(k).cloned().unwrap_or(Poly(Vec::new()))
     }
 
-    pub(crate) fn plus(&self, o: &Self) -> Self {
+    pub fn plus(&self, o: &Self) -> Self {
         let n = self.0.len().max(o.0.len());
         Self((0..n).map(|k| self.coef(k).plus(&o.coef(k))).collect())
     }
 
-    pub(crate) fn minus(&self, o: &Self) -> Self {
+    pub fn minus(&self, o: &Self) -> Self {
         let n = self.0.len().max(o.0.len());
         Self((0..n).map(|k| self.coef(k).minus(&o.coef(k))).collect())
     }
 
-    pub(crate) fn times(&self, o: &Self) -> Self {
+    pub fn times(&self, o: &Self) -> Self {
         if self.0.is_empty() || o.0.is_empty() {
             return Self(Vec::new());
         }
@@ -87,7 +87,7 @@ impl BiPoly {
 
     /// Remainder modulo the monic quadratic `y² + β(x) y + γ(x)`:
     /// `(r0(x), r1(x))` with `self ≡ r0 + r1 y`.
-    pub(crate) fn rem_monic_quadratic(&self, beta: &Poly, gamma: &Poly) -> (Poly, Poly) {
+    pub fn rem_monic_quadratic(&self, beta: &Poly, gamma: &Poly) -> (Poly, Poly) {
         let mut c = self.0.clone();
         c.resize(c.len().max(2), Poly(Vec::new()));
         for k in (2..c.len()).rev() {
@@ -102,7 +102,7 @@ impl BiPoly {
 /// Resultant in `t` of two monic quadratics `t² + b1 t + c1`, `t² + b2 t + c2`
 /// (coefficients may be polynomials):
 /// `(c1 − c2)² + (b1 − b2)(b1 c2 − b2 c1)`.
-pub(crate) fn resultant_monic_quadratics(b1: &BiPoly, c1: &BiPoly, b2: &BiPoly, c2: &BiPoly) -> BiPoly {
+pub fn resultant_monic_quadratics(b1: &BiPoly, c1: &BiPoly, b2: &BiPoly, c2: &BiPoly) -> BiPoly {
     let dc = c1.minus(c2);
     let db = b1.minus(b2);
     dc.times(&dc).plus(&db.times(&b1.times(c2).minus(&b2.times(c1))))
@@ -116,7 +116,7 @@ const LEADING_REL_TOL: f64 = 1e-11;
 /// companion matrix whose imaginary part is below `imag_tol (1 + |z|)`.
 /// Every real root is among them (to the eigenvalue accuracy); some may be
 /// real parts of nearly real complex pairs, so callers must validate.
-pub(crate) fn real_root_candidates(c: &[f64], imag_tol: f64) -> Result<Vec<f64>, GeometryError> {
+pub fn real_root_candidates(c: &[f64], imag_tol: f64) -> Result<Vec<f64>, GeometryError> {
     let max = c.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     if !c.iter().all(|v| v.is_finite()) {
         return Err(GeometryError::NotFinite { what: "elimination polynomial" });
