@@ -27,6 +27,7 @@ mod render;
 mod robot;
 pub mod run;
 pub mod runfile;
+pub mod scenario_common;
 pub mod settings;
 pub mod stage;
 pub mod summary;

@@ -8,7 +8,9 @@
 //! text into validated parameters.
 //!
 //! Here: the sections every robot shares ([`CameraSection`],
-//! [`MeasurementSection`], [`Sign`]), the checks every schema uses
+//! [`MeasurementSection`], [`Sign`]), those of a robot whose start and
+//! target are points ([`PlantSection`], [`ControllerSection`],
+//! [`RunSection`]), the checks every schema uses
 //! ([`validate::Checker`]) and strict parsing ([`from_toml`]). Each robot's
 //! schema lives in its `robots` module, and `robots::registry` reads the
 //! `robot` key first and picks one. Every section serialises back to TOML
@@ -17,11 +19,13 @@
 mod error;
 mod estimator;
 mod model;
+mod sections;
 pub mod validate;
 
 pub use error::ScenarioError;
 pub use estimator::{DetectorSection, EstimatorSection, Locator};
 pub use model::*;
+pub use sections::*;
 
 use std::path::Path;
 

@@ -117,3 +117,16 @@ fn checker_ranges_say_which_bound() {
     assert!(e.contains("NaN") && e.contains("[0, 1]"), "{e}");
     assert!(c.finite("v", &[1.0, f64::INFINITY]).unwrap_err().to_string().contains("inf"));
 }
+
+#[test]
+fn a_law_s_name_is_how_a_scenario_writes_it() {
+    #[derive(serde::Serialize, serde::Deserialize)]
+    struct Doc {
+        law: LawName,
+    }
+    for law in [LawName::Direction, LawName::Line, LawName::LineJoint] {
+        let text = toml::to_string(&Doc { law }).unwrap();
+        assert_eq!(text.trim(), format!("law = \"{}\"", law.name()));
+        assert_eq!(toml::from_str::<Doc>(&text).unwrap().law, law);
+    }
+}

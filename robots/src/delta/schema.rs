@@ -1,45 +1,28 @@
-//! The Delta's scenario schema (`robot = "delta"`): its geometry and modes,
-//! start, laws and target; the `[camera]` and `[measurement]` tables are
-//! every robot's (`scenario`). Field names carry their units. Read and
-//! checked in [`super::validate`].
+//! The Delta's scenario schema (`robot = "delta"`): its geometry and modes;
+//! its `[plant]`, `[controller]` and `[run]` are `scenario`'s tables of a
+//! point start and target, the rest every robot's ([`ScenarioFile`]). Field
+//! names carry their units. Checked in [`super::validate`].
 //!
 //! Knows nothing of the stages: it turns text into validated parameters.
 
-use std::path::PathBuf;
-
-use kinematics::{CameraModel, GeometryError, NoiseModel};
 use nalgebra::Vector3;
 use serde::Deserialize;
 
-use scenario::{CameraSection, MeasurementSection, SupervisionSection};
+pub use scenario::{
+    Assembly, ControllerSection, DesiredSource as DeltaDesired, LawName as DeltaLawName, PlantSection, RunSection,
+};
+
+use crate::scenario_common::ScenarioFile;
 
 use super::model::{AssemblyMode, Delta, DeltaGeometry, ElbowMode, ARMS};
 
 /// A whole Delta scenario file.
-#[derive(Debug, Clone, Deserialize, serde::Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct DeltaScenario {
-    /// A short name for outputs.
-    pub name: String,
-    /// Must be `"delta"`.
-    pub robot: String,
-    /// The robot the controller and the estimator believe.
-    pub model: DeltaModelSection,
-    pub plant: DeltaPlantSection,
-    pub camera: CameraSection,
-    pub measurement: MeasurementSection,
-    pub controller: DeltaControllerSection,
-    pub run: DeltaRunSection,
-    /// Optional: the real-time loop's age bounds (every robot's `[supervision]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub supervision: Option<SupervisionSection>,
-    /// Optional: the edge detector's settings (every robot's `[estimator.detector]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub estimator: Option<scenario::EstimatorSection>,
-    /// The file it came from (for error messages); not a key.
-    #[serde(skip)]
-    pub origin: PathBuf,
-}
+pub type DeltaScenario = ScenarioFile<
+    DeltaModelSection,
+    PlantSection<[f64; 3], DeltaGeometrySection>,
+    ControllerSection,
+    RunSection<[f64; 3]>,
+>;
 
 /// Delta geometry (as the model module describes it).
 #[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
@@ -83,75 +66,6 @@ pub struct DeltaModelSection {
 pub enum Elbow {
     Out,
     In,
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum Assembly {
-    Below,
-    Above,
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct DeltaPlantSection {
-    /// Initial platform point (the plant starts at its true robot's IK of it).
-    pub start_m: [f64; 3],
-    pub max_joint_speed_rad_s: f64,
-    /// First-order actuator lag (s); 0 for none.
-    pub actuator_lag_s: f64,
-    /// Integration substeps per control period.
-    pub substeps: u32,
-    /// The plant's true geometry, if it differs from the model (calibration error).
-    pub true_geometry: Option<DeltaGeometrySection>,
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum DeltaLawName {
-    Direction,
-    Line,
-    /// The line features servoed through the joints.
-    #[serde(rename = "line-joint")]
-    LineJoint,
-}
-
-/// Where the desired features come from.
-#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum DeltaDesired {
-    /// The model's forearm lines at the target.
-    Model,
-    /// The lines measured in an image taken at the target ("teach by showing").
-    Image,
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct DeltaControllerSection {
-    pub law: DeltaLawName,
-    pub lambda_per_s: f64,
-    pub period_s: f64,
-    pub max_joint_speed_rad_s: f64,
-    pub desired: DeltaDesired,
-    /// Optional, `line-joint` only (default `true`): aim at sub-goals along
-    /// the joint-space segment while far from the target's joints; `false`
-    /// servoes on the target's lines from the first tick (the law as
-    /// written).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sub_goals: Option<bool>,
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct DeltaRunSection {
-    /// The platform point to reach.
-    pub target_m: [f64; 3],
-    pub duration_s: f64,
-    /// Final position error under which the run counts as converged.
-    pub tolerance_m: f64,
-    /// Seed of every random choice (image noise).
-    pub seed: u64,
 }
 
 impl DeltaGeometrySection {
@@ -209,30 +123,11 @@ impl DeltaScenario {
         }
     }
 
-    /// The calibrated camera. Valid after `validate`.
-    pub fn camera_model(&self) -> Result<CameraModel, GeometryError> {
-        self.camera.calibrated()
-    }
-
-    /// The true camera: the calibrated one unless `camera.true_pose` is set.
-    pub fn true_camera(&self) -> Result<CameraModel, GeometryError> {
-        self.camera.actual()
-    }
-
     pub fn start(&self) -> Vector3<f64> {
         Vector3::from(self.plant.start_m)
     }
 
     pub fn target(&self) -> Vector3<f64> {
         Vector3::from(self.run.target_m)
-    }
-
-    pub fn noise(&self) -> NoiseModel {
-        self.measurement.noise.into()
-    }
-
-    /// Number of control ticks in the run.
-    pub fn ticks(&self) -> u64 {
-        (self.run.duration_s / self.controller.period_s).round() as u64
     }
 }

@@ -1,60 +1,31 @@
-//! Reading and checking a Delta scenario: parse strictly, then every range
-//! the types cannot express, the geometry, the start and the target
-//! reachable and off the Type 1 and Type 2 singularities, and the camera:
-//! every forearm wholly in the image, in front of the camera, at the start
-//! and at the target. Each error names the file, the key and the value.
-
-use std::path::Path;
+//! Checking a Delta scenario beyond every robot's keys
+//! ([`ScenarioFile::validate`](crate::scenario_common::ScenarioFile::validate)):
+//! the geometry, the start and the target reachable and off the Type 1 and
+//! Type 2 singularities, and the camera: every forearm wholly in the image,
+//! in front of the camera, at the start and at the target. Each error names the file, the key and the value.
 
 use nalgebra::Vector3;
-use scenario::validate::{Checker, ControlRun};
+use scenario::validate::Checker;
 use scenario::ScenarioError;
 
 use super::model::{Delta, ARMS};
 use super::schema::{DeltaGeometrySection, DeltaScenario};
+use crate::scenario_common::Schema;
 
-impl DeltaScenario {
-    /// Read, parse and validate a scenario file.
-    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: path.to_path_buf(), source })?;
-        Self::parse(&text, path)
-    }
+impl Schema for DeltaScenario {
+    const ROBOT: &'static str = "delta";
 
-    /// Parse and validate scenario text; `origin` names it in errors.
-    pub fn parse(text: &str, origin: &Path) -> Result<Self, ScenarioError> {
-        let mut s: DeltaScenario = scenario::from_toml(text, origin)?;
-        s.origin = origin.to_path_buf();
-        s.validate()?;
-        Ok(s)
-    }
-
-    /// Check every value; called by `load`/`parse`, and again after overrides.
-    pub fn validate(&self) -> Result<(), ScenarioError> {
-        let c = Checker { origin: &self.origin };
-        c.names(&self.name, &self.robot, "delta")?;
-        check_geometry(&c, "model", &self.model.geometry_section())?;
+    fn check_geometry(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        check_geometry(c, "model", &self.model.geometry_section())?;
         if let Some(g) = &self.plant.true_geometry {
-            check_geometry(&c, "plant.true_geometry", g)?;
+            check_geometry(c, "plant.true_geometry", g)?;
         }
-        let p = &self.plant;
-        c.finite("plant.start_m", &p.start_m)?;
-        c.actuators(p.max_joint_speed_rad_s, p.actuator_lag_s, p.substeps)?;
-        c.camera(&self.camera)?;
-        c.supervision(&self.supervision)?;
-        c.estimator(&self.estimator)?;
-        let (ctl, run) = (&self.controller, &self.run);
-        c.control_and_run(&ControlRun {
-            lambda_per_s: ctl.lambda_per_s,
-            period_s: ctl.period_s,
-            max_joint_speed_rad_s: ctl.max_joint_speed_rad_s,
-            duration_s: run.duration_s,
-            tolerance_m: run.tolerance_m,
-        })?;
-        c.finite("run.target_m", &run.target_m)?;
+        Ok(())
+    }
 
-        let camera = self.camera_model().map_err(|e| c.fail("camera.pose", "", e.to_string()))?;
-        self.true_camera().map_err(|e| c.fail("camera.true_pose", "", e.to_string()))?;
+    fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        let (p, run) = (&self.plant, &self.run);
+        let camera = self.checked_cameras(c)?;
         let start = self.start();
         for (robot, who) in [(self.true_robot(), "the plant's robot"), (self.model_robot(), "the model")] {
             self.assemblable(&robot, &start).map_err(|e| {
@@ -95,7 +66,9 @@ impl DeltaScenario {
         }
         Ok(())
     }
+}
 
+impl DeltaScenario {
     /// `Ok` when `robot` reaches `p` in the scenario's working modes and its
     /// forward kinematics in the scenario's assembly mode gives `p` back.
     fn assemblable(&self, robot: &Delta, p: &Vector3<f64>) -> Result<(), String> {

@@ -13,7 +13,7 @@ use crate::settings::{Settings, Supervision};
 use crate::stage::{JointState, Sizes};
 use crate::summary::Summary;
 
-use super::build::{self, CameraKind};
+use super::build::CameraKind;
 use super::model::LEGS;
 use super::{bench, experiment, frame, map};
 
@@ -45,33 +45,11 @@ impl Robot for Fivebar {
     type Controller = super::law::Controller;
 
     fn settings(s: &Scenario) -> Settings<'_> {
-        Settings {
-            name: &s.name,
-            origin: &s.origin,
-            noise: s.noise(),
-            law: build::law_of(s).name(),
-            period_s: s.controller.period_s,
-            duration_s: s.run.duration_s,
-            max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
-            intrinsics: s.camera.intrinsics(),
-            c_from_b: s.camera.calibrated().ok().map(|c| c.c_from_b),
-            supervision: Supervision::resolve(&s.supervision, Self::SUPERVISION),
-            frame_rate_hz: s.camera.frame_rate_hz,
-            lambda_per_s: s.controller.lambda_per_s,
-            tolerance_m: s.run.tolerance_m,
-            tolerance_rad: None,
-            start: two(&s.start()),
-            target: two(&s.target()),
-        }
+        s.settings(Self::SUPERVISION)
     }
 
     fn common(s: &mut Scenario) -> Common<'_> {
-        Common {
-            origin: &mut s.origin,
-            camera: &mut s.camera,
-            measurement: &mut s.measurement,
-            duration_s: &mut s.run.duration_s,
-        }
+        s.common()
     }
 
     fn validate(s: &Scenario) -> Result<(), ScenarioError> {

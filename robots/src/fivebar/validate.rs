@@ -1,59 +1,29 @@
-//! Reading and checking a five-bar scenario: parse strictly, then every
-//! range the types cannot express, the start and the target reachable, the
-//! target off the singularities, the camera poses proper rotations. Each
-//! error names the file, the key and the value.
+//! Checking a five-bar scenario beyond every robot's keys
+//! ([`ScenarioFile::validate`](crate::scenario_common::ScenarioFile::validate)):
+//! the geometry, the start and the target reachable, the target off the
+//! singularities, the camera poses proper rotations. Each error names the
+//! file, the key and the value.
 
-use std::path::Path;
-
-use scenario::validate::{Checker, ControlRun};
+use scenario::validate::Checker;
 use scenario::ScenarioError;
 
 use super::schema::{GeometrySection, RobotSection, Scenario};
+use crate::scenario_common::Schema;
 
-impl Scenario {
-    /// Read, parse and validate a scenario file.
-    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: path.to_path_buf(), source })?;
-        Self::parse(&text, path)
-    }
+impl Schema for Scenario {
+    const ROBOT: &'static str = "fivebar";
 
-    /// Parse and validate scenario text; `origin` names it in errors.
-    pub fn parse(text: &str, origin: &Path) -> Result<Self, ScenarioError> {
-        let mut s: Scenario = scenario::from_toml(text, origin)?;
-        s.origin = origin.to_path_buf();
-        s.validate()?;
-        Ok(s)
-    }
-}
-
-impl Scenario {
-    /// Check every value; called by `load`/`parse`, and again after overrides.
-    pub fn validate(&self) -> Result<(), ScenarioError> {
-        let c = Checker { origin: &self.origin };
-        c.names(&self.name, &self.robot, "fivebar")?;
+    fn check_geometry(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
         let RobotSection { base_m, proximal_m, distal_m, leg_radius_m, .. } = &self.model;
-        check_geometry(&c, "model", base_m, proximal_m, distal_m, *leg_radius_m)?;
+        check_geometry(c, "model", base_m, proximal_m, distal_m, *leg_radius_m)?;
         if let Some(GeometrySection { base_m, proximal_m, distal_m, leg_radius_m }) = &self.plant.true_geometry {
-            check_geometry(&c, "plant.true_geometry", base_m, proximal_m, distal_m, *leg_radius_m)?;
+            check_geometry(c, "plant.true_geometry", base_m, proximal_m, distal_m, *leg_radius_m)?;
         }
-        c.finite("plant.start_m", &self.plant.start_m)?;
-        c.actuators(self.plant.max_joint_speed_rad_s, self.plant.actuator_lag_s, self.plant.substeps)?;
+        Ok(())
+    }
 
-        c.camera(&self.camera)?;
-        c.supervision(&self.supervision)?;
-        c.estimator(&self.estimator)?;
-
-        let (ctl, run) = (&self.controller, &self.run);
-        c.control_and_run(&ControlRun {
-            lambda_per_s: ctl.lambda_per_s,
-            period_s: ctl.period_s,
-            max_joint_speed_rad_s: ctl.max_joint_speed_rad_s,
-            duration_s: run.duration_s,
-            tolerance_m: run.tolerance_m,
-        })?;
-        c.finite("run.target_m", &run.target_m)?;
-
+    fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        let run = &self.run;
         // Reachability, before anything moves: the start for the plant's
         // true robot and for the model, the target for the model.
         let start = self.start();
@@ -69,8 +39,7 @@ impl Scenario {
         model.inverse_jacobian(&q_target, &self.target()).map_err(|e| {
             c.fail("run.target_m", format!("{:?}", run.target_m), format!("lies on a singularity of the robot: {e}"))
         })?;
-        self.camera_model().map_err(|e| c.fail("camera.pose", "", e.to_string()))?;
-        self.true_camera().map_err(|e| c.fail("camera.true_pose", "", e.to_string()))?;
+        self.checked_cameras(c)?;
         Ok(())
     }
 }

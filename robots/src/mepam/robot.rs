@@ -46,36 +46,11 @@ impl Robot for Mepam {
     }
 
     fn settings(s: &MepamScenario) -> Settings<'_> {
-        Settings {
-            name: &s.name,
-            origin: &s.origin,
-            noise: s.noise(),
-            law: match s.controller.law {
-                MepamLawName::Line => "line",
-                MepamLawName::LineJoint => "line-joint",
-            },
-            period_s: s.controller.period_s,
-            duration_s: s.run.duration_s,
-            max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
-            intrinsics: s.camera.intrinsics(),
-            c_from_b: s.camera.calibrated().ok().map(|c| c.c_from_b),
-            supervision: crate::settings::Supervision::resolve(&s.supervision, Self::SUPERVISION),
-            frame_rate_hz: s.camera.frame_rate_hz,
-            lambda_per_s: s.controller.lambda_per_s,
-            tolerance_m: s.run.tolerance_m,
-            tolerance_rad: Some(s.run.tolerance_rad),
-            start: s.start_vector(),
-            target: s.target_vector(),
-        }
+        s.settings(Self::SUPERVISION)
     }
 
     fn common(s: &mut MepamScenario) -> Common<'_> {
-        Common {
-            origin: &mut s.origin,
-            camera: &mut s.camera,
-            measurement: &mut s.measurement,
-            duration_s: &mut s.run.duration_s,
-        }
+        s.common()
     }
 
     fn validate(s: &MepamScenario) -> Result<(), ScenarioError> {

@@ -1,6 +1,7 @@
 //! The MEPaM scenario schema (`robot = "mepam"`, thesis chapter 5; the
-//! geometry as in [`super::model`]). Field names carry their units; the `[camera]` and
-//! `[measurement]` tables are every robot's (`scenario`). MEPaM has the line-based
+//! geometry as in [`super::model`]): its `[model]`, `[plant]`,
+//! `[controller]` and `[run]` tables, the rest every robot's
+//! ([`ScenarioFile`]). Field names carry their units. MEPaM has the line-based
 //! laws only (its rods never turn, so the leg-direction law sees nothing):
 //! `controller.law` is `"line"` (the default) or `"line-joint"`, and the
 //! desired lines come from the model.
@@ -8,41 +9,18 @@
 //! Knows nothing of the stages: it turns text into validated parameters.
 
 use std::f64::consts::PI;
-use std::path::PathBuf;
 
 use crate::mepam::model::{ArmGeometry, ElbowBranch, Mepam, MepamGeometry, Pose, ARMS};
-use kinematics::{CameraModel, GeometryError, NoiseModel};
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
 use serde::Deserialize;
 
-use scenario::{CameraSection, MeasurementSection, Sign, SupervisionSection};
+use scenario::validate::Checker;
+use scenario::{ScenarioError, Sign};
+
+use crate::scenario_common::{ControlCommon, ControllerKeys, PlantCommon, PlantKeys, RunCommon, RunKeys, ScenarioFile};
 
 /// A whole MEPaM scenario file.
-#[derive(Debug, Clone, Deserialize, serde::Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct MepamScenario {
-    /// A short name for outputs.
-    pub name: String,
-    /// Must be `"mepam"`.
-    pub robot: String,
-    /// The robot the controller, the estimator and (without a calibration
-    /// error) the plant and the camera share.
-    pub model: MepamModelSection,
-    pub plant: MepamPlantSection,
-    pub camera: CameraSection,
-    pub measurement: MeasurementSection,
-    pub controller: MepamControllerSection,
-    pub run: MepamRunSection,
-    /// Optional: the real-time loop's age bounds (every robot's `[supervision]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub supervision: Option<SupervisionSection>,
-    /// Optional: the edge detector's settings (every robot's `[estimator.detector]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub estimator: Option<scenario::EstimatorSection>,
-    /// The file it came from (for error messages); not a key.
-    #[serde(skip)]
-    pub origin: PathBuf,
-}
+pub type MepamScenario = ScenarioFile<MepamModelSection, MepamPlantSection, MepamControllerSection, MepamRunSection>;
 
 /// MEPaM geometry (thesis 5.6, `docs/mepam.md` "Layout") and elbow branches.
 #[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
@@ -163,28 +141,16 @@ pub fn orientation_error_rad(a: &Pose, b: &Pose) -> f64 {
 }
 
 impl MepamScenario {
-    /// The model robot (controller and estimator), also the plant's and the
-    /// camera's: the MEPaM schema has no calibration error on the robot.
+    /// The model robot (controller and estimator).
     pub fn model_robot(&self) -> Mepam {
         Mepam { geometry: self.model.geometry(), elbows: self.model.elbows() }
     }
 
-    /// The true robot (plant and camera).
     /// The true robot (plant and camera): the model unless
     /// `plant.true_geometry` is set.
     pub fn true_robot(&self) -> Mepam {
         let g = self.plant.true_geometry.as_ref().unwrap_or(&self.model);
         Mepam { geometry: g.geometry(), elbows: g.elbows() }
-    }
-
-    /// The calibrated camera. Valid after `validate`.
-    pub fn camera_model(&self) -> Result<CameraModel, GeometryError> {
-        self.camera.calibrated()
-    }
-
-    /// The true camera: the calibrated one unless `camera.true_pose` is set.
-    pub fn true_camera(&self) -> Result<CameraModel, GeometryError> {
-        self.camera.actual()
     }
 
     pub fn start(&self) -> Pose {
@@ -203,28 +169,73 @@ impl MepamScenario {
 
     /// The target as six numbers `(x, y, z, φ1, φ2, φ3)`.
     pub fn target_vector(&self) -> [f64; 6] {
-        let (p, a) = (&self.run.target_position_m, &self.run.target_rpy_rad);
-        [p[0], p[1], p[2], a[0], a[1], a[2]]
+        six(&self.run.target_position_m, &self.run.target_rpy_rad)
     }
 
     /// The start as six numbers `(x, y, z, φ1, φ2, φ3)`.
     pub fn start_vector(&self) -> [f64; 6] {
-        let (p, a) = (&self.plant.start_position_m, &self.plant.start_rpy_rad);
-        [p[0], p[1], p[2], a[0], a[1], a[2]]
+        six(&self.plant.start_position_m, &self.plant.start_rpy_rad)
     }
+}
 
-    pub fn noise(&self) -> NoiseModel {
-        self.measurement.noise.into()
-    }
-
-    /// Number of control ticks in the run.
-    pub fn ticks(&self) -> u64 {
-        (self.run.duration_s / self.controller.period_s).round() as u64
-    }
+/// A position and angles as the six numbers `(x, y, z, φ1, φ2, φ3)`.
+fn six(p: &[f64; 3], a: &[f64; 3]) -> [f64; 6] {
+    [p[0], p[1], p[2], a[0], a[1], a[2]]
 }
 
 /// `π`, the largest orientation tolerance that means anything.
 pub(crate) const MAX_ANGLE_RAD: f64 = PI;
+
+impl PlantKeys for MepamPlantSection {
+    fn keys(&self) -> PlantCommon {
+        PlantCommon {
+            start: six(&self.start_position_m, &self.start_rpy_rad),
+            max_joint_speed_rad_s: self.max_joint_speed_rad_s,
+            actuator_lag_s: self.actuator_lag_s,
+            substeps: self.substeps,
+        }
+    }
+
+    fn check_start(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        c.finite("plant.start_position_m", &self.start_position_m)?;
+        c.finite("plant.start_rpy_rad", &self.start_rpy_rad)
+    }
+}
+
+impl ControllerKeys for MepamControllerSection {
+    fn keys(&self) -> ControlCommon {
+        ControlCommon {
+            law: match self.law {
+                MepamLawName::Line => "line",
+                MepamLawName::LineJoint => "line-joint",
+            },
+            lambda_per_s: self.lambda_per_s,
+            period_s: self.period_s,
+            max_joint_speed_rad_s: self.max_joint_speed_rad_s,
+        }
+    }
+}
+
+impl RunKeys for MepamRunSection {
+    fn keys(&self) -> RunCommon {
+        RunCommon {
+            target: six(&self.target_position_m, &self.target_rpy_rad),
+            duration_s: self.duration_s,
+            tolerance_m: self.tolerance_m,
+            tolerance_rad: Some(self.tolerance_rad),
+        }
+    }
+
+    fn duration_s_mut(&mut self) -> &mut f64 {
+        &mut self.duration_s
+    }
+
+    fn check_target(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        c.range("run.tolerance_rad", self.tolerance_rad, 0.0, MAX_ANGLE_RAD, false)?;
+        c.finite("run.target_position_m", &self.target_position_m)?;
+        c.finite("run.target_rpy_rad", &self.target_rpy_rad)
+    }
+}
 
 #[cfg(test)]
 mod tests;

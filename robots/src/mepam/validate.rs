@@ -1,37 +1,17 @@
-//! Checks of a MEPaM scenario that the types cannot express. Each error
-//! names the file, the key and the value.
+//! Checks of a MEPaM scenario beyond every robot's keys
+//! ([`ScenarioFile::validate`](crate::scenario_common::ScenarioFile::validate)):
+//! no five-bar key, the geometry, the start and the target reachable and off
+//! the singularities, every rod in view. Each error names the file, the key
+//! and the value.
 
 use std::path::Path;
 
 use crate::mepam::model::{Mepam, Pose, ARMS};
 
-use crate::mepam::schema::{MepamModelSection, MepamScenario, MAX_ANGLE_RAD};
-use scenario::validate::{Checker, ControlRun};
+use crate::mepam::schema::{MepamModelSection, MepamScenario};
+use crate::scenario_common::Schema;
+use scenario::validate::Checker;
 use scenario::ScenarioError;
-
-impl MepamScenario {
-    /// Read, parse and validate a MEPaM scenario file.
-    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: path.to_path_buf(), source })?;
-        Self::parse(&text, path)
-    }
-
-    /// Parse and validate scenario text; `origin` names it in errors. Keys of
-    /// the five-bar schema are refused by name first.
-    pub fn parse(text: &str, origin: &Path) -> Result<Self, ScenarioError> {
-        let parse_error = |e: toml::de::Error| ScenarioError::Parse {
-            path: origin.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        };
-        let table: toml::Table = toml::from_str(text).map_err(parse_error)?;
-        refuse_fivebar_keys(&table, origin)?;
-        let mut s: MepamScenario = toml::from_str(text).map_err(parse_error)?;
-        s.origin = origin.to_path_buf();
-        s.validate()?;
-        Ok(s)
-    }
-}
 
 /// Keys of the five-bar schema, with what a MEPaM scenario says instead.
 const FIVEBAR_KEYS: [(&str, &str, &str); 10] = [
@@ -67,44 +47,30 @@ pub(crate) fn refuse_fivebar_keys(table: &toml::Table, origin: &Path) -> Result<
     Ok(())
 }
 
-impl MepamScenario {
-    /// Check every value; called by `load`/`parse`, and again after overrides.
-    pub fn validate(&self) -> Result<(), ScenarioError> {
-        let c = Checker { origin: &self.origin };
-        c.names(&self.name, &self.robot, "mepam")?;
-        check_model(&c, "model", &self.model)?;
+impl Schema for MepamScenario {
+    const ROBOT: &'static str = "mepam";
+
+    fn check_geometry(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        check_model(c, "model", &self.model)?;
         if let Some(g) = &self.plant.true_geometry {
-            check_model(&c, "plant.true_geometry", g)?;
+            check_model(c, "plant.true_geometry", g)?;
         }
+        Ok(())
+    }
 
-        let p = &self.plant;
-        c.finite("plant.start_position_m", &p.start_position_m)?;
-        c.finite("plant.start_rpy_rad", &p.start_rpy_rad)?;
-        c.actuators(p.max_joint_speed_rad_s, p.actuator_lag_s, p.substeps)?;
-        c.camera(&self.camera)?;
-        c.supervision(&self.supervision)?;
-        c.estimator(&self.estimator)?;
+    /// Keys of the five-bar schema are refused by name first.
+    fn screen(text: &str, origin: &Path) -> Result<(), ScenarioError> {
+        refuse_fivebar_keys(&scenario::from_toml(text, origin)?, origin)
+    }
 
-        let (ctl, run) = (&self.controller, &self.run);
-        c.control_and_run(&ControlRun {
-            lambda_per_s: ctl.lambda_per_s,
-            period_s: ctl.period_s,
-            max_joint_speed_rad_s: ctl.max_joint_speed_rad_s,
-            duration_s: run.duration_s,
-            tolerance_m: run.tolerance_m,
-        })?;
-        c.range("run.tolerance_rad", run.tolerance_rad, 0.0, MAX_ANGLE_RAD, false)?;
-        c.finite("run.target_position_m", &run.target_position_m)?;
-        c.finite("run.target_rpy_rad", &run.target_rpy_rad)?;
-
-        let camera = self.camera_model().map_err(|e| c.fail("camera.pose", "", e.to_string()))?;
-        self.true_camera().map_err(|e| c.fail("camera.true_pose", "", e.to_string()))?;
+    fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        let camera = self.checked_cameras(c)?;
         let model = self.model_robot();
-        reachable(&c, &model, "plant.start_position_m", &self.start(), &self.start_vector(), "the start")?;
-        reachable(&c, &model, "run.target_position_m", &self.target(), &self.target_vector(), "the target")?;
+        reachable(c, &model, "plant.start_position_m", &self.start(), &self.start_vector(), "the start")?;
+        reachable(c, &model, "run.target_position_m", &self.target(), &self.target_vector(), "the target")?;
         if self.plant.true_geometry.is_some() {
             let what = "the start, by the true robot,";
-            reachable(&c, &self.true_robot(), "plant.true_geometry", &self.start(), &self.start_vector(), what)?;
+            reachable(c, &self.true_robot(), "plant.true_geometry", &self.start(), &self.start_vector(), what)?;
         }
         model.inverse_jacobian(&self.target()).map_err(|e| {
             c.fail(
