@@ -46,13 +46,14 @@ pub struct GeometrySection {
 }
 
 impl RobotSection {
+    /// The geometry keys of `[model]`.
+    pub fn geometry_section(&self) -> GeometrySection {
+        let Self { base_m, proximal_m, distal_m, leg_radius_m, .. } = *self;
+        GeometrySection { base_m, proximal_m, distal_m, leg_radius_m }
+    }
+
     pub fn geometry(&self) -> FiveBarGeometry {
-        FiveBarGeometry {
-            base_m: self.base_m.map(|p| Vector2::new(p[0], p[1])),
-            proximal_m: self.proximal_m,
-            distal_m: self.distal_m,
-            leg_radius_m: self.leg_radius_m,
-        }
+        self.geometry_section().geometry()
     }
 
     pub fn working_mode(&self) -> WorkingMode {

@@ -7,17 +7,16 @@
 use scenario::validate::Checker;
 use scenario::ScenarioError;
 
-use super::schema::{GeometrySection, RobotSection, Scenario};
+use super::schema::{GeometrySection, Scenario};
 use crate::scenario_common::Schema;
 
 impl Schema for Scenario {
     const ROBOT: &'static str = "fivebar";
 
     fn check_geometry(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
-        let RobotSection { base_m, proximal_m, distal_m, leg_radius_m, .. } = &self.model;
-        check_geometry(c, "model", base_m, proximal_m, distal_m, *leg_radius_m)?;
-        if let Some(GeometrySection { base_m, proximal_m, distal_m, leg_radius_m }) = &self.plant.true_geometry {
-            check_geometry(c, "plant.true_geometry", base_m, proximal_m, distal_m, *leg_radius_m)?;
+        check_geometry(c, "model", &self.model.geometry_section())?;
+        if let Some(g) = &self.plant.true_geometry {
+            check_geometry(c, "plant.true_geometry", g)?;
         }
         Ok(())
     }
@@ -44,14 +43,8 @@ impl Schema for Scenario {
     }
 }
 
-fn check_geometry(
-    c: &Checker<'_>,
-    prefix: &str,
-    base: &[[f64; 2]; 2],
-    l1: &[f64; 2],
-    l2: &[f64; 2],
-    r: f64,
-) -> Result<(), ScenarioError> {
+fn check_geometry(c: &Checker<'_>, prefix: &str, g: &GeometrySection) -> Result<(), ScenarioError> {
+    let GeometrySection { base_m: base, proximal_m: l1, distal_m: l2, leg_radius_m: r } = g;
     c.finite(&format!("{prefix}.base_m"), &[base[0][0], base[0][1], base[1][0], base[1][1]])?;
     for (i, v) in l1.iter().enumerate() {
         c.range(&format!("{prefix}.proximal_m[{i}]"), *v, 0.0, 100.0, false)?;
@@ -59,7 +52,7 @@ fn check_geometry(
     for (i, v) in l2.iter().enumerate() {
         c.range(&format!("{prefix}.distal_m[{i}]"), *v, 0.0, 100.0, false)?;
     }
-    c.range(&format!("{prefix}.leg_radius_m"), r, 0.0, 1.0, false)?;
+    c.range(&format!("{prefix}.leg_radius_m"), *r, 0.0, 1.0, false)?;
     let gap = ((base[1][0] - base[0][0]).powi(2) + (base[1][1] - base[0][1]).powi(2)).sqrt();
     if !(gap > 0.0) {
         return Err(c.fail(&format!("{prefix}.base_m"), format!("{base:?}"), "the two base points must differ"));
