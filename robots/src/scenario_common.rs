@@ -4,8 +4,9 @@
 //! Written here once: reading and checking the file (the keys every robot
 //! has, then the robot's own checks, [`Schema`]), and the [`Settings`] and
 //! [`Common`] sections it gives. The generic code reads a robot's tables
-//! through [`PlantKeys`], [`ControllerKeys`] and [`RunKeys`], implemented
-//! here for `scenario`'s point-start tables and by a robot for its own.
+//! through [`ModelKeys`], [`PlantKeys`], [`ControllerKeys`] and
+//! [`RunKeys`] (the last three implemented here for `scenario`'s
+//! point-start tables) and checks its geometry through [`GeometryKeys`].
 
 use std::path::{Path, PathBuf};
 
@@ -79,9 +80,26 @@ pub struct RunCommon {
     pub tolerance_rad: Option<f64>,
 }
 
+/// A robot's geometry table: `[model]`'s geometry keys or
+/// `[plant.true_geometry]`.
+pub trait GeometryKeys {
+    /// `Err` naming the key (under `prefix`) whose value makes no robot.
+    fn check(&self, c: &Checker<'_>, prefix: &str) -> Result<(), ScenarioError>;
+}
+
+/// A robot's `[model]` table.
+pub trait ModelKeys {
+    type Geometry: GeometryKeys;
+    /// Its geometry keys, as `[plant.true_geometry]` writes them.
+    fn geometry_keys(&self) -> Self::Geometry;
+}
+
 /// A robot's `[plant]` table.
 pub trait PlantKeys {
+    type Geometry: GeometryKeys;
     fn keys(&self) -> PlantCommon;
+    /// The true robot's geometry, where it differs from the model's.
+    fn true_geometry(&self) -> Option<&Self::Geometry>;
     /// `Err` naming the start's key where one of its numbers is not finite.
     fn check_start(&self, c: &Checker<'_>) -> Result<(), ScenarioError>;
 }
@@ -101,14 +119,11 @@ pub trait RunKeys {
     fn check_target(&self, c: &Checker<'_>) -> Result<(), ScenarioError>;
 }
 
-/// What a robot checks of its own scenario; [`ScenarioFile::validate`]
-/// checks the rest, in file order.
+/// What a robot checks of its whole scenario; [`ScenarioFile::validate`]
+/// checks every table first, in file order.
 pub trait Schema {
     /// The `robot` key's value.
     const ROBOT: &'static str;
-    /// `[model]` and `[plant.true_geometry]`, checked right after `name`
-    /// and `robot`.
-    fn check_geometry(&self, c: &Checker<'_>) -> Result<(), ScenarioError>;
     /// What needs the whole scenario (the start and the target reachable,
     /// off the singularities, the legs in view), after every table's ranges.
     fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError>;
@@ -125,7 +140,9 @@ pub fn padded(v: &[f64]) -> [f64; MAX_COORDS] {
     std::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
 }
 
-impl<S: AsRef<[f64]>, G> PlantKeys for PlantSection<S, G> {
+impl<S: AsRef<[f64]>, G: GeometryKeys> PlantKeys for PlantSection<S, G> {
+    type Geometry = G;
+
     fn keys(&self) -> PlantCommon {
         PlantCommon {
             start: padded(self.start_m.as_ref()),
@@ -133,6 +150,10 @@ impl<S: AsRef<[f64]>, G> PlantKeys for PlantSection<S, G> {
             actuator_lag_s: self.actuator_lag_s,
             substeps: self.substeps,
         }
+    }
+
+    fn true_geometry(&self) -> Option<&G> {
+        self.true_geometry.as_ref()
     }
 
     fn check_start(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
@@ -237,6 +258,7 @@ impl<M, P: PlantKeys, C: ControllerKeys, R: RunKeys> ScenarioFile<M, P, C, R> {
 
 impl<M, P, C, R> ScenarioFile<M, P, C, R>
 where
+    M: ModelKeys,
     P: PlantKeys,
     C: ControllerKeys,
     R: RunKeys,
@@ -263,7 +285,10 @@ where
     pub fn validate(&self) -> Result<(), ScenarioError> {
         let c = Checker { origin: &self.origin };
         c.names(&self.name, &self.robot, Self::ROBOT)?;
-        self.check_geometry(&c)?;
+        self.model.geometry_keys().check(&c, "model")?;
+        if let Some(g) = self.plant.true_geometry() {
+            g.check(&c, "plant.true_geometry")?;
+        }
         let plant = self.plant.keys();
         self.plant.check_start(&c)?;
         c.actuators(plant.max_joint_speed_rad_s, plant.actuator_lag_s, plant.substeps)?;

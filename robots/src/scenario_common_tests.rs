@@ -15,16 +15,22 @@ struct Arm {
 
 type Point = ScenarioFile<Arm, PlantSection<[f64; 2], Arm>, ControllerSection, RunSection<[f64; 2]>>;
 
+impl GeometryKeys for Arm {
+    fn check(&self, c: &Checker<'_>, prefix: &str) -> Result<(), ScenarioError> {
+        c.range(&format!("{prefix}.length_m"), self.length_m, 0.0, 10.0, false)
+    }
+}
+
+impl ModelKeys for Arm {
+    type Geometry = Arm;
+
+    fn geometry_keys(&self) -> Arm {
+        *self
+    }
+}
+
 impl Schema for Point {
     const ROBOT: &'static str = "point";
-
-    fn check_geometry(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
-        c.range("model.length_m", self.model.length_m, 0.0, 10.0, false)?;
-        match &self.plant.true_geometry {
-            Some(g) => c.range("plant.true_geometry.length_m", g.length_m, 0.0, 10.0, false),
-            None => Ok(()),
-        }
-    }
 
     fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
         let [x, y] = self.run.target_m;

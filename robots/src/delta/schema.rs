@@ -12,7 +12,7 @@ pub use scenario::{
     Assembly, ControllerSection, DesiredSource as DeltaDesired, LawName as DeltaLawName, PlantSection, RunSection,
 };
 
-use crate::scenario_common::ScenarioFile;
+use crate::scenario_common::{ModelKeys, ScenarioFile};
 
 use super::model::{AssemblyMode, Delta, DeltaGeometry, ElbowMode, ARMS};
 
@@ -92,6 +92,14 @@ impl DeltaModelSection {
             forearm_radius_m: self.forearm_radius_m,
             arm_angles_deg: self.arm_angles_deg,
         }
+    }
+}
+
+impl ModelKeys for DeltaModelSection {
+    type Geometry = DeltaGeometrySection;
+
+    fn geometry_keys(&self) -> DeltaGeometrySection {
+        self.geometry_section()
     }
 }
 

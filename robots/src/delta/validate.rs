@@ -10,18 +10,10 @@ use scenario::ScenarioError;
 
 use super::model::{Delta, ARMS};
 use super::schema::{DeltaGeometrySection, DeltaScenario};
-use crate::scenario_common::Schema;
+use crate::scenario_common::{GeometryKeys, Schema};
 
 impl Schema for DeltaScenario {
     const ROBOT: &'static str = "delta";
-
-    fn check_geometry(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
-        check_geometry(c, "model", &self.model.geometry_section())?;
-        if let Some(g) = &self.plant.true_geometry {
-            check_geometry(c, "plant.true_geometry", g)?;
-        }
-        Ok(())
-    }
 
     fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
         let (p, run) = (&self.plant, &self.run);
@@ -82,23 +74,25 @@ impl DeltaScenario {
     }
 }
 
-fn check_geometry(c: &Checker<'_>, prefix: &str, g: &DeltaGeometrySection) -> Result<(), ScenarioError> {
-    for (key, v) in [
-        ("base_radius_m", g.base_radius_m),
-        ("platform_radius_m", g.platform_radius_m),
-        ("upper_arm_m", g.upper_arm_m),
-        ("forearm_m", g.forearm_m),
-    ] {
-        c.range(&format!("{prefix}.{key}"), v, 0.0, 100.0, false)?;
-    }
-    c.range(&format!("{prefix}.forearm_radius_m"), g.forearm_radius_m, 0.0, 1.0, false)?;
-    c.finite(&format!("{prefix}.arm_angles_deg"), &g.arm_angles_deg)?;
-    for i in 0..ARMS {
-        let apart = (g.arm_angles_deg[i] - g.arm_angles_deg[(i + 1) % ARMS]).rem_euclid(360.0);
-        if !(apart > 1e-6 && apart < 360.0 - 1e-6) {
-            let value = format!("{:?}", g.arm_angles_deg);
-            return Err(c.fail(&format!("{prefix}.arm_angles_deg"), value, "the three arms' azimuths must differ"));
+impl GeometryKeys for DeltaGeometrySection {
+    fn check(&self, c: &Checker<'_>, prefix: &str) -> Result<(), ScenarioError> {
+        for (key, v) in [
+            ("base_radius_m", self.base_radius_m),
+            ("platform_radius_m", self.platform_radius_m),
+            ("upper_arm_m", self.upper_arm_m),
+            ("forearm_m", self.forearm_m),
+        ] {
+            c.range(&format!("{prefix}.{key}"), v, 0.0, 100.0, false)?;
         }
+        c.range(&format!("{prefix}.forearm_radius_m"), self.forearm_radius_m, 0.0, 1.0, false)?;
+        c.finite(&format!("{prefix}.arm_angles_deg"), &self.arm_angles_deg)?;
+        for i in 0..ARMS {
+            let apart = (self.arm_angles_deg[i] - self.arm_angles_deg[(i + 1) % ARMS]).rem_euclid(360.0);
+            if !(apart > 1e-6 && apart < 360.0 - 1e-6) {
+                let value = format!("{:?}", self.arm_angles_deg);
+                return Err(c.fail(&format!("{prefix}.arm_angles_deg"), value, "the three arms' azimuths must differ"));
+            }
+        }
+        self.geometry().validate().map_err(|e| c.fail(prefix, "", e.to_string()))
     }
-    g.geometry().validate().map_err(|e| c.fail(prefix, "", e.to_string()))
 }

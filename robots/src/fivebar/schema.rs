@@ -12,7 +12,7 @@ use serde::Deserialize;
 use scenario::Sign;
 pub use scenario::{Assembly, ControllerSection, DesiredSource, LawName, PlantSection, RunSection};
 
-use crate::scenario_common::ScenarioFile;
+use crate::scenario_common::{ModelKeys, ScenarioFile};
 
 use super::model::{AssemblyMode, FiveBar, FiveBarGeometry, RootSign, WorkingMode};
 
@@ -46,14 +46,8 @@ pub struct GeometrySection {
 }
 
 impl RobotSection {
-    /// The geometry keys of `[model]`.
-    pub fn geometry_section(&self) -> GeometrySection {
-        let Self { base_m, proximal_m, distal_m, leg_radius_m, .. } = *self;
-        GeometrySection { base_m, proximal_m, distal_m, leg_radius_m }
-    }
-
     pub fn geometry(&self) -> FiveBarGeometry {
-        self.geometry_section().geometry()
+        self.geometry_keys().geometry()
     }
 
     pub fn working_mode(&self) -> WorkingMode {
@@ -68,6 +62,15 @@ impl RobotSection {
             Assembly::Below => AssemblyMode::Below,
             Assembly::Above => AssemblyMode::Above,
         }
+    }
+}
+
+impl ModelKeys for RobotSection {
+    type Geometry = GeometrySection;
+
+    fn geometry_keys(&self) -> GeometrySection {
+        let Self { base_m, proximal_m, distal_m, leg_radius_m, .. } = *self;
+        GeometrySection { base_m, proximal_m, distal_m, leg_radius_m }
     }
 }
 

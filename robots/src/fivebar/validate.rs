@@ -8,18 +8,10 @@ use scenario::validate::Checker;
 use scenario::ScenarioError;
 
 use super::schema::{GeometrySection, Scenario};
-use crate::scenario_common::Schema;
+use crate::scenario_common::{GeometryKeys, Schema};
 
 impl Schema for Scenario {
     const ROBOT: &'static str = "fivebar";
-
-    fn check_geometry(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
-        check_geometry(c, "model", &self.model.geometry_section())?;
-        if let Some(g) = &self.plant.true_geometry {
-            check_geometry(c, "plant.true_geometry", g)?;
-        }
-        Ok(())
-    }
 
     fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
         let run = &self.run;
@@ -43,19 +35,21 @@ impl Schema for Scenario {
     }
 }
 
-fn check_geometry(c: &Checker<'_>, prefix: &str, g: &GeometrySection) -> Result<(), ScenarioError> {
-    let GeometrySection { base_m: base, proximal_m: l1, distal_m: l2, leg_radius_m: r } = g;
-    c.finite(&format!("{prefix}.base_m"), &[base[0][0], base[0][1], base[1][0], base[1][1]])?;
-    for (i, v) in l1.iter().enumerate() {
-        c.range(&format!("{prefix}.proximal_m[{i}]"), *v, 0.0, 100.0, false)?;
+impl GeometryKeys for GeometrySection {
+    fn check(&self, c: &Checker<'_>, prefix: &str) -> Result<(), ScenarioError> {
+        let GeometrySection { base_m: base, proximal_m: l1, distal_m: l2, leg_radius_m: r } = self;
+        c.finite(&format!("{prefix}.base_m"), &[base[0][0], base[0][1], base[1][0], base[1][1]])?;
+        for (i, v) in l1.iter().enumerate() {
+            c.range(&format!("{prefix}.proximal_m[{i}]"), *v, 0.0, 100.0, false)?;
+        }
+        for (i, v) in l2.iter().enumerate() {
+            c.range(&format!("{prefix}.distal_m[{i}]"), *v, 0.0, 100.0, false)?;
+        }
+        c.range(&format!("{prefix}.leg_radius_m"), *r, 0.0, 1.0, false)?;
+        let gap = ((base[1][0] - base[0][0]).powi(2) + (base[1][1] - base[0][1]).powi(2)).sqrt();
+        if !(gap > 0.0) {
+            return Err(c.fail(&format!("{prefix}.base_m"), format!("{base:?}"), "the two base points must differ"));
+        }
+        Ok(())
     }
-    for (i, v) in l2.iter().enumerate() {
-        c.range(&format!("{prefix}.distal_m[{i}]"), *v, 0.0, 100.0, false)?;
-    }
-    c.range(&format!("{prefix}.leg_radius_m"), *r, 0.0, 1.0, false)?;
-    let gap = ((base[1][0] - base[0][0]).powi(2) + (base[1][1] - base[0][1]).powi(2)).sqrt();
-    if !(gap > 0.0) {
-        return Err(c.fail(&format!("{prefix}.base_m"), format!("{base:?}"), "the two base points must differ"));
-    }
-    Ok(())
 }

@@ -17,7 +17,9 @@ use serde::Deserialize;
 use scenario::validate::Checker;
 use scenario::{ScenarioError, Sign};
 
-use crate::scenario_common::{ControlCommon, ControllerKeys, PlantCommon, PlantKeys, RunCommon, RunKeys, ScenarioFile};
+use crate::scenario_common::{
+    ControlCommon, ControllerKeys, ModelKeys, PlantCommon, PlantKeys, RunCommon, RunKeys, ScenarioFile,
+};
 
 /// A whole MEPaM scenario file.
 pub type MepamScenario = ScenarioFile<MepamModelSection, MepamPlantSection, MepamControllerSection, MepamRunSection>;
@@ -186,7 +188,17 @@ fn six(p: &[f64; 3], a: &[f64; 3]) -> [f64; 6] {
 /// `π`, the largest orientation tolerance that means anything.
 pub(crate) const MAX_ANGLE_RAD: f64 = PI;
 
+impl ModelKeys for MepamModelSection {
+    type Geometry = Self;
+
+    fn geometry_keys(&self) -> Self {
+        *self
+    }
+}
+
 impl PlantKeys for MepamPlantSection {
+    type Geometry = MepamModelSection;
+
     fn keys(&self) -> PlantCommon {
         PlantCommon {
             start: six(&self.start_position_m, &self.start_rpy_rad),
@@ -194,6 +206,10 @@ impl PlantKeys for MepamPlantSection {
             actuator_lag_s: self.actuator_lag_s,
             substeps: self.substeps,
         }
+    }
+
+    fn true_geometry(&self) -> Option<&MepamModelSection> {
+        self.true_geometry.as_ref()
     }
 
     fn check_start(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {

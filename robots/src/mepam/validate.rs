@@ -9,7 +9,7 @@ use std::path::Path;
 use crate::mepam::model::{Mepam, Pose, ARMS};
 
 use crate::mepam::schema::{MepamModelSection, MepamScenario};
-use crate::scenario_common::Schema;
+use crate::scenario_common::{GeometryKeys, Schema};
 use scenario::validate::Checker;
 use scenario::ScenarioError;
 
@@ -49,14 +49,6 @@ pub(crate) fn refuse_fivebar_keys(table: &toml::Table, origin: &Path) -> Result<
 
 impl Schema for MepamScenario {
     const ROBOT: &'static str = "mepam";
-
-    fn check_geometry(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
-        check_model(c, "model", &self.model)?;
-        if let Some(g) = &self.plant.true_geometry {
-            check_model(c, "plant.true_geometry", g)?;
-        }
-        Ok(())
-    }
 
     /// Keys of the five-bar schema are refused by name first.
     fn screen(text: &str, origin: &Path) -> Result<(), ScenarioError> {
@@ -117,35 +109,37 @@ fn reachable(
     robot.check_slides(&ik.slides_m).map_err(fail)
 }
 
-/// The checks of a MEPaM geometry table (`[model]` or `[plant.true_geometry]`).
-fn check_model(c: &Checker<'_>, prefix: &str, m: &MepamModelSection) -> Result<(), ScenarioError> {
-    c.range(&format!("{prefix}.plane_radius_m"), m.plane_radius_m, 0.0, 10.0, false)?;
-    c.finite(&format!("{prefix}.azimuths_deg"), &m.azimuths_deg)?;
-    for i in 0..ARMS {
-        let j = (i + 1) % ARMS;
-        let apart = (m.azimuths_deg[i] - m.azimuths_deg[j]).rem_euclid(360.0);
-        if !(apart > 1e-6 && apart < 360.0 - 1e-6) {
-            let value = format!("{:?}", m.azimuths_deg);
-            return Err(c.fail(&format!("{prefix}.azimuths_deg"), value, "the three driving planes must differ"));
+/// A MEPaM geometry table (`[model]` or `[plant.true_geometry]`).
+impl GeometryKeys for MepamModelSection {
+    fn check(&self, c: &Checker<'_>, prefix: &str) -> Result<(), ScenarioError> {
+        c.range(&format!("{prefix}.plane_radius_m"), self.plane_radius_m, 0.0, 10.0, false)?;
+        c.finite(&format!("{prefix}.azimuths_deg"), &self.azimuths_deg)?;
+        for i in 0..ARMS {
+            let j = (i + 1) % ARMS;
+            let apart = (self.azimuths_deg[i] - self.azimuths_deg[j]).rem_euclid(360.0);
+            if !(apart > 1e-6 && apart < 360.0 - 1e-6) {
+                let value = format!("{:?}", self.azimuths_deg);
+                return Err(c.fail(&format!("{prefix}.azimuths_deg"), value, "the three driving planes must differ"));
+            }
         }
+        c.finite(&format!("{prefix}.sun_m"), &self.sun_m)?;
+        c.range(&format!("{prefix}.link_a_m"), self.link_a_m, 0.0, 10.0, false)?;
+        c.range(&format!("{prefix}.link_b_m"), self.link_b_m, 0.0, 10.0, false)?;
+        for (i, v) in self.platform_vertices_m.iter().enumerate() {
+            c.finite(&format!("{prefix}.platform_vertices_m[{i}]"), v)?;
+        }
+        let v = self.geometry().vertices_e_m;
+        let area_m2 = (v[1] - v[0]).cross(&(v[2] - v[0])).norm() / 2.0;
+        if !(area_m2 > 1e-8) {
+            let value = format!("{:?}", self.platform_vertices_m);
+            return Err(c.fail(
+                &format!("{prefix}.platform_vertices_m"),
+                value,
+                "the platform's vertices must not be collinear",
+            ));
+        }
+        c.range(&format!("{prefix}.rod_radius_m"), self.rod_radius_m, 0.0, 1.0, false)?;
+        c.range(&format!("{prefix}.rod_length_m"), self.rod_length_m, 0.0, 100.0, false)?;
+        Ok(())
     }
-    c.finite(&format!("{prefix}.sun_m"), &m.sun_m)?;
-    c.range(&format!("{prefix}.link_a_m"), m.link_a_m, 0.0, 10.0, false)?;
-    c.range(&format!("{prefix}.link_b_m"), m.link_b_m, 0.0, 10.0, false)?;
-    for (i, v) in m.platform_vertices_m.iter().enumerate() {
-        c.finite(&format!("{prefix}.platform_vertices_m[{i}]"), v)?;
-    }
-    let v = m.geometry().vertices_e_m;
-    let area_m2 = (v[1] - v[0]).cross(&(v[2] - v[0])).norm() / 2.0;
-    if !(area_m2 > 1e-8) {
-        let value = format!("{:?}", m.platform_vertices_m);
-        return Err(c.fail(
-            &format!("{prefix}.platform_vertices_m"),
-            value,
-            "the platform's vertices must not be collinear",
-        ));
-    }
-    c.range(&format!("{prefix}.rod_radius_m"), m.rod_radius_m, 0.0, 1.0, false)?;
-    c.range(&format!("{prefix}.rod_length_m"), m.rod_length_m, 0.0, 100.0, false)?;
-    Ok(())
 }
