@@ -163,7 +163,8 @@ mod tests {
         let q = nalgebra::Vector1::new(0.25);
         assert_eq!(shown(&mut camera, q, &mut Reader).unwrap(), [0.0, 0.25, 0.0]);
         let e = shown(&mut camera, -q, &mut Reader).map_err(teach_err).unwrap_err();
-        let words = "the desired features could not be measured at the target: non-finite value in the leg";
+        let cause = CameraError::Robot(kinematics::GeometryError::NotFinite { what: "the leg" });
+        let words = format!("the desired features could not be measured at the target: {cause}");
         assert!(matches!(e, BuildError::TeachByShowing { .. }) && e.to_string() == words, "{e}");
     }
 

@@ -224,4 +224,5 @@ impl<A: Assembly<J>, const J: usize> plant::PlantStage for Plant<A, J> {
 }
 
 #[cfg(test)]
+#[path = "integrate_tests.rs"]
 mod tests;
