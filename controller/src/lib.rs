@@ -1,16 +1,20 @@
 //! The controller stage, for every robot: the trait a robot's control law
 //! implements ([`ControllerStage`]: a command, or none and the caller
-//! commands zero), why a law has no answer ([`ControlError`]), and the
-//! joint-speed saturation, `line-joint`'s sub-goal distance and the
-//! line-feature metric ([`metric`]) the laws
-//! share. Each robot's laws (features,
-//! interaction matrices, fixed-size pseudo-inverses) live in its `robots`
-//! module.
+//! commands zero), why a law has no answer ([`ControlError`]), and what the
+//! laws share: the joint-speed saturation, `line-joint`'s sub-goal distance,
+//! the fixed-size pseudo-inverse ([`pinv`]), the line features and the
+//! joint-space line law ([`lines`]) and the line-feature metric
+//! ([`metric`]). Each robot's laws (its interaction matrices and their
+//! formulas) live in its `robots` module.
 
+pub mod lines;
 pub mod metric;
+pub mod pinv;
 pub mod stage;
 
+pub use lines::{line_features, line_is_finite, JointLineLaw};
 pub use metric::{weight_moments, MOMENT_DEPTH_WEIGHT};
+pub use pinv::{pinv, Pinv, PINV_RELATIVE_EPS};
 pub use stage::{ControlStep, ControllerStage};
 
 use kinematics::GeometryError;
@@ -83,6 +87,19 @@ pub fn saturate<const N: usize>(qdot: SVector<f64, N>, max: f64) -> (SVector<f64
     }
 }
 
+/// [`saturate`], then the command checked: errors unless every joint
+/// velocity is finite.
+pub fn saturate_finite<const N: usize>(
+    qdot: SVector<f64, N>,
+    max: f64,
+) -> Result<(SVector<f64, N>, bool), ControlError> {
+    let (qdot, saturated) = saturate(qdot, max);
+    if !qdot.iter().all(|v| v.is_finite()) {
+        return Err(ControlError::PseudoInverse("non-finite joint velocity"));
+    }
+    Ok((qdot, saturated))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -105,5 +122,8 @@ mod tests {
         assert!(hit);
         assert_eq!(q, Vector6::new(1.0, -0.25, 0.0, 0.5, -2.0, 0.25));
         assert!(!saturate(Vector2::new(2.0, -2.0), 2.0).1, "at the limit is not over it");
+        assert_eq!(saturate_finite(Vector2::new(4.0, -1.0), 2.0), Ok((Vector2::new(2.0, -0.5), true)));
+        let nan = saturate_finite(Vector2::new(f64::NAN, 0.0), 2.0);
+        assert_eq!(nan, Err(ControlError::PseudoInverse("non-finite joint velocity")));
     }
 }

@@ -1,9 +1,10 @@
 //! The estimator stage, for every robot: the trait a robot's estimator
 //! implements ([`EstimatorStage`]: leg lines, and the pose they give, from
-//! exact edges or from a frame) and the image-space edge detector every
+//! exact edges or from a frame), the image-space edge detector every
 //! robot's estimator uses ([`detector`]: a moving-edges tracker after ViSP's
 //! `vpMeLine`, sub-pixel edge locators, a robust line fit) with the
-//! other parts' silhouettes it leaves out ([`silhouette`]). Each robot's
+//! other parts' silhouettes it leaves out ([`silhouette`]), and one leg's
+//! edges and line ([`leg`]). Each robot's
 //! estimator (which legs, their prediction, the pose from the lines) lives
 //! in its `robots` module.
 //!
@@ -11,11 +12,13 @@
 //! robots, control laws or transport.
 
 pub mod detector;
+pub mod leg;
 pub mod silhouette;
 pub mod stage;
 pub mod trace;
 
 pub use detector::{DetectorConfig, EdgeDetector, EdgeFit, EdgeLocator, GreyImage, Polarity};
+pub use leg::{leg_line, LegSearch};
 pub use stage::EstimatorStage;
 pub use trace::{DetectionTrace, FittedEdge, KeptTrace};
 

@@ -25,6 +25,13 @@ impl<const N: usize> Default for DetectionTrace<N> {
     }
 }
 
+impl<const N: usize> DetectionTrace<N> {
+    /// Where leg `leg`'s detection goes.
+    pub fn leg(&mut self, leg: usize) -> crate::leg::LegTrace<'_> {
+        (&mut self.points[leg], &mut self.lines[leg])
+    }
+}
+
 /// An estimator's last detection, held only while a recording asks for it
 /// (none by default: no work, no memory).
 #[derive(Debug, Clone, Default)]

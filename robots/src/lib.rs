@@ -17,6 +17,7 @@
 
 pub mod delta;
 pub mod fivebar;
+pub mod leg_lines;
 pub mod maps;
 pub mod mepam;
 pub mod mismatch;
@@ -27,6 +28,7 @@ mod render;
 mod robot;
 pub mod run;
 pub mod runfile;
+pub mod servo;
 pub mod settings;
 pub mod stage;
 pub mod summary;

@@ -3,9 +3,9 @@
 //! platform point (`g(l)`: the least-squares point of the lines each shifted
 //! by its platform offset).
 //!
-//! Edges become interpretation-plane normals, the normals the cylinder axis
-//! (`kinematics::axis_from_edges`), oriented to agree with the prediction
-//! (the last estimate, or the scenario's start at start-up). In a rendered
+//! The generic leg-line estimator ([`LegLines`]: edges → interpretation-plane
+//! normals → the cylinder's axis, oriented by the prediction) with the
+//! Delta's part ([`PlatformTracker`]). In a rendered
 //! frame the edges are found by `estimator`'s moving-edges detector along
 //! each forearm's predicted image, as the model places it at the predicted
 //! platform point: the last estimate moved on at the velocity of the last
@@ -26,14 +26,15 @@
 //! plant's true geometry, of how the parts are drawn or of transport.
 
 use estimator::silhouette::Silhouette;
-use estimator::{DetectorConfig, EdgeDetector, EstimatorStage, GreyImage};
+use estimator::{DetectorConfig, GreyImage, LegSearch};
 use kinematics::stage::{LegEdges, LegEstimate};
-use kinematics::{axis_from_edges, edges_of_cylinder, CameraModel, Line};
+use kinematics::{CameraModel, Line};
 use nalgebra::{Point3, Vector2, Vector3};
 
 use super::model::laws::{line_features, platform_point_from_lines};
 use super::model::{Delta, ARMS};
-use crate::stage::{Edges, Lines};
+use crate::leg_lines::{LegFinder, LegLines, LegModel};
+use crate::stage::Lines;
 
 /// Static parameters of the estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -105,21 +106,20 @@ impl Default for OtherParts {
 pub type DetectionTrace = estimator::DetectionTrace<ARMS>;
 
 /// Estimates forearm lines from edges and the platform point from the lines.
+pub type Estimator = LegLines<PlatformTracker, ARMS>;
+
+/// The Delta's part of its estimator: the configuration, and the platform
+/// point it tracks to predict where the forearms are in the next frame.
 #[derive(Debug, Clone)]
-pub struct Estimator {
+pub struct PlatformTracker {
     config: EstimatorConfig,
-    /// Each forearm's last valid line (camera frame).
-    prediction_c: [Line; ARMS],
     /// The last platform point (base frame) and the state stamp it is of.
     point_b: Vector3<f64>,
     platform_stamp_ns: Option<u64>,
     /// Its velocity from the last two estimates (m/s); zero after a miss.
     velocity_b: Vector3<f64>,
-    detector: EdgeDetector,
     /// The base disc's silhouette: fixed, as the base and the camera are.
     base_silhouette: Option<Silhouette>,
-    /// The last frame's detection, while a recording keeps it.
-    trace: estimator::KeptTrace<ARMS>,
 }
 
 /// The Delta's edge detector: the default one with a recovery search of
@@ -155,18 +155,24 @@ impl Estimator {
         let base_centre = Vector3::new(0.0, 0.0, parts.base_thickness_m / 2.0);
         let base_silhouette =
             Silhouette::disc(&config.camera, &base_centre, &Vector3::z(), parts.base_radius_m, parts.base_thickness_m);
-        Ok(Self {
+        let tracker = PlatformTracker {
             config,
-            prediction_c,
             point_b: start_b,
             platform_stamp_ns: None,
             velocity_b: Vector3::zeros(),
-            detector: EdgeDetector::new(config.detector),
             base_silhouette,
-            trace: Default::default(),
-        })
+        };
+        Ok(LegLines::start(tracker, prediction_c, config.detector))
     }
 
+    /// Where the platform is expected in a frame of the state stamped
+    /// `state_stamp_ns` ([`PlatformTracker::predicted_platform_b`]).
+    pub fn predicted_platform_b(&self, state_stamp_ns: u64) -> Vector3<f64> {
+        self.part().predicted_platform_b(state_stamp_ns)
+    }
+}
+
+impl PlatformTracker {
     /// Where the platform is expected in a frame of the state stamped
     /// `state_stamp_ns`: the last estimate moved on at its velocity.
     pub fn predicted_platform_b(&self, state_stamp_ns: u64) -> Vector3<f64> {
@@ -182,43 +188,25 @@ impl Estimator {
             _ => self.point_b,
         }
     }
+}
 
-    /// The current prediction of each forearm (its last valid estimate).
-    pub fn prediction(&self) -> &[Line; ARMS] {
-        &self.prediction_c
+impl LegModel<ARMS> for PlatformTracker {
+    fn camera(&self) -> &CameraModel {
+        &self.config.camera
     }
 
-    /// One forearm's line from its two pixel edges, oriented like `prediction`.
-    fn forearm_line(&self, edges_px: &[Vector3<f64>; 2], prediction: &Line) -> Option<Line> {
-        let k = &self.config.camera.intrinsics;
-        let n1 = k.normal_from_image_line(&edges_px[0]).ok()?;
-        let n2 = k.normal_from_image_line(&edges_px[1]).ok()?;
-        let line = axis_from_edges(&n1, &n2, self.config.model.geometry.forearm_radius_m).ok()?;
-        let line = if line.u.dot(&prediction.u) < 0.0 { line.reversed() } else { line };
-        line.u.iter().chain(line.h.iter()).all(|v| v.is_finite()).then_some(line)
+    fn leg_radius_m(&self) -> f64 {
+        self.config.model.geometry.forearm_radius_m
     }
 
-    /// Find the forearms' edges in an image around their predictions and
-    /// estimate the lines (the `rendered` path). `trace`, when given,
-    /// receives the edge points for an overlay (it allocates; keep it off
-    /// the loop).
-    pub fn update_from_image(
-        &mut self,
+    /// Each forearm along its window, as the model places it at the
+    /// predicted platform point, less the samples near another part.
+    fn detect(
+        &self,
+        finder: &mut LegFinder<'_, ARMS>,
         image: &GreyImage<'_>,
-        state_stamp_ns: u64,
-        mut trace: Option<&mut DetectionTrace>,
-    ) -> Lines<3> {
-        let obs = self.detect(image, state_stamp_ns, &mut trace);
-        self.update(&obs)
-    }
-
-    /// The edge observation of an image (no line estimation).
-    pub fn detect(
-        &mut self,
-        image: &GreyImage<'_>,
-        state_stamp_ns: u64,
-        trace: &mut Option<&mut DetectionTrace>,
-    ) -> Edges<3> {
+        _prediction_c: &[Line; ARMS],
+    ) -> [Option<LegEdges>; ARMS] {
         let cam = self.config.camera;
         let k = cam.intrinsics;
         let mut forearms = [None; ARMS];
@@ -230,9 +218,9 @@ impl Estimator {
                 model.forearm_lines_c(p, &theta, &cam.c_from_b)?,
             ))
         };
-        let predicted = self.predicted_platform_b(state_stamp_ns);
+        let predicted = self.predicted_platform_b(finder.state_stamp_ns);
         let Ok((segments, lines_c)) = seen_at(&predicted).or_else(|_| seen_at(&self.point_b)) else {
-            return Edges { state_stamp_ns, legs: forearms };
+            return forearms;
         };
         let to_c = |p: &Vector3<f64>| cam.c_from_b.transform_point(&Point3::from(*p)).coords;
         let parts = self.config.parts;
@@ -246,16 +234,14 @@ impl Estimator {
         silhouettes[2 * ARMS + 1] =
             Silhouette::disc(&cam, &predicted, &Vector3::z(), parts.platform_radius_m, parts.platform_thickness_m);
         for (i, forearm) in forearms.iter_mut().enumerate() {
-            let pred = lines_c[i];
             let (b, c) = segments[i][1];
             let (w0, w1) = self.config.window;
             let (start, end) = (b + (c - b) * w0, b + (c - b) * w1);
             let (Ok(p_start), Ok(p_end)) = (k.project(&to_c(&start)), k.project(&to_c(&end))) else { continue };
-            let Ok(normals) = edges_of_cylinder(&pred, model.geometry.forearm_radius_m) else { continue };
             // a sample's profile reaches `reach` px from `centre` along a row
             // or a column: keep it when that disc (at most PROFILE_REACH_PX)
             // is clear of every other part
-            let keep = |centre: &Vector2<f64>, reach: f64| {
+            let keep = |centre: &Vector2<f64>, reach: f64, _: &Vector2<f64>| {
                 let reach = reach.min(PROFILE_REACH_PX) + parts.clearance_px;
                 parts.clearance_px < 0.0
                     || !silhouettes
@@ -263,43 +249,16 @@ impl Estimator {
                         .enumerate()
                         .any(|(j, s)| j != i && s.is_some_and(|s| s.near(centre, centre, reach)))
             };
-            let mut fits = [None; 2];
-            for (j, n) in normals.iter().enumerate() {
-                let Ok(predicted) = k.image_line_from_normal(n) else { continue };
-                let mut fit = self.detector.detect_where(image, &predicted, &p_start, &p_end, false, keep);
-                if fit.is_none() {
-                    fit = self.detector.detect_where(image, &predicted, &p_start, &p_end, true, keep);
-                }
-                if let Some(t) = trace.as_deref_mut() {
-                    t.points[i][j] = self.detector.last_points().collect();
-                    t.lines[i][j] = fit.map(|f| f.line_px);
-                }
-                fits[j] = fit;
-            }
-            if let [Some(a), Some(b)] = fits {
-                let points = a.inliers + b.inliers;
-                let residual = ((a.residual_px.powi(2) * f64::from(a.inliers)
-                    + b.residual_px.powi(2) * f64::from(b.inliers))
-                    / f64::from(points.max(1)))
-                .sqrt();
-                *forearm = Some(LegEdges { edges_px: [a.line_px, b.line_px], residual_px: residual, points });
-            }
+            let radius_m = model.geometry.forearm_radius_m;
+            let search = LegSearch { line_c: lines_c[i], radius_m, from_px: p_start, to_px: p_end };
+            *forearm = finder.leg_edges(i, image, &search, keep);
         }
-        Edges { state_stamp_ns, legs: forearms }
+        forearms
     }
 
-    /// Estimate the three forearms from one observation. A forearm without
-    /// edges, or whose edges give no axis, is reported invalid with its
-    /// prediction as line; the platform point needs all three.
-    pub fn update(&mut self, obs: &Edges<3>) -> Lines<3> {
-        let mut forearms =
-            self.prediction_c.map(|line_c| LegEstimate { line_c, valid: false, residual_px: f64::NAN, points: 0 });
-        for (i, leg) in forearms.iter_mut().enumerate() {
-            let Some(edges) = &obs.legs[i] else { continue };
-            if let Some(line) = self.forearm_line(&edges.edges_px, &self.prediction_c[i]) {
-                *leg = LegEstimate { line_c: line, valid: true, residual_px: edges.residual_px, points: edges.points };
-            }
-        }
+    /// The platform point, when all three forearms were measured, and its
+    /// velocity from the last one (zero after a miss).
+    fn point_b(&mut self, forearms: &[LegEstimate; ARMS], state_stamp_ns: u64) -> Option<Vector3<f64>> {
         let mut point_b = None;
         if forearms.iter().all(|l| l.valid) {
             let cam = &self.config.camera;
@@ -310,72 +269,46 @@ impl Estimator {
                 .map(|p_c| cam.b_from_c().transform_point(&Point3::from(p_c)).coords)
                 .filter(|p| p.iter().all(|v| v.is_finite()));
         }
-        for (prediction, leg) in self.prediction_c.iter_mut().zip(&forearms) {
-            if leg.valid {
-                *prediction = leg.line_c;
-            }
-        }
         match point_b {
             Some(p) => {
                 let velocity = match self.platform_stamp_ns {
-                    Some(t) if obs.state_stamp_ns > t => (p - self.point_b) / ((obs.state_stamp_ns - t) as f64 * 1e-9),
+                    Some(t) if state_stamp_ns > t => (p - self.point_b) / ((state_stamp_ns - t) as f64 * 1e-9),
                     _ => Vector3::zeros(),
                 };
                 self.velocity_b = if velocity.norm() <= MAX_SPEED_M_S { velocity } else { Vector3::zeros() };
                 self.point_b = p;
-                self.platform_stamp_ns = Some(obs.state_stamp_ns);
+                self.platform_stamp_ns = Some(state_stamp_ns);
             }
             None => self.velocity_b = Vector3::zeros(),
         }
-        Lines { state_stamp_ns: obs.state_stamp_ns, legs: forearms, point_b, pose: None }
-    }
-}
-
-impl EstimatorStage for Estimator {
-    type Edges = Edges<3>;
-    type Lines = Lines<3>;
-
-    fn update(&mut self, edges: &Edges<3>) -> Lines<3> {
-        Estimator::update(self, edges)
+        point_b
     }
 
-    fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> Lines<3> {
-        let mut trace = std::mem::take(&mut self.trace);
-        let lines = Estimator::update_from_image(self, image, state_stamp_ns, trace.get_mut());
-        self.trace = trace;
-        lines
-    }
-
-    fn resume(&mut self, lines: &Lines<3>) {
-        for (prediction, leg) in self.prediction_c.iter_mut().zip(&lines.legs) {
-            if leg.valid {
-                *prediction = leg.line_c;
-            }
-        }
+    /// The published platform point, at rest.
+    fn resume(&mut self, lines: &Lines<ARMS>) {
         if let Some(p) = lines.point_b {
             (self.point_b, self.platform_stamp_ns) = (p, Some(lines.state_stamp_ns));
         }
         self.velocity_b = Vector3::zeros();
     }
-
-    estimator::kept_trace_methods!(trace);
 }
 
 #[cfg(test)]
-mod resume_tests {
+mod tests {
     use super::*;
     use crate::delta::schema::DeltaScenario;
     use crate::Robot;
+    use estimator::EstimatorStage;
 
     #[test]
-    fn resume_takes_the_valid_forearms_and_the_platform_point() {
+    fn resume_takes_the_platform_point_at_rest() {
         let s =
             DeltaScenario::parse(crate::delta::Delta::DEFAULT_SCENARIO, std::path::Path::new("delta.toml")).unwrap();
         let (model, camera) = (s.model_robot(), s.camera_model().unwrap());
         let (start, there) = (Vector3::new(0.0, 0.0, -0.6), Vector3::new(0.1, -0.05, -0.7));
         let mut est = Estimator::new(EstimatorConfig::new(camera, model), start).unwrap();
         let lines_at = |p: &Vector3<f64>| model.forearm_lines_c(p, &model.ik(p).unwrap(), &camera.c_from_b).unwrap();
-        let (at_start, at_there) = (lines_at(&start), lines_at(&there));
+        let at_there = lines_at(&there);
         let leg = |line_c, valid| LegEstimate { line_c, valid, residual_px: 0.0, points: 20 };
         let lines = Lines {
             state_stamp_ns: 5_000_000,
@@ -384,7 +317,6 @@ mod resume_tests {
             pose: None,
         };
         EstimatorStage::resume(&mut est, &lines);
-        assert_eq!(est.prediction(), &[at_there[0], at_start[1], at_there[2]]);
         // at rest where the estimate was, whenever the next frame comes
         assert_eq!(est.predicted_platform_b(6_000_000), there);
     }

@@ -1,8 +1,8 @@
 //! The Delta's two visual-servoing laws (thesis chapter 4 in 3-D, `docs/delta.md`,
 //! "The two laws") on the newest forearm lines, with joint-speed saturation.
 //! The matrices are the model's ([`super::model::laws`]); this module adds
-//! the gains, the pseudo-inverses, the frames and the stage plumbing, as the
-//! five-bar's `law.rs` does.
+//! the laws' formulas and frames, and plugs them into the generic [`Servo`]
+//! engine (gains, saturation, `line-joint`'s sub-goals, the stage).
 //!
 //! - [`Law::Direction`]: leg-direction-based (thesis 4.1.2, eq. 4.23):
 //!   `e_i = u_i × u_di` (eq. 4.17), `Nᵀ = −U Mᵀ` (eq. 4.21, 9×3, `U` the
@@ -41,34 +41,15 @@
 
 use super::model::laws::{
     direction_error, direction_law_matrix, line_features, line_law_matrices, DirectionFeatures, DirectionLawMatrix,
-    LineFeatures, LineInteraction, LinePointJacobian, PINV_RELATIVE_EPS,
+    LineFeatures, LineInteraction, LinePointJacobian,
 };
 use super::model::{AssemblyMode, Delta, DeltaError, ARMS};
-use crate::stage::{JointCommand, JointState, Lines};
-use controller::{saturate, ControlError, ControlStep, ControllerStage};
-use kinematics::{CameraModel, GeometryError, Line};
-use nalgebra::{Matrix3, SMatrix, Vector3};
-
-/// Moore–Penrose pseudo-inverse through the SVD, for the fixed sizes used
-/// here (nalgebra's SVD needs concrete dimensions); singular values below
-/// [`PINV_RELATIVE_EPS`] × the largest are dropped.
-macro_rules! pinv_fn {
-    ($name:ident, $r:literal, $c:literal) => {
-        fn $name(m: &SMatrix<f64, $r, $c>) -> Result<SMatrix<f64, $c, $r>, ControlError> {
-            if !m.iter().all(|v| v.is_finite()) {
-                return Err(ControlError::PseudoInverse("non-finite matrix"));
-            }
-            let svd = m.svd(true, true);
-            let max = svd.singular_values.max();
-            if !(max > 0.0) {
-                return Err(ControlError::PseudoInverse("zero matrix"));
-            }
-            svd.pseudo_inverse(max * PINV_RELATIVE_EPS).map_err(ControlError::PseudoInverse)
-        }
-    };
-}
-pinv_fn!(pinv_9x3, 9, 3);
-pinv_fn!(pinv_18x3, 18, 3);
+pub use crate::servo::Law;
+use crate::servo::{Servo, ServoModel};
+use crate::stage::JointCommand;
+use controller::{pinv, ControlError, ControlStep};
+use kinematics::{GeometryError, Line};
+use nalgebra::{Isometry3, Matrix3, SMatrix, Vector3};
 
 /// `L_θ = L · R_cb · J` (18×3, per radian): `l̇_c = L_θ θ̇` at `(p, θ)`.
 pub type JointLineInteraction = SMatrix<f64, 18, 3>;
@@ -83,86 +64,75 @@ fn control_error(e: DeltaError) -> ControlError {
     }
 }
 
-/// Which control law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Law {
-    /// Leg-direction-based (eq. 4.23).
-    Direction,
-    /// Line-based (eq. 4.36).
-    Line,
-    /// Line-based through the joints (module docs).
-    LineJoint,
-}
+/// Static parameters of the controller (its model: `J⁺`, `M_iᵀ`, offsets).
+pub type ControllerConfig = crate::servo::ServoConfig<Law, Delta>;
 
-impl Law {
-    /// The word used on the command line, in scenarios and in summaries.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Direction => "direction",
-            Self::Line => "line",
-            Self::LineJoint => "line-joint",
-        }
+/// Desired forearm lines (camera frame, each directed from the elbow `B_i`
+/// towards the attachment `C_i`): `l_d`, and `u_d` for the direction law.
+pub type Desired = crate::servo::Desired<ARMS, 3>;
+
+/// One control tick's result: the joint velocities `θ̇` (rad/s, saturated)
+/// with the stamp of the state the lines derive from, the norm of the law's
+/// own feature error (`|u × u_d|` stacked, or `|l − l_d|`) and whether the
+/// saturation scaled them down.
+pub type ControlOutput = ControlStep<JointCommand<3>>;
+
+/// The controller: a law, its desired features and the model.
+pub type Controller = Servo<Delta, ARMS, 3>;
+
+impl ServoModel<ARMS, 3> for Delta {
+    type Point = Vector3<f64>;
+
+    /// `θ = IK(p)` in the model's working modes.
+    fn joints_at(&self, target_p_b: &Vector3<f64>) -> Result<Vector3<f64>, GeometryError> {
+        Ok(self.ik(target_p_b)?)
     }
 
-    /// Every law, in the order listed to users.
-    pub const ALL: [Law; 3] = [Law::Line, Law::Direction, Law::LineJoint];
-
-    /// The law of a [`Law::name`], `None` for any other word.
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|l| l.name() == s)
-    }
-}
-
-/// Static parameters of the controller.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControllerConfig {
-    /// Which law.
-    pub law: Law,
-    /// Gain `λ` (1/s) of `ė = −λ e`.
-    pub lambda_per_s: f64,
-    /// Saturation: the largest joint speed commanded (rad/s). The whole `θ̇`
-    /// is scaled down, so its direction is kept.
-    pub max_joint_speed_rad_s: f64,
-    /// The controller's model of the robot (its `J⁺`, `M_iᵀ`, offsets).
-    pub model: Delta,
-    /// The calibrated camera (its pose maps camera-frame twists to the base).
-    pub camera: CameraModel,
-}
-
-impl ControllerConfig {
-    /// `λ` and the joint-speed limit finite and positive
-    /// ([`controller::check_gains`]).
-    pub fn validate(&self) -> Result<(), ControlError> {
-        controller::check_gains(self.lambda_per_s, self.max_joint_speed_rad_s)
-    }
-}
-
-/// Desired forearm lines (camera frame): `l_d`, and `u_d` for the direction
-/// law.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Desired {
-    /// The three forearms' lines at the target, camera frame, directed from
-    /// the elbow `B_i` towards the attachment `C_i`.
-    pub lines_c: [Line; ARMS],
-    /// The model's joints at the target when it is a point (not taught by
-    /// showing): `line-joint` steers its sub-goals towards them.
-    pub joints: Option<Vector3<f64>>,
-}
-
-impl Desired {
-    /// From the model at the target platform point `target_p_b` (base frame,
-    /// m; the default): `θ_d = IK(p_d)` in the model's working modes, the
-    /// forearm lines there, mapped by the camera's `c_from_b`. Errors when
-    /// the model cannot reach the target.
-    pub fn from_model(model: &Delta, camera: &CameraModel, target_p_b: &Vector3<f64>) -> Result<Self, GeometryError> {
-        let theta = model.ik(target_p_b)?;
-        Ok(Self { lines_c: model.forearm_lines_c(target_p_b, &theta, &camera.c_from_b)?, joints: Some(theta) })
+    /// `p = FK(θ)` below the elbows, as the law's model.
+    fn point_at(&self, q: &Vector3<f64>) -> Result<Vector3<f64>, GeometryError> {
+        Ok(self.fk(q, AssemblyMode::Below)?)
     }
 
-    /// From the lines estimated in an image taken at the target ("teach by
-    /// showing"); `None` unless all three forearms are valid.
-    pub fn from_lines(lines: &Lines<3>) -> Option<Self> {
-        lines.all_valid().then(|| Self { lines_c: lines.legs.map(|f| f.line_c), joints: None })
+    fn lines_at(
+        &self,
+        p_b: &Vector3<f64>,
+        q: &Vector3<f64>,
+        c_from_b: &Isometry3<f64>,
+    ) -> Result<[Line; ARMS], GeometryError> {
+        Ok(self.forearm_lines_c(p_b, q, c_from_b)?)
+    }
+
+    /// `θ̇ = J⁺ R⁻¹ τ_c` (module docs) with the direction or the line law's
+    /// twist, or `line-joint` through [`joint_line_interaction`]. Errors when
+    /// the model has no answer at the encoders' configuration (no forward
+    /// kinematics, a Type 1 singularity: [`ControlError::Model`]).
+    fn joint_rate(
+        servo: &Controller,
+        q: &Vector3<f64>,
+        measured: &[Line; ARMS],
+    ) -> Result<(Vector3<f64>, f64), ControlError> {
+        let (config, desired) = (servo.config(), &servo.desired().lines_c);
+        let model = &config.model;
+        let p_model = model.fk(q, AssemblyMode::Below).map_err(control_error)?;
+        let j_inv = model.inverse_jacobian_at(&p_model, q).map_err(control_error)?;
+        let r_cb = config.camera.c_from_b.rotation;
+        let lambda = config.lambda_per_s;
+        let twist_to_joints = |tau_c: Vector3<f64>| j_inv * (r_cb.inverse() * tau_c);
+        Ok(match config.law {
+            Law::Direction => {
+                let m_c = model.direction_interaction_c(&p_model, q, &r_cb).map_err(control_error)?;
+                let law = DirectionLaw::new(measured, desired, &m_c);
+                (twist_to_joints(law.twist(lambda)?), law.error.norm())
+            }
+            Law::Line => {
+                let law = LineLaw::new(measured, desired, &model.platform_offsets_c(&r_cb))?;
+                (twist_to_joints(law.twist(lambda)?), law.error.norm())
+            }
+            Law::LineJoint => {
+                let l_q = joint_line_interaction(model, &p_model, q, &config.camera.c_from_b).map_err(control_error)?;
+                servo.line_joint_rate(q, measured, l_q)?
+            }
+        })
     }
 }
 
@@ -189,7 +159,7 @@ impl DirectionLaw {
 
     /// Camera-frame twist `τ_c = Nᵀ⁺ (−λ e)` (m/s).
     pub fn twist(&self, lambda_per_s: f64) -> Result<Vector3<f64>, ControlError> {
-        Ok(pinv_9x3(&self.n_t)? * (-lambda_per_s * self.error))
+        Ok(pinv(&self.n_t)? * (-lambda_per_s * self.error))
     }
 }
 
@@ -222,7 +192,7 @@ impl LineLaw {
 
     /// Camera-frame twist `τ_c = M_lᵀ⁺ (−λ e)` (m/s).
     pub fn twist(&self, lambda_per_s: f64) -> Result<Vector3<f64>, ControlError> {
-        Ok(pinv_18x3(&self.m_t)? * (-lambda_per_s * self.error))
+        Ok(pinv(&self.m_t)? * (-lambda_per_s * self.error))
     }
 }
 
@@ -233,166 +203,11 @@ pub fn joint_line_interaction(
     model: &Delta,
     p_b: &Vector3<f64>,
     theta: &Vector3<f64>,
-    c_from_b: &nalgebra::Isometry3<f64>,
+    c_from_b: &Isometry3<f64>,
 ) -> Result<JointLineInteraction, DeltaError> {
     let l = model.line_interaction_c(p_b, theta, c_from_b)?;
     let j = model.forward_jacobian_at(p_b, theta)?;
     Ok(l * c_from_b.rotation.to_rotation_matrix().into_inner() * j)
-}
-
-/// The joint-space line law at one tick: `e = l − l_d`,
-/// `θ̇ = −λ (W L_θ)⁺ W e` with the moment metric `W` of [`controller::metric`].
-#[derive(Debug, Clone)]
-pub struct JointLineLaw {
-    /// `e = l − l_d` (18), unweighted.
-    pub error: LineFeatures,
-    /// `W e`.
-    pub weighted_error: LineFeatures,
-    /// `W L_θ` at the encoders' configuration (18×3).
-    pub weighted_l_q: JointLineInteraction,
-}
-
-impl JointLineLaw {
-    /// From the measured and desired lines (camera frame) and `L_θ`, with
-    /// the default metric ([`controller::MOMENT_DEPTH_WEIGHT`]).
-    pub fn new(measured_c: &[Line; ARMS], desired_c: &[Line; ARMS], l_q: JointLineInteraction) -> Self {
-        Self::with_weight(measured_c, desired_c, l_q, controller::MOMENT_DEPTH_WEIGHT)
-    }
-
-    /// With a moment depth weight of choice (1: `W = I`).
-    pub fn with_weight(
-        measured_c: &[Line; ARMS],
-        desired_c: &[Line; ARMS],
-        l_q: JointLineInteraction,
-        weight: f64,
-    ) -> Self {
-        let error = line_features(measured_c) - line_features(desired_c);
-        let (mut weighted_error, mut weighted_l_q) = (error, l_q);
-        controller::weight_moments(desired_c, weight, &mut weighted_error, &mut weighted_l_q);
-        Self { error, weighted_error, weighted_l_q }
-    }
-
-    /// `θ̇ = −λ (W L_θ)⁺ W e` (rad/s, before saturation).
-    pub fn joint_rate(&self, lambda_per_s: f64) -> Result<Vector3<f64>, ControlError> {
-        Ok(pinv_18x3(&self.weighted_l_q)? * (-lambda_per_s * self.weighted_error))
-    }
-}
-
-/// One control tick's result.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControlOutput {
-    /// The joint velocities `θ̇` (rad/s, saturated) and the stamp of the
-    /// state the lines derive from.
-    pub command: JointCommand<3>,
-    /// Norm of the law's own feature error (`|u × u_d|` stacked, or
-    /// `|l − l_d|`).
-    pub feature_error: f64,
-    /// Whether the command was scaled down by the saturation.
-    pub saturated: bool,
-}
-
-/// The controller: a law, its desired features and the model.
-#[derive(Debug, Clone)]
-pub struct Controller {
-    config: ControllerConfig,
-    desired: Desired,
-}
-
-impl Controller {
-    /// A controller; errors when the configuration does not validate.
-    pub fn new(config: ControllerConfig, desired: Desired) -> Result<Self, ControlError> {
-        config.validate()?;
-        Ok(Self { config, desired })
-    }
-
-    /// Its configuration.
-    pub fn config(&self) -> &ControllerConfig {
-        &self.config
-    }
-
-    /// Its desired lines.
-    pub fn desired(&self) -> &Desired {
-        &self.desired
-    }
-
-    /// `line-joint`'s sub-goal ([`controller::sub_goal_joints`]): the
-    /// model's forearm lines a saturation distance along the joint-space
-    /// segment to the target's joints. `None` (servo on the target's own
-    /// lines) within that distance, for a taught target, or where the model
-    /// cannot assemble the sub-goal (below the elbows, as the law's model).
-    fn sub_goal(&self, q: &Vector3<f64>) -> Option<[Line; ARMS]> {
-        let (lambda, max) = (self.config.lambda_per_s, self.config.max_joint_speed_rad_s);
-        let q_goal = controller::sub_goal_joints(q, &self.desired.joints?, lambda, max)?;
-        let model = &self.config.model;
-        let p_goal = model.fk(&q_goal, AssemblyMode::Below).ok()?;
-        model.forearm_lines_c(&p_goal, &q_goal, &self.config.camera.c_from_b).ok()
-    }
-
-    /// The law's joint velocities `θ̇ = J⁺ R⁻¹ τ_c` (module docs) for the
-    /// newest forearm lines and joint positions. Errors when a forearm is
-    /// not valid ([`ControlError::LegInvalid`], 1-based), when the model has
-    /// no answer at the encoders' configuration (no forward kinematics, a
-    /// Type 1 singularity: [`ControlError::Model`]) or when the command is
-    /// not finite. On error the caller must command zero velocity.
-    pub fn step(&self, state: &JointState<3>, lines: &Lines<3>) -> Result<ControlOutput, ControlError> {
-        for (i, forearm) in lines.legs.iter().enumerate() {
-            if !forearm.valid {
-                return Err(ControlError::LegInvalid { leg: i + 1 });
-            }
-        }
-        let measured = lines.legs.map(|f| f.line_c);
-        let model = &self.config.model;
-        let p_model = model.fk(&state.q, AssemblyMode::Below).map_err(control_error)?;
-        let j_inv = model.inverse_jacobian_at(&p_model, &state.q).map_err(control_error)?;
-        let r_cb = self.config.camera.c_from_b.rotation;
-        let lambda = self.config.lambda_per_s;
-        let twist_to_joints = |tau_c: Vector3<f64>| j_inv * (r_cb.inverse() * tau_c);
-        let (qdot, feature_error) = match self.config.law {
-            Law::Direction => {
-                let m_c = model.direction_interaction_c(&p_model, &state.q, &r_cb).map_err(control_error)?;
-                let law = DirectionLaw::new(&measured, &self.desired.lines_c, &m_c);
-                (twist_to_joints(law.twist(lambda)?), law.error.norm())
-            }
-            Law::Line => {
-                let law = LineLaw::new(&measured, &self.desired.lines_c, &model.platform_offsets_c(&r_cb))?;
-                (twist_to_joints(law.twist(lambda)?), law.error.norm())
-            }
-            Law::LineJoint => {
-                let c_from_b = &self.config.camera.c_from_b;
-                let l_q = joint_line_interaction(model, &p_model, &state.q, c_from_b).map_err(control_error)?;
-                let goal = self.sub_goal(&state.q).unwrap_or(self.desired.lines_c);
-                let law = JointLineLaw::new(&measured, &goal, l_q);
-                (law.joint_rate(lambda)?, (line_features(&measured) - line_features(&self.desired.lines_c)).norm())
-            }
-        };
-        let (qdot, saturated) = saturate(qdot, self.config.max_joint_speed_rad_s);
-        if !qdot.iter().all(|v| v.is_finite()) {
-            return Err(ControlError::PseudoInverse("non-finite joint velocity"));
-        }
-        Ok(ControlOutput {
-            command: JointCommand { state_stamp_ns: lines.state_stamp_ns, qdot },
-            feature_error,
-            saturated,
-        })
-    }
-}
-
-impl ControllerStage for Controller {
-    type State = JointState<3>;
-    type Lines = Lines<3>;
-    type Command = JointCommand<3>;
-
-    fn law(&self) -> &'static str {
-        self.config.law.name()
-    }
-
-    fn step(&self, state: &JointState<3>, lines: &Lines<3>) -> Option<ControlStep<JointCommand<3>>> {
-        Controller::step(self, state, lines).ok().map(|o| ControlStep {
-            command: o.command,
-            feature_error: o.feature_error,
-            saturated: o.saturated,
-        })
-    }
 }
 
 #[cfg(test)]

@@ -6,33 +6,7 @@ use kinematics::plucker::closest_point_with_jacobian;
 use kinematics::{skew, GeometryError, Line};
 use nalgebra::{Isometry3, Matrix3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
 
-use controller::ControlError;
-
-/// Singular values below this (relative to the largest) are dropped by the
-/// pseudo-inverses.
-const PINV_RELATIVE_EPS: f64 = 1e-12;
-
-/// Moore–Penrose pseudo-inverse through the SVD, for the fixed sizes used
-/// here (nalgebra's SVD needs concrete dimensions).
-macro_rules! pinv_fn {
-    ($name:ident, $r:literal, $c:literal) => {
-        fn $name(m: &SMatrix<f64, $r, $c>) -> Result<SMatrix<f64, $c, $r>, ControlError> {
-            if !m.iter().all(|v| v.is_finite()) {
-                return Err(ControlError::PseudoInverse("non-finite matrix"));
-            }
-            let svd = m.svd(true, true);
-            let max = svd.singular_values.max();
-            if !(max > 0.0) {
-                return Err(ControlError::PseudoInverse("zero matrix"));
-            }
-            svd.pseudo_inverse(max * PINV_RELATIVE_EPS).map_err(ControlError::PseudoInverse)
-        }
-    };
-}
-pinv_fn!(pinv_3x12, 3, 12);
-pinv_fn!(pinv_12x3, 12, 3);
-pinv_fn!(pinv_6x3, 6, 3);
-pinv_fn!(pinv_12x2, 12, 2);
+use controller::{pinv, ControlError};
 
 /// Leg-direction features `s = (u1, u2)` (6).
 pub fn direction_features(lines: &[Line; 2]) -> SVector<f64, 6> {
@@ -41,8 +15,7 @@ pub fn direction_features(lines: &[Line; 2]) -> SVector<f64, 6> {
 
 /// Line features `l = (u1, u2, h1, h2)` (12), the thesis's ordering.
 pub fn line_features(lines: &[Line; 2]) -> SVector<f64, 12> {
-    let [a, b] = lines;
-    SVector::<f64, 12>::from_iterator(a.u.iter().chain(b.u.iter()).chain(a.h.iter()).chain(b.h.iter()).copied())
+    controller::line_features(lines)
 }
 
 fn lines_from_features(l: &SVector<f64, 12>) -> [Line; 2] {
@@ -81,13 +54,13 @@ impl LineLaw {
     pub fn new(measured: &[Line; 2], desired: &[Line; 2]) -> Result<Self, ControlError> {
         let l = line_features(measured);
         let (_, p) = line_jacobian_p(&l)?;
-        let m_t = -pinv_3x12(&p)?;
+        let m_t = -pinv(&p)?;
         Ok(Self { error: l - line_features(desired), p, m_t })
     }
 
     /// Camera-frame twist `τ = M_lᵀ⁺ (−λ e)`.
     pub fn twist(&self, lambda: f64) -> Result<Vector3<f64>, ControlError> {
-        Ok(pinv_12x3(&self.m_t)? * (-lambda * self.error))
+        Ok(pinv(&self.m_t)? * (-lambda * self.error))
     }
 }
 
@@ -122,7 +95,7 @@ impl DirectionLaw {
 
     /// Camera-frame twist `τ = Nᵀ⁺ (−λ e)`.
     pub fn twist(&self, lambda: f64) -> Result<Vector3<f64>, ControlError> {
-        Ok(pinv_6x3(&self.n_t)? * (-lambda * self.error))
+        Ok(pinv(&self.n_t)? * (-lambda * self.error))
     }
 }
 
@@ -172,40 +145,4 @@ pub fn joint_line_interaction(
     let r = c_from_b.rotation.to_rotation_matrix().into_inner();
     let rs: SMatrix<f64, 3, 2> = r.fixed_columns::<2>(0).into_owned();
     Ok(line_interaction_c(model, q, c, c_from_b)? * rs * j)
-}
-
-/// The joint-space line law: `e = l − l_d` (eq. 4.34) and
-/// `q̇ = −λ (W L_q)⁺ W e` with [`joint_line_interaction`] and the moment
-/// metric `W` of [`controller::metric`]. Its equilibria away from
-/// singularities are the stationary points of `|W e|²` over the robot's own
-/// motions (`L_qᵀ Wᵀ W e = 0`), where eq. 4.36 also stops wherever the
-/// in-plane part of its 3-D twist vanishes.
-#[derive(Debug, Clone)]
-pub struct JointLineLaw {
-    /// `e = l − l_d` (12), unweighted.
-    pub error: SVector<f64, 12>,
-    /// `W e`.
-    pub weighted_error: SVector<f64, 12>,
-    /// `W L_q` (12×2, per radian).
-    pub weighted_l_q: SMatrix<f64, 12, 2>,
-}
-
-impl JointLineLaw {
-    /// With the default metric ([`controller::MOMENT_DEPTH_WEIGHT`]).
-    pub fn new(measured: &[Line; 2], desired: &[Line; 2], l_q: SMatrix<f64, 12, 2>) -> Self {
-        Self::with_weight(measured, desired, l_q, controller::MOMENT_DEPTH_WEIGHT)
-    }
-
-    /// With a moment depth weight of choice (1: `W = I`).
-    pub fn with_weight(measured: &[Line; 2], desired: &[Line; 2], l_q: SMatrix<f64, 12, 2>, weight: f64) -> Self {
-        let error = line_features(measured) - line_features(desired);
-        let (mut weighted_error, mut weighted_l_q) = (error, l_q);
-        controller::weight_moments(desired, weight, &mut weighted_error, &mut weighted_l_q);
-        Self { error, weighted_error, weighted_l_q }
-    }
-
-    /// `q̇ = −λ (W L_q)⁺ W e` (rad/s, before saturation).
-    pub fn joint_rate(&self, lambda: f64) -> Result<Vector2<f64>, ControlError> {
-        Ok(pinv_12x2(&self.weighted_l_q)? * (-lambda * self.weighted_error))
-    }
 }

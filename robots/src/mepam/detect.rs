@@ -29,12 +29,13 @@
 
 use crate::mepam::model::{Mepam, Pose, ARMS};
 use kinematics::stage::LegEdges;
-use kinematics::{edges_of_cylinder, CameraModel, Line};
+use kinematics::{CameraModel, Line};
 use nalgebra::{Vector2, Vector3};
 
 use crate::mepam::estimate::{MepamEstimate, MepamEstimateError, MepamEstimator};
 use estimator::detector::{DetectorConfig, EdgeDetector, EdgeLocator, GreyImage};
 use estimator::silhouette::Silhouette;
+use estimator::LegSearch;
 
 /// Cylinders besides the rods that can hide a rod: 6 arm links, 3 platform edges.
 const OTHER_PARTS: usize = 2 * ARMS + ARMS;
@@ -122,7 +123,6 @@ impl MepamRodDetector {
         let mut out = [None; ARMS];
         for (rod, result) in out.iter_mut().enumerate() {
             let Some(own) = parts[rod] else { continue };
-            let Ok(normals) = edges_of_cylinder(&predictions[rod], rod_r) else { continue };
             // the profile at `centre` runs `reach_px` both ways along the edge normal `n`
             let keep = |centre: &Vector2<f64>, reach_px: f64, n: &Vector2<f64>| {
                 clearance_px < 0.0 || {
@@ -130,32 +130,8 @@ impl MepamRodDetector {
                     !parts.iter().enumerate().any(|(j, s)| j != rod && s.is_some_and(|s| s.near(&p, &q, clearance_px)))
                 }
             };
-            let mut fits = [None; 2];
-            for (j, normal) in normals.iter().enumerate() {
-                let Ok(predicted) = k.image_line_from_normal(normal) else { continue };
-                let n = Vector2::new(predicted.x, predicted.y);
-                let mut fit = None;
-                for recovery in [false, true] {
-                    fit = self
-                        .detector
-                        .detect_where(image, &predicted, &own.a_px, &own.b_px, recovery, |c, r| keep(c, r, &n));
-                    if fit.is_some() {
-                        break;
-                    }
-                }
-                if let Some(t) = trace.as_deref_mut() {
-                    t.points[rod][j] = self.detector.last_points().collect();
-                    t.lines[rod][j] = fit.map(|f| f.line_px);
-                }
-                fits[j] = fit;
-            }
-            if let [Some(a), Some(b)] = fits {
-                let points = a.inliers + b.inliers;
-                let sum_sq =
-                    a.residual_px.powi(2) * f64::from(a.inliers) + b.residual_px.powi(2) * f64::from(b.inliers);
-                let residual_px = (sum_sq / f64::from(points.max(1))).sqrt();
-                *result = Some(LegEdges { edges_px: [a.line_px, b.line_px], residual_px, points });
-            }
+            let search = LegSearch { line_c: predictions[rod], radius_m: rod_r, from_px: own.a_px, to_px: own.b_px };
+            *result = self.detector.leg_edges(image, &k, &search, keep, trace.as_deref_mut().map(|t| t.leg(rod)));
         }
         out
     }

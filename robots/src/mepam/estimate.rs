@@ -3,7 +3,7 @@
 //! to the platform pose in the current assembly mode.
 //!
 //! Per rod: edges → interpretation-plane normals (`h̲ ∝ Kᵀ ℓ_p`, eq. 3.5) →
-//! cylinder axis (eqs. 3.8, 3.12, 3.13 corrected, [`axis_from_edges`]),
+//! cylinder axis (eqs. 3.8, 3.12, 3.13 corrected, [`leg_line`]),
 //! oriented like the prediction (the five-bar estimator's path; a rod's
 //! direction never changes, so the prediction always orients it right).
 //! Then the lines go to the base frame with the *calibrated* camera pose,
@@ -41,8 +41,10 @@
 //! detector or an exact-edge camera), of the control law or of transport.
 
 use crate::mepam::model::{ArmPoints, FkSolution, Mepam, Pose, ARMS};
+use controller::line_is_finite;
+use estimator::leg_line;
 use kinematics::stage::LegEdges;
-use kinematics::{axis_from_edges, CameraModel, GeometryError, Line};
+use kinematics::{CameraModel, GeometryError, Line};
 use nalgebra::{Matrix6, Vector2, Vector3, Vector6};
 
 /// Why an update produced no estimate (the previous one is kept).
@@ -186,7 +188,7 @@ impl MepamEstimator {
     /// reference. Non-finite values are left out.
     pub fn resume(&mut self, lines_c: &[Line; ARMS], pose: Option<&Pose>) {
         for (prediction, line) in self.prediction_c.iter_mut().zip(lines_c) {
-            if line.u.iter().chain(line.h.iter()).all(|v| v.is_finite()) {
+            if line_is_finite(line) {
                 *prediction = *line;
             }
         }
@@ -206,16 +208,13 @@ impl MepamEstimator {
     }
 
     /// Rod `rod`'s (0-based) line from its two pixel edges, oriented like its
-    /// prediction (the five-bar estimator's `axis_from_edges` path).
+    /// prediction ([`leg_line`], as for every robot).
     pub fn rod_line(&self, rod: usize, edges: &LegEdges) -> Result<Line, MepamEstimateError> {
         let k = &self.config.camera.intrinsics;
         let fail = |source| MepamEstimateError::RodEdges { rod: rod + 1, source };
         let prediction = self.prediction_c.get(rod).ok_or(MepamEstimateError::RodMissing { rod: rod + 1 })?;
-        let n1 = k.normal_from_image_line(&edges.edges_px[0]).map_err(fail)?;
-        let n2 = k.normal_from_image_line(&edges.edges_px[1]).map_err(fail)?;
-        let line = axis_from_edges(&n1, &n2, self.config.model.geometry.rod_radius_m).map_err(fail)?;
-        let line = if line.u.dot(&prediction.u) < 0.0 { line.reversed() } else { line };
-        if line.u.iter().chain(line.h.iter()).all(|v| v.is_finite()) {
+        let line = leg_line(k, &edges.edges_px, self.config.model.geometry.rod_radius_m, prediction).map_err(fail)?;
+        if line_is_finite(&line) {
             Ok(line)
         } else {
             Err(fail(GeometryError::NotFinite { what: "rod line" }))
@@ -276,7 +275,7 @@ impl MepamEstimator {
         let mut points = [Vector2::zeros(); ARMS];
         for (i, line_c) in lines_c.iter().enumerate() {
             let rod = i + 1;
-            if !line_c.u.iter().chain(line_c.h.iter()).all(|v| v.is_finite()) {
+            if !line_is_finite(line_c) {
                 return Err(MepamEstimateError::RodEdges {
                     rod,
                     source: GeometryError::NotFinite { what: "rod line" },

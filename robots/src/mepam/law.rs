@@ -53,7 +53,7 @@ use crate::mepam::model::{Mepam, Pose, ARMS};
 use kinematics::{CameraModel, GeometryError, Line};
 use nalgebra::{SMatrix, SVector, Vector6};
 
-use controller::ControlError;
+use controller::{line_is_finite, pinv, ControlError, JointLineLaw};
 
 /// Number of line features: three rods × `(u, h)`.
 pub const MEPAM_FEATURES: usize = 6 * ARMS;
@@ -64,18 +64,9 @@ pub type MepamFeatures = SVector<f64, MEPAM_FEATURES>;
 /// The interaction matrix `Mᵀ` (18 × 6): `l̇ = Mᵀ Ẋ`.
 pub type MepamInteraction = SMatrix<f64, MEPAM_FEATURES, 6>;
 
-/// Singular values below this (relative to the largest) are dropped by the
-/// pseudo-inverse (as for the five-bar laws).
-const PINV_RELATIVE_EPS: f64 = 1e-12;
-
 /// Line features `l = (u_1, u_2, u_3, h_1, h_2, h_3)` (18), camera frame.
 pub fn mepam_line_features(lines_c: &[Line; ARMS]) -> MepamFeatures {
-    let mut l = MepamFeatures::zeros();
-    for (i, line) in lines_c.iter().enumerate() {
-        l.fixed_rows_mut::<3>(3 * i).copy_from(&line.u);
-        l.fixed_rows_mut::<3>(3 * (ARMS + i)).copy_from(&line.h);
-    }
-    l
+    controller::line_features(lines_c)
 }
 
 /// The exact interaction matrix of the rods' lines in the camera frame
@@ -87,19 +78,6 @@ pub fn mepam_interaction_matrix(model: &Mepam, camera: &CameraModel, pose: &Pose
         m.fixed_view_mut::<3, 6>(3 * (ARMS + i), 0).copy_from(&(r_cb * dh_dx));
     }
     m
-}
-
-/// Moore–Penrose pseudo-inverse of `Mᵀ` through its (fixed-size) SVD.
-fn pinv_18x6(m: &MepamInteraction) -> Result<SMatrix<f64, 6, MEPAM_FEATURES>, ControlError> {
-    if !m.iter().all(|v| v.is_finite()) {
-        return Err(ControlError::PseudoInverse("non-finite interaction matrix"));
-    }
-    let svd = m.svd(true, true);
-    let max = svd.singular_values.max();
-    if !(max > 0.0) {
-        return Err(ControlError::PseudoInverse("zero interaction matrix"));
-    }
-    svd.pseudo_inverse(max * PINV_RELATIVE_EPS).map_err(ControlError::PseudoInverse)
 }
 
 /// The law's algebra at one tick: `e = l − l_d`, `Mᵀ`, and the pose rate.
@@ -118,7 +96,7 @@ impl MepamLineLaw {
 
     /// Commanded pose rate `Ẋ = Mᵀ⁺ (−λ e)` (m/s and rad/s of the angles).
     pub fn pose_rate(&self, lambda_per_s: f64) -> Result<Vector6<f64>, ControlError> {
-        Ok(pinv_18x6(&self.m_t)? * (-lambda_per_s * self.error))
+        Ok(pinv(&self.m_t)? * (-lambda_per_s * self.error))
     }
 }
 
@@ -150,32 +128,12 @@ pub fn line_joint_rate(
     weight: f64,
     lambda_per_s: f64,
 ) -> Result<Vector6<f64>, ControlError> {
-    let (mut e, mut l_q) = (law.error, law.m_t * j);
-    controller::weight_moments(desired_c, weight, &mut e, &mut l_q);
-    Ok(pinv_18x6(&l_q)? * (-lambda_per_s * e))
+    JointLineLaw::of_error(law.error, desired_c, law.m_t * j, weight).joint_rate(lambda_per_s)
 }
 
-/// Static parameters of the MEPaM controller.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MepamControllerConfig {
-    /// Which law.
-    pub law: MepamLaw,
-    /// Gain `λ` (1/s) of `ė = −λ e`.
-    pub lambda_per_s: f64,
-    /// Saturation: the largest joint speed commanded (rad/s); the whole `q̇`
-    /// is scaled down, so its direction is kept.
-    pub max_joint_speed_rad_s: f64,
-    /// The controller's model of the robot.
-    pub model: Mepam,
-    /// The calibrated camera (its pose maps the moments' rates).
-    pub camera: CameraModel,
-}
-
-impl MepamControllerConfig {
-    pub fn validate(&self) -> Result<(), ControlError> {
-        controller::check_gains(self.lambda_per_s, self.max_joint_speed_rad_s)
-    }
-}
+/// Static parameters of the MEPaM controller (its camera's pose maps the
+/// moments' rates).
+pub type MepamControllerConfig = crate::servo::ServoConfig<MepamLaw, Mepam>;
 
 /// Desired rod lines `l_d` (camera frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,10 +156,6 @@ impl MepamDesired {
     pub fn from_lines(lines_c: [Line; ARMS]) -> Option<Self> {
         lines_c.iter().all(line_is_finite).then_some(Self { lines_c })
     }
-}
-
-fn line_is_finite(l: &Line) -> bool {
-    l.u.iter().chain(l.h.iter()).all(|v| v.is_finite())
 }
 
 /// One control tick's result.
@@ -272,10 +226,7 @@ impl MepamController {
                 (qdot, j * qdot)
             }
         };
-        let (qdot, saturated) = controller::saturate(qdot, self.config.max_joint_speed_rad_s);
-        if !qdot.iter().all(|v| v.is_finite()) {
-            return Err(ControlError::PseudoInverse("non-finite joint velocity"));
-        }
+        let (qdot, saturated) = controller::saturate_finite(qdot, self.config.max_joint_speed_rad_s)?;
         Ok(MepamControlOutput { qdot_rad_s: qdot, pose_rate, feature_error: law.error.norm(), saturated })
     }
 }

@@ -5,7 +5,9 @@
 use super::*;
 use crate::delta::model::laws::direction_features;
 use crate::delta::model::start_position_m;
+use crate::stage::{JointState, Lines};
 use kinematics::stage::LegEstimate;
+use kinematics::CameraModel;
 use kinematics::Intrinsics;
 use nalgebra::DVector;
 
@@ -172,47 +174,21 @@ fn at_the_target_both_laws_command_nothing() {
 }
 
 #[test]
-fn invalid_forearms_bad_joints_and_bad_config_are_errors() {
+fn model_errors_arrive_as_control_errors_and_taught_lines_are_the_models() {
     let theta = model().ik(&start_position_m()).unwrap();
-    let mut lines = delta_lines(plant_at(&theta).1);
-    lines.legs[1].valid = false;
-    for law in [Law::Direction, Law::Line] {
-        let ctrl = controller(law, &target(), 2.0);
-        assert_eq!(ctrl.step(&state(theta), &lines), Err(ControlError::LegInvalid { leg: 2 }));
-        assert!(ControllerStage::step(&ctrl, &state(theta), &lines).is_none(), "no command");
-        assert_eq!(ControllerStage::law(&ctrl), law.name());
-        assert_eq!(Law::from_name(law.name()), Some(law));
-        // the model's errors arrive as ControlError::Model
+    let valid = delta_lines(plant_at(&theta).1);
+    for law in Law::ALL {
         let nan = state(Vector3::new(f64::NAN, 0.0, 0.0));
-        let valid = delta_lines(plant_at(&theta).1);
-        assert!(matches!(ctrl.step(&nan, &valid), Err(ControlError::Model(GeometryError::NotFinite { .. }))));
+        let err = controller(law, &target(), 2.0).step(&nan, &valid);
+        assert!(matches!(err, Err(ControlError::Model(GeometryError::NotFinite { .. }))), "{law:?}: {err:?}");
     }
-    assert_eq!(Law::from_name("pose"), None);
-    assert!(Desired::from_lines(&lines).is_none());
-    let taught = Desired::from_lines(&delta_lines(plant_at(&theta).1)).unwrap();
+    let taught = Desired::from_lines(&valid).unwrap();
     let modelled = Desired::from_model(&model(), &cam(), &start_position_m()).unwrap();
     let diff = line_features(&taught.lines_c) - line_features(&modelled.lines_c);
     assert!(diff.amax() < 1e-12, "{diff}");
+    assert_eq!(modelled.joints, Some(theta));
     let far = Desired::from_model(&model(), &cam(), &Vector3::new(0.0, 0.0, -2.0));
     assert!(matches!(far, Err(GeometryError::Invalid { value, .. }) if value > 0.0));
-    let mut cfg = *controller(Law::Line, &target(), 2.0).config();
-    cfg.max_joint_speed_rad_s = 0.0;
-    assert!(matches!(Controller::new(cfg, taught), Err(ControlError::Config { what: "max_joint_speed_rad_s", .. })));
-}
-
-#[test]
-fn saturation_keeps_the_direction_of_qdot() {
-    let theta = model().ik(&start_position_m()).unwrap();
-    let lines = delta_lines(plant_at(&theta).1);
-    for law in [Law::Direction, Law::Line] {
-        let free = controller(law, &target(), 1e3).step(&state(theta), &lines).unwrap();
-        let slow = controller(law, &target(), 0.1).step(&state(theta), &lines).unwrap();
-        assert!(!free.saturated && slow.saturated, "{law:?}");
-        assert!((slow.command.qdot.amax() - 0.1).abs() < 1e-15);
-        let cos = slow.command.qdot.normalize().dot(&free.command.qdot.normalize());
-        assert!(1.0 - cos < 1e-14, "{law:?}: cos = {cos}");
-        assert_eq!(slow.feature_error, free.feature_error);
-    }
 }
 
 #[test]
@@ -302,17 +278,13 @@ fn joint_line_interaction_matches_finite_differences_of_the_lines_in_the_joints(
 }
 
 #[test]
-fn line_joint_aims_a_saturation_distance_ahead_and_servoes_on_the_target_within_it() {
-    // δ = q̇_max / λ = 2 / 5 = 0.4 rad
+fn line_joint_aims_at_sub_goals_beyond_the_saturation_distance() {
+    // δ = q̇_max / λ = 2 / 5 = 0.4 rad: 0.7 rad away the sub-goal is the
+    // model's lines 0.4 rad along the joint-space segment
     let ctrl = controller(Law::LineJoint, &target(), 2.0);
     let taught = Controller::new(*ctrl.config(), Desired { lines_c: ctrl.desired().lines_c, joints: None }).unwrap();
-    let theta_t = model().ik(&target()).unwrap();
-    let at = |theta: Vector3<f64>| (state(theta), delta_lines(plant_at(&theta).1));
-    for dq in [[0.39, -0.2, 0.1], [0.0, 0.0, -0.39]] {
-        let (s, l) = at(theta_t + Vector3::new(dq[0], dq[1], dq[2]));
-        assert_eq!(ctrl.step(&s, &l).unwrap(), taught.step(&s, &l).unwrap(), "dq = {dq:?}");
-    }
-    let (s, l) = at(theta_t + Vector3::new(0.7, -0.2, 0.1));
+    let theta = model().ik(&target()).unwrap() + Vector3::new(0.7, -0.2, 0.1);
+    let (s, l) = (state(theta), delta_lines(plant_at(&theta).1));
     let (near, plain) = (ctrl.step(&s, &l).unwrap(), taught.step(&s, &l).unwrap());
     assert_ne!(near.command.qdot, plain.command.qdot);
     assert_eq!(near.feature_error, plain.feature_error, "the error reported is the target's");

@@ -1,10 +1,11 @@
-use super::super::laws::intersection_point;
 use super::*;
+use crate::stage::{JointState, Lines};
 use kinematics::stage::LegEstimate;
-use kinematics::Intrinsics;
+use kinematics::{CameraModel, Intrinsics};
 use nalgebra::SVector;
 
-fn cam() -> CameraModel {
+/// The thesis's camera, looking down at the five-bar.
+pub(crate) fn cam() -> CameraModel {
     CameraModel::from_axes(
         Intrinsics::centred(1280, 1024, 1000.0, 1000.0),
         &Vector3::new(0.0, 0.15, 1.0),
@@ -116,15 +117,6 @@ fn laws_pinv_for_test(law: &LineLaw) -> nalgebra::SMatrix<f64, 3, 12> {
 }
 
 #[test]
-fn saturation_keeps_the_direction_of_qdot() {
-    let (q, sat) = saturate(Vector2::new(4.0, -1.0), 2.0);
-    assert!(sat);
-    assert_eq!(q, Vector2::new(2.0, -0.5));
-    let (q, sat) = saturate(Vector2::new(1.0, -1.5), 2.0);
-    assert!(!sat && q == Vector2::new(1.0, -1.5));
-}
-
-#[test]
 fn both_laws_command_towards_the_target() {
     let start = Vector2::new(0.0, 0.196);
     let target = Vector2::new(0.036, 0.082);
@@ -153,23 +145,6 @@ fn at_the_target_both_laws_command_nothing() {
         let out = controller(law, target).step(&state, &leg_lines(lines_at(&target))).unwrap();
         assert!(out.command.qdot.norm() < 1e-9 && out.feature_error < 1e-12, "{law:?}");
     }
-}
-
-#[test]
-fn invalid_legs_and_bad_config_are_errors() {
-    let target = Vector2::new(0.0, 0.1);
-    let mut lines = leg_lines(lines_at(&target));
-    lines.legs[1].valid = false;
-    let state = JointState::new(0, FiveBar::thesis().ik(&target).unwrap(), Vector2::zeros());
-    assert!(matches!(controller(Law::Line, target).step(&state, &lines), Err(ControlError::LegInvalid { leg: 2 })));
-    let mut cfg = *controller(Law::Line, target).config();
-    cfg.lambda_per_s = -1.0;
-    assert!(matches!(
-        Controller::new(cfg, Desired { lines_c: lines_at(&target), joints: None }),
-        Err(ControlError::Config { .. })
-    ));
-    assert_eq!(Law::from_name("line"), Some(Law::Line));
-    assert_eq!(Law::from_name("direction"), Some(Law::Direction));
 }
 
 /// The model's distal lines at the joints `q` (FK in the model's assembly
@@ -273,32 +248,6 @@ fn line_joint_sub_goals_lead_out_of_the_feature_errors_local_minimum() {
     }
     let stuck = (m.fk(&q).unwrap() - t).norm();
     assert!(stuck > 0.3, "on the target's lines alone: {stuck:e} m");
-}
-
-#[test]
-fn line_joint_servoes_on_the_targets_own_lines_within_the_saturation_distance() {
-    // δ = q̇_max / λ = 0.4 rad: closer than δ in every joint the command is
-    // the plain law's on the target's lines, also for a taught target.
-    let m = FiveBar::thesis();
-    let t = Vector2::new(0.036, 0.082);
-    let q_t = m.ik(&t).unwrap();
-    let ctrl = controller(Law::LineJoint, t);
-    let taught = Controller::new(*ctrl.config(), Desired { lines_c: ctrl.desired().lines_c, joints: None }).unwrap();
-    for dq in [[-0.39, 0.2], [0.1, 0.39], [0.0, 0.0]] {
-        let q = q_t + Vector2::new(dq[0], dq[1]);
-        let state = JointState::new(5, q, Vector2::zeros());
-        let lines = leg_lines(lines_at_joints(&q));
-        assert_eq!(ctrl.step(&state, &lines).unwrap(), taught.step(&state, &lines).unwrap(), "dq = {dq:?}");
-    }
-    // further away it steers (and reports the error to the target itself)
-    let ctrl = controller(Law::LineJoint, Vector2::new(-0.2622375, -0.0587375));
-    let taught = Controller::new(*ctrl.config(), Desired { lines_c: ctrl.desired().lines_c, joints: None }).unwrap();
-    let q = m.ik(&Vector2::new(0.0, 0.196)).unwrap();
-    let state = JointState::new(5, q, Vector2::zeros());
-    let lines = leg_lines(lines_at_joints(&q));
-    let (near, plain) = (ctrl.step(&state, &lines).unwrap(), taught.step(&state, &lines).unwrap());
-    assert_ne!(near.command.qdot, plain.command.qdot);
-    assert_eq!(near.feature_error, plain.feature_error);
 }
 
 #[test]
