@@ -16,6 +16,7 @@ pub mod error;
 pub mod measurement;
 pub mod plucker;
 pub mod poly;
+pub mod pose;
 pub mod stage;
 
 pub use camera::{CameraModel, Intrinsics};

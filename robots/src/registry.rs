@@ -129,12 +129,50 @@ macro_rules! with_scenario {
     ($scene:expr, $R:ident, $s:ident => $body:expr) => {{
         let scene: &$crate::registry::Scene = &$scene;
         $crate::with_robot!(scene.kind, $R => {
-            match <$R as $crate::Robot>::parse(&scene.text, &scene.origin) {
+            match $crate::registry::parse_as::<$R>(scene) {
                 Ok($s) => Ok($body),
                 Err(e) => Err(e),
             }
         })
     }};
+}
+
+/// Parses `scene` with robot `R`'s schema. A key that schema does not know
+/// but another robot's scenarios have is named as that robot's (a file
+/// copied from another robot's scene and half edited).
+pub fn parse_as<R: Robot>(scene: &Scene) -> Result<R::Scenario, ScenarioError> {
+    R::parse(&scene.text, &scene.origin).map_err(|e| foreign_key::<R>(&scene.text, &scene.origin, &e).unwrap_or(e))
+}
+
+/// The first `[section] key` of `text` that `refused` calls unknown and
+/// another robot's default scene has.
+fn foreign_key<R: Robot>(text: &str, origin: &Path, refused: &ScenarioError) -> Option<ScenarioError> {
+    let refused = refused.to_string();
+    let table: toml::Table = toml::from_str(text).ok()?;
+    for (section, keys) in table.iter().filter_map(|(s, v)| Some((s, v.as_table()?))) {
+        for (key, value) in keys.iter().filter(|(k, _)| refused.contains(&format!("unknown field `{k}`"))) {
+            let has = |scene: &str| {
+                toml::from_str::<toml::Table>(scene).is_ok_and(|t| t.get(section).and_then(|s| s.get(key)).is_some())
+            };
+            let Some(owner) =
+                Kind::ALL.into_iter().find(|k| k.name() != R::NAME && with_robot!(*k, O => has(O::DEFAULT_SCENARIO)))
+            else {
+                continue;
+            };
+            return Some(ScenarioError::Invalid {
+                path: origin.to_path_buf(),
+                key: format!("{section}.{key}"),
+                value: value.to_string(),
+                reason: format!(
+                    "is a key of the {}'s scenarios, not of the {}'s: {} has each of its keys",
+                    with_robot!(owner, O => O::TITLE),
+                    R::TITLE,
+                    R::default_scenario_path()
+                ),
+            });
+        }
+    }
+    None
 }
 
 /// A scenario file's text and the robot it names: parse it with that
@@ -153,7 +191,8 @@ mod tests {
     /// and the scenario's.
     fn seen(text: &str, origin: &Path) -> Result<(&'static str, String), ScenarioError> {
         let kind = robot_of(text, origin)?;
-        with_robot!(kind, R => R::parse(text, origin).map(|s| (R::NAME, R::settings(&s).name.to_string())))
+        let scene = Scene { kind, text: text.to_string(), origin: origin.to_path_buf() };
+        with_scenario!(scene, R, s => (R::NAME, R::settings(&s).name.to_string()))
     }
 
     #[test]
@@ -192,9 +231,35 @@ mod tests {
         assert!(seen("robot = [", p).unwrap_err().to_string().contains("x.toml"));
         let m = read(Path::new("/nonexistent/m.toml")).unwrap_err().to_string();
         assert!(m.contains("/nonexistent/m.toml"), "{m}");
-        // a five-bar key in a MEPaM file is refused by the MEPaM schema, by name
+        // a five-bar key in a MEPaM file is named as the five-bar's
         let m = seen(&six.replace("seed = 0", "seed = 0\ntarget_m = [0.0, 0.1]"), p).unwrap_err().to_string();
-        assert!(m.contains("target_m"), "{m}");
+        assert!(m.contains("run.target_m") && m.contains("five-bar's scenarios") && m.contains("x.toml"), "{m}");
+    }
+
+    #[test]
+    fn a_key_of_another_robot_is_named_as_that_robot_s() {
+        let p = Path::new("x.toml");
+        let (five, six) = (crate::fivebar::Fivebar::DEFAULT_SCENARIO, crate::mepam::Mepam::DEFAULT_SCENARIO);
+        let delta = crate::delta::Delta::DEFAULT_SCENARIO;
+        for (text, from, to, key, owner) in [
+            (
+                six,
+                "rod_radius_m = 0.006",
+                "rod_radius_m = 0.006\nleg_radius_m = 0.01",
+                "model.leg_radius_m",
+                "five-bar",
+            ),
+            (six, "substeps = 1", "substeps = 1\nstart_m = [0.0, 0.196]", "plant.start_m", "five-bar"),
+            (five, "seed = 0", "seed = 0\ntarget_rpy_rad = [0.0, 0.0, 0.0]", "run.target_rpy_rad", "MEPaM"),
+            (delta, "seed = 0", "seed = 0\ntarget_position_m = [0.0, 0.0, 0.2]", "run.target_position_m", "MEPaM"),
+        ] {
+            assert!(text.contains(from), "{from}");
+            let m = seen(&text.replacen(from, to, 1), p).unwrap_err().to_string();
+            assert!(m.contains(key) && m.contains(&format!("{owner}'s scenarios")), "{key}: {m}");
+        }
+        // a key no robot has stays the schema's own refusal
+        let m = seen(&six.replace("seed = 0", "seed = 0\nsede = 1"), p).unwrap_err().to_string();
+        assert!(m.contains("sede") && !m.contains("scenarios, not"), "{m}");
     }
 
     #[test]

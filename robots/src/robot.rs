@@ -8,10 +8,12 @@ use controller::ControllerStage;
 use estimator::EstimatorStage;
 use messages::{CommandSample, DecodeError, EdgesSample, LinesSample, StateSample};
 use plant::PlantStage;
-use scenario::{CameraSection, MeasurementSection, Noise, ScenarioError};
+use scenario::{CameraSection, Noise, ScenarioError};
 
 use crate::output::OutputError;
 use crate::run::{Columns, RunAll, RunRecord, Sample, MAX_COORDS};
+use crate::scenario_common::Sections;
+pub use crate::settings::Common;
 use crate::settings::{Settings, Supervision};
 use crate::stage::{Monitor, Vocabulary};
 use crate::summary::{Shape, Summary};
@@ -62,16 +64,6 @@ pub struct Experiment {
     pub about: &'static str,
 }
 
-/// The sections every robot's scenario has, whatever its schema, for the
-/// generic overrides (`--noise`, `--duration`, the studies' cameras).
-pub struct Common<'a> {
-    pub origin: &'a mut std::path::PathBuf,
-    pub camera: &'a mut CameraSection,
-    pub measurement: &'a mut MeasurementSection,
-    /// The run's duration (s).
-    pub duration_s: &'a mut f64,
-}
-
 /// How a stage is built from its robot's validated scenario: each stage on
 /// its own exactly as lockstep builds all four (a process builds only its
 /// own; the camera process alone sets up a renderer).
@@ -119,8 +111,9 @@ pub trait Robot: Sized + Send + Sync + 'static {
 
     /// Its stage values' sizes: `crate::stage::Sizes<JOINTS, LEGS>`.
     type Sizes: Vocabulary;
-    /// Its scenario: a `serde` schema with the common sections ([`Common`]).
-    type Scenario: Clone + std::fmt::Debug + Send + Sync + serde::Serialize + serde::de::DeserializeOwned;
+    /// Its scenario: a `serde` schema with the common sections
+    /// (`crate::scenario_common::ScenarioFile` over its own tables).
+    type Scenario: Sections + Clone + std::fmt::Debug + Send + Sync + serde::Serialize + serde::de::DeserializeOwned;
     type Plant: PlantStage<State = State<Self>, Command = Command<Self>> + Build<Self::Scenario>;
     type Camera: CameraStage<State = State<Self>, Edges = Edges<Self>> + Build<Self::Scenario>;
     type Estimator: EstimatorStage<Edges = Edges<Self>, Lines = Lines<Self>> + Build<Self::Scenario>;
@@ -128,11 +121,6 @@ pub trait Robot: Sized + Send + Sync + 'static {
         + Build<Self::Scenario>;
 
     // --- its scenario
-    fn settings(s: &Self::Scenario) -> Settings<'_>;
-    /// The common sections, for the generic overrides.
-    fn common(s: &mut Self::Scenario) -> Common<'_>;
-    /// Checks every value (called after parsing and again after overrides).
-    fn validate(s: &Self::Scenario) -> Result<(), ScenarioError>;
     /// Sets the control law by name; `Err` says why not (unknown or unfit).
     fn set_law(s: &mut Self::Scenario, law: &str) -> Result<(), String>;
     /// Sets the target from `--target`'s numbers (in [`Robot::POSE`] order).
@@ -153,6 +141,22 @@ pub trait Robot: Sized + Send + Sync + 'static {
     const SUPERVISION: Supervision = Supervision::DEFAULT;
     /// The trajectory's columns.
     const COLUMNS: Columns = Columns { joints: Self::JOINTS, pose: Self::POSE, orientation: Self::HAS_ORIENTATION };
+
+    /// What every robot's scenario says (its `SUPERVISION` the defaults of
+    /// `[supervision]`).
+    fn settings(s: &Self::Scenario) -> Settings<'_> {
+        s.settings(Self::SUPERVISION)
+    }
+
+    /// The common sections, for the generic overrides.
+    fn common(s: &mut Self::Scenario) -> Common<'_> {
+        s.common()
+    }
+
+    /// Checks every value (called after parsing and again after overrides).
+    fn validate(s: &Self::Scenario) -> Result<(), ScenarioError> {
+        s.validate()
+    }
 
     /// Where the default scene lives in the repository.
     fn default_scenario_path() -> String {

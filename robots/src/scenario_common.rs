@@ -18,9 +18,8 @@ use scenario::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::robot::Common;
 use crate::run::MAX_COORDS;
-use crate::settings::{Settings, Supervision};
+use crate::settings::{Common, Settings, Supervision};
 
 /// A whole scenario file of a robot whose `[model]`, `[plant]`,
 /// `[controller]` and `[run]` tables are `M`, `P`, `C` and `R`.
@@ -127,12 +126,6 @@ pub trait Schema {
     /// What needs the whole scenario (the start and the target reachable,
     /// off the singularities, the legs in view), after every table's ranges.
     fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError>;
-    /// Refusals of the raw text before the schema reads it (the robot's
-    /// own words for another robot's keys); none by default.
-    fn screen(text: &str, origin: &Path) -> Result<(), ScenarioError> {
-        let _ = (text, origin);
-        Ok(())
-    }
 }
 
 /// The first coordinates `v`, zeros after.
@@ -256,6 +249,37 @@ impl<M, P: PlantKeys, C: ControllerKeys, R: RunKeys> ScenarioFile<M, P, C, R> {
     }
 }
 
+/// What the generic code reads and sets of any robot's scenario.
+pub trait Sections {
+    /// What every robot's scenario says, `[supervision]`'s missing keys from `supervision`.
+    fn settings(&self, supervision: Supervision) -> Settings<'_>;
+    /// The common sections, for the generic overrides.
+    fn common(&mut self) -> Common<'_>;
+    /// Checks every value.
+    fn validate(&self) -> Result<(), ScenarioError>;
+}
+
+impl<M, P, C, R> Sections for ScenarioFile<M, P, C, R>
+where
+    M: ModelKeys,
+    P: PlantKeys,
+    C: ControllerKeys,
+    R: RunKeys,
+    Self: Schema + serde::de::DeserializeOwned,
+{
+    fn settings(&self, supervision: Supervision) -> Settings<'_> {
+        ScenarioFile::settings(self, supervision)
+    }
+
+    fn common(&mut self) -> Common<'_> {
+        ScenarioFile::common(self)
+    }
+
+    fn validate(&self) -> Result<(), ScenarioError> {
+        ScenarioFile::validate(self)
+    }
+}
+
 impl<M, P, C, R> ScenarioFile<M, P, C, R>
 where
     M: ModelKeys,
@@ -273,7 +297,6 @@ where
 
     /// Parse and validate scenario text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &Path) -> Result<Self, ScenarioError> {
-        Self::screen(text, origin)?;
         let mut s: Self = scenario::from_toml(text, origin)?;
         s.origin = origin.to_path_buf();
         s.validate()?;

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use kinematics::{Intrinsics, NoiseModel};
-use scenario::SupervisionSection;
+use scenario::{CameraSection, MeasurementSection, SupervisionSection};
 
 use crate::run::MAX_COORDS;
 
@@ -116,4 +116,14 @@ impl Settings<'_> {
     pub fn period_ns(&self) -> u64 {
         (self.period_s * 1e9).round() as u64
     }
+}
+
+/// The sections every robot's scenario has, whatever its schema, for the
+/// generic overrides (`--noise`, `--duration`, the studies' cameras).
+pub struct Common<'a> {
+    pub origin: &'a mut std::path::PathBuf,
+    pub camera: &'a mut CameraSection,
+    pub measurement: &'a mut MeasurementSection,
+    /// The run's duration (s).
+    pub duration_s: &'a mut f64,
 }

@@ -6,9 +6,9 @@ use nalgebra::Vector3;
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{Common, Experiment, Robot, Truth};
+use crate::robot::{Experiment, Robot, Truth};
 use crate::run::{RunAll, Sample, MAX_COORDS};
-use crate::settings::{Settings, Supervision};
+use crate::settings::Supervision;
 use crate::stage::{JointState, Monitor, Sizes};
 use crate::summary::Summary;
 
@@ -51,18 +51,6 @@ impl Robot for Delta {
     type Camera = CameraKind;
     type Estimator = super::estimate::Estimator;
     type Controller = super::law::Controller;
-
-    fn settings(s: &DeltaScenario) -> Settings<'_> {
-        s.settings(Self::SUPERVISION)
-    }
-
-    fn common(s: &mut DeltaScenario) -> Common<'_> {
-        s.common()
-    }
-
-    fn validate(s: &DeltaScenario) -> Result<(), ScenarioError> {
-        s.validate()
-    }
 
     fn set_law(s: &mut DeltaScenario, law: &str) -> Result<(), String> {
         s.controller.law = match law {

@@ -7,9 +7,9 @@ use nalgebra::Vector2;
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{Common, Experiment, Robot, Truth};
+use crate::robot::{Experiment, Robot, Truth};
 use crate::run::{RunAll, Sample, MAX_COORDS};
-use crate::settings::{Settings, Supervision};
+use crate::settings::Supervision;
 use crate::stage::{JointState, Sizes};
 use crate::summary::Summary;
 
@@ -43,18 +43,6 @@ impl Robot for Fivebar {
     type Camera = CameraKind;
     type Estimator = super::estimate::Estimator;
     type Controller = super::law::Controller;
-
-    fn settings(s: &Scenario) -> Settings<'_> {
-        s.settings(Self::SUPERVISION)
-    }
-
-    fn common(s: &mut Scenario) -> Common<'_> {
-        s.common()
-    }
-
-    fn validate(s: &Scenario) -> Result<(), ScenarioError> {
-        s.validate()
-    }
 
     fn set_law(s: &mut Scenario, law: &str) -> Result<(), String> {
         s.controller.law = match law {

@@ -7,7 +7,7 @@ use estimator::{EstimatorStage, GreyImage};
 use super::build::Estimator;
 use super::model::Pose;
 use super::robot::Mepam;
-use super::schema::{orientation_error_rad, MepamScenario};
+use super::schema::MepamScenario;
 use crate::frame::Frames;
 use crate::run::MAX_COORDS;
 
@@ -37,7 +37,7 @@ impl Frames for Mepam {
             Ok(e) => format!(
                 "  estimate     error {:.4} mm, {:.4} mrad ({:?} path)\n",
                 (e.fk.pose.position_m - truth.position_m).norm() * 1e3,
-                orientation_error_rad(&truth, &e.fk.pose) * 1e3,
+                truth.orientation_error_rad(&e.fk.pose) * 1e3,
                 e.path
             ),
             Err(e) => format!("  estimate     none: {e}\n"),

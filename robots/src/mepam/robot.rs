@@ -2,13 +2,12 @@
 
 use std::path::Path;
 
-use crate::mepam::schema::{orientation_error_rad, MepamLawName, MepamScenario};
+use crate::mepam::schema::{MepamLawName, MepamScenario};
 use scenario::{Noise, ScenarioError};
 
 use crate::output::OutputError;
-use crate::robot::{Common, Experiment, Robot, Truth};
+use crate::robot::{Experiment, Robot, Truth};
 use crate::run::{RunAll, MAX_COORDS};
-use crate::settings::Settings;
 use crate::stage::{JointState, Monitor, Sizes};
 use crate::summary::Summary;
 
@@ -41,22 +40,6 @@ impl Robot for Mepam {
     type Estimator = Estimator;
     type Controller = crate::mepam::law::MepamController;
 
-    fn parse(text: &str, origin: &Path) -> Result<MepamScenario, ScenarioError> {
-        MepamScenario::parse(text, origin)
-    }
-
-    fn settings(s: &MepamScenario) -> Settings<'_> {
-        s.settings(Self::SUPERVISION)
-    }
-
-    fn common(s: &mut MepamScenario) -> Common<'_> {
-        s.common()
-    }
-
-    fn validate(s: &MepamScenario) -> Result<(), ScenarioError> {
-        s.validate()
-    }
-
     fn set_law(s: &mut MepamScenario, law: &str) -> Result<(), String> {
         s.controller.law = match law {
             "line" => MepamLawName::Line,
@@ -85,7 +68,7 @@ impl Robot for Mepam {
         Truth {
             pose: pose.to_array(),
             error_m: (pose.position_m - target.position_m).norm(),
-            orientation_error_rad: Some(orientation_error_rad(&target, &pose)),
+            orientation_error_rad: Some(target.orientation_error_rad(&pose)),
         }
     }
 

@@ -11,7 +11,7 @@
 use std::f64::consts::PI;
 
 use crate::mepam::model::{ArmGeometry, ElbowBranch, Mepam, MepamGeometry, Pose, ARMS};
-use nalgebra::{UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
 use serde::Deserialize;
 
 use scenario::validate::Checker;
@@ -129,19 +129,6 @@ impl MepamModelSection {
     }
 }
 
-/// A pose from its position and angles.
-pub fn pose_of(position_m: &[f64; 3], rpy_rad: &[f64; 3]) -> Pose {
-    Pose { position_m: Vector3::from(*position_m), rpy_rad: Vector3::from(*rpy_rad) }
-}
-
-/// Angle (rad) of the rotation between two poses, `|∠(R_aᵀ R_b)|`, as
-/// `2 atan2(|v|, |w|)` of its quaternion `(w, v)`: exact down to round-off
-/// (the trace's `acos` loses everything below ~1e-8 rad).
-pub fn orientation_error_rad(a: &Pose, b: &Pose) -> f64 {
-    let q = UnitQuaternion::from_rotation_matrix(&(a.rotation().inverse() * b.rotation()));
-    2.0 * q.imag().norm().atan2(q.w.abs())
-}
-
 impl MepamScenario {
     /// The model robot (controller and estimator).
     pub fn model_robot(&self) -> Mepam {
@@ -156,11 +143,11 @@ impl MepamScenario {
     }
 
     pub fn start(&self) -> Pose {
-        pose_of(&self.plant.start_position_m, &self.plant.start_rpy_rad)
+        Pose::from_parts(&self.plant.start_position_m, &self.plant.start_rpy_rad)
     }
 
     pub fn target(&self) -> Pose {
-        pose_of(&self.run.target_position_m, &self.run.target_rpy_rad)
+        Pose::from_parts(&self.run.target_position_m, &self.run.target_rpy_rad)
     }
 
     /// Set the target from the six numbers `(x, y, z, φ1, φ2, φ3)`.
@@ -171,18 +158,13 @@ impl MepamScenario {
 
     /// The target as six numbers `(x, y, z, φ1, φ2, φ3)`.
     pub fn target_vector(&self) -> [f64; 6] {
-        six(&self.run.target_position_m, &self.run.target_rpy_rad)
+        self.target().to_array()
     }
 
     /// The start as six numbers `(x, y, z, φ1, φ2, φ3)`.
     pub fn start_vector(&self) -> [f64; 6] {
-        six(&self.plant.start_position_m, &self.plant.start_rpy_rad)
+        self.start().to_array()
     }
-}
-
-/// A position and angles as the six numbers `(x, y, z, φ1, φ2, φ3)`.
-fn six(p: &[f64; 3], a: &[f64; 3]) -> [f64; 6] {
-    [p[0], p[1], p[2], a[0], a[1], a[2]]
 }
 
 /// `π`, the largest orientation tolerance that means anything.
@@ -201,7 +183,7 @@ impl PlantKeys for MepamPlantSection {
 
     fn keys(&self) -> PlantCommon {
         PlantCommon {
-            start: six(&self.start_position_m, &self.start_rpy_rad),
+            start: Pose::from_parts(&self.start_position_m, &self.start_rpy_rad).to_array(),
             max_joint_speed_rad_s: self.max_joint_speed_rad_s,
             actuator_lag_s: self.actuator_lag_s,
             substeps: self.substeps,
@@ -235,7 +217,7 @@ impl ControllerKeys for MepamControllerSection {
 impl RunKeys for MepamRunSection {
     fn keys(&self) -> RunCommon {
         RunCommon {
-            target: six(&self.target_position_m, &self.target_rpy_rad),
+            target: Pose::from_parts(&self.target_position_m, &self.target_rpy_rad).to_array(),
             duration_s: self.duration_s,
             tolerance_m: self.tolerance_m,
             tolerance_rad: Some(self.tolerance_rad),

@@ -1,10 +1,8 @@
 //! Checks of a MEPaM scenario beyond every robot's keys
 //! ([`ScenarioFile::validate`](crate::scenario_common::ScenarioFile::validate)):
-//! no five-bar key, the geometry, the start and the target reachable and off
+//! the geometry, the start and the target reachable and off
 //! the singularities, every rod in view. Each error names the file, the key
 //! and the value.
-
-use std::path::Path;
 
 use crate::mepam::model::{Mepam, Pose, ARMS};
 
@@ -13,47 +11,8 @@ use crate::scenario_common::{GeometryKeys, Schema};
 use scenario::validate::Checker;
 use scenario::ScenarioError;
 
-/// Keys of the five-bar schema, with what a MEPaM scenario says instead.
-const FIVEBAR_KEYS: [(&str, &str, &str); 10] = [
-    ("model", "base_m", "MEPaM's base is `plane_radius_m`, `azimuths_deg` and `sun_m`"),
-    ("model", "proximal_m", "MEPaM's arm links are `link_a_m` and `link_b_m`"),
-    ("model", "distal_m", "MEPaM's observed legs are rods: `rod_length_m`"),
-    ("model", "leg_radius_m", "MEPaM's observed legs are rods: `rod_radius_m`"),
-    ("model", "working_mode", "MEPaM's arms have `elbows`"),
-    ("model", "assembly_mode", "MEPaM keeps the assembly mode of its start pose"),
-    ("plant", "start_m", "MEPaM starts at `start_position_m` and `start_rpy_rad`"),
-    ("controller", "law", "MEPaM has the line-based laws only, \"line\" and \"line-joint\" (its rods never turn)"),
-    ("controller", "desired", "MEPaM's desired lines come from the model at the target"),
-    ("run", "target_m", "MEPaM's target is `target_position_m` and `target_rpy_rad`"),
-];
-
-/// Refuse, by name, a five-bar key in a MEPaM file (before the schema's own
-/// "unknown field" error, which would not say why).
-pub(crate) fn refuse_fivebar_keys(table: &toml::Table, origin: &Path) -> Result<(), ScenarioError> {
-    let c = Checker { origin };
-    for (section, key, instead) in FIVEBAR_KEYS {
-        if let Some(value) = table.get(section).and_then(|t| t.get(key)) {
-            // MEPaM's own laws are fine; the five-bar's `direction` is not
-            if (section, key) == ("controller", "law") && matches!(value.as_str(), Some("line" | "line-joint")) {
-                continue;
-            }
-            return Err(c.fail(
-                &format!("{section}.{key}"),
-                value,
-                format!("is a five-bar key or value, not part of a MEPaM scenario: {instead}"),
-            ));
-        }
-    }
-    Ok(())
-}
-
 impl Schema for MepamScenario {
     const ROBOT: &'static str = "mepam";
-
-    /// Keys of the five-bar schema are refused by name first.
-    fn screen(text: &str, origin: &Path) -> Result<(), ScenarioError> {
-        refuse_fivebar_keys(&scenario::from_toml(text, origin)?, origin)
-    }
 
     fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
         let camera = self.checked_cameras(c)?;

@@ -56,8 +56,8 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use kinematics::poly::{resultant_monic_quadratics, BiPoly, Poly};
 use super::{ensure_finite, ArmPoints, Mepam, Pose, ARMS};
+use kinematics::poly::{resultant_monic_quadratics, BiPoly, Poly};
 use kinematics::GeometryError;
 
 /// One assembly mode: a slide triple and the pose it gives.

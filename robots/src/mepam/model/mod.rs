@@ -23,7 +23,7 @@
 //! # What is here
 //! - [`geometry`]: parameters (per arm, so a calibration error can be set on
 //!   one arm), frames, thesis defaults.
-//! - [`pose`]: the pose type and its rotation.
+//! - [`pose`] (`kinematics::pose`): the pose type and its rotation.
 //! - [`ik`]: arm forward/inverse kinematics, the robot's inverse kinematics,
 //!   leg lines, arm points from observed lines (eq. 5.18), segments for a
 //!   renderer.
@@ -37,13 +37,12 @@ pub mod fk;
 pub mod geometry;
 pub mod ik;
 pub mod jacobian;
-pub mod pose;
 
 pub use fk::FkSolution;
 pub use geometry::{ArmGeometry, ElbowBranch, MepamGeometry};
 pub use ik::{IkSolution, Segment};
 pub use jacobian::Singularities;
-pub use pose::Pose;
+pub use kinematics::pose::{self, Pose};
 
 use nalgebra::Vector2;
 

@@ -44,19 +44,6 @@ fn camera_default() -> kinematics::CameraModel {
 }
 
 #[test]
-fn five_bar_keys_are_refused_by_name() {
-    for (from, to, key) in [
-        ("rod_radius_m = 0.006", "rod_radius_m = 0.006\nleg_radius_m = 0.01", "model.leg_radius_m"),
-        ("substeps = 1", "substeps = 1\nstart_m = [0.0, 0.196]", "plant.start_m"),
-        ("law = \"line\"", "law = \"direction\"", "controller.law"),
-        ("seed = 0", "seed = 0\ntarget_m = [0.0, 0.1]", "run.target_m"),
-    ] {
-        let m = message(&DEFAULT.replace(from, to));
-        assert!(m.contains("test-mepam.toml") && m.contains(key) && m.contains("five-bar key"), "{m}");
-    }
-}
-
-#[test]
 fn unknown_and_missing_keys_are_named() {
     let m = message(&DEFAULT.replace("seed = 0", "seed = 0\nsede = 1"));
     assert!(m.contains("test-mepam.toml") && m.contains("sede"), "{m}");
@@ -110,13 +97,13 @@ fn every_thesis_target_is_valid_and_in_view() {
 
 #[test]
 fn orientation_error_is_the_angle_between_the_rotations() {
-    let a = pose_of(&[0.0, 0.0, 0.2], &[0.3, -0.2, 0.1]);
+    let a = Pose::from_parts(&[0.0, 0.0, 0.2], &[0.3, -0.2, 0.1]);
     let mut b = a;
-    assert_eq!(orientation_error_rad(&a, &b), 0.0);
+    assert_eq!(a.orientation_error_rad(&b), 0.0);
     b.rpy_rad.x += 1e-3; // a turn about z of 1 mrad
-    assert!((orientation_error_rad(&a, &b) - 1e-3).abs() < 1e-12);
+    assert!((a.orientation_error_rad(&b) - 1e-3).abs() < 1e-12);
     b.rpy_rad.x = a.rpy_rad.x + 1e-11; // and of 1e-11 rad, not rounded to zero
-    assert!((orientation_error_rad(&a, &b) / 1e-11 - 1.0).abs() < 1e-3, "{}", orientation_error_rad(&a, &b));
+    assert!((a.orientation_error_rad(&b) / 1e-11 - 1.0).abs() < 1e-3, "{}", a.orientation_error_rad(&b));
 }
 
 #[test]

@@ -1,10 +1,12 @@
-//! The platform pose `X = (x, y, z, φ1, φ2, φ3)` (thesis eqs. 5.21–5.22).
+//! A rigid body's pose as six numbers `X = (x, y, z, φ1, φ2, φ3)`: its
+//! position and its roll-pitch-yaw angles with `R = Rz(φ1) Ry(φ2) Rx(φ3)`
+//! (thesis eqs. 5.21–5.22, MEPaM's platform).
 
 use std::f64::consts::{PI, TAU};
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
 
-/// Pose of the platform frame `E` in the base frame: position `(x, y, z)` and
+/// Pose of a body frame `E` in the base frame: position `(x, y, z)` and
 /// roll-pitch-yaw angles `(φ1, φ2, φ3)` with `R = Rz(φ1) Ry(φ2) Rx(φ3)`
 /// (eq. 5.22). Note the order: `φ1` is the rotation about `z`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,6 +35,19 @@ impl Pose {
     /// The six pose numbers a stage value carries.
     pub fn to_array(&self) -> [f64; 6] {
         self.to_vector().into()
+    }
+
+    /// From its position and angles.
+    pub fn from_parts(position_m: &[f64; 3], rpy_rad: &[f64; 3]) -> Self {
+        Self { position_m: Vector3::from(*position_m), rpy_rad: Vector3::from(*rpy_rad) }
+    }
+
+    /// Angle (rad) of the rotation between two poses, `|∠(R_aᵀ R_b)|`, as
+    /// `2 atan2(|v|, |w|)` of its quaternion `(w, v)`: exact down to
+    /// round-off (the trace's `acos` loses everything below ~1e-8 rad).
+    pub fn orientation_error_rad(&self, other: &Pose) -> f64 {
+        let q = UnitQuaternion::from_rotation_matrix(&(self.rotation().inverse() * other.rotation()));
+        2.0 * q.imag().norm().atan2(q.w.abs())
     }
 
     /// The pose vector `(x, y, z, φ1, φ2, φ3)`, the `X` of eqs. 5.19–5.34.
@@ -165,7 +180,7 @@ mod tests {
             a.rpy_rad[k] += eps;
             b.rpy_rad[k] -= eps;
             let fd = (a.rotation().into_inner() - b.rotation().into_inner()) / (2.0 * eps);
-            let analytic = kinematics::skew(w) * p.rotation().into_inner();
+            let analytic = crate::skew(w) * p.rotation().into_inner();
             assert!((fd - analytic).norm() < 1e-8, "axis {k}");
         }
     }
