@@ -13,6 +13,7 @@ use estimator::EstimatorStage;
 use nalgebra::SVector;
 
 use crate::robot::BuildError;
+use crate::servo::{Desired, Servo, ServoConfig, ServoModel};
 use crate::stage::JointState;
 
 /// A stage error naming `what` was being built, for `map_err`.
@@ -67,6 +68,28 @@ macro_rules! builds {
     };
 }
 pub(crate) use builds;
+
+/// The servo engine on `model` towards `desired` with the scenario's
+/// `[controller]` gains; `sub_goals = false` runs the plain law (no
+/// sub-goals).
+pub fn servo<M: ServoModel<L, J>, const L: usize, const J: usize>(
+    c: &scenario::ControllerSection,
+    model: M,
+    camera: kinematics::CameraModel,
+    mut desired: Desired<L, J>,
+) -> Result<Servo<M, L, J>, BuildError> {
+    if c.sub_goals == Some(false) {
+        desired.joints = None;
+    }
+    let config = ServoConfig {
+        law: c.law.into(),
+        lambda_per_s: c.lambda_per_s,
+        max_joint_speed_rad_s: c.max_joint_speed_rad_s,
+        model,
+        camera,
+    };
+    Servo::new(config, desired).map_err(stage_err("controller"))
+}
 
 #[cfg(test)]
 mod tests {

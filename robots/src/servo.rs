@@ -32,6 +32,16 @@ pub enum Law {
     LineJoint,
 }
 
+impl From<scenario::LawName> for Law {
+    fn from(law: scenario::LawName) -> Self {
+        match law {
+            scenario::LawName::Direction => Law::Direction,
+            scenario::LawName::Line => Law::Line,
+            scenario::LawName::LineJoint => Law::LineJoint,
+        }
+    }
+}
+
 impl Law {
     /// The word used on the command line, in scenarios and in summaries.
     pub fn name(self) -> &'static str {

@@ -53,12 +53,23 @@ pub enum DesiredSource {
 }
 
 /// Which of a robot's two assembly modes, `"below"` or `"above"` (what
-/// each means is the robot's).
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+/// each means is the robot's; `Below` by default).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Hash, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Assembly {
+    #[default]
     Below,
     Above,
+}
+
+impl Assembly {
+    /// The word used in scenarios and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Below => "below",
+            Self::Above => "above",
+        }
+    }
 }
 
 /// `[controller]`: the law, its gain, period and speed limit, where its

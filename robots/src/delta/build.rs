@@ -9,10 +9,10 @@ use kinematics::{CameraModel, NoiseModel};
 use nalgebra::Vector3;
 
 use super::estimate::{Estimator, EstimatorConfig};
-use super::law::{Controller, ControllerConfig, Desired, Law};
+use super::law::{Controller, Desired, Law};
 use super::model::{AssemblyMode, Delta};
 use super::scene::{delta_dome_shading, delta_scene, forearm_edges, DeltaLook};
-use super::schema::{DeltaDesired, DeltaLawName, DeltaScenario};
+use super::schema::{DeltaDesired, DeltaScenario};
 use super::sim::{Assembled, Plant};
 use crate::build::{actuators, builds, shown, stage_err, teach_err};
 use crate::robot::BuildError;
@@ -20,11 +20,7 @@ use crate::stage::{Edges, JointState};
 
 /// The scenario's control law as the controller's type.
 pub fn law_of(s: &DeltaScenario) -> Law {
-    match s.controller.law {
-        DeltaLawName::Direction => Law::Direction,
-        DeltaLawName::Line => Law::Line,
-        DeltaLawName::LineJoint => Law::LineJoint,
-    }
+    s.controller.law.into()
 }
 
 /// The render settings of a scenario, under the Delta's dome light.
@@ -108,7 +104,7 @@ pub fn controller(s: &DeltaScenario) -> Result<Controller, BuildError> {
     let model = s.model_robot();
     let camera_model = s.camera_model().map_err(stage_err("camera.pose"))?;
     let target = s.target();
-    let mut desired = match s.controller.desired {
+    let desired = match s.controller.desired {
         DeltaDesired::Model => {
             Desired::from_model(&model, &camera_model, &target).map_err(stage_err("desired features"))?
         }
@@ -119,17 +115,7 @@ pub fn controller(s: &DeltaScenario) -> Result<Controller, BuildError> {
             Desired::from_lines(&lines).ok_or_else(|| teach_err("a forearm is not visible at the target"))?
         }
     };
-    if s.controller.sub_goals == Some(false) {
-        desired.joints = None; // the plain law: no sub-goals
-    }
-    let config = ControllerConfig {
-        law: law_of(s),
-        lambda_per_s: s.controller.lambda_per_s,
-        max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
-        model,
-        camera: camera_model,
-    };
-    Controller::new(config, desired).map_err(stage_err("controller"))
+    crate::build::servo(&s.controller, model, camera_model, desired)
 }
 
 builds!(DeltaScenario { Plant => plant, CameraKind => camera, Estimator => estimator, Controller => controller });

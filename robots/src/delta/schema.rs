@@ -125,10 +125,7 @@ impl DeltaScenario {
     }
 
     pub fn assembly(&self) -> AssemblyMode {
-        match self.model.assembly_mode {
-            Assembly::Below => AssemblyMode::Below,
-            Assembly::Above => AssemblyMode::Above,
-        }
+        self.model.assembly_mode
     }
 
     pub fn start(&self) -> Vector3<f64> {

@@ -5,11 +5,11 @@
 //! sets up a renderer).
 
 use super::estimate::{Estimator, EstimatorConfig};
-use super::law::{Controller, ControllerConfig, Desired, Law};
+use super::law::{Controller, Desired, Law};
 use super::scene::{fivebar_scene, FivebarLook};
 use super::sim::Plant;
 use crate::fivebar::model::FiveBar;
-use crate::fivebar::schema::{DesiredSource, LawName, Scenario};
+use crate::fivebar::schema::{DesiredSource, Scenario};
 use crate::stage::{Edges, JointState};
 use camera::{CameraError, RenderConfig, Scene, Shading};
 use kinematics::stage::LegEdges;
@@ -21,11 +21,7 @@ use crate::robot::BuildError;
 
 /// The scenario's control law as the controller's type.
 pub fn law_of(s: &Scenario) -> Law {
-    match s.controller.law {
-        LawName::Direction => Law::Direction,
-        LawName::Line => Law::Line,
-        LawName::LineJoint => Law::LineJoint,
-    }
+    s.controller.law.into()
 }
 
 /// The render settings of a scenario, under the five-bar's side light.
@@ -119,7 +115,7 @@ pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
     let model = s.model_robot();
     let camera_model = s.camera_model().map_err(stage_err("camera.pose"))?;
     let target = s.target();
-    let mut desired = match s.controller.desired {
+    let desired = match s.controller.desired {
         DesiredSource::Model => {
             Desired::from_model(&model, &camera_model, &target).map_err(stage_err("desired features"))?
         }
@@ -130,17 +126,7 @@ pub fn controller(s: &Scenario) -> Result<Controller, BuildError> {
             Desired::from_lines(&lines).ok_or_else(|| teach_err("a leg is not visible at the target"))?
         }
     };
-    if s.controller.sub_goals == Some(false) {
-        desired.joints = None; // the plain law: no sub-goals
-    }
-    let config = ControllerConfig {
-        law: law_of(s),
-        lambda_per_s: s.controller.lambda_per_s,
-        max_joint_speed_rad_s: s.controller.max_joint_speed_rad_s,
-        model,
-        camera: camera_model,
-    };
-    Controller::new(config, desired).map_err(stage_err("controller"))
+    crate::build::servo(&s.controller, model, camera_model, desired)
 }
 
 builds!(Scenario { Plant => plant, CameraKind => camera, Estimator => estimator, Controller => controller });

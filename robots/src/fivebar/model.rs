@@ -40,20 +40,7 @@ impl WorkingMode {
 /// Assembly mode: on which side of the directed line `B1 → B2` the end
 /// effector lies. `Below` means `(B2 − B1) × (C − B1) < 0` (C below `B1B2`
 /// when `B1` is on the left), the mode of the thesis runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum AssemblyMode {
-    Below,
-    Above,
-}
-
-impl AssemblyMode {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Below => "below",
-            Self::Above => "above",
-        }
-    }
-}
+pub use scenario::Assembly as AssemblyMode;
 
 /// Geometric parameters. Per-leg values, so that a plant can carry a
 /// calibration error on one leg only. Thesis 4.3 values by default.

@@ -58,10 +58,7 @@ impl RobotSection {
     }
 
     pub fn assembly_mode(&self) -> AssemblyMode {
-        match self.assembly_mode {
-            Assembly::Below => AssemblyMode::Below,
-            Assembly::Above => AssemblyMode::Above,
-        }
+        self.assembly_mode
     }
 }
 

@@ -72,26 +72,10 @@ impl ElbowMode {
     }
 }
 
-/// Assembly mode: which of the two forward-kinematics solutions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum AssemblyMode {
-    /// The solution with the smaller `z` (the platform below the elbows'
-    /// plane; the default).
-    #[default]
-    Below,
-    /// The solution with the larger `z`.
-    Above,
-}
-
-impl AssemblyMode {
-    /// The word used in scenarios and summaries.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Below => "below",
-            Self::Above => "above",
-        }
-    }
-}
+/// Assembly mode: which of the two forward-kinematics solutions, `Below`
+/// the one with the smaller `z` (the platform below the elbows' plane; the
+/// default), `Above` the one with the larger.
+pub use scenario::Assembly as AssemblyMode;
 
 /// The Delta model: its geometry and the working mode of each arm.
 #[derive(Debug, Clone, Copy, PartialEq)]
