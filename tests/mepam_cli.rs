@@ -109,7 +109,11 @@ fn bad_mepam_scenario_names_file_key_and_value() {
     let cases = [
         ("unknown.toml", base.replace("seed = 0", "seed = 0\nsede = 1"), "sede"),
         // the five-bar's law: the schema shows the line and names MEPaM's laws
-        ("fivebar-law.toml", base.replacen("law = \"line\"", "law = \"direction\"", 1), "expected `line` or `line-joint`"),
+        (
+            "fivebar-law.toml",
+            base.replacen("law = \"line\"", "law = \"direction\"", 1),
+            "expected `line` or `line-joint`",
+        ),
         // a five-bar key: named as the five-bar's
         ("fivebar-key.toml", base.replace("seed = 0", "seed = 0\ntarget_m = [0.0, 0.1]"), "run.target_m"),
         ("range.toml", base.replace("tolerance_rad = 0.001", "tolerance_rad = -1.0"), "run.tolerance_rad"),
