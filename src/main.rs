@@ -367,7 +367,7 @@ fn main() -> ExitCode {
             }
         }
         Some(Command::Render { scenario, target, out, overlay }) => {
-            let render = RenderCmd { path: &scenario, target, out: &out, overlay };
+            let render = RenderCmd { target, out: &out, overlay };
             Scene::read(&scenario)
                 .map_err(RunError::from)
                 .and_then(|scene| with_scenario!(scene, R, s => render_for::<R>(render, s))?)
@@ -475,7 +475,6 @@ fn run_for<R: Robot>(cmd: RunCmd<'_>, mut s: R::Scenario) -> Result<(), RunError
 
 /// `supervisor render SCENARIO`, once the robot is known.
 struct RenderCmd<'a> {
-    path: &'a Path,
     target: Option<Numbers>,
     out: &'a Path,
     overlay: bool,
@@ -489,12 +488,6 @@ fn render_for<R: robots::Frames>(cmd: RenderCmd<'_>, mut s: R::Scenario) -> Resu
     let text = robots::frame::render::<R>(&s, cmd.target.is_some(), cmd.out, cmd.overlay).map_err(|e| match e {
         robots::RenderFailure::Build(b) => RunError::from(b),
         robots::RenderFailure::Output(o) => RunError::Output(o),
-        robots::RenderFailure::Unsupported(robot) => RunError::Scenario(ScenarioError::Invalid {
-            path: cmd.path.to_path_buf(),
-            key: "robot".into(),
-            value: format!("\"{}\"", R::NAME),
-            reason: format!("the {robot} offers no `render`"),
-        }),
     })?;
     println!("{text}");
     Ok(())

@@ -373,6 +373,4 @@ pub enum RenderFailure {
     Build(#[from] BuildError),
     #[error(transparent)]
     Output(#[from] OutputError),
-    #[error("the {0} offers no `render`")]
-    Unsupported(&'static str),
 }
