@@ -24,7 +24,7 @@ fn summary(controller: &str, final_error_m: f64) -> Summary {
         final_error_m,
         final_orientation_error_rad: None,
         feature_error_final: 0.0,
-        final_q_rad: vec![],
+        final_q: Default::default(),
         fields: Fields::default(),
         lambda_per_s: 1.0,
         period_s: 0.001,

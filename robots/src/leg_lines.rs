@@ -41,6 +41,13 @@ pub trait LegModel<const L: usize> {
     /// may also update what the part tracks.
     fn point_b(&mut self, legs: &[LegEstimate; L], state_stamp_ns: u64) -> Option<Vector3<f64>>;
 
+    /// The pose (the robot's six numbers) the last [`LegModel::point_b`]
+    /// found, for a robot whose lines fix one (`Monitor::Pose`; its position
+    /// is that point): none by default.
+    fn pose(&self) -> Option<[f64; 6]> {
+        None
+    }
+
     /// Takes up tracking from published lines (after the predictions have
     /// taken their valid legs): nothing more by default.
     fn resume(&mut self, _lines: &Lines<L>) {}
@@ -144,7 +151,8 @@ impl<P: LegModel<L>, const L: usize> LegLines<P, L> {
             }
         }
         let point_b = self.part.point_b(&legs, obs.state_stamp_ns);
-        Lines { state_stamp_ns: obs.state_stamp_ns, legs, point_b, pose: None }
+        let pose = point_b.and_then(|_| self.part.pose());
+        Lines { state_stamp_ns: obs.state_stamp_ns, legs, point_b, pose }
     }
 }
 

@@ -22,6 +22,7 @@ pub mod delta;
 pub mod experiments;
 pub mod fivebar;
 pub mod frame;
+pub mod gough;
 pub mod integrate;
 pub mod leg_lines;
 pub mod maps;

@@ -18,6 +18,7 @@ pub enum Kind {
     Fivebar,
     Mepam,
     Delta,
+    Gough,
 }
 
 /// Runs `$body` with `$R` the type of robot kind `$kind`, monomorphised
@@ -38,13 +39,17 @@ macro_rules! with_robot {
                 type $R = $crate::delta::Delta;
                 $body
             }
+            $crate::registry::Kind::Gough => {
+                type $R = $crate::gough::Gough;
+                $body
+            }
         }
     };
 }
 
 impl Kind {
     /// Every robot; the first is the default.
-    pub const ALL: [Kind; 3] = [Kind::Fivebar, Kind::Mepam, Kind::Delta];
+    pub const ALL: [Kind; 4] = [Kind::Fivebar, Kind::Mepam, Kind::Delta, Kind::Gough];
 
     /// Its scenario `robot` key.
     pub fn name(self) -> &'static str {

@@ -139,8 +139,15 @@ pub trait Robot: Sized + Send + Sync + 'static {
     /// The real-time loop's default age bounds: a few frame periods of the
     /// robot's default scene, which normal runs never reach.
     const SUPERVISION: Supervision = Supervision::DEFAULT;
+    /// The unit of its joints' positions: `rad` (revolute), `m` (prismatic).
+    const JOINT_UNIT: &'static str = "rad";
     /// The trajectory's columns.
-    const COLUMNS: Columns = Columns { joints: Self::JOINTS, pose: Self::POSE, orientation: Self::HAS_ORIENTATION };
+    const COLUMNS: Columns = Columns {
+        joints: Self::JOINTS,
+        joint_unit: Self::JOINT_UNIT,
+        pose: Self::POSE,
+        orientation: Self::HAS_ORIENTATION,
+    };
 
     /// What every robot's scenario says (its `SUPERVISION` the defaults of
     /// `[supervision]`).
@@ -268,7 +275,7 @@ pub trait Robot: Sized + Send + Sync + 'static {
 
     // --- what a run reports
     /// The robot's own numbers about a run's final sample, written into
-    /// `summary.json` after `final_q_rad` (name, value).
+    /// `summary.json` after `final_q_<unit>` (name, value).
     fn summary_fields(s: &Self::Scenario, last: &Sample) -> Vec<(&'static str, f64)> {
         let _ = (s, last);
         Vec::new()
@@ -278,6 +285,7 @@ pub trait Robot: Sized + Send + Sync + 'static {
             robot: Self::NAME,
             pose: Self::POSE.len(),
             joints: Self::JOINTS.len(),
+            joint_unit: Self::JOINT_UNIT,
             orientation: Self::HAS_ORIENTATION,
         };
         Summary::new(shape, &Self::settings(s), record, |last| Self::summary_fields(s, last))

@@ -109,8 +109,9 @@ impl RunFacts {
 /// What a robot's trajectory columns are called.
 #[derive(Debug, Clone, Copy)]
 pub struct Columns {
-    /// Joint names (`q<name>_rad`).
+    /// Joint names (`q<name>_<unit>`) and their unit.
     pub joints: &'static [&'static str],
+    pub joint_unit: &'static str,
     /// Pose coordinates and their units (`x`, `m`).
     pub pose: &'static [(&'static str, &'static str)],
     /// Whether an orientation error is reported.
@@ -137,8 +138,9 @@ pub fn write_trajectory(path: &Path, columns: &Columns, trajectory: &[Sample]) -
 /// The header line of `trajectory.csv`.
 pub fn write_trajectory_header(w: &mut impl Write, columns: &Columns) -> std::io::Result<()> {
     let mut header = vec!["t_s".to_string()];
-    header.extend(columns.joints.iter().map(|j| format!("q{j}_rad")));
-    header.extend(columns.joints.iter().map(|j| format!("qdot{j}_cmd_rad_s")));
+    let unit = columns.joint_unit;
+    header.extend(columns.joints.iter().map(|j| format!("q{j}_{unit}")));
+    header.extend(columns.joints.iter().map(|j| format!("qdot{j}_cmd_{unit}_s")));
     header.extend(columns.pose.iter().map(|(c, unit)| format!("{c}_{unit}")));
     header.extend(columns.pose.iter().map(|(c, unit)| format!("{c}_est_{unit}")));
     header.push("error_m".into());

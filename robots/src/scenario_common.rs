@@ -123,6 +123,8 @@ pub trait RunKeys {
 pub trait Schema {
     /// The `robot` key's value.
     const ROBOT: &'static str;
+    /// The key of the joints' speed limit in `[plant]` and `[controller]`.
+    const SPEED_KEY: &'static str = "max_joint_speed_rad_s";
     /// What needs the whole scenario (the start and the target reachable,
     /// off the singularities, the legs in view), after every table's ranges.
     fn check_robot(&self, c: &Checker<'_>) -> Result<(), ScenarioError>;
@@ -314,7 +316,7 @@ where
         }
         let plant = self.plant.keys();
         self.plant.check_start(&c)?;
-        c.actuators(plant.max_joint_speed_rad_s, plant.actuator_lag_s, plant.substeps)?;
+        c.actuators(Self::SPEED_KEY, plant.max_joint_speed_rad_s, plant.actuator_lag_s, plant.substeps)?;
         c.camera(&self.camera)?;
         c.supervision(&self.supervision)?;
         c.estimator(&self.estimator)?;
@@ -323,6 +325,7 @@ where
             lambda_per_s: ctl.lambda_per_s,
             period_s: ctl.period_s,
             max_joint_speed_rad_s: ctl.max_joint_speed_rad_s,
+            speed_key: Self::SPEED_KEY,
             duration_s: run.duration_s,
             tolerance_m: run.tolerance_m,
         })?;

@@ -109,6 +109,12 @@ pub trait ServoModel<const L: usize, const J: usize>: Sized {
         c_from_b: &Isometry3<f64>,
     ) -> Result<[Line; L], GeometryError>;
 
+    /// The legs the law servoes on (all of them unless the robot lets its
+    /// scenario choose): a leg not among them may be unmeasured.
+    fn observed(&self) -> [bool; L] {
+        [true; L]
+    }
+
     /// The configured law's joint rate (rad/s, before saturation) at the
     /// encoders' `q` for the measured lines, and the norm of the feature
     /// error it reports.
@@ -207,13 +213,14 @@ impl<M: ServoModel<L, J>, const L: usize, const J: usize> Servo<M, L, J> {
     }
 
     /// The law's joint velocities for the newest lines and joint positions.
-    /// Errors when a leg is not valid ([`ControlError::LegInvalid`],
-    /// 1-based), when the law has no answer at the encoders' configuration
+    /// Errors when an observed leg ([`ServoModel::observed`]) is not valid
+    /// ([`ControlError::LegInvalid`], 1-based), when the law has no answer at the encoders' configuration
     /// or when the command is not finite. On error the caller must command
     /// zero velocity.
     pub fn step(&self, state: &JointState<J>, lines: &Lines<L>) -> Result<ControlStep<JointCommand<J>>, ControlError> {
+        let observed = self.config.model.observed();
         for (i, leg) in lines.legs.iter().enumerate() {
-            if !leg.valid {
+            if observed[i] && !leg.valid {
                 return Err(ControlError::LegInvalid { leg: i + 1 });
             }
         }

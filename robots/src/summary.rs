@@ -33,7 +33,9 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub final_orientation_error_rad: Option<f64>,
     pub feature_error_final: f64,
-    pub final_q_rad: Vec<f64>,
+    /// The final joints, written `final_q_<unit>` (`final_q_rad`).
+    #[serde(flatten)]
+    pub final_q: Joints,
     /// The robot's own numbers about the final sample.
     #[serde(flatten)]
     pub fields: Fields,
@@ -52,6 +54,21 @@ pub struct Summary {
     pub invalid_ticks: u64,
     /// Why the run stopped early, if it did.
     pub stop_reason: Option<String>,
+}
+
+/// Joint values with their unit, written as one key `final_q_<unit>`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Joints {
+    pub unit: &'static str,
+    pub values: Vec<f64>,
+}
+
+impl Serialize for Joints {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(1))?;
+        map.serialize_entry(&format!("final_q_{}", self.unit), &self.values)?;
+        map.end()
+    }
 }
 
 /// A robot's own summary numbers, by name, in its order.
@@ -83,6 +100,7 @@ pub struct Shape {
     /// Its pose coordinates and joints.
     pub pose: usize,
     pub joints: usize,
+    pub joint_unit: &'static str,
     /// Whether its pose has an orientation.
     pub orientation: bool,
 }
@@ -118,7 +136,10 @@ impl Summary {
             final_error_m,
             final_orientation_error_rad: orientation,
             feature_error_final: r.feature_error_final,
-            final_q_rad: last.map_or_else(|| vec![f64::NAN; shape.joints], |l| l.q[..shape.joints].to_vec()),
+            final_q: Joints {
+                unit: shape.joint_unit,
+                values: last.map_or_else(|| vec![f64::NAN; shape.joints], |l| l.q[..shape.joints].to_vec()),
+            },
             fields: Fields(last.map_or_else(Vec::new, |l| fields(&l))),
             lambda_per_s: settings.lambda_per_s,
             period_s: settings.period_s,

@@ -53,15 +53,17 @@ impl Checker<'_> {
         Ok(())
     }
 
-    /// A plant's actuators: `plant.max_joint_speed_rad_s`,
-    /// `plant.actuator_lag_s`, `plant.substeps`.
+    /// A plant's actuators: `plant.<speed_key>` (its joints' speed limit,
+    /// `max_joint_speed_rad_s` for revolute joints), `plant.actuator_lag_s`,
+    /// `plant.substeps`.
     pub fn actuators(
         &self,
+        speed_key: &str,
         max_joint_speed_rad_s: f64,
         actuator_lag_s: f64,
         substeps: u32,
     ) -> Result<(), ScenarioError> {
-        self.range("plant.max_joint_speed_rad_s", max_joint_speed_rad_s, 0.0, 1e3, false)?;
+        self.range(&format!("plant.{speed_key}"), max_joint_speed_rad_s, 0.0, 1e3, false)?;
         self.range("plant.actuator_lag_s", actuator_lag_s, 0.0, 10.0, true)?;
         if !(1..=1000).contains(&substeps) {
             return Err(self.fail("plant.substeps", substeps, "must be in [1, 1000]"));
@@ -74,7 +76,7 @@ impl Checker<'_> {
     pub fn control_and_run(&self, c: &ControlRun) -> Result<(), ScenarioError> {
         self.range("controller.lambda_per_s", c.lambda_per_s, 0.0, 1e4, false)?;
         self.range("controller.period_s", c.period_s, 1e-6, 1.0, true)?;
-        self.range("controller.max_joint_speed_rad_s", c.max_joint_speed_rad_s, 0.0, 1e3, false)?;
+        self.range(&format!("controller.{}", c.speed_key), c.max_joint_speed_rad_s, 0.0, 1e3, false)?;
         self.range("run.duration_s", c.duration_s, 0.0, 3600.0, false)?;
         if c.duration_s < c.period_s {
             let reason = format!("is shorter than one control period ({} s)", c.period_s);
@@ -177,7 +179,10 @@ impl Checker<'_> {
 pub struct ControlRun {
     pub lambda_per_s: f64,
     pub period_s: f64,
+    /// The joints' speed limit and its key (`max_joint_speed_rad_s` for
+    /// revolute joints).
     pub max_joint_speed_rad_s: f64,
+    pub speed_key: &'static str,
     pub duration_s: f64,
     pub tolerance_m: f64,
 }
