@@ -353,3 +353,41 @@ fn delta_rendered_edges_and_platform_lie_where_geometry_says() {
     }
     eprintln!("Delta: worst edge error {worst_edge:.4} px, worst platform error {:.3} mm", worst_p * 1e3);
 }
+
+/// The default scene's frame at home, and what the estimator reads of it:
+/// every leg found, the pose within 20 µm and 0.2 mrad (it reads 5 µm and
+/// 58 µrad at home, 3 µm and 8 µrad at the other pose; with the lines'
+/// depth weighed fully, as `B × u − h`, 110 µm and 1.1 mrad).
+#[test]
+fn the_gough_frame_at_home_matches_its_golden_reference_and_gives_the_pose() {
+    use robots::Robot;
+    let s = robots::gough::Gough::parse(robots::gough::Gough::DEFAULT_SCENARIO, Path::new("gough.toml")).unwrap();
+    let cam = s.camera_model().unwrap();
+    let k = cam.intrinsics;
+    let mut g = GpuRenderer::new(k, s.camera.render.samples_per_axis).unwrap();
+    let mut frame = vec![0u8; (k.width_px * k.height_px) as usize];
+    for (x, golden) in [([0.0, 0.0, 0.45, 0.0, 0.0, 0.0], true), ([0.05, -0.04, 0.52, 0.1, -0.12, 0.15], false)] {
+        let pose = robots::gough::model::Pose::from_array(x);
+        let scene = robots::gough::scene::scene(
+            &robots::gough::build::body(&s).robot,
+            &pose,
+            &cam,
+            &robots::gough::build::body(&s).look,
+            robots::gough::scene::dome_shading(),
+        )
+        .unwrap();
+        g.render_into(&scene, &mut frame).unwrap();
+        if golden {
+            check_golden("gough-home", &frame, k.width_px);
+        }
+        let mut at = s.clone();
+        at.set_start(x);
+        let mut est = robots::gough::build::estimator(&at).unwrap();
+        let lines = est.update_from_image(&GreyImage::new(&frame, k.width_px, k.height_px).unwrap(), 0, None);
+        assert!(lines.all_valid(), "{x:?}");
+        let found = robots::gough::model::Pose::from_array(lines.pose.expect("a pose"));
+        let (e, a) = ((found.p - pose.p).norm(), found.orientation_error_rad(&pose));
+        eprintln!("{x:?}: {e:.3e} m, {a:.3e} rad");
+        assert!(e < 2e-5 && a < 2e-4, "{x:?}: {e:.3e} m, {a:.3e} rad");
+    }
+}

@@ -41,9 +41,15 @@ pub trait LegModel<const L: usize> {
     /// may also update what the part tracks.
     fn point_b(&mut self, legs: &[LegEstimate; L], state_stamp_ns: u64) -> Option<Vector3<f64>>;
 
+    /// Whether the lines give a pose ([`LegModel::pose`], `Monitor::Pose`):
+    /// then they carry one exactly when every leg was measured, and legs
+    /// that give no pose (Gauss–Newton does not settle on them) are reported
+    /// invalid together.
+    const GIVES_POSE: bool = false;
+
     /// The pose (the robot's six numbers) the last [`LegModel::point_b`]
-    /// found, for a robot whose lines fix one (`Monitor::Pose`; its position
-    /// is that point): none by default.
+    /// found, for a robot whose lines fix one (its position is that point):
+    /// none by default.
     fn pose(&self) -> Option<[f64; 6]> {
         None
     }
@@ -131,7 +137,8 @@ impl<P: LegModel<L>, const L: usize> LegLines<P, L> {
     }
 
     /// Estimate the legs from one observation. A leg without edges, or whose
-    /// edges give no axis, is reported invalid with its prediction as line;
+    /// edges give no axis, is reported invalid with its prediction as line
+    /// (for a robot whose lines give a pose, every leg when they give none);
     /// a valid one becomes its prediction.
     pub fn update(&mut self, obs: &Edges<L>) -> Lines<L> {
         let k = self.part.camera().intrinsics;
@@ -145,13 +152,18 @@ impl<P: LegModel<L>, const L: usize> LegLines<P, L> {
                 *leg = LegEstimate { line_c: line, valid: true, residual_px: edges.residual_px, points: edges.points };
             }
         }
+        let mut point_b = self.part.point_b(&legs, obs.state_stamp_ns);
+        let pose = point_b.and_then(|_| self.part.pose());
+        if P::GIVES_POSE && pose.is_none() && legs.iter().all(|l| l.valid) {
+            point_b = None;
+            legs =
+                self.prediction_c.map(|line_c| LegEstimate { line_c, valid: false, residual_px: f64::NAN, points: 0 });
+        }
         for (prediction, leg) in self.prediction_c.iter_mut().zip(&legs) {
             if leg.valid {
                 *prediction = leg.line_c;
             }
         }
-        let point_b = self.part.point_b(&legs, obs.state_stamp_ns);
-        let pose = point_b.and_then(|_| self.part.pose());
         Lines { state_stamp_ns: obs.state_stamp_ns, legs, point_b, pose }
     }
 }

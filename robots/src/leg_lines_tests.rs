@@ -160,3 +160,50 @@ fn a_frame_is_detected_by_the_part_and_its_trace_kept_for_a_recording() {
     assert_eq!(trace.lines[0], [None, None], "the finder writes leg 1's detection into the trace");
     assert_eq!(est.part().points_at, [9, 10]);
 }
+
+/// A part whose lines give a pose (the first leg's closest point), unless
+/// told to find none (as Gauss–Newton that does not settle).
+#[derive(Debug, Clone)]
+struct Posed {
+    toy: Toy,
+    refuse: bool,
+    pose: Option<[f64; 6]>,
+}
+
+impl LegModel<2> for Posed {
+    const GIVES_POSE: bool = true;
+    fn camera(&self) -> &CameraModel {
+        &self.toy.camera
+    }
+    fn leg_radius_m(&self) -> f64 {
+        0.01
+    }
+    fn detect(&self, f: &mut LegFinder<'_, 2>, image: &GreyImage<'_>, p: &[Line; 2]) -> [Option<LegEdges>; 2] {
+        self.toy.detect(f, image, p)
+    }
+    fn point_b(&mut self, legs: &[LegEstimate; 2], _: u64) -> Option<Vector3<f64>> {
+        let p = legs[0].line_c.closest_point_to_origin();
+        self.pose = (legs.iter().all(|l| l.valid) && !self.refuse).then_some([p.x, p.y, p.z, 0.0, 0.0, 0.0]);
+        self.pose.map(|_| p)
+    }
+    fn pose(&self) -> Option<[f64; 6]> {
+        self.pose
+    }
+}
+
+#[test]
+fn lines_that_give_no_pose_are_invalid_together_for_a_robot_whose_lines_give_one() {
+    let toy = Toy { camera: cam(), points_at: vec![], resumed: None };
+    let mut est = LegLines::start(Posed { toy, refuse: false, pose: None }, legs(0.0), DetectorConfig::default());
+    let out = est.update(&edges(&legs(0.02), 1));
+    let p = out.point_b.unwrap();
+    assert_eq!(out.pose, Some([p.x, p.y, p.z, 0.0, 0.0, 0.0]));
+    assert!(out.legs.iter().all(|l| l.valid));
+    // both legs measured, but no pose: neither is valid, no point, and the
+    // predictions stay the last valid lines
+    est.part.refuse = true;
+    let later = est.update(&edges(&legs(0.04), 2));
+    assert!(later.legs.iter().all(|l| !l.valid) && later.point_b.is_none() && later.pose.is_none());
+    assert_eq!(est.prediction(), &out.legs.map(|l| l.line_c));
+    assert_eq!(later.legs.map(|l| l.line_c), out.legs.map(|l| l.line_c));
+}

@@ -1,8 +1,9 @@
 //! The Gough–Stewart platform's estimator: each leg's two image edges → its
 //! line (the generic [`LegLines`]), and the six lines → the platform pose,
 //! by Gauss–Newton from the last pose: the pose whose platform joints `B_i`
-//! lie nearest the measured lines (`Σ |B_i × u_i − h_i|²`, base frame). From
-//! the last pose it keeps the solution in the robot's assembly mode.
+//! lie nearest the measured lines, each line's depth (which only the leg's
+//! apparent width measures) weighed down ([`pose_from_lines`]). From the
+//! last pose it keeps the solution in the robot's assembly mode.
 //!
 //! In a rendered frame each leg is looked for along the stretch
 //! [`FIT_WINDOW`] of its predicted image, as the model places it at the
@@ -15,7 +16,7 @@
 use estimator::{DetectorConfig, GreyImage, LegSearch};
 use kinematics::stage::{LegEdges, LegEstimate};
 use kinematics::{CameraModel, Line};
-use nalgebra::{Matrix6, Point3, SMatrix, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, SMatrix, Vector3, Vector6};
 
 use super::model::{Gough, Pose, LEGS};
 use crate::leg_lines::{LegFinder, LegLines, LegModel};
@@ -64,17 +65,29 @@ impl Estimator {
     }
 }
 
-/// The pose whose platform joints lie nearest the lines `lines_b` (base
-/// frame), by Gauss–Newton from `from`; `None` when it does not settle.
-pub fn pose_from_lines(model: &Gough, lines_b: &[Line; LEGS], from: &Pose) -> Option<Pose> {
+/// The pose whose platform joints lie nearest the measured lines `lines_c`
+/// (camera frame `c_from_b`), by Gauss–Newton from `from`; `None` when it
+/// does not settle. Each leg's residual `B_i × u_i − h_i` is weighed as
+/// the controller weighs a moment's error: its part along the
+/// interpretation-plane normal `h_i/|h_i|` (the line's depth, which only
+/// the leg's apparent width measures) by [`controller::MOMENT_DEPTH_WEIGHT`];
+/// the rest (`B_i` in the plane through the camera centre and the leg's
+/// image) is what an image measures well.
+pub fn pose_from_lines(model: &Gough, lines_c: &[Line; LEGS], c_from_b: &Isometry3<f64>, from: &Pose) -> Option<Pose> {
+    let r_cb = c_from_b.rotation.to_rotation_matrix();
+    let weights = lines_c.map(|line| {
+        let n = line.h.try_normalize(0.0).unwrap_or_else(Vector3::zeros);
+        Matrix3::identity() - (1.0 - controller::MOMENT_DEPTH_WEIGHT) * n * n.transpose()
+    });
     let mut pose = *from;
     for _ in 0..ITERATIONS {
         let (mut jtj, mut jtr) = (Matrix6::zeros(), Vector6::zeros());
-        for (i, line) in lines_b.iter().enumerate() {
+        for (i, line) in lines_c.iter().enumerate() {
             let rb = pose.r * model.geometry.platform_m[i];
-            let u = line.u.normalize();
-            let r = (pose.p + rb).cross(&u) - line.h / line.u.norm();
-            let ux = u.cross_matrix();
+            let b_c = c_from_b.transform_point(&Point3::from(pose.p + rb)).coords;
+            let (u, w) = (line.u.normalize(), &weights[i]);
+            let r = w * (b_c.cross(&u) - line.h / line.u.norm());
+            let ux = w * u.cross_matrix() * r_cb.matrix();
             let mut j = SMatrix::<f64, 3, 6>::zeros();
             j.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-ux));
             j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(ux * rb.cross_matrix()));
@@ -143,9 +156,8 @@ impl LegModel<LEGS> for PoseTracker {
             self.velocity = Vector6::zeros();
             return None;
         }
-        let b_from_c = self.config.camera.b_from_c();
-        let lines_b = legs.map(|l| l.line_c.transformed(&b_from_c));
-        let Some(pose) = pose_from_lines(&self.config.model, &lines_b, &self.pose) else {
+        let lines_c = legs.map(|l| l.line_c);
+        let Some(pose) = pose_from_lines(&self.config.model, &lines_c, &self.config.camera.c_from_b, &self.pose) else {
             self.velocity = Vector6::zeros();
             return None;
         };
@@ -161,6 +173,8 @@ impl LegModel<LEGS> for PoseTracker {
         (self.pose, self.stamp_ns, self.found) = (pose, Some(stamp_ns), true);
         Some(pose.p)
     }
+
+    const GIVES_POSE: bool = true;
 
     fn pose(&self) -> Option<[f64; 6]> {
         self.found.then(|| self.pose.to_array())
