@@ -11,10 +11,11 @@
 //!   hidden robot's other assembly modes), and that do neither.
 //!
 //! Writes `results.json`, `table.md` and `legs.png` to the output folder.
-//! `cargo run --release --example gough_legs [--targets N] [--noise ideal|rendered] [--sets all|triplets|K,..] [--out DIR]`
-//! (default: 20 targets, ideal edges, every set, `out/gough-legs`). Each
-//! rendered run renders 3,000 frames: `--sets` picks a few (`--sets 1,2,3
-//! --sets 1,3,5`, or `--sets 0,2,4` 0-based) for `--noise rendered`.
+//! `cargo run --release --example gough_legs [--targets N] [--noise ideal|rendered] [--sets all|triplets|K,..] [--laws direction|line] [--seconds S] [--out DIR]`
+//! (default: 20 targets, ideal edges, every set, both laws,
+//! `out/gough-legs`). Each rendered run renders 3,000 frames: `--sets`
+//! picks a few by their rows in the table, 0-based (`--sets 5,17,35`: legs
+//! 1,3,5, legs 2,5,6 and all six), for `--noise rendered`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -49,8 +50,9 @@ fn box_poses(s: &GoughScenario, n: usize, seed: u64) -> Vec<Pose> {
     out
 }
 
-/// The leg-direction law's `σ_min / σ_max` at `pose` on the legs `set` (0-based).
-fn conditioning(s: &GoughScenario, pose: &Pose, set: &[usize]) -> f64 {
+/// The leg-direction law's (`moments`: the line law's, unweighted)
+/// `σ_min / σ_max` at `pose` on the legs `set` (0-based).
+fn conditioning_of(s: &GoughScenario, pose: &Pose, set: &[usize], moments: bool) -> f64 {
     let (m, c) = (s.model_robot(), s.camera_model().expect("the camera"));
     let lines = m.leg_lines(pose, &c.c_from_b).expect("legs");
     let (a_c, legs) = (m.base_joints_in(&c.c_from_b), m.ik(pose).expect("legs"));
@@ -62,8 +64,27 @@ fn conditioning(s: &GoughScenario, pose: &Pose, set: &[usize]) -> f64 {
             ObservedLeg { measured: lines[i], desired: lines[i], l_u, a_c: a_c[i] }
         })
         .collect();
-    let sv = stacked(&observed, false, false).0.singular_values();
+    let sv = stacked(&observed, moments, false).0.singular_values();
     sv.min() / sv.max()
+}
+
+fn conditioning(s: &GoughScenario, pose: &Pose, set: &[usize]) -> f64 {
+    conditioning_of(s, pose, set, false)
+}
+
+/// Both laws' conditioning along the straight path (position and rotation
+/// vector) from home to `to`, on the legs `set`: where one loses rank, so does
+/// the other.
+fn path_figure(s: &GoughScenario, set: &[usize], to: &Pose) -> Figure {
+    let (a, b) = (s.start().to_array(), to.to_array());
+    let at = |t: f64| Pose::from_array(std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t));
+    let curve = |moments: bool| {
+        (0..=400).map(|k| f64::from(k) / 400.0).map(|t| (t, conditioning_of(s, &at(t), set, moments))).collect()
+    };
+    let legs = set.iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(",");
+    Figure::new(&format!("legs {legs}: from home (0) to x_d = {:.3?} (1)", b), "fraction of the path", "σmin / σmax")
+        .with_series(Series::line("leg-direction L", curve(false), [200, 40, 40]))
+        .with_series(Series::dashed("line-based L", curve(true), [40, 40, 200]))
 }
 
 fn subsets(k: usize) -> Vec<Vec<usize>> {
@@ -94,12 +115,19 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let flag = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
     let targets: usize = flag("--targets").map_or(Ok(20), |v| v.parse())?;
+    let seconds: Option<f64> = flag("--seconds").map(|v| v.parse()).transpose()?;
     let noise = match flag("--noise").as_deref() {
         None | Some("ideal") => Noise::Ideal,
         Some("rendered") => Noise::Rendered,
         Some(other) => anyhow::bail!("--noise is ideal or rendered, not {other}"),
     };
     let out = PathBuf::from(flag("--out").unwrap_or_else(|| "out/gough-legs".into()));
+    let laws: Vec<LawName> = match flag("--laws").as_deref() {
+        None => vec![LawName::Direction, LawName::Line],
+        Some("direction") => vec![LawName::Direction],
+        Some("line") => vec![LawName::Line],
+        Some(other) => anyhow::bail!("--laws is direction or line (both when left out), not {other}"),
+    };
     let mut sets: Vec<Vec<usize>> = [subsets(3), subsets(4), subsets(6)].concat();
     match flag("--sets").as_deref() {
         None | Some("all") => {}
@@ -120,12 +148,15 @@ fn main() -> anyhow::Result<()> {
     let mut jobs = Vec::new();
     for (si, set) in sets.iter().enumerate() {
         for goal in &goals {
-            for law in [LawName::Direction, LawName::Line] {
+            for &law in &laws {
                 let mut s = base.clone();
                 s.controller.law = law;
                 s.controller.observed_legs = set.iter().map(|&i| i as u32 + 1).collect();
                 s.measurement.noise = noise;
                 s.set_target(goal.to_array());
+                if let Some(t) = seconds {
+                    s.run.duration_s = t;
+                }
                 s.validate()?;
                 jobs.push((si, law, s));
             }
@@ -179,10 +210,11 @@ fn main() -> anyhow::Result<()> {
 
     let mut t = format!(
         "# Observed legs of the Gough–Stewart platform ({} noise)\n\n{} targets over the working box from home, \
-         3 s each; conditioning of the leg-direction law's L over {} poses in the box.\n\n\
+         {} s each; conditioning of the leg-direction law's L over {} poses in the box.\n\n\
          | legs | L median σmin/σmax | L worst | direction: reached / other pose / neither | line: reached / other pose / neither |\n|---|---:|---:|---|---|\n",
         kinematics::NoiseModel::from(noise).name(),
         goals.len(),
+        seconds.unwrap_or(base.run.duration_s),
         poses.len()
     );
     for r in &results {
@@ -214,7 +246,21 @@ fn main() -> anyhow::Result<()> {
     let conditioning = Figure::new("conditioning of the leg-direction law's L over the box", "leg set", "σmin / σmax")
         .with_series(Series::markers("median", series(&|r| r.conditioning_median), [40, 140, 40]))
         .with_series(Series::points("worst", series(&|r| r.conditioning_worst), [120, 120, 120]));
-    plot::save_grid_png(&[fractions, conditioning], 1, &out.join("legs.png"))?;
+    let mut figures = vec![fractions, conditioning];
+    // the path to the first target that the worst triplet misses, through
+    // its hidden robot's singularity
+    let worst = results.iter().filter(|r| r.legs.len() == 3).max_by_key(|r| r.direction.other_pose);
+    if let Some(r) = worst {
+        let set: Vec<usize> = r.legs.iter().map(|l| l - 1).collect();
+        let si = sets.iter().position(|x| *x == set).unwrap_or(0);
+        let missed = jobs.iter().zip(&runs).find(|((sj, law, _), m)| {
+            *sj == si && *law == LawName::Direction && m.final_error_m > 1e-3 && m.feature_error_final <= 1e-6
+        });
+        if let Some(((_, _, sc), _)) = missed {
+            figures.push(path_figure(&base, &set, &sc.target()));
+        }
+    }
+    plot::save_grid_png(&figures, 1, &out.join("legs.png"))?;
     eprintln!("wrote {}/results.json, table.md, legs.png ({:.0} s)", out.display(), started.elapsed().as_secs_f64());
     Ok(())
 }

@@ -68,7 +68,7 @@ fn the_gough_experiment_with_exact_edges_reaches_every_target_with_both_laws() {
     assert_eq!(runs.len(), 12);
     for run in runs {
         let (e, a) = (run["final_error_m"].as_f64().unwrap(), run["final_orientation_error_rad"].as_f64().unwrap());
-        assert!(e < 1e-6 && a < 1e-5, "{}: {e:.2e} m, {a:.2e} rad", run["label"]);
+        assert!(e < 1e-6 && a < 1e-5, "{}: {e:.2e} m, {a:.2e} rad", run["case"]);
         assert_eq!(run["invalid_ticks"], 0);
     }
 }
@@ -116,7 +116,7 @@ fn bad_gough_input_is_refused_with_the_reason() {
 
 /// A rendered lockstep run of the default scene to a target 3 mm and
 /// 5 mrad from home: the final errors the rendered measurement leaves
-/// (1.5e-5 m and 4.6e-4 rad; ideal edges reach 1e-8 m here).
+/// (7.1e-6 m and 4.1e-5 rad; ideal edges reach 1e-8 m here).
 #[test]
 fn a_rendered_lockstep_run_ends_within_the_rendered_measurement_s_accuracy() {
     let mut s = default_scene();
@@ -127,7 +127,7 @@ fn a_rendered_lockstep_run_ends_within_the_rendered_measurement_s_accuracy() {
     let m = &out.summary;
     let (e, a) = (m.final_error_m, m.final_orientation_error_rad.unwrap());
     eprintln!("rendered lockstep: {e:.3e} m, {a:.3e} rad");
-    assert!(e < 3e-5 && a < 1e-3, "{m:?}");
+    assert!(e < 2e-5 && a < 1.5e-4, "{m:?}");
     assert_eq!(m.invalid_ticks, 0);
 }
 
@@ -148,9 +148,10 @@ fn the_gough_converges_through_the_processes() {
             assert!(m.stop_reason.is_none(), "{:?}", m.stop_reason);
             let (e, a) = (m.final_error_m, m.final_orientation_error_rad.unwrap());
             eprintln!("{tag}: {e:.3e} m, {a:.3e} rad, {} invalid ticks", m.invalid_ticks);
-            // lockstep: 2e-8 m (ideal), 5e-5 m and 3e-4 rad (rendered); real time
-            // loses the start-up and, rendered, sees a frame every few tens of ms
-            let (pos, rot) = if noise == Noise::Ideal { (1e-6, 1e-5) } else { (1e-4, 1e-3) };
+            // lockstep: 2e-8 m (ideal), 2e-6 m and 5e-5 rad (rendered, measured
+            // 2.9e-6 m and 4.9e-5 rad in real time); real time loses the
+            // start-up and, rendered, sees a frame every 20-30 ms
+            let (pos, rot) = if noise == Noise::Ideal { (1e-6, 1e-5) } else { (3e-5, 5e-4) };
             assert!(e < pos && a < rot, "{tag}: {m:?}");
         }
     });

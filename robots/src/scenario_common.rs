@@ -106,6 +106,25 @@ pub trait PlantKeys {
 /// A robot's `[controller]` table.
 pub trait ControllerKeys {
     fn keys(&self) -> ControlCommon;
+    /// `Err` naming a key of this table that does not apply as set (a
+    /// `line-joint`-only key under another law): none by default.
+    fn check(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        let _ = c;
+        Ok(())
+    }
+}
+
+/// `Err` when `sub_goals` is set for a law other than `line-joint`, the
+/// only one it applies to.
+pub fn check_sub_goals(c: &Checker<'_>, sub_goals: Option<bool>, law: scenario::LawName) -> Result<(), ScenarioError> {
+    match sub_goals {
+        Some(v) if law != scenario::LawName::LineJoint => Err(c.fail(
+            "controller.sub_goals",
+            v,
+            format!("applies to the line-joint law only, not \"{}\"", law.name()),
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// A robot's `[run]` table.
@@ -329,6 +348,7 @@ where
             duration_s: run.duration_s,
             tolerance_m: run.tolerance_m,
         })?;
+        self.controller.check(&c)?;
         self.run.check_target(&c)?;
         self.check_robot(&c)
     }

@@ -8,12 +8,18 @@
 //!
 //! - [`Law::Direction`] (Andreff 2007): `e_i = u_i − u_di` (the difference
 //!   form), `u̇_i = (1/l_i)(I − u_i u_iᵀ)(v + ω × B_i)` at the measured `u_i`,
-//!   stacked over the observed legs (3 rows each, rank 2), `τ = −λ L⁺ e`.
+//!   stacked over the observed legs (3 rows each, rank 2), in the image's
+//!   metric `W` ([`depth_weights`]: the leg's tilt within its
+//!   interpretation plane, which only its width measures, weighed by 0.1):
+//!   `τ = −λ (W L)⁺ W e`, with four legs or more. With three the features'
+//!   six independent rows fix the six dof: `W` cannot move the equilibrium,
+//!   only the path, and from home it reaches fewer targets (`gough_legs`
+//!   with it: legs 1,2,3 reach 22 of 60, without it 54), so it is `I`.
 //! - [`Law::Line`]: the features `(u_i, h_i)` with `h_i = A_i × u_i`; as
 //!   `A_i` is fixed, `ḣ_i = [A_i]× u̇_i`: `L = (L_u; [A]× L_u)`, whose null
 //!   space is the direction law's. The moments' depth part is weighed by
-//!   [`controller::MOMENT_DEPTH_WEIGHT`] (as `line-joint` does):
-//!   `τ = −λ (W L)⁺ W e`.
+//!   [`controller::MOMENT_DEPTH_WEIGHT`] (as `line-joint` does on every
+//!   robot), the directions' tilt as above: `τ = −λ (W L)⁺ W e`.
 //! - [`Law::LineJoint`]: `L_q = L J_inv⁻¹` (36 × 6, an unobserved leg's rows
 //!   zero) through [`Servo::line_joint_rate`].
 
@@ -56,27 +62,38 @@ pub fn direction_interaction(u: &Vector3<f64>, b_c: &Vector3<f64>, l: f64) -> SM
 }
 
 /// The direction and line laws' matrices and errors over the observed legs
-/// (`with_moments`: the line law's), weighed by `W` where `weigh`.
+/// (`with_moments`: the line law's), in the image's metric where `weigh`
+/// ([`depth_weights`]).
 pub fn stacked(legs: &[ObservedLeg], with_moments: bool, weigh: bool) -> (DMatrix<f64>, DVector<f64>) {
     let n = legs.len();
     let rows = if with_moments { 6 * n } else { 3 * n };
     let (mut l, mut e) = (DMatrix::zeros(rows, 6), DVector::zeros(rows));
     for (k, ObservedLeg { measured, desired, l_u, a_c }) in legs.iter().enumerate() {
-        l.fixed_view_mut::<3, 6>(3 * k, 0).copy_from(l_u);
-        e.fixed_rows_mut::<3>(3 * k).copy_from(&(measured.u - desired.u));
+        let (w_u, w_h) = if weigh { depth_weights(desired) } else { (Matrix3::identity(), Matrix3::identity()) };
+        l.fixed_view_mut::<3, 6>(3 * k, 0).copy_from(&(w_u * l_u));
+        e.fixed_rows_mut::<3>(3 * k).copy_from(&(w_u * (measured.u - desired.u)));
         if with_moments {
-            let w = match (weigh, desired.h.norm()) {
-                (true, norm) if norm > 0.0 && norm.is_finite() => {
-                    let n = desired.h / norm;
-                    Matrix3::identity() - (1.0 - MOMENT_DEPTH_WEIGHT) * n * n.transpose()
-                }
-                _ => Matrix3::identity(),
-            };
-            l.fixed_view_mut::<3, 6>(3 * (n + k), 0).copy_from(&(w * a_c.cross_matrix() * l_u));
-            e.fixed_rows_mut::<3>(3 * (n + k)).copy_from(&(w * (measured.h - desired.h)));
+            l.fixed_view_mut::<3, 6>(3 * (n + k), 0).copy_from(&(w_h * a_c.cross_matrix() * l_u));
+            e.fixed_rows_mut::<3>(3 * (n + k)).copy_from(&(w_h * (measured.h - desired.h)));
         }
     }
     (l, e)
+}
+
+/// The image's metric on one leg's features, from its desired line: an
+/// image fixes the leg's interpretation plane (normal `n = h/|h|`) well, and
+/// only through the leg's apparent width its distance (`h` along `n`) and
+/// its tilt within the plane (`u` along `n × u`). Those two parts of the
+/// error are weighed by [`MOMENT_DEPTH_WEIGHT`], the rest by 1: `(W_u, W_h)`.
+pub fn depth_weights(desired: &Line) -> (Matrix3<f64>, Matrix3<f64>) {
+    let norm = desired.h.norm();
+    if !(norm > 0.0 && norm.is_finite()) {
+        return (Matrix3::identity(), Matrix3::identity());
+    }
+    let n = desired.h / norm;
+    let tilt = n.cross(&desired.u).normalize();
+    let shrink = |d: Vector3<f64>| Matrix3::identity() - (1.0 - MOMENT_DEPTH_WEIGHT) * d * d.transpose();
+    (shrink(tilt), shrink(n))
 }
 
 impl Servoed {
@@ -147,7 +164,9 @@ impl ServoModel<LEGS, LEGS> for Servoed {
         let (j_inv, legs) = config.model.at(q, measured, desired, c_from_b).map_err(ControlError::Model)?;
         let lambda = config.lambda_per_s;
         let tau = |with_moments: bool| -> Result<(Vector6<f64>, f64), ControlError> {
-            let (l, e) = stacked(&legs, with_moments, true);
+            // with three legs (six independent rows for six dof) the metric
+            // cannot move the equilibrium, only the path (module docs)
+            let (l, e) = stacked(&legs, with_moments, legs.len() > 3);
             let tau = pinv_dyn(l)? * (-lambda * &e);
             Ok((Vector6::from_column_slice(tau.as_slice()), e.norm()))
         };

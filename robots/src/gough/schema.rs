@@ -191,6 +191,10 @@ impl ControllerKeys for GoughControllerSection {
             max_joint_speed_rad_s: self.max_joint_speed_m_s,
         }
     }
+
+    fn check(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        crate::scenario_common::check_sub_goals(c, self.sub_goals, self.law)
+    }
 }
 
 impl RunKeys for GoughRunSection {
@@ -226,10 +230,6 @@ impl Schema for GoughScenario {
         if legs.len() < 3 || !distinct || legs.iter().any(|l| !(1..=LEGS as u32).contains(l)) {
             let reason = "must name three to six different legs, each 1 to 6";
             return Err(c.fail("controller.observed_legs", format!("{legs:?}"), reason));
-        }
-        if ctl.sub_goals.is_some() && ctl.law != LawName::LineJoint {
-            let reason = format!("applies to the line-joint law only, not \"{}\"", ctl.law.name());
-            return Err(c.fail("controller.sub_goals", format!("{:?}", ctl.sub_goals), reason));
         }
         let camera = self.checked_cameras(c)?;
         let (model, start, target) = (self.model_robot(), self.start(), self.target());

@@ -163,3 +163,25 @@ fn an_unobserved_leg_is_neither_servoed_on_nor_needed() {
     let end = closed_loop(Law::Line, observed, &target, 3.0);
     assert!((end.p - target.p).norm() < 1e-6 && end.orientation_error_rad(&target) < 1e-5);
 }
+
+#[test]
+fn the_image_metric_shrinks_only_a_leg_s_tilt_and_depth() {
+    let (m, c) = (robot(), camera());
+    let line = m.leg_lines(&m.home, &c.c_from_b).unwrap()[2];
+    let (w_u, w_h) = depth_weights(&line);
+    let n = line.h.normalize();
+    let tilt = n.cross(&line.u);
+    let w = controller::MOMENT_DEPTH_WEIGHT;
+    // the leg's tilt within its interpretation plane and its distance
+    // (along n) weigh w; its turn out of the plane (along n), its direction
+    // itself and the moment across the plane weigh 1
+    assert!(
+        (w_u * tilt - w * tilt).norm() < 1e-15
+            && (w_u * n - n).norm() < 1e-15
+            && (w_u * line.u - line.u).norm() < 1e-15
+    );
+    assert!((w_h * n - w * n).norm() < 1e-15 && (w_h * tilt - tilt).norm() < 1e-15);
+    // a line through the camera centre has no plane to weigh by
+    let through = Line { u: line.u, h: Vector3::zeros() };
+    assert_eq!(depth_weights(&through), (nalgebra::Matrix3::identity(), nalgebra::Matrix3::identity()));
+}
