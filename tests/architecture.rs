@@ -187,28 +187,71 @@ fn the_cycle_finder_finds_a_cycle() {
     assert!(found[0].contains('a') && found[0].contains('b'), "{found:?}");
 }
 
+/// Every robot of the registry by the words code would name it with: its
+/// `robot` key and its title, lower case (`fivebar`, `five-bar`, `gough`,
+/// `gough–stewart platform`, …).
+fn robot_words() -> Vec<String> {
+    use robots::Robot;
+    let mut words = Vec::new();
+    for kind in robots::registry::Kind::ALL {
+        robots::with_robot!(kind, R => words.extend([R::NAME.to_lowercase(), R::TITLE.to_lowercase()]));
+    }
+    words.sort();
+    words.dedup();
+    words
+}
+
+/// Whether `text` has `word` as a whole word (not inside an identifier
+/// such as `delta_ns`).
+fn names_word(text: &str, word: &str) -> bool {
+    let ident = |c: char| c.is_alphanumeric() || c == '_';
+    text.match_indices(word).any(|(i, _)| {
+        !text[..i].chars().next_back().is_some_and(ident) && !text[i + word.len()..].chars().next().is_some_and(ident)
+    })
+}
+
 #[test]
 fn processes_and_the_supervisor_name_no_robot() {
     // only the registry (in robots/) lists the robots; the stage binaries and
     // the supervisor get them from it
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let words = robot_words();
+    assert!(robots::registry::Kind::ALL.iter().all(|k| words.contains(&k.name().to_string())), "{words:?}");
+    let names_a_robot = |file: &Path| {
+        let text = code(&std::fs::read_to_string(file).unwrap()).to_lowercase();
+        words.iter().any(|w| names_word(&text, w))
+    };
     let mut named = Vec::new();
     for dir in ["processes/src", "src"] {
         for (_, file) in modules(&root.join(dir)) {
-            let text = code(&std::fs::read_to_string(&file).unwrap()).to_lowercase();
-            if ["fivebar", "five_bar", "five-bar", "mepam"].iter().any(|w| text.contains(w)) {
+            if names_a_robot(&file) {
                 named.push(file.display().to_string());
             }
         }
         let bins = root.join(dir).join("bin");
         for file in std::fs::read_dir(&bins).into_iter().flatten().flatten().map(|e| e.path()) {
-            let text = code(&std::fs::read_to_string(&file).unwrap()).to_lowercase();
-            if ["fivebar", "five_bar", "five-bar", "mepam"].iter().any(|w| text.contains(w)) {
+            if names_a_robot(&file) {
                 named.push(file.display().to_string());
             }
         }
     }
     assert!(named.is_empty(), "these name a robot: {named:?}");
+}
+
+#[test]
+fn a_robot_named_as_a_word_is_caught_and_an_identifier_is_not() {
+    let words = robot_words();
+    let named = |text: &str| {
+        let text = code(text).to_lowercase();
+        words.iter().any(|w| names_word(&text, w))
+    };
+    for planted in ["use robots::delta::Delta;", "let p = gough::model::Pose::default();", "type R = Mepam;"] {
+        assert!(named(planted), "{planted}");
+    }
+    // inside an identifier or a line comment it names nothing
+    for clean in ["self.next_ns.saturating_add_signed(delta_ns)", "let fivebars = 2;", "// the five-bar"] {
+        assert!(!named(clean), "{clean}");
+    }
 }
 
 /// `text` with its comments and the insides of its string and character
@@ -520,7 +563,8 @@ fn no_robot_module_reaches_another() {
     }
     let scanned = scanned.join(", ");
     println!("robots scanned: {scanned}");
-    for today in ["fivebar", "mepam", "delta"] {
+    for kind in robots::registry::Kind::ALL {
+        let today = kind.name();
         assert!(robots.contains(today), "{today} is not among the robots found: {scanned}");
     }
     assert!(problems.is_empty(), "robots scanned: {scanned}\n{}", problems.join("\n"));

@@ -177,7 +177,9 @@ fn line_joint_converges_on_the_default_five_bar_map() {
 fn line_joint_without_sub_goals_is_the_law_as_written() {
     let dir = temp_dir("map-plain");
     let base = std::fs::read_to_string("scenarios/fivebar.toml").unwrap();
-    let plain = base.replace("desired = \"model\"", "desired = \"model\"\nsub_goals = false");
+    // sub_goals applies to line-joint only: a scenario that sets it names that law
+    let plain = base.replacen("law = \"line\"", "law = \"line-joint\"", 1);
+    let plain = plain.replace("desired = \"model\"", "desired = \"model\"\nsub_goals = false");
     assert_ne!(plain, base);
     let scenario = dir.join("plain.toml");
     std::fs::write(&scenario, plain).unwrap();

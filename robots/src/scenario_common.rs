@@ -184,6 +184,10 @@ impl ControllerKeys for ControllerSection {
             max_joint_speed_rad_s: self.max_joint_speed_rad_s,
         }
     }
+
+    fn check(&self, c: &Checker<'_>) -> Result<(), ScenarioError> {
+        check_sub_goals(c, self.sub_goals, self.law)
+    }
 }
 
 impl<T: AsRef<[f64]>> RunKeys for RunSection<T> {

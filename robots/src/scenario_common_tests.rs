@@ -203,3 +203,13 @@ fn padded_fills_with_zeros() {
     assert_eq!(padded(&[1.0, 2.0]), [1.0, 2.0, 0.0, 0.0, 0.0, 0.0]);
     assert_eq!(padded(&[1.0; 6]), [1.0; 6]);
 }
+
+#[test]
+fn sub_goals_are_refused_for_a_law_they_do_not_apply_to() {
+    let with = |law: &str| TEXT.replacen("law = \"line-joint\"", &format!("law = \"{law}\"\nsub_goals = false"), 1);
+    assert_ne!(with("line"), TEXT);
+    let e = message(&with("line"));
+    assert!(e.contains("controller.sub_goals") && e.contains("line-joint law only") && e.contains("\"line\""), "{e}");
+    assert!(message(&with("direction")).contains("controller.sub_goals"));
+    assert_eq!(parse(&with("line-joint")).unwrap().controller.sub_goals, Some(false));
+}

@@ -19,9 +19,16 @@ impl Schema for Scenario {
         // true robot and for the model, the target for the model.
         let start = self.start();
         for (robot, who) in [(self.true_robot(), "the plant's robot"), (self.model_robot(), "the model")] {
-            robot.ik(&start).map_err(|e| {
-                c.fail("plant.start_m", format!("{:?}", self.plant.start_m), format!("not reachable by {who}: {e}"))
-            })?;
+            let fail = |reason: String| c.fail("plant.start_m", format!("{:?}", self.plant.start_m), reason);
+            let q = robot.ik(&start).map_err(|e| fail(format!("not reachable by {who}: {e}")))?;
+            // the plant keeps the assembly mode it starts in: the start must be in the scenario's
+            let mode = robot.assembly_mode_of(&q, &start);
+            if mode != robot.assembly_mode {
+                let (want, is) = (robot.assembly_mode.name(), mode.name());
+                return Err(fail(format!(
+                    "is in the \"{is}\" assembly mode of {who}, not the scenario's \"{want}\" (model.assembly_mode)"
+                )));
+            }
         }
         let model = self.model_robot();
         let q_target = model

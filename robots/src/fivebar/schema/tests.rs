@@ -107,3 +107,12 @@ fn the_supervision_bounds_default_to_the_robot_s_and_are_checked() {
     let m = message(&on.replace("max_lines_age_ms = 45.0", "max_line_age_ms = 45.0"));
     assert!(m.contains("max_line_age_ms"), "{m}");
 }
+
+#[test]
+fn a_start_in_the_other_assembly_mode_is_refused() {
+    // C0 lies below its elbows: a scenario that says "above" cannot start there
+    let above = DEFAULT.replacen("assembly_mode = \"below\"", "assembly_mode = \"above\"", 1);
+    assert_ne!(above, DEFAULT);
+    let m = message(&above);
+    assert!(m.contains("plant.start_m") && m.contains("\"below\" assembly mode") && m.contains("\"above\""), "{m}");
+}
