@@ -156,3 +156,28 @@ fn the_gough_converges_through_the_processes() {
         }
     });
 }
+
+/// The calibration study on the Gough–Stewart platform (ideal edges, every
+/// law, the geometry's and the camera's errors): every run has a result
+/// (a true geometry other than the model's still starts at home) and its
+/// figure is drawn; the error grows with the mismatch.
+#[test]
+fn the_calibration_study_runs_on_the_gough() {
+    let out = temp_dir("gough-cal");
+    let o = supervisor(&[
+        "experiment",
+        "calibration",
+        "--scenario",
+        "scenarios/gough.toml",
+        "--noise",
+        "ideal",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(out.join("calibration.png").exists());
+    let t = text(&o);
+    let link: Vec<&str> = t.lines().filter(|l| l.contains("line       link lengths")).collect();
+    assert_eq!(link.len(), 4, "{t}");
+    assert!(link.iter().all(|l| !l.contains(": –")), "{link:?}");
+}

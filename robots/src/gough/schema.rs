@@ -249,11 +249,11 @@ impl Schema for GoughScenario {
                 )));
             }
             let back =
-                model.fk(&legs.lengths_m).map_err(|e| fail(format!("{what} is not reached from the start: {e}")))?;
+                robot.fk(&legs.lengths_m).map_err(|e| fail(format!("{what} is not reached from the start: {e}")))?;
             if (back.p - at.p).norm() > 1e-9 || back.orientation_error_rad(&at) > 1e-9 {
                 return Err(fail(format!("{what} is in another assembly mode than the start")));
             }
-            let measure = model.type2(&at).map_err(|e| fail(e.to_string()))?;
+            let measure = robot.type2(&at).map_err(|e| fail(e.to_string()))?;
             if !(measure >= MIN_TYPE2) {
                 return Err(fail(format!("{what} is on a Type 2 singularity (measure {measure:.2e} < {MIN_TYPE2})")));
             }
