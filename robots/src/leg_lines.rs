@@ -47,6 +47,11 @@ pub trait LegModel<const L: usize> {
     /// invalid together.
     const GIVES_POSE: bool = false;
 
+    /// Whether the lines carry a point exactly when every leg was measured
+    /// (`Monitor::PointWhenValid`, and `Monitor::Pose`): then legs that give
+    /// no point are reported invalid together, as the decoders demand.
+    const POINT_WHEN_VALID: bool = Self::GIVES_POSE;
+
     /// The pose (the robot's six numbers) the last [`LegModel::point_b`]
     /// found, for a robot whose lines fix one (its position is that point):
     /// none by default.
@@ -138,7 +143,8 @@ impl<P: LegModel<L>, const L: usize> LegLines<P, L> {
 
     /// Estimate the legs from one observation. A leg without edges, or whose
     /// edges give no axis, is reported invalid with its prediction as line
-    /// (for a robot whose lines give a pose, every leg when they give none);
+    /// (for a robot whose lines carry a point or a pose exactly when every
+    /// leg was measured, every leg when they give none);
     /// a valid one becomes its prediction.
     pub fn update(&mut self, obs: &Edges<L>) -> Lines<L> {
         let k = self.part.camera().intrinsics;
@@ -154,7 +160,8 @@ impl<P: LegModel<L>, const L: usize> LegLines<P, L> {
         }
         let mut point_b = self.part.point_b(&legs, obs.state_stamp_ns);
         let pose = point_b.and_then(|_| self.part.pose());
-        if P::GIVES_POSE && pose.is_none() && legs.iter().all(|l| l.valid) {
+        let unmatched = point_b.is_none() || P::GIVES_POSE && pose.is_none();
+        if P::POINT_WHEN_VALID && unmatched && legs.iter().all(|l| l.valid) {
             point_b = None;
             legs =
                 self.prediction_c.map(|line_c| LegEstimate { line_c, valid: false, residual_px: f64::NAN, points: 0 });

@@ -207,3 +207,39 @@ fn lines_that_give_no_pose_are_invalid_together_for_a_robot_whose_lines_give_one
     assert_eq!(est.prediction(), &out.legs.map(|l| l.line_c));
     assert_eq!(later.legs.map(|l| l.line_c), out.legs.map(|l| l.line_c));
 }
+
+/// A part whose lines carry a point exactly when both legs are measured
+/// (the Delta's rule), unless told to find none.
+#[derive(Debug, Clone)]
+struct Pointed {
+    toy: Toy,
+    refuse: bool,
+}
+
+impl LegModel<2> for Pointed {
+    const POINT_WHEN_VALID: bool = true;
+    fn camera(&self) -> &CameraModel {
+        &self.toy.camera
+    }
+    fn leg_radius_m(&self) -> f64 {
+        0.01
+    }
+    fn detect(&self, f: &mut LegFinder<'_, 2>, image: &GreyImage<'_>, p: &[Line; 2]) -> [Option<LegEdges>; 2] {
+        self.toy.detect(f, image, p)
+    }
+    fn point_b(&mut self, legs: &[LegEstimate; 2], _: u64) -> Option<Vector3<f64>> {
+        (legs.iter().all(|l| l.valid) && !self.refuse).then(|| legs[0].line_c.closest_point_to_origin())
+    }
+}
+
+#[test]
+fn lines_that_give_no_point_are_invalid_together_for_a_robot_whose_lines_carry_one_when_valid() {
+    let toy = Toy { camera: cam(), points_at: vec![], resumed: None };
+    let mut est = LegLines::start(Pointed { toy, refuse: false }, legs(0.0), DetectorConfig::default());
+    let out = est.update(&edges(&legs(0.02), 1));
+    assert!(out.point_b.is_some() && out.legs.iter().all(|l| l.valid) && out.pose.is_none());
+    est.part.refuse = true;
+    let later = est.update(&edges(&legs(0.04), 2));
+    assert!(later.legs.iter().all(|l| !l.valid) && later.point_b.is_none());
+    assert_eq!(est.prediction(), &out.legs.map(|l| l.line_c));
+}

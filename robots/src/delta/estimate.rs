@@ -191,6 +191,10 @@ impl PlatformTracker {
 }
 
 impl LegModel<ARMS> for PlatformTracker {
+    /// `Monitor::PointWhenValid`: three forearms whose lines give no
+    /// platform point are not a measurement.
+    const POINT_WHEN_VALID: bool = true;
+
     fn camera(&self) -> &CameraModel {
         &self.config.camera
     }
