@@ -13,7 +13,7 @@ pub mod pinv;
 pub mod stage;
 
 pub use lines::{line_features, line_is_finite, JointLineLaw};
-pub use metric::{weight_moments, MOMENT_DEPTH_WEIGHT};
+pub use metric::{shrink_along, weight_moments, MOMENT_DEPTH_WEIGHT};
 pub use pinv::{pinv, Pinv, PINV_RELATIVE_EPS};
 pub use stage::{ControlStep, ControllerStage};
 

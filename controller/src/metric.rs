@@ -15,11 +15,17 @@
 //! it. With a weight of 1 it is the unweighted `q̇ = −λ L_q⁺ e`.
 
 use kinematics::Line;
-use nalgebra::{Matrix3, SMatrix, SVector};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// The weight of a moment's error along its desired interpretation-plane
 /// normal (its depth part); the other components keep weight 1.
 pub const MOMENT_DEPTH_WEIGHT: f64 = 0.1;
+
+/// `I − (1 − w) d dᵀ`: a vector's part along the unit vector `d` weighed
+/// by `w`, the rest by 1.
+pub fn shrink_along(d: &Vector3<f64>, w: f64) -> Matrix3<f64> {
+    Matrix3::identity() - (1.0 - w) * d * d.transpose()
+}
 
 /// Applies `W` in place to the error `e` (`F` rows) and the interaction
 /// matrix `l_q` (`F × D`) of the features `(u_1 … u_N, h_1 … h_N)`, `F = 6N`:
@@ -38,8 +44,7 @@ pub fn weight_moments<const N: usize, const F: usize, const D: usize>(
         if !(norm > 0.0) || !norm.is_finite() {
             continue;
         }
-        let n = line.h / norm;
-        let w = Matrix3::identity() - (1.0 - weight) * n * n.transpose();
+        let w = shrink_along(&(line.h / norm), weight);
         let row = 3 * N + 3 * i;
         let eb = w * e.fixed_rows::<3>(row);
         e.fixed_rows_mut::<3>(row).copy_from(&eb);

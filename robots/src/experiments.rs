@@ -21,6 +21,21 @@ pub trait Case {
     fn name(&self) -> &'static str;
 }
 
+/// A case that is one target: its name, the pose `T` to reach and a word
+/// on where it lies (the Delta's and the Gough–Stewart's experiments).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Target<T> {
+    pub name: &'static str,
+    pub target: T,
+    pub about: &'static str,
+}
+
+impl<T> Case for Target<T> {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+}
+
 /// One of the two laws of a leg-observing robot's experiment: the law, its
 /// word in a run's label and its name on a figure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

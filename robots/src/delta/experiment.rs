@@ -33,17 +33,7 @@ pub const DELTA: Experiment = Experiment {
 };
 
 /// One target of the experiment.
-pub struct Case {
-    pub name: &'static str,
-    pub target: [f64; 3],
-    pub about: &'static str,
-}
-
-impl experiments::Case for Case {
-    fn name(&self) -> &'static str {
-        self.name
-    }
-}
+pub type Case = experiments::Target<[f64; 3]>;
 
 pub const DELTA_CASES: [Case; 5] = [
     Case { name: "T1", target: [0.12, 0.10, -0.52], about: "high, +x +y" },

@@ -16,7 +16,7 @@
 use estimator::{DetectorConfig, GreyImage, LegSearch};
 use kinematics::stage::{LegEdges, LegEstimate};
 use kinematics::{CameraModel, Line};
-use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, SMatrix, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6, Point3, SMatrix, Vector3, Vector6};
 
 use super::model::{Gough, Pose, LEGS};
 use crate::leg_lines::{LegFinder, LegLines, LegModel};
@@ -77,7 +77,7 @@ pub fn pose_from_lines(model: &Gough, lines_c: &[Line; LEGS], c_from_b: &Isometr
     let r_cb = c_from_b.rotation.to_rotation_matrix();
     let weights = lines_c.map(|line| {
         let n = line.h.try_normalize(0.0).unwrap_or_else(Vector3::zeros);
-        Matrix3::identity() - (1.0 - controller::MOMENT_DEPTH_WEIGHT) * n * n.transpose()
+        controller::shrink_along(&n, controller::MOMENT_DEPTH_WEIGHT)
     });
     let mut pose = *from;
     for _ in 0..ITERATIONS {

@@ -23,17 +23,7 @@ pub const GOUGH: Experiment = Experiment {
 };
 
 /// One target: `(x, y, z)` (m) and a rotation vector (rad).
-pub struct Case {
-    pub name: &'static str,
-    pub target: [f64; 6],
-    pub about: &'static str,
-}
-
-impl experiments::Case for Case {
-    fn name(&self) -> &'static str {
-        self.name
-    }
-}
+pub type Case = experiments::Target<[f64; 6]>;
 
 pub const CASES: [Case; 6] = [
     Case { name: "T1", target: [0.05, 0.04, 0.50, 0.0, 0.0, 0.20], about: "+x +y, turned about z" },

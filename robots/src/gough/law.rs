@@ -23,7 +23,7 @@
 //! - [`Law::LineJoint`]: `L_q = L J_inv⁻¹` (36 × 6, an unobserved leg's rows
 //!   zero) through [`Servo::line_joint_rate`].
 
-use controller::{ControlError, MOMENT_DEPTH_WEIGHT};
+use controller::{shrink_along, ControlError, MOMENT_DEPTH_WEIGHT};
 use kinematics::{GeometryError, Line};
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, SMatrix, Vector3, Vector6};
 
@@ -92,8 +92,7 @@ pub fn depth_weights(desired: &Line) -> (Matrix3<f64>, Matrix3<f64>) {
     }
     let n = desired.h / norm;
     let tilt = n.cross(&desired.u).normalize();
-    let shrink = |d: Vector3<f64>| Matrix3::identity() - (1.0 - MOMENT_DEPTH_WEIGHT) * d * d.transpose();
-    (shrink(tilt), shrink(n))
+    (shrink_along(&tilt, MOMENT_DEPTH_WEIGHT), shrink_along(&n, MOMENT_DEPTH_WEIGHT))
 }
 
 impl Servoed {
