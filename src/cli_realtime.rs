@@ -124,28 +124,43 @@ pub fn bench_latency_cmd(
 
 /// `bench soak`: the real-time soak of the scenario (default: the first
 /// robot's default scene).
-pub fn bench_soak_cmd(minutes: f64, scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), RunError> {
+pub fn bench_soak_cmd(
+    minutes: Option<f64>,
+    runs: Option<u32>,
+    scenario: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> Result<(), RunError> {
     ensure_stage_binaries();
-    if !(minutes > 0.0 && minutes.is_finite()) {
-        return Err(RunError::Scenario(scenario::ScenarioError::Invalid {
+    let invalid = |key: &str, value: String, reason: &str| {
+        RunError::Scenario(scenario::ScenarioError::Invalid {
             path: PathBuf::from("(command line)"),
-            key: "--minutes".into(),
-            value: minutes.to_string(),
-            reason: "must be a positive number of minutes".into(),
-        }));
+            key: key.into(),
+            value,
+            reason: reason.into(),
+        })
+    };
+    if let Some(m) = minutes.filter(|m| !(*m > 0.0 && m.is_finite())) {
+        return Err(invalid("--minutes", m.to_string(), "must be a positive number of minutes"));
     }
-    let soak = Soak { minutes, out: out.unwrap_or_else(|| PathBuf::from("out/soak")) };
+    if runs == Some(0) {
+        return Err(invalid("--runs", "0".into(), "must be at least 1"));
+    }
+    // one minute unless only a number of runs is asked
+    let minutes = minutes.unwrap_or(if runs.is_some() { f64::INFINITY } else { 1.0 });
+    let soak = Soak { minutes, runs, out: out.unwrap_or_else(|| PathBuf::from("out/soak")) };
     robots::with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => soak_for::<R>(soak, s))?
 }
 
 struct Soak {
     minutes: f64,
+    runs: Option<u32>,
     out: PathBuf,
 }
 
 fn soak_for<R: Robot>(cmd: Soak, s: R::Scenario) -> Result<(), RunError> {
     let options = legservo::realtime::RealtimeOptions::default();
-    let report = legservo::realtime::soak::<R>(&s, cmd.minutes, &cmd.out, &options, |line| eprintln!("{line}"))?;
+    let report =
+        legservo::realtime::soak::<R>(&s, cmd.minutes, cmd.runs, &cmd.out, &options, |line| eprintln!("{line}"))?;
     println!("{report}");
     println!("wrote {}/soak.json", cmd.out.display());
     Ok(())
@@ -182,4 +197,18 @@ pub fn clean_cmd() -> Result<(), RunError> {
         println!("{line}");
     }
     Ok(())
+}
+
+/// `bench faults`: the fault campaign of the scenario (default: the first
+/// robot's default scene).
+pub fn bench_faults_cmd(per_stage: usize, scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), RunError> {
+    ensure_stage_binaries();
+    let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
+    robots::with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => {
+        let options = legservo::realtime::RealtimeOptions::default();
+        let report = legservo::realtime::bench_faults::<R>(&s, per_stage, &out, &options, |line| eprintln!("{line}"))?;
+        println!("{report}");
+        println!("wrote {}/faults.json", out.display());
+        Ok::<(), RunError>(())
+    })?
 }

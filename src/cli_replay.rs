@@ -66,6 +66,9 @@ pub fn replay_cmd(path: &Path, scenario: Option<&Path>, set: &[String], out: Opt
     let bytes = std::fs::read(path).map_err(|source| ReplayError::Read { path: path.to_path_buf(), source })?;
     let rec = recording::visit(&bytes, |_| true)
         .map_err(|reason| ReplayError::NotRecording { path: path.to_path_buf(), reason })?;
+    if let Some(reason) = rec.damaged.clone() {
+        return Err(ReplayError::Damaged { path: path.to_path_buf(), reason }.into());
+    }
     let (mut text, origin) = match scenario {
         Some(file) => (
             std::fs::read_to_string(file)

@@ -13,6 +13,7 @@ use robots::Robot;
 use robots::{with_robot, with_scenario};
 use scenario::{Noise, ScenarioError};
 
+mod cli_bench;
 mod cli_maps;
 mod cli_realtime;
 mod cli_replay;
@@ -124,7 +125,7 @@ enum Command {
     /// Benchmarks: medians and tail percentiles, the machine named.
     Bench {
         #[command(subcommand)]
-        what: BenchCommand,
+        what: cli_bench::BenchCommand,
     },
     /// Run an experiment and write results.json, table.md and figures.
     /// `convergence-map` works for every robot (the scenario's); `merge DIR…`
@@ -166,79 +167,6 @@ enum Command {
         /// `experiment merge`.
         #[arg(long)]
         shard: Option<legservo::maps::Shard>,
-    },
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum PlacementArg {
-    Same,
-    Free,
-}
-
-#[derive(Subcommand)]
-enum BenchCommand {
-    /// The scene in real time, run after run for N minutes, cycling
-    /// through targets: the supervisor's memory growth and, minute by
-    /// minute, the runs, latency p50/p99 and faults. Writes DIR/soak.json.
-    Soak {
-        /// Minutes of running.
-        #[arg(long, default_value_t = 1.0)]
-        minutes: f64,
-        /// Scenario file (default: the first robot's default scene, built in).
-        #[arg(long)]
-        scenario: Option<PathBuf>,
-        /// Output directory. Default: out/soak.
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
-    /// A scene in real time through the four processes for N seconds, and
-    /// in the same run the same pipeline in lockstep (function calls, no
-    /// IPC) and a raw iceoryx2 one-hop ping-pong with the same payloads:
-    /// per-stage and end-to-end latency p50/p90/p99/p99.9/max, control
-    /// period jitter, rates, missed deadlines. Writes DIR/latency.json.
-    Latency {
-        /// Seconds of real-time running.
-        #[arg(long, default_value_t = 10.0)]
-        seconds: f64,
-        /// Scenario file (default: the first robot's default scene, built in).
-        #[arg(long)]
-        scenario: Option<PathBuf>,
-        /// Output directory. Default: out/bench.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Where the stages run: `free` (the scheduler's choice: a CPU
-        /// renderer's threads spread over every CPU; the loop stages preempt
-        /// it under SCHED_FIFO) or `same` (all four on CPU 0: every wake-up
-        /// stays on one CPU, ~5 µs a hop instead of ~40, but the renderer
-        /// has that CPU only).
-        #[arg(long, value_enum, default_value_t = PlacementArg::Free)]
-        placement: PlacementArg,
-        /// Niceness of the camera process (-20..=19). Default: 0 where the
-        /// loop stages run under SCHED_FIFO, else 10 (it then yields to them).
-        #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(i32).range(-20..=19))]
-        camera_nice: Option<i32>,
-        /// Record the real-time run's samples into this MCAP file (as `run --record`).
-        #[arg(long, value_name = "FILE.mcap")]
-        record: Option<PathBuf>,
-        /// Put every Nth frame into the recording's image channel.
-        #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
-        record_every: u64,
-    },
-    /// Render + readback per frame (GL and Vulkan, 640×480 and the scene's
-    /// size, its supersamples), reading a frame (detection and estimate), and
-    /// the estimator's accuracy against the exact edges at the robot's bench
-    /// poses (a sweep of its workspace where it names one, else from the
-    /// scene's start to its target). Writes DIR/camera-bench.json.
-    Camera {
-        /// Timed frames per backend and size.
-        #[arg(long, default_value_t = 200)]
-        frames: usize,
-        /// Scenario file (default: the first robot's default scene, built in).
-        #[arg(long)]
-        scenario: Option<PathBuf>,
-        /// Output directory. Default: out/bench.
-        #[arg(long)]
-        out: Option<PathBuf>,
     },
 }
 
@@ -376,22 +304,7 @@ fn main() -> ExitCode {
             cli_replay::replay_cmd(&recording, scenario.as_deref(), &set, out.as_deref())
         }
         Some(Command::Clean) => cli_realtime::clean_cmd(),
-        Some(Command::Bench { what: BenchCommand::Camera { frames, scenario, out } }) => {
-            bench_camera_cmd(frames, scenario, out)
-        }
-        Some(Command::Bench { what: BenchCommand::Soak { minutes, scenario, out } }) => {
-            cli_realtime::bench_soak_cmd(minutes, scenario, out)
-        }
-        Some(Command::Bench {
-            what: BenchCommand::Latency { seconds, scenario, out, placement, camera_nice, record, record_every },
-        }) => {
-            let placement = match placement {
-                PlacementArg::Same => legservo::realtime::Placement::SameCpu(0),
-                PlacementArg::Free => legservo::realtime::Placement::Free,
-            };
-            let record = record.map(|path| Record { path: Some(path), every: record_every, live: None });
-            cli_realtime::bench_latency_cmd(seconds, scenario, out, placement, camera_nice, record)
-        }
+        Some(Command::Bench { what }) => cli_bench::bench_cmd(what),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -560,19 +473,6 @@ fn experiment_cmd(
     };
     let cmd = ExperimentCmd { kind, name, noise, scenario, out, jobs, shard };
     with_robot!(kind, R => experiment_for::<R>(cmd))
-}
-
-fn bench_camera_cmd(frames: usize, scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), RunError> {
-    fn bench_camera<R: robots::Frames>(frames: usize, out: &Path, s: R::Scenario) -> Result<(), RunError> {
-        robots::output::create_dir(out)?;
-        let bench = robots::bench::camera_bench::<R>(&s, frames, &mut |what| eprintln!("  {what} ..."))?;
-        robots::write_json(&out.join("camera-bench.json"), &bench)?;
-        println!("{}", robots::bench::camera_table(&bench));
-        println!("wrote {}/camera-bench.json", out.display());
-        Ok(())
-    }
-    let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
-    with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => bench_camera::<R>(frames, &out, s))?
 }
 
 #[cfg(test)]

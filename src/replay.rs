@@ -36,6 +36,8 @@ pub enum ReplayError {
     Set { path: PathBuf, setting: String, reason: String },
     #[error("{path}: recorded with robot {recorded:?}, the scenario names {scenario:?}")]
     WrongRobot { path: PathBuf, recorded: String, scenario: String },
+    #[error("{path}: the recording is damaged (not cut off): {reason}")]
+    Damaged { path: PathBuf, reason: String },
     #[error("{path}: message {index} on {topic}: {error}")]
     Decode { path: PathBuf, topic: String, index: usize, error: DecodeError },
     #[error("{path}: message {index} on {topic} comes before the {needs} it needs")]
@@ -47,16 +49,16 @@ pub enum ReplayError {
 }
 
 impl ReplayError {
-    /// 2 for a file that is not a usable recording or a bad setting, 1 otherwise.
+    /// 2: not a recording, or a bad setting; 3: a damaged recording (a
+    /// chunk or a message that does not decode); 4: messages out of order;
+    /// 5: the replay differs from the recording; 1: anything else.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Self::Read { .. }
-            | Self::NotRecording { .. }
-            | Self::Set { .. }
-            | Self::WrongRobot { .. }
-            | Self::Decode { .. }
-            | Self::OutOfOrder { .. } => 2,
-            Self::Setup(_) | Self::Mismatch { .. } => 1,
+            Self::Read { .. } | Self::NotRecording { .. } | Self::Set { .. } | Self::WrongRobot { .. } => 2,
+            Self::Damaged { .. } | Self::Decode { .. } => 3,
+            Self::OutOfOrder { .. } => 4,
+            Self::Mismatch { .. } => 5,
+            Self::Setup(_) => 1,
         }
     }
 }

@@ -32,6 +32,10 @@ pub struct Recording {
     pub cut_off: Option<String>,
     /// The file ended with its footer and closing magic.
     pub complete: bool,
+    /// A whole chunk (or record) in the file that does not decode: its
+    /// checksum, its compression or its records are wrong. Unlike a cut-off
+    /// tail, this is damage, not a crash; reading stops there.
+    pub damaged: Option<String>,
 }
 
 impl Recording {
@@ -108,9 +112,14 @@ pub fn visit(bytes: &[u8], mut on: impl FnMut(MessageRef<'_>) -> bool) -> Result
     let mut zstd = None;
     let mut rest = bytes;
     loop {
+        // An error of the reader itself is a file that ends inside a
+        // record (a crash's cut); one on a record it handed over whole is damage.
         let record = match reader.next_event() {
             None => break,
-            Some(Err(e)) => Err(e.to_string()),
+            Some(Err(e)) => {
+                v.out.cut_off = Some(e.to_string());
+                break;
+            }
             Some(Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need))) => {
                 let len = need.min(rest.len());
                 reader.insert(len).copy_from_slice(&rest[..len]);
@@ -140,7 +149,7 @@ pub fn visit(bytes: &[u8], mut on: impl FnMut(MessageRef<'_>) -> bool) -> Result
             Ok(true) => {}
             Ok(false) => break,
             Err(e) => {
-                v.out.cut_off = Some(e);
+                v.out.damaged = Some(e);
                 break;
             }
         }
@@ -158,7 +167,7 @@ fn unpack<'b>(
     /// A chunk larger than this is refused (untrusted sizes).
     const MAX_CHUNK: u64 = 1 << 30;
     match header.compression.as_str() {
-        "" => Ok(data),
+        "" => checked(header, data),
         "zstd" if header.uncompressed_size <= MAX_CHUNK => {
             if zstd.is_none() {
                 *zstd = Some(zstd::bulk::Decompressor::new().map_err(|e| e.to_string())?);
@@ -170,11 +179,23 @@ fn unpack<'b>(
             if n as u64 != header.uncompressed_size {
                 return Err(format!("a chunk decompresses to {n} bytes, its header says {}", header.uncompressed_size));
             }
-            Ok(&buf[..])
+            checked(header, &buf[..])
         }
         "zstd" => Err(format!("a chunk of {} bytes is larger than this reader takes", header.uncompressed_size)),
         other => Err(format!("chunk compression {other:?} is not supported (zstd or none)")),
     }
+}
+
+/// `records` if they match the chunk's CRC-32 (0 in the header: none written).
+fn checked<'b>(header: &mcap::records::ChunkHeader, records: &'b [u8]) -> Result<&'b [u8], String> {
+    let crc = crc32fast::hash(records);
+    if header.uncompressed_crc != 0 && crc != header.uncompressed_crc {
+        return Err(format!(
+            "a chunk's records have CRC-32 {crc:08x}, its header says {:08x}",
+            header.uncompressed_crc
+        ));
+    }
+    Ok(records)
 }
 
 /// The records of an uncompressed chunk: opcode, u64 length, body.

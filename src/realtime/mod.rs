@@ -25,6 +25,7 @@
 
 mod bench;
 mod faults;
+mod inject;
 mod latency;
 mod output;
 mod soak;
@@ -39,6 +40,7 @@ use robots::Robot;
 
 pub use bench::{bench_latency, bench_latency_with, BenchOptions, LatencyReport};
 pub use faults::{FaultKind, FaultReport};
+pub use inject::{bench_faults, run_with_fault, FaultBenchReport, FaultCase, FaultTimes, Injected, Moments, Spread};
 pub use latency::{HealthByStage, LatencySection, Pct, StageHealth, StageLatencies};
 pub use output::RealtimeOutput;
 pub use soak::{rss_kb, soak, SoakMinute, SoakReport};
@@ -225,6 +227,8 @@ pub struct Status {
     pub e2e_p50_us: Option<f64>,
     pub e2e_p99_us: Option<f64>,
     pub rejected: u64,
+    /// Each stage's process now (`STAGES` order), where it has one.
+    pub pids: [Option<u32>; 4],
 }
 
 impl std::fmt::Display for Status {
@@ -283,6 +287,8 @@ pub enum RealtimeError {
     Scenario(#[from] scenario::ScenarioError),
     #[error("the soak cannot set its target: {reason}")]
     Soak { reason: String },
+    #[error("the fault benchmark: {reason}")]
+    Bench { reason: String },
     #[error("cannot build the supervisor's model: {0}")]
     Setup(#[from] robots::BuildError),
     #[error("cannot find this executable: {source}")]

@@ -1,5 +1,5 @@
-//! `supervisor bench soak --minutes N`: the scene in real time, run after
-//! run for N minutes, cycling through targets (the scenario's own, then
+//! `supervisor bench soak --minutes N [--runs K]`: the scene in real time, run after
+//! run for N minutes (or K runs), cycling through targets (the scenario's own, then
 //! 1 cm off the start along each position axis, both ways). Each run is a
 //! full real-time run (four fresh stage processes); what can leak across
 //! runs is the supervisor's, so its resident memory is sampled after every
@@ -34,16 +34,19 @@ pub struct SoakMinute {
 #[derive(Debug, Clone, Serialize)]
 pub struct SoakReport {
     pub scenario: String,
+    /// How long it ran (min).
     pub minutes: f64,
     pub runs: u32,
-    /// The supervisor's resident memory after the first run, at the end of
-    /// the first minute (its allocations have settled by then) and after
-    /// the last run (kB).
+    /// The supervisor's resident memory (kB) after the first run; the
+    /// largest after any run of the first minute (of the first two runs in
+    /// a soak shorter than two minutes): its allocations have settled by
+    /// then; and the largest after either of the last two runs. Between
+    /// runs the allocator keeps or returns a run's largest buffers (about
+    /// 2 MB here), so single readings swing by that much without a leak.
     pub rss_first_kb: Option<u64>,
     pub rss_warm_kb: Option<u64>,
     pub rss_last_kb: Option<u64>,
-    /// From the end of the first minute to the last run (from the first run
-    /// in a soak shorter than two minutes).
+    /// `rss_last_kb − rss_warm_kb`: what a leak adds run after run.
     pub rss_growth_kb: Option<i64>,
     pub per_minute: Vec<SoakMinute>,
     /// What went wrong, run by run (`run 12 (t = 1.3 min): …`).
@@ -76,10 +79,12 @@ fn targets<R: Robot>(s: &R::Scenario) -> Vec<Option<Vec<f64>>> {
     out
 }
 
-/// Runs the soak and writes `out/soak.json`; `progress` gets a line per run.
+/// Runs the soak for `minutes`, or `runs` runs when given (whichever ends
+/// first), and writes `out/soak.json`; `progress` gets a line per run.
 pub fn soak<R: Robot>(
     s: &R::Scenario,
     minutes: f64,
+    max_runs: Option<u32>,
     out: &Path,
     options: &RealtimeOptions,
     mut progress: impl FnMut(&str),
@@ -89,9 +94,9 @@ pub fn soak<R: Robot>(
     let targets = targets::<R>(s);
     let mut per_minute: Vec<SoakMinute> = Vec::new();
     let mut p50s: Vec<Vec<f64>> = Vec::new();
-    let (mut faults, mut runs, mut rss_first) = (Vec::new(), 0u32, None);
-    let mut rss_last = None;
-    while started.elapsed().as_secs_f64() < minutes * 60.0 {
+    let (mut faults, mut runs) = (Vec::new(), 0u32);
+    let mut rss_after: Vec<Option<u64>> = Vec::new();
+    while started.elapsed().as_secs_f64() < minutes * 60.0 && max_runs.is_none_or(|n| runs < n) {
         let mut run_s = s.clone();
         let target = &targets[runs as usize % targets.len()];
         if let Some(t) = target {
@@ -148,8 +153,7 @@ pub fn soak<R: Robot>(
         }
         let rss = rss_kb();
         m.rss_kb = rss;
-        rss_first = rss_first.or(rss);
-        rss_last = rss;
+        rss_after.push(rss);
         let p50 = p50s.last_mut().expect("a minute");
         p50.sort_by(f64::total_cmp);
         m.end_to_end_p50_us = p50.get(p50.len() / 2).copied();
@@ -162,10 +166,14 @@ pub fn soak<R: Robot>(
             rss.map_or("?".into(), |r| r.to_string())
         ));
     }
-    let rss_warm = if per_minute.len() >= 2 { per_minute[0].rss_kb } else { rss_first };
+    let warm_runs = if per_minute.len() >= 2 { per_minute[0].runs as usize } else { 2 };
+    let largest = |runs: &[Option<u64>]| runs.iter().flatten().max().copied();
+    let rss_warm = largest(&rss_after[..warm_runs.min(rss_after.len())]);
+    let rss_last = largest(&rss_after[rss_after.len().saturating_sub(2)..]);
+    let rss_first = rss_after.first().copied().flatten();
     let report = SoakReport {
         scenario: R::settings(s).name.to_string(),
-        minutes,
+        minutes: started.elapsed().as_secs_f64() / 60.0,
         runs,
         rss_first_kb: rss_first,
         rss_warm_kb: rss_warm,
@@ -180,7 +188,7 @@ pub fn soak<R: Robot>(
 
 impl std::fmt::Display for SoakReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "soak: {} for {} min, {} real-time runs", self.scenario, self.minutes, self.runs)?;
+        writeln!(f, "soak: {} for {:.2} min, {} real-time runs", self.scenario, self.minutes, self.runs)?;
         writeln!(f, "| minute | runs | converged | e2e p50 (µs) | e2e p99 (µs) | faults | RSS (kB) |")?;
         writeln!(f, "|---:|---:|---:|---:|---:|---:|---:|")?;
         let v = |x: Option<f64>| x.map_or("–".into(), |v| format!("{v:.0}"));
@@ -201,7 +209,7 @@ impl std::fmt::Display for SoakReport {
         let kb = |v: Option<u64>| v.map_or("?".into(), |v| v.to_string());
         writeln!(
             f,
-            "supervisor RSS: {} kB after the first run, {} kB after the first minute, {} kB at the end: growth {growth}",
+            "supervisor RSS: {} kB after the first run, {} kB once warm, {} kB at the end: growth {growth}",
             kb(self.rss_first_kb),
             kb(self.rss_warm_kb),
             kb(self.rss_last_kb)

@@ -1,4 +1,4 @@
-//! Helpers of the real-time tests (`realtime.rs`, `mepam_realtime.rs`):
+//! Helpers of the real-time tests (`tests/realtime/`):
 //! run names, output folders, a hang guard, and the check that nothing of
 //! a run is left (no process, no file).
 
@@ -166,4 +166,84 @@ pub fn restarted_mid_motion<R: robots::Robot>(
     assert!(faults[0]["travel_on_stale_lines_rad"].as_f64().is_some_and(|t| t <= 0.01), "{faults}");
     assert_eq!(summary["converged"], true, "{tag}: {summary}");
     summary
+}
+
+/// The first sample of each stage in the real-time recording `mcap` equals
+/// the first of a lockstep recording of the run's own effective scenario
+/// (`out/scenario.toml`), each without its stamps: the plant's start state,
+/// the camera's first frame (rendered) or edges (exact), the estimator's
+/// first lines, and the controller's first command computed from lines.
+/// That is each stage *process* building the stage lockstep builds.
+#[allow(dead_code)]
+pub fn assert_first_samples_as_lockstep(mcap: &Path, out: &Path) {
+    use legservo::record::topic;
+    use messages::{CommandSample, EdgesSample, LinesSample, StateSample};
+    let lock_mcap = out.join("lockstep.mcap");
+    // the run's effective scenario, ten ticks long
+    let mut table: toml::Table = std::fs::read_to_string(out.join("scenario.toml")).unwrap().parse().unwrap();
+    table["run"].as_table_mut().unwrap().insert("duration_s".into(), toml::Value::Float(0.01));
+    let scenario = out.join("lockstep.toml");
+    std::fs::write(&scenario, toml::to_string(&table).unwrap()).unwrap();
+    let o = super::supervisor(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--lockstep",
+        "--record",
+        lock_mcap.to_str().unwrap(),
+        "--out",
+        out.join("lockstep").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", super::text(&o));
+    let rt = recording::read(&std::fs::read(mcap).unwrap()).unwrap();
+    let lock = recording::read(&std::fs::read(&lock_mcap).unwrap()).unwrap();
+    let first = |rec: &recording::Recording, t: &str| rec.topic(t).next().map(|m| m.data.clone());
+    let decode = |data: Option<Vec<u8>>, what: &str| data.unwrap_or_else(|| panic!("no {what} sample"));
+    // the plant: its start state (the joints to the bit; the true pose of a
+    // robot that has one to round-off: the process publishes it from its
+    // forward kinematics, lockstep's first state holds the scenario's)
+    let state = |rec| messages::from_bytes::<StateSample>(&decode(first(rec, topic::STATE), "state")).unwrap();
+    let (a, b) = (state(&rt), state(&lock));
+    assert_eq!((a.joints, a.q, a.has_true_pose), (b.joints, b.q, b.has_true_pose), "the plants' first states");
+    let pose_gap = (0..6).map(|i| (a.true_pose[i] - b.true_pose[i]).abs()).fold(0.0, f64::max);
+    assert!(pose_gap < 1e-12, "the plants' first true poses: {:?} / {:?}", a.true_pose, b.true_pose);
+    // A robot with a true pose starts from that round-off apart, and so do
+    // its edges, lines and commands: each is compared to 1e-12 of its unit
+    // (px, m, rad/s), far below what any other build of a stage would change.
+    let close = |a: &[f64], b: &[f64], what: &str| {
+        let gap = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(a.len() == b.len() && gap < 1e-12, "{what}: {gap:e} apart: {a:?} / {b:?}");
+    };
+    // the camera: the first frame's pixels, or the first edges
+    let header = std::mem::size_of::<messages::FrameHeader>();
+    match (first(&rt, topic::FRAME), first(&lock, topic::FRAME)) {
+        (Some(a), Some(b)) => assert!(a[header..] == b[header..], "the cameras' first frames differ"),
+        (None, None) => {
+            let edges = |rec| messages::from_bytes::<EdgesSample>(&decode(first(rec, topic::EDGES), "edges")).unwrap();
+            let (a, b) = (edges(&rt), edges(&lock));
+            assert_eq!(a.leg_count, b.leg_count, "the cameras' first edges");
+            for (i, (x, y)) in a.legs.iter().zip(&b.legs).enumerate() {
+                assert_eq!((x.points, x.present), (y.points, y.present), "leg {i}'s first edges");
+                close(x.edges_px.as_flattened(), y.edges_px.as_flattened(), &format!("leg {i}'s first edges (px)"));
+            }
+        }
+        (a, b) => panic!("one recording has frames, the other not: {} / {}", a.is_some(), b.is_some()),
+    }
+    // the estimator: the first lines (legs, point, pose)
+    let lines = |rec| messages::from_bytes::<LinesSample>(&decode(first(rec, topic::LINES), "lines")).unwrap();
+    let (a, b) = (lines(&rt), lines(&lock));
+    assert_eq!((a.leg_count, a.has_end_effector, a.has_pose), (b.leg_count, b.has_end_effector, b.has_pose));
+    for (i, (x, y)) in a.legs.iter().zip(&b.legs).enumerate() {
+        assert_eq!((x.points, x.valid), (y.points, y.valid), "leg {i}'s first line");
+        close(&[x.u, x.h].concat(), &[y.u, y.h].concat(), &format!("leg {i}'s first line"));
+    }
+    close(&a.end_effector_b, &b.end_effector_b, "the first lines' end-effector point (m)");
+    close(&a.pose, &b.pose, "the first lines' pose");
+    // the controller: its first command from lines (a real-time controller
+    // holds, qdot = 0, until the first lines come)
+    let commands = |rec: &recording::Recording| -> Vec<[f64; messages::MAX_JOINTS]> {
+        rec.topic(topic::COMMAND).map(|m| messages::from_bytes::<CommandSample>(&m.data).unwrap().qdot).collect()
+    };
+    let moving =
+        commands(&rt).into_iter().find(|q| q.iter().any(|v| *v != 0.0)).expect("a real-time command that moves");
+    close(&moving, &commands(&lock)[0], "the controllers' first commands (rad/s)");
 }

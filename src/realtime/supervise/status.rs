@@ -35,6 +35,7 @@ impl<R: Robot> Supervision<'_, R> {
             e2e_p50_us: self.stats.end_to_end.quantile_ns(0.5).map(|n| n as f64 * 1e-3),
             e2e_p99_us: self.stats.end_to_end.quantile_ns(0.99).map(|n| n as f64 * 1e-3),
             rejected: self.rejected + self.beats.iter().flatten().map(|b| b.rejected_samples).sum::<u64>(),
+            pids: super::super::STAGES.map(|stage| self.procs.pid(stage)),
         };
         self.last_status = (now, self.commands_seen, self.frames_seen);
         (self.progress)(&status);

@@ -5,7 +5,7 @@
 //! Guarded by a timeout (a hang guard); no time is asserted, only what the
 //! summary reports of the motion.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -129,21 +129,28 @@ fn a_normal_run_never_holds_for_stale_inputs() {
                 open_to_others = Some(files_open_to_others(&run));
             }
         })
-        .expect("the run converges");
+        .expect("the run ends");
         assert_eq!(open_to_others, Some(Vec::new()), "files of the running run that other users may open");
         assert_clean(&run);
         let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
         let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
         let sup = &summary["latency"]["supervision"];
+        eprintln!("a normal run: {sup}; final error {} m", summary["final_error_m"]);
         assert!(sup["travel_on_stale_lines_rad"].as_f64().is_some_and(|t| t < 0.01), "{sup}");
-        assert!(sup["plant_held_ticks"].as_u64().is_some(), "{sup}");
+        // the plant never lacked a fresh command; the controller held at most
+        // through one stall of the lines' age bound (30 ticks)
+        assert_eq!(sup["plant_held_ticks"].as_u64(), Some(0), "{sup}");
+        assert!(sup["controller_held_ticks"].as_u64().is_some_and(|n| n <= 30), "{sup}");
         assert!((sup["max_lines_age_ms"].as_f64().unwrap() - 30.0).abs() < 1e-9, "{sup}");
+        // the rendered default scene ends within a few µm in 2 s
+        assert!(summary["final_error_m"].as_f64().is_some_and(|e| e < 2e-5), "{summary}");
     });
 }
 
 /// A camera at 50 frames/s (`camera.frame_rate_hz`) is slow, not failed:
-/// no fault, nothing moves on stale lines, the frames come at the rate
-/// asked, and the run converges.
+/// no fault, nothing moves on stale lines, no estimate comes sooner than a
+/// frame period after the one before (on the run's clock), and the run
+/// converges as the full-rate one does.
 #[test]
 fn a_camera_slowed_to_50_frames_per_second_is_no_fault() {
     with_timeout(Duration::from_secs(120), || {
@@ -158,14 +165,40 @@ fn a_camera_slowed_to_50_frames_per_second_is_no_fault() {
         let summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         let l = &summary["latency"];
-        let rate = l["frame_rate_hz"].as_f64().unwrap();
         let travel = l["supervision"]["travel_on_stale_lines_rad"].as_f64().unwrap();
-        eprintln!("50 fps camera: {rate:.1} frames/s, {travel:.1e} rad on stale lines, {}", summary["final_error_m"]);
+        let gaps = estimate_gaps(&std::fs::read_to_string(out.join("trajectory.csv")).unwrap());
+        let shortest = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "50 fps camera: {} estimates, the shortest gap {shortest:.4} s, {travel:.1e} rad on stale lines, {}",
+            gaps.len() + 1,
+            summary["final_error_m"]
+        );
         assert_eq!(l["faults"], serde_json::json!([]), "{l}");
-        assert!((45.0..=50.5).contains(&rate), "{rate} frames/s");
+        // a control tick (1 ms) and its jitter of slack: a row shows the
+        // estimate at the first tick after it came
+        assert!(gaps.len() > 10 && shortest >= 0.0185, "{} gaps, the shortest {shortest} s", gaps.len());
         assert!(travel <= 0.01, "{travel} rad on stale lines");
-        assert_eq!(summary["converged"], true, "{summary}");
+        assert!(summary["final_error_m"].as_f64().is_some_and(|e| e < 2e-5), "{summary}");
     });
+}
+
+/// The times (s) between successive changes of the estimate in a
+/// five-bar `trajectory.csv` (a change is a new frame's lines).
+fn estimate_gaps(csv: &str) -> Vec<f64> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name} column"));
+    let (t, x, y) = (col("t_s"), col("x_est_m"), col("y_est_m"));
+    let (mut last, mut changes) = (None::<(String, String)>, Vec::new());
+    for line in lines {
+        let v: Vec<&str> = line.split(',').collect();
+        let estimate = (v[x].to_string(), v[y].to_string());
+        if last.as_ref().is_some_and(|l| *l != estimate) {
+            changes.push(v[t].parse::<f64>().expect("t_s"));
+        }
+        last = Some(estimate);
+    }
+    changes.windows(2).map(|w| w[1] - w[0]).collect()
 }
 
 /// The run's root directory if other users may enter or list it, and its

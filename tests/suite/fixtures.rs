@@ -9,7 +9,7 @@
 
 use std::process::Command;
 
-mod common;
+use crate::common;
 use common::{assert_matches_fixture, temp_dir, text};
 
 fn experiment_matches(name: &str, noise: &str) {

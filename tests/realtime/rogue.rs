@@ -16,7 +16,7 @@
 //!   notice beyond counting the garbage: the robot keeps moving through the
 //!   flood, no fault is recorded, and the run converges.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::sync::mpsc;
@@ -37,9 +37,12 @@ struct Rogue {
     heartbeats_sent: u64,
 }
 
+/// Rounds of the flood: six forged heartbeats each, a millisecond apart.
+const ROUNDS: u64 = 500;
+
 /// Joins `run`, tries to publish on every data service, floods the
-/// heartbeat service for `flood`; drops its node before returning.
-fn rogue(run: &str, flood: Duration) -> Rogue {
+/// heartbeat service for [`ROUNDS`] rounds; drops its node before returning.
+fn rogue(run: &str) -> Rogue {
     let run = Run::new(RunName::new(run).unwrap()).unwrap();
     let node = run.node("rogue").expect("the rogue joins the run");
     let mut accepted = Vec::new();
@@ -74,9 +77,8 @@ fn rogue(run: &str, flood: Duration) -> Rogue {
         source_id: processes::SOURCE_ID,
         hold: false,
     };
-    let start = std::time::Instant::now();
     let mut sent = 0u64;
-    while start.elapsed() < flood {
+    for _ in 0..ROUNDS {
         let now = now_ns();
         let mut garbage = HeartbeatSample::from(&honest(StageId::Camera, now));
         let samples = [
@@ -121,18 +123,19 @@ fn a_rogue_publisher_can_neither_feed_the_loop_nor_stop_or_fail_it() {
                         let _ = moving_tx.send(now_ns() - (st.t_s * 1e9) as u64);
                     }
                 })
-                .map(drop)
             })
         };
         let go_ns = moving_rx.recv().expect("the run starts moving");
         let flood_start_ns = now_ns();
-        let r = rogue(&run, Duration::from_millis(500));
+        let r = rogue(&run);
         let flood_end_ns = now_ns();
         let result = handle.join().expect("the supervisor does not panic");
         assert_clean(&run);
-        result.expect("the run goes on and converges");
+        let output = result.expect("the run goes on");
         assert_eq!(r.accepted, Vec::<&str>::new(), "data services that took a second publisher");
-        assert!(r.heartbeats_sent > 500, "{} heartbeats sent", r.heartbeats_sent);
+        assert_eq!(r.heartbeats_sent, 6 * ROUNDS, "heartbeats the service took");
+        // it converges as an undisturbed run does (a few µm)
+        assert!(output.summary.converged && output.summary.final_error_m < 2e-5, "{:?}", output.summary);
         let summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         let l = &summary["latency"];
@@ -147,8 +150,9 @@ fn a_rogue_publisher_can_neither_feed_the_loop_nor_stop_or_fail_it() {
             r.heartbeats_sent, l["rejected_by_supervisor"]
         );
         // far from the target the joints move every tick; a plant that
-        // obeyed the impostor would stand still for most of the flood
-        assert!(rows > 300 && still * 20 < rows, "the joints stood still in {still} of {rows} ticks");
+        // obeyed the impostor would stand still for most of the flood (50
+        // ticks at least, else the flood missed the motion: nothing tested)
+        assert!(rows >= 50 && still * 20 < rows, "the joints stood still in {still} of {rows} ticks");
     });
 }
 

@@ -105,7 +105,7 @@ fn exact_edges_give_the_true_lines_and_platform_point_over_the_box() {
 /// Rounding each edge's border cuts to whole pixels moves an edge by up to
 /// half a pixel; a forearm is 12 px wide at 1.2 m, so its distance from the
 /// camera, and the platform point, move by centimetres (the rendered
-/// frames' sub-pixel edges are 1000 times better: `tests/delta_rendered.rs`).
+/// frames' sub-pixel edges are 1000 times better: `tests/suite/golden.rs`).
 #[test]
 fn rounded_edges_move_the_platform_point_by_centimetres_not_more() {
     let mut s = default();

@@ -7,12 +7,11 @@
 //! only starve each other), except the one that runs two at once on purpose.
 //! Each test checks that no process and no file of its run is left.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use camera::CameraStage;
 use common::realtime::{assert_clean, assert_killed, options, out_dir, run_name, with_timeout, SERIAL};
 use legservo::realtime::{
     find_binaries, run_realtime_with, PlantStop, RealtimeError, RealtimeOptions, StageName, BINARIES,
@@ -77,6 +76,7 @@ fn a_rendered_run_converges_through_the_processes() {
         assert_clean(&run);
         let r = result.unwrap();
         check_recording(&mcap, &out);
+        common::realtime::assert_first_samples_as_lockstep(&mcap, &out);
         assert_eq!(r.summary.noise, "rendered");
         assert!(r.summary.converged, "final error {} m: {:?}", r.summary.final_error_m, r.summary);
         assert!(r.latency.stages.camera.is_some_and(|p| p.count > 5), "{:?}", r.latency);
@@ -285,17 +285,20 @@ fn the_stages_run_the_scenario_in_memory_through_its_effective_file() {
     });
 }
 
+/// The line-joint law through the processes (ideal edges): the five-bar
+/// reaches the default target as in lockstep.
 #[test]
-fn the_processes_build_their_stages_as_lockstep_does() {
-    for noise in [Noise::Ideal, Noise::ThesisRounding] {
-        let s = scenario(noise, 1.0);
-        let lock = legservo::lockstep::Stages::<Fivebar>::build(&s).unwrap();
-        let plant = Fivebar::plant(&s).unwrap();
-        assert_eq!(plant.state(), lock.plant.state());
-        assert_eq!(Fivebar::estimator(&s).unwrap().prediction(), lock.estimator.prediction());
-        let controller = Fivebar::controller(&s).unwrap();
-        assert_eq!(controller.desired(), lock.controller.desired());
-        assert_eq!(controller.config(), lock.controller.config());
-        assert_eq!(Fivebar::camera(&s).unwrap().describe(), lock.camera.describe());
-    }
+fn the_line_joint_law_converges_through_the_processes() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, out) = (run_name("lj"), out_dir("line-joint"));
+        let mut s = scenario(Noise::Ideal, 2.5);
+        Fivebar::set_law(&mut s, "line-joint").unwrap();
+        let result = run_realtime_with::<Fivebar>(&s, &out, &options(&run), |_| {});
+        assert_clean(&run);
+        let m = result.unwrap().summary;
+        eprintln!("five-bar line-joint in real time: final error {:e} m", m.final_error_m);
+        assert_eq!(m.controller, "line-joint");
+        assert!(m.stop_reason.is_none() && m.final_error_m < 1e-4, "{m:?}");
+    });
 }

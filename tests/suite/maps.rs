@@ -3,7 +3,7 @@
 //! that merge into the very bytes of an unsharded map, shards that do not
 //! belong together refused, and mismatches that each law sees or does not.
 
-mod common;
+use crate::common;
 use common::{json, supervisor, temp_dir, text};
 
 fn map(out: &std::path::Path, extra: &[&str]) {

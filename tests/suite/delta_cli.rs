@@ -5,7 +5,7 @@
 //! experiment takes minutes on a software renderer: it is measured, not
 //! tested here; `tests/golden.rs` checks the rendered measurement.)
 
-mod common;
+use crate::common;
 use common::{json, supervisor, temp_dir, text};
 
 #[test]

@@ -2,7 +2,7 @@
 //! studies: the shards' stored runs, merged, give the unsharded outputs
 //! byte for byte; shards that do not belong together are refused.
 
-mod common;
+use crate::common;
 use common::{supervisor, temp_dir, text, TempDir};
 use std::path::{Path, PathBuf};
 

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-mod common;
+use crate::common;
 use common::{assert_matches_fixture, json, supervisor, temp_dir, text};
 
 #[test]

@@ -4,7 +4,7 @@
 //! bit for bit (rendered frames and exact edges, every robot), with changed
 //! settings, and refusals.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
@@ -158,4 +158,95 @@ fn exact_edge_recordings_of_every_robot_replay_bit_for_bit() {
         assert!(ok && out.contains("bit-exact"), "{robot}: {out}");
         assert!(out.contains(&format!("commands: {ticks} of {ticks} identical")), "{robot}: {out}");
     }
+}
+
+/// `rec`'s raw messages, `order`ed, with `scenario` attached, written to
+/// `path` as a recording of its own (the run metadata kept).
+fn rewrite(
+    rec: &recording::Recording,
+    path: &Path,
+    scenario: &[u8],
+    order: impl Fn(&mut Vec<&recording::RecordedMessage>),
+) {
+    let mut r = recording::Recorder::create(path).unwrap();
+    r.attach(SCENARIO_ATTACHMENT, "application/toml", 0, scenario).unwrap();
+    r.metadata("run", rec.metadata["run"].clone()).unwrap();
+    let mut raw: Vec<&recording::RecordedMessage> =
+        rec.messages.iter().filter(|m| m.topic.starts_with("/raw/")).collect();
+    order(&mut raw);
+    for m in raw {
+        let layout = String::from_utf8(rec.schemas[&m.schema].clone()).unwrap();
+        r.raw(&m.topic, &m.schema, || layout, m.log_time_ns, m.publish_time_ns, &[&m.data]).unwrap();
+    }
+    r.finish().unwrap();
+}
+
+/// The offset of the `n`-th chunk record (opcode 0x06) of an MCAP file and its length.
+fn chunk(bytes: &[u8], n: usize) -> (usize, usize) {
+    let (mut at, mut seen) = (8, 0);
+    while at + 9 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        if bytes[at] == 0x06 {
+            if seen == n {
+                return (at, 9 + len);
+            }
+            seen += 1;
+        }
+        at += 9 + len;
+    }
+    panic!("fewer than {} chunks", n + 1)
+}
+
+/// A recording that cannot be replayed as recorded ends with an exit code
+/// and a message of its own: a damaged chunk (3; not taken for a cut-off
+/// tail), messages out of order (4), a replay whose output differs (5).
+#[test]
+fn a_damaged_reordered_or_diverging_recording_fails_with_its_own_code() {
+    let dir = temp_dir("replay-failures");
+    let scenario = short_scenario(&dir, "fivebar", 0.3, "thesis-rounding");
+    let (mcap, _) = record(&dir, &scenario, &[]);
+    let bytes = std::fs::read(&mcap).unwrap();
+    let rec = recording::read(&bytes).unwrap();
+    let attached = rec.attachments[SCENARIO_ATTACHMENT].clone();
+    let out = dir.join("replays").display().to_string();
+
+    // one byte of the second chunk's compressed records flipped
+    let (at, len) = chunk(&bytes, 1);
+    let mut damaged = bytes.clone();
+    damaged[at + len - 3] ^= 0x5a;
+    let file = dir.join("damaged.mcap");
+    std::fs::write(&file, &damaged).unwrap();
+    let (_, code, text) = replay(&[&file.display().to_string(), "--out", &out]);
+    assert_eq!(code, Some(3), "{text}");
+    assert!(
+        text.contains("damaged.mcap") && text.contains("damaged (not cut off)") && text.contains("chunk"),
+        "{text}"
+    );
+
+    // the first lines before the first edges they come from
+    let file = dir.join("reordered.mcap");
+    rewrite(&rec, &file, &attached, |raw| {
+        let edges = raw.iter().position(|m| m.topic == topic::EDGES).unwrap();
+        let lines = raw.iter().position(|m| m.topic == topic::LINES).unwrap();
+        raw.swap(edges, lines);
+    });
+    let (_, code, text) = replay(&[&file.display().to_string(), "--out", &out]);
+    assert_eq!(code, Some(4), "{text}");
+    assert!(text.contains(&format!("on {} comes before the frame or edges it needs", topic::LINES)), "{text}");
+
+    // the same messages in order: bit-exact (the rewriting is not what fails)
+    let file = dir.join("rewritten.mcap");
+    rewrite(&rec, &file, &attached, |_| ());
+    let (ok, code, text) = replay(&[&file.display().to_string(), "--out", &out]);
+    assert!(ok && text.contains("bit-exact"), "{code:?}: {text}");
+
+    // the code's output changed: the recorded scenario now says another gain
+    let file = dir.join("diverging.mcap");
+    let recorded = String::from_utf8(attached).unwrap();
+    let other = recorded.replace("lambda_per_s = 5.0", "lambda_per_s = 5.5");
+    assert_ne!(other, recorded, "the recorded scenario names its gain");
+    rewrite(&rec, &file, other.as_bytes(), |_| ());
+    let (_, code, text) = replay(&[&file.display().to_string(), "--out", &out]);
+    assert_eq!(code, Some(5), "{text}");
+    assert!(text.contains("the replay differs from the recording") && text.contains("commands"), "{text}");
 }

@@ -1,20 +1,20 @@
 //! MEPaM through the real-time process set: the same four stage binaries
-//! and the same supervisor as the five-bar (`tests/realtime.rs`), under
+//! and the same supervisor as the five-bar (`fivebar.rs`), under
 //! `legservo::realtime::run_realtime_with::<Mepam>`.
 //!
 //! Every test is guarded by a timeout (a hang guard, generous); none asserts
 //! a time. Each checks that no process and no file of its run is left.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use camera::CameraStage;
 use common::realtime::{
     assert_clean, assert_killed, disturb, options, out_dir, restarted_mid_motion, run_name, with_timeout, SERIAL,
 };
-use legservo::realtime::{run_realtime_with, StageName};
+use legservo::realtime::{run_realtime_with, RealtimeOptions, StageName};
+use legservo::record::Record;
 use processes::os::{send_signal, Kill};
 use robots::mepam::experiment::MEPAM_CASES;
 use robots::mepam::schema::MepamScenario;
@@ -46,7 +46,9 @@ fn mepam_converges_through_the_processes_to_a_target_given_on_the_command_line()
         let s = scenario(target, 2.0);
         let start_error_m = (s.start().position_m - s.target().position_m).norm();
         let mut statuses = 0;
-        let result = run_realtime_with::<Mepam>(&s, &out, &options(&run), |_| statuses += 1);
+        let mcap = out.join("run.mcap");
+        let options = RealtimeOptions { record: Some(Record::file(mcap.clone())), ..options(&run) };
+        let result = run_realtime_with::<Mepam>(&s, &out, &options, |_| statuses += 1);
         assert_clean(&run);
         let r = result.unwrap();
         let m = &r.summary;
@@ -73,6 +75,25 @@ fn mepam_converges_through_the_processes_to_a_target_given_on_the_command_line()
         for file in ["error.png", "plant.log", "camera.log", "estimator.log", "controller.log"] {
             assert!(out.join(file).is_file(), "{file} missing");
         }
+        common::realtime::assert_first_samples_as_lockstep(&mcap, &out);
+    });
+}
+
+/// The line-joint law through the processes: MEPaM reaches X_d2 as the
+/// line law does (measured: a few 1e-10 m after 2 s with ideal edges).
+#[test]
+fn mepam_s_line_joint_law_converges_through_the_processes() {
+    with_timeout(Duration::from_secs(120), || {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        let (run, out) = (run_name("mlj"), out_dir("mepam-line-joint"));
+        let mut s = scenario(MEPAM_CASES[1].target, 2.0);
+        Mepam::set_law(&mut s, "line-joint").unwrap();
+        let result = run_realtime_with::<Mepam>(&s, &out, &options(&run), |_| ());
+        assert_clean(&run);
+        let m = result.unwrap().summary;
+        eprintln!("MEPaM line-joint in real time: {:e} m, {:?} rad", m.final_error_m, m.final_orientation_error_rad);
+        assert_eq!(m.controller, "line-joint");
+        assert!(m.final_error_m < 1e-6 && m.final_orientation_error_rad.is_some_and(|e| e < 1e-5), "{m:?}");
     });
 }
 
@@ -91,30 +112,15 @@ fn a_killed_mepam_stage_is_named_and_the_plant_stops() {
     });
 }
 
-#[test]
-fn the_processes_build_mepam_stages_as_lockstep_does() {
-    for noise in [Noise::Ideal, Noise::ThesisRounding] {
-        let mut s = scenario(MEPAM_CASES[2].target, 1.0);
-        s.measurement.noise = noise;
-        let lock = legservo::lockstep::Stages::<Mepam>::build(&s).unwrap();
-        let plant = Mepam::plant(&s).unwrap();
-        assert_eq!((plant.state(), plant.pose()), (lock.plant.state(), lock.plant.pose()));
-        let estimator = Mepam::estimator(&s).unwrap();
-        assert_eq!(estimator.estimator.prediction(), lock.estimator.estimator.prediction());
-        let controller = Mepam::controller(&s).unwrap();
-        assert_eq!(controller.desired().lines_c, lock.controller.desired().lines_c);
-        assert_eq!(Mepam::camera(&s).unwrap().describe(), lock.camera.describe());
-    }
-}
-
-/// MEPaM's plant, camera and estimator each killed 0.3 s into the motion
-/// of its default (rendered) scene and restarted: the plant from the last
-/// state with its true pose, the estimator from the last lines and pose.
+/// MEPaM's four stages each killed 0.3 s into the motion of its default
+/// (rendered) scene and restarted: the plant from the last state with its
+/// true pose, the estimator from the last lines and pose, the controller
+/// afresh from the newest lines and state.
 #[test]
 fn mepam_s_stages_restart_mid_motion_and_the_run_converges() {
     with_timeout(Duration::from_secs(240), || {
         let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-        for victim in [StageName::Plant, StageName::Camera, StageName::Estimator] {
+        for victim in [StageName::Plant, StageName::Camera, StageName::Estimator, StageName::Controller] {
             let s = MepamScenario::load(&scenario_path()).expect("the default scene loads");
             restarted_mid_motion::<Mepam>(s, &format!("mrestart-{victim}"), victim, 0.3);
         }
