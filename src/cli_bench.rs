@@ -85,14 +85,20 @@ pub enum BenchCommand {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Each stage of a scene stopped (SIGSTOP) and killed (SIGKILL) N times
-    /// at seeded moments of the motion, restarted by the supervisor: per
+    /// Each stage of a scene stopped (SIGSTOP) and killed (SIGKILL) at
+    /// seeded moments of the motion, restarted by the supervisor: per
     /// stage and signal, the time to detect the fault, to hold the robot
     /// still and to let it move again (p50, p99, max). Writes DIR/faults.json.
     Faults {
-        /// Stops, and as many kills, per stage.
-        #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=1000))]
-        per_stage: u32,
+        /// Stops (SIGSTOP) per stage.
+        #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(0..=1000))]
+        stops: u32,
+        /// Kills (SIGKILL) per stage.
+        #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=1000))]
+        kills: u32,
+        /// Length of each run (s); the faults come in its first second.
+        #[arg(long, default_value_t = 1.5)]
+        seconds: f64,
         /// Scenario file (default: the first robot's default scene, built in).
         #[arg(long)]
         scenario: Option<PathBuf>,
@@ -109,8 +115,9 @@ pub fn bench_cmd(what: BenchCommand) -> Result<(), RunError> {
         BenchCommand::Soak { minutes, runs, scenario, out } => {
             cli_realtime::bench_soak_cmd(minutes, runs, scenario, out)
         }
-        BenchCommand::Faults { per_stage, scenario, out } => {
-            cli_realtime::bench_faults_cmd(per_stage as usize, scenario, out)
+        BenchCommand::Faults { stops, kills, seconds, scenario, out } => {
+            let campaign = legservo::realtime::FaultCampaign { stops: stops as usize, kills: kills as usize, seconds };
+            cli_realtime::bench_faults_cmd(campaign, scenario, out)
         }
         BenchCommand::Latency { seconds, scenario, out, placement, camera_nice, record, record_every } => {
             let placement = match placement {

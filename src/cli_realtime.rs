@@ -201,12 +201,25 @@ pub fn clean_cmd() -> Result<(), RunError> {
 
 /// `bench faults`: the fault campaign of the scenario (default: the first
 /// robot's default scene).
-pub fn bench_faults_cmd(per_stage: usize, scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), RunError> {
+pub fn bench_faults_cmd(
+    campaign: legservo::realtime::FaultCampaign,
+    scenario: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> Result<(), RunError> {
     ensure_stage_binaries();
+    let none = campaign.stops + campaign.kills == 0;
+    if none || !(campaign.seconds >= 0.5 && campaign.seconds <= 600.0) {
+        return Err(RunError::Scenario(scenario::ScenarioError::Invalid {
+            path: PathBuf::from("(command line)"),
+            key: if none { "--stops/--kills" } else { "--seconds" }.into(),
+            value: format!("{} s, {} stops, {} kills", campaign.seconds, campaign.stops, campaign.kills),
+            reason: "a campaign needs a fault and runs of 0.5 to 600 s".into(),
+        }));
+    }
     let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
     robots::with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => {
         let options = legservo::realtime::RealtimeOptions::default();
-        let report = legservo::realtime::bench_faults::<R>(&s, per_stage, &out, &options, |line| eprintln!("{line}"))?;
+        let report = legservo::realtime::bench_faults::<R>(&s, campaign, &out, &options, |line| eprintln!("{line}"))?;
         println!("{report}");
         println!("wrote {}/faults.json", out.display());
         Ok::<(), RunError>(())

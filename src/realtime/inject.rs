@@ -42,8 +42,10 @@ impl Injected {
 }
 
 /// Runs robot `R`'s scene `s` in real time into `out`; once the motion has
-/// gone on for `at_s` sends `signal` to `victim`'s process (once). A run
-/// that ends before `at_s`, or a signal that cannot be sent, is an error.
+/// gone on for `at_s` sends `signal` to `victim`'s process (once), from a
+/// thread of its own that sleeps to that moment: the supervisor's ticks
+/// do not pace it. A run that ends before `at_s`, or a signal that cannot
+/// be sent, is an error.
 pub fn run_with_fault<R: Robot>(
     s: &R::Scenario,
     out: &Path,
@@ -52,17 +54,32 @@ pub fn run_with_fault<R: Robot>(
     signal: Kill,
     at_s: f64,
 ) -> Result<Injected, RealtimeError> {
-    let mut injected: Option<Result<u64, String>> = None;
-    let output = run_realtime_with::<R>(s, out, options, |st| {
-        if injected.is_none() && st.phase == Phase::Running && st.t_s >= at_s {
-            injected = Some(match st.pids[victim.index()] {
-                Some(pid) => {
-                    let at = now_ns();
-                    send_signal(pid, signal).map(|()| at)
-                }
-                None => Err(format!("the {victim} has no process")),
-            });
-        }
+    /// How early the status callback hands the victim over.
+    const LEAD_S: f64 = 0.05;
+    let (tx, rx) = std::sync::mpsc::channel::<Result<(u32, u64), String>>();
+    let (output, injected) = std::thread::scope(|scope| {
+        let injector = scope.spawn(move || -> Option<Result<u64, String>> {
+            let (pid, at_ns) = match rx.recv().ok()? {
+                Ok(v) => v,
+                Err(why) => return Some(Err(why)),
+            };
+            std::thread::sleep(Duration::from_nanos(at_ns.saturating_sub(now_ns())));
+            let sent = now_ns();
+            Some(send_signal(pid, signal).map(|()| sent))
+        });
+        let mut told = false;
+        let output = run_realtime_with::<R>(s, out, options, |st| {
+            if !told && st.phase == Phase::Running && st.t_s >= at_s - LEAD_S {
+                told = true;
+                let go_ns = now_ns().saturating_sub((st.t_s * 1e9) as u64);
+                let _ = tx.send(match st.pids[victim.index()] {
+                    Some(pid) => Ok((pid, go_ns + (at_s * 1e9) as u64)),
+                    None => Err(format!("the {victim} has no process")),
+                });
+            }
+        });
+        drop(tx);
+        (output, injector.join().unwrap_or_else(|_| Some(Err("the injector panicked".into()))))
     });
     let reason =
         |why: String| RealtimeError::Bench { reason: format!("{signal:?} of the {victim} at {at_s:.3} s: {why}") };
@@ -144,7 +161,10 @@ pub struct FaultTimes {
 pub struct FaultBenchReport {
     pub scenario: String,
     pub machine: String,
-    pub per_stage: usize,
+    /// Stops and kills per stage, and each run's length (s).
+    pub stops: usize,
+    pub kills: usize,
+    pub seconds: f64,
     pub hang_timeout_ms: [f64; 4],
     pub times: Vec<FaultTimes>,
     pub cases: Vec<FaultCase>,
@@ -203,12 +223,22 @@ fn case<R: Robot>(
     c
 }
 
-/// `per_stage` stops and `per_stage` kills of every stage of `s`, at moments
-/// drawn uniformly over the first second of the motion (seeded: the same
-/// moments every time); `progress` gets a line per case.
+/// How many faults of each kind per stage, and how long each run is.
+#[derive(Debug, Clone, Copy)]
+pub struct FaultCampaign {
+    pub stops: usize,
+    pub kills: usize,
+    /// Each run's length (s) before its outage is added; faults come in
+    /// its first second (or its first 70 % when shorter).
+    pub seconds: f64,
+}
+
+/// `campaign.stops` stops and `campaign.kills` kills of every stage of
+/// `s`, at moments drawn uniformly over the first second of the motion
+/// (seeded: the same moments every time); `progress` gets a line per case.
 pub fn bench_faults<R: Robot>(
     s: &R::Scenario,
-    per_stage: usize,
+    campaign: FaultCampaign,
     out: &Path,
     options: &RealtimeOptions,
     mut progress: impl FnMut(&str),
@@ -216,12 +246,16 @@ pub fn bench_faults<R: Robot>(
     robots::output::create_dir(out)?;
     // the status callback is where the signal is sent: call it often
     let options = RealtimeOptions { status_period: Duration::from_millis(2), ..options.clone() };
+    let mut s = s.clone();
+    R::set_duration(&mut s, campaign.seconds);
+    let latest = (campaign.seconds * 0.7).min(1.0);
     let mut moments = Moments(0x1e65_e440);
     let mut cases = Vec::new();
+    let count = |signal| if signal == Kill::Stop { campaign.stops } else { campaign.kills };
     for victim in STAGES {
         for signal in [Kill::Stop, Kill::Kill] {
-            for _ in 0..per_stage {
-                let c = case::<R>(s, &out.join("last-run"), &options, victim, signal, moments.next(0.05, 1.0));
+            for _ in 0..count(signal) {
+                let c = case::<R>(&s, &out.join("last-run"), &options, victim, signal, moments.next(0.05, latest));
                 let ms = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.2} ms"));
                 progress(&format!(
                     "  {:<10} {:<4} at {:.3} s: detected {}, held {} later, moving again {} later{}",
@@ -239,7 +273,7 @@ pub fn bench_faults<R: Robot>(
     }
     let mut times = Vec::new();
     for victim in STAGES {
-        for signal in [Kill::Stop, Kill::Kill] {
+        for signal in [Kill::Stop, Kill::Kill].into_iter().filter(|&k| count(k) > 0) {
             let of = |f: fn(&FaultCase) -> Option<f64>| {
                 let v = cases.iter().filter(|c| c.stage == victim.as_str() && c.signal == signal_name(signal));
                 Spread::of(v.filter_map(f).collect())
@@ -247,7 +281,7 @@ pub fn bench_faults<R: Robot>(
             times.push(FaultTimes {
                 stage: victim.as_str(),
                 signal: signal_name(signal),
-                cases: per_stage,
+                cases: count(signal),
                 detection_ms: of(|c| c.detection_ms),
                 held_after_ms: of(|c| c.held_after_ms),
                 recovery_ms: of(|c| c.recovery_ms),
@@ -258,11 +292,13 @@ pub fn bench_faults<R: Robot>(
         .iter()
         .filter_map(|c| c.problem.as_ref().map(|p| format!("{} {} at {:.3} s: {p}", c.stage, c.signal, c.at_s)))
         .collect();
-    let bounds = R::settings(s).supervision;
+    let bounds = R::settings(&s).supervision;
     let report = FaultBenchReport {
-        scenario: R::settings(s).name.to_string(),
+        scenario: R::settings(&s).name.to_string(),
         machine: robots::bench::machine(),
-        per_stage,
+        stops: campaign.stops,
+        kills: campaign.kills,
+        seconds: campaign.seconds,
         hang_timeout_ms: [bounds.hang_timeout_s * 1e3; 4],
         times,
         cases,
@@ -277,7 +313,7 @@ impl std::fmt::Display for FaultBenchReport {
         writeln!(
             f,
             "faults: {} · {} stops and {} kills per stage · {}",
-            self.scenario, self.per_stage, self.per_stage, self.machine
+            self.scenario, self.stops, self.kills, self.machine
         )?;
         writeln!(f, "| stage | signal | detection p50 / p99 / max (ms) | held after p50 / p99 (ms) | moving again p50 / p99 (ms) |")?;
         writeln!(f, "|---|---|---:|---:|---:|")?;

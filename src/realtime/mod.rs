@@ -40,7 +40,9 @@ use robots::Robot;
 
 pub use bench::{bench_latency, bench_latency_with, BenchOptions, LatencyReport};
 pub use faults::{FaultKind, FaultReport};
-pub use inject::{bench_faults, run_with_fault, FaultBenchReport, FaultCase, FaultTimes, Injected, Moments, Spread};
+pub use inject::{
+    bench_faults, run_with_fault, FaultBenchReport, FaultCampaign, FaultCase, FaultTimes, Injected, Moments, Spread,
+};
 pub use latency::{HealthByStage, LatencySection, Pct, StageHealth, StageLatencies};
 pub use output::RealtimeOutput;
 pub use soak::{rss_kb, soak, SoakMinute, SoakReport};

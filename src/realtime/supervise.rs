@@ -428,7 +428,8 @@ impl<'a, R: Robot> Supervision<'a, R> {
             && self.recovering.is_none()
             && self.restarts_used < self.bounds.restarts;
         let last_life_ns = self.life_ns[stage.index()];
-        let detected_ns = now;
+        // the instant it was seen (the tick began a little before)
+        let detected_ns = now.max(now_ns());
         let fault = Fault {
             stage,
             kind,

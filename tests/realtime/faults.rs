@@ -148,9 +148,9 @@ fn a_normal_run_never_holds_for_stale_inputs() {
 }
 
 /// A camera at 50 frames/s (`camera.frame_rate_hz`) is slow, not failed:
-/// no fault, nothing moves on stale lines, no estimate comes sooner than a
-/// frame period after the one before (on the run's clock), and the run
-/// converges as the full-rate one does.
+/// no fault, nothing moves on stale lines, no more estimates than a 50 Hz
+/// schedule has (on the run's clock), and the run converges as the
+/// full-rate one does.
 #[test]
 fn a_camera_slowed_to_50_frames_per_second_is_no_fault() {
     with_timeout(Duration::from_secs(120), || {
@@ -167,16 +167,17 @@ fn a_camera_slowed_to_50_frames_per_second_is_no_fault() {
         let l = &summary["latency"];
         let travel = l["supervision"]["travel_on_stale_lines_rad"].as_f64().unwrap();
         let gaps = estimate_gaps(&std::fs::read_to_string(out.join("trajectory.csv")).unwrap());
-        let shortest = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+        let span: f64 = gaps.iter().sum();
         eprintln!(
-            "50 fps camera: {} estimates, the shortest gap {shortest:.4} s, {travel:.1e} rad on stale lines, {}",
+            "50 fps camera: {} estimates over {span:.3} s, {travel:.1e} rad on stale lines, {}",
             gaps.len() + 1,
             summary["final_error_m"]
         );
         assert_eq!(l["faults"], serde_json::json!([]), "{l}");
-        // a control tick (1 ms) and its jitter of slack: a row shows the
-        // estimate at the first tick after it came
-        assert!(gaps.len() > 10 && shortest >= 0.0185, "{} gaps, the shortest {shortest} s", gaps.len());
+        // the camera keeps to a 50 Hz schedule on the run's clock (a late
+        // frame and an on-time one may come closer than 20 ms, never more
+        // frames than the schedule has)
+        assert!(gaps.len() > 10 && (gaps.len() as f64) <= span * 50.0 + 1.0, "{} gaps over {span} s", gaps.len());
         assert!(travel <= 0.01, "{travel} rad on stale lines");
         assert!(summary["final_error_m"].as_f64().is_some_and(|e| e < 2e-5), "{summary}");
     });

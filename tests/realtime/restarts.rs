@@ -102,3 +102,51 @@ fn every_stage_killed_or_stopped_anywhere_in_the_motion_is_restarted_and_the_run
         }
     });
 }
+
+/// `supervisor bench faults`: a stop and a kill of each stage, timed; the
+/// report has every case, each seen, held and restarted, and a row per
+/// stage and signal (its durations are the benchmark's, not asserted).
+#[test]
+fn the_fault_benchmark_times_every_case_it_injects() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let out = crate::common::temp_dir("bench-faults");
+    let o = crate::common::supervisor(&[
+        "bench",
+        "faults",
+        "--stops",
+        "1",
+        "--kills",
+        "1",
+        "--seconds",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = crate::common::text(&o);
+    assert!(o.status.success(), "{text}");
+    let r = crate::common::json(&out.join("faults.json"));
+    assert_eq!(r["problems"], serde_json::json!([]), "{r}");
+    let cases = r["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 8, "{r}");
+    for c in cases {
+        for key in ["detection_ms", "held_after_ms", "recovery_ms"] {
+            assert!(c[key].as_f64().is_some_and(|v| v >= 0.0), "{key}: {c}");
+        }
+        assert_eq!(c["converged"], true, "{c}");
+    }
+    let rows: Vec<(String, String, u64)> = r["times"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| {
+            (t["stage"].as_str().unwrap().into(), t["signal"].as_str().unwrap().into(), t["cases"].as_u64().unwrap())
+        })
+        .collect();
+    assert_eq!(rows.len(), 8, "{rows:?}");
+    assert!(rows.iter().all(|(_, _, n)| *n == 1), "{rows:?}");
+    assert!(text.contains("| controller | stop |"), "{text}");
+    // nothing to inject is refused by name
+    let o = crate::common::supervisor(&["bench", "faults", "--stops", "0", "--kills", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", crate::common::text(&o));
+    assert!(crate::common::text(&o).contains("--stops/--kills"), "{}", crate::common::text(&o));
+}
