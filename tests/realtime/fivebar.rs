@@ -78,7 +78,9 @@ fn a_rendered_run_converges_through_the_processes() {
         check_recording(&mcap, &out);
         common::realtime::assert_first_samples_as_lockstep(&mcap, &out);
         assert_eq!(r.summary.noise, "rendered");
-        assert!(r.summary.converged, "final error {} m: {:?}", r.summary.final_error_m, r.summary);
+        // lockstep ends this case 6.6e-6 m off on rendered frames; so does
+        // real time (measured 6.4e-6 – 6.6e-6 m), far inside the 2 mm flag
+        assert!(r.summary.final_error_m < 2e-5, "final error {} m: {:?}", r.summary.final_error_m, r.summary);
         assert!(r.latency.stages.camera.is_some_and(|p| p.count > 5), "{:?}", r.latency);
         assert!(r.latency.frame_rate_hz > 0.0);
         // the GPU renderer splits the camera's work into its two parts

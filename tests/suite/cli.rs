@@ -200,9 +200,17 @@ fn camera_benchmark_writes_its_report() {
     // the end-effector error is the edges' (well under 0.1 mm) divided by
     // sin θ of the lines' crossing; the worst configuration is named with θ
     assert!(acc["end_effector_error_sin_mm"]["max"].as_f64().unwrap() < 0.1, "{acc}");
+    // the worst configuration: its crossing angle is the model's at that
+    // point (the angle between the two distal lines through it), and its
+    // error too is within the edges' 0.1 mm once multiplied by sin θ
     let worst = &acc["worst_end_effector"];
-    assert!(worst["error_mm"].as_f64().unwrap() >= acc["end_effector_error_mm"]["p50"].as_f64().unwrap());
-    assert!((0.0..=90.0).contains(&worst["crossing_deg"].as_f64().unwrap()), "{worst}");
+    let c = nalgebra::Vector2::new(worst["c_m"][0].as_f64().unwrap(), worst["c_m"][1].as_f64().unwrap());
+    let model = robots::fivebar::model::FiveBar::thesis();
+    let lines = model.distal_lines_b(&model.ik(&c).unwrap(), &c).unwrap();
+    let crossing = lines[0].u.dot(&lines[1].u).abs().clamp(0.0, 1.0).acos().to_degrees();
+    let (theta, error_mm) = (worst["crossing_deg"].as_f64().unwrap(), worst["error_mm"].as_f64().unwrap());
+    assert!((theta - crossing).abs() < 0.01, "crossing {theta}° reported, {crossing}° in the model at {c:?}");
+    assert!(error_mm * theta.to_radians().sin() < 0.1, "{worst}");
     assert!(text(&o).contains("largest end-effector error"));
 }
 

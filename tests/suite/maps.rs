@@ -156,8 +156,9 @@ fn line_joint_reaches_the_thesis_targets() {
     }
 }
 
-/// The default 41 × 41 five-bar map: `line-joint` converges from C0 on at
-/// least 99 % of the reachable targets in C0's aspect (measured: all 403).
+/// The default 41 × 41 five-bar map: `line-joint` converges from C0 on
+/// every one of the 403 reachable targets in C0's aspect (lockstep, exact
+/// edges: the same every time).
 #[test]
 fn line_joint_converges_on_the_default_five_bar_map() {
     let out = temp_dir("map-default");
@@ -166,8 +167,8 @@ fn line_joint_converges_on_the_default_five_bar_map() {
     let m = json(&out.join("map.json"));
     let inside: Vec<_> = m["points"].as_array().unwrap().iter().filter(|p| p["in_start_aspect"] == true).collect();
     let ok = inside.iter().filter(|p| p["class"] == "converged").count();
-    assert!(inside.len() > 400, "{} targets in C0's aspect", inside.len());
-    assert!(ok * 100 >= inside.len() * 99, "line-joint converged on {ok}/{}", inside.len());
+    assert_eq!(inside.len(), 403, "targets in C0's aspect");
+    assert_eq!(ok, inside.len(), "line-joint converged on {ok}/{}", inside.len());
 }
 
 /// `controller.sub_goals = false`: `line-joint` as written, on the target's
@@ -190,6 +191,6 @@ fn line_joint_without_sub_goals_is_the_law_as_written() {
     let m = json(&out.join("map.json"));
     let inside: Vec<_> = m["points"].as_array().unwrap().iter().filter(|p| p["in_start_aspect"] == true).collect();
     let missed: Vec<_> = inside.iter().filter(|p| p["class"] != "converged").map(|p| &p["target"]).collect();
-    assert!(!missed.is_empty() && missed.len() < 20, "missed {missed:?}");
+    assert_eq!(missed.len(), 6, "missed {missed:?}");
     assert!(missed.iter().all(|t| t[1].as_f64().unwrap() < 0.0), "the misses lie below the base: {missed:?}");
 }

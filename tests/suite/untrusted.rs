@@ -24,10 +24,13 @@ fn runner(seed: u8) -> TestRunner {
 }
 
 /// Bytes of exactly `T`'s size, arbitrary, or a valid-looking sample with
-/// a few bytes changed (to reach past the first check).
+/// a few bytes changed or one 8-byte field made NaN, ±∞, huge or −0 (to
+/// reach past the first checks).
 fn sample_bytes<T: Wire>(valid: T) -> impl Strategy<Value = Vec<u8>> {
     let n = std::mem::size_of::<T>();
     let base = messages::to_bytes(&valid).to_vec();
+    let floats = base.clone();
+    let special = prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(1e308), Just(-0.0)];
     prop_oneof![
         proptest::collection::vec(any::<u8>(), n..=n),
         proptest::collection::vec((0..n, any::<u8>()), 1..6).prop_map(move |edits| {
@@ -35,6 +38,12 @@ fn sample_bytes<T: Wire>(valid: T) -> impl Strategy<Value = Vec<u8>> {
             for (i, v) in edits {
                 b[i] = v;
             }
+            b
+        }),
+        // a non-finite or huge number in place of any 8-byte field
+        (0..n / 8, special).prop_map(move |(k, v)| {
+            let mut b = floats.clone();
+            b[8 * k..8 * k + 8].copy_from_slice(&v.to_le_bytes());
             b
         }),
     ]
@@ -54,35 +63,60 @@ fn decoders<R: Robot>() {
     let wire_state = R::encode_state(&state, 1);
     let command = R::zero_command(R::state_stamp_ns(&state));
     let wire_command = R::encode_command(&command, 1, 5);
-    let mut r = runner(1);
-    r.run(&sample_bytes(wire_state), |b| {
-        if let Ok(d) = R::decode_state(&from_bytes::<StateSample>(&b).expect("exact size")) {
-            prop_assert!(finite(&R::joints(&d).0) && finite(&R::joints(&d).1));
+    // the samples the edits start from are valid
+    let base = (R::decode_state(&wire_state).err(), R::decode_command(&wire_command).err());
+    assert!(base.0.is_none() && base.1.is_none(), "{}: {base:?}", R::NAME);
+    // a runner runs its cases once: each decoder gets a fresh one
+    let mut seeds = 100u8..;
+    let mut r = || runner(seeds.next().expect("seeds"));
+    let accepted = std::cell::Cell::new(0u32);
+    let took = |ok: bool| accepted.set(accepted.get() + u32::from(ok));
+    // each decoder takes some of the cases (edits of a valid sample that
+    // keep it valid: a stamp, a residual) and refuses most (the strategy
+    // is half arbitrary bytes): both sides are reached, and nothing panics
+    let counted = |what: &str, accepted: &std::cell::Cell<u32>| {
+        let n = accepted.replace(0);
+
+        assert!(n > 50 && n < CASES / 2 + CASES / 4, "{}: {what}: {n} of {CASES} accepted", R::NAME);
+    };
+    r().run(&sample_bytes(wire_state), |b| {
+        let decoded = R::decode_state(&from_bytes::<StateSample>(&b).expect("exact size"));
+        if let Ok(d) = &decoded {
+            prop_assert!(finite(&R::joints(d).0) && finite(&R::joints(d).1));
         }
+        took(decoded.is_ok());
         Ok(())
     })
     .unwrap_or_else(|e| panic!("{}: state: {e}", R::NAME));
-    r.run(&sample_bytes(wire_command), |b| {
-        if let Ok(c) = R::decode_command(&from_bytes::<CommandSample>(&b).expect("exact size")) {
-            prop_assert!(finite(&R::command_joints(&c)));
+    counted("state", &accepted);
+    r().run(&sample_bytes(wire_command), |b| {
+        let decoded = R::decode_command(&from_bytes::<CommandSample>(&b).expect("exact size"));
+        if let Ok(c) = &decoded {
+            prop_assert!(finite(&R::command_joints(c)));
         }
+        took(decoded.is_ok());
         Ok(())
     })
     .unwrap_or_else(|e| panic!("{}: command: {e}", R::NAME));
-    r.run(&sample_bytes(R::encode_lines(&lines, 1, 2, 3)), |b| {
-        if let Ok(l) = R::decode_lines(&from_bytes::<LinesSample>(&b).expect("exact size")) {
-            if let Some(p) = R::estimated_pose(&l) {
+    counted("command", &accepted);
+    r().run(&sample_bytes(R::encode_lines(&lines, 1, 2, 3)), |b| {
+        let decoded = R::decode_lines(&from_bytes::<LinesSample>(&b).expect("exact size"));
+        if let Ok(l) = &decoded {
+            if let Some(p) = R::estimated_pose(l) {
                 prop_assert!(finite(&p));
             }
         }
+        took(decoded.is_ok());
         Ok(())
     })
     .unwrap_or_else(|e| panic!("{}: lines: {e}", R::NAME));
-    r.run(&sample_bytes(R::encode_edges(&edges, 1, 2, 3)), |b| {
-        let _ = R::decode_edges(&from_bytes::<EdgesSample>(&b).expect("exact size"));
+    counted("lines", &accepted);
+    r().run(&sample_bytes(R::encode_edges(&edges, 1, 2, 3)), |b| {
+        took(R::decode_edges(&from_bytes::<EdgesSample>(&b).expect("exact size")).is_ok());
         Ok(())
     })
     .unwrap_or_else(|e| panic!("{}: edges: {e}", R::NAME));
+    counted("edges", &accepted);
 }
 
 #[test]
@@ -200,14 +234,41 @@ fn number_spans(text: &str) -> Vec<(usize, usize)> {
     out
 }
 
+/// Whether every setting of a validated scenario is finite and in range:
+/// what validation lets through must be usable by every stage.
 fn check<R: Robot>(s: R::Scenario) -> Result<(), String> {
     R::validate(&s).map_err(|e| e.to_string())?;
-    let settings = R::settings(&s);
-    // what validation lets through is usable
-    if !(settings.period_s > 0.0 && settings.duration_s.is_finite() && settings.max_joint_speed_rad_s > 0.0) {
-        return Err(format!("validated but unusable: {settings:?}"));
+    let st = R::settings(&s);
+    let positive = |v: f64| v > 0.0 && v.is_finite();
+    let k = st.intrinsics;
+    let sup = st.supervision;
+    let pose_ok = st.c_from_b.is_some_and(|iso| {
+        let (t, q) = (iso.translation.vector, iso.rotation.coords);
+        t.iter().chain(q.iter()).all(|v| v.is_finite()) && (q.norm() - 1.0).abs() < 1e-9
+    });
+    let checks: [(&str, bool); 14] = [
+        ("period_s", positive(st.period_s) && st.period_s <= 1.0),
+        ("duration_s", positive(st.duration_s) && st.duration_s >= st.period_s),
+        ("max_joint_speed", positive(st.max_joint_speed_rad_s)),
+        ("lambda_per_s", positive(st.lambda_per_s)),
+        ("tolerance_m", positive(st.tolerance_m)),
+        ("tolerance_rad", st.tolerance_rad.is_none_or(positive)),
+        ("focal lengths", positive(k.fx) && positive(k.fy) && k.skew.is_finite()),
+        ("image size", k.width_px > 0 && k.height_px > 0 && k.width_px <= 16384 && k.height_px <= 16384),
+        ("principal point", k.u0.is_finite() && k.v0.is_finite()),
+        ("camera pose", pose_ok),
+        ("frame rate", st.frame_rate_hz.is_none_or(positive)),
+        (
+            "supervision ages",
+            positive(sup.max_lines_age_s) && positive(sup.max_state_age_s) && positive(sup.command_timeout_s),
+        ),
+        ("hang timeout", positive(sup.hang_timeout_s)),
+        ("start and target", finite(&st.start) && finite(&st.target)),
+    ];
+    match checks.iter().find(|(_, ok)| !ok) {
+        Some((what, _)) => Err(format!("validated but {what} is unusable: {st:?}")),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 #[test]

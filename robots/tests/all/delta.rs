@@ -103,9 +103,12 @@ fn exact_edges_give_the_true_lines_and_platform_point_over_the_box() {
 }
 
 /// Rounding each edge's border cuts to whole pixels moves an edge by up to
-/// half a pixel; a forearm is 12 px wide at 1.2 m, so its distance from the
-/// camera, and the platform point, move by centimetres (the rendered
-/// frames' sub-pixel edges are 1000 times better: `tests/suite/golden.rs`).
+/// half a pixel, so a forearm's width `w = 2 r f / d` by up to a pixel and
+/// its distance `d` by up to `d / w = d² / (2 r f)`: 8 cm for the farthest
+/// forearm (1.2 m, 15 px wide; r = 8 mm, f = 1100 px). The platform point
+/// moves by that much at most (measured: 7.4 cm) and by more than a
+/// millimetre (the rendered frames' sub-pixel edges are 1000 times better:
+/// `tests/suite/golden.rs`).
 #[test]
 fn rounded_edges_move_the_platform_point_by_centimetres_not_more() {
     let mut s = default();
@@ -115,7 +118,9 @@ fn rounded_edges_move_the_platform_point_by_centimetres_not_more() {
         let (estimate, _) = estimated(&s, &p);
         worst = worst.max((estimate - p).norm());
     }
-    assert!(worst > 1e-3 && worst < 0.15, "worst rounding error {worst} m");
+    let (r, f, d) = (0.008, 1100.0, 1.2);
+    let bound = d * d / (2.0 * r * f);
+    assert!(worst > 1e-3 && worst < bound, "worst rounding error {worst} m, bound {bound} m");
 }
 
 #[test]
