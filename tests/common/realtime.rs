@@ -247,3 +247,45 @@ pub fn assert_first_samples_as_lockstep(mcap: &Path, out: &Path) {
         commands(&rt).into_iter().find(|q| q.iter().any(|v| *v != 0.0)).expect("a real-time command that moves");
     close(&moving, &commands(&lock)[0], "the controllers' first commands (rad/s)");
 }
+
+/// `supervisor bench latency --seconds 1` on `scenarios/ROBOT.toml`: the
+/// report names the scene and its image, has every stage's latency (in
+/// real time and in lockstep) and the raw iceoryx2 hops, each with samples.
+#[allow(dead_code)]
+pub fn bench_latency_of(robot: &str) {
+    let out = super::temp_dir(&format!("bench-latency-{robot}"));
+    let scenario = format!("scenarios/{robot}.toml");
+    let o = super::supervisor(&[
+        "bench",
+        "latency",
+        "--seconds",
+        "1",
+        "--scenario",
+        &scenario,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = super::text(&o);
+    assert!(o.status.success(), "{robot}: {text}");
+    assert!(text.contains("end to end: state → command") && text.contains("lockstep end to end"), "{text}");
+    let r = super::json(&out.join("latency.json"));
+    assert_eq!(r["scenario"], robot, "{r}");
+    assert!(r["image_width"].as_u64().is_some_and(|w| w > 0), "{r}");
+    let counted = |v: &serde_json::Value| {
+        v["count"].as_u64().is_some_and(|n| n > 0) && v["p50"].as_f64().is_some_and(|p| p > 0.0)
+    };
+    for key in [
+        "end_to_end_us",
+        "control_period_jitter_us",
+        "raw_iceoryx2_hop_us",
+        "raw_iceoryx2_image_hop_us",
+        "lockstep_end_to_end_us",
+    ] {
+        assert!(counted(&r[key]), "{robot}: {key}: {}", r[key]);
+    }
+    for stage in ["plant_to_camera", "camera", "camera_to_estimator", "estimator", "estimator_to_command"] {
+        assert!(counted(&r["stages"][stage]), "{robot}: stages.{stage}: {}", r["stages"]);
+    }
+    assert!(counted(&r["lockstep_stages"]["camera_measure"]), "{robot}: {}", r["lockstep_stages"]);
+    assert!(r["final_error_m"].as_f64().is_some_and(f64::is_finite), "{r}");
+}

@@ -90,3 +90,10 @@ fn a_killed_delta_stage_is_named_and_the_plant_stops() {
         }
     });
 }
+
+/// `supervisor bench latency` on the Delta's default scene (see `mepam.rs`).
+#[test]
+fn the_latency_benchmark_measures_the_delta() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    crate::common::realtime::bench_latency_of("delta");
+}

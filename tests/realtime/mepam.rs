@@ -126,3 +126,12 @@ fn mepam_s_stages_restart_mid_motion_and_the_run_converges() {
         }
     });
 }
+
+/// `supervisor bench latency` on MEPaM's default scene: its report names
+/// the robot's scene and has every stage's latency and the lockstep and
+/// ping-pong baselines beside the real-time run.
+#[test]
+fn the_latency_benchmark_measures_mepam() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    crate::common::realtime::bench_latency_of("mepam");
+}

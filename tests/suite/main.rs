@@ -18,4 +18,5 @@ mod maps;
 mod mepam_cli;
 mod record;
 mod shards;
+mod studies;
 mod untrusted;
