@@ -58,8 +58,9 @@ pub enum BenchCommand {
         /// has that CPU only).
         #[arg(long, value_enum, default_value_t = PlacementArg::Free)]
         placement: PlacementArg,
-        /// Niceness of the camera process (-20..=19). Default: 0 where the
-        /// loop stages run under SCHED_FIFO, else 10 (it then yields to them).
+        /// Niceness of the camera process (-20..=19), under SCHED_OTHER.
+        /// Default: 0 where the loop stages run under SCHED_FIFO, else the
+        /// camera runs under SCHED_IDLE (it then yields to them at once).
         #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(i32).range(-20..=19))]
         camera_nice: Option<i32>,
         /// Record the real-time run's samples into this MCAP file (as `run --record`).

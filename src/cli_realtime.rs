@@ -60,6 +60,9 @@ pub fn realtime_run<R: Robot>(
     ensure_stage_binaries();
     eprintln!("{} · real time through the plant, camera, estimator and controller processes", R::settings(s).name);
     let options = RealtimeOptions { record: record.cloned(), restarts, ..RealtimeOptions::default() };
+    if options.fifo_priority.is_none() {
+        eprintln!("note: {}", legservo::realtime::REALTIME_HINT);
+    }
     let result = run_realtime_with::<R>(s, out, &options, show_status);
     eprintln!();
     let run = result?;
@@ -89,6 +92,9 @@ fn print_latency(l: &LatencySection) {
         "  rates        control {:.0} Hz, frames {:.1} Hz, missed deadlines {} ({})",
         l.control_rate_hz, l.frame_rate_hz, l.missed_deadlines, l.placement
     );
+    if let Some(s) = &l.scheduling {
+        println!("  scheduling   {s}{}", if s.realtime { "" } else { " (not real time: see the note above)" });
+    }
     for f in &l.faults {
         let back = match (f.restarted, f.recovery_ms) {
             (true, Some(ms)) => format!("restarted, moving again {ms:.0} ms later"),
@@ -117,6 +123,7 @@ pub fn bench_latency_cmd(
     options.realtime.record = record;
     if let Some(nice) = camera_nice {
         options.realtime.camera_nice = nice;
+        options.realtime.camera_idle = false;
     }
     let bench = Bench { seconds, out: out.unwrap_or_else(|| PathBuf::from("out/bench")), options };
     robots::with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => bench_for::<R>(bench, s))?

@@ -300,6 +300,9 @@ impl FreshnessReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct LatencySection {
     pub placement: String,
+    /// The policy each stage got (read back from the kernel when the
+    /// motion started), and how to get SCHED_FIFO where the loop had not.
+    pub scheduling: Option<super::SchedulingReport>,
     pub end_to_end_us: Option<Pct>,
     pub control_period_jitter_us: Option<Pct>,
     /// = `stages.camera_to_estimator`: the one hop whose receiver is always idle.
@@ -339,6 +342,7 @@ impl LatencySection {
         };
         Self {
             placement,
+            scheduling: None,
             end_to_end_us: Pct::of(&stats.end_to_end),
             control_period_jitter_us: Pct::of(&stats.control_jitter),
             ipc_hop_us: stages.camera_to_estimator,

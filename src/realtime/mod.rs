@@ -28,6 +28,7 @@ mod faults;
 mod inject;
 mod latency;
 mod output;
+mod sched;
 mod soak;
 mod spawn;
 mod supervise;
@@ -122,24 +123,7 @@ impl std::fmt::Display for Placement {
     }
 }
 
-/// SCHED_FIFO priority of the plant, the estimator and the controller by default: above
-/// every normal task, below the kernel's own real-time threads (99).
-pub const DEFAULT_FIFO_PRIORITY: u8 = 50;
-
-/// Whether this process may start children under SCHED_FIFO (root or
-/// CAP_SYS_NICE, and `chrt` installed): tried once with `chrt -f 1 true`.
-pub fn fifo_available() -> bool {
-    static AVAILABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *AVAILABLE.get_or_init(|| {
-        std::process::Command::new("chrt")
-            .args(["-f", "1", "true"])
-            .stdin(std::process::Stdio::null())
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .status()
-            .is_ok_and(|s| s.success())
-    })
-}
+pub use sched::{fifo_priority, policy_of, Policy, SchedulingReport, DEFAULT_FIFO_PRIORITY, REALTIME_HINT};
 
 /// How a real-time run is started and watched.
 #[derive(Debug, Clone)]
@@ -150,16 +134,22 @@ pub struct RealtimeOptions {
     /// Niceness of the camera process (0: as the others). A renderer on
     /// llvmpipe fills every CPU with its threads; niced, it yields to the
     /// 1 kHz plant and controller, which need little CPU but need it on time.
-    /// Default: 10 without SCHED_FIFO, 0 with it (the FIFO stages preempt it
-    /// anyway; niced, it also yields to the supervisor and everything else:
-    /// in 7 alternated pairs of `bench latency --camera-nice 0` / `10` its
-    /// frames took 0.1–0.5 ms less at p50 at nice 0, every time).
+    /// Default 0: with SCHED_FIFO the loop stages preempt it anyway (niced,
+    /// it also yields to the supervisor and everything else: in 7
+    /// alternated pairs of `bench latency --camera-nice 0` / `10` its frames
+    /// took 0.1–0.5 ms less at p50 at nice 0, every time); without, it runs
+    /// under SCHED_IDLE (`camera_idle`), where niceness does not count.
     pub camera_nice: i32,
+    /// Run the camera under SCHED_IDLE (`chrt -i 0`, allowed to any user):
+    /// a loop stage under SCHED_OTHER that wakes then preempts it at once,
+    /// where a niced renderer would keep the CPU to the end of its time
+    /// slice. Default: where the loop stages have no SCHED_FIFO.
+    pub camera_idle: bool,
     /// Run the plant, the estimator and the controller under SCHED_FIFO at
     /// this priority (`chrt -f`; needs CAP_SYS_NICE). Their 1 kHz ticks and
     /// the estimator's short work on each frame then no longer queue behind
-    /// other work on the CPU (the renderer's threads above all). Default: [`DEFAULT_FIFO_PRIORITY`] where the system allows
-    /// it ([`fifo_available`]), else off.
+    /// other work on the CPU (the renderer's threads above all). Default:
+    /// [`fifo_priority`] (root, CAP_SYS_NICE or an rtprio limit), else off.
     pub fifo_priority: Option<u8>,
     /// Where the stage binaries are; default: see [`find_binaries`].
     pub bin_dir: Option<PathBuf>,
@@ -180,11 +170,12 @@ pub struct RealtimeOptions {
 
 impl Default for RealtimeOptions {
     fn default() -> Self {
-        let fifo_priority = fifo_available().then_some(DEFAULT_FIFO_PRIORITY);
+        let fifo_priority = fifo_priority();
         Self {
             run_name: None,
             placement: Placement::Free,
-            camera_nice: if fifo_priority.is_some() { 0 } else { 10 },
+            camera_nice: 0,
+            camera_idle: fifo_priority.is_none(),
             fifo_priority,
             bin_dir: None,
             startup_timeout: Duration::from_secs(60),

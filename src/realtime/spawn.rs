@@ -59,8 +59,10 @@ pub fn stage_args(scenario_path: &Path, run: &str) -> Vec<String> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Scheduling {
     pub cpu: Option<u32>,
-    /// SCHED_FIFO priority (needs CAP_SYS_NICE).
+    /// SCHED_FIFO priority (needs CAP_SYS_NICE or an rtprio limit).
     pub fifo: Option<u8>,
+    /// SCHED_IDLE (any user may); not with `fifo`.
+    pub idle: bool,
     pub nice: i32,
 }
 
@@ -80,7 +82,7 @@ pub struct ProcessSet {
 impl ProcessSet {
     /// Starts `binary` for `name` with `args`, stdout and stderr into `log`,
     /// placed by `how`: on a CPU (`taskset -c`), under SCHED_FIFO (`chrt
-    /// -f`), niced (`nice -n`). Each wrapper execs the next, so the child's
+    /// -f`) or SCHED_IDLE (`chrt -i 0`), niced (`nice -n`). Each wrapper execs the next, so the child's
     /// pid is the stage's.
     pub fn spawn(
         &mut self,
@@ -90,7 +92,7 @@ impl ProcessSet {
         how: Scheduling,
         log: &Path,
     ) -> Result<u32, RealtimeError> {
-        let Scheduling { cpu, fifo, nice } = how;
+        let Scheduling { cpu, fifo, idle, nice } = how;
         let io = |source| RealtimeError::Spawn { stage: name.as_str(), source };
         // a restarted stage's log goes on after its predecessor's
         let restart = self.stages.iter().any(|s| s.name == name);
@@ -103,6 +105,8 @@ impl ProcessSet {
         }
         if let Some(priority) = fifo {
             argv.extend(["chrt".into(), "-f".into(), priority.to_string().into()]);
+        } else if idle {
+            argv.extend(["chrt".into(), "-i".into(), "0".into()]);
         }
         if nice != 0 {
             argv.extend(["nice".into(), "-n".into(), nice.to_string().into()]);

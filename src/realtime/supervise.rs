@@ -22,6 +22,7 @@ use super::faults::{self, travel_on_stale_lines, Fault, FaultKind};
 use super::latency::{FreshnessReport, LatencySection, LatencyStats, StageHealth};
 use super::output::{self, Row};
 use super::spawn::{find_binaries, log_path, stage_args, ProcessSet};
+use super::{policy_of, SchedulingReport};
 use super::{PlantStop, RealtimeError, RealtimeOptions, RealtimeOutput, StageName, Status, STAGES};
 use robots::OutputError;
 
@@ -158,6 +159,7 @@ fn supervise<R: Robot>(
     let (rows, go_ns, health, rejected) = (std::mem::take(&mut sup.rows), sup.go_ns, sup.health(), sup.rejected);
     let (fault_log, restarts_used) = (std::mem::take(&mut sup.faults), sup.restarts_used);
     let stats = sup.stats;
+    let scheduling = sup.scheduling.take();
     procs.shutdown(options.shutdown_timeout);
     drop(recorder);
     let ended = if interrupted { Ended::Signal } else { ended? };
@@ -176,7 +178,9 @@ fn supervise<R: Robot>(
     if let Some(p) = options.fifo_priority {
         placement += &format!("; plant, estimator and controller SCHED_FIFO {p}");
     }
-    if options.camera_nice != 0 {
+    if options.camera_idle {
+        placement += "; camera SCHED_IDLE";
+    } else if options.camera_nice != 0 {
         placement += &format!("; camera nice {}", options.camera_nice);
     }
     let bounds = supervision_bounds::<R>(s, options);
@@ -193,7 +197,8 @@ fn supervise<R: Robot>(
         .collect();
     let fault_reports =
         faults::reports(&fault_log, &travel_rows, &still_ns, go_ns.unwrap_or(0), bounds.max_lines_age_ns());
-    let section = LatencySection::new(&stats, placement, health, rejected, freshness, fault_reports);
+    let mut section = LatencySection::new(&stats, placement, health, rejected, freshness, fault_reports);
+    section.scheduling = scheduling;
     Ok(Recorded { rows, go_ns: go_ns.unwrap_or(0), section, ended, failure, recording })
 }
 
@@ -265,6 +270,8 @@ struct Supervision<'a, R: Robot> {
     interrupted: bool,
     /// `trajectory.csv` as the run goes (`None` once writing it failed).
     live: Option<output::LiveTrajectory<R>>,
+    /// What each stage got, read when the motion started.
+    scheduling: Option<SchedulingReport>,
 }
 
 impl<'a, R: Robot> Supervision<'a, R> {
@@ -315,6 +322,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
             frames_seen: 0,
             interrupted: false,
             live: None,
+            scheduling: None,
         }
     }
 
@@ -528,6 +536,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
                 let ready = self.beats.map(|b| b.is_some_and(|b| b.cycles > 0));
                 if ready.iter().all(|&r| r) {
                     self.go_ns = Some(now);
+                    self.scheduling = Some(SchedulingReport::of(STAGES.map(|s| self.procs.pid(s).and_then(policy_of))));
                     self.at_go = self.beats;
                     self.life_ns = [now; 4];
                     self.send_beacon(beacon, now);

@@ -15,4 +15,5 @@ mod gough;
 mod mepam;
 mod restarts;
 mod rogue;
+mod scheduling;
 mod soak;

@@ -37,6 +37,7 @@ impl Launch {
             Scheduling {
                 cpu: cpus[stage.index()],
                 fifo: options.fifo_priority.filter(|_| in_loop),
+                idle: !in_loop && options.camera_idle,
                 nice: if stage == StageName::Camera { options.camera_nice } else { 0 },
             }
         });
