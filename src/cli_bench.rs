@@ -100,6 +100,10 @@ pub enum BenchCommand {
         /// Length of each run (s); the faults come in its first second.
         #[arg(long, default_value_t = 1.5)]
         seconds: f64,
+        /// See a stopped stage only by its silence, as a hang (not in
+        /// `/proc` at once): the hang detection's own latency.
+        #[arg(long)]
+        by_silence: bool,
         /// Scenario file (default: the first robot's default scene, built in).
         #[arg(long)]
         scenario: Option<PathBuf>,
@@ -116,8 +120,9 @@ pub fn bench_cmd(what: BenchCommand) -> Result<(), RunError> {
         BenchCommand::Soak { minutes, runs, scenario, out } => {
             cli_realtime::bench_soak_cmd(minutes, runs, scenario, out)
         }
-        BenchCommand::Faults { stops, kills, seconds, scenario, out } => {
-            let campaign = legservo::realtime::FaultCampaign { stops: stops as usize, kills: kills as usize, seconds };
+        BenchCommand::Faults { stops, kills, seconds, by_silence, scenario, out } => {
+            let campaign =
+                legservo::realtime::FaultCampaign { stops: stops as usize, kills: kills as usize, seconds, by_silence };
             cli_realtime::bench_faults_cmd(campaign, scenario, out)
         }
         BenchCommand::Latency { seconds, scenario, out, placement, camera_nice, record, record_every } => {

@@ -165,7 +165,10 @@ pub struct FaultBenchReport {
     pub stops: usize,
     pub kills: usize,
     pub seconds: f64,
-    pub hang_timeout_ms: [f64; 4],
+    /// Stops seen only by silence (`--by-silence`): a hang's detection.
+    pub by_silence: bool,
+    /// `supervision.hang_timeout_ms`, the cap of every stage's hang bound (ms).
+    pub hang_cap_ms: f64,
     pub times: Vec<FaultTimes>,
     pub cases: Vec<FaultCase>,
     pub problems: Vec<String>,
@@ -231,6 +234,8 @@ pub struct FaultCampaign {
     /// Each run's length (s) before its outage is added; faults come in
     /// its first second (or its first 70 % when shorter).
     pub seconds: f64,
+    /// Stops seen only by the stage's silence (`RealtimeOptions::watch_stops` off).
+    pub by_silence: bool,
 }
 
 /// `campaign.stops` stops and `campaign.kills` kills of every stage of
@@ -245,7 +250,11 @@ pub fn bench_faults<R: Robot>(
 ) -> Result<FaultBenchReport, RealtimeError> {
     robots::output::create_dir(out)?;
     // the status callback is where the signal is sent: call it often
-    let options = RealtimeOptions { status_period: Duration::from_millis(2), ..options.clone() };
+    let options = RealtimeOptions {
+        status_period: Duration::from_millis(2),
+        watch_stops: !campaign.by_silence,
+        ..options.clone()
+    };
     let mut s = s.clone();
     R::set_duration(&mut s, campaign.seconds);
     let latest = (campaign.seconds * 0.7).min(1.0);
@@ -299,7 +308,8 @@ pub fn bench_faults<R: Robot>(
         stops: campaign.stops,
         kills: campaign.kills,
         seconds: campaign.seconds,
-        hang_timeout_ms: [bounds.hang_timeout_s * 1e3; 4],
+        by_silence: campaign.by_silence,
+        hang_cap_ms: bounds.hang_timeout_s * 1e3,
         times,
         cases,
         problems,
@@ -312,8 +322,12 @@ impl std::fmt::Display for FaultBenchReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "faults: {} · {} stops and {} kills per stage · {}",
-            self.scenario, self.stops, self.kills, self.machine
+            "faults: {} · {} stops{} and {} kills per stage · {}",
+            self.scenario,
+            self.stops,
+            if self.by_silence { " (seen by silence)" } else { "" },
+            self.kills,
+            self.machine
         )?;
         writeln!(f, "| stage | signal | detection p50 / p99 / max (ms) | held after p50 / p99 (ms) | moving again p50 / p99 (ms) |")?;
         writeln!(f, "|---|---|---:|---:|---:|")?;

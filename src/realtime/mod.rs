@@ -166,6 +166,10 @@ pub struct RealtimeOptions {
     pub status_period: Duration,
     /// Record every sample the supervisor receives into an MCAP file.
     pub record: Option<crate::record::Record>,
+    /// See a stopped stage (SIGSTOP) in `/proc` at once. Off, a stop is
+    /// seen as a hang is, by the stage's silence (`bench faults
+    /// --by-silence` times that).
+    pub watch_stops: bool,
 }
 
 impl Default for RealtimeOptions {
@@ -184,6 +188,7 @@ impl Default for RealtimeOptions {
             shutdown_timeout: Duration::from_secs(3),
             status_period: Duration::from_millis(250),
             record: None,
+            watch_stops: true,
         }
     }
 }

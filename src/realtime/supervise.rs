@@ -28,6 +28,7 @@ use robots::OutputError;
 
 use crate::record::RunRecorder;
 
+mod hang;
 mod restart;
 mod status;
 
@@ -272,6 +273,7 @@ struct Supervision<'a, R: Robot> {
     live: Option<output::LiveTrajectory<R>>,
     /// What each stage got, read when the motion started.
     scheduling: Option<SchedulingReport>,
+    hang: hang::HangWatch,
 }
 
 impl<'a, R: Robot> Supervision<'a, R> {
@@ -323,6 +325,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
             interrupted: false,
             live: None,
             scheduling: None,
+            hang: hang::HangWatch::new(period_ns, supervision_bounds::<R>(s, options).hang_timeout_ns()),
         }
     }
 
@@ -351,10 +354,20 @@ impl<'a, R: Robot> Supervision<'a, R> {
         match event {
             Event::State { sequence, state } => {
                 self.alive(StageName::Plant, Some(sequence));
+                let now = now_ns();
+                self.hang.state(now);
+                // a hang is looked for at every state (1 kHz), not only on the tick
+                let watching = self.go_ns.is_some() && self.failing.is_none() && self.recovering.is_none();
+                if let Some((stage, reason)) = self.hang.hung(now, &self.life_ns).filter(|_| watching) {
+                    if self.fault(beacon, now, stage, FaultKind::Hung, reason) == Flow::Stop {
+                        return Flow::Stop;
+                    }
+                }
                 return self.on_state(sequence, state);
             }
             Event::Camera(t) => {
                 self.alive(StageName::Camera, Some(t.sequence));
+                self.hang.frame(now_ns());
                 self.frames_seen += 1;
                 if self.running() {
                     self.stats.camera(t);
@@ -362,6 +375,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
             }
             Event::Lines { lines, start_ns, end_ns, sequence } => {
                 self.alive(StageName::Estimator, Some(sequence));
+                self.hang.lines();
                 if self.running() {
                     self.stats.lines(R::lines_stamp_ns(&lines), start_ns, end_ns);
                 }
@@ -506,7 +520,8 @@ impl<'a, R: Robot> Supervision<'a, R> {
             }
         }
         if self.failing.is_none() {
-            if let Some((stage, condition)) = self.procs.unwell() {
+            let unwell = self.procs.unwell().filter(|(_, c)| self.options.watch_stops || *c != Condition::Stopped);
+            if let Some((stage, condition)) = unwell {
                 let (kind, reason) = match condition {
                     Condition::Stopped => (FaultKind::Stopped, "its process is stopped (SIGSTOP)"),
                     _ => (FaultKind::Exited, "its process is exiting (killed or crashed)"),
@@ -539,6 +554,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
                     self.scheduling = Some(SchedulingReport::of(STAGES.map(|s| self.procs.pid(s).and_then(policy_of))));
                     self.at_go = self.beats;
                     self.life_ns = [now; 4];
+                    self.hang.restarted();
                     self.send_beacon(beacon, now);
                 } else if now.saturating_sub(self.start_ns) > self.options.startup_timeout.as_nanos() as u64 {
                     let waiting: Vec<&str> =
@@ -565,13 +581,8 @@ impl<'a, R: Robot> Supervision<'a, R> {
 
     /// A running stage silent for the hang timeout, or listed dead.
     fn check_stages(&mut self, beacon: &mut Beacon, now: u64) -> Option<Flow> {
-        let limit = self.bounds.hang_timeout_ns();
-        for stage in STAGES {
-            let silent = now.saturating_sub(self.life_ns[stage.index()]);
-            if silent > limit {
-                let reason = format!("neither output nor heartbeat for {:.0} ms (hung)", silent as f64 * 1e-6);
-                return Some(self.fault(beacon, now, stage, FaultKind::Hung, reason));
-            }
+        if let Some((stage, reason)) = self.hang.hung(now, &self.life_ns) {
+            return Some(self.fault(beacon, now, stage, FaultKind::Hung, reason));
         }
         if now.saturating_sub(self.last_node_check_ns) >= NODE_CHECK_PERIOD_NS {
             self.last_node_check_ns = now;

@@ -44,8 +44,16 @@ fn default_scene() -> Scenario {
 /// from the detection until the stage was back, nothing of the run left)
 /// and returns the run's final error.
 fn inject(victim: StageName, signal: Kill, at_s: f64, tag: &str) -> f64 {
+    let kind = if signal == Kill::Stop { FaultKind::Stopped } else { FaultKind::Exited };
+    inject_with(victim, signal, at_s, tag, true, kind)
+}
+
+/// [`inject`] with stops seen in `/proc` (`watch_stops`) or only by the
+/// stage's silence, and the fault's `kind` expected.
+fn inject_with(victim: StageName, signal: Kill, at_s: f64, tag: &str, watch_stops: bool, kind: FaultKind) -> f64 {
     let (run, out) = (run_name("restart"), out_dir(tag));
-    let options = RealtimeOptions { restarts: Some(1), status_period: Duration::from_millis(2), ..options(&run) };
+    let options =
+        RealtimeOptions { restarts: Some(1), status_period: Duration::from_millis(2), watch_stops, ..options(&run) };
     let result = run_with_fault::<Fivebar>(&default_scene(), &out, &options, victim, signal, at_s);
     assert_clean(&run);
     let injected = result.unwrap_or_else(|e| panic!("{tag}: the run fails: {e}"));
@@ -54,7 +62,6 @@ fn inject(victim: StageName, signal: Kill, at_s: f64, tag: &str) -> f64 {
     let f = &faults[0];
     let what = format!("{tag}: {signal:?} of the {victim} at {at_s:.2} s");
     assert_eq!(f.stage, victim.as_str(), "{what}: {f:?}");
-    let kind = if signal == Kill::Stop { FaultKind::Stopped } else { FaultKind::Exited };
     assert_eq!(f.kind, kind, "{what}: {f:?}");
     assert!(f.restarted && f.recovery_ms.is_some(), "{what}: not restarted: {f:?}");
     assert!(f.detected_ns >= injected.injected_ns, "{what}: seen before it was injected: {f:?}");
@@ -101,6 +108,21 @@ fn every_stage_killed_or_stopped_anywhere_in_the_motion_is_restarted_and_the_run
             }
         }
     });
+}
+
+/// A stage that stops answering without the kernel saying so (the
+/// `/proc` watch off: a SIGSTOP then looks like a hang) is seen by its
+/// silence, from its own period (the plant and the controller: 12 control
+/// periods; the camera and the estimator: an input waiting 4 frame periods,
+/// at least 10 ms), restarted, and the run ends as an undisturbed one.
+#[test]
+fn a_stage_that_stops_answering_is_seen_by_its_silence_and_restarted() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    for (k, victim) in STAGES.into_iter().enumerate() {
+        let at_s = 0.3 + 0.1 * k as f64;
+        let error = inject_with(victim, Kill::Stop, at_s, &format!("silent-{victim}"), false, FaultKind::Hung);
+        assert!(error <= FINAL_ERROR_M, "the {victim} silent from {at_s} s: final error {error} m");
+    }
 }
 
 /// `supervisor bench faults`: a stop and a kill of each stage, timed; the

@@ -131,6 +131,7 @@ impl<R: Robot> Supervision<'_, R> {
             self.outage_ns += now.saturating_sub(r.since_ns);
             // silence counts again from now: the others waited on this one
             self.life_ns = [now; 4];
+            self.hang.restarted();
             self.beacon_due = true; // the next beacon lets the plant move
             return Flow::Continue;
         }
