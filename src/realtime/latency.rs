@@ -268,8 +268,12 @@ pub struct FreshnessReport {
     /// supervisor had were of a state older than `max_lines_age_ms`: motion
     /// without a fresh measurement.
     pub travel_on_stale_lines_rad: f64,
-    /// A stage silent this long has hung (ms).
+    /// A stage silent this long has hung (ms): the cap of each stage's bound.
     pub hang_timeout_ms: f64,
+    /// Stages that went over their hang bound and came back (the robot
+    /// held meanwhile), and the longest such silence (ms).
+    pub stalls: u64,
+    pub longest_stall_ms: f64,
     /// Restarts the run allowed, and those it used.
     pub restarts_allowed: u32,
     pub restarts_used: u32,
@@ -290,6 +294,8 @@ impl FreshnessReport {
             plant_held_ticks: health.plant.held_ticks,
             travel_on_stale_lines_rad,
             hang_timeout_ms: bounds.hang_timeout_s * 1e3,
+            stalls: 0,
+            longest_stall_ms: 0.0,
             restarts_allowed: bounds.restarts,
             restarts_used,
         }

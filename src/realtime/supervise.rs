@@ -161,6 +161,7 @@ fn supervise<R: Robot>(
     let (fault_log, restarts_used) = (std::mem::take(&mut sup.faults), sup.restarts_used);
     let stats = sup.stats;
     let scheduling = sup.scheduling.take();
+    let (stalls, longest_stall_ns) = (sup.hang.stalls, sup.hang.longest_stall_ns);
     procs.shutdown(options.shutdown_timeout);
     drop(recorder);
     let ended = if interrupted { Ended::Signal } else { ended? };
@@ -190,7 +191,8 @@ fn supervise<R: Robot>(
         .map(|r| (r.stamp_ns, R::joints(&r.state).0, r.lines.as_ref().map(|l| R::lines_stamp_ns(l))))
         .collect();
     let travel = travel_on_stale_lines(travel_rows.iter().copied(), bounds.max_lines_age_ns());
-    let freshness = FreshnessReport::new(&bounds, &health, travel, restarts_used);
+    let mut freshness = FreshnessReport::new(&bounds, &health, travel, restarts_used);
+    (freshness.stalls, freshness.longest_stall_ms) = (stalls, longest_stall_ns as f64 * 1e-6);
     let still_ns: Vec<u64> = rows
         .iter()
         .filter(|r| R::joints(&r.state).1.iter().all(|v| v.abs() <= STOPPED_RAD_S))
@@ -358,10 +360,8 @@ impl<'a, R: Robot> Supervision<'a, R> {
                 self.hang.state(now);
                 // a hang is looked for at every state (1 kHz), not only on the tick
                 let watching = self.go_ns.is_some() && self.failing.is_none() && self.recovering.is_none();
-                if let Some((stage, reason)) = self.hang.hung(now, &self.life_ns).filter(|_| watching) {
-                    if self.fault(beacon, now, stage, FaultKind::Hung, reason) == Flow::Stop {
-                        return Flow::Stop;
-                    }
+                if watching && self.watch_hangs(beacon, now) == Some(Flow::Stop) {
+                    return Flow::Stop;
                 }
                 return self.on_state(sequence, state);
             }
@@ -450,8 +450,10 @@ impl<'a, R: Robot> Supervision<'a, R> {
             && self.recovering.is_none()
             && self.restarts_used < self.bounds.restarts;
         let last_life_ns = self.life_ns[stage.index()];
-        // the instant it was seen (the tick began a little before)
-        let detected_ns = now.max(now_ns());
+        // the instant it was seen (the tick began a little before); a hang
+        // is dated from when the stage went over its bound and the robot
+        // was held, before its silence was confirmed
+        let detected_ns = if kind == FaultKind::Hung { now } else { now.max(now_ns()) };
         let fault = Fault {
             stage,
             kind,
@@ -581,8 +583,8 @@ impl<'a, R: Robot> Supervision<'a, R> {
 
     /// A running stage silent for the hang timeout, or listed dead.
     fn check_stages(&mut self, beacon: &mut Beacon, now: u64) -> Option<Flow> {
-        if let Some((stage, reason)) = self.hang.hung(now, &self.life_ns) {
-            return Some(self.fault(beacon, now, stage, FaultKind::Hung, reason));
+        if let Some(flow) = self.watch_hangs(beacon, now) {
+            return Some(flow);
         }
         if now.saturating_sub(self.last_node_check_ns) >= NODE_CHECK_PERIOD_NS {
             self.last_node_check_ns = now;
@@ -606,7 +608,7 @@ impl<'a, R: Robot> Supervision<'a, R> {
     /// running and orders it to hold while a stage has failed or is being
     /// restarted.
     fn send_beacon(&mut self, beacon: &mut Beacon, now: u64) {
-        let hold = self.failing.is_some() || self.recovering.is_some() || self.outcome.is_some();
+        let hold = self.failing.is_some() || self.recovering.is_some() || self.outcome.is_some() || self.hang.suspect();
         // A beacon that cannot be sent only makes the plant hold: safe.
         let _ = beacon.send(now, hold);
         self.last_beacon_ns = now;

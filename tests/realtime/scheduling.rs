@@ -21,6 +21,9 @@ fn run_as_nobody(out: &Path, rtprio: Option<u32>) -> (String, serde_json::Value)
     let text_in =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fivebar.toml")).unwrap();
     std::fs::write(&scenario, text_in).unwrap();
+    // readable by nobody whatever this process's umask (a run in this
+    // process restricts its own files)
+    std::fs::set_permissions(&scenario, std::os::unix::fs::PermissionsExt::from_mode(0o644)).unwrap();
     let mut command = match rtprio {
         Some(p) => {
             let mut c = Command::new("prlimit");

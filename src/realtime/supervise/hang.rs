@@ -8,6 +8,16 @@
 //! never under 10 ms), and each bound is capped by
 //! `supervision.hang_timeout_ms` (the only bound until enough frames have
 //! come).
+//!
+//! A stage over its bound is *suspect*: the supervisor holds the robot at
+//! once. This machine's own stalls reach tens of ms (a bare 1 ms loop under
+//! SCHED_FIFO has gaps of 15–79 ms), so a suspect that shows life again
+//! within [`CONFIRM_NS`] more was stalled, not hung: the hold is lifted and
+//! the stall counted. Only one still silent then has hung (a fault, dated
+//! from when it was first suspected).
+
+use processes::recorder::{Beacon, Flow};
+use robots::Robot;
 
 use super::super::StageName;
 
@@ -15,6 +25,9 @@ use super::super::StageName;
 pub const LOOP_PERIODS: u64 = 12;
 /// Frame periods an input may wait for the camera's or the estimator's output.
 pub const FRAME_PERIODS: u64 = 4;
+/// How much longer than its bound a suspect stage may stay silent before it
+/// has hung (capped by `hang_timeout_ms`).
+pub const CONFIRM_NS: u64 = 150_000_000;
 /// Frame intervals the period is the median of; it is trusted from a quarter of them.
 const INTERVALS: usize = 32;
 /// The camera's and the estimator's bound is never below this (ns): a
@@ -33,6 +46,27 @@ pub(super) struct HangWatch {
     last_frame_ns: Option<u64>,
     intervals: [u64; INTERVALS],
     seen: usize,
+    /// The stage over its bound: when, and why.
+    suspect: Option<(StageName, u64, String)>,
+    /// Stalls (suspects that came back) and the longest (ns).
+    pub stalls: u64,
+    pub longest_stall_ns: u64,
+}
+
+/// What the watch says at a check.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum Verdict {
+    Fine,
+    /// A stage went over its bound just now: hold the robot.
+    Suspect(StageName),
+    /// The suspect showed life again: lift the hold.
+    Stalled(StageName),
+    /// The suspect stayed silent: it has hung since `since_ns`.
+    Hung {
+        stage: StageName,
+        since_ns: u64,
+        reason: String,
+    },
 }
 
 impl HangWatch {
@@ -46,6 +80,41 @@ impl HangWatch {
             last_frame_ns: None,
             intervals: [0; INTERVALS],
             seen: 0,
+            suspect: None,
+            stalls: 0,
+            longest_stall_ns: 0,
+        }
+    }
+
+    /// Whether a stage is suspect now (the robot is to be held).
+    pub fn suspect(&self) -> bool {
+        self.suspect.is_some()
+    }
+
+    /// The check at `now`, given when each stage last showed life.
+    pub fn check(&mut self, now: u64, life_ns: &[u64; 4]) -> Verdict {
+        if let Some((stage, since, reason)) = self.suspect.clone() {
+            if life_ns[stage_index(stage)] > since {
+                self.suspect = None;
+                self.stalls += 1;
+                self.longest_stall_ns = self.longest_stall_ns.max(life_ns[stage_index(stage)] - since);
+                return Verdict::Stalled(stage);
+            }
+            let bound = self.bounds()[stage_index(stage)];
+            let confirm = CONFIRM_NS.min(self.cap_ns.saturating_sub(bound));
+            if now.saturating_sub(since) > confirm {
+                self.suspect = None;
+                let reason = format!("{reason}, and silent {:.0} ms more", now.saturating_sub(since) as f64 * 1e-6);
+                return Verdict::Hung { stage, since_ns: since, reason };
+            }
+            return Verdict::Fine;
+        }
+        match self.hung(now, life_ns) {
+            Some((stage, reason)) => {
+                self.suspect = Some((stage, now, reason));
+                Verdict::Suspect(stage)
+            }
+            None => Verdict::Fine,
         }
     }
 
@@ -72,6 +141,7 @@ impl HangWatch {
     /// After a restart: the inputs waiting are the old processes' affair,
     /// and the gap is no frame interval.
     pub fn restarted(&mut self) {
+        self.suspect = None;
         self.camera_input_ns = None;
         self.estimator_input_ns = None;
         self.last_frame_ns = None;
@@ -130,6 +200,32 @@ impl HangWatch {
             }
         }
         None
+    }
+}
+
+impl<R: Robot> super::Supervision<'_, R> {
+    /// The hang watch's check: hold the robot for a suspect, lift the hold
+    /// for a stall, a fault for a hang; `Some` where the run's flow changes.
+    pub(super) fn watch_hangs(&mut self, beacon: &mut Beacon, now: u64) -> Option<Flow> {
+        match self.hang.check(now, &self.life_ns) {
+            Verdict::Fine => None,
+            Verdict::Suspect(_) | Verdict::Stalled(_) => {
+                self.send_beacon(beacon, now);
+                None
+            }
+            Verdict::Hung { stage, since_ns, reason } => {
+                Some(self.fault(beacon, since_ns, stage, super::FaultKind::Hung, reason))
+            }
+        }
+    }
+}
+
+fn stage_index(stage: StageName) -> usize {
+    match stage {
+        StageName::Plant => 0,
+        StageName::Camera => 1,
+        StageName::Estimator => 2,
+        StageName::Controller => 3,
     }
 }
 
@@ -199,5 +295,33 @@ mod tests {
         // after a restart nothing waits
         w.restarted();
         assert_eq!(w.hung(t + 118 * MS, &[t + 118 * MS, t, t, t + 118 * MS]), None);
+    }
+
+    #[test]
+    fn a_suspect_that_comes_back_was_stalled_one_that_does_not_has_hung() {
+        let (mut w, t, mut life) = running(4);
+        assert_eq!(w.check(t + 5 * MS, &life), Verdict::Fine);
+        assert_eq!(w.check(t + 13 * MS, &life), Verdict::Suspect(StageName::Plant));
+        assert!(w.suspect());
+        assert_eq!(w.check(t + 50 * MS, &life), Verdict::Fine, "held, waiting");
+        // it comes back 60 ms later: a stall
+        life = [t + 60 * MS; 4];
+        assert_eq!(w.check(t + 61 * MS, &life), Verdict::Stalled(StageName::Plant));
+        assert!(!w.suspect() && w.stalls == 1 && w.longest_stall_ns == 47 * MS);
+        // silent past the confirmation: hung, dated from the suspicion
+        assert_eq!(w.check(t + 73 * MS, &life), Verdict::Suspect(StageName::Plant));
+        assert_eq!(w.check(t + 73 * MS + CONFIRM_NS, &life), Verdict::Fine);
+        match w.check(t + 74 * MS + CONFIRM_NS, &life) {
+            Verdict::Hung { stage, since_ns, reason } => {
+                assert_eq!((stage, since_ns), (StageName::Plant, t + 73 * MS));
+                assert!(reason.contains("hung"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // a cap below bound + confirmation: hung at the cap
+        let mut w = HangWatch::new(MS, 20 * MS);
+        let life = [0; 4];
+        assert_eq!(w.check(13 * MS, &life), Verdict::Suspect(StageName::Plant));
+        assert!(matches!(w.check(13 * MS + 9 * MS, &life), Verdict::Hung { .. }));
     }
 }
