@@ -46,6 +46,9 @@ pub(super) struct HangWatch {
     last_frame_ns: Option<u64>,
     intervals: [u64; INTERVALS],
     seen: usize,
+    /// The median of `intervals`, updated with each frame (the checks run
+    /// at every state: 1 kHz).
+    period_ns: Option<u64>,
     /// The stage over its bound: when, and why.
     suspect: Option<(StageName, u64, String)>,
     /// Stalls (suspects that came back) and the longest (ns).
@@ -80,6 +83,7 @@ impl HangWatch {
             last_frame_ns: None,
             intervals: [0; INTERVALS],
             seen: 0,
+            period_ns: None,
             suspect: None,
             stalls: 0,
             longest_stall_ns: 0,
@@ -130,6 +134,12 @@ impl HangWatch {
         if let Some(last) = self.last_frame_ns.replace(now) {
             self.intervals[self.seen % INTERVALS] = now.saturating_sub(last);
             self.seen += 1;
+            let n = self.seen.min(INTERVALS);
+            self.period_ns = (n >= INTERVALS / 4).then(|| {
+                let mut sorted = self.intervals;
+                sorted[..n].sort_unstable();
+                sorted[n / 2]
+            });
         }
     }
 
@@ -149,13 +159,7 @@ impl HangWatch {
 
     /// The median of the last frame intervals, once there are enough.
     pub fn frame_period_ns(&self) -> Option<u64> {
-        let n = self.seen.min(INTERVALS);
-        if n < INTERVALS / 4 {
-            return None;
-        }
-        let mut v = self.intervals[..n].to_vec();
-        v.sort_unstable();
-        Some(v[n / 2])
+        self.period_ns
     }
 
     /// Each stage's bound (ns), `STAGES` order.
@@ -170,9 +174,6 @@ impl HangWatch {
     pub fn hung(&self, now: u64, life_ns: &[u64; 4]) -> Option<(StageName, String)> {
         let [loop_bound, frames, ..] = self.bounds();
         let ms = |ns: u64| ns as f64 * 1e-6;
-        let period = self.frame_period_ns().map_or(String::from("frame period not measured yet"), |p| {
-            format!("{FRAME_PERIODS} frame periods of {:.1} ms", ms(p))
-        });
         for (stage, i) in [(StageName::Plant, 0), (StageName::Controller, 3)] {
             let silent = now.saturating_sub(life_ns[i]);
             if silent > loop_bound {
@@ -191,6 +192,9 @@ impl HangWatch {
             let waited = waiting.map_or(0, |t| now.saturating_sub(t));
             let silent = now.saturating_sub(life_ns[i]);
             if waited > frames && silent > frames {
+                let period = self.frame_period_ns().map_or(String::from("frame period not measured yet"), |p| {
+                    format!("{FRAME_PERIODS} frame periods of {:.1} ms", ms(p))
+                });
                 let why = format!(
                     "{what} has waited {:.1} ms for its output ({period}: {:.1} ms; hung)",
                     ms(waited),
