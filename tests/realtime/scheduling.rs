@@ -24,6 +24,11 @@ fn run_as_nobody(out: &Path, rtprio: Option<u32>) -> (String, serde_json::Value)
     // readable by nobody whatever this process's umask (a run in this
     // process restricts its own files)
     std::fs::set_permissions(&scenario, std::os::unix::fs::PermissionsExt::from_mode(0o644)).unwrap();
+    // the output folder made here, open to nobody: a folder the child made
+    // would take this process's umask, which a run in it narrowed (0177)
+    let run = out.join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::set_permissions(&run, std::os::unix::fs::PermissionsExt::from_mode(0o777)).unwrap();
     let mut command = match rtprio {
         Some(p) => {
             let mut c = Command::new("prlimit");
