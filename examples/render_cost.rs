@@ -62,7 +62,7 @@ fn main() {
             atlas = Atlas::with_threads(k.width_px, k.height_px, threads);
             let t0 = Instant::now();
             for _ in 0..reps {
-                atlas.build(&pieces, &rule, &k.k_inv());
+                atlas.build(&pieces, &rule, &k.k_inv(), None);
             }
             *ms = t0.elapsed().as_secs_f64() * 1e3 / f64::from(reps);
         }

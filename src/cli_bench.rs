@@ -19,6 +19,24 @@ pub enum PlacementArg {
 
 #[derive(Subcommand)]
 pub enum BenchCommand {
+    /// A rendered scene in lockstep, read out whole and in the estimator's
+    /// windows, alternated over rounds: per readout the camera's time a
+    /// frame (CPU part and device), the estimator's, frames/s, pixels
+    /// listed, samples shaded, bytes a frame. Writes DIR/readout-bench.json.
+    Readout {
+        /// Ticks (frames) per run.
+        #[arg(long, default_value_t = 1000)]
+        ticks: u64,
+        /// Rounds, each one run per readout.
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+        /// Scenario file (default: the first robot's default scene, built in).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Output directory. Default: out/bench.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// The scene in real time, run after run for N minutes, cycling
     /// through targets: the supervisor's memory growth and, minute by
     /// minute, the runs, latency p50/p99 and faults. Writes DIR/soak.json.
@@ -116,6 +134,7 @@ pub enum BenchCommand {
 /// Runs one `bench` subcommand.
 pub fn bench_cmd(what: BenchCommand) -> Result<(), RunError> {
     match what {
+        BenchCommand::Readout { ticks, rounds, scenario, out } => bench_readout_cmd(ticks, rounds, scenario, out),
         BenchCommand::Camera { frames, scenario, out } => bench_camera_cmd(frames, scenario, out),
         BenchCommand::Soak { minutes, runs, scenario, out } => {
             cli_realtime::bench_soak_cmd(minutes, runs, scenario, out)
@@ -147,4 +166,22 @@ fn bench_camera_cmd(frames: usize, scenario: Option<PathBuf>, out: Option<PathBu
     }
     let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
     with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => bench_camera::<R>(frames, &out, s))?
+}
+
+fn bench_readout_cmd(
+    ticks: u64,
+    rounds: usize,
+    scenario: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> Result<(), RunError> {
+    fn bench<R: robots::Robot>(ticks: u64, rounds: usize, out: &Path, s: R::Scenario) -> Result<(), RunError> {
+        robots::output::create_dir(out)?;
+        let b = legservo::readout_bench::readout_bench::<R>(&s, ticks, rounds, &mut |what| eprintln!("  {what} ..."))?;
+        robots::write_json(&out.join("readout-bench.json"), &b)?;
+        println!("{}", legservo::readout_bench::readout_table(&b));
+        println!("wrote {}/readout-bench.json", out.display());
+        Ok(())
+    }
+    let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
+    with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => bench::<R>(ticks, rounds, &out, s))?
 }

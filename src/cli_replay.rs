@@ -37,6 +37,13 @@ fn replay_for<R: Robot>(cmd: ReplayCmd<'_>, s: R::Scenario) -> Result<(), RunErr
     }
     std::fs::write(&cmd.csv, report.csv()).map_err(robots::OutputError::io(&cmd.csv))?;
     println!("  {} frames re-estimated", report.frames);
+    if report.missed_reads > 0 {
+        println!(
+            "  {} reads fell outside the windows the frames hold (refused): the recorded frames were read out in \
+             windows; record with `readout = \"full\"` in [camera.render] to try other estimator settings on whole frames",
+            report.missed_reads
+        );
+    }
     print!("{report}");
     println!("  frame by frame: {}", cmd.csv.display());
     let realtime = report.mode == "realtime";

@@ -15,6 +15,7 @@ pub mod lockstep;
 pub mod maps;
 pub mod maps_out;
 pub mod parallel;
+pub mod readout_bench;
 pub mod realtime;
 pub mod record;
 mod record_scene;

@@ -9,7 +9,7 @@ use controller::{ControlStep, ControllerStage};
 use estimator::EstimatorStage;
 use messages::FrameHeader;
 use plant::PlantStage;
-use robots::run::measure;
+use robots::readout::FrameReadout;
 use robots::{BuildError, Counts, Robot, RunOutput, RunRecord, Sample, MAX_COORDS};
 
 use crate::record::RunRecorder;
@@ -40,7 +40,8 @@ pub struct Stages<R: Robot> {
     pub camera: R::Camera,
     pub estimator: R::Estimator,
     pub controller: R::Controller,
-    frame: Vec<u8>,
+    /// The frame buffer and the next frame's windows.
+    pub readout: FrameReadout<R::Estimator>,
 }
 
 impl<R: Robot> Stages<R> {
@@ -50,13 +51,13 @@ impl<R: Robot> Stages<R> {
             camera: R::camera(s)?,
             estimator: R::estimator(s)?,
             controller: R::controller(s)?,
-            frame: Vec::new(),
+            readout: FrameReadout::new(R::settings(s).readout),
         })
     }
 
     /// One frame of the plant's current state, turned into lines.
     pub fn measure(&mut self, state: &robots::State<R>) -> Result<robots::Lines<R>, CameraError> {
-        measure(&mut self.camera, state, R::state_stamp_ns(state), &mut self.estimator, &mut self.frame)
+        self.readout.measure(&mut self.camera, state, R::state_stamp_ns(state), &mut self.estimator)
     }
 
     /// As [`Stages::measure`] (the same calls in the same order), with the
@@ -78,9 +79,11 @@ impl<R: Robot> Stages<R> {
                 self.estimator.update(&edges)
             }
             Some((width, height)) => {
+                // a recording keeps whole frames (its lines are a windowed run's all the same)
                 let len = width as usize * height as usize;
-                self.frame.resize(len, 0);
-                self.camera.capture(state, &mut self.frame)?;
+                let frame = &mut self.readout.frame;
+                frame.resize(len, 0);
+                self.camera.capture(state, frame)?;
                 let header = FrameHeader {
                     sequence,
                     state_stamp_ns: t,
@@ -89,10 +92,12 @@ impl<R: Robot> Stages<R> {
                     width,
                     height,
                     shade_start_ns: 0,
+                    pixels_held: len as u32,
+                    ..FrameHeader::default()
                 };
-                rec.frame(t, &header, &self.frame);
-                let image = estimator::GreyImage::new(&self.frame, width, height)
-                    .ok_or(camera::RenderError::BufferSize { expected: len, actual: self.frame.len() })?;
+                rec.frame(t, &header, frame);
+                let image = estimator::GreyImage::new(frame, width, height)
+                    .ok_or(camera::RenderError::BufferSize { expected: len, actual: frame.len() })?;
                 let lines = self.estimator.update_from_image(&image, t);
                 rec.edge_points(self.estimator.edge_points(), self.estimator.fitted_edges());
                 lines
@@ -148,9 +153,27 @@ pub fn run<R: Robot>(s: &R::Scenario) -> Result<RunOutput<robots::Summary>, Setu
 /// (the run's results do not depend on it).
 pub fn run_recorded<R: Robot>(
     s: &R::Scenario,
+    rec: Option<&mut RunRecorder<R>>,
+) -> Result<RunOutput<robots::Summary>, SetupError> {
+    run_with::<R>(s, rec, None)
+}
+
+/// [`run`] with every pixel outside a windowed frame's windows set to
+/// `grey` before it is drawn (a test mode: the estimator must never read
+/// one, so the run is the same as [`run`]'s).
+pub fn run_poisoned<R: Robot>(s: &R::Scenario, grey: u8) -> Result<RunOutput<robots::Summary>, SetupError> {
+    run_with::<R>(s, None, Some(grey))
+}
+
+fn run_with<R: Robot>(
+    s: &R::Scenario,
     mut rec: Option<&mut RunRecorder<R>>,
+    poison: Option<u8>,
 ) -> Result<RunOutput<robots::Summary>, SetupError> {
     let mut st = Stages::<R>::build(s)?;
+    if let Some(grey) = poison {
+        st.readout.poison_outside_windows(grey);
+    }
     if rec.is_some() {
         st.estimator.keep_edge_points(true);
     }
@@ -223,5 +246,6 @@ pub fn run_recorded<R: Robot>(
     };
     let summary = R::summary(s, &record);
     let facts = robots::run::RunFacts::of(&record);
-    Ok(RunOutput { summary, trajectory, facts })
+    let readout = st.camera.frame_size().map(|_| st.readout.counts);
+    Ok(RunOutput { summary, trajectory, facts, readout })
 }

@@ -377,6 +377,9 @@ fn run_for<R: Robot>(cmd: RunCmd<'_>, mut s: R::Scenario) -> Result<(), RunError
     write_run::<R>(&out, &run, &legservo::run_title::<R>(&s, "lockstep"))?;
     legservo::write_effective_scenario::<R>(&out, &s)?;
     println!("{}", R::report(&run.summary, "ticks"));
+    if let Some(counts) = &run.readout {
+        println!("  frames       {}", counts.describe(R::settings(&s).readout));
+    }
     if let (Some(rec), Some(r)) = (recorder, &cmd.record) {
         let t_end = run.trajectory.last().map_or(0, |x| (x.t_s * 1e9).round() as u64);
         let messages = rec.finish(t_end, &legservo::summary_json::<R>(&run.summary))?;

@@ -180,6 +180,10 @@ pub struct RunRecorder<R: Robot> {
     /// each shown frame, for the edge points its fits use (they do not
     /// cross the wire).
     detector: Option<R::Estimator>,
+    /// The windows a shown frame holds, and their pixels (what its
+    /// detection may read).
+    windows: kinematics::Windows,
+    spans: kinematics::RowSpans,
 }
 
 impl<R: Robot> RunRecorder<R> {
@@ -236,6 +240,8 @@ impl<R: Robot> RunRecorder<R> {
                     e.keep_edge_points(true);
                     e
                 }),
+            windows: kinematics::Windows::full(),
+            spans: kinematics::RowSpans::default(),
         })
     }
 
@@ -280,9 +286,13 @@ impl<R: Robot> RunRecorder<R> {
             return;
         }
         let Some(mut detector) = self.detector.take() else { return };
-        if let Some(image) = estimator::GreyImage::new(pixels, header.width, header.height) {
-            detector.update_from_image(&image, header.state_stamp_ns);
-            self.edge_points(detector.edge_points(), detector.fitted_edges());
+        if header.windows.decode_into(&mut self.windows).is_ok() {
+            self.spans.build(&self.windows, header.width, header.height);
+            let image = estimator::GreyImage::new(pixels, header.width, header.height);
+            if let Some(image) = image.and_then(|i| i.windowed(&self.spans)) {
+                detector.update_from_image(&image, header.state_stamp_ns);
+                self.edge_points(detector.edge_points(), detector.fitted_edges());
+            }
         }
         self.detector = Some(detector);
     }

@@ -87,6 +87,9 @@ pub struct Row {
 pub struct Report {
     pub mode: String,
     pub frames: usize,
+    /// Reads the replayed estimator wanted outside the windows its frames
+    /// hold (a frame read out in windows keeps only those pixels).
+    pub missed_reads: u64,
     pub rows: Vec<Row>,
 }
 
@@ -188,6 +191,8 @@ pub fn replay<R: Robot>(path: &Path, bytes: &[u8], meta: &Recording, s: &R::Scen
         state: None,
         lines: None,
         frame_stamp_ns: None,
+        windows: kinematics::Windows::full(),
+        spans: kinematics::RowSpans::default(),
     };
     let mut failure = None;
     let mut index = 0;
@@ -223,6 +228,9 @@ struct Replayer<'a, R: Robot> {
     lines: Option<robots::Lines<R>>,
     /// The state stamp of the last frame (or edge set) re-estimated.
     frame_stamp_ns: Option<u64>,
+    /// The windows the last frame holds, and their pixels.
+    windows: kinematics::Windows,
+    spans: kinematics::RowSpans,
 }
 
 impl<R: Robot> Replayer<'_, R> {
@@ -237,7 +245,11 @@ impl<R: Robot> Replayer<'_, R> {
             }
             topic::FRAME => {
                 let (header, pixels) = sample::<FrameHeader>(m.data, false).map_err(bad)?;
-                let image = GreyImage::new(pixels, header.width, header.height).ok_or_else(|| {
+                header.windows.decode_into(&mut self.windows).map_err(bad)?;
+                self.spans.build(&self.windows, header.width, header.height);
+                let image = GreyImage::new(pixels, header.width, header.height)
+                    .and_then(|i| i.windowed(&self.spans))
+                    .ok_or_else(|| {
                     bad(DecodeError::ImageSize {
                         width: header.width,
                         height: header.height,
@@ -246,6 +258,7 @@ impl<R: Robot> Replayer<'_, R> {
                     })
                 })?;
                 self.lines = Some(self.estimator.update_from_image(&image, header.state_stamp_ns));
+                self.report.missed_reads += u64::from(self.estimator.missed_reads());
                 self.frame_stamp_ns = Some(header.state_stamp_ns);
                 self.report.frames += 1;
             }

@@ -214,7 +214,7 @@ impl Shards {
                 Ok(stored
                     .map(|(facts, trajectory)| {
                         let summary = R::summary(s, &facts.record(&trajectory));
-                        RunOutput { summary, trajectory, facts }
+                        RunOutput { summary, trajectory, facts, readout: None }
                     })
                     .map_err(RunError::Stored))
             })

@@ -34,6 +34,8 @@ use std::time::Instant;
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
+use kinematics::RowSpans;
+
 use crate::pieces::Piece;
 use crate::rule::PixelRule;
 
@@ -146,6 +148,7 @@ impl Lister {
 
     /// Lists the pixels of the image rows `rows` (see [`Atlas::build`]).
     fn list(&mut self, job: &Job, rows: Range<u32>) {
+        let windows = job.windowed.then_some(&job.windows);
         self.keys.clear();
         let k_inv = &job.k_inv;
         let (cx, cy, c0) = (k_inv.column(0).into_owned(), k_inv.column(1).into_owned(), k_inv.column(2).into_owned());
@@ -154,7 +157,7 @@ impl Lister {
         // the last key found, so that a run of one group finds its key at once
         let mut last: Option<((u32, u32), usize)> = None;
         for piece in job.pieces.iter().filter(|p| !p.core) {
-            for_each_pixel(piece.poly.points(), width, height, &rows, |y, xs| {
+            for_each_pixel(piece.poly.points(), width, height, &rows, windows, |y, xs| {
                 let row: Vector3<f64> = cy * f64::from(y) + c0;
                 for x in xs {
                     if !self.listed.mark(y as usize * w + x as usize) {
@@ -180,7 +183,7 @@ impl Lister {
         for piece in job.pieces.iter().filter(|p| p.core) {
             let key = self.key((piece.mask, 1));
             let (found, listed) = (&mut self.found[key], &mut self.listed);
-            for_each_pixel(piece.poly.points(), width, height, &rows, |y, xs| {
+            for_each_pixel(piece.poly.points(), width, height, &rows, windows, |y, xs| {
                 let base = y as usize * w;
                 listed.mark_span(base + *xs.start() as usize, base + *xs.end() as usize, |i| {
                     found.push((i - base) as u32 | y << 16);
@@ -200,6 +203,9 @@ struct Job {
     rule: PixelRule,
     k_inv: Matrix3<f64>,
     size: (u32, u32),
+    /// Whether only the pixels of `windows` are listed.
+    windowed: bool,
+    windows: RowSpans,
 }
 
 /// Work (rim pixels at [`RIM_COST`], core pixels at 1, estimated from the
@@ -319,9 +325,22 @@ impl Atlas {
     /// background, then the core pieces' (pieces.rs) not listed already,
     /// shaded once with their cylinder. On two threads, each lists a band
     /// of image rows holding about half the work.
-    pub fn build(&mut self, pieces: &[Piece], rule: &PixelRule, k_inv: &Matrix3<f64>) {
+    ///
+    /// With `windows`, only the pixels they hold are listed (each with the
+    /// verdict it has in the whole frame).
+    pub fn build(&mut self, pieces: &[Piece], rule: &PixelRule, k_inv: &Matrix3<f64>, windows: Option<&RowSpans>) {
         let size = (self.width, self.height);
-        let fresh = || Arc::new(Job { pieces: pieces.to_vec(), rule: rule.clone(), k_inv: *k_inv, size });
+        let windows = windows.filter(|w| !w.is_full());
+        let fresh = || {
+            Arc::new(Job {
+                pieces: pieces.to_vec(),
+                rule: rule.clone(),
+                k_inv: *k_inv,
+                size,
+                windowed: windows.is_some(),
+                windows: windows.cloned().unwrap_or_default(),
+            })
+        };
         let job = match self.job.take() {
             Some(mut job) => match Arc::get_mut(&mut job) {
                 Some(j) => {
@@ -329,6 +348,10 @@ impl Atlas {
                     j.pieces.extend_from_slice(pieces);
                     j.rule = rule.clone();
                     j.k_inv = *k_inv;
+                    j.windowed = windows.is_some();
+                    if let Some(w) = windows {
+                        j.windows.assign(w);
+                    }
                     job
                 }
                 // the helper died holding it
@@ -437,12 +460,13 @@ fn polygon_area(pts: &[Vector2<f64>]) -> f64 {
 
 /// Calls `f(y, x0..=x1)` for each image row `y` in `rows` of a `width ×
 /// height` image whose pixel centres lie in the convex polygon `pts` grown
-/// by [`EDGE_PX`].
+/// by [`EDGE_PX`] (and in `windows`, where given: once per stretch).
 fn for_each_pixel(
     pts: &[Vector2<f64>],
     width: u32,
     height: u32,
     rows: &Range<u32>,
+    windows: Option<&RowSpans>,
     mut f: impl FnMut(u32, std::ops::RangeInclusive<u32>),
 ) {
     let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.y), h.max(p.y)));
@@ -456,7 +480,10 @@ fn for_each_pixel(
         let x0 = (x0 - EDGE_PX).ceil().max(0.0);
         let x1 = (x1 + EDGE_PX).floor().min(f64::from(width) - 1.0);
         if x0 <= x1 {
-            f(y, (x0 as u32)..=(x1 as u32));
+            match windows {
+                None => f(y, (x0 as u32)..=(x1 as u32)),
+                Some(w) => w.each_in(y, x0 as u32, x1 as u32, |a, b| f(y, a..=b)),
+            }
         }
     }
 }
@@ -528,7 +555,7 @@ mod tests {
             atlas.parallel_work = 0.0;
             let mut frames = Vec::new();
             for _ in 0..3 {
-                atlas.build(&pieces, &rule, &k.k_inv());
+                atlas.build(&pieces, &rule, &k.k_inv(), None);
                 assert_eq!(atlas.groups.last().unwrap().end as usize, atlas.pixels.len());
                 let mut listed = vec![None; w * h];
                 for g in &atlas.groups {

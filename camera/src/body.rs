@@ -7,12 +7,12 @@
 //! The camera holds the *true* robot and the *true* camera pose; it knows
 //! nothing of the estimator's or the controller's models.
 
-use kinematics::{CameraModel, NoiseModel};
+use kinematics::{CameraModel, NoiseModel, RowSpans};
 
 use crate::error::CameraError;
 use crate::gpu::FrameTiming;
 use crate::noise::PixelNoise;
-use crate::rendering::{RenderConfig, Renderer};
+use crate::rendering::{Readout, RenderConfig, Renderer};
 use crate::scene::{Scene, Shading};
 use crate::stage::CameraStage;
 
@@ -89,12 +89,12 @@ impl<B: Body> Camera<B> {
         self.body.scene(state, &self.camera, shading)
     }
 
-    fn capture_with(&mut self, state: &B::State, out: &mut [u8], over_background: bool) -> Result<(), CameraError> {
+    fn capture_with(&mut self, state: &B::State, out: &mut [u8], readout: Readout<'_>) -> Result<(), CameraError> {
         let View::Rendered { renderer, shading, noise } = &mut self.view else {
             return Err(CameraError::NeedsRenderer("an exact-edge camera"));
         };
         let scene = self.body.scene(state, &self.camera, *shading)?;
-        renderer.capture(&scene, out, over_background, noise)
+        renderer.capture(&scene, out, readout, noise)
     }
 }
 
@@ -122,11 +122,15 @@ impl<B: Body> CameraStage for Camera<B> {
     }
 
     fn capture(&mut self, state: &B::State, out: &mut [u8]) -> Result<(), CameraError> {
-        self.capture_with(state, out, false)
+        self.capture_with(state, out, Readout::Full)
     }
 
     fn capture_over_background(&mut self, state: &B::State, out: &mut [u8]) -> Result<(), CameraError> {
-        self.capture_with(state, out, true)
+        self.capture_with(state, out, Readout::OverBackground)
+    }
+
+    fn capture_windows(&mut self, state: &B::State, windows: &RowSpans, out: &mut [u8]) -> Result<(), CameraError> {
+        self.capture_with(state, out, Readout::Windows(windows))
     }
 
     fn background_grey(&self) -> u8 {

@@ -12,7 +12,7 @@
 //! candidates and how many samples it takes is [`PixelRule`], shared with
 //! the GPU renderer.
 
-use kinematics::Intrinsics;
+use kinematics::{Intrinsics, RowSpans};
 use nalgebra::{Vector2, Vector3};
 
 use crate::error::RenderError;
@@ -22,14 +22,26 @@ use crate::scene::{proxy_quad, sample_lattice, sample_offset, shade_candidates, 
 
 /// Render `scene` into `out` (`W × H` bytes, row-major, row `j` at `j·W`).
 pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u8]) -> Result<(), RenderError> {
+    render_windows(scene, k, samples_per_axis, out, &RowSpans::full(k.width_px, k.height_px))
+}
+
+/// [`render`] of the pixels `windows` holds only (each with the value
+/// it has in the whole frame); every other pixel of `out` is left as it was.
+pub fn render_windows(
+    scene: &Scene,
+    k: &Intrinsics,
+    samples_per_axis: u32,
+    out: &mut [u8],
+    windows: &RowSpans,
+) -> Result<(), RenderError> {
     let (w, h) = (k.width_px as usize, k.height_px as usize);
-    if out.len() != w * h {
+    if out.len() != w * h || windows.size() != (k.width_px, k.height_px) {
         return Err(RenderError::BufferSize { expected: w * h, actual: out.len() });
     }
     if samples_per_axis == 0 || samples_per_axis > 16 {
         return Err(RenderError::Samples(samples_per_axis));
     }
-    out.fill(quantise(scene.shading.background));
+    crate::gpu::fill_windows(out, windows, quantise(scene.shading.background));
     let k_inv = k.k_inv();
     let (m, g) = sample_lattice(samples_per_axis);
     let inv_m = 1.0 / f64::from(m);
@@ -41,7 +53,9 @@ pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u
         let (y_lo, y_hi) = span(quad.iter().map(|p| p.y), h);
         for j in y_lo..=y_hi {
             let Some((x_lo, x_hi)) = row_span(&quad, j as f64, w) else { continue };
-            for i in x_lo..=x_hi {
+            let mut held = Vec::new();
+            windows.each_in(j as u32, x_lo as u32, x_hi as u32, |a, b| held.push((a, b)));
+            for i in held.into_iter().flat_map(|(a, b)| a as usize..=b as usize) {
                 let centre: Vector3<f64> = k_inv * Vector3::new(i as f64, j as f64, 1.0);
                 let pixel = Vector2::new(i as f64, j as f64);
                 let (mask, samples) = rule.classify(&pixel, &centre, u32::MAX);

@@ -5,7 +5,7 @@
 //! list into an R8 atlas, copies it to a mapped buffer, and writes its
 //! texels over the caller's buffer filled with the background.
 
-use kinematics::Intrinsics;
+use kinematics::{Intrinsics, RowSpans};
 
 use bytemuck::Zeroable;
 
@@ -525,7 +525,7 @@ impl GpuRenderer {
         let t0 = Instant::now();
         self.check_len(out)?;
         out.fill(scene.shading.background_grey());
-        self.render_from(scene, out, t0)
+        self.render_from(scene, out, t0, None)
     }
 
     /// [`GpuRenderer::render_into`] for a buffer that holds the scene's
@@ -537,7 +537,18 @@ impl GpuRenderer {
     ///
     /// [`Shading::background_grey`]: crate::scene::Shading::background_grey
     pub fn render_over_background(&mut self, scene: &Scene, out: &mut [u8]) -> Result<(), RenderError> {
-        self.render_from(scene, out, Instant::now())
+        self.render_from(scene, out, Instant::now(), None)
+    }
+
+    /// Renders only the pixels `windows` holds: they are filled with the
+    /// background, then the scene's pixels among them are listed, shaded
+    /// and written, each with the value it has in the whole frame. Every
+    /// other pixel of `out` is left as it was.
+    pub fn render_windows(&mut self, scene: &Scene, out: &mut [u8], windows: &RowSpans) -> Result<(), RenderError> {
+        let t0 = Instant::now();
+        self.check_len(out)?;
+        fill_windows(out, windows, scene.shading.background_grey());
+        self.render_from(scene, out, t0, Some(windows))
     }
 
     /// Where the last frame's time went ([`FrameTiming`]).
@@ -546,7 +557,13 @@ impl GpuRenderer {
     }
 
     /// [`GpuRenderer::render_over_background`] of a frame begun at `t0`.
-    fn render_from(&mut self, scene: &Scene, out: &mut [u8], t0: Instant) -> Result<(), RenderError> {
+    fn render_from(
+        &mut self,
+        scene: &Scene,
+        out: &mut [u8],
+        t0: Instant,
+        windows: Option<&RowSpans>,
+    ) -> Result<(), RenderError> {
         self.check_len(out)?;
         let k = self.intrinsics;
         let w = k.width_px;
@@ -578,7 +595,7 @@ impl GpuRenderer {
             rects[i] = ProxyRect::of(c, &k);
         }
         crate::pieces::build(&rects[..count], &rule.interiors[..count], &mut self.pieces);
-        self.atlas.build(&self.pieces, &rule, &k_inv);
+        self.atlas.build(&self.pieces, &rule, &k_inv, windows);
         // each group in its own bands of the atlas (see `band_texel`), covered by at most three rectangles
         let aw = self.atlas_width;
         self.quad_vertices.clear();
@@ -615,8 +632,11 @@ impl GpuRenderer {
                 pad: [0; 61],
             });
         }
+        let listed = self.atlas.pixels.len() as u64;
+        let samples = self.atlas.groups.iter().map(|g| u64::from(g.end - g.start) * u64::from(g.samples.max(1))).sum();
         if rows == 0 {
-            self.last_timing = FrameTiming { prepare: t0.elapsed(), shade: Duration::ZERO, submitted: None };
+            self.last_timing =
+                FrameTiming { prepare: t0.elapsed(), shade: Duration::ZERO, submitted: None, listed, samples };
             return Ok(()); // nothing in view
         }
         if rows > self.atlas_target.rows {
@@ -727,7 +747,8 @@ impl GpuRenderer {
             }
         }
         self.atlas_target.readback.unmap();
-        self.last_timing = FrameTiming { prepare: prepared, shade: submitted.elapsed(), submitted: Some(submitted) };
+        self.last_timing =
+            FrameTiming { prepare: prepared, shade: submitted.elapsed(), submitted: Some(submitted), listed, samples };
         Ok(())
     }
 }
@@ -743,6 +764,22 @@ pub struct FrameTiming {
     pub shade: Duration,
     /// When the work was submitted (`None` when nothing was in view).
     pub submitted: Option<Instant>,
+    /// Pixels listed and shaded, and the samples they took.
+    pub listed: u64,
+    pub samples: u64,
+}
+
+/// Fills the pixels `windows` holds with `grey`.
+pub fn fill_windows(out: &mut [u8], windows: &RowSpans, grey: u8) {
+    let (w, h) = windows.size();
+    if windows.is_full() {
+        out.fill(grey);
+        return;
+    }
+    for y in 0..h {
+        let base = y as usize * w as usize;
+        windows.each_in(y, 0, w - 1, |a, b| out[base + a as usize..=base + b as usize].fill(grey));
+    }
 }
 
 #[cfg(test)]

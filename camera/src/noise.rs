@@ -11,7 +11,7 @@ impl SplitMix64 {
     }
 
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        self.0 = self.0.wrapping_add(GAMMA);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -45,26 +45,74 @@ pub fn add_gaussian_noise(image: &mut [u8], sigma_grey: f64, rng: &mut SplitMix6
 /// A camera's seeded pixel noise: its σ, its offset table (built once) and
 /// its generator; [`PixelNoise::apply`] is [`add_gaussian_noise`] without
 /// rebuilding the table for every frame.
+///
+/// Frame `f`'s pixel `i` takes 16 bits of the generator's call
+/// `f·⌈n/4⌉ + ⌊i/4⌋` (`n` pixels a frame), and SplitMix64's call `m` is a
+/// function of `seed + (m + 1)·γ` alone, so [`PixelNoise::apply_windows`]
+/// gives each pixel it touches the very offset the whole frame's
+/// [`PixelNoise::apply`] would.
 #[derive(Debug, Clone)]
 pub struct PixelNoise {
     table: Option<Vec<i32>>,
-    rng: SplitMix64,
+    seed: u64,
+    /// Frames noised so far.
+    frames: u64,
 }
 
 impl PixelNoise {
     /// No noise where `sigma_grey` is not positive and finite.
     pub fn new(sigma_grey: f64, seed: u64) -> Self {
         let on = sigma_grey > 0.0 && sigma_grey.is_finite();
-        Self { table: on.then(|| offset_table(sigma_grey)), rng: SplitMix64::new(seed) }
+        Self { table: on.then(|| offset_table(sigma_grey)), seed, frames: 0 }
+    }
+
+    /// The generator at the start of the next frame of `len` pixels.
+    fn frame_start(&self, len: usize) -> SplitMix64 {
+        let calls = self.frames.wrapping_mul(len.div_ceil(4) as u64);
+        SplitMix64::new(self.seed.wrapping_add(calls.wrapping_mul(GAMMA)))
     }
 
     /// Adds the next frame's noise to `image`.
     pub fn apply(&mut self, image: &mut [u8]) {
         if let Some(table) = &self.table {
-            apply_offsets(image, table, &mut self.rng);
+            apply_offsets(image, table, &mut self.frame_start(image.len()));
         }
+        self.frames += 1;
+    }
+
+    /// Adds the next frame's noise to the pixels of `image` that `windows`
+    /// holds, each the offset [`PixelNoise::apply`] would give it.
+    pub fn apply_windows(&mut self, image: &mut [u8], windows: &kinematics::RowSpans) {
+        if windows.is_full() {
+            return self.apply(image);
+        }
+        if let Some(table) = &self.table {
+            let start = self.frame_start(image.len()).0;
+            let (w, h) = windows.size();
+            for y in 0..h {
+                let base = y as usize * w as usize;
+                windows.each_in(y, 0, w.saturating_sub(1), |a, b| {
+                    let (first, last) = (base + a as usize, base + b as usize);
+                    let mut chunk = usize::MAX;
+                    let mut bits = 0;
+                    for (i, p) in image[first..=last].iter_mut().enumerate() {
+                        let i = first + i;
+                        if i / 4 != chunk {
+                            chunk = i / 4;
+                            bits = SplitMix64::new(start.wrapping_add((chunk as u64).wrapping_mul(GAMMA))).next_u64();
+                        }
+                        let k = table[((bits >> (16 * (i % 4))) & 0xFFFF) as usize];
+                        *p = (i32::from(*p) + k).clamp(0, 255) as u8;
+                    }
+                });
+            }
+        }
+        self.frames += 1;
     }
 }
+
+/// SplitMix64's increment.
+const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 
 /// Adds a table offset, chosen by 16 bits of `rng`, to every pixel.
 fn apply_offsets(image: &mut [u8], table: &[i32], rng: &mut SplitMix64) {
@@ -175,6 +223,40 @@ mod tests {
             noise.apply(&mut a);
             add_gaussian_noise(&mut b, 3.0, &mut rng);
             assert_eq!(a, b);
+        }
+    }
+
+    /// Windows take, pixel for pixel, the noise of the whole frame, in
+    /// every frame; the pixels outside them are untouched.
+    #[test]
+    fn windows_take_the_whole_frames_noise() {
+        use kinematics::nalgebra::Vector2;
+        use kinematics::windows::{band, RowSpans, Windows};
+        let (w, h) = (61u32, 37u32);
+        let mut windows = Windows::default();
+        windows.push(band(&Vector2::new(3.2, 4.0), &Vector2::new(50.0, 30.0), &Vector2::new(-0.5, 0.866), 2.5, 1.0));
+        windows.push(band(&Vector2::new(1.0, 35.0), &Vector2::new(60.0, 35.5), &Vector2::new(0.0, 1.0), 1.2, 0.0));
+        let mut spans = RowSpans::default();
+        spans.build(&windows, w, h);
+        let (mut whole, mut windowed) = (PixelNoise::new(2.0, 11), PixelNoise::new(2.0, 11));
+        for frame in 0..3 {
+            let mut a = vec![120u8; (w * h) as usize];
+            let mut b = a.clone();
+            whole.apply(&mut a);
+            windowed.apply_windows(&mut b, &spans);
+            let mut held = 0;
+            for y in 0..h {
+                for x in 0..w {
+                    let i = (y * w + x) as usize;
+                    if spans.covers(i64::from(y), i64::from(x), i64::from(x)) {
+                        assert_eq!(a[i], b[i], "frame {frame}, ({x}, {y})");
+                        held += 1;
+                    } else {
+                        assert_eq!(b[i], 120, "frame {frame}, ({x}, {y}) outside");
+                    }
+                }
+            }
+            assert!(held > 100 && a.iter().filter(|&&v| v != 120).count() > 1000);
         }
     }
 }

@@ -1,6 +1,8 @@
 //! The renderers (headless wgpu or the CPU reference) and how frames are
 //! made: scene → 8-bit image, then the seeded pixel noise.
 
+use kinematics::RowSpans;
+
 use crate::error::{CameraError, RenderError};
 use crate::gpu::GpuRenderer;
 use crate::noise::PixelNoise;
@@ -32,6 +34,17 @@ impl Default for RenderConfig {
     fn default() -> Self {
         Self { backend: Backend::Gpu, samples_per_axis: 4, noise_sigma_grey: 0.0, seed: 0, shading: Shading::default() }
     }
+}
+
+/// Which pixels of a frame a capture draws.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Readout<'a> {
+    /// Every pixel.
+    Full,
+    /// Every pixel, into a buffer that holds the background already.
+    OverBackground,
+    /// The pixels these windows hold (the rest left as it was).
+    Windows(&'a RowSpans),
 }
 
 /// A renderer, chosen at start-up.
@@ -75,6 +88,17 @@ impl Renderer {
         }
     }
 
+    /// Renders the pixels `windows` holds only, each with its value in the
+    /// whole frame; every other pixel of `out` is left as it was.
+    pub fn render_windows(&mut self, scene: &Scene, out: &mut [u8], windows: &RowSpans) -> Result<(), RenderError> {
+        match self {
+            Self::Gpu(g) => g.render_windows(scene, out, windows),
+            Self::Cpu { intrinsics, samples_per_axis } => {
+                crate::cpu::render_windows(scene, intrinsics, *samples_per_axis, out, windows)
+            }
+        }
+    }
+
     /// Where the last frame's time went (the GPU renderer; the CPU
     /// reference renderer does not split its time).
     pub fn last_timing(&self) -> Option<crate::gpu::FrameTiming> {
@@ -91,13 +115,18 @@ impl Renderer {
         &mut self,
         scene: &Scene,
         out: &mut [u8],
-        over_background: bool,
+        readout: Readout<'_>,
         noise: &mut PixelNoise,
     ) -> Result<(), CameraError> {
-        if over_background {
-            self.render_over_background(scene, out)?;
-        } else {
-            self.render_into(scene, out)?;
+        match readout {
+            Readout::Full => self.render_into(scene, out)?,
+            Readout::OverBackground => self.render_over_background(scene, out)?,
+            Readout::Windows(w) if w.is_full() => self.render_into(scene, out)?,
+            Readout::Windows(w) => {
+                self.render_windows(scene, out, w)?;
+                noise.apply_windows(out, w);
+                return Ok(());
+            }
         }
         noise.apply(out);
         Ok(())

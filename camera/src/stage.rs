@@ -1,6 +1,8 @@
 //! What every robot's camera offers the loop: the trait the lockstep runner
 //! and the camera process drive, whatever the robot.
 
+use kinematics::RowSpans;
+
 use crate::error::CameraError;
 use crate::gpu::FrameTiming;
 
@@ -28,6 +30,12 @@ pub trait CameraStage: Send {
     /// As [`CameraStage::capture`], into a buffer that holds
     /// [`CameraStage::background_grey`] at every pixel already.
     fn capture_over_background(&mut self, state: &Self::State, out: &mut [u8]) -> Result<(), CameraError>;
+
+    /// Renders `state` into `out` reading out only the pixels `windows`
+    /// holds (every pixel for a full [`RowSpans`]), each with the value
+    /// (noise included) it has in the whole frame; every other pixel of
+    /// `out` is left as it was (rendering cameras only).
+    fn capture_windows(&mut self, state: &Self::State, windows: &RowSpans, out: &mut [u8]) -> Result<(), CameraError>;
 
     /// The frame's background grey level (rendering cameras; 0 otherwise).
     fn background_grey(&self) -> u8;

@@ -15,14 +15,19 @@
 //! for an area-sampled straight edge at any phase and slope; the older
 //! locators sample the profile along the normal by bilinear interpolation.
 
+use kinematics::windows::RowSpans;
 use nalgebra::{Vector2, Vector3};
 
-/// An 8-bit grey image borrowed from the caller (row-major, `width` bytes a row).
+/// An 8-bit grey image borrowed from the caller (row-major, `width` bytes a
+/// row), whole or read out in windows.
 #[derive(Debug, Clone, Copy)]
 pub struct GreyImage<'a> {
     pub data: &'a [u8],
     pub width: u32,
     pub height: u32,
+    /// The pixels the frame holds when it was read out in windows: the
+    /// detector reads no other (`None`: every pixel).
+    pub windows: Option<&'a RowSpans>,
 }
 
 impl<'a> GreyImage<'a> {
@@ -32,7 +37,34 @@ impl<'a> GreyImage<'a> {
             data,
             width,
             height,
+            windows: None,
         })
+    }
+
+    /// The same frame, holding only the pixels of `windows` (a full
+    /// [`RowSpans`] holds every pixel); `None` when their size is not the frame's.
+    pub fn windowed(self, windows: &'a RowSpans) -> Option<Self> {
+        (windows.size() == (self.width, self.height))
+            .then_some(Self { windows: (!windows.is_full()).then_some(windows), ..self })
+    }
+
+    /// Whether pixels `x0..=x1` of row `y` are in the frame and held by it.
+    #[inline]
+    pub fn holds(&self, y: i64, x0: i64, x1: i64) -> bool {
+        match self.windows {
+            Some(w) => w.covers(y, x0, x1),
+            None => y >= 0 && x0 >= 0 && x0 <= x1 && y < i64::from(self.height) && x1 < i64::from(self.width),
+        }
+    }
+
+    /// Whether the pixels the bilinear [`GreyImage::sample`] at `(x, y)` reads are held.
+    #[inline]
+    fn holds_sample(&self, x: f64, y: f64) -> bool {
+        let Some(w) = self.windows else { return true };
+        let (x0, y0) = (x.floor() as i64, y.floor() as i64);
+        let x1 = (x0 + 1).min(i64::from(self.width) - 1);
+        let y1 = (y0 + 1).min(i64::from(self.height) - 1);
+        w.covers(y0, x0, x1) && w.covers(y1, x0, x1)
     }
 
     /// Bilinear intensity at pixel coordinates (pixel-centre convention), or
@@ -151,6 +183,8 @@ pub struct EdgeDetector {
     weights: Vec<f64>,
     residuals: Vec<f64>,
     profile: Vec<f64>,
+    /// What this frame's searches read (see `reads.rs`).
+    pub(crate) reads: reads::ReadLog,
 }
 
 impl EdgeDetector {
@@ -166,6 +200,7 @@ impl EdgeDetector {
             weights: Vec::with_capacity(MAX_POINTS_PER_EDGE),
             residuals: Vec::with_capacity(MAX_POINTS_PER_EDGE),
             profile: Vec::with_capacity(n),
+            reads: reads::ReadLog::default(),
         }
     }
 
@@ -235,8 +270,11 @@ impl EdgeDetector {
         };
         if cfg.locator == EdgeLocator::PixelArea {
             let line = predicted / predicted.x.hypot(predicted.y);
-            self.pixel_points(image, &line, &(a + dir * start), &(a + dir * stop), search, sign, &keep);
+            let (p0, p1) = (a + dir * start, a + dir * stop);
+            self.reads.log_pixel_band(&line, &p0, &p1, search);
+            self.pixel_points(image, &line, &p0, &p1, search, sign, &keep);
         } else {
+            self.reads.log_normal_band(&(a + dir * start), &(a + dir * stop), &n, half);
             self.normal_points(image, &a, &n, &dir, (start, stop), half, sign, &keep);
         }
         if self.points.len() < cfg.min_points {
@@ -275,7 +313,12 @@ impl EdgeDetector {
             for o in -(half + 1)..=(half + 1) {
                 let p = centre + n * f64::from(o);
                 match image.sample(p.x, p.y) {
-                    Some(v) => self.profile.push(v),
+                    Some(v) if image.holds_sample(p.x, p.y) => self.profile.push(v),
+                    Some(_) => {
+                        self.reads.missed += 1;
+                        inside = false;
+                        break;
+                    }
                     None => {
                         inside = false;
                         break;
@@ -372,6 +415,15 @@ impl EdgeDetector {
             }
             let i0 = (x_p + 0.5) as i64;
             if !keep(&centre, mid as f64 + 0.5) {
+                continue;
+            }
+            let held = if rows {
+                image.holds(across, i0 - mid as i64, i0 + mid as i64)
+            } else {
+                (i0 - mid as i64..=i0 + mid as i64).all(|y| image.holds(y, across, across))
+            };
+            if !held {
+                self.reads.missed += 1;
                 continue;
             }
             let first = if rows { across * w + i0 } else { i0 * w + across } - stride * mid as i64;
@@ -536,7 +588,7 @@ impl EdgeDetector {
 }
 
 /// Pixels beyond the gradient peak that [`locate_pixels`] reads on each side.
-const PIXEL_MARGIN: i64 = 3;
+pub(crate) const PIXEL_MARGIN: i64 = 3;
 
 /// Sub-pixel edge position along a raw pixel profile `p` (pixel `k` at
 /// `k`, the leg side first), relative to pixel `i` (the gradient peak), by
@@ -624,5 +676,6 @@ fn tls(points: &[Vector2<f64>], weights: &[f64]) -> Option<Vector3<f64>> {
     l.iter().all(|v| v.is_finite()).then_some(l)
 }
 
+mod reads;
 #[cfg(test)]
 mod tests;

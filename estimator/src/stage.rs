@@ -1,6 +1,8 @@
 //! What every robot's estimator offers the loop: the trait the lockstep
 //! runner and the estimator process drive, whatever the robot.
 
+use kinematics::Windows;
+
 use crate::GreyImage;
 
 /// A robot's estimator: leg lines (and the pose they give) from the
@@ -22,6 +24,22 @@ pub trait EstimatorStage: Send {
     /// next frame is searched around. This is how a restarted estimator
     /// process finds the legs where they are, not where the run started.
     fn resume(&mut self, lines: &Self::Lines);
+
+    /// Fills `out` (cleared by the caller) with the windows the next frame
+    /// should hold: every pixel this frame's searches may read around
+    /// their next predictions (`out.full` when a whole frame is needed: the
+    /// first frame, a read refused, a search that does not track). By
+    /// default a whole frame.
+    fn next_windows(&self, out: &mut Windows) {
+        out.full = true;
+    }
+
+    /// Reads the last frame refused because its windows did not hold them
+    /// (0 for a whole frame): a result got from a frame with any is not
+    /// what the whole frame gives.
+    fn missed_reads(&self) -> u32 {
+        0
+    }
 
     /// Keeps (or stops keeping) the edge points of each frame's fits, for a
     /// recording; off by default, when it costs nothing. The lines do not

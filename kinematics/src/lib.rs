@@ -18,12 +18,14 @@ pub mod plucker;
 pub mod poly;
 pub mod pose;
 pub mod stage;
+pub mod windows;
 
 pub use camera::{CameraModel, Intrinsics};
 pub use cylinder::{axis_from_edges, edges_of_cylinder};
 pub use error::GeometryError;
 pub use measurement::NoiseModel;
 pub use plucker::Line;
+pub use windows::{RowSpans, Windows};
 
 /// Re-exported so downstream crates use the same nalgebra as this one.
 pub use nalgebra;

@@ -17,6 +17,10 @@ pub enum DecodeError {
     NonFiniteLeg { leg: usize, field: &'static str, index: usize, value: f64 },
     #[error("legs[{index}] lies past the used leg count and must be all zeros")]
     UnusedLegNotZero { index: usize },
+    #[error("windows.count is {count}, at most {max} windows fit a sample")]
+    TooManyWindows { count: u32, max: usize },
+    #[error("a window's corners {corners:?} (1/256 px) lie more than twice the largest image side off the image")]
+    WindowCorner { corners: [i32; 8] },
     #[error("{field} is {found}, the receiving stage holds exactly {expected}")]
     WrongCount { field: &'static str, expected: usize, found: u32 },
     #[error("{field} is {value}, a flag must be 0 or 1")]

@@ -35,6 +35,7 @@ pub mod pingpong;
 pub mod run;
 pub mod samples;
 pub mod services;
+pub mod windows;
 pub mod wire;
 
 pub use edges::{EdgesSample, LegEdgesWire};
@@ -45,6 +46,7 @@ pub use pingpong::{PingPongPayload, PingPongReport};
 pub use run::{clean_stale_runs, stale_runs, Run, RunName, TeardownReport};
 pub use samples::{CommandSample, FrameHeader, FrameInfo, Heartbeat, HeartbeatSample, StageId, StateSample};
 pub use services::{Channel, Receiver, Sender, Topic};
+pub use windows::{WindowsSample, WireWindows};
 pub use wire::{from_bytes, to_bytes, Wire};
 
 /// The iceoryx2 service flavour the process set uses (inter-process, not thread-safe ports).

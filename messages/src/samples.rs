@@ -14,6 +14,7 @@
 
 use iceoryx2::prelude::*;
 
+use crate::windows::WireWindows;
 use crate::{check_count, check_slots, DecodeError, MAX_IMAGE_SIDE, MAX_JOINTS};
 
 /// The plant's state at one tick (service [`Topic::State`](crate::Topic::State)).
@@ -127,7 +128,7 @@ impl CommandSample {
 /// the payload is the 8-bit grey image, row-major, `width` bytes a row.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
-#[type_name("legservo.FrameHeader.v2")]
+#[type_name("legservo.FrameHeader.v3")]
 pub struct FrameHeader {
     pub sequence: u64,
     /// Stamp of the plant state the frame was rendered from.
@@ -140,6 +141,15 @@ pub struct FrameHeader {
     /// submitted (between start and end), or 0: a renderer that does not
     /// split its time (the CPU reference).
     pub shade_start_ns: u64,
+    /// What drawing it took: the samples shaded, the pixels listed (0 for
+    /// a renderer that does not say), and the pixels it holds (its windows'
+    /// or every pixel).
+    pub samples_shaded: u64,
+    pub pixels_listed: u32,
+    pub pixels_held: u32,
+    /// The windows the frame holds (a whole frame: every pixel); outside
+    /// them its pixels are not the scene's.
+    pub windows: WireWindows,
 }
 
 /// A frame header that has been checked against its payload.
@@ -152,6 +162,10 @@ pub struct FrameInfo {
     pub width: u32,
     pub height: u32,
     pub shade_start_ns: Option<u64>,
+    pub samples_shaded: u64,
+    pub pixels_listed: u32,
+    pub pixels_held: u32,
+    pub windows: WireWindows,
 }
 
 impl From<&FrameInfo> for FrameHeader {
@@ -164,6 +178,10 @@ impl From<&FrameInfo> for FrameHeader {
             width: f.width,
             height: f.height,
             shade_start_ns: f.shade_start_ns.unwrap_or(0),
+            samples_shaded: f.samples_shaded,
+            pixels_listed: f.pixels_listed,
+            pixels_held: f.pixels_held,
+            windows: f.windows,
         }
     }
 }
@@ -203,6 +221,10 @@ impl FrameHeader {
             width: self.width,
             height: self.height,
             shade_start_ns,
+            samples_shaded: self.samples_shaded,
+            pixels_listed: self.pixels_listed,
+            pixels_held: self.pixels_held,
+            windows: self.windows,
         })
     }
 }
@@ -337,7 +359,7 @@ impl TryFrom<&HeartbeatSample> for Heartbeat {
 // The layouts have no implicit padding: each size is the sum of its fields.
 const _: () = assert!(core::mem::size_of::<StateSample>() == 4 * 8 + 3 * MAX_JOINTS * 8);
 const _: () = assert!(core::mem::size_of::<CommandSample>() == 4 * 8 + MAX_JOINTS * 8);
-const _: () = assert!(core::mem::size_of::<FrameHeader>() == 5 * 8 + 2 * 4);
+const _: () = assert!(core::mem::size_of::<FrameHeader>() == 6 * 8 + 4 * 4 + core::mem::size_of::<WireWindows>());
 const _: () = assert!(core::mem::size_of::<HeartbeatSample>() == 2 * 4 + 9 * 8 + 2 * 4);
 
 /// `values` followed by zeros up to [`MAX_JOINTS`] (callers pass at most that many).
@@ -401,6 +423,7 @@ mod tests {
             width: 4,
             height: 3,
             shade_start_ns: 0,
+            ..FrameHeader::default()
         };
         assert_eq!(h.check(12).map(|f| (f.width, f.height)), Ok((4, 3)));
         assert!(matches!(h.check(11), Err(DecodeError::ImageSize { .. })));

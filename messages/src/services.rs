@@ -51,6 +51,8 @@ pub enum Topic {
     Lines,
     Command,
     Heartbeat,
+    /// The windows the estimator asks the camera to read out next.
+    Windows,
     /// The supervisor's own heartbeat, which lets the plant move or orders
     /// it to hold: one publisher, so no other process can send it (nor
     /// crowd it out of the plant's buffer, as a flood of the shared
@@ -93,6 +95,7 @@ impl Topic {
             Self::Command => ("command", 1, 3),
             Self::Heartbeat => ("heartbeat", 6, 2),
             Self::Beacon => ("beacon", 1, 2),
+            Self::Windows => ("windows", 1, 2),
         };
         let max_buffer = if self == Self::Frame { FRAME_RECORDING_BUFFER } else { RECORDING_BUFFER };
         ServiceSpec { label, max_publishers, max_subscribers, max_buffer }
@@ -118,6 +121,9 @@ impl TopicSample for CommandSample {
 }
 impl TopicSample for HeartbeatSample {
     const TOPIC: Topic = Topic::Heartbeat;
+}
+impl TopicSample for crate::WindowsSample {
+    const TOPIC: Topic = Topic::Windows;
 }
 
 /// One opened topic: its publish-subscribe and event services.

@@ -7,6 +7,7 @@
 //! and copies (the bytes may sit at any alignment). Decoding the values is
 //! still the robot's `decode_*`: bytes from a file are untrusted too.
 
+use crate::windows::{WindowsSample, WireWindows};
 use crate::{
     CommandSample, DecodeError, EdgesSample, FrameHeader, HeartbeatSample, LegEdgesWire, LegLineWire, LinesSample,
     StateSample,
@@ -36,6 +37,7 @@ pub fn layout<T: Wire>() -> String {
     for (nested, name, fields) in [
         (T::FIELDS.contains("LegEdgesWire"), LegEdgesWire::NAME, LegEdgesWire::FIELDS),
         (T::FIELDS.contains("LegLineWire"), LegLineWire::NAME, LegLineWire::FIELDS),
+        (T::FIELDS.contains("WireWindows"), WireWindows::NAME, WireWindows::FIELDS),
     ] {
         if nested {
             text.push_str(&format!("\n{name}:\n{fields}"));
@@ -69,9 +71,20 @@ impl Wire for CommandSample {
 }
 
 impl Wire for FrameHeader {
-    const NAME: &'static str = "legservo.FrameHeader.v2";
+    const NAME: &'static str = "legservo.FrameHeader.v3";
     const FIELDS: &'static str = "u64 sequence\nu64 state_stamp_ns\nu64 render_start_ns\nu64 render_end_ns\n\
-                                  u32 width\nu32 height\nu64 shade_start_ns";
+                                  u32 width\nu32 height\nu64 shade_start_ns\nu64 samples_shaded\nu32 pixels_listed\n\
+                                  u32 pixels_held\nWireWindows windows";
+}
+
+impl Wire for WireWindows {
+    const NAME: &'static str = "legservo.WireWindows.v1";
+    const FIELDS: &'static str = "u32 whole\nu32 count\ni32[1024] quads";
+}
+
+impl Wire for WindowsSample {
+    const NAME: &'static str = "legservo.WindowsSample.v1";
+    const FIELDS: &'static str = "u64 after_sequence\nu32 robot\nu32 reserved\nWireWindows windows";
 }
 
 impl Wire for LegEdgesWire {
@@ -119,7 +132,8 @@ mod tests {
                     None => (ty, 1),
                 };
                 n * match base {
-                    "u32" => 4,
+                    "u32" | "i32" => 4,
+                    "WireWindows" => described_size(WireWindows::FIELDS),
                     "u64" | "f64" => 8,
                     "LegEdgesWire" => described_size(LegEdgesWire::FIELDS),
                     "LegLineWire" => described_size(LegLineWire::FIELDS),
@@ -144,6 +158,8 @@ mod tests {
         check::<LegLineWire>();
         check::<LinesSample>();
         check::<HeartbeatSample>();
+        check::<WireWindows>();
+        check::<WindowsSample>();
         assert!(layout::<LinesSample>().contains("LegLineWire.v1:\nf64[3] u"));
     }
 

@@ -104,6 +104,10 @@ fn each_sample_type_round_trips_through_iceoryx2() {
             width: w,
             height: h,
             shade_start_ns: Some(24),
+            samples_shaded: 0,
+            pixels_listed: 0,
+            pixels_held: 0,
+            windows: messages::WireWindows::whole(),
         };
         tx.send_frame(&info, &pixels).unwrap();
         let got = rx.take_newest().unwrap().expect("a frame");
@@ -156,6 +160,10 @@ fn garbage_in_a_received_sample_is_rejected() {
             width: 1280,
             height: 1024,
             shade_start_ns: None,
+            samples_shaded: 0,
+            pixels_listed: 0,
+            pixels_held: 0,
+            windows: messages::WireWindows::whole(),
         };
         tx.send_frame(&lying, &[0u8; 64]).unwrap();
         let got = rx.take_newest().unwrap().expect("a frame");
@@ -189,6 +197,10 @@ fn subscriber_with_buffer_one_receives_the_newest_of_five() {
                 width: 4,
                 height: 4,
                 shade_start_ns: None,
+                samples_shaded: 0,
+                pixels_listed: 0,
+                pixels_held: 0,
+                windows: messages::WireWindows::whole(),
             };
             tx.send_frame(&info, &[sequence; 16]).unwrap();
         }
@@ -324,6 +336,10 @@ fn teardown_leaves_nothing_of_the_run() {
                 width: 8,
                 height: 8,
                 shade_start_ns: None,
+                samples_shaded: 0,
+                pixels_listed: 0,
+                pixels_held: 0,
+                windows: messages::WireWindows::whole(),
             };
             ftx.send_frame(&info, &[1; 64]).unwrap();
             assert!(rx.take_newest().unwrap().is_some() && frx.take_newest().unwrap().is_some());

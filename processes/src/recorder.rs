@@ -53,6 +53,13 @@ pub struct CameraTimes {
     /// Where a rendered frame's CPU part ended and its shading began, when
     /// the renderer splits its time.
     pub shade_start_ns: Option<u64>,
+    /// A rendered frame's cost and content: the samples shaded, the pixels
+    /// listed and held, and whether it was read out in windows (0 and
+    /// `false` for an edge set).
+    pub samples_shaded: u64,
+    pub pixels_listed: u64,
+    pub pixels_held: u64,
+    pub windowed: bool,
 }
 
 /// A received sample's wire bytes, before any check: what a recording keeps.
@@ -264,6 +271,10 @@ impl<R: Robot> Recorder<R> {
                                         start_ns: f.render_start_ns,
                                         end_ns: f.render_end_ns,
                                         shade_start_ns: f.shade_start_ns,
+                                        samples_shaded: f.samples_shaded,
+                                        pixels_listed: u64::from(f.pixels_listed),
+                                        pixels_held: u64::from(f.pixels_held),
+                                        windowed: f.windows.whole == 0,
                                     }),
                                     Err(error) => Event::Rejected { topic: "frame", error },
                                 },
@@ -282,6 +293,10 @@ impl<R: Robot> Recorder<R> {
                                         start_ns: w.observe_start_ns,
                                         end_ns: w.observe_end_ns,
                                         shade_start_ns: None,
+                                        samples_shaded: 0,
+                                        pixels_listed: 0,
+                                        pixels_held: 0,
+                                        windowed: false,
                                     }),
                                 ),
                                 Err(error) => emit(&mut beacon, Event::Rejected { topic: "edges", error }),

@@ -48,7 +48,7 @@ fn output(label: &str) -> RunOutput<Summary> {
         feature_error_final: 0.0,
         stop_reason: None,
     };
-    RunOutput { summary: summary(law, error.parse().unwrap()), trajectory: vec![], facts }
+    RunOutput { summary: summary(law, error.parse().unwrap()), trajectory: vec![], facts, readout: None }
 }
 
 const CASES: [Named; 2] = [Named("A"), Named("B")];

@@ -137,6 +137,7 @@ impl<P: LegModel<L>, const L: usize> LegLines<P, L> {
         trace: &mut Option<&mut DetectionTrace<L>>,
     ) -> Edges<L> {
         let k = self.part.camera().intrinsics;
+        self.detector.begin_frame();
         let mut finder = LegFinder { detector: &mut self.detector, trace: trace.as_deref_mut(), k, state_stamp_ns };
         Edges { state_stamp_ns, legs: self.part.detect(&mut finder, image, &self.prediction_c) }
     }
@@ -188,6 +189,14 @@ impl<P: LegModel<L> + Send, const L: usize> EstimatorStage for LegLines<P, L> {
         let lines = LegLines::update_from_image(self, image, state_stamp_ns, trace.get_mut());
         self.trace = trace;
         lines
+    }
+
+    fn next_windows(&self, out: &mut kinematics::Windows) {
+        self.detector.next_windows(out);
+    }
+
+    fn missed_reads(&self) -> u32 {
+        self.detector.missed_reads()
     }
 
     fn resume(&mut self, lines: &Lines<L>) {

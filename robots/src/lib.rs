@@ -30,6 +30,7 @@ pub mod mepam;
 pub mod mismatch;
 pub mod output;
 pub mod overlay;
+pub mod readout;
 pub mod registry;
 mod render;
 mod robot;

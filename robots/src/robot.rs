@@ -116,7 +116,7 @@ pub trait Robot: Sized + Send + Sync + 'static {
     type Scenario: Sections + Clone + std::fmt::Debug + Send + Sync + serde::Serialize + serde::de::DeserializeOwned;
     type Plant: PlantStage<State = State<Self>, Command = Command<Self>> + Build<Self::Scenario>;
     type Camera: CameraStage<State = State<Self>, Edges = Edges<Self>> + Build<Self::Scenario>;
-    type Estimator: EstimatorStage<Edges = Edges<Self>, Lines = Lines<Self>> + Build<Self::Scenario>;
+    type Estimator: EstimatorStage<Edges = Edges<Self>, Lines = Lines<Self>> + Build<Self::Scenario> + Clone;
     type Controller: ControllerStage<State = State<Self>, Lines = Lines<Self>, Command = Command<Self>>
         + Build<Self::Scenario>;
 

@@ -70,6 +70,8 @@ pub struct RunOutput<S> {
     /// What the summary was made from besides the scenario and the
     /// trajectory (a stored run is summarised again from them).
     pub facts: RunFacts,
+    /// How its rendered frames were read out (lockstep; `None` without frames).
+    pub readout: Option<crate::readout::ReadoutCounts>,
 }
 
 /// The owned parts of a [`RunRecord`] other than its trajectory.

@@ -255,6 +255,7 @@ impl<M, P: PlantKeys, C: ControllerKeys, R: RunKeys> ScenarioFile<M, P, C, R> {
             c_from_b: self.camera.calibrated().ok().map(|c| c.c_from_b),
             supervision: Supervision::resolve(&self.supervision, supervision),
             frame_rate_hz: self.camera.frame_rate_hz,
+            readout: self.camera.render.readout.into(),
             lambda_per_s: ctl.lambda_per_s,
             tolerance_m: run.tolerance_m,
             tolerance_rad: run.tolerance_rad,

@@ -32,6 +32,8 @@ pub struct Settings<'a> {
     pub supervision: Supervision,
     /// The camera's frame rate in real time (frames/s; `None`: as fast as it renders).
     pub frame_rate_hz: Option<f64>,
+    /// How rendered frames are read out (`[camera.render] readout`).
+    pub readout: crate::readout::Readout,
     /// The law's gain λ (1/s).
     pub lambda_per_s: f64,
     /// The final position error under which a run has converged (m).

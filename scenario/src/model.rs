@@ -78,6 +78,22 @@ pub struct RenderSection {
     pub samples_per_axis: u32,
     /// Additive Gaussian pixel noise (grey levels, seeded by `run.seed`); 0 = none.
     pub noise_sigma_grey: f64,
+    /// Optional: `"windows"` (the default: each frame reads out only the
+    /// windows the estimator asked for, whole frames where it needs them)
+    /// or `"full"` (every frame whole).
+    #[serde(default)]
+    pub readout: ReadoutName,
+}
+
+/// How a rendering camera reads its frames out.
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ReadoutName {
+    /// The windows the estimator asks for.
+    #[default]
+    Windows,
+    /// Every pixel of every frame.
+    Full,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq)]

@@ -81,6 +81,9 @@ pub struct LatencyReport {
     pub stages: StageLatencies,
     pub lockstep_stages: LockstepStages,
     pub frame_rate_hz: f64,
+    /// What the rendered frames held and cost: frames read out in windows,
+    /// pixels listed, samples shaded and bytes held.
+    pub frames: super::latency::FrameCost,
     pub control_rate_hz: f64,
     pub missed_deadlines: u64,
     pub image_width: u32,
@@ -144,6 +147,7 @@ pub fn bench_latency_with<R: Robot>(
         stages: l.stages.clone(),
         lockstep_stages,
         frame_rate_hz: l.frame_rate_hz,
+        frames: l.frames,
         control_rate_hz: l.control_rate_hz,
         missed_deadlines: l.missed_deadlines,
         image_width: k.width_px,
@@ -260,6 +264,14 @@ impl std::fmt::Display for LatencyReport {
         row("lockstep end to end (one process)", &self.lockstep_end_to_end_us)?;
         row("  lockstep camera.measure", &self.lockstep_stages.camera_measure)?;
         row("  lockstep controller.step", &self.lockstep_stages.controller_step)?;
+        if let Some((listed, samples, bytes)) = self.frames.per_frame() {
+            writeln!(
+                f,
+                "frames read out in windows {} of {} · per frame {listed:.0} pixels listed, {samples:.0} samples shaded, \
+                 {bytes:.0} bytes held",
+                self.frames.windowed, self.frames.frames
+            )?;
+        }
         write!(
             f,
             "frames {:.1} Hz · control {:.1} Hz · missed deadlines {} · {}×{} · final error {:.2e} m ({}) · {} CPUs",

@@ -106,6 +106,8 @@ pub struct LatencyStats {
     pub clock_order_violations: u64,
     /// Commands the recorder did not see (sequence gaps): not the controller's misses.
     pub commands_unseen: u64,
+    /// What the frames held and cost, summed over the run.
+    pub readout: FrameCost,
     frames: Rate,
     commands: Rate,
     states: Rate,
@@ -131,6 +133,7 @@ impl LatencyStats {
             control_jitter: Histogram::new(),
             clock_order_violations: 0,
             commands_unseen: 0,
+            readout: FrameCost::default(),
             frames: Rate::default(),
             commands: Rate::default(),
             states: Rate::default(),
@@ -163,6 +166,14 @@ impl LatencyStats {
         if let Some(shade) = t.shade_start_ns {
             Self::span(&mut self.camera_prepare, v, t.start_ns, shade);
             Self::span(&mut self.camera_shade, v, shade, t.end_ns);
+        }
+        if t.pixels_held > 0 {
+            let r = &mut self.readout;
+            r.frames += 1;
+            r.windowed += u64::from(t.windowed);
+            r.pixels_listed += t.pixels_listed;
+            r.samples_shaded += t.samples_shaded;
+            r.pixels_held += t.pixels_held;
         }
         self.frames.record(t.sequence, t.end_ns);
         self.last_camera = Some(t);
@@ -209,6 +220,28 @@ impl LatencyStats {
 
     pub fn state_rate_hz(&self) -> f64 {
         self.states.hz()
+    }
+}
+
+/// What a run's rendered frames held and cost (sums; `per_frame` the means).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct FrameCost {
+    pub frames: u64,
+    /// Frames read out in windows (the rest whole).
+    pub windowed: u64,
+    pub pixels_listed: u64,
+    pub samples_shaded: u64,
+    /// Pixels the frames held (bytes: one a pixel).
+    pub pixels_held: u64,
+}
+
+impl FrameCost {
+    /// Per frame: pixels listed, samples shaded, bytes held (means).
+    pub fn per_frame(&self) -> Option<(f64, f64, f64)> {
+        (self.frames > 0).then(|| {
+            let n = self.frames as f64;
+            (self.pixels_listed as f64 / n, self.samples_shaded as f64 / n, self.pixels_held as f64 / n)
+        })
     }
 }
 
@@ -316,6 +349,8 @@ pub struct LatencySection {
     pub stages: StageLatencies,
     pub missed_deadlines: u64,
     pub frame_rate_hz: f64,
+    /// What the rendered frames held and cost (none without frames).
+    pub frames: FrameCost,
     pub control_rate_hz: f64,
     pub state_rate_hz: f64,
     pub health: HealthByStage,
@@ -358,6 +393,7 @@ impl LatencySection {
                 .map(|h| h.missed_deadlines)
                 .sum(),
             frame_rate_hz: stats.frame_rate_hz(),
+            frames: stats.readout,
             control_rate_hz: stats.control_rate_hz(),
             state_rate_hz: stats.state_rate_hz(),
             health,
@@ -375,7 +411,17 @@ mod tests {
     use super::*;
 
     fn camera(sequence: u64, origin: u64, start: u64, end: u64) -> CameraTimes {
-        CameraTimes { sequence, state_stamp_ns: origin, start_ns: start, end_ns: end, shade_start_ns: None }
+        CameraTimes {
+            sequence,
+            state_stamp_ns: origin,
+            start_ns: start,
+            end_ns: end,
+            shade_start_ns: None,
+            samples_shaded: 0,
+            pixels_listed: 0,
+            pixels_held: 0,
+            windowed: false,
+        }
     }
 
     #[test]

@@ -107,6 +107,15 @@ fn check_recording(mcap: &Path, out: &Path) {
     assert!(rec.messages.windows(2).all(|w| w[0].log_time_ns <= w[1].log_time_ns));
     let header = std::mem::size_of::<messages::FrameHeader>();
     assert!(rec.topic(topic::FRAME).all(|m| m.data.len() == header + 1280 * 1024));
+    // a rendered run's frames after the first are read out in windows (a
+    // frame whose searches reached outside its windows asks for a whole one)
+    let frames: Vec<messages::FrameHeader> =
+        rec.topic(topic::FRAME).map(|m| messages::from_bytes(&m.data[..header]).unwrap()).collect();
+    if !frames.is_empty() {
+        let windowed = frames.iter().filter(|h| h.windows.whole == 0 && h.windows.count > 0).count();
+        assert!(frames[0].windows.whole == 1, "the first frame is whole");
+        assert!(windowed * 100 >= frames.len() * 95, "{windowed} of {} frames in windows", frames.len());
+    }
     assert_eq!(rec.topic(topic::IMAGE).next().unwrap().schema, "foxglove.RawImage");
     assert_eq!(rec.metadata["run"]["mode"], "realtime");
     // over the shown frames: the leg axes and, found again from the recorded

@@ -20,3 +20,4 @@ mod record;
 mod shards;
 mod studies;
 mod untrusted;
+mod windows;

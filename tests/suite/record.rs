@@ -79,7 +79,7 @@ fn a_rendered_lockstep_recording_reads_back_and_replays_bit_for_bit() {
         (image.width, image.height, image.encoding.as_str(), image.data.len()),
         (1280, 1024, "mono8", 1280 * 1024)
     );
-    assert!(rec.schemas[FrameHeader::NAME].starts_with(b"legservo.FrameHeader.v2"));
+    assert!(rec.schemas[FrameHeader::NAME].starts_with(b"legservo.FrameHeader.v3"));
     // over each shown frame: the two legs' axes and the edge points the fits used
     let legs = ImageAnnotations::decode(&rec.topic(topic::LEG_AXES).next().unwrap().data[..]).unwrap();
     assert_eq!(rec.topic(topic::LEG_AXES).count(), ticks / 2 + 1);

@@ -117,6 +117,28 @@ fn decoders<R: Robot>() {
     })
     .unwrap_or_else(|e| panic!("{}: edges: {e}", R::NAME));
     counted("edges", &accepted);
+    // the windows an estimator asks the camera for: every accepted one
+    // rasterises within the image
+    let mut asked = kinematics::Windows::default();
+    let n = kinematics::nalgebra::Vector2::new(0.6, 0.8);
+    asked.push(kinematics::windows::band(&[40.0, 30.0].into(), &[300.0, -165.0].into(), &n, 6.5, 1.0));
+    asked.push(kinematics::windows::band(&[500.0, 400.0].into(), &[520.0, 900.0].into(), &[1.0, 0.0].into(), 9.0, 2.0));
+    let buffers = std::cell::RefCell::new((kinematics::Windows::default(), kinematics::RowSpans::default()));
+    let (w, h) = (1280, 1024);
+    r().run(&sample_bytes(messages::WindowsSample::new(R::ID, 1, &asked)), |b| {
+        let sample = from_bytes::<messages::WindowsSample>(&b).expect("exact size");
+        let (windows, spans) = &mut *buffers.borrow_mut();
+        let decoded = sample.decode_into(R::ID, windows);
+        if decoded.is_ok() {
+            spans.build(windows, w, h);
+            prop_assert!(spans.pixels() <= u64::from(w * h));
+            prop_assert!(windows.quads.iter().flatten().all(|p| p.x.is_finite() && p.y.is_finite()));
+        }
+        took(decoded.is_ok());
+        Ok(())
+    })
+    .unwrap_or_else(|e| panic!("{}: windows: {e}", R::NAME));
+    counted("windows", &accepted);
 }
 
 #[test]

@@ -17,8 +17,9 @@ use std::process::ExitCode;
 
 use camera::{CameraError, CameraStage};
 use clap::Parser;
+use kinematics::{RowSpans, Windows};
 use messages::services::{open, open_frames};
-use messages::{EdgesSample, FrameHeader, StageId, StateSample};
+use messages::{EdgesSample, FrameHeader, StageId, StateSample, WindowsSample, WireWindows};
 use processes::os::now_ns;
 use processes::stage::{
     exit_with, period_ns, wait, waitset, Flow, StageArgs, StageError, StageMain, StageNode, MAX_SLEEP,
@@ -50,18 +51,62 @@ impl StageMain for Cli {
 /// Where the measurements go.
 enum Output {
     Edges(messages::Sender<EdgesSample>),
-    Frames { tx: messages::Sender<[u8], FrameHeader>, width: u32, height: u32, len: usize },
+    Frames {
+        tx: messages::Sender<[u8], FrameHeader>,
+        width: u32,
+        height: u32,
+        len: usize,
+        readout: Option<Box<Readout>>,
+    },
+}
+
+/// The windows the estimator last asked for (`readout = "windows"`): the
+/// camera draws only those, and says so in each frame's header.
+struct Readout {
+    rx: messages::Receiver<WindowsSample>,
+    /// As received (the header carries it verbatim), and decoded.
+    wire: WireWindows,
+    windows: Windows,
+    spans: RowSpans,
+}
+
+impl Readout {
+    /// Takes the newest request, if any: one that does not decode is
+    /// counted and makes the next frames whole.
+    fn update<R: Robot>(&mut self, node: &mut StageNode, width: u32, height: u32) -> Result<(), messages::PortError> {
+        let Some(sample) = self.rx.take_newest()? else { return Ok(()) };
+        let wire = *sample.payload();
+        drop(sample);
+        if wire.decode_into(R::ID, &mut self.windows).is_ok() {
+            self.wire = wire.windows;
+        } else {
+            node.rejected();
+            self.wire = WireWindows::whole();
+            self.windows = Windows::full();
+        }
+        self.spans.build(&self.windows, width, height);
+        Ok(())
+    }
 }
 
 fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
     let mut camera = R::camera(s)?;
     let mut node = StageNode::open(StageId::Camera, &cli.stage)?;
     let state_rx = open::<StateSample>(node.node(), node.run())?.receiver()?;
-    let output = match camera.frame_size() {
+    let mut output = match camera.frame_size() {
         None => Output::Edges(open::<EdgesSample>(node.node(), node.run())?.sender()?),
         Some((width, height)) => {
             let len = width as usize * height as usize;
-            Output::Frames { tx: open_frames(node.node(), node.run())?.sender(len)?, width, height, len }
+            let readout = match R::settings(s).readout {
+                robots::readout::Readout::Windows => Some(Box::new(Readout {
+                    rx: open::<WindowsSample>(node.node(), node.run())?.receiver()?,
+                    wire: WireWindows::whole(),
+                    windows: Windows::full(),
+                    spans: RowSpans::full(width, height),
+                })),
+                robots::readout::Readout::Full => None,
+            };
+            Output::Frames { tx: open_frames(node.node(), node.run())?.sender(len)?, width, height, len, readout }
         }
     };
     let min_period_ns = period_ns::<R>(s);
@@ -128,6 +173,9 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
             None => {}
         }
         last_start_ns = start;
+        if let Output::Frames { readout: Some(r), width, height, .. } = &mut output {
+            r.update::<R>(&mut node, *width, *height)?;
+        }
         match measure::<R>(&mut camera, &output, &state, sequence, start) {
             Ok(()) => {
                 sequence += 1;
@@ -165,18 +213,27 @@ fn measure<R: Robot>(
             let edges = camera.observe(state).map_err(MeasureError::Camera)?;
             tx.send(R::encode_edges(&edges, sequence, start, now_ns()))?;
         }
-        Output::Frames { tx, width, height, len } => {
+        Output::Frames { tx, width, height, len, readout } => {
             let loan_err = |source| messages::PortError::Loan { topic: "frame", source };
             let loan = tx.publisher().loan_slice_uninit(*len).map_err(loan_err)?;
             // initialised with the background, which the renderer then need not write
             let background = camera.background_grey();
             let mut frame = loan.write_from_fn(|_| background);
-            camera.capture_over_background(state, frame.payload_mut()).map_err(MeasureError::Camera)?;
+            let (windows, pixels_held) = match readout {
+                Some(r) if !r.spans.is_full() => {
+                    camera.capture_windows(state, &r.spans, frame.payload_mut()).map_err(MeasureError::Camera)?;
+                    (r.wire, r.spans.pixels() as u32)
+                }
+                _ => {
+                    camera.capture_over_background(state, frame.payload_mut()).map_err(MeasureError::Camera)?;
+                    (WireWindows::whole(), *len as u32)
+                }
+            };
+            let timing = camera.last_timing();
             let end = now_ns();
             // the renderer's submission on the run's clock (both are CLOCK_MONOTONIC;
             // `Instant` is opaque, so measured back from now)
-            let shade_start_ns = camera
-                .last_timing()
+            let shade_start_ns = timing
                 .and_then(|t| t.submitted)
                 .map_or(0, |at| end.saturating_sub(at.elapsed().as_nanos() as u64).clamp(start, end));
             *frame.user_header_mut() = FrameHeader {
@@ -187,6 +244,10 @@ fn measure<R: Robot>(
                 width: *width,
                 height: *height,
                 shade_start_ns,
+                samples_shaded: timing.map_or(0, |t| t.samples),
+                pixels_listed: timing.map_or(0, |t| t.listed.min(u64::from(u32::MAX)) as u32),
+                pixels_held,
+                windows,
             };
             frame.send().map_err(|source| messages::PortError::Send { topic: "frame", source })?;
             tx.notify()?;

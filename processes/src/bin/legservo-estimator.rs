@@ -10,8 +10,9 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use estimator::{EstimatorStage, GreyImage};
+use kinematics::{RowSpans, Windows};
 use messages::services::{open, open_frames, Receiver};
-use messages::{EdgesSample, FrameHeader, LinesSample, StageId};
+use messages::{EdgesSample, FrameHeader, LinesSample, StageId, WindowsSample};
 use processes::os::now_ns;
 use processes::stage::{exit_with, wait, waitset, Flow, StageArgs, StageError, StageMain, StageNode, MAX_SLEEP};
 use robots::Robot;
@@ -69,6 +70,11 @@ struct Estimating<R: Robot> {
     width: u32,
     height: u32,
     last_sequence: Option<u64>,
+    /// `readout = "windows"`: where the estimator asks for the next
+    /// frame's windows; the windows a frame holds, and their pixels.
+    windows_tx: Option<messages::Sender<WindowsSample>>,
+    windows: Windows,
+    spans: RowSpans,
 }
 
 impl<R: Robot> Estimating<R> {
@@ -91,10 +97,23 @@ impl<R: Robot> Estimating<R> {
                     return Ok(Outcome::Rejected);
                 }
                 let start_ns = now_ns();
-                let Some(image) = GreyImage::new(sample.payload(), info.width, info.height) else {
+                // the pixels the frame holds: a read outside them is refused
+                if info.windows.decode_into(&mut self.windows).is_err() {
+                    return Ok(Outcome::Rejected);
+                }
+                self.spans.build(&self.windows, info.width, info.height);
+                let Some(image) =
+                    GreyImage::new(sample.payload(), info.width, info.height).and_then(|i| i.windowed(&self.spans))
+                else {
                     return Ok(Outcome::Rejected);
                 };
                 let lines = self.estimator.update_from_image(&image, info.state_stamp_ns);
+                drop(sample);
+                if let Some(tx) = &self.windows_tx {
+                    self.windows.clear();
+                    self.estimator.next_windows(&mut self.windows);
+                    tx.send(WindowsSample::new(R::ID, info.sequence, &self.windows))?;
+                }
                 Ok(Outcome::Lines { lines, start_ns })
             }
             Input::Edges(rx) => {
@@ -115,8 +134,15 @@ impl<R: Robot> Estimating<R> {
 fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
     let settings = R::settings(s);
     let (k, noise) = (settings.intrinsics, settings.noise);
-    let mut work =
-        Estimating::<R> { estimator: R::estimator(s)?, width: k.width_px, height: k.height_px, last_sequence: None };
+    let mut work = Estimating::<R> {
+        estimator: R::estimator(s)?,
+        width: k.width_px,
+        height: k.height_px,
+        last_sequence: None,
+        windows_tx: None,
+        windows: Windows::full(),
+        spans: RowSpans::full(k.width_px, k.height_px),
+    };
     if let Some(path) = &cli.resume {
         let bad = |message: String| StageError::Stage { what: "the estimate to resume from", message };
         let bytes = std::fs::read(path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
@@ -129,6 +155,9 @@ fn run<R: Robot>(cli: &Cli, s: &R::Scenario) -> Result<(), StageError> {
         kinematics::NoiseModel::Rendered => Input::Frames(open_frames(node.node(), node.run())?.receiver()?),
         _ => Input::Edges(open::<EdgesSample>(node.node(), node.run())?.receiver()?),
     };
+    if noise == kinematics::NoiseModel::Rendered && settings.readout == robots::readout::Readout::Windows {
+        work.windows_tx = Some(open::<WindowsSample>(node.node(), node.run())?.sender()?);
+    }
     let lines_tx = open::<LinesSample>(node.node(), node.run())?.sender()?;
     let waitset = waitset()?;
     let new_input = waitset

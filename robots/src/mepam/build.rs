@@ -89,6 +89,7 @@ pub fn estimator(s: &MepamScenario) -> Result<MepamEstimator, BuildError> {
 
 /// MEPaM's estimator stage: the rods' lines and the pose they give, with
 /// the rod detector that reads rendered frames.
+#[derive(Debug, Clone)]
 pub struct Estimator {
     pub estimator: MepamEstimator,
     pub detector: MepamRodDetector,
@@ -126,6 +127,14 @@ impl EstimatorStage for Estimator {
     fn update_from_image(&mut self, image: &GreyImage<'_>, state_stamp_ns: u64) -> Lines<ARMS> {
         let result = self.estimator.update_from_image(image, &mut self.detector, self.trace.get_mut());
         self.lines(state_stamp_ns, result)
+    }
+
+    fn next_windows(&self, out: &mut kinematics::Windows) {
+        self.detector.edge_detector().next_windows(out);
+    }
+
+    fn missed_reads(&self) -> u32 {
+        self.detector.edge_detector().missed_reads()
     }
 
     fn resume(&mut self, lines: &Lines<ARMS>) {

@@ -91,6 +91,11 @@ impl MepamRodDetector {
         &self.config
     }
 
+    /// The edge detector (what it read of the last frame, the next windows).
+    pub fn edge_detector(&self) -> &EdgeDetector {
+        &self.detector
+    }
+
     /// Per rod: its two edges found in `image` around `estimator`'s
     /// prediction, or `None` when either is not found (or the rod's
     /// prediction has no arm point or projection). `trace`, when given,
@@ -101,6 +106,7 @@ impl MepamRodDetector {
         estimator: &MepamEstimator,
         mut trace: Option<&mut MepamDetectionTrace>,
     ) -> [Option<LegEdges>; ARMS] {
+        self.detector.begin_frame();
         let cfg = estimator.config();
         let (model, camera) = (&cfg.model, &cfg.camera);
         let k = camera.intrinsics;
