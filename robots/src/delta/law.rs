@@ -212,3 +212,6 @@ pub fn joint_line_interaction(
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod tests_reach;
