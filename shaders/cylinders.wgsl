@@ -45,6 +45,9 @@ struct Cylinder {
     lit: vec4<f32>,
     // p0·a + len, |p1|²
     ends: vec4<f32>,
+    // the limb lines (pixel lines, unit normals, the cylinder on the negative side)
+    limb0: vec4<f32>,
+    limb1: vec4<f32>,
 };
 
 struct Cylinders {
@@ -306,5 +309,103 @@ fn fs_list_centre_one(v: VertexOut) -> FragOut {
 fn fs_list_centre(v: VertexOut) -> FragOut {
     var out: FragOut;
     out.grey = vec4<f32>(shade_nearest(ray(list_centre(v))), 0.0, 0.0, 1.0);
+    return out;
+}
+
+// ---------------------------------------------------------------------------
+// Exact coverage (camera/src/coverage.rs `exact_limb_value`, in f32): pixels
+// crossed by one limb line (`second`: which) of their only candidate
+// (`own`), away from its ends. With t the depth (px) into the cylinder from
+// the line, the pixel's integral is ∫ L(t) I(t) dt, L the square's chord
+// along {t = const}, I read at the chord's midpoint; in τ = √t, three-point
+// Gauss–Legendre on each stretch between the corners' depths.
+
+// The side's intensity where the ray d meets it (the tangent point when it
+// passes just outside, by rounding).
+fn side_intensity(d: vec3<f32>, c: Cylinder) -> f32 {
+    let a = c.axis_len.xyz;
+    let pa = c.consts.x;
+    let da = dot(d, a);
+    let n2 = max(dot(d, d) - da * da, 1e-20);
+    let qb = 2.0 * (pa * da - dot(d, c.p0_radius.xyz));
+    let disc = max(qb * qb - 4.0 * n2 * c.consts.z, 0.0);
+    let t = (-qb - sqrt(disc)) / (2.0 * n2);
+    let s = t * da - pa;
+    let nl = (t * dot(d, params.light.xyz) - c.lit.x - s * c.lit.y) * c.lit.z;
+    return c.g_albedo.w * (params.shade.y + params.shade.z * max(nl, 0.0));
+}
+
+// The chord of the pixel square (centred at the origin) along the line
+// through o in direction d (unit): (length, the midpoint's offset along d).
+fn square_chord(o: vec2<f32>, d: vec2<f32>) -> vec2<f32> {
+    var lo = -1e30;
+    var hi = 1e30;
+    var out = false;
+    if (abs(d.x) > 1e-12) {
+        let a = (-0.5 - o.x) / d.x;
+        let b = (0.5 - o.x) / d.x;
+        lo = max(lo, min(a, b));
+        hi = min(hi, max(a, b));
+    } else {
+        out = out || abs(o.x) > 0.5;
+    }
+    if (abs(d.y) > 1e-12) {
+        let a = (-0.5 - o.y) / d.y;
+        let b = (0.5 - o.y) / d.y;
+        lo = max(lo, min(a, b));
+        hi = min(hi, max(a, b));
+    } else {
+        out = out || abs(o.y) > 0.5;
+    }
+    return select(vec2<f32>(max(hi - lo, 0.0), 0.5 * (lo + hi)), vec2<f32>(0.0, 0.0), out || !(hi > lo));
+}
+
+// One Gauss node at depth √t = tau: its weight times (I − background).
+fn exact_node(p: vec2<f32>, n: vec2<f32>, d: vec2<f32>, t_p: f32, tau: f32, c: Cylinder) -> f32 {
+    let o = n * (t_p - tau * tau);
+    let ch = square_chord(o, d);
+    let at = p + o + d * ch.y;
+    return select(0.0, 2.0 * tau * ch.x * (side_intensity(ray(at), c) - params.shade.x), ch.x > 0.0);
+}
+
+// The stretch between depths √a..√b (a ≤ b): three-point Gauss–Legendre in τ.
+fn exact_stretch(p: vec2<f32>, n: vec2<f32>, d: vec2<f32>, t_p: f32, a: f32, b: f32, c: Cylinder) -> f32 {
+    let lo = sqrt(a);
+    let hi = sqrt(b);
+    let mid = 0.5 * (lo + hi);
+    let half = 0.5 * (hi - lo);
+    let x = 0.7745966692414834 * half;
+    let sum = 0.5555555555555556 * (exact_node(p, n, d, t_p, mid - x, c) + exact_node(p, n, d, t_p, mid + x, c))
+        + 0.8888888888888888 * exact_node(p, n, d, t_p, mid, c);
+    return select(0.0, half * sum, hi > lo);
+}
+
+@fragment
+fn fs_list_exact(v: VertexOut) -> FragOut {
+    let p = list_centre(v);
+    let c = cylinders.items[draw.own];
+    let line = select(c.limb0, c.limb1, draw.second == 1u);
+    let n = line.xy;
+    let d = vec2<f32>(-n.y, n.x);
+    let t_p = -(dot(n, p) + line.z);
+    // the corners' depths, at least 0, sorted (a five-comparator network)
+    let k0 = max(t_p + 0.5 * n.x + 0.5 * n.y, 0.0);
+    let k1 = max(t_p - 0.5 * n.x + 0.5 * n.y, 0.0);
+    let k2 = max(t_p - 0.5 * n.x - 0.5 * n.y, 0.0);
+    let k3 = max(t_p + 0.5 * n.x - 0.5 * n.y, 0.0);
+    let a0 = min(k0, k1);
+    let a1 = max(k0, k1);
+    let a2 = min(k2, k3);
+    let a3 = max(k2, k3);
+    let s0 = min(a0, a2);
+    let s3 = max(a1, a3);
+    let b1 = max(a0, a2);
+    let b2 = min(a1, a3);
+    let s1 = min(b1, b2);
+    let s2 = max(b1, b2);
+    let acc = exact_stretch(p, n, d, t_p, s0, s1, c) + exact_stretch(p, n, d, t_p, s1, s2, c)
+        + exact_stretch(p, n, d, t_p, s2, s3, c);
+    var out: FragOut;
+    out.grey = vec4<f32>(params.shade.x + acc, 0.0, 0.0, 1.0);
     return out;
 }

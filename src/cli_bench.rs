@@ -19,6 +19,20 @@ pub enum PlacementArg {
 
 #[derive(Subcommand)]
 pub enum BenchCommand {
+    /// How near each way of integrating a pixel (4×4 and 8×8 supersamples,
+    /// each with and without exact coverage of the single-limb pixels) comes
+    /// to the f64 CPU reference at 32×32, on frames of the scene at its
+    /// start, half-way and its target: the rim pixels' grey-level error,
+    /// the detector's edge offset and the point's error. Writes
+    /// DIR/coverage-bench.json.
+    Coverage {
+        /// Scenario file (default: the first robot's default scene, built in).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Output directory. Default: out/bench.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// A rendered scene in lockstep, read out whole and in the estimator's
     /// windows, alternated over rounds: per readout the camera's time a
     /// frame (CPU part and device), the estimator's, frames/s, pixels
@@ -134,6 +148,7 @@ pub enum BenchCommand {
 /// Runs one `bench` subcommand.
 pub fn bench_cmd(what: BenchCommand) -> Result<(), RunError> {
     match what {
+        BenchCommand::Coverage { scenario, out } => bench_coverage_cmd(scenario, out),
         BenchCommand::Readout { ticks, rounds, scenario, out } => bench_readout_cmd(ticks, rounds, scenario, out),
         BenchCommand::Camera { frames, scenario, out } => bench_camera_cmd(frames, scenario, out),
         BenchCommand::Soak { minutes, runs, scenario, out } => {
@@ -184,4 +199,17 @@ fn bench_readout_cmd(
     }
     let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
     with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => bench::<R>(ticks, rounds, &out, s))?
+}
+
+fn bench_coverage_cmd(scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), RunError> {
+    fn bench<R: robots::Frames>(out: &Path, s: R::Scenario) -> Result<(), RunError> {
+        robots::output::create_dir(out)?;
+        let b = robots::bench_coverage::coverage_bench::<R>(&s, &mut |what| eprintln!("  {what} ..."))?;
+        robots::write_json(&out.join("coverage-bench.json"), &b)?;
+        println!("{}", robots::bench_coverage::coverage_table(&b));
+        println!("wrote {}/coverage-bench.json", out.display());
+        Ok(())
+    }
+    let out = out.unwrap_or_else(|| PathBuf::from("out/bench"));
+    with_scenario!(Scene::read_or_default(scenario.as_deref())?, R, s => bench::<R>(&out, s))?
 }

@@ -54,7 +54,8 @@ impl<B: Body> Camera<B> {
 
     /// Rendered frames (the device is set up here, once).
     pub fn rendered(body: B, camera: CameraModel, config: RenderConfig) -> Result<Self, CameraError> {
-        let renderer = Box::new(Renderer::new(camera.intrinsics, config.backend, config.samples_per_axis)?);
+        let renderer =
+            Box::new(Renderer::new(camera.intrinsics, config.backend, config.samples_per_axis, config.coverage)?);
         let view = View::Rendered {
             renderer,
             shading: config.shading,

@@ -15,14 +15,30 @@
 use kinematics::{Intrinsics, RowSpans};
 use nalgebra::{Vector2, Vector3};
 
+use crate::coverage::exact_limb_value;
 use crate::error::RenderError;
-use crate::rule::PixelRule;
+use crate::rule::{exact_limb, Coverage, PixelRule};
+
+/// The most supersamples per axis the reference takes (32 × 32: the
+/// accuracy reference of the others).
+pub const MAX_SAMPLES_PER_AXIS: u32 = 32;
 pub use crate::scene::quantise;
 use crate::scene::{proxy_quad, sample_lattice, sample_offset, shade_candidates, Scene};
 
 /// Render `scene` into `out` (`W × H` bytes, row-major, row `j` at `j·W`).
 pub fn render(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, out: &mut [u8]) -> Result<(), RenderError> {
-    render_windows(scene, k, samples_per_axis, out, &RowSpans::full(k.width_px, k.height_px))
+    render_windows(scene, k, samples_per_axis, Coverage::Supersampled, out, &RowSpans::full(k.width_px, k.height_px))
+}
+
+/// [`render`] with `coverage` for the mixed pixels.
+pub fn render_with(
+    scene: &Scene,
+    k: &Intrinsics,
+    samples_per_axis: u32,
+    coverage: Coverage,
+    out: &mut [u8],
+) -> Result<(), RenderError> {
+    render_windows(scene, k, samples_per_axis, coverage, out, &RowSpans::full(k.width_px, k.height_px))
 }
 
 /// [`render`] of the pixels `windows` holds only (each with the value
@@ -31,6 +47,7 @@ pub fn render_windows(
     scene: &Scene,
     k: &Intrinsics,
     samples_per_axis: u32,
+    coverage: Coverage,
     out: &mut [u8],
     windows: &RowSpans,
 ) -> Result<(), RenderError> {
@@ -38,14 +55,14 @@ pub fn render_windows(
     if out.len() != w * h || windows.size() != (k.width_px, k.height_px) {
         return Err(RenderError::BufferSize { expected: w * h, actual: out.len() });
     }
-    if samples_per_axis == 0 || samples_per_axis > 16 {
+    if samples_per_axis == 0 || samples_per_axis > MAX_SAMPLES_PER_AXIS {
         return Err(RenderError::Samples(samples_per_axis));
     }
     crate::gpu::fill_windows(out, windows, quantise(scene.shading.background));
     let k_inv = k.k_inv();
     let (m, g) = sample_lattice(samples_per_axis);
     let inv_m = 1.0 / f64::from(m);
-    let rule = PixelRule::new(scene, k, samples_per_axis);
+    let rule = PixelRule::with_coverage(scene, k, samples_per_axis, coverage);
     let (prepared, count) = (&rule.prepared, rule.count);
     // the pixels covered by some proxy: row spans per quad
     for cyl in scene.cylinders() {
@@ -62,6 +79,14 @@ pub fn render_windows(
                 out[j * w + i] = match samples {
                     0 => continue,
                     1 => quantise(shade_candidates(&centre, prepared, count, &scene.shading, mask)),
+                    s if exact_limb(s).is_some() => {
+                        let only = mask.trailing_zeros() as usize;
+                        let (Some(int), Some(c), Some(limb)) = (rule.interiors[only], prepared[only], exact_limb(s))
+                        else {
+                            continue;
+                        };
+                        quantise(exact_limb_value(&pixel, &int.lines[limb], &k_inv, &c, &scene.shading))
+                    }
                     _ => {
                         let mut acc = 0.0;
                         for s in 0..m {

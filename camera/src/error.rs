@@ -30,7 +30,7 @@ pub enum RenderError {
     ImageTooLarge { width: u32, height: u32, max: u32 },
     #[error("frame buffer has {actual} bytes, the image needs {expected}")]
     BufferSize { expected: usize, actual: usize },
-    #[error("supersamples per axis must be in [1, 16], got {0}")]
+    #[error("supersamples per axis must be in [1, 16] (32 for the CPU reference), got {0}")]
     Samples(u32),
     #[error("reading the frame back failed: {0}")]
     Readback(String),

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use crate::atlas::{Atlas, ATLAS_WIDTH};
 use crate::error::RenderError;
 use crate::pieces::{Piece, ProxyRect};
-use crate::rule::PixelRule;
+use crate::rule::{exact_limb, Coverage, PixelRule};
 use crate::scene::{Scene, MAX_CYLINDERS};
 
 const SHADER: &str = include_str!("../../shaders/cylinders.wgsl");
@@ -39,6 +39,10 @@ struct GpuCylinder {
     lit: [f32; 4],
     /// p0·a + len, |p1|²
     ends: [f32; 4],
+    /// The two limb lines (pixel lines, unit normals, the cylinder on the
+    /// negative side) for the exact-coverage pixels; zeros without them.
+    limb0: [f32; 4],
+    limb1: [f32; 4],
 }
 
 /// One draw call's uniform (shader `Draw`): a group's candidate set, its
@@ -202,11 +206,13 @@ pub struct GpuRenderer {
     quad_vertices: Vec<AtlasVertex>,
     vertex_capacity: usize,
     samples_per_axis: u32,
+    /// How mixed pixels are integrated.
+    coverage: Coverage,
     scene_layout: wgpu::BindGroupLayout,
     /// Groups shaded once: one candidate (`fs_list_centre_one`), more
     /// (`fs_list_centre`); with all samples: one candidate (`fs_list_one`),
-    /// two (`fs_list_two`), more (`fs_list`).
-    atlas_pipelines: [wgpu::RenderPipeline; 5],
+    /// two (`fs_list_two`), more (`fs_list`); exact coverage (`fs_list_exact`).
+    atlas_pipelines: [wgpu::RenderPipeline; 6],
     /// This frame's pieces (pieces.rs) and their pixel list (atlas.rs).
     pieces: Vec<Piece>,
     atlas: Atlas,
@@ -470,6 +476,7 @@ impl GpuRenderer {
             pipeline_for("vs_atlas", "fs_list_one"),
             pipeline_for("vs_atlas", "fs_list_two"),
             pipeline_for("vs_atlas", "fs_list"),
+            pipeline_for("vs_atlas", "fs_list_exact"),
         ];
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Device(format!("the built-in shader is invalid (a bug): {e}")));
@@ -491,6 +498,7 @@ impl GpuRenderer {
             quad_vertices: Vec::with_capacity(vertex_capacity),
             vertex_capacity,
             samples_per_axis,
+            coverage: Coverage::Supersampled,
             scene_layout: layout,
             atlas_pipelines,
             pieces: Vec::new(),
@@ -510,6 +518,15 @@ impl GpuRenderer {
         } else {
             Err(RenderError::BufferSize { expected, actual: out.len() })
         }
+    }
+
+    /// Integrates the mixed pixels with `coverage` from the next frame on.
+    pub fn set_coverage(&mut self, coverage: Coverage) {
+        self.coverage = coverage;
+    }
+
+    pub fn coverage(&self) -> Coverage {
+        self.coverage
     }
 
     pub fn adapter(&self) -> &AdapterDescription {
@@ -572,7 +589,7 @@ impl GpuRenderer {
         // the per-cylinder data of the pixel rule (rule.rs), which the rims'
         // classification needs too; slot i = the scene's cylinder i, a
         // degenerate cylinder keeps an empty slot
-        let rule = PixelRule::new(scene, &k, self.samples_per_axis);
+        let rule = PixelRule::with_coverage(scene, &k, self.samples_per_axis, self.coverage);
         let count = rule.count;
         let mut gpu_cyl = [GpuCylinder::zeroed(); MAX_CYLINDERS];
         let mut rects = [None; MAX_CYLINDERS];
@@ -591,6 +608,8 @@ impl GpuRenderer {
                     (p.radius_m * p.radius_m) as f32,
                 ],
                 ends: [(p.pa + p.len) as f32, (p.p0sq + 2.0 * p.len * p.pa + p.len * p.len) as f32, 0.0, 0.0],
+                limb0: rule.interiors[i].map_or([0.0; 4], |int| v3(&int.lines[0], 0.0)),
+                limb1: rule.interiors[i].map_or([0.0; 4], |int| v3(&int.lines[1], 0.0)),
             };
             rects[i] = ProxyRect::of(c, &k);
         }
@@ -623,17 +642,24 @@ impl GpuRenderer {
             }
             rows = place_group(&self.atlas.pixels[g.start as usize..g.end as usize], rows, aw, &mut self.lookup_data);
             let one = g.mask.count_ones() == 1;
-            let pipeline = if g.samples <= 1 { usize::from(!one) } else { 1 + (g.mask.count_ones() as usize).min(3) };
+            let limb = exact_limb(g.samples);
+            let pipeline = match limb {
+                Some(_) => 5,
+                None if g.samples <= 1 => usize::from(!one),
+                None => 1 + (g.mask.count_ones() as usize).min(3),
+            };
             self.atlas_runs.push((first, self.quad_vertices.len() as u32, self.draw_uniforms.len() as u32, pipeline));
             self.draw_uniforms.push(GpuDraw {
                 mask: g.mask,
                 own: g.mask.trailing_zeros(),
-                second: (g.mask & (g.mask - 1)).trailing_zeros().min(31),
+                // the second candidate, or the limb line of an exact group
+                second: limb.map_or((g.mask & (g.mask - 1)).trailing_zeros().min(31), |k| k as u32),
                 pad: [0; 61],
             });
         }
         let listed = self.atlas.pixels.len() as u64;
-        let samples = self.atlas.groups.iter().map(|g| u64::from(g.end - g.start) * u64::from(g.samples.max(1))).sum();
+        let samples =
+            self.atlas.groups.iter().map(|g| u64::from(g.end - g.start) * shading_evaluations(g.samples)).sum();
         if rows == 0 {
             self.last_timing =
                 FrameTiming { prepare: t0.elapsed(), shade: Duration::ZERO, submitted: None, listed, samples };
@@ -767,6 +793,15 @@ pub struct FrameTiming {
     /// Pixels listed and shaded, and the samples they took.
     pub listed: u64,
     pub samples: u64,
+}
+
+/// The intersections a pixel of sample count `samples` takes: its
+/// supersamples, or at most three stretches of the exact coverage's nodes.
+pub fn shading_evaluations(samples: u32) -> u64 {
+    match exact_limb(samples) {
+        Some(_) => 3 * crate::coverage::POINTS as u64,
+        None => u64::from(samples.max(1)),
+    }
 }
 
 /// Fills the pixels `windows` holds with `grey`.

@@ -17,6 +17,7 @@
 
 pub mod atlas;
 pub mod body;
+pub mod coverage;
 pub mod cpu;
 pub mod error;
 pub mod gpu;
@@ -32,5 +33,6 @@ pub use error::{CameraError, RenderError};
 pub use gpu::{set_mesa_runtime_dir, AdapterDescription, FrameTiming, GpuRenderer};
 pub use noise::add_gaussian_noise;
 pub use rendering::{Backend, RenderConfig, Renderer};
+pub use rule::Coverage;
 pub use scene::{Cylinder, Scene, Shading};
 pub use stage::CameraStage;

@@ -6,6 +6,7 @@ use kinematics::RowSpans;
 use crate::error::{CameraError, RenderError};
 use crate::gpu::GpuRenderer;
 use crate::noise::PixelNoise;
+use crate::rule::Coverage;
 use crate::scene::{Scene, Shading};
 
 /// Which renderer draws the frames.
@@ -23,6 +24,8 @@ pub struct RenderConfig {
     pub backend: Backend,
     /// Supersamples per pixel axis (N×N per pixel; 1 = point sampling).
     pub samples_per_axis: u32,
+    /// How mixed pixels are integrated (N > 1).
+    pub coverage: Coverage,
     /// Standard deviation of additive Gaussian pixel noise (grey levels); 0 = none.
     pub noise_sigma_grey: f64,
     pub seed: u64,
@@ -32,7 +35,14 @@ pub struct RenderConfig {
 
 impl Default for RenderConfig {
     fn default() -> Self {
-        Self { backend: Backend::Gpu, samples_per_axis: 4, noise_sigma_grey: 0.0, seed: 0, shading: Shading::default() }
+        Self {
+            backend: Backend::Gpu,
+            samples_per_axis: 4,
+            coverage: Coverage::default(),
+            noise_sigma_grey: 0.0,
+            seed: 0,
+            shading: Shading::default(),
+        }
     }
 }
 
@@ -50,7 +60,7 @@ pub(crate) enum Readout<'a> {
 /// A renderer, chosen at start-up.
 pub enum Renderer {
     Gpu(Box<GpuRenderer>),
-    Cpu { intrinsics: kinematics::Intrinsics, samples_per_axis: u32 },
+    Cpu { intrinsics: kinematics::Intrinsics, samples_per_axis: u32, coverage: Coverage },
 }
 
 impl Renderer {
@@ -58,14 +68,19 @@ impl Renderer {
         intrinsics: kinematics::Intrinsics,
         backend: Backend,
         samples_per_axis: u32,
+        coverage: Coverage,
     ) -> Result<Self, RenderError> {
         Ok(match backend {
-            Backend::Gpu => Self::Gpu(Box::new(GpuRenderer::new(intrinsics, samples_per_axis)?)),
+            Backend::Gpu => {
+                let mut g = GpuRenderer::new(intrinsics, samples_per_axis)?;
+                g.set_coverage(coverage);
+                Self::Gpu(Box::new(g))
+            }
             Backend::Cpu => {
-                if samples_per_axis == 0 || samples_per_axis > 16 {
+                if samples_per_axis == 0 || samples_per_axis > crate::cpu::MAX_SAMPLES_PER_AXIS {
                     return Err(RenderError::Samples(samples_per_axis));
                 }
-                Self::Cpu { intrinsics, samples_per_axis }
+                Self::Cpu { intrinsics, samples_per_axis, coverage }
             }
         })
     }
@@ -73,7 +88,9 @@ impl Renderer {
     pub fn render_into(&mut self, scene: &Scene, out: &mut [u8]) -> Result<(), RenderError> {
         match self {
             Self::Gpu(g) => g.render_into(scene, out),
-            Self::Cpu { intrinsics, samples_per_axis } => crate::cpu::render(scene, intrinsics, *samples_per_axis, out),
+            Self::Cpu { intrinsics, samples_per_axis, coverage } => {
+                crate::cpu::render_with(scene, intrinsics, *samples_per_axis, *coverage, out)
+            }
         }
     }
 
@@ -93,8 +110,8 @@ impl Renderer {
     pub fn render_windows(&mut self, scene: &Scene, out: &mut [u8], windows: &RowSpans) -> Result<(), RenderError> {
         match self {
             Self::Gpu(g) => g.render_windows(scene, out, windows),
-            Self::Cpu { intrinsics, samples_per_axis } => {
-                crate::cpu::render_windows(scene, intrinsics, *samples_per_axis, out, windows)
+            Self::Cpu { intrinsics, samples_per_axis, coverage } => {
+                crate::cpu::render_windows(scene, intrinsics, *samples_per_axis, *coverage, out, windows)
             }
         }
     }
@@ -137,10 +154,12 @@ impl Renderer {
         match self {
             Self::Gpu(g) => {
                 let a = g.adapter();
-                format!("wgpu {} on {} ({})", a.backend, a.name, a.driver)
+                let exact = if g.coverage() == Coverage::Exact { ", exact coverage of single-limb pixels" } else { "" };
+                format!("wgpu {} on {} ({}){exact}", a.backend, a.name, a.driver)
             }
-            Self::Cpu { samples_per_axis, .. } => {
-                format!("CPU reference renderer, {samples_per_axis}×{samples_per_axis} supersamples")
+            Self::Cpu { samples_per_axis, coverage, .. } => {
+                let exact = if *coverage == Coverage::Exact { ", exact coverage of single-limb pixels" } else { "" };
+                format!("CPU reference renderer, {samples_per_axis}×{samples_per_axis} supersamples{exact}")
             }
         }
     }

@@ -23,7 +23,7 @@ use nalgebra::{Vector2, Vector3};
 use crate::pieces::ImageCapsule;
 use crate::scene::{
     cull_reach, limb_lines, may_hit, sample_lattice, sample_offset, CapInterior, Interior, Prepared, Scene,
-    MAX_CYLINDERS,
+    MAX_CYLINDERS, PIXEL_REACH,
 };
 
 /// How far (px) beyond a limb line every sample must lie for the cylinder
@@ -57,6 +57,45 @@ impl Strip {
     }
 }
 
+/// The sample count of a pixel whose value is the exact coverage of limb
+/// line `k` of its only candidate ([`crate::coverage`]): `EXACT + k`.
+pub const EXACT: u32 = 1 << 24;
+
+/// The limb line (0 or 1) of an exact-coverage sample count, or `None`.
+#[inline]
+pub fn exact_limb(samples: u32) -> Option<usize> {
+    (samples == EXACT || samples == EXACT + 1).then(|| (samples - EXACT) as usize)
+}
+
+/// How a mixed pixel's value is integrated over its square.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Coverage {
+    /// All N² supersamples for every mixed pixel.
+    #[default]
+    Supersampled,
+    /// A pixel crossed by one limb line of its only candidate, away from
+    /// the cylinder's ends, takes the exact coverage of [`crate::coverage`];
+    /// every other mixed pixel its N² supersamples.
+    Exact,
+}
+
+/// The limb line (0 or 1) that alone crosses the pixel centred at `p`,
+/// away from the cylinder's ends (`int`'s slab): the other line lies
+/// beyond the whole pixel, this one within [`PIXEL_REACH`] of its centre.
+fn single_limb(int: &Interior, p: &Vector2<f64>) -> Option<usize> {
+    let s = (p - int.origin).dot(&int.dir);
+    if !(s >= int.s_min && s <= int.s_max) {
+        return None;
+    }
+    let v = int.lines.map(|l| l.x * p.x + l.y * p.y + l.z);
+    let near = |x: f64| x > -PIXEL_REACH && x < PIXEL_REACH;
+    match (near(v[0]), near(v[1])) {
+        (true, false) if v[1] <= -PIXEL_REACH => Some(0),
+        (false, true) if v[0] <= -PIXEL_REACH => Some(1),
+        _ => None,
+    }
+}
+
 /// A frame's per-cylinder data for the rule.
 #[derive(Debug, Clone)]
 pub struct PixelRule {
@@ -69,10 +108,18 @@ pub struct PixelRule {
     pub count: usize,
     /// Supersamples per pixel, `N²`.
     pub m: u32,
+    /// Whether single-limb pixels take the exact coverage (`N > 1` only).
+    pub exact: bool,
 }
 
 impl PixelRule {
+    /// The rule with every mixed pixel supersampled.
     pub fn new(scene: &Scene, k: &Intrinsics, samples_per_axis: u32) -> Self {
+        Self::with_coverage(scene, k, samples_per_axis, Coverage::Supersampled)
+    }
+
+    /// The rule with `coverage` for the mixed pixels.
+    pub fn with_coverage(scene: &Scene, k: &Intrinsics, samples_per_axis: u32, coverage: Coverage) -> Self {
         let everywhere = ImageCapsule::everywhere();
         let mut rule = Self {
             prepared: [None; MAX_CYLINDERS],
@@ -83,7 +130,9 @@ impl PixelRule {
             strips: [None; MAX_CYLINDERS],
             count: scene.cylinders().len().min(MAX_CYLINDERS),
             m: sample_lattice(samples_per_axis).0,
+            exact: false,
         };
+        rule.exact = coverage == Coverage::Exact && rule.m > 1;
         for (i, c) in scene.cylinders().iter().take(MAX_CYLINDERS).enumerate() {
             rule.prepared[i] = Prepared::new(c);
             rule.reach[i] = cull_reach(c, k);
@@ -142,7 +191,15 @@ impl PixelRule {
             let only = mask.trailing_zeros() as usize;
             let single = self.interiors[only].is_some_and(|int| int.contains_pixel(pixel))
                 || self.caps[only].is_some_and(|cap| cap.contains_ray(centre));
-            return (mask, if single { 1 } else { self.m });
+            if single {
+                return (mask, 1);
+            }
+            if self.exact {
+                if let Some(k) = self.interiors[only].and_then(|int| single_limb(&int, pixel)) {
+                    return (mask, EXACT + k as u32);
+                }
+            }
+            return (mask, self.m);
         }
         // a facing disc that hides every other candidate
         let members = |skip: usize| (0..self.count).filter(move |&y| y != skip && mask & (1 << y) != 0);

@@ -93,7 +93,7 @@ impl Scene {
 /// The search is `O(m³)` (12 µs for `m = 16`), so the renderers' per-frame
 /// calls find it in a table, filled on first use, for `N ≤ 16`.
 pub fn sample_lattice(samples_per_axis: u32) -> (u32, u32) {
-    static KNOWN: [std::sync::OnceLock<(u32, u32)>; 17] = [const { std::sync::OnceLock::new() }; 17];
+    static KNOWN: [std::sync::OnceLock<(u32, u32)>; 33] = [const { std::sync::OnceLock::new() }; 33];
     match KNOWN.get(samples_per_axis as usize) {
         Some(known) => *known.get_or_init(|| search_lattice(samples_per_axis)),
         None => search_lattice(samples_per_axis),

@@ -12,6 +12,7 @@
 //! robots, control laws or transport.
 
 pub mod detector;
+mod image;
 pub mod leg;
 pub mod silhouette;
 pub mod stage;

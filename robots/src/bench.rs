@@ -277,7 +277,7 @@ fn time_renderer(g: &mut GpuRenderer, scenes: &[Scene], frames: usize) -> Percen
 
 /// The accuracy samples of the configurations read so far.
 #[derive(Default)]
-struct Samples {
+pub(crate) struct Samples {
     edge_offset_px: Vec<f64>,
     edge_angle_px: Vec<f64>,
     depth_pct: Vec<f64>,
@@ -288,7 +288,7 @@ impl Samples {
     /// One configuration at `pose`: its exact edges and true lines (the
     /// estimator's from the exact edges), the lines read from its frame and
     /// the edge points and fitted edges they came from.
-    fn add<R: Frames>(
+    pub(crate) fn add<R: Frames>(
         &mut self,
         exact: &crate::robot::Edges<R>,
         truth: &Lines<R>,
@@ -323,7 +323,7 @@ impl Samples {
         }
     }
 
-    fn accuracy(&self, configurations: usize) -> Option<Accuracy> {
+    pub(crate) fn accuracy(&self, configurations: usize) -> Option<Accuracy> {
         let edge_offset_px = Percentiles::of(&self.edge_offset_px)?;
         let e = &self.end_effector;
         let sin = |s: &EndEffectorSample| s.error_mm * s.crossing_deg.to_radians().sin();

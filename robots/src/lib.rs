@@ -17,6 +17,7 @@
 //! services or the supervisor (it uses only `messages`' sample layouts).
 
 pub mod bench;
+pub mod bench_coverage;
 mod build;
 pub mod delta;
 pub mod experiments;

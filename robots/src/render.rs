@@ -19,6 +19,10 @@ pub fn render_config(r: &RenderSection, seed: u64, shading: Shading) -> RenderCo
             RendererName::Cpu => Backend::Cpu,
         },
         samples_per_axis: r.samples_per_axis,
+        coverage: match r.coverage {
+            scenario::CoverageName::Exact => camera::Coverage::Exact,
+            scenario::CoverageName::Supersampled => camera::Coverage::Supersampled,
+        },
         noise_sigma_grey: r.noise_sigma_grey,
         seed,
         shading,
@@ -73,6 +77,7 @@ mod tests {
         RenderConfig {
             backend: Backend::Cpu,
             samples_per_axis,
+            coverage: camera::Coverage::Supersampled,
             noise_sigma_grey: 0.0,
             seed: 1,
             shading: Shading::default(),

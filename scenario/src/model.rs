@@ -83,6 +83,21 @@ pub struct RenderSection {
     /// or `"full"` (every frame whole).
     #[serde(default)]
     pub readout: ReadoutName,
+    /// Optional: `"exact"` (a pixel crossed by one limb line of its only
+    /// cylinder, away from its ends, takes its exact coverage; every other
+    /// mixed pixel its supersamples) or `"supersampled"` (every mixed pixel
+    /// its N² supersamples).
+    #[serde(default)]
+    pub coverage: CoverageName,
+}
+
+/// How a mixed pixel's value is integrated.
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum CoverageName {
+    Exact,
+    #[default]
+    Supersampled,
 }
 
 /// How a rendering camera reads its frames out.

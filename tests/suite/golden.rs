@@ -159,6 +159,42 @@ fn gpu_frames_match_the_cpu_reference() {
     }
 }
 
+/// With exact coverage of the single-limb pixels, the GPU (f32) and the
+/// f64 CPU reference draw the same frames (the same tolerance), the frames
+/// differ from the supersampled ones on the rims only, and the fitted
+/// edges lie as near the true limbs.
+#[test]
+fn exact_coverage_frames_match_the_cpu_reference_and_their_edges_the_geometry() {
+    let mut g = gpu();
+    g.set_coverage(camera::Coverage::Exact);
+    let mut sampled = gpu();
+    let k = camera_model().intrinsics;
+    let (mut a, mut b, mut c) = (vec![0u8; 1280 * 1024], vec![0u8; 1280 * 1024], vec![0u8; 1280 * 1024]);
+    let (mut worst_exact, mut worst_sampled) = (0.0f64, 0.0f64);
+    for p in
+        [Vector2::new(0.0, 0.196), Vector2::new(-0.172, 0.030), Vector2::new(0.036, 0.082), Vector2::new(0.1, 0.25)]
+    {
+        let (scene, truth) = scene_at(p);
+        g.render_into(&scene, &mut a).unwrap();
+        cpu::render_with(&scene, &k, 4, camera::Coverage::Exact, &mut b).unwrap();
+        let (max, share, _) = compare(&a, &b);
+        assert!(max <= MAX_PIXEL_DIFF && share <= MAX_DIFFERING_SHARE, "at {p}: max {max}, share {share}");
+        sampled.render_into(&scene, &mut c).unwrap();
+        let changed = a.iter().zip(&c).filter(|(x, y)| x != y).count();
+        assert!(changed > 500 && changed < 20_000, "at {p}: {changed} pixels differ from 4 × 4");
+        for (offset, angle) in edge_errors(&a, &truth) {
+            worst_exact = worst_exact.max(offset.max(angle));
+        }
+        for (offset, angle) in edge_errors(&c, &truth) {
+            worst_sampled = worst_sampled.max(offset.max(angle));
+        }
+    }
+    // both sit at the locator's own floor (the shading's curvature at a
+    // limb): measured 0.0065 px exact, 0.0061 px 4 × 4
+    eprintln!("edges: exact coverage within {worst_exact:.4} px, 4 × 4 within {worst_sampled:.4} px");
+    assert!(worst_exact <= 0.01 && worst_sampled <= 0.01, "exact {worst_exact} px, 4 × 4 {worst_sampled} px");
+}
+
 /// Offset (at the middle of the fitted span) and angle error (as the
 /// displacement it causes at the span's ends) of each fitted edge against the
 /// analytic projection of the cylinder's limbs, in px.

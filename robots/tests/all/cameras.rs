@@ -69,8 +69,14 @@ fn small_mepam_camera() -> CameraModel {
 }
 
 fn mepam_cpu(samples_per_axis: u32, noise_sigma_grey: f64, seed: u64) -> Camera<mepam::build::Body> {
-    let cfg =
-        RenderConfig { backend: Backend::Cpu, samples_per_axis, noise_sigma_grey, seed, shading: mepam_dome_shading() };
+    let cfg = RenderConfig {
+        backend: Backend::Cpu,
+        samples_per_axis,
+        coverage: camera::Coverage::Supersampled,
+        noise_sigma_grey,
+        seed,
+        shading: mepam_dome_shading(),
+    };
     Camera::rendered(
         mepam::build::Body { robot: Mepam::thesis(), look: MepamLook::default() },
         small_mepam_camera(),

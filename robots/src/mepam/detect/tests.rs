@@ -38,7 +38,7 @@ fn a_rendered_frame_at_x0_gives_the_pose_to_hundredths_of_a_millimetre() {
     let k = camera.intrinsics;
     let scene = mepam_scene(&robot, &x0(), &camera, &MepamLook::default(), mepam_dome_shading()).unwrap();
     let mut frame = vec![0u8; k.width_px as usize * k.height_px as usize];
-    Renderer::new(k, Backend::Cpu, 8).unwrap().render_into(&scene, &mut frame).unwrap();
+    Renderer::new(k, Backend::Cpu, 8, camera::Coverage::Supersampled).unwrap().render_into(&scene, &mut frame).unwrap();
     let image = GreyImage::new(&frame, k.width_px, k.height_px).unwrap();
     let mut est = MepamEstimator::new(MepamEstimatorConfig::new(camera, robot), &x0()).unwrap();
     let mut detector = MepamRodDetector::new(MepamDetectorConfig::default());
