@@ -38,6 +38,9 @@ pub struct ReadoutTiming {
     pub bytes_per_frame: Percentiles,
     /// Windowed frames read again whole (a search reached outside its windows).
     pub read_again: u64,
+    /// What a frame costs with nothing to draw (windows that hold no pixel:
+    /// the scene, the pixel rule, the pieces, an empty list), ms; windows only.
+    pub nothing_to_draw_ms: Option<Percentiles>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -60,6 +63,7 @@ struct Collected {
     samples: Vec<f64>,
     bytes: Vec<f64>,
     read_again: u64,
+    nothing: Vec<f64>,
 }
 
 /// Runs `ticks` lockstep ticks of `s` with `readout`, adding each frame's costs.
@@ -70,6 +74,10 @@ fn run_once<R: Robot>(s: &R::Scenario, readout: Readout, ticks: u64, into: &mut 
         Readout::Windows => scenario::ReadoutName::Windows,
     };
     let mut st = Stages::<R>::build(&s)?;
+    let k = R::settings(&s).intrinsics;
+    let mut empty = kinematics::RowSpans::default();
+    empty.build(&kinematics::Windows::default(), k.width_px, k.height_px);
+    let mut scratch = vec![0u8; k.width_px as usize * k.height_px as usize];
     let period = R::settings(&s).period_s;
     let period_ns = R::settings(&s).period_ns();
     for k in 0..ticks {
@@ -88,6 +96,13 @@ fn run_once<R: Robot>(s: &R::Scenario, readout: Readout, ticks: u64, into: &mut 
             into.bytes.push(st.readout.spans().pixels() as f64);
         }
         into.read_again += st.readout.counts.read_again - again;
+        if readout == Readout::Windows {
+            // the same state drawn into windows that hold no pixel
+            let t = Instant::now();
+            if st.camera.capture_windows(&state, &empty, &mut scratch).is_ok() {
+                into.nothing.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+        }
         let command = st
             .controller
             .step(&state, &lines)
@@ -135,6 +150,7 @@ pub fn readout_bench<R: Robot>(
                 samples_shaded: p(&c.samples),
                 bytes_per_frame: p(&c.bytes),
                 read_again: c.read_again,
+                nothing_to_draw_ms: Percentiles::of(&c.nothing),
             }
         })
         .collect();
@@ -172,6 +188,14 @@ pub fn readout_table(b: &ReadoutBench) -> String {
             r.bytes_per_frame.p50,
             r.read_again
         );
+    }
+    for r in &b.readouts {
+        if let Some(p) = r.nothing_to_draw_ms {
+            t += &format!(
+                "\nwith nothing to draw (windows that hold no pixel) a frame costs p50 {:.3} ms, p99 {:.3}\n",
+                p.p50, p.p99
+            );
+        }
     }
     t
 }
