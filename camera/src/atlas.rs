@@ -34,6 +34,7 @@ use std::time::Instant;
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
+use kinematics::windows::row_extent;
 use kinematics::RowSpans;
 
 use crate::pieces::Piece;
@@ -476,7 +477,7 @@ fn for_each_pixel(
         return;
     }
     for y in (y0 as u32)..=(y1 as u32) {
-        let Some((x0, x1)) = row_extent(pts, f64::from(y)) else { continue };
+        let Some((x0, x1)) = row_extent(pts, f64::from(y), EDGE_PX) else { continue };
         let x0 = (x0 - EDGE_PX).ceil().max(0.0);
         let x1 = (x1 + EDGE_PX).floor().min(f64::from(width) - 1.0);
         if x0 <= x1 {
@@ -486,28 +487,6 @@ fn for_each_pixel(
             }
         }
     }
-}
-
-/// The x extent of the convex polygon along the line `y` (widened by
-/// [`EDGE_PX`] in y), or `None` when the line misses it.
-fn row_extent(pts: &[Vector2<f64>], y: f64) -> Option<(f64, f64)> {
-    let (y0, y1) = (y - EDGE_PX, y + EDGE_PX);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let n = pts.len();
-    for e in 0..n {
-        let (p, q) = (pts[e], pts[(e + 1) % n]);
-        let (a, b) = if p.y <= q.y { (p, q) } else { (q, p) };
-        if b.y < y0 || a.y > y1 {
-            continue;
-        }
-        let x_at = |yy: f64| if b.y - a.y < 1e-12 { a.x } else { a.x + (b.x - a.x) * (yy - a.y) / (b.y - a.y) };
-        for yy in [y0.max(a.y), y1.min(b.y)] {
-            let x = x_at(yy);
-            lo = lo.min(x);
-            hi = hi.max(x);
-        }
-    }
-    (lo <= hi).then_some((lo, hi))
 }
 
 #[cfg(test)]

@@ -96,7 +96,7 @@ impl RowSpans {
                 continue;
             }
             for y in (y0 as u32)..=(y1 as u32) {
-                let Some((a, b)) = row_extent(quad, f64::from(y)) else { continue };
+                let Some((a, b)) = row_extent(quad, f64::from(y), 0.0) else { continue };
                 let x0 = a.ceil().max(0.0);
                 let x1 = b.floor().min(f64::from(width) - 1.0);
                 if x0 <= x1 {
@@ -150,13 +150,12 @@ impl RowSpans {
         (self.width, self.height)
     }
 
-    /// Row `y`'s spans (`(0, width − 1)` for a full frame; none outside the image).
+    /// Row `y`'s spans for windows (none for a full frame, whose pixels
+    /// [`RowSpans::covers`] and [`RowSpans::each_in`] take as one span a
+    /// row; none outside the image).
     pub fn row(&self, y: u32) -> &[(u16, u16)] {
-        if y >= self.height {
+        if y >= self.height || self.full {
             return &[];
-        }
-        if self.full {
-            return &FULL_ROW;
         }
         &self.spans[self.rows[y as usize] as usize..self.rows[y as usize + 1] as usize]
     }
@@ -198,26 +197,22 @@ impl RowSpans {
     }
 }
 
-/// A full frame's one span per row (its end clipped by [`RowSpans::row`]'s
-/// users through `covers` and `each_in`; `row` itself is for windows).
-static FULL_ROW: [(u16, u16); 1] = [(0, u16::MAX)];
-
-/// The x extent of the convex polygon `pts` along the horizontal line `y`,
-/// or `None` when the line misses it.
-pub fn row_extent(pts: &[Vector2<f64>], y: f64) -> Option<(f64, f64)> {
+/// The x extent of the convex polygon `pts` over the horizontal band
+/// `[y − reach, y + reach]` (the line `y` for `reach = 0`), or `None` when
+/// the band misses it.
+pub fn row_extent(pts: &[Vector2<f64>], y: f64, reach: f64) -> Option<(f64, f64)> {
+    let (y0, y1) = (y - reach, y + reach);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let n = pts.len();
     for e in 0..n {
         let (p, q) = (pts[e], pts[(e + 1) % n]);
         let (a, b) = if p.y <= q.y { (p, q) } else { (q, p) };
-        if b.y < y || a.y > y {
+        if b.y < y0 || a.y > y1 {
             continue;
         }
-        if b.y - a.y < 1e-12 {
-            lo = lo.min(a.x.min(b.x));
-            hi = hi.max(a.x.max(b.x));
-        } else {
-            let x = a.x + (b.x - a.x) * (y - a.y) / (b.y - a.y);
+        let x_at = |yy: f64| if b.y - a.y < 1e-12 { a.x } else { a.x + (b.x - a.x) * (yy - a.y) / (b.y - a.y) };
+        for yy in [y0.max(a.y), y1.min(b.y)] {
+            let x = x_at(yy);
             lo = lo.min(x);
             hi = hi.max(x);
         }

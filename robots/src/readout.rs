@@ -95,10 +95,6 @@ impl<E> FrameReadout<E> {
         }
     }
 
-    pub fn readout(&self) -> Readout {
-        self.readout
-    }
-
     /// Before every windowed capture, fills the frame with `grey`: the
     /// pixels outside the windows then hold it, where a read would show.
     pub fn poison_outside_windows(&mut self, grey: u8) {
@@ -108,11 +104,6 @@ impl<E> FrameReadout<E> {
     /// The pixels the last frame held (every pixel for a whole one).
     pub fn spans(&self) -> &RowSpans {
         &self.spans
-    }
-
-    /// The next frame is read out whole (after a restart, a resume).
-    pub fn ask_whole(&mut self) {
-        self.windows.full = true;
     }
 }
 
@@ -170,8 +161,10 @@ impl<E: EstimatorStage + Clone> FrameReadout<E> {
                 estimator.update_from_image(&image(&self.frame, w, h)?, state_stamp_ns)
             }
         };
-        self.windows.clear();
-        estimator.next_windows(&mut self.windows);
+        if self.readout == Readout::Windows {
+            self.windows.clear();
+            estimator.next_windows(&mut self.windows);
+        }
         Ok(lines)
     }
 }
