@@ -191,6 +191,60 @@ mod accuracy {
         acc / f64::from(N * N)
     }
 
+    fn slim_cylinders() -> Scene {
+        let mut scene = Scene::new(Shading::default());
+        let c =
+            |p0: [f64; 3], p1: [f64; 3], r: f64| Cylinder { p0: p0.into(), p1: p1.into(), radius_m: r, albedo: 0.8 };
+        scene.push(c([-0.2, -0.15, 1.0], [0.15, 0.05, 1.1], 0.008));
+        scene.push(c([0.1, -0.18, 0.9], [0.12, 0.16, 1.3], 0.012));
+        scene.push(c([-0.25, 0.12, 1.2], [0.2, 0.14, 1.25], 0.006));
+        scene
+    }
+
+    /// With exact coverage no pixel whose square the side of a cylinder
+    /// covers loses that cylinder, not even one none of whose supersamples
+    /// hit it (a slanted limb line cuts the corner of a pixel whose centre
+    /// lies up to 0.71 px beyond it).
+    #[test]
+    fn no_covered_pixel_loses_its_cylinder() {
+        let k = Intrinsics::centred(400, 300, 700.0, 700.0);
+        let k_inv = k.k_inv();
+        let scene = slim_cylinders();
+        let exact = PixelRule::with_coverage(&scene, &k, 4, Coverage::Exact);
+        let corners = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)];
+        let (mut corner_cut, mut checked) = (0, 0);
+        for y in 0..k.height_px {
+            for x in 0..k.width_px {
+                let p = Vector2::new(f64::from(x), f64::from(y));
+                let (mask, samples) = exact.classify(&p, &(k_inv * Vector3::new(p.x, p.y, 1.0)), u32::MAX);
+                // a supersampled pixel drops a cylinder no sample hits: its value is the same
+                if samples == exact.m {
+                    continue;
+                }
+                for (i, int) in exact.interiors.iter().enumerate().take(exact.count) {
+                    let Some(int) = int else { continue };
+                    let s = (p - int.origin).dot(&int.dir);
+                    // away from the ends the side's image is the strip between the limb lines
+                    let depth = |l: &Vector3<f64>| {
+                        corners
+                            .iter()
+                            .map(|(dx, dy)| -(l.x * (p.x + dx) + l.y * (p.y + dy) + l.z))
+                            .fold(f64::MIN, f64::max)
+                    };
+                    let (d0, d1) = (depth(&int.lines[0]), depth(&int.lines[1]));
+                    if !(s >= int.s_min && s <= int.s_max && d0 > 1e-3 && d1 > 1e-3) {
+                        continue;
+                    }
+                    checked += 1;
+                    let centre_beyond = int.lines.iter().any(|l| l.x * p.x + l.y * p.y + l.z > 0.5);
+                    corner_cut += usize::from(centre_beyond);
+                    assert!(mask & (1 << i) != 0, "pixel ({x}, {y}) is covered by cylinder {i} but lost it");
+                }
+            }
+        }
+        assert!(checked > 1000 && corner_cut > 20, "{checked} covered pixels, {corner_cut} cut at a corner only");
+    }
+
     /// On single-limb pixels of slim cylinders at several slants and depths,
     /// the exact coverage lies within 0.02 grey levels of the brute-force
     /// integral (measured: 0.0064), where 4 × 4 supersamples are off by up
@@ -199,12 +253,7 @@ mod accuracy {
     fn single_limb_pixels_match_the_brute_force_integral() {
         let k = Intrinsics::centred(400, 300, 700.0, 700.0);
         let k_inv = k.k_inv();
-        let mut scene = Scene::new(Shading::default());
-        let c =
-            |p0: [f64; 3], p1: [f64; 3], r: f64| Cylinder { p0: p0.into(), p1: p1.into(), radius_m: r, albedo: 0.8 };
-        scene.push(c([-0.2, -0.15, 1.0], [0.15, 0.05, 1.1], 0.008));
-        scene.push(c([0.1, -0.18, 0.9], [0.12, 0.16, 1.3], 0.012));
-        scene.push(c([-0.25, 0.12, 1.2], [0.2, 0.14, 1.25], 0.006));
+        let scene = slim_cylinders();
         let s = scene.shading;
         let exact = PixelRule::with_coverage(&scene, &k, 4, Coverage::Exact);
         let (mut worst_exact, mut worst_4, mut count, mut seen) = (0.0f64, 0.0f64, 0, 0);

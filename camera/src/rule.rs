@@ -6,10 +6,14 @@
 //! ([`may_hit`]). A pixel with no candidate is background; one wholly inside
 //! the smooth side of its only candidate ([`Interior`]), inside an end disc
 //! facing the camera ([`CapInterior`]), or where such a disc hides every
-//! other candidate, is shaded once at its centre; every other pixel takes
-//! all `m = N²` supersamples. Last, a candidate none of whose samples lies
+//! other candidate, is shaded once at its centre; with exact coverage
+//! ([`Coverage::Exact`]) one crossed by a single limb line of its only
+//! candidate takes [`crate::coverage`]'s exact value, and there the
+//! candidates are those whose limb lines let them reach the pixel's square;
+//! every other pixel takes all `m = N²` supersamples. Last, a candidate none of whose samples lies
 //! between its limb lines ([`limb_lines`]) is dropped from the pixel's set
-//! (none can hit it), after the sample count is set: the pixel's value is
+//! (none can hit it; for a pixel of exact coverage, none of its square's
+//! points), after the sample count is set: the pixel's value is
 //! the same, its work smaller, and a pixel left with no candidate is
 //! background (every sample missed). The CPU reference renderer (camera/src/cpu.rs)
 //! applies it to every pixel of the proxies; the GPU renderer
@@ -36,6 +40,9 @@ const STRIP_MARGIN_PX: f64 = 0.01;
 struct Strip {
     lines: [Vector3<f64>; 2],
     reach: [f64; 2],
+    /// The same for any point of the pixel's square (an exact-coverage
+    /// pixel integrates the whole square, not the samples).
+    square: [f64; 2],
 }
 
 impl Strip {
@@ -46,14 +53,17 @@ impl Strip {
             (0..m).map(|s| sample_offset(s, m, g)).map(|(du, dv)| -(l.x * du + l.y * dv)).fold(0.0, f64::max)
                 + STRIP_MARGIN_PX
         });
-        Some(Self { lines, reach })
+        let square = lines.map(|l| 0.5 * (l.x.abs() + l.y.abs()) + STRIP_MARGIN_PX);
+        Some(Self { lines, reach, square })
     }
 
-    /// Whether every sample of the pixel centred at `p` lies beyond a line.
+    /// Whether every sample of the pixel centred at `p` lies beyond a line
+    /// (with `whole`, every point of its square).
     #[inline]
-    fn misses(&self, p: &Vector2<f64>) -> bool {
+    fn misses(&self, p: &Vector2<f64>, whole: bool) -> bool {
+        let reach = if whole { &self.square } else { &self.reach };
         let f = |i: usize| self.lines[i].x * p.x + self.lines[i].y * p.y + self.lines[i].z;
-        f(0) > self.reach[0] || f(1) > self.reach[1]
+        f(0) > reach[0] || f(1) > reach[1]
     }
 }
 
@@ -148,24 +158,57 @@ impl PixelRule {
 
     /// The candidates among `set` (bit `i` = cylinder `i`) of the pixel
     /// centred at `pixel`, whose centre ray is `centre`, and the samples it
-    /// takes: 0 (no candidate), 1 or `m`.
+    /// takes: 0 (no candidate), 1, `m` or an exact-coverage code
+    /// ([`EXACT`]). With exact coverage a pixel with several candidates of
+    /// which only one can reach its square is decided on that one alone.
     #[inline]
     pub fn classify(&self, pixel: &Vector2<f64>, centre: &Vector3<f64>, set: u32) -> (u32, u32) {
-        let (mask, samples) = self.candidates(pixel, centre, set);
-        // drop the candidates that no sample can see
-        let (mut seen, mut bits) = (mask, mask);
-        while bits != 0 {
-            let ci = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            if self.strips[ci].is_some_and(|s| s.misses(pixel)) {
-                seen &= !(1 << ci);
+        let (mut mask, mut samples) = self.candidates(pixel, centre, set);
+        if self.exact && mask.count_ones() > 1 {
+            let touching = self.seen(pixel, mask, true);
+            if touching.count_ones() == 1 {
+                (mask, samples) = (touching, self.alone(touching.trailing_zeros() as usize, pixel, centre));
             }
         }
+        // drop the candidates that no sample can see (no point of the
+        // square, for an exact-coverage pixel)
+        let seen = self.seen(pixel, mask, exact_limb(samples).is_some());
         if seen == 0 {
             (0, 0)
         } else {
             (seen, samples)
         }
+    }
+
+    /// The candidates in `mask` of which a sample (with `whole`, a point of
+    /// the square) of the pixel centred at `pixel` lies between the limb lines.
+    #[inline]
+    fn seen(&self, pixel: &Vector2<f64>, mask: u32, whole: bool) -> u32 {
+        let (mut seen, mut bits) = (mask, mask);
+        while bits != 0 {
+            let ci = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if self.strips[ci].is_some_and(|s| s.misses(pixel, whole)) {
+                seen &= !(1 << ci);
+            }
+        }
+        seen
+    }
+
+    /// The samples of a pixel whose only candidate is cylinder `only`.
+    #[inline]
+    fn alone(&self, only: usize, pixel: &Vector2<f64>, centre: &Vector3<f64>) -> u32 {
+        let single = self.interiors[only].is_some_and(|int| int.contains_pixel(pixel))
+            || self.caps[only].is_some_and(|cap| cap.contains_ray(centre));
+        if single {
+            return 1;
+        }
+        if self.exact {
+            if let Some(k) = self.interiors[only].and_then(|int| single_limb(&int, pixel)) {
+                return EXACT + k as u32;
+            }
+        }
+        self.m
     }
 
     /// [`PixelRule::classify`] before the limb-line test.
@@ -188,18 +231,7 @@ impl PixelRule {
             return (mask, 1);
         }
         if mask.count_ones() == 1 {
-            let only = mask.trailing_zeros() as usize;
-            let single = self.interiors[only].is_some_and(|int| int.contains_pixel(pixel))
-                || self.caps[only].is_some_and(|cap| cap.contains_ray(centre));
-            if single {
-                return (mask, 1);
-            }
-            if self.exact {
-                if let Some(k) = self.interiors[only].and_then(|int| single_limb(&int, pixel)) {
-                    return (mask, EXACT + k as u32);
-                }
-            }
-            return (mask, self.m);
+            return (mask, self.alone(mask.trailing_zeros() as usize, pixel, centre));
         }
         // a facing disc that hides every other candidate
         let members = |skip: usize| (0..self.count).filter(move |&y| y != skip && mask & (1 << y) != 0);
