@@ -8,9 +8,7 @@
 //! facing the camera ([`CapInterior`]), or where such a disc hides every
 //! other candidate, is shaded once at its centre; with exact coverage
 //! ([`Coverage::Exact`]) one crossed by a single limb line of its only
-//! candidate takes [`crate::coverage`]'s exact value, and there the
-//! candidates are those whose limb lines let them reach the pixel's square;
-//! every other pixel takes all `m = N²` supersamples. Last, a candidate none of whose samples lies
+//! candidate takes [`crate::coverage`]'s exact value; every other pixel takes all `m = N²` supersamples. Last, a candidate none of whose samples lies
 //! between its limb lines ([`limb_lines`]) is dropped from the pixel's set
 //! (none can hit it; for a pixel of exact coverage, none of its square's
 //! points), after the sample count is set: the pixel's value is
@@ -159,17 +157,10 @@ impl PixelRule {
     /// The candidates among `set` (bit `i` = cylinder `i`) of the pixel
     /// centred at `pixel`, whose centre ray is `centre`, and the samples it
     /// takes: 0 (no candidate), 1, `m` or an exact-coverage code
-    /// ([`EXACT`]). With exact coverage a pixel with several candidates of
-    /// which only one can reach its square is decided on that one alone.
+    /// ([`EXACT`]).
     #[inline]
     pub fn classify(&self, pixel: &Vector2<f64>, centre: &Vector3<f64>, set: u32) -> (u32, u32) {
-        let (mut mask, mut samples) = self.candidates(pixel, centre, set);
-        if self.exact && mask.count_ones() > 1 {
-            let touching = self.seen(pixel, mask, true);
-            if touching.count_ones() == 1 {
-                (mask, samples) = (touching, self.alone(touching.trailing_zeros() as usize, pixel, centre));
-            }
-        }
+        let (mask, samples) = self.candidates(pixel, centre, set);
         // drop the candidates that no sample can see (no point of the
         // square, for an exact-coverage pixel)
         let seen = self.seen(pixel, mask, exact_limb(samples).is_some());

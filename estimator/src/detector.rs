@@ -541,7 +541,7 @@ pub(crate) const PIXEL_MARGIN: i64 = 3;
 /// biasing the edge by more than ~0.002 px instead of ~0.008 px.
 /// `None` without contrast of the sign `polarity` (+1: the leg side
 /// brighter) or when the edge leaves the window.
-fn locate_pixels(p: &[f64], i: usize, t2: f64, polarity: f64) -> Option<f64> {
+pub fn locate_pixels(p: &[f64], i: usize, t2: f64, polarity: f64) -> Option<f64> {
     let x = locate_window(p, i, t2, polarity)?;
     if x.abs() <= 0.5 {
         return Some(x);
