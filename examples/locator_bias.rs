@@ -75,7 +75,10 @@ fn bias<R: Frames>(s: R::Scenario) -> Result<(), Box<dyn std::error::Error>> {
             lattice(p, mask, (f64::from(rule.m)).sqrt().round() as u32)
         }
     };
-    let names: Vec<&str> = ["area (brute)", "area, quantised"].into_iter().chain(rules.iter().map(|r| r.0)).collect();
+    let names: Vec<String> = ["area (brute)".to_string(), "area, quantised".to_string()]
+        .into_iter()
+        .chain(rules.iter().flat_map(|r| [format!("{}, quantised", r.0), r.0.to_string()]))
+        .collect();
     println!("{}: signed point offset from the limb (px, outward +), mean / rms over rows", R::NAME);
     println!("cyl limb  rows  n.L@limb  {}", names.iter().map(|n| format!("{n:>20}")).collect::<String>());
     for (ci, cyl) in scene.cylinders().iter().enumerate() {
@@ -118,7 +121,9 @@ fn bias<R: Frames>(s: R::Scenario) -> Result<(), Box<dyn std::error::Error>> {
                 profiles.push(area.clone());
                 profiles.push(area.iter().map(|v| v.round()).collect());
                 for (_, rule) in &rules {
-                    profiles.push(pts.iter().map(|p| 255.0 * ruled(rule, p)).collect());
+                    let v: Vec<f64> = pts.iter().map(|p| 255.0 * ruled(rule, p)).collect();
+                    profiles.push(v.iter().map(|v| v.round()).collect());
+                    profiles.push(v);
                 }
                 let foot = if rows { Vector2::new(x_p, c - 1.0) } else { Vector2::new(c - 1.0, x_p) };
                 lit += shade(&(foot - Vector2::new(l.x, l.y) * 0.02), mask);

@@ -61,8 +61,9 @@ pub enum EdgeLocator {
     /// linear (through the two pixels beyond the window on that side) the
     /// edge's crossing of the row's centre line follows, exact at every phase
     /// and slope for a straight edge between linear shadings. What is left is
-    /// the shading's curvature right at a limb (~0.002–0.005 px on the
-    /// rendered legs) and the renderer's own coverage error.
+    /// the shading's curvature right at a lit limb (0.0013–0.0074 px on the
+    /// five-bar's, none where the limb is unlit; `examples/locator_bias.rs`),
+    /// 8-bit rounding and the renderer's own coverage error.
     #[default]
     PixelArea,
     /// Where the profile crosses the mid-level of its two sides (each side
@@ -535,10 +536,11 @@ pub(crate) const PIXEL_MARGIN: i64 = 3;
 /// `Σ_{i−1}^{i+1} p = ∫₋₁.₅ˣ G + ∫ₓ¹·⁵ B + (B′ − G′) t²/24`, exactly, while
 /// the edge stays inside the window over the pixel's height
 /// (`|x| + |t|/2 ≤ 1.5`). The quadratic's root nearest to the peak, found
-/// once more around the pixel the edge is in when that is not `i`. Reading
-/// the leg side's level this close to the edge (rather than 3–4 px inside)
-/// keeps the shading's curvature at a lit limb (its square-root rise) from
-/// biasing the edge by more than ~0.002 px instead of ~0.008 px.
+/// once more around the pixel the edge is in when that is not `i`. The leg
+/// side's level is read this close to the edge (rather than 3–4 px inside)
+/// because the shading at a lit limb rises as the square root of the
+/// distance from it, which a line through farther pixels misses by more;
+/// through these it is 0.0013–0.0074 px on the five-bar's lit limbs.
 /// `None` without contrast of the sign `polarity` (+1: the leg side
 /// brighter) or when the edge leaves the window.
 pub fn locate_pixels(p: &[f64], i: usize, t2: f64, polarity: f64) -> Option<f64> {
