@@ -62,8 +62,9 @@ struct Cylinders {
 struct Draw {
     mask: u32,
     own: u32,
-    // the second candidate (fs_list_two)
+    // the second candidate (fs_list_two), and the third (fs_list_three)
     second: u32,
+    third: u32,
 };
 @group(1) @binding(0) var<uniform> draw: Draw;
 
@@ -287,6 +288,48 @@ fn fs_list(v: VertexOut) -> FragOut {
     var acc = 0.0;
     for (var s = 0u; s < SAMPLES; s = s + 1u) {
         acc = acc + shade_nearest(list_sample(d0, s));
+    }
+    var out: FragOut;
+    out.grey = vec4<f32>(acc / f32(SAMPLES), 0.0, 0.0, 1.0);
+    return out;
+}
+
+// The nearest hit along d of the candidates c1, c2, c3 (in the order of
+// their bits), shaded: `shade_nearest` over a set of three, with the loop
+// over its bits unrolled (llvmpipe's loop costs as much as an intersection).
+fn shade_nearest_three(d: vec3<f32>, c1: Cylinder, c2: Cylinder, c3: Cylinder) -> f32 {
+    var best_t = -1.0;
+    var best_n = vec3<f32>(0.0, 0.0, 0.0);
+    var best_albedo = 0.0;
+    let h1 = intersect(d, c1);
+    let nearer1 = h1.x > 0.0 && (best_t < 0.0 || h1.x < best_t);
+    best_t = select(best_t, h1.x, nearer1);
+    best_n = select(best_n, h1.yzw, nearer1);
+    best_albedo = select(best_albedo, c1.g_albedo.w, nearer1);
+    let h2 = intersect(d, c2);
+    let nearer2 = h2.x > 0.0 && (best_t < 0.0 || h2.x < best_t);
+    best_t = select(best_t, h2.x, nearer2);
+    best_n = select(best_n, h2.yzw, nearer2);
+    best_albedo = select(best_albedo, c2.g_albedo.w, nearer2);
+    let h3 = intersect(d, c3);
+    let nearer3 = h3.x > 0.0 && (best_t < 0.0 || h3.x < best_t);
+    best_t = select(best_t, h3.x, nearer3);
+    best_n = select(best_n, h3.yzw, nearer3);
+    best_albedo = select(best_albedo, c3.g_albedo.w, nearer3);
+    return shade(best_t, best_n, best_albedo);
+}
+
+// Groups with three candidates (`own`, `second`, `third`), all m samples:
+// `fs_list`'s values, the cylinders read once, outside the loop.
+@fragment
+fn fs_list_three(v: VertexOut) -> FragOut {
+    let d0 = first_sample(list_centre(v));
+    let c1 = cylinders.items[draw.own];
+    let c2 = cylinders.items[draw.second];
+    let c3 = cylinders.items[draw.third];
+    var acc = 0.0;
+    for (var s = 0u; s < SAMPLES; s = s + 1u) {
+        acc = acc + shade_nearest_three(list_sample(d0, s), c1, c2, c3);
     }
     var out: FragOut;
     out.grey = vec4<f32>(acc / f32(SAMPLES), 0.0, 0.0, 1.0);

@@ -46,14 +46,16 @@ struct GpuCylinder {
 }
 
 /// One draw call's uniform (shader `Draw`): a group's candidate set, its
-/// first candidate and its second (the sample count is a pipeline constant).
+/// first candidate, its second and its third (the sample count is a
+/// pipeline constant).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct GpuDraw {
     mask: u32,
     own: u32,
     second: u32,
-    pad: [u32; 61],
+    third: u32,
+    pad: [u32; 60],
 }
 
 /// Bytes between draw uniforms (dynamic offsets need 256-byte alignment).
@@ -211,8 +213,9 @@ pub struct GpuRenderer {
     scene_layout: wgpu::BindGroupLayout,
     /// Groups shaded once: one candidate (`fs_list_centre_one`), more
     /// (`fs_list_centre`); with all samples: one candidate (`fs_list_one`),
-    /// two (`fs_list_two`), more (`fs_list`); exact coverage (`fs_list_exact`).
-    atlas_pipelines: [wgpu::RenderPipeline; 6],
+    /// two (`fs_list_two`), four or more (`fs_list`); exact coverage
+    /// (`fs_list_exact`); all samples of three candidates (`fs_list_three`).
+    atlas_pipelines: [wgpu::RenderPipeline; 7],
     /// This frame's pieces (pieces.rs) and their pixel list (atlas.rs).
     pieces: Vec<Piece>,
     atlas: Atlas,
@@ -477,6 +480,7 @@ impl GpuRenderer {
             pipeline_for("vs_atlas", "fs_list_two"),
             pipeline_for("vs_atlas", "fs_list"),
             pipeline_for("vs_atlas", "fs_list_exact"),
+            pipeline_for("vs_atlas", "fs_list_three"),
         ];
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Device(format!("the built-in shader is invalid (a bug): {e}")));
@@ -646,15 +650,19 @@ impl GpuRenderer {
             let pipeline = match limb {
                 Some(_) => 5,
                 None if g.samples <= 1 => usize::from(!one),
+                None if g.mask.count_ones() == 3 => 6,
                 None => 1 + (g.mask.count_ones() as usize).min(3),
             };
+            // the candidates after the first
+            let rest = g.mask & (g.mask - 1);
             self.atlas_runs.push((first, self.quad_vertices.len() as u32, self.draw_uniforms.len() as u32, pipeline));
             self.draw_uniforms.push(GpuDraw {
                 mask: g.mask,
                 own: g.mask.trailing_zeros(),
                 // the second candidate, or the limb line of an exact group
-                second: limb.map_or((g.mask & (g.mask - 1)).trailing_zeros().min(31), |k| k as u32),
-                pad: [0; 61],
+                second: limb.map_or(rest.trailing_zeros().min(31), |k| k as u32),
+                third: (rest & rest.wrapping_sub(1)).trailing_zeros().min(31),
+                pad: [0; 60],
             });
         }
         let listed = self.atlas.pixels.len() as u64;
