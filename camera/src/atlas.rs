@@ -453,6 +453,16 @@ impl Atlas {
     }
 }
 
+/// Whether `windows` hold a pixel that a piece inside the convex polygon
+/// `pts` could list (a pixel centre within [`EDGE_PX`] of it, as
+/// [`Atlas::build`] lists them).
+pub fn meets_windows(pts: &[Vector2<f64>], windows: &RowSpans) -> bool {
+    let (width, height) = windows.size();
+    let mut any = false;
+    for_each_pixel(pts, width, height, &(0..height), Some(windows), |_, _| any = true);
+    any
+}
+
 /// The area of a convex polygon.
 fn polygon_area(pts: &[Vector2<f64>]) -> f64 {
     let n = pts.len();

@@ -617,7 +617,15 @@ impl GpuRenderer {
             };
             rects[i] = ProxyRect::of(c, &k);
         }
-        crate::pieces::build(&rects[..count], &rule.interiors[..count], &mut self.pieces);
+        // in windows, the pieces of the cylinders whose quads (grown by a
+        // pixel, for the clipped pieces' rounding) hold a window pixel
+        let wanted = match windows {
+            Some(w) if !w.is_full() => (0..count)
+                .filter(|&i| rects[i].is_some_and(|r| crate::atlas::meets_windows(&r.corners(1.0), w)))
+                .fold(0, |m, i| m | 1 << i),
+            _ => u32::MAX,
+        };
+        crate::pieces::build_some(&rects[..count], &rule.interiors[..count], wanted, &mut self.pieces);
         self.atlas.build(&self.pieces, &rule, &k_inv, windows);
         // each group in its own bands of the atlas (see `band_texel`), covered by at most three rectangles
         let aw = self.atlas_width;

@@ -292,9 +292,18 @@ pub struct Piece {
 /// `rects[i]` and `interiors[i]` belong to cylinder `i` (bit `i` of the
 /// masks); `interiors` are all `None` for point sampling.
 pub fn build(rects: &[Option<ProxyRect>], interiors: &[Option<Interior>], out: &mut Vec<Piece>) {
+    build_some(rects, interiors, u32::MAX, out);
+}
+
+/// As [`build`], for the cylinders of `wanted` (bit `i` = cylinder `i`)
+/// only: the others have no pieces, yet their rectangles still count in
+/// every piece's set, so each piece built is the one [`build`] makes.
+pub fn build_some(rects: &[Option<ProxyRect>], interiors: &[Option<Interior>], wanted: u32, out: &mut Vec<Piece>) {
     out.clear();
     for (i, interior) in interiors.iter().enumerate().take(rects.len().min(MAX_CYLINDERS)) {
-        build_cylinder(i, rects, *interior, out);
+        if wanted & (1 << i) != 0 {
+            build_cylinder(i, rects, *interior, out);
+        }
     }
 }
 
@@ -530,6 +539,43 @@ mod tests {
         }
         assert!(cores > 1000, "only {cores} core pixels");
         assert!(skipped > 500, "only {skipped} pixels left to the clear colour");
+    }
+
+    /// In windows, the pieces of the cylinders that meet them list the
+    /// pixels, with the groups, that every cylinder's pieces list.
+    #[test]
+    fn the_cylinders_that_meet_the_windows_list_what_all_list() {
+        use crate::atlas::{meets_windows, Atlas};
+        let (k, cyl) = (k(), cylinders());
+        let mut scene = crate::scene::Scene::new(crate::scene::Shading::default());
+        assert!(cyl.iter().all(|c| scene.push(*c)));
+        let rule = crate::rule::PixelRule::new(&scene, &k, 4);
+        let rects: Vec<_> = cyl.iter().map(|c| ProxyRect::of(c, &k)).collect();
+        let ints: Vec<_> = cyl.iter().map(|c| Interior::of(c, &k)).collect();
+        // a band along the last quarter of cylinder 1, far from the others
+        let (a, b) = (Vector2::new(412.0, 304.0), Vector2::new(420.0, 340.0));
+        let n = Vector2::new(b.y - a.y, a.x - b.x).normalize();
+        let mut windows = kinematics::Windows::default();
+        windows.push(kinematics::windows::band(&a, &b, &n, 10.0, 2.0));
+        let mut spans = kinematics::RowSpans::default();
+        spans.build(&windows, k.width_px, k.height_px);
+        let wanted =
+            (0..3).filter(|&i| meets_windows(&rects[i].unwrap().corners(1.0), &spans)).fold(0, |m, i| m | 1 << i);
+        assert_eq!(wanted, 0b010);
+        let listing = |wanted: u32| {
+            let mut pieces = Vec::new();
+            build_some(&rects, &ints, wanted, &mut pieces);
+            let mut atlas = Atlas::with_threads(k.width_px, k.height_px, 1);
+            atlas.build(&pieces, &rule, &k.k_inv(), Some(&spans));
+            let mut listed: Vec<_> = (atlas.groups.iter())
+                .flat_map(|g| atlas.pixels[g.start as usize..g.end as usize].iter().map(|&p| (p, g.mask, g.samples)))
+                .collect();
+            listed.sort_unstable();
+            listed
+        };
+        let all = listing(u32::MAX);
+        assert!(all.len() > 200 && all.iter().any(|l| l.2 > 1), "{} pixels", all.len());
+        assert_eq!(listing(wanted), all);
     }
 
     #[test]
