@@ -634,7 +634,8 @@ impl GpuRenderer {
         self.atlas_runs.clear();
         let mut rows = 0u32;
         self.lookup_data.clear();
-        for g in &self.atlas.groups {
+        // a group with no pixel (a core outside the windows) takes no draw
+        for g in self.atlas.groups.iter().filter(|g| g.end > g.start) {
             let first = self.quad_vertices.len() as u32;
             let n = g.end - g.start;
             for (x0, x1, y0, y1) in band_rects(n, rows, aw) {
