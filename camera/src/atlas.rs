@@ -487,6 +487,9 @@ fn for_each_pixel(
         return;
     }
     for y in (y0 as u32)..=(y1 as u32) {
+        if windows.is_some_and(|w| !w.is_full() && w.row(y).is_empty()) {
+            continue; // no window in this row
+        }
         let Some((x0, x1)) = row_extent(pts, f64::from(y), EDGE_PX) else { continue };
         let x0 = (x0 - EDGE_PX).ceil().max(0.0);
         let x1 = (x1 + EDGE_PX).floor().min(f64::from(width) - 1.0);
