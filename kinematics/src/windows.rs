@@ -67,8 +67,9 @@ pub struct RowSpans {
     /// Row `y`'s spans are `spans[rows[y]..rows[y + 1]]`; empty for a full frame.
     rows: Vec<u32>,
     spans: Vec<(u16, u16)>,
-    /// Scratch: (y, x0, x1) before sorting.
+    /// Scratch: each window's (y, x0, x1), then the same by row.
     raw: Vec<(u16, u16, u16)>,
+    by_row: Vec<(u16, u16)>,
     full: bool,
 }
 
@@ -104,25 +105,40 @@ impl RowSpans {
                 }
             }
         }
-        self.raw.sort_unstable();
-        self.rows.resize(height as usize + 1, 0);
-        let mut y_next = 0usize;
+        // by row (a counting sort: `rows` counts, then starts), then each
+        // row's stretches sorted and merged
+        let h = height as usize;
+        self.rows.resize(h + 1, 0);
+        for &(y, _, _) in &self.raw {
+            self.rows[usize::from(y) + 1] += 1;
+        }
+        for y in 0..h {
+            self.rows[y + 1] += self.rows[y];
+        }
+        self.by_row.clear();
+        self.by_row.resize(self.raw.len(), (0, 0));
         for &(y, x0, x1) in &self.raw {
-            let y = usize::from(y);
-            while y_next <= y {
-                self.rows[y_next] = self.spans.len() as u32;
-                y_next += 1;
-            }
-            let start = self.rows[y] as usize;
-            match self.spans[start..].last_mut() {
-                Some(last) if u32::from(x0) <= u32::from(last.1) + 1 => last.1 = last.1.max(x1),
-                _ => self.spans.push((x0, x1)),
-            }
+            let next = &mut self.rows[usize::from(y)];
+            self.by_row[*next as usize] = (x0, x1);
+            *next += 1;
         }
-        while y_next <= height as usize {
-            self.rows[y_next] = self.spans.len() as u32;
-            y_next += 1;
+        // `rows[y]` is now row y's end: row y's stretches start at `rows[y − 1]`
+        let mut start = 0usize;
+        for y in 0..h {
+            let end = self.rows[y] as usize;
+            self.rows[y] = self.spans.len() as u32;
+            let row = &mut self.by_row[start..end];
+            row.sort_unstable();
+            let first = self.spans.len();
+            for &(x0, x1) in row.iter() {
+                match self.spans[first..].last_mut() {
+                    Some(last) if u32::from(x0) <= u32::from(last.1) + 1 => last.1 = last.1.max(x1),
+                    _ => self.spans.push((x0, x1)),
+                }
+            }
+            start = end;
         }
+        self.rows[h] = self.spans.len() as u32;
     }
 
     /// Makes this a copy of `other`, reusing its buffers.
