@@ -458,9 +458,27 @@ impl Atlas {
 /// [`Atlas::build`] lists them).
 pub fn meets_windows(pts: &[Vector2<f64>], windows: &RowSpans) -> bool {
     let (width, height) = windows.size();
-    let mut any = false;
-    for_each_pixel(pts, width, height, &(0..height), Some(windows), |_, _| any = true);
-    any
+    if windows.is_full() {
+        let mut any = false;
+        for_each_pixel(pts, width, height, &(0..height), None, |_, _| any = true);
+        return any;
+    }
+    // `for_each_pixel`'s rows and extents, up to the first pixel found
+    let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.y), h.max(p.y)));
+    let y0 = (lo - EDGE_PX).ceil().max(0.0);
+    let y1 = (hi + EDGE_PX).floor().min(f64::from(height) - 1.0);
+    if !(y0 <= y1) {
+        return false;
+    }
+    ((y0 as u32)..=(y1 as u32)).any(|y| {
+        let row = windows.row(y);
+        !row.is_empty()
+            && row_extent(pts, f64::from(y), EDGE_PX).is_some_and(|(x0, x1)| {
+                let x0 = (x0 - EDGE_PX).ceil().max(0.0);
+                let x1 = (x1 + EDGE_PX).floor().min(f64::from(width) - 1.0);
+                x0 <= x1 && row.iter().any(|&(a, b)| f64::from(a) <= x1 && x0 <= f64::from(b))
+            })
+    })
 }
 
 /// The area of a convex polygon.
