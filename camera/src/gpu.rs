@@ -621,7 +621,7 @@ impl GpuRenderer {
         // pixel, for the clipped pieces' rounding) hold a window pixel
         let wanted = match windows {
             Some(w) if !w.is_full() => (0..count)
-                .filter(|&i| rects[i].is_some_and(|r| crate::atlas::meets_windows(&r.corners(1.0), w)))
+                .filter(|&i| rects[i].is_some_and(|r| crate::scan::meets_windows(&r.corners(1.0), w)))
                 .fold(0, |m, i| m | 1 << i),
             _ => u32::MAX,
         };

@@ -25,6 +25,7 @@ mod noise;
 pub mod pieces;
 mod rendering;
 pub mod rule;
+pub mod scan;
 pub mod scene;
 pub mod stage;
 

@@ -545,7 +545,8 @@ mod tests {
     /// pixels, with the groups, that every cylinder's pieces list.
     #[test]
     fn the_cylinders_that_meet_the_windows_list_what_all_list() {
-        use crate::atlas::{meets_windows, Atlas};
+        use crate::atlas::Atlas;
+        use crate::scan::meets_windows;
         let (k, cyl) = (k(), cylinders());
         let mut scene = crate::scene::Scene::new(crate::scene::Shading::default());
         assert!(cyl.iter().all(|c| scene.push(*c)));
