@@ -2,8 +2,8 @@
 //! integrating a pixel comes to the f64 CPU reference at 32 × 32
 //! supersamples, on frames of the robot at its start, half-way and at its
 //! target: the rim pixels' grey-level error (p50, p99, max), and on the
-//! same frames the detector's edge offset from the exact edges and the
-//! point's error. The modes are the GPU renderer's 4 × 4 and 8 × 8
+//! same frames the detector's edge offset from the exact edges, the
+//! point's error and, for a robot with one, the orientation's. The modes are the GPU renderer's 4 × 4 and 8 × 8
 //! supersamples, each with and without exact coverage of the single-limb
 //! pixels. Never asserted in a test.
 
@@ -36,6 +36,8 @@ pub struct CoverageRow {
     pub rim_pixels: usize,
     /// The estimator on the same frames.
     pub accuracy: Option<Accuracy>,
+    /// The estimated pose's orientation error, for a robot with one (mrad).
+    pub orientation_error_mrad: Option<Percentiles>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -45,6 +47,7 @@ pub struct CoverageBench {
     pub poses: Vec<Vec<f64>>,
     /// The estimator on the reference frames themselves.
     pub reference_accuracy: Option<Accuracy>,
+    pub reference_orientation_error_mrad: Option<Percentiles>,
     pub rows: Vec<CoverageRow>,
 }
 
@@ -84,6 +87,7 @@ pub fn coverage_bench<R: Frames>(s: &R::Scenario, progress: &mut dyn FnMut(&str)
     let mut errors: Vec<Vec<f64>> = vec![Vec::new(); MODES.len()];
     let mut acc: Vec<Samples> = (0..MODES.len()).map(|_| Samples::default()).collect();
     let mut reference_acc = Samples::default();
+    let mut angles: Vec<Vec<f64>> = vec![Vec::new(); MODES.len() + 1];
     let (mut ref_frame, mut frame) = (vec![0u8; len], vec![0u8; len]);
     for (n, pose) in poses.iter().enumerate() {
         let placed = R::start_at(s, pose);
@@ -106,27 +110,31 @@ pub fn coverage_bench<R: Frames>(s: &R::Scenario, progress: &mut dyn FnMut(&str)
         let Ok(exact) = exact_camera.observe(&state) else { continue };
         let mut truth_estimator = R::estimator(&placed)?;
         let truth = truth_estimator.update(&exact);
-        let read = |frame: &[u8], into: &mut Samples| -> Result<(), BuildError> {
+        let read = |frame: &[u8], into: &mut Samples, angles: &mut Vec<f64>| -> Result<(), BuildError> {
             let mut est = R::estimator(&placed)?;
             est.keep_edge_points(true);
             if let Some(image) = estimator::GreyImage::new(frame, w, h) {
                 let lines = est.update_from_image(&image, 0);
                 into.add::<R>(&exact, &truth, &lines, est.edge_points(), est.fitted_edges(), pose);
+                if let Some(a) = orientation_error_rad::<R>(&placed, &state, &lines) {
+                    angles.push(a * 1e3);
+                }
             }
             Ok(())
         };
-        read(&ref_frame, &mut reference_acc)?;
+        let (reference_angles, mode_angles) = angles.split_first_mut().expect("one list a mode and the reference");
+        read(&ref_frame, &mut reference_acc, reference_angles)?;
         for (i, camera) in cameras.iter_mut().enumerate() {
             camera.capture(&state, &mut frame).map_err(|e| BuildError::stage("camera")(&e))?;
             errors[i].extend(rim.iter().map(|&p| (f64::from(frame[p]) - f64::from(ref_frame[p])).abs()));
-            read(&frame, &mut acc[i])?;
+            read(&frame, &mut acc[i], &mut mode_angles[i])?;
         }
     }
     let nan = f64::NAN;
     let rows = MODES
         .iter()
-        .zip(errors.iter().zip(&acc))
-        .map(|(&(samples, coverage), (e, a))| CoverageRow {
+        .zip(errors.iter().zip(&acc).zip(&angles[1..]))
+        .map(|(&(samples, coverage), ((e, a), angle))| CoverageRow {
             mode: format!(
                 "{samples}×{samples}{}",
                 if coverage == Coverage::Exact { ", exact single-limb pixels" } else { "" }
@@ -144,6 +152,7 @@ pub fn coverage_bench<R: Frames>(s: &R::Scenario, progress: &mut dyn FnMut(&str)
             rim_error_mean_grey: e.iter().sum::<f64>() / e.len().max(1) as f64,
             rim_pixels: e.len(),
             accuracy: a.accuracy(poses.len()),
+            orientation_error_mrad: Percentiles::of(angle),
         })
         .collect();
     Ok(CoverageBench {
@@ -151,8 +160,26 @@ pub fn coverage_bench<R: Frames>(s: &R::Scenario, progress: &mut dyn FnMut(&str)
         scenario: R::settings(s).name.to_string(),
         poses: poses.iter().map(|p| p[..R::POSE.len()].to_vec()).collect(),
         reference_accuracy: reference_acc.accuracy(poses.len()),
+        reference_orientation_error_mrad: Percentiles::of(&angles[0]),
         rows,
     })
+}
+
+/// The angle between the true orientation at `state` and the one `lines`
+/// give, for a robot with an orientation: the robot's own orientation error
+/// with the estimated pose as its target.
+fn orientation_error_rad<R: Frames>(
+    s: &R::Scenario,
+    state: &crate::robot::State<R>,
+    lines: &crate::robot::Lines<R>,
+) -> Option<f64> {
+    if !R::HAS_ORIENTATION {
+        return None;
+    }
+    let pose = <R::Sizes as crate::stage::Vocabulary>::pose(lines)?;
+    let mut at = s.clone();
+    R::set_target(&mut at, &pose[..R::POSE.len()]).ok()?;
+    R::truth(&at, state).orientation_error_rad.filter(|a| a.is_finite())
 }
 
 /// The report as a table.
@@ -165,11 +192,21 @@ pub fn coverage_table(b: &CoverageBench) -> String {
         b.poses.len(),
         b.machine
     );
+    let angle = |a: &Option<Percentiles>| match a {
+        Some(a) if b.reference_orientation_error_mrad.is_some() => format!(" {:.3} / {:.3} |", a.p50, a.max),
+        _ if b.reference_orientation_error_mrad.is_some() => " - |".into(),
+        _ => String::new(),
+    };
+    let (angle_head, angle_rule) = if b.reference_orientation_error_mrad.is_some() {
+        (" orientation error p50 / max (mrad) |", "---:|")
+    } else {
+        ("", "")
+    };
     let _ = writeln!(
         t,
-        "| mode | rim error mean, p50 / p99 / max (grey) | edge offset p50 / max (px) | point error p50 / max (mm) |"
+        "| mode | rim error mean, p50 / p99 / max (grey) | edge offset p50 / max (px) | point error p50 / max (mm) |{angle_head}"
     );
-    let _ = writeln!(t, "|---|---:|---:|---:|");
+    let _ = writeln!(t, "|---|---:|---:|---:|{angle_rule}");
     let accuracy = |a: &Option<Accuracy>| match a {
         Some(a) => format!(
             "{:.4} / {:.4} | {:.4} / {:.4}",
@@ -179,20 +216,22 @@ pub fn coverage_table(b: &CoverageBench) -> String {
     };
     let _ = writeln!(
         t,
-        "| reference ({REFERENCE_SAMPLES}×{REFERENCE_SAMPLES}, f64) | 0 | {} |",
-        accuracy(&b.reference_accuracy)
+        "| reference ({REFERENCE_SAMPLES}×{REFERENCE_SAMPLES}, f64) | 0 | {} |{}",
+        accuracy(&b.reference_accuracy),
+        angle(&b.reference_orientation_error_mrad)
     );
     for r in &b.rows {
         let e = r.rim_error_grey;
         let _ = writeln!(
             t,
-            "| {} | {:.3}, {:.0} / {:.0} / {:.0} | {} |",
+            "| {} | {:.3}, {:.0} / {:.0} / {:.0} | {} |{}",
             r.mode,
             r.rim_error_mean_grey,
             e.p50,
             e.p99,
             e.max,
-            accuracy(&r.accuracy)
+            accuracy(&r.accuracy),
+            angle(&r.orientation_error_mrad)
         );
     }
     t
